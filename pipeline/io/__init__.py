@@ -1,0 +1,1 @@
+"""I/O at the edges: MCAP readers and writers, lab-file importers, the Parquet store."""
