@@ -1,0 +1,65 @@
+"""The `mocap-ioc` command: arguments to stage functions, nothing else.
+
+Each subcommand lives in its own module exposing ``configure(parser)`` and ``run(args) -> int``; this file
+only dispatches, so stages can be added without touching each other.
+Exit codes: 0 done, 2 bad input or usage, 1 internal error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import traceback
+
+from pipeline.errors import InputError
+
+COMMANDS: dict[str, tuple[str, str]] = {
+    "experiment": ("pipeline.experiments.cli", "run a paper experiment (recovery: Figures 2 and 3)"),
+    "import": ("pipeline.stages.import_", "convert a lab file (C3D, TRC, OptiTrack CSV folder) to MCAP"),
+    "ingest": ("pipeline.stages.ingest", "MCAP logs + take manifest -> markers and bodies tables"),
+    "retarget": ("pipeline.stages.retarget", "markers/bodies -> subjects and joints tables"),
+    "segment": ("pipeline.stages.segment", "joints -> reaches, demos and contexts tables"),
+    "synth": ("pipeline.stages.synth", "write a synthetic two-person session as MCAP with ground truth"),
+    "sample": ("pipeline.stages.sample", "demos + contexts -> features of demos and their perturbations"),
+    "learn": ("pipeline.stages.learn", "features -> weights (PI-IRL)"),
+    "evaluate": ("pipeline.stages.evaluate", "plan held-out reaches with the learned cost, compare with people"),
+    "run": ("pipeline.stages.run", "run every stage in-process, without DVC"),
+    "view": ("pipeline.viz.view", "open or save a Rerun recording of any stage output"),
+}
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="mocap-ioc", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, (module_name, help_text) in COMMANDS.items():
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as exc:
+            if exc.name and exc.name.startswith("pipeline"):
+                continue  # not built yet
+            raise
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        module.configure(p)
+        p.set_defaults(_run=module.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args) or 0)
+    except InputError as exc:
+        print(f"mocap-ioc {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    except Exception:  # noqa: BLE001 - the CLI boundary reports any crash as an internal error
+        traceback.print_exc()
+        print(f"mocap-ioc {args.command}: internal error (exit 1)", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
