@@ -74,3 +74,17 @@ def test_body_scaling():
     assert_allclose(tall.stature, 1.9)
     custom = Body.from_stature(1.75, upper_arm=0.30)
     assert custom.upper_arm == 0.30 and custom.forearm == DEFAULT_BODY.forearm
+
+
+def test_reach_configuration_puts_the_hand_on_reachable_targets():
+    from pipeline.human.ik import reach_configuration
+
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        q_true = REST.copy()
+        q_true[6:] = rng.uniform(LOWER[6:] * 0.5, UPPER[6:] * 0.5)
+        target = forward_kinematics(q_true)[0][POINT_INDEX["hand_r"]]
+        q, err = reach_configuration(target, REST)
+        assert err < 1e-4
+        assert np.all(q >= LOWER) and np.all(q <= UPPER)
+        assert_allclose(q[:6], REST[:6])  # the pelvis stays put

@@ -1,0 +1,54 @@
+"""Reach goals: the configuration that puts a point of the body (the hand) on a target.
+
+Damped least squares (Levenberg–Marquardt) on the batch point Jacobians, with a posture prior
+that keeps the joints not needed for the task near a reference posture, projected on the limits.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.human.body import DEFAULT_BODY, Body
+from pipeline.human.joints import LOWER, MOTION_RANGE, NQ, UPPER
+from pipeline.human.kinematics import POINT_INDEX, point_jacobians
+
+
+def reach_configuration(
+    target: np.ndarray,
+    q_ref: np.ndarray,
+    body: Body = DEFAULT_BODY,
+    *,
+    point: str = "hand_r",
+    active: np.ndarray | None = None,
+    posture_weight: float = 1e-6,
+    damping: float = 1e-3,
+    iterations: int = 100,
+    tol: float = 1e-6,
+) -> tuple[np.ndarray, float]:
+    """Solve min_q ‖x_p(q) − target‖² + μ‖(q − q_ref)/range‖² within limits; returns (q, error in m).
+
+    ``active`` is a boolean mask of the joints allowed to move (default: torso and arm, so the person
+    reaches without stepping).
+    """
+    target = np.asarray(target, dtype=float)
+    q = np.clip(np.asarray(q_ref, dtype=float).copy(), LOWER, UPPER)
+    q_ref = q.copy()
+    if active is None:
+        active = np.zeros(NQ, dtype=bool)
+        active[6:] = True
+    idx = np.flatnonzero(active)
+    scale = MOTION_RANGE[idx]
+    p = POINT_INDEX[point]
+    err = np.inf
+    for _ in range(iterations):
+        points, jac = point_jacobians(q, body)
+        r = points[p] - target
+        err = float(np.linalg.norm(r))
+        if err < tol:
+            break
+        J = jac[p][:, idx] * scale  # in range-normalised joint units
+        prior = (q[idx] - q_ref[idx]) / scale
+        H = J.T @ J + (posture_weight + damping * min(1.0, err)) * np.eye(len(idx))
+        g = J.T @ r + posture_weight * prior
+        q[idx] = np.clip(q[idx] - np.linalg.solve(H, g) * scale, LOWER[idx], UPPER[idx])
+    return q, err
