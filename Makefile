@@ -1,0 +1,24 @@
+# Two entry points for a fresh clone (Python >= 3.11): `make run` and `make test`.
+export DVC_NO_ANALYTICS := 1
+UV := $(shell command -v uv 2>/dev/null)
+ifeq ($(UV),)
+UV := python3 -m uv
+endif
+
+.PHONY: setup run test test-fast bench
+
+setup:
+	@command -v uv >/dev/null 2>&1 || python3 -m uv --version >/dev/null 2>&1 || python3 -m pip install --quiet "uv==0.13.14"
+	$(UV) sync --frozen
+
+run: setup
+	$(UV) run mocap-ioc experiment recovery --out out/recovery
+
+test: setup
+	$(UV) run pytest -q
+
+test-fast: setup
+	$(UV) run pytest -q -m "not slow"
+
+bench: setup
+	for b in benchmarks/bench_*.py; do $(UV) run python $$b || exit 1; done

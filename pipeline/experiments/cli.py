@@ -1,0 +1,107 @@
+"""`mocap-ioc experiment recovery --out DIR`: Figures 2 and 3 of the paper, as CSV, PNG and a printed table."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+from pipeline.errors import InputError
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="experiment", required=True, metavar="EXPERIMENT")
+    p = sub.add_parser("recovery", help="recover a user-given cost from STOMP demonstrations (Figures 2 and 3)")
+    p.add_argument("--out", type=Path, required=True, help="output directory")
+    p.add_argument("--runs", type=int, default=10, help="runs with different seeds (default 10)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--ks", type=str, default="10,20,50,100,200,500,1000", help="comma-separated sample counts K")
+    p.add_argument("--sigma", type=float, default=None, help="sampling σ as a fraction of each joint's range")
+
+
+def _atomic_write(path: Path, write) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=path.suffix)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _plots(table: pd.DataFrame, paths: dict, scene, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from pipeline.human import forward_kinematics
+
+    stats = table.groupby("k").agg(
+        rec_mean=("gap_recovered", "mean"), rec_std=("gap_recovered", "std"),
+        rand_mean=("gap_random", "mean"), floor_mean=("gap_floor", "mean"))
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.errorbar(stats.index, stats.rec_mean, yerr=stats.rec_std, marker="o", capsize=3, label="recovered weights")
+    ax.axhline(stats.rand_mean.iloc[0], color="tab:red", ls="--", label="random weights (mean)")
+    ax.axhline(stats.floor_mean.iloc[0], color="gray", ls=":", label="replanning with the user weights")
+    ax.set_xscale("log")
+    ax.set_xlabel("samples per demonstration K")
+    ax.set_ylabel("cost gap under the user weights")
+    ax.set_title("Cost recovery (cf. Mainprice et al. 2014, Fig. 3)")
+    ax.legend()
+    fig.tight_layout()
+    _atomic_write(out / "recovery.png", lambda p: fig.savefig(p, format="png", dpi=120))
+    plt.close(fig)
+
+    fig = plt.figure(figsize=(6, 5))
+    ax = fig.add_subplot(projection="3d")
+    colours = {"user": "tab:blue", "recovered": "tab:green", "random": "tab:red"}
+    for name, path in paths.items():
+        ax.plot(*path.T, color=colours[name], label=f"{name} weights")
+    passive, _ = forward_kinematics(scene.context.passive_q)
+    ax.scatter(*passive.T, color="k", s=12, label="partner")
+    ax.scatter(*scene.context.objects.T, color="orange", s=40, marker="*", label="target")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.set_title("Wrist paths (cf. Fig. 2)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    _atomic_write(out / "trajectories.png", lambda p: fig.savefig(p, format="png", dpi=120))
+    plt.close(fig)
+
+
+def run(args: argparse.Namespace) -> int:
+    from pipeline.experiments import recovery
+
+    try:
+        ks = tuple(int(k) for k in args.ks.split(","))
+    except ValueError as exc:
+        raise InputError(f"--ks: expected comma-separated integers, got {args.ks!r}") from exc
+    if args.runs < 1 or any(k < 1 for k in ks):
+        raise InputError("--runs and every K must be positive")
+    settings = recovery.RecoverySettings(ks=ks, runs=args.runs, seed=args.seed)
+    if args.sigma is not None:
+        settings.sigma = args.sigma
+    args.out.mkdir(parents=True, exist_ok=True)
+    with tqdm(total=len(ks) * args.runs, desc="recovery", unit="plan", file=sys.stderr) as bar:
+        rows, paths, scene = recovery.run(settings, progress=bar)
+    table = pd.DataFrame(rows)
+    _atomic_write(args.out / "recovery.csv", lambda p: table.to_csv(p, index=False, float_format="%.6g"))
+    _plots(table, paths, scene, args.out)
+    summary = table.groupby("k").agg(
+        gap_recovered_mean=("gap_recovered", "mean"), gap_recovered_std=("gap_recovered", "std"),
+        gap_random_mean=("gap_random", "mean"), gap_floor_mean=("gap_floor", "mean"), cosine_mean=("cosine", "mean"))
+    with pd.option_context("display.float_format", "{:.4g}".format, "display.width", 120):
+        print(summary.to_string())
+    ratio = summary.gap_recovered_mean.iloc[-1] / summary.gap_random_mean.iloc[-1]
+    print(f"K={summary.index[-1]}: mean recovered gap / mean random gap = {ratio:.3g}")
+    print(f"wrote {args.out / 'recovery.csv'}, {args.out / 'recovery.png'}, {args.out / 'trajectories.png'}")
+    return 0
