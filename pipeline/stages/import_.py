@@ -1,0 +1,221 @@
+"""Import: a lab file (C3D, TRC, or a folder of OptiTrack pose CSVs) → MCAP, so that every recording goes
+through the same ingest.
+
+The MCAP carries the take manifest as metadata: the subjects (one per marker-label prefix or pose-file
+subject), each one's role, how ingest recognises it, the units (always metres: the readers convert), and
+the up axis.
+
+Role guess: a subject is an ``object`` when its name says so (``boite``, ``baton``, ``box``, …), when it is a
+single rigid body named like its subject (the KTH ``baton_pose_saved.csv``), or when it has at least three
+markers whose pairwise distances stay within ``RIGID_TOLERANCE_M`` over the take (a rigid object; the Vicon
+box's 8 markers vary by 0.4 mm, a person's by tens of centimetres); otherwise a ``person``.
+
+Up axis, when not given: for each person, the mean of the upper-trunk and head landmarks (head, neck,
+C7, T1, sternum, clavicle, …) minus the mean of the pelvis and lower-trunk ones (hip, ASIS, PSIS, T10,
+xiphoid, …); the world axis this vector points along (its component on it at least twice the others,
+and positive) is up. A standing or seated person's trunk is vertical to well within that margin; a lying
+one is not, and then the axis is reported as not detected and ``z`` is assumed, with a warning.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.errors import InputError
+from pipeline.io.c3d import read_c3d
+from pipeline.io.mcap_writer import MARKERS_SCHEMA, POSES_SCHEMA, write_recording
+from pipeline.io.optitrack_csv import read_optitrack_folder
+from pipeline.io.recording import MarkerStream, Recording
+from pipeline.io.trc import read_trc
+
+RIGID_TOLERANCE_M = 0.005
+UNPREFIXED_SUBJECT = "subject"
+OBJECT_NAMES = re.compile(r"^(boite|box|baton|cup|mug|bottle|table|tray|cube|ball|tool|object|obj)\d*$", re.I)
+UPPER_LANDMARKS = re.compile(r"^(head|neck|c7|t1|ster[lr]?|strn|clav\w*|[lr][fb]hd|ij|centijc7)$", re.I)
+LOWER_LANDMARKS = re.compile(r"^(hip|pelvis|ab|[lr]?asis?[lr]?|[lr]?psis?[lr]?|sacr|t8|t10|xiph|centpxt8)$", re.I)
+AXES = "xyz"
+
+
+def read_recording(path: str | Path, units: str | None = None, rate_hz: float = 120.0) -> Recording:
+    """Read a lab file by its kind: ``.c3d``, ``.trc``, or a folder of ``*_pose_saved.csv``."""
+    path = Path(path)
+    if path.is_dir():
+        return read_optitrack_folder(path, rate_hz=rate_hz, units=units or "m")
+    if not path.exists():
+        raise InputError(f"{path}: no such file or folder")
+    suffix = path.suffix.lower()
+    if suffix == ".c3d":
+        return read_c3d(path, units=units)
+    if suffix == ".trc":
+        return read_trc(path, units=units)
+    raise InputError(f"{path}: unknown kind of file (expected .c3d, .trc or a folder of OptiTrack pose CSVs)")
+
+
+def name_unprefixed(recording: Recording, subject: str = UNPREFIXED_SUBJECT) -> None:
+    """Give markers without a subject prefix a subject name, so they are named ``subject:marker`` in MCAP."""
+    for stream in recording.markers:
+        if stream.subject == "":
+            stream.subject = subject
+
+
+def is_rigid(stream: MarkerStream, tolerance_m: float = RIGID_TOLERANCE_M) -> bool:
+    """At least three markers whose pairwise distances vary by less than ``tolerance_m`` (std over frames)."""
+    if len(stream.names) < 3:
+        return False
+    xyz = stream.xyz[:: max(1, len(stream.xyz) // 500)]  # a few hundred frames tell rigid from not
+    distances = np.linalg.norm(xyz[:, :, None] - xyz[:, None], axis=-1)  # (F, M, M)
+    seen = ~np.isnan(distances)
+    if seen.sum(axis=0).min() < 2:
+        return False
+    return bool(np.nanmax(np.nanstd(distances, axis=0)) < tolerance_m)
+
+
+def subject_roles(recording: Recording) -> dict[str, str]:
+    """``person`` or ``object`` per subject (see the module docstring)."""
+    roles: dict[str, str] = {}
+    for stream in recording.markers:
+        rigid = OBJECT_NAMES.match(stream.subject) or is_rigid(stream)
+        roles[stream.subject] = "object" if rigid else "person"
+    bodies: dict[str, list[str]] = {}
+    for pose in recording.poses:
+        bodies.setdefault(pose.subject, []).append(pose.body)
+    for subject, names in bodies.items():
+        own_body = names == [subject]
+        roles[subject] = "object" if OBJECT_NAMES.match(subject) or own_body else "person"
+    return roles
+
+
+def _landmark_points(recording: Recording, people: set[str], pattern: re.Pattern) -> list[np.ndarray]:
+    points = [
+        stream.xyz[:, i]
+        for stream in recording.markers
+        if stream.subject in people
+        for i, name in enumerate(stream.names)
+        if pattern.match(name)
+    ]
+    points += [pose.position for pose in recording.poses if pose.subject in people and pattern.match(pose.body)]
+    return points
+
+
+def detect_up_axis(recording: Recording, roles: dict[str, str]) -> str | None:
+    """``"x"``, ``"y"`` or ``"z"`` from the people's trunks, or None when it cannot tell."""
+    people = {s for s, r in roles.items() if r == "person"}
+    upper = _landmark_points(recording, people, UPPER_LANDMARKS)
+    lower = _landmark_points(recording, people, LOWER_LANDMARKS)
+    if not upper or not lower:
+        return None
+    trunk = np.nanmean(np.concatenate(upper), axis=0) - np.nanmean(np.concatenate(lower), axis=0)
+    if np.isnan(trunk).any():
+        return None
+    axis = int(np.argmax(np.abs(trunk)))
+    others = np.delete(np.abs(trunk), axis)
+    if trunk[axis] <= 0 or np.abs(trunk[axis]) < 2 * others.max():
+        return None
+    return AXES[axis]
+
+
+def take_manifest(recording: Recording, take: str, up_axis: str, roles: dict[str, str], poses_as: str) -> dict:
+    """The take manifest this import writes into the MCAP (format of ``pipeline/io/manifest.py``)."""
+    subjects = []
+    for stream in recording.markers:
+        subjects.append({"name": stream.subject, "role": roles[stream.subject], "marker_prefix": f"{stream.subject}:"})
+    seen = {s["name"] for s in subjects}
+    for pose in recording.poses:
+        if pose.subject not in seen:
+            seen.add(pose.subject)
+            subjects.append({"name": pose.subject, "role": roles[pose.subject], "body_prefix": pose.subject})
+    return {"take": take, "units": "m", "up_axis": up_axis, "subjects": subjects}
+
+
+@dataclass
+class ImportResult:
+    """What one import wrote, for the summary."""
+
+    recording: Recording
+    manifest: dict
+    output: Path
+
+
+def import_file(
+    path: str | Path,
+    output: str | Path,
+    *,
+    units: str | None = None,
+    up_axis: str | None = None,
+    markers_as: str = "mocap4r2",
+    poses_as: str = "mocap4r2_rigidbodies",
+    rate_hz: float = 120.0,
+    take: str | None = None,
+    subject: str = UNPREFIXED_SUBJECT,
+) -> ImportResult:
+    """Read ``path``, guess roles and the up axis, and write ``output`` (MCAP with the manifest as metadata)."""
+    path, output = Path(path), Path(output)
+    recording = read_recording(path, units=units, rate_hz=rate_hz)
+    name_unprefixed(recording, subject)
+    roles = subject_roles(recording)
+    detected = detect_up_axis(recording, roles)
+    if up_axis is None:
+        if detected is None:
+            recording.warnings.append("up axis not detected from the data; assumed z (pass --up)")
+        up_axis = detected or "z"
+    elif detected is not None and detected != up_axis:
+        recording.warnings.append(f"up axis given as {up_axis}, but the people's trunks point along {detected}")
+    recording.metadata["up_axis"] = up_axis
+    recording.metadata["up_axis_detected"] = detected or "none"
+    manifest = take_manifest(recording, take or path.stem, up_axis, roles, poses_as)
+    if not output.parent.is_dir():
+        raise InputError(f"{output}: the folder {output.parent} does not exist")
+    write_recording(recording, output, markers_as=markers_as, poses_as=poses_as, manifest=manifest)
+    return ImportResult(recording, manifest, output)
+
+
+def summary(result: ImportResult) -> str:
+    """Subjects with their markers or bodies, frames, rate, warnings."""
+    rec, manifest = result.recording, result.manifest
+    lines = [
+        f"{rec.source} -> {result.output}",
+        f"take {manifest['take']}: {rec.metadata.get('rate_hz', '?')} Hz, units m "
+        f"(file: {rec.metadata.get('file_units', '?')}), up {manifest['up_axis']} "
+        f"(detected: {rec.metadata['up_axis_detected']})",
+    ]
+    roles = {s["name"]: s["role"] for s in manifest["subjects"]}
+    for stream in rec.markers:
+        occluded = float(np.isnan(stream.xyz[..., 0]).mean()) if stream.xyz.size else 0.0
+        lines.append(
+            f"  {stream.subject} ({roles[stream.subject]}): {len(stream.names)} markers, "
+            f"{len(stream.time_ns)} frames, {occluded:.1%} occluded"
+        )
+    bodies: dict[str, list[int]] = {}
+    for pose in rec.poses:
+        bodies.setdefault(pose.subject, []).append(len(pose.time_ns))
+    for subject_name, frames in bodies.items():
+        lines.append(f"  {subject_name} ({roles[subject_name]}): {len(frames)} bodies, {max(frames)} frames")
+    lines += [f"  warning: {w}" for w in rec.warnings]
+    return "\n".join(lines)
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", type=Path, help="a .c3d or .trc file, or a folder of OptiTrack *_pose_saved.csv")
+    parser.add_argument("-o", "--output", type=Path, required=True, help="the MCAP log to write")
+    parser.add_argument("--units", choices=["m", "cm", "mm"], help="the file's length units, if it has them wrong")
+    parser.add_argument("--up", choices=["z", "y"], help="the recording's vertical axis (default: detected)")
+    parser.add_argument("--markers-as", choices=sorted(MARKERS_SCHEMA), default="mocap4r2", help="marker messages")
+    parser.add_argument("--poses-as", choices=sorted(POSES_SCHEMA), default="mocap4r2_rigidbodies",
+                        help="rigid-body pose messages")
+    parser.add_argument("--rate", type=float, default=120.0, help="frame rate of CSV folders, which have no time")
+    parser.add_argument("--take", help="take name in the manifest (default: the file's stem)")
+    parser.add_argument("--subject", default=UNPREFIXED_SUBJECT, help="name for markers without a subject prefix")
+
+
+def run(args: argparse.Namespace) -> int:
+    result = import_file(
+        args.file, args.output, units=args.units, up_axis=args.up, markers_as=args.markers_as,
+        poses_as=args.poses_as, rate_hz=args.rate, take=args.take, subject=args.subject,
+    )
+    print(summary(result))
+    return 0

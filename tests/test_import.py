@@ -1,0 +1,162 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from numpy.testing import assert_array_equal
+
+from pipeline.cli import main
+from pipeline.io.c3d import read_c3d
+from pipeline.io.recording import MarkerStream, PoseStream, Recording
+from pipeline.stages.import_ import detect_up_axis, import_file, subject_roles
+
+REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
+needs_real = pytest.mark.skipif(not REAL.is_dir(), reason=f"real recordings not found at {REAL}")
+
+
+def _read_mcap(path):
+    """(channel topic → (schema name, message count), manifest dict, decoded messages by topic)."""
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        channels = {
+            c.topic: (summary.schemas[c.schema_id].name, summary.statistics.channel_message_counts[i])
+            for i, c in summary.channels.items()
+        }
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+        messages: dict[str, list] = {}
+        for _, channel, _, decoded in reader.iter_decoded_messages():
+            messages.setdefault(channel.topic, []).append(decoded)
+    return channels, yaml.safe_load(metadata["mocap-ioc/manifest"]["yaml"]), messages
+
+
+def _subjects(manifest):
+    return {s["name"]: s["role"] for s in manifest["subjects"]}
+
+
+@needs_real
+@pytest.mark.parametrize(
+    ("name", "frames", "markers", "seen", "subjects", "up"),
+    [
+        ("pyomeca_markers_analogs.c3d", 580, 51, 580 * 51 - 305, {"boite": "object", "Daphnee": "person"}, "z"),
+        ("ktk_kinematics_tennis_serve_2players.c3d", 599, 78, 599 * 78, {"Derrick": "person", "Viktor": "person"}, "z"),
+        ("rmr_thoracoscapular_FLX01.trc", 794, 9, 794 * 9, {"subject": "person"}, "y"),
+        ("pyomeca_markers_truncated.trc", 93, 51, 93 * 51, {"subject": "person"}, "z"),
+    ],
+)
+def test_marker_files_to_mcap(tmp_path, name, frames, markers, seen, subjects, up):
+    result = import_file(REAL / name, tmp_path / "take.mcap")
+    channels, manifest, messages = _read_mcap(tmp_path / "take.mcap")
+    assert channels == {"/markers": ("mocap4r2_msgs/msg/Markers", frames)}
+    assert sum(len(m.markers) for m in messages["/markers"]) == seen  # occluded markers left out
+    names = {k.marker_name for m in messages["/markers"] for k in m.markers}
+    assert len(names) == markers and all(n.split(":")[0] in subjects for n in names)
+    assert [m.frame_number for m in messages["/markers"]] == list(range(frames))
+    assert _subjects(manifest) == subjects
+    assert manifest["units"] == "m" and manifest["up_axis"] == up and manifest["take"] == Path(name).stem
+    assert result.recording.metadata["up_axis_detected"] == up
+
+
+@needs_real
+def test_vicon_marker_positions_survive_in_metres(tmp_path):
+    import_file(REAL / "pyomeca_markers_analogs.c3d", tmp_path / "take.mcap")
+    _, _, messages = _read_mcap(tmp_path / "take.mcap")
+    person = next(m for m in read_c3d(REAL / "pyomeca_markers_analogs.c3d").markers if m.subject == "Daphnee")
+    k = person.names.index("WRIST")
+    first_seen = int(np.argmax(~np.isnan(person.xyz[:, k, 0])))
+    wrist = next(x for x in messages["/markers"][first_seen].markers if x.marker_name == "Daphnee:WRIST")
+    assert_array_equal([wrist.translation.x, wrist.translation.y, wrist.translation.z], person.xyz[first_seen, k])
+
+
+@needs_real
+def test_kth_handover_to_rigid_bodies(tmp_path):
+    result = import_file(REAL / "kth_handover_sample", tmp_path / "take.mcap")
+    channels, manifest, messages = _read_mcap(tmp_path / "take.mcap")
+    assert channels == {"/rigid_bodies": ("mocap4r2_msgs/msg/RigidBodies", 801)}
+    first = messages["/rigid_bodies"][0]
+    names = {b.rigid_body_name for b in first.rigidbodies}
+    assert len(names) == 27 and {"baton", "giver:head", "taker:RHand"} <= names
+    assert all(len(m.rigidbodies) == 27 for m in messages["/rigid_bodies"])
+    assert _subjects(manifest) == {"baton": "object", "giver": "person", "taker": "person"}
+    assert manifest["up_axis"] == "z"
+    assert sum("Wrench_" in w for w in result.recording.warnings) == 3
+
+
+@needs_real
+@pytest.mark.parametrize(
+    ("poses_as", "topics", "per_topic"),
+    [("tf", 1, 801), ("pose_stamped", 27, 801), ("foxglove_frame_transform", 1, 27 * 801)],
+)
+def test_kth_other_pose_families(tmp_path, poses_as, topics, per_topic):
+    import_file(REAL / "kth_handover_sample", tmp_path / "take.mcap", poses_as=poses_as)
+    with open(tmp_path / "take.mcap", "rb") as f:
+        summary = make_reader(f).get_summary()
+    counts = summary.statistics.channel_message_counts
+    assert len(summary.channels) == topics and set(counts.values()) == {per_topic}
+
+
+def _person(subject="p", up=2, n=200, seed=0):
+    """A standing person's trunk landmarks, vertical along axis ``up``, swaying a little."""
+    rng = np.random.default_rng(seed)
+    heights = {"head": 1.7, "C7": 1.5, "STRN": 1.35, "LASI": 1.0, "RPSI": 1.0, "T10": 1.2}
+    xyz = np.zeros((n, len(heights), 3))
+    xyz[:, :, up] = list(heights.values())
+    xyz += rng.normal(0, 0.05, (n, 1, 3)) + rng.normal(0, 0.01, xyz.shape)
+    return MarkerStream(subject, list(heights), np.arange(n, dtype=np.int64) * 10_000_000, xyz)
+
+
+@pytest.mark.parametrize("up", [1, 2])
+def test_up_axis_is_the_trunk_direction(up):
+    recording = Recording("synthetic", markers=[_person(up=up)])
+    assert detect_up_axis(recording, {"p": "person"}) == "xyz"[up]
+
+
+def test_up_axis_not_detected_for_a_person_lying_diagonally():
+    stream = _person()
+    stream.xyz = stream.xyz[:, :, [2, 2, 0]] * [1, 1, 0]  # trunk along x + y: no axis dominates
+    assert detect_up_axis(Recording("synthetic", markers=[stream]), {"p": "person"}) is None
+
+
+def test_roles_from_names_rigidity_and_own_body():
+    rng = np.random.default_rng(1)
+    corners = rng.uniform(-0.2, 0.2, (1, 4, 3))
+    drift = np.cumsum(rng.normal(0, 0.01, (100, 1, 3)), axis=0)
+    t = np.arange(100, dtype=np.int64)
+    crate = MarkerStream("thing7", ["a", "b", "c", "d"], t, corners + drift)  # rigid, unknown name
+    box = MarkerStream("box", ["a"], t, drift)  # one marker: rigidity cannot tell, the name does
+    q = np.tile([0.0, 0.0, 0.0, 1.0], (100, 1))
+    poses = [PoseStream("stick", "stick", t, drift[:, 0], q), PoseStream("anna", "head", t, drift[:, 0], q)]
+    recording = Recording("synthetic", markers=[_person(), crate, box], poses=poses)
+    assert subject_roles(recording) == {"p": "person", "thing7": "object", "box": "object",
+                                        "stick": "object", "anna": "person"}
+
+
+@needs_real
+def test_cli_prints_summary_and_warnings(tmp_path, capsys):
+    out = tmp_path / "t.mcap"
+    assert main(["import", str(REAL / "pyomeca_markers_truncated.trc"), "-o", str(out), "--subject", "Dapo"]) == 0
+    printed = capsys.readouterr().out
+    assert "Dapo (person): 51 markers, 93 frames" in printed and "559 frames missing" in printed
+    assert "100 Hz" in printed and "up z" in printed
+    _, manifest, _ = _read_mcap(out)
+    assert _subjects(manifest) == {"Dapo": "person"}
+
+
+@needs_real
+def test_cli_up_override_is_kept_and_disagreement_warned(tmp_path, capsys):
+    out = tmp_path / "t.mcap"
+    assert main(["import", str(REAL / "ktk_kinematics_tennis_serve_2players.c3d"), "-o", str(out), "--up", "y"]) == 0
+    assert "trunks point along z" in capsys.readouterr().out
+    assert _read_mcap(out)[1]["up_axis"] == "y"
+
+
+def test_cli_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
+    bad = tmp_path / "bad.trc"
+    bad.write_text("PathFileType\t4\nDataRate\tNumFrames\n100\t2\n")
+    out = tmp_path / "t.mcap"
+    assert main(["import", str(bad), "-o", str(out)]) == 2
+    assert "bad.trc" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == [bad]
+    assert main(["import", str(tmp_path / "notes.txt"), "-o", str(out)]) == 2
