@@ -43,7 +43,7 @@ def _subjects(manifest):
         ("pyomeca_markers_analogs.c3d", 580, 51, 580 * 51 - 305, {"boite": "object", "Daphnee": "person"}, "z"),
         ("ktk_kinematics_tennis_serve_2players.c3d", 599, 78, 599 * 78, {"Derrick": "person", "Viktor": "person"}, "z"),
         ("rmr_thoracoscapular_FLX01.trc", 794, 9, 794 * 9, {"subject": "person"}, "y"),
-        ("pyomeca_markers_truncated.trc", 93, 51, 93 * 51, {"subject": "person"}, "z"),
+        ("pyomeca_markers_truncated.trc", 93, 51, 93 * 51, {"subject": "person", "boite": "object"}, "z"),
     ],
 )
 def test_marker_files_to_mcap(tmp_path, name, frames, markers, seen, subjects, up):
@@ -138,10 +138,11 @@ def test_cli_prints_summary_and_warnings(tmp_path, capsys):
     out = tmp_path / "t.mcap"
     assert main(["import", str(REAL / "pyomeca_markers_truncated.trc"), "-o", str(out), "--subject", "Dapo"]) == 0
     printed = capsys.readouterr().out
-    assert "Dapo (person): 51 markers, 93 frames" in printed and "559 frames missing" in printed
+    assert "Dapo (person): 43 markers, 93 frames" in printed and "boite (object): 8 markers" in printed
+    assert "559 frames missing" in printed
     assert "100 Hz" in printed and "up z" in printed
     _, manifest, _ = _read_mcap(out)
-    assert _subjects(manifest) == {"Dapo": "person"}
+    assert _subjects(manifest) == {"Dapo": "person", "boite": "object"}
 
 
 @needs_real
@@ -160,3 +161,15 @@ def test_cli_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
     assert "bad.trc" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == [bad]
     assert main(["import", str(tmp_path / "notes.txt"), "-o", str(out)]) == 2
+
+
+@needs_real
+def test_truncated_trc_gets_the_same_marker_names_as_its_c3d(tmp_path):
+    """The TRC flattens ``boite:gauche_ext`` to ``boite_gauche_ext``; import puts the box back as its own subject."""
+    import_file(REAL / "pyomeca_markers_truncated.trc", tmp_path / "trc.mcap", subject="Daphnee")
+    import_file(REAL / "pyomeca_markers_analogs.c3d", tmp_path / "c3d.mcap")
+    names = [
+        {k.marker_name for m in _read_mcap(tmp_path / f)[2]["/markers"] for k in m.markers}
+        for f in ("trc.mcap", "c3d.mcap")
+    ]
+    assert names[0] == names[1] and len(names[0]) == 51

@@ -57,10 +57,22 @@ def read_recording(path: str | Path, units: str | None = None, rate_hz: float = 
 
 
 def name_unprefixed(recording: Recording, subject: str = UNPREFIXED_SUBJECT) -> None:
-    """Give markers without a subject prefix a subject name, so they are named ``subject:marker`` in MCAP."""
+    """Give markers without a subject prefix a subject: ``<object>_<name>`` (``boite_gauche_ext``, as a TRC
+    export flattens ``boite:gauche_ext``) goes to that object, the rest to ``subject``."""
+    streams = []
     for stream in recording.markers:
-        if stream.subject == "":
-            stream.subject = subject
+        if stream.subject != "":
+            streams.append(stream)
+            continue
+        groups: dict[str, list[tuple[int, str]]] = {}
+        for i, name in enumerate(stream.names):
+            head, sep, rest = name.partition("_")
+            owner = head if sep and rest and OBJECT_NAMES.match(head) else subject
+            groups.setdefault(owner, []).append((i, rest if owner != subject else name))
+        for owner, members in groups.items():
+            columns = [i for i, _ in members]
+            streams.append(MarkerStream(owner, [n for _, n in members], stream.time_ns, stream.xyz[:, columns]))
+    recording.markers = streams
 
 
 def is_rigid(stream: MarkerStream, tolerance_m: float = RIGID_TOLERANCE_M) -> bool:
