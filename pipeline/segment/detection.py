@@ -1,0 +1,167 @@
+"""Reach detection from a hand's speed: hysteresis thresholds, a dwell at rest, and the grasp target.
+
+A *movement* is a run of frames where the low-passed hand speed ``v = ‖ẋ‖`` rises above ``speed_on``;
+its boundaries lie where ``v`` last / next falls below ``speed_off`` (hysteresis, so jitter around one
+threshold does not split or fake a movement). A movement that starts less than ``dwell_s`` after the
+previous one ended continues it (the hand never came to rest). Each movement is then classified by
+where it starts and ends relative to the *targets* (objects, the partner's hand): a **reach** starts
+away from every target and ends within ``near_m`` of one; a **retreat** starts near a target and ends
+away from all; a **transport** starts and ends near targets (carrying, adjusting a grasp); anything
+else is **other**.
+
+The detector takes positions, not joint angles, so it runs on forward kinematics of the joints table
+and on raw point trajectories (segment poses, a wrist marker) alike.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import butter, filtfilt
+
+KINDS = ("reach", "retreat", "transport", "other")
+
+
+@dataclass(frozen=True)
+class DetectionSettings:
+    """Thresholds of the speed detector (SI units)."""
+
+    speed_on: float = 0.2  #: m/s: a movement is under way once the speed exceeds this
+    speed_off: float = 0.05  #: m/s: a movement's boundaries lie where the speed is below this
+    dwell_s: float = 0.2  #: rest between two movements; a shorter pause continues the movement
+    min_duration_s: float = 0.25  #: shorter movements are jitter, not reaches
+    near_m: float = 0.2  #: a hand this close to a target is at it (grasp, or still holding)
+    cutoff_hz: float = 6.0  #: low-pass cut-off applied to positions before differentiation
+
+    def __post_init__(self) -> None:
+        if not 0 < self.speed_off < self.speed_on:
+            raise ValueError(f"need 0 < speed_off < speed_on, got {self.speed_off}, {self.speed_on}")
+        if self.dwell_s < 0 or self.min_duration_s < 0 or self.near_m <= 0 or self.cutoff_hz <= 0:
+            raise ValueError("dwell_s, min_duration_s must be >= 0; near_m, cutoff_hz > 0")
+
+
+@dataclass(frozen=True)
+class Movement:
+    """Frames ``start..end`` (inclusive) of one movement, what it starts and ends at, and its kind."""
+
+    start: int
+    end: int
+    kind: str
+    target: int  #: index of the nearest target at the end (at the start for a retreat); -1 if none
+    peak_speed: float
+
+
+def fill_gaps(x: np.ndarray) -> np.ndarray:
+    """Linear interpolation over NaN frames of ``x (T, ...)`` per coordinate; edges hold the nearest value."""
+    x = np.array(x, dtype=float, copy=True)
+    flat = x.reshape(len(x), -1)
+    t = np.arange(len(x))
+    for c in range(flat.shape[1]):
+        bad = np.isnan(flat[:, c])
+        if bad.all():
+            continue
+        if bad.any():
+            flat[bad, c] = np.interp(t[bad], t[~bad], flat[~bad, c])
+    return flat.reshape(x.shape)
+
+
+def hand_speed(x: np.ndarray, dt: float, cutoff_hz: float = 6.0) -> np.ndarray:
+    """Speed ``‖ẋ‖`` (m/s) of a point trajectory ``x (T, 3)``, zero-phase low-passed (2nd-order Butterworth)."""
+    x = fill_gaps(np.asarray(x, dtype=float))
+    nyquist = 0.5 / dt
+    if cutoff_hz < nyquist and len(x) > 9:
+        b, a = butter(2, cutoff_hz / nyquist)
+        # odd extension over a few filter time constants carries a steady motion through the ends
+        x = filtfilt(b, a, x, axis=0, padlen=min(len(x) - 1, int(3.0 / (cutoff_hz * dt))))
+    return np.linalg.norm(np.gradient(x, dt, axis=0), axis=-1)
+
+
+def movement_intervals(speed: np.ndarray, dt: float, settings: DetectionSettings) -> list[tuple[int, int]]:
+    """``(start, end)`` frames (inclusive) of the movements in a speed signal, by hysteresis and dwell."""
+    fast = speed > settings.speed_on
+    slow = speed < settings.speed_off
+    intervals: list[tuple[int, int]] = []
+    t, n = 0, len(speed)
+    while t < n:
+        if not fast[t]:
+            t += 1
+            continue
+        start = t
+        while start > 0 and not slow[start - 1]:
+            start -= 1
+        end = t
+        while end < n - 1 and not slow[end + 1]:
+            end += 1
+        # the boundaries are the last / first slow frames, where the hand is still (or again) at rest
+        start = max(start - 1, 0)
+        end = min(end + 1, n - 1)
+        if intervals and (start - intervals[-1][1]) * dt < settings.dwell_s:
+            intervals[-1] = (intervals[-1][0], end)
+        else:
+            intervals.append((start, end))
+        t = end + 1
+    return [(s, e) for s, e in intervals if (e - s) * dt >= settings.min_duration_s]
+
+
+def _nearest(x: np.ndarray, targets: np.ndarray) -> tuple[int, float]:
+    """Index of the target nearest to the point ``x (3,)`` among ``targets (M, 3)`` (NaN ones ignored)."""
+    if targets.shape[0] == 0:
+        return -1, np.inf
+    d = np.linalg.norm(targets - x, axis=-1)
+    if np.isnan(d).all():
+        return -1, np.inf
+    k = int(np.nanargmin(d))
+    return k, float(d[k])
+
+
+def detect_movements(
+    x: np.ndarray,
+    targets: np.ndarray,
+    dt: float,
+    settings: DetectionSettings = DetectionSettings(),
+    grasp: np.ndarray | None = None,
+) -> list[Movement]:
+    """Movements of the point trajectory ``x (T, 3)`` (the wrist) classified against ``targets (T, M, 3)``.
+
+    ``targets`` move with the scene (objects can be carried, the partner's hand moves); NaN marks a
+    target that is not seen at a frame. ``grasp (T, 3)`` is the point that holds (the palm), tested
+    against the targets; by default ``x`` itself.
+    """
+    x = np.asarray(x, dtype=float)
+    grasp = x if grasp is None else np.asarray(grasp, dtype=float)
+    if grasp.shape != x.shape:
+        raise ValueError(f"grasp trajectory {grasp.shape} must match the trajectory {x.shape}")
+    targets = np.asarray(targets, dtype=float)
+    if x.ndim != 2 or x.shape[1] != 3:
+        raise ValueError(f"hand trajectory must be (T, 3), got {x.shape}")
+    if targets.ndim != 3 or targets.shape[0] != x.shape[0] or targets.shape[2] != 3:
+        raise ValueError(f"targets must be (T, M, 3) with T = {x.shape[0]}, got {targets.shape}")
+    speed = hand_speed(x, dt, settings.cutoff_hz)
+    grasp = fill_gaps(grasp)
+    movements = []
+    for start, end in movement_intervals(speed, dt, settings):
+        k_start, d_start = _nearest(grasp[start], targets[start])
+        k_end, d_end = _nearest(grasp[end], targets[end])
+        at_start, at_end = d_start <= settings.near_m, d_end <= settings.near_m
+        if at_end and not at_start:
+            kind, target = "reach", k_end
+        elif at_start and not at_end:
+            kind, target = "retreat", k_start
+        elif at_start and at_end:
+            kind, target = "transport", k_end
+        else:
+            kind, target = "other", -1
+        movements.append(Movement(start, end, kind, target, float(speed[start : end + 1].max())))
+    return movements
+
+
+def detect_reaches(
+    x: np.ndarray,
+    targets: np.ndarray,
+    dt: float,
+    settings: DetectionSettings = DetectionSettings(),
+    grasp: np.ndarray | None = None,
+) -> list[Movement]:
+    """The movements of :func:`detect_movements` that are reaches: from rest away from targets to a grasp."""
+    return [m for m in detect_movements(x, targets, dt, settings, grasp) if m.kind == "reach"]

@@ -1,0 +1,106 @@
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import given, settings as hsettings, strategies as st
+from numpy.testing import assert_allclose
+
+from pipeline.segment.detection import DetectionSettings, detect_movements, hand_speed, movement_intervals
+
+RATE = 120.0
+DT = 1.0 / RATE
+KTH = Path(__file__).resolve().parents[2] / "shared" / "data" / "real" / "kth_handover_sample"
+
+
+def ease(n: int) -> np.ndarray:
+    """Minimum-acceleration progress 3s² − 2s³ over n frames: zero speed at both ends."""
+    s = np.linspace(0.0, 1.0, n)
+    return 3 * s**2 - 2 * s**3
+
+
+def scripted_session(rng: np.random.Generator):
+    """Rest → reach to one of two objects → hold → retreat to rest, four times; true frames of each move."""
+    rest = np.array([0.0, -0.2, 0.85])
+    objects = np.array([[0.45, -0.1, 0.8], [0.4, 0.25, 0.8]])
+    path, truth = [np.repeat(rest[None], 60, axis=0)], []
+    for k in range(4):
+        goal = objects[k % 2]
+        n = int(rng.integers(110, 170))
+        start = sum(len(p) for p in path) - 1
+        path.append(rest + ease(n)[1:, None] * (goal - rest))
+        truth.append(("reach", start, start + n - 1, k % 2))
+        path.append(np.repeat(goal[None], int(rng.integers(30, 60)), axis=0))
+        start = sum(len(p) for p in path) - 1
+        n = int(rng.integers(90, 130))
+        path.append(goal + ease(n)[1:, None] * (rest - goal))
+        truth.append(("retreat", start, start + n - 1, k % 2))
+        path.append(np.repeat(rest[None], int(rng.integers(40, 80)), axis=0))
+    x = np.concatenate(path)
+    x = x + 0.002 * np.sin(2 * np.pi * 0.4 * np.arange(len(x)) * DT)[:, None]  # slow sway
+    return x, np.repeat(objects[None], len(x), axis=0), truth
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_scripted_reaches_and_retreats_found_within_50_ms(seed):
+    x, targets, truth = scripted_session(np.random.default_rng(seed))
+    found = detect_movements(x, targets, DT)
+    assert [(m.kind, m.target) for m in found] == [(kind, target) for kind, _, _, target in truth]
+    errors_ms = np.array([[m.start - s, m.end - e] for m, (_, s, e, _) in zip(found, truth)]) * DT * 1e3
+    assert np.abs(errors_ms).max() <= 50.0, errors_ms
+
+
+def test_speed_of_a_uniform_motion():
+    t = np.arange(240) * DT
+    x = np.stack([0.3 * t, 0.4 * t, np.zeros_like(t)], axis=1)
+    assert_allclose(hand_speed(x, DT)[10:-10], 0.5, rtol=1e-6)
+
+
+@hsettings(max_examples=30, deadline=None)
+@given(st.floats(0.0, 0.04), st.floats(0.1, 2.0), st.integers(0, 2**31))
+def test_motion_slower_than_speed_on_is_no_movement(amplitude, freq, seed):
+    """Sway whose speed stays below speed_on never becomes a movement, whatever its shape."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(600) * DT
+    x = amplitude * np.sin(2 * np.pi * freq * t[:, None] + rng.uniform(0, 2 * np.pi, 3))
+    settings = DetectionSettings()
+    speed = hand_speed(x, DT)
+    if speed.max() < settings.speed_on:
+        assert movement_intervals(speed, DT, settings) == []
+
+
+def test_short_pause_continues_the_movement():
+    speed = np.concatenate([np.zeros(50), np.full(60, 0.5), np.zeros(10), np.full(60, 0.5), np.zeros(50)])
+    assert movement_intervals(speed, DT, DetectionSettings(dwell_s=0.2)) == [(49, 180)]
+    assert movement_intervals(speed, DT, DetectionSettings(dwell_s=0.05)) == [(49, 110), (119, 180)]
+
+
+def test_settings_reject_inverted_hysteresis():
+    with pytest.raises(ValueError, match="speed_off"):
+        DetectionSettings(speed_on=0.05, speed_off=0.1)
+
+
+def _kth(name: str) -> np.ndarray:
+    return pd.read_csv(KTH / f"{name}_pose_saved.csv")[["x", "y", "z"]].to_numpy()
+
+
+#: Motive's hand segments jitter at up to ~0.1 m/s while the hand rests, and the segment origin (the
+#: wrist) sits ~0.2 m from the baton's centre when holding it.
+KTH_SETTINGS = DetectionSettings(speed_on=0.3, speed_off=0.15, near_m=0.3)
+
+
+@pytest.mark.skipif(not KTH.is_dir(), reason=f"KTH handover sample not found at {KTH}")
+def test_kth_taker_reach_and_giver_retreat_at_the_readme_frames():
+    """README: the taker reaches in ~240–360 to the shared hold ~400; the giver releases ~440 and retracts."""
+    baton = _kth("baton")
+    taker, giver = _kth("taker_RHand"), _kth("giver_RHand")
+    taker_moves = detect_movements(taker, np.stack([baton, giver], axis=1), DT, KTH_SETTINGS)
+    giver_moves = detect_movements(giver, np.stack([baton, taker], axis=1), DT, KTH_SETTINGS)
+    reaches = [m for m in taker_moves if m.kind == "reach"]
+    assert len(reaches) == 1
+    assert 225 <= reaches[0].start <= 255 and 330 <= reaches[0].end <= 400 and reaches[0].target == 0
+    retreats = [m for m in giver_moves if m.kind == "retreat"]
+    assert len(retreats) == 1
+    assert 425 <= retreats[0].start <= 455 and retreats[0].target == 0
+    # the giver never reaches from rest: it holds the baton from the start
+    assert not [m for m in giver_moves if m.kind == "reach"]
