@@ -1,0 +1,474 @@
+"""Log stage tables to a Rerun recording: one function per table kind, each taking a pyarrow Table or a
+DataFrame and a ``rerun.RecordingStream``.
+
+Entity layout (timelines in brackets; ``time`` is a duration timeline of ``time_ns``):
+
+========================================  ============================================  =========================
+``/world/<take>/<subject>/markers``       Points3D, keypoint ids = marker names          [time, frame]
+``/world/<take>/<subject>/bodies/<body>`` Transform3D + static box and axes              [time]
+``/world/<take>/<subject>/skeleton``      LineStrips3D of the 15-DoF model's points      [time, frame]
+``/plots/ik_rms_m/<take>/<subject>``      Scalars                                        [time, frame]
+``/reach/{active,passive,objects,label}`` one reach per timeline, sequence = waypoint     [reach_<id>]
+``/reach/wrist_path``                     the active wrist's whole path                  [reach_<id>]
+``/samples/{paths,demo}``                 sampled wrist paths coloured by cost           [demo = demo_id]
+``/evaluation/<method>``                  planned and human wrist paths                  [demo = demo_id]
+``/plots/evaluation/<metric>/<method>``   Scalars per demo                               [demo]
+``/plots/learning/<series>``              Scalars                                        [iteration]
+``/weights``, ``/weights/table``          BarChart and its feature names (static)
+``/summary``                              TextDocument: the tables, provenance, metrics  (static)
+========================================  ============================================  =========================
+
+Bulk series go through ``rr.send_columns`` with Arrow arrays built in numpy, never a Python loop per
+frame: a 20 000-frame skeleton logs in tens of milliseconds.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import rerun as rr
+
+from pipeline.errors import InputError
+from pipeline.human.body import DEFAULT_BODY, Body
+from pipeline.human.joints import JOINT_NAMES
+from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
+
+Table = pa.Table | pd.DataFrame
+
+#: the polylines drawn through the model's points: spine to head, shoulder line, both arms.
+SKELETON: tuple[tuple[str, ...], ...] = (
+    ("pelvis", "torso", "neck", "head"),
+    ("shoulder_l", "shoulder_r"),
+    ("shoulder_r", "elbow_r", "wrist_r", "hand_r"),
+    ("shoulder_l", "elbow_l", "wrist_l"),
+)
+_SKELETON_INDEX = np.array([POINT_INDEX[p] for strip in SKELETON for p in strip])
+_SKELETON_LENGTHS = np.array([len(strip) for strip in SKELETON])
+WRIST = POINT_INDEX["wrist_r"]
+SEGMENTS = ("lumbar", "trunk", "neck", "shoulder_width", "upper_arm", "forearm", "hand")
+
+#: distinguishable colours (RGBA) for subjects and methods, in order of appearance.
+PALETTE = np.array(
+    [[31, 119, 180, 255], [255, 127, 14, 255], [44, 160, 44, 255], [214, 39, 40, 255],
+     [148, 103, 189, 255], [140, 86, 75, 255], [227, 119, 194, 255], [127, 127, 127, 255]],
+    dtype=np.uint8,
+)
+HUMAN_COLOR = np.array([240, 240, 240, 255], dtype=np.uint8)
+OBJECT_HALF_SIZE = 0.03  #: m, half the side of the box drawn at a rigid body's origin
+
+_VEC3 = pa.list_(pa.field("item", pa.float32(), nullable=False), 3)
+_STRIP = pa.list_(pa.field("item", _VEC3, nullable=False))
+
+
+# ---------------------------------------------------------------------------------------------- helpers
+
+def entity(*parts: object) -> str:
+    """An entity path from raw name parts, each escaped (a take may hold spaces, dots or slashes)."""
+    return "/" + "/".join(rr.escape_entity_path_part(str(p)) for p in parts)
+
+
+def as_frame(table: Table, name: str, required: Iterable[str] = ()) -> pd.DataFrame:
+    """``table`` as a DataFrame, refusing one that lacks a required column (the error names table and column)."""
+    df = table.to_pandas() if isinstance(table, pa.Table) else table
+    missing = [c for c in required if c not in df.columns]
+    if missing:
+        raise InputError(f"table {name!r} lacks column(s) {', '.join(missing)} needed to show it")
+    return df
+
+
+def strip_array(vertices: np.ndarray, lengths: np.ndarray) -> pa.Array:
+    """LineStrip3D Arrow array of strips cut from ``vertices (V, 3)`` by ``lengths (S,)``, built without a
+    Python loop (rerun's own conversion loops over strips: ~100× slower for a long skeleton series)."""
+    flat = np.ascontiguousarray(vertices, dtype=np.float32).reshape(-1)
+    inner = pa.FixedSizeListArray.from_arrays(pa.array(flat), type=_VEC3)
+    offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int32)
+    return pa.ListArray.from_arrays(pa.array(offsets), inner, type=_STRIP)
+
+
+def skeleton_strips(points: np.ndarray) -> tuple[pa.Array, int]:
+    """The SKELETON polylines of model points ``(n, P, 3)``: a strip array and the strips per configuration."""
+    n = points.shape[0]
+    vertices = points[:, _SKELETON_INDEX, :].reshape(-1, 3)
+    return strip_array(vertices, np.tile(_SKELETON_LENGTHS, n)), len(SKELETON)
+
+
+def time_column(time_ns: np.ndarray) -> rr.TimeColumn:
+    return rr.TimeColumn("time", duration=np.asarray(time_ns, dtype=np.int64).astype("timedelta64[ns]"))
+
+
+def joint_matrix(df: pd.DataFrame, name: str, prefix: str = "") -> np.ndarray:
+    """The 15 joint columns (``prefix + JOINT_NAMES``) as an ``(n, 15)`` float array."""
+    cols = [prefix + j for j in JOINT_NAMES]
+    missing = [c for c in cols if c not in df.columns]
+    if missing:
+        raise InputError(f"table {name!r} lacks joint column(s) {', '.join(missing[:3])}{' …' if len(missing) > 3 else ''}")
+    return df[cols].to_numpy(dtype=np.float64)
+
+
+def bodies_by_subject(subjects: Table | None) -> dict[tuple[str, str], Body]:
+    """Each ``(take, subject)``'s Body from the subjects table's segment lengths (the default body if none)."""
+    if subjects is None:
+        return {}
+    df = as_frame(subjects, "subjects", ("take", "subject", *SEGMENTS))
+    out = {}
+    for row in df.itertuples(index=False):
+        lengths = {s: float(getattr(row, s)) for s in SEGMENTS}
+        mass = float(row.mass) if "mass" in df.columns else DEFAULT_BODY.mass
+        out[(str(row.take), str(row.subject))] = Body(**lengths, mass=mass)
+    return out
+
+
+def _body(bodies: Mapping[tuple[str, str], Body], take: object, subject: object) -> Body:
+    return bodies.get((str(take), str(subject)), DEFAULT_BODY)
+
+
+def sequence_ids(ids: Sequence[object]) -> dict[object, int]:
+    """A sequence number per id: the id itself when every id is an integer, else its rank."""
+    unique = list(dict.fromkeys(ids))
+    try:
+        as_int = [int(i) for i in unique]
+        if all(float(i) == float(j) for i, j in zip(unique, as_int)):
+            return dict(zip(unique, as_int))
+    except (TypeError, ValueError):
+        pass
+    return {i: k for k, i in enumerate(sorted(unique, key=str))}
+
+
+def cost_colors(cost: np.ndarray) -> np.ndarray:
+    """RGBA per cost: viridis from high cost (dark purple) to low cost (yellow), scaled over ``cost``."""
+    from matplotlib import colormaps
+
+    cost = np.asarray(cost, dtype=float)
+    span = np.ptp(cost) if cost.size else 0.0
+    u = (cost.max() - cost) / span if span > 0 else np.full(cost.shape, 0.5)
+    return (colormaps["viridis"](u) * 255).astype(np.uint8)
+
+
+@contextmanager
+def at_time(rec: rr.RecordingStream, timeline: str, sequence: int) -> Iterator[None]:
+    """Log on this one timeline only: the stream's time state is cleared before and after, so a reach's
+    entities never leak onto another reach's timeline."""
+    rec.reset_time()
+    rec.set_time(timeline, sequence=sequence)
+    try:
+        yield
+    finally:
+        rec.reset_time()
+
+
+def log_world_axes(rec: rr.RecordingStream, *roots: str) -> None:
+    for root in roots:
+        rec.log(root, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+
+
+# ---------------------------------------------------------------------------------------------- tables
+
+def log_markers(rec: rr.RecordingStream, markers: Table) -> None:
+    """markers (take, time_ns, frame, subject, marker, x, y, z, occluded) → ``/world/<take>/<subject>/markers``.
+
+    Occluded markers are left out of their frame; the marker names ride as keypoint labels of an annotation
+    context, so one integer per point carries the name.
+    """
+    df = as_frame(markers, "markers", ("take", "time_ns", "frame", "subject", "marker", "x", "y", "z", "occluded"))
+    for k, ((take, subject), g) in enumerate(df.groupby(["take", "subject"], sort=True)):
+        g = g.sort_values(["frame", "marker"], kind="stable")
+        names = sorted(g["marker"].unique())
+        rec.log(
+            entity("world", take, subject),
+            rr.AnnotationContext([rr.ClassDescription(info=(0, str(subject)),
+                                                      keypoint_annotations=list(enumerate(map(str, names))))]),
+            static=True,
+        )
+        xyz = g[["x", "y", "z"]].to_numpy(dtype=np.float64)
+        seen = ~g["occluded"].to_numpy(dtype=bool) & np.isfinite(xyz).all(axis=1)
+        frames, first, frame_code = np.unique(g["frame"].to_numpy(), return_index=True, return_inverse=True)
+        counts = np.bincount(frame_code[seen], minlength=len(frames))
+        keypoint = pd.Categorical(g["marker"], categories=names).codes.astype(np.uint16)
+        rr.send_columns(
+            entity("world", take, subject, "markers"),
+            indexes=[time_column(g["time_ns"].to_numpy()[first]), rr.TimeColumn("frame", sequence=frames)],
+            columns=rr.Points3D.columns(
+                positions=xyz[seen],
+                class_ids=np.zeros(int(seen.sum()), dtype=np.uint16),
+                keypoint_ids=keypoint[seen],
+                colors=np.tile(PALETTE[k % len(PALETTE)], (int(seen.sum()), 1)),
+                radii=np.full(int(seen.sum()), 0.008, dtype=np.float32),
+            ).partition(counts),
+            recording=rec,
+        )
+
+
+def log_bodies(rec: rr.RecordingStream, bodies: Table) -> None:
+    """bodies (take, time_ns, subject, body, x, y, z, qx, qy, qz, qw) → ``/world/<take>/<subject>/bodies/<body>``
+    as a Transform3D series, with a small box and axes drawn in the body frame."""
+    df = as_frame(bodies, "bodies", ("take", "time_ns", "body", "x", "y", "z", "qx", "qy", "qz", "qw"))
+    if "subject" not in df.columns:
+        df = df.assign(subject=df["body"])
+    for (take, subject, body), g in df.groupby(["take", "subject", "body"], sort=True):
+        g = g.sort_values("time_ns", kind="stable")
+        path = entity("world", take, subject, "bodies", body)
+        rec.log(path, rr.Boxes3D(half_sizes=[[OBJECT_HALF_SIZE] * 3], labels=[str(body)]), rr.TransformAxes3D(0.1),
+                static=True)
+        rr.send_columns(
+            path,
+            indexes=[time_column(g["time_ns"].to_numpy())],
+            columns=rr.Transform3D.columns(
+                translation=g[["x", "y", "z"]].to_numpy(dtype=np.float64),
+                quaternion=g[["qx", "qy", "qz", "qw"]].to_numpy(dtype=np.float64),
+            ),
+            recording=rec,
+        )
+
+
+def log_joints(rec: rr.RecordingStream, joints: Table, subjects: Table | None = None) -> None:
+    """joints (take, time_ns, frame, subject, 15 joints, ik_rms_m, valid) → each subject's skeleton by forward
+    kinematics with its calibrated segment lengths (subjects table), and the IK residual as a scalar series.
+
+    Invalid frames draw no skeleton, so a failed fit disappears instead of freezing on the last good pose.
+    """
+    df = as_frame(joints, "joints", ("take", "time_ns", "frame", "subject"))
+    bodies = bodies_by_subject(subjects)
+    for k, ((take, subject), g) in enumerate(df.groupby(["take", "subject"], sort=True)):
+        g = g.sort_values("frame", kind="stable")
+        q = joint_matrix(g, "joints")
+        valid = np.isfinite(q).all(axis=1)
+        if "valid" in g.columns:
+            valid &= g["valid"].to_numpy(dtype=bool)
+        points, _ = forward_kinematics(q[valid], _body(bodies, take, subject))
+        strips, per = skeleton_strips(points)
+        n = len(strips)
+        indexes = [time_column(g["time_ns"].to_numpy()), rr.TimeColumn("frame", sequence=g["frame"].to_numpy())]
+        rr.send_columns(
+            entity("world", take, subject, "skeleton"),
+            indexes=indexes,
+            columns=rr.LineStrips3D.columns(
+                strips=strips,
+                colors=np.tile(PALETTE[k % len(PALETTE)], (n, 1)),
+                radii=np.full(n, 0.01, dtype=np.float32),
+            ).partition(valid.astype(np.int64) * per),
+            recording=rec,
+        )
+        if "ik_rms_m" in g.columns:
+            rr.send_columns(
+                entity("plots", "ik_rms_m", take, subject),
+                indexes=indexes,
+                columns=rr.Scalars.columns(scalars=g["ik_rms_m"].to_numpy(dtype=np.float64)),
+                recording=rec,
+            )
+
+
+def _object_positions(row: pd.Series) -> np.ndarray:
+    """Object positions of a contexts row: columns ``<name>_x, <name>_y, <name>_z`` whose name starts with
+    ``object``, or an ``objects`` column of flat xyz lists; ``(M, 3)``."""
+    if "objects" in row.index and row["objects"] is not None:
+        return np.asarray(row["objects"], dtype=float).reshape(-1, 3)
+    stems = [c[:-2] for c in row.index if c.startswith("object") and c.endswith("_x")]
+    pts = [[row[f"{s}_x"], row[f"{s}_y"], row[f"{s}_z"]] for s in stems if f"{s}_y" in row.index and f"{s}_z" in row.index]
+    return np.asarray(pts, dtype=float).reshape(-1, 3)
+
+
+def reach_label(reach: pd.Series, n_demos: int | None = None) -> str:
+    """Markdown label of one reaches row."""
+    lines = [f"# Reach {reach['reach_id']}", ""]
+    for key in ("take", "active", "passive", "object", "frame_start", "frame_end", "t_start", "t_end", "method"):
+        if key in reach.index:
+            lines.append(f"- **{key}**: {reach[key]}")
+    if n_demos is not None:
+        lines.append(f"- **sub-demonstrations**: {n_demos}")
+    return "\n".join(lines)
+
+
+def log_reaches(
+    rec: rr.RecordingStream,
+    reaches: Table,
+    demos: Table | None = None,
+    contexts: Table | None = None,
+    subjects: Table | None = None,
+) -> list[str]:
+    """Each reach on its own timeline ``reach_<id>`` (sequence = waypoint of its whole-reach demo, cut 0):
+    the label, the active skeleton over the waypoints and its wrist path, and the context at the reach's
+    start (the passive skeleton and the objects). Returns the timeline names."""
+    r = as_frame(reaches, "reaches", ("reach_id",))
+    d = as_frame(demos, "demos", ("demo_id", "reach_id", "cut", "i")) if demos is not None else None
+    c = as_frame(contexts, "contexts", ("demo_id",)) if contexts is not None else None
+    bodies = bodies_by_subject(subjects)
+    timelines = []
+    for reach in (row for _, row in r.iterrows()):
+        timeline = f"reach_{reach['reach_id']}"
+        timelines.append(timeline)
+        take = reach.get("take", "")
+        mine = d[d["reach_id"] == reach["reach_id"]] if d is not None else None
+        n_demos = mine["demo_id"].nunique() if mine is not None else None
+        with at_time(rec, timeline, 0):
+            rec.log("/reach/label", rr.TextDocument(reach_label(reach, n_demos), media_type=rr.MediaType.MARKDOWN))
+        if mine is None or mine.empty:
+            continue
+        whole = mine[mine["cut"] == mine["cut"].min()]
+        demo_id = whole["demo_id"].iloc[0]
+        whole = whole[whole["demo_id"] == demo_id].sort_values("i")
+        points, _ = forward_kinematics(joint_matrix(whole, "demos"), _body(bodies, take, reach.get("active", "")))
+        strips, per = skeleton_strips(points)
+        with at_time(rec, timeline, 0):
+            rec.log("/reach/wrist_path", rr.LineStrips3D(strip_array(points[:, WRIST], [len(points)]),
+                                                         colors=[PALETTE[0]], radii=0.004))
+        rr.send_columns(
+            "/reach/active",
+            indexes=[rr.TimeColumn(timeline, sequence=whole["i"].to_numpy())],
+            columns=rr.LineStrips3D.columns(strips=strips, colors=np.tile(PALETTE[0], (len(strips), 1))).partition(
+                np.full(len(points), per)),
+            recording=rec,
+        )
+        if c is None:
+            continue
+        ctx = c[c["demo_id"] == demo_id]
+        if ctx.empty:
+            continue
+        ctx = ctx.iloc[0]
+        passive = joint_matrix(ctx.to_frame().T, "contexts", prefix="passive_")
+        passive_points, _ = forward_kinematics(passive, _body(bodies, take, reach.get("passive", "")))
+        strips, _ = skeleton_strips(passive_points)
+        objects = _object_positions(ctx)
+        with at_time(rec, timeline, 0):
+            rec.log("/reach/passive", rr.LineStrips3D(strips, colors=[PALETTE[1]]))
+            if len(objects):
+                rec.log("/reach/objects", rr.Points3D(objects, radii=0.03, colors=[PALETTE[2]]))
+    return timelines
+
+
+def _wrist_paths(q: np.ndarray, body: Body) -> np.ndarray:
+    """Wrist positions of configurations ``(..., 15)`` → ``(..., 3)``."""
+    return forward_kinematics(q, body)[0][..., WRIST, :]
+
+
+def _demo_bodies(demo_ids: Iterable[object], demos: Table | None, reaches: Table | None,
+                 subjects: Table | None) -> dict[object, Body]:
+    """The active person's Body for each demo, via demos → reaches → subjects when those tables are at hand."""
+    if demos is None or reaches is None or subjects is None:
+        return {}
+    bodies = bodies_by_subject(subjects)
+    reach_of = as_frame(demos, "demos", ("demo_id", "reach_id")).drop_duplicates("demo_id").set_index("demo_id")["reach_id"]
+    r = as_frame(reaches, "reaches", ("reach_id", "take", "active")).set_index("reach_id")
+    out = {}
+    for d in demo_ids:
+        if d in reach_of.index and reach_of[d] in r.index:
+            row = r.loc[reach_of[d]]
+            out[d] = _body(bodies, row["take"], row["active"])
+    return out
+
+
+def log_samples(rec: rr.RecordingStream, samples: Table, demos: Table | None = None, reaches: Table | None = None,
+                subjects: Table | None = None) -> None:
+    """Sampled trajectories kept for viewing (demo_id, sample, i, 15 joints, cost) → per demo, on the ``demo``
+    timeline: ``/samples/paths`` (the perturbations' wrist paths coloured by cost, viridis: yellow cheap,
+    purple dear) and ``/samples/demo`` (sample 0, the demonstration)."""
+    df = as_frame(samples, "samples", ("demo_id", "sample", "i"))
+    seq = sequence_ids(df["demo_id"].tolist())
+    body_of = _demo_bodies(seq, demos, reaches, subjects)
+    for demo_id, g in df.groupby("demo_id", sort=True):
+        g = g.sort_values(["sample", "i"], kind="stable")
+        sample_ids, lengths = np.unique(g["sample"].to_numpy(), return_counts=True)
+        wrist = _wrist_paths(joint_matrix(g, "samples"), body_of.get(demo_id, DEFAULT_BODY))
+        cost = (g.groupby("sample", sort=True)["cost"].first().to_numpy(dtype=float) if "cost" in g.columns
+                else np.zeros(len(sample_ids)))
+        is_demo = np.repeat(sample_ids == 0, lengths)
+        with at_time(rec, "demo", seq[demo_id]):
+            rec.log("/samples/paths", rr.LineStrips3D(strip_array(wrist[~is_demo], lengths[sample_ids != 0]),
+                                                      colors=cost_colors(cost[sample_ids != 0]), radii=0.002))
+            if is_demo.any():
+                rec.log("/samples/demo", rr.LineStrips3D(strip_array(wrist[is_demo], [int(is_demo.sum())]),
+                                                         colors=[HUMAN_COLOR], radii=0.005, labels=[f"demo {demo_id}"]))
+
+
+def log_evaluation_paths(rec: rr.RecordingStream, paths: Table, demos: Table | None = None,
+                         reaches: Table | None = None, subjects: Table | None = None) -> None:
+    """Planned against human paths (demo_id, method, i, and either the 15 joints or wrist x, y, z) → per demo on
+    the ``demo`` timeline, ``/evaluation/<method>``; the method ``human`` is drawn white and thicker."""
+    df = as_frame(paths, "evaluation paths", ("demo_id", "method", "i"))
+    has_joints = all(j in df.columns for j in JOINT_NAMES)
+    if not has_joints and not {"x", "y", "z"} <= set(df.columns):
+        raise InputError("table 'evaluation paths' needs the 15 joint columns or x, y, z")
+    seq = sequence_ids(df["demo_id"].tolist())
+    body_of = _demo_bodies(seq, demos, reaches, subjects)
+    methods = sorted(m for m in df["method"].unique() if m != "human")
+    for (demo_id, method), g in df.groupby(["demo_id", "method"], sort=True):
+        g = g.sort_values("i", kind="stable")
+        xyz = (_wrist_paths(joint_matrix(g, "evaluation paths"), body_of.get(demo_id, DEFAULT_BODY)) if has_joints
+               else g[["x", "y", "z"]].to_numpy(dtype=float))
+        human = method == "human"
+        color = HUMAN_COLOR if human else PALETTE[methods.index(method) % len(PALETTE)]
+        with at_time(rec, "demo", seq[demo_id]):
+            rec.log(entity("evaluation", method), rr.LineStrips3D(strip_array(xyz, [len(xyz)]), colors=[color],
+                                                                radii=0.005 if human else 0.003, labels=[str(method)]))
+
+
+def log_evaluation(rec: rr.RecordingStream, per_demo: Table) -> None:
+    """Per-demo evaluation (demo_id, method, metric columns) → ``/plots/evaluation/<metric>/<method>`` over the
+    ``demo`` timeline."""
+    df = as_frame(per_demo, "evaluation", ("demo_id", "method"))
+    metrics = [c for c in df.columns if c not in ("demo_id", "method", "reach_id", "take")
+               and pd.api.types.is_numeric_dtype(df[c])]
+    seq = sequence_ids(df["demo_id"].tolist())
+    for method, g in df.groupby("method", sort=True):
+        index = rr.TimeColumn("demo", sequence=[seq[d] for d in g["demo_id"]])
+        for metric in metrics:
+            rr.send_columns(entity("plots", "evaluation", metric, method), indexes=[index],
+                            columns=rr.Scalars.columns(scalars=g[metric].to_numpy(dtype=float)), recording=rec)
+
+
+def log_weights(rec: rr.RecordingStream, weights: Table) -> None:
+    """weights (feature, weight, normaliser) → a static BarChart at ``/weights`` (bars in table order) and the
+    feature names with their values as a Markdown table at ``/weights/table``."""
+    df = as_frame(weights, "weights", ("feature", "weight"))
+    rec.log("/weights", rr.BarChart(df["weight"].to_numpy(dtype=np.float64)), static=True)
+    norm = df["normaliser"] if "normaliser" in df.columns else pd.Series([np.nan] * len(df))
+    rows = [f"| {k} | {f} | {w:.6g} | {n:.6g} |" for k, (f, w, n) in enumerate(zip(df["feature"], df["weight"], norm))]
+    text = "\n".join(["| bar | feature | weight | normaliser |", "|---|---|---|---|", *rows])
+    rec.log("/weights/table", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
+
+
+def log_learning_curve(rec: rr.RecordingStream, curve: Table | Mapping[str, Sequence[float]]) -> None:
+    """A learning curve (an ``iteration`` column or the row order, plus numeric series such as loss) →
+    ``/plots/learning/<series>`` over the ``iteration`` timeline."""
+    df = pd.DataFrame(dict(curve)) if isinstance(curve, Mapping) else as_frame(curve, "learning curve")
+    iteration = df["iteration"].to_numpy(dtype=np.int64) if "iteration" in df.columns else np.arange(len(df))
+    for series in df.columns:
+        if series == "iteration" or not pd.api.types.is_numeric_dtype(df[series]):
+            continue
+        rr.send_columns(entity("plots", "learning", series), indexes=[rr.TimeColumn("iteration", sequence=iteration)],
+                        columns=rr.Scalars.columns(scalars=df[series].to_numpy(dtype=float)), recording=rec)
+
+
+def learning_curve_of(metrics: Mapping) -> dict[str, list[float]] | None:
+    """The loss history inside a learn-stage metrics JSON: the first value under a key naming a history or
+    curve that is a list of numbers, or a list of records / a dict of equal-length lists of numbers."""
+    for key, value in metrics.items():
+        if not any(word in key for word in ("history", "curve", "trace")):
+            continue
+        if isinstance(value, list) and value and all(isinstance(v, (int, float)) for v in value):
+            return {key.replace("_history", "") or "loss": [float(v) for v in value]}
+        if isinstance(value, list) and value and all(isinstance(v, Mapping) for v in value):
+            return pd.DataFrame(value).to_dict(orient="list")
+        if isinstance(value, Mapping) and value and all(isinstance(v, list) for v in value.values()):
+            return {k: list(v) for k, v in value.items()}
+    return None
+
+
+def log_summary(rec: rr.RecordingStream, sections: Mapping[str, str]) -> None:
+    """A static Markdown document at ``/summary``: one section per heading."""
+    text = "\n\n".join(f"## {title}\n\n{body}" for title, body in sections.items())
+    rec.log("/summary", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
+
+
+def metrics_markdown(metrics: Mapping) -> str:
+    """A metrics JSON as Markdown: scalars as a list, the rest as an indented JSON block."""
+    scalars = {k: v for k, v in metrics.items() if isinstance(v, (int, float, str, bool))}
+    rest = {k: v for k, v in metrics.items() if k not in scalars}
+    lines = [f"- **{k}**: {v:.6g}" if isinstance(v, float) else f"- **{k}**: {v}" for k, v in scalars.items()]
+    if rest:
+        lines += ["", "```json", json.dumps(rest, indent=1, default=str)[:4000], "```"]
+    return "\n".join(lines)

@@ -1,0 +1,193 @@
+"""A recording of whatever stage output a directory holds: find the tables, log each, lay them out.
+
+Tables are recognised by their columns, not their file names, so a stage that renames an output (or a run
+directory that nests every stage's folder) still shows. Tables that are only read for context (subjects
+for segment lengths, demos and reaches for who did a sampled demo) are joined across the directory tree.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+import rerun as rr
+
+from pipeline.errors import InputError
+from pipeline.human.joints import JOINT_NAMES
+from pipeline.io.store import METADATA_KEY
+from pipeline.viz import log
+from pipeline.viz.blueprint import Contents, stage_blueprint
+
+APPLICATION_ID = "mocap-ioc"
+
+#: table kind → the columns that identify it (every one must be present); checked in this order.
+KINDS: tuple[tuple[str, frozenset[str]], ...] = (
+    ("markers", frozenset({"take", "time_ns", "frame", "subject", "marker", "x", "y", "z", "occluded"})),
+    ("bodies", frozenset({"take", "time_ns", "body", "x", "y", "z", "qx", "qy", "qz", "qw"})),
+    ("joints", frozenset({"take", "time_ns", "frame", "subject", *JOINT_NAMES})),
+    ("subjects", frozenset({"take", "subject", *log.SEGMENTS})),
+    ("demos", frozenset({"demo_id", "reach_id", "cut", "i", *JOINT_NAMES})),
+    ("contexts", frozenset({"demo_id", *(f"passive_{j}" for j in JOINT_NAMES)})),
+    ("reaches", frozenset({"reach_id", "take", "active"})),
+    ("samples", frozenset({"demo_id", "sample", "i", *JOINT_NAMES})),
+    ("evaluation_paths", frozenset({"demo_id", "method", "i"})),
+    ("evaluation", frozenset({"demo_id", "method"})),
+    ("weights", frozenset({"feature", "weight"})),
+    ("features", frozenset({"demo_id", "sample"})),
+    ("learning_curve", frozenset({"iteration"})),
+)
+#: kinds only described in the summary (too large to draw, or drawn through another kind)
+SUMMARY_ONLY = frozenset({"features", "subjects", "contexts"})
+
+
+def table_kind(columns: list[str]) -> str | None:
+    names = set(columns)
+    return next((kind for kind, needed in KINDS if needed <= names), None)
+
+
+def new_recording(recording_id: str | None = None) -> rr.RecordingStream:
+    """A dedicated stream (never the global one), so several recordings can be made in one process."""
+    return rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
+
+
+def find_tables(directory: str | os.PathLike) -> tuple[dict[str, Path], list[Path], list[Path]]:
+    """The tables under ``directory`` by kind, the Parquet files of no known kind, and the JSON files.
+
+    A kind found twice is refused: the recording would not say which one it shows.
+    """
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise InputError(f"{directory}: no such directory")
+    found: dict[str, Path] = {}
+    unknown: list[Path] = []
+    for path in sorted(directory.rglob("*.parquet")):
+        if any(part.startswith(".") for part in path.relative_to(directory).parts):
+            continue
+        try:
+            kind = table_kind(pq.read_schema(path).names)
+        except (OSError, pa.ArrowInvalid) as exc:
+            raise InputError(f"{path}: cannot read Parquet schema: {exc}") from exc
+        if kind is None:
+            unknown.append(path)
+        elif kind in found:
+            raise InputError(f"{directory}: two {kind} tables, {found[kind]} and {path}; point at one stage's folder")
+        else:
+            found[kind] = path
+    jsons = [p for p in sorted(directory.rglob("*.json")) if not any(s.startswith(".") for s in p.parts)]
+    return found, unknown, jsons
+
+
+def _provenance(path: Path) -> str:
+    meta = pq.read_schema(path).metadata or {}
+    rows = pq.ParquetFile(path).metadata.num_rows
+    line = f"- `{path.name}`: {rows} rows"
+    if METADATA_KEY in meta:
+        prov = json.loads(meta[METADATA_KEY])
+        line += (f", contract {prov.get('contract')} v{prov.get('version')}, params {prov.get('params_sha256', '')[:12]}"
+                 f", package {prov.get('package_version')}")
+    return line
+
+
+def log_stage_dir(rec: rr.RecordingStream, directory: str | os.PathLike) -> Contents:
+    """Log every known table under ``directory`` to ``rec`` and return what was logged (for the blueprint)."""
+    found, unknown, jsons = find_tables(directory)
+    if not found and not jsons:
+        raise InputError(f"{directory}: no stage tables (Parquet) or metrics (JSON) to show")
+    tables: dict[str, pa.Table] = {}
+
+    def get(kind: str) -> pa.Table | None:
+        if kind in found and kind not in tables:
+            tables[kind] = pq.read_table(found[kind])
+        return tables.get(kind)
+
+    contents = Contents()
+    roots = []
+    takes: list[str] = []
+    for kind in ("markers", "bodies", "joints"):
+        table = get(kind)
+        if table is not None:
+            takes += [str(t) for t in table.column("take").unique().to_pylist()]
+    if takes:
+        contents.takes = sorted(set(takes))
+        roots += [log.entity("world", t) for t in contents.takes]
+
+    steps: list[tuple[str, Callable[[], None]]] = [
+        ("markers", lambda: log.log_markers(rec, get("markers"))),
+        ("bodies", lambda: log.log_bodies(rec, get("bodies"))),
+        ("joints", lambda: log.log_joints(rec, get("joints"), get("subjects"))),
+        ("samples", lambda: log.log_samples(rec, get("samples"), get("demos"), get("reaches"), get("subjects"))),
+        ("evaluation_paths", lambda: log.log_evaluation_paths(rec, get("evaluation_paths"), get("demos"),
+                                                              get("reaches"), get("subjects"))),
+        ("evaluation", lambda: log.log_evaluation(rec, get("evaluation"))),
+        ("weights", lambda: log.log_weights(rec, get("weights"))),
+        ("learning_curve", lambda: log.log_learning_curve(rec, get("learning_curve"))),
+    ]
+    for kind, step in steps:
+        if kind in found:
+            step()
+    if "reaches" in found:
+        contents.reach_timelines = log.log_reaches(rec, get("reaches"), get("demos"), get("contexts"), get("subjects"))
+        roots.append("/reach")
+    contents.ik = "joints" in found and "ik_rms_m" in pq.read_schema(found["joints"]).names
+    contents.samples = "samples" in found
+    contents.evaluation = "evaluation_paths" in found
+    contents.evaluation_metrics = "evaluation" in found
+    contents.weights = "weights" in found
+    contents.learning_curve = "learning_curve" in found
+    roots += [r for r, on in (("/samples", contents.samples), ("/evaluation", contents.evaluation)) if on]
+
+    sections = {"tables": "\n".join(_provenance(p) for p in found.values()) or "(none)"}
+    if unknown:
+        sections["not shown"] = "\n".join(f"- `{p.name}`: columns {', '.join(pq.read_schema(p).names[:8])}"
+                                          for p in unknown)
+    for path in jsons:
+        try:
+            metrics = json.loads(path.read_text())
+        except json.JSONDecodeError as exc:
+            raise InputError(f"{path}: not JSON: {exc}") from exc
+        if not isinstance(metrics, dict):
+            continue
+        sections[path.name] = log.metrics_markdown(metrics)
+        curve = log.learning_curve_of(metrics)
+        if curve is not None and not contents.learning_curve:
+            log.log_learning_curve(rec, curve)
+            contents.learning_curve = True
+    log.log_summary(rec, sections)
+    contents.summary = True
+    log.log_world_axes(rec, *roots)
+    return contents
+
+
+def save_stage_rrd(directory: str | os.PathLike, path: str | os.PathLike) -> Path:
+    """Write an ``.rrd`` of ``directory``'s stage output (atomically) with its blueprint; return the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".rrd")
+    os.close(fd)
+    rec = new_recording()
+    try:
+        rec.save(tmp)  # before logging, so nothing is buffered for a sink that does not exist yet
+        contents = log_stage_dir(rec, directory)
+        rec.send_blueprint(stage_blueprint(contents))
+        rec.disconnect()  # flushes and writes the footer
+        os.replace(tmp, path)
+    except BaseException:
+        rec.disconnect()
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def spawn_stage_viewer(directory: str | os.PathLike) -> Contents:
+    """Open a Rerun viewer on ``directory``'s stage output."""
+    rec = new_recording()
+    rec.spawn()
+    contents = log_stage_dir(rec, directory)
+    rec.send_blueprint(stage_blueprint(contents))
+    rec.flush()
+    return contents
