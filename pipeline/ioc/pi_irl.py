@@ -13,8 +13,9 @@ is the negative log-likelihood of the demonstrations under P ∝ exp(−C) plus 
 Scale. Locally optimal demonstrations identify the direction of w, not its length: writing w = s·v with
 v on the simplex (Σv = 1), the L1 term is exactly λ·s, so λ sets the temperature s and the fit at a given λ
 is the simplex-constrained optimum at temperature s(λ). The result reports the direction v = w/Σw
-(``scale="simplex"``) or w itself (``scale="l1"``), and λ can be chosen by held-out likelihood
-(:func:`select_lambda`).
+(``scale="simplex"``) or w itself (``scale="l1"``). :func:`pi_irl` takes λ as a fraction of λ_max, the
+smallest λ at which w = 0 is optimal (:data:`DEFAULT_LAM`), and can choose it by held-out likelihood
+(:func:`select_lambda`); :func:`loss_and_gradient` takes the absolute λ of the formula above.
 """
 
 from __future__ import annotations
@@ -38,11 +39,12 @@ glmnet's ``lambda.min.ratio``. Why this value: a large λ keeps the temperature 
 feature's mean increase counts and w collapses onto the features every perturbation increases
 (smoothness); a small λ lets the fit run hot, where the variance of each feature's first-order change
 dominates and points w at the demonstrations' local optimum. On the synthetic locally-optimal problems
-(:mod:`pipeline.ioc.synthetic`, σ from 1e-3 to 0.3, exact or slightly suboptimal demonstrations) the
-cosine with the true direction rises monotonically as λ falls and is within 0.005 of its λ → 0 limit at
-1e-4, where the temperature stays finite even for perfectly separable data (λ = 0 has no minimiser there).
-Held-out likelihood (:func:`select_lambda`) picked worse directions than this fixed value on those
-problems, so it is offered, not the default.
+(:mod:`pipeline.ioc.synthetic`: 20 demonstrations, K = 300, σ from 1e-3 to 0.3, demonstrations exact
+optima or off by a first-order residual up to 0.3 of ‖J‖) the cosine with the true direction rises as λ
+falls from 1 to 1e-6, and at 1e-4 is within 0.005 of the best of the sweep, while the temperature stays
+finite even for perfectly separable data (λ = 0 has no minimiser there). Held-out likelihood
+(:func:`select_lambda`, over 1 … 1e-6) matched this fixed value at σ ≥ 0.01 but picked far worse
+directions at σ = 1e-3 (mean cosine 0.6 against 0.997), so it is offered, not the default.
 """
 
 DEFAULT_HOLDOUT = 0.25
@@ -170,7 +172,7 @@ def pi_irl_from_differences(
             holdout=DEFAULT_HOLDOUT if holdout is None else holdout, seed=seed, max_iter=max_iter, tol=tol,
         )
         chosen = selection.lam
-        heldout_nll = float(selection.heldout_nll[int(np.flatnonzero(selection.lams == chosen)[0])])
+        heldout_nll = float(selection.heldout_nll.min())
     else:
         chosen = float(lams[0])
 
@@ -325,16 +327,30 @@ def _log_partition(w: np.ndarray, delta_phi: np.ndarray) -> np.ndarray:
     return peak + np.log(np.exp(-peak) + np.exp(z - peak[:, None]).sum(axis=1))
 
 
+_BLOCK_BYTES = 2_000_000
+
+
 def _log_partition_and_gradient(w: np.ndarray, delta_phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(D,) log-partition per demonstration and (F,) gradient of its sum, −Σ_{d,k} P_{d,k} ΔΦ_{d,k}."""
+    """(D,) log-partition per demonstration and (F,) gradient of its sum, −Σ_{d,k} P_{d,k} ΔΦ_{d,k}.
+
+    Runs over blocks of whole demonstrations of about 2 MB: the gradient's pass over a block then reads it
+    from cache, which with BLAS's single-threaded small-matrix path is 1.5–3× faster than two passes over
+    the whole array (measured at 500 × 300 × 34 on 2 cores).
+    """
     n_demos, n_samples, n_features = delta_phi.shape
-    flat = delta_phi.reshape(n_demos * n_samples, n_features)
-    z = -(flat @ w).reshape(n_demos, n_samples)
-    peak = np.maximum(z.max(axis=1), 0.0)
-    weights = np.exp(z - peak[:, None])
-    partition = np.exp(-peak) + weights.sum(axis=1)
-    weights /= partition[:, None]
-    return peak + np.log(partition), -(weights.reshape(-1) @ flat)
+    per_block = max(1, _BLOCK_BYTES // (n_samples * n_features * delta_phi.itemsize))
+    log_partition = np.empty(n_demos)
+    gradient = np.zeros(n_features)
+    for start in range(0, n_demos, per_block):
+        block = delta_phi[start : start + per_block].reshape(-1, n_features)
+        z = -(block @ w).reshape(-1, n_samples)
+        peak = np.maximum(z.max(axis=1), 0.0)
+        weights = np.exp(z - peak[:, None])
+        partition = np.exp(-peak) + weights.sum(axis=1)
+        weights /= partition[:, None]
+        log_partition[start : start + per_block] = peak + np.log(partition)
+        gradient -= weights.reshape(-1) @ block
+    return log_partition, gradient
 
 
 def _check_phi(phi: np.ndarray) -> np.ndarray:

@@ -47,6 +47,10 @@ def locally_optimal_problem(
     """
     n_varying = n_features - n_constant
     true_unit = rng.dirichlet(np.full(n_features, 2.0))
+    # The smoothness Hessian is lifted by 1/w*_0: a tiny w*_0 would make feature 0 alone separate every
+    # sample (the collapse that a too large σ causes), whatever σ is.
+    true_unit[0] = max(true_unit[0], 0.5 / n_features)
+    true_unit /= true_unit.sum()
     w = true_unit[:n_varying]
 
     jacobians = rng.standard_normal((n_demos, n_varying, n_perturbation))
