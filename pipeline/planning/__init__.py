@@ -1,0 +1,29 @@
+"""Trajectory planning: finite-difference matrices, smooth noise, STOMP."""
+
+from pipeline.planning.finite_difference import (
+    difference_matrix,
+    differences,
+    free_waypoints,
+    precision_matrix,
+    rest_to_rest,
+    row_waypoints,
+    stencil,
+)
+from pipeline.planning.noise import SmoothNoise
+from pipeline.planning.stomp import StateCost, StompResult, StompSettings, smoothing_matrix, stomp
+
+__all__ = [
+    "SmoothNoise",
+    "StateCost",
+    "StompResult",
+    "StompSettings",
+    "difference_matrix",
+    "differences",
+    "free_waypoints",
+    "precision_matrix",
+    "rest_to_rest",
+    "row_waypoints",
+    "smoothing_matrix",
+    "stencil",
+    "stomp",
+]
