@@ -1,3 +1,4 @@
+import json
 from pathlib import Path
 
 import numpy as np
@@ -9,10 +10,12 @@ from numpy.testing import assert_array_equal
 
 from pipeline.cli import main
 from pipeline.io.c3d import read_c3d
+from pipeline.io.manifest import manifest_from_dict
 from pipeline.io.recording import MarkerStream, PoseStream, Recording
 from pipeline.stages.import_ import detect_up_axis, import_file, subject_roles
 
 REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
+SEGMENTS = {"hip", "ab", "chest", "neck", "head"} | {f"{s}{p}" for s in "LR" for p in ("Shoulder", "UArm", "FArm", "Hand")}
 needs_real = pytest.mark.skipif(not REAL.is_dir(), reason=f"real recordings not found at {REAL}")
 
 
@@ -38,15 +41,18 @@ def _subjects(manifest):
 
 @needs_real
 @pytest.mark.parametrize(
-    ("name", "frames", "markers", "seen", "subjects", "up"),
+    ("name", "frames", "markers", "seen", "subjects", "markersets", "up"),
     [
-        ("pyomeca_markers_analogs.c3d", 580, 51, 580 * 51 - 305, {"boite": "object", "Daphnee": "person"}, "z"),
-        ("ktk_kinematics_tennis_serve_2players.c3d", 599, 78, 599 * 78, {"Derrick": "person", "Viktor": "person"}, "z"),
-        ("rmr_thoracoscapular_FLX01.trc", 794, 9, 794 * 9, {"subject": "person"}, "y"),
-        ("pyomeca_markers_truncated.trc", 93, 51, 93 * 51, {"subject": "person", "boite": "object"}, "z"),
+        ("pyomeca_markers_analogs.c3d", 580, 51, 580 * 51 - 305, {"boite": "object", "Daphnee": "person"},
+         {"Daphnee": "vicon_arm"}, "z"),
+        ("ktk_kinematics_tennis_serve_2players.c3d", 599, 78, 599 * 78, {"Derrick": "person", "Viktor": "person"},
+         {"Derrick": "plug_in_gait_upper", "Viktor": "plug_in_gait_upper"}, "z"),
+        ("rmr_thoracoscapular_FLX01.trc", 794, 9, 794 * 9, {"subject": "person"}, {}, "y"),
+        ("pyomeca_markers_truncated.trc", 93, 51, 93 * 51, {"subject": "person", "boite": "object"},
+         {"subject": "vicon_arm"}, "z"),
     ],
 )
-def test_marker_files_to_mcap(tmp_path, name, frames, markers, seen, subjects, up):
+def test_marker_files_to_mcap(tmp_path, name, frames, markers, seen, subjects, markersets, up):
     result = import_file(REAL / name, tmp_path / "take.mcap")
     channels, manifest, messages = _read_mcap(tmp_path / "take.mcap")
     assert channels == {"/markers": ("mocap4r2_msgs/msg/Markers", frames)}
@@ -55,7 +61,10 @@ def test_marker_files_to_mcap(tmp_path, name, frames, markers, seen, subjects, u
     assert len(names) == markers and all(n.split(":")[0] in subjects for n in names)
     assert [m.frame_number for m in messages["/markers"]] == list(range(frames))
     assert _subjects(manifest) == subjects
+    assert {s["name"]: s["markerset"] for s in manifest["subjects"] if "markerset" in s} == markersets
     assert manifest["units"] == "m" and manifest["up_axis"] == up and manifest["take"] == Path(name).stem
+    parsed = manifest_from_dict(manifest, "embedded")
+    assert all(parsed.assign_marker("/markers", n) == tuple(n.split(":", 1)) for n in names)
     assert result.recording.metadata["up_axis_detected"] == up
 
 
@@ -84,17 +93,59 @@ def test_kth_handover_to_rigid_bodies(tmp_path):
     assert sum("Wrench_" in w for w in result.recording.warnings) == 3
 
 
+def _pose_names(poses_as, topic, message):
+    """(kind, name) of each body a pose message carries, as :meth:`Manifest.assign_body` takes them."""
+    if poses_as.endswith("rigidbodies"):
+        return [("rigid_body", b.rigid_body_name) for b in message.rigidbodies]
+    if poses_as == "tf":
+        return [("frame", t.child_frame_id) for t in message.transforms]
+    if poses_as == "transform_stamped":
+        return [("frame", message.child_frame_id)]
+    if poses_as == "foxglove_frame_transform":
+        return [("frame", message["child_frame_id"])]
+    return [("topic", "")]
+
+
 @needs_real
 @pytest.mark.parametrize(
     ("poses_as", "topics", "per_topic"),
-    [("tf", 1, 801), ("pose_stamped", 27, 801), ("foxglove_frame_transform", 1, 27 * 801)],
+    [
+        ("mocap4r2_rigidbodies", 1, 801),
+        ("tf", 1, 801),
+        pytest.param("mocap_msgs_rigidbodies", 1, 801, marks=pytest.mark.slow),
+        pytest.param("transform_stamped", 27, 801, marks=pytest.mark.slow),
+        pytest.param("pose_stamped", 27, 801, marks=pytest.mark.slow),
+        pytest.param("foxglove_frame_transform", 1, 27 * 801, marks=pytest.mark.slow),
+        pytest.param("foxglove_poses_in_frame", 27, 801, marks=pytest.mark.slow),
+    ],
 )
-def test_kth_other_pose_families(tmp_path, poses_as, topics, per_topic):
+def test_kth_every_pose_family_is_recognised_by_the_manifest(tmp_path, poses_as, topics, per_topic):
     import_file(REAL / "kth_handover_sample", tmp_path / "take.mcap", poses_as=poses_as)
     with open(tmp_path / "take.mcap", "rb") as f:
-        summary = make_reader(f).get_summary()
-    counts = summary.statistics.channel_message_counts
-    assert len(summary.channels) == topics and set(counts.values()) == {per_topic}
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        counts = summary.statistics.channel_message_counts
+        assert len(summary.channels) == topics and set(counts.values()) == {per_topic}
+        manifest = manifest_from_dict(
+            yaml.safe_load(next(m for m in reader.iter_metadata()).metadata["yaml"]), "embedded")
+        cdr = DecoderFactory()
+        first_frame = []  # every body appears in the messages of the first frame time
+        for schema, channel, message in reader.iter_messages():
+            if message.log_time > 0:
+                break
+            decode = json.loads if channel.message_encoding == "json" else cdr.decoder_for("cdr", schema)
+            first_frame.append((channel.topic, decode(message.data)))
+    assigned = [
+        manifest.assign_body(kind, topic, name)
+        for topic, message in first_frame
+        for kind, name in _pose_names(poses_as, topic, message)
+    ]
+    assert len(assigned) == 27
+    assigned = set(assigned)
+    expected = {("baton", "baton")} | {(p, b) for p in ("giver", "taker") for b in SEGMENTS}
+    assert assigned == expected
+    assert {s.name: s.markerset for s in manifest.subjects} == {
+        "baton": None, "giver": "optitrack_skeleton", "taker": "optitrack_skeleton"}
 
 
 def _person(subject="p", up=2, n=200, seed=0):

@@ -1,20 +1,24 @@
 """Import: a lab file (C3D, TRC, or a folder of OptiTrack pose CSVs) → MCAP, so that every recording goes
 through the same ingest.
 
-The MCAP carries the take manifest as metadata: the subjects (one per marker-label prefix or pose-file
-subject), each one's role, how ingest recognises it, the units (always metres: the readers convert), and
-the up axis.
+The MCAP carries the take manifest (``schemas/manifest.md``) as metadata: one subject per marker-label
+prefix or pose-file subject, with its role, the marker set it matches, and how ingest recognises its data
+(``match``: the marker prefix, and the rigid-body names, frame prefix or topics of the pose family
+written); units are always metres (the readers convert), and the up axis is the one given or detected.
+The manifest is validated as ingest will read it before anything is written.
 
 Role guess: a subject is an ``object`` when its name says so (``boite``, ``baton``, ``box``, …), when it is a
 single rigid body named like its subject (the KTH ``baton_pose_saved.csv``), or when it has at least three
 markers whose pairwise distances stay within ``RIGID_TOLERANCE_M`` over the take (a rigid object; the Vicon
-box's 8 markers vary by 0.4 mm, a person's by tens of centimetres); otherwise a ``person``.
+box's 8 markers vary by 0.4 mm, a person's by tens of centimetres); otherwise a ``person``. A person's
+marker set is the one in ``schemas/markersets/`` whose names are nearly all (``MARKERSET_COVERAGE``) present.
 
-Up axis, when not given: for each person, the mean of the upper-trunk and head landmarks (head, neck,
-C7, T1, sternum, clavicle, …) minus the mean of the pelvis and lower-trunk ones (hip, ASIS, PSIS, T10,
-xiphoid, …); the world axis this vector points along (its component on it at least twice the others,
-and positive) is up. A standing or seated person's trunk is vertical to well within that margin; a lying
-one is not, and then the axis is reported as not detected and ``z`` is assumed, with a warning.
+Up axis, when not given: the mean of the people's upper-trunk and head landmarks (head, neck, C7, T1,
+sternum, clavicle, ij, …) minus the mean of their pelvis and lower-trunk ones (hip, ASIS, PSIS, T10, xiphoid,
+…); the world axis this vector points along (its component there positive and at least twice the others)
+is up. A standing or seated person's trunk is vertical well within that margin; a lying one is not, and
+then ``z`` is assumed, with a warning. On the real files this gives z for both C3Ds, the truncated TRC and
+the KTH skeletons, and y for the FLX01 TRC (OpenSim's y-up thorax frame).
 """
 
 from __future__ import annotations
@@ -27,13 +31,16 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import InputError
+from pipeline.human.markersets import available_markersets, load_markerset
 from pipeline.io.c3d import read_c3d
+from pipeline.io.manifest import UP_AXES, manifest_from_dict
 from pipeline.io.mcap_writer import MARKERS_SCHEMA, POSES_SCHEMA, write_recording
 from pipeline.io.optitrack_csv import read_optitrack_folder
 from pipeline.io.recording import MarkerStream, Recording
 from pipeline.io.trc import read_trc
 
 RIGID_TOLERANCE_M = 0.005
+MARKERSET_COVERAGE = 0.9
 UNPREFIXED_SUBJECT = "subject"
 OBJECT_NAMES = re.compile(r"^(boite|box|baton|cup|mug|bottle|table|tray|cube|ball|tool|object|obj)\d*$", re.I)
 UPPER_LANDMARKS = re.compile(r"^(head|neck|c7|t1|ster[lr]?|strn|clav\w*|[lr][fb]hd|ij|centijc7)$", re.I)
@@ -131,16 +138,49 @@ def detect_up_axis(recording: Recording, roles: dict[str, str]) -> str | None:
     return AXES[axis]
 
 
+def guess_markerset(names: set[str]) -> str | None:
+    """The marker set in ``schemas/markersets/`` whose markers and bodies are (nearly) all in ``names``;
+    the largest such set when several are."""
+    best, best_size = None, 0
+    for set_name in available_markersets():
+        markerset = load_markerset(set_name)
+        wanted = [spec.name for spec in (*markerset.markers, *markerset.bodies)]
+        found = sum(name in names for name in wanted)
+        if found >= MARKERSET_COVERAGE * len(wanted) and len(wanted) > best_size:
+            best, best_size = set_name, len(wanted)
+    return best
+
+
+def _pose_match(subject: str, bodies: list[str], poses_as: str) -> dict:
+    """How ingest finds ``subject``'s bodies in the pose family ``poses_as`` (the writer's naming)."""
+    if poses_as in ("mocap4r2_rigidbodies", "mocap_msgs_rigidbodies"):
+        return {"rigid_bodies": [subject]} if bodies == [subject] else {"rigid_body_prefix": f"{subject}:"}
+    if poses_as in ("tf", "transform_stamped"):
+        return {"frame_prefix": f"vicon/{subject}/"}
+    if poses_as == "foxglove_frame_transform":
+        return {"frame_prefix": f"{subject}/"}
+    suffix = {"pose_stamped": "pose", "foxglove_poses_in_frame": "poses"}[poses_as]
+    return {"topics": {f"/{subject}/{body}/{suffix}": body for body in bodies}}
+
+
 def take_manifest(recording: Recording, take: str, up_axis: str, roles: dict[str, str], poses_as: str) -> dict:
-    """The take manifest this import writes into the MCAP (format of ``pipeline/io/manifest.py``)."""
-    subjects = []
+    """The take manifest (``schemas/manifest.md``) of ``recording`` as written to MCAP by this import."""
+    markers: dict[str, list[str]] = {}
     for stream in recording.markers:
-        subjects.append({"name": stream.subject, "role": roles[stream.subject], "marker_prefix": f"{stream.subject}:"})
-    seen = {s["name"] for s in subjects}
+        markers.setdefault(stream.subject, []).extend(stream.names)
+    bodies: dict[str, list[str]] = {}
     for pose in recording.poses:
-        if pose.subject not in seen:
-            seen.add(pose.subject)
-            subjects.append({"name": pose.subject, "role": roles[pose.subject], "body_prefix": pose.subject})
+        bodies.setdefault(pose.subject, []).append(pose.body)
+    subjects = []
+    for name in dict.fromkeys([*markers, *bodies]):
+        entry: dict = {"name": name, "role": roles[name]}
+        if roles[name] == "person" and (markerset := guess_markerset({*markers.get(name, []), *bodies.get(name, [])})):
+            entry["markerset"] = markerset
+        match = {"marker_prefix": f"{name}:"} if name in markers else {}
+        if name in bodies:
+            match |= _pose_match(name, bodies[name], poses_as)
+        entry["match"] = match
+        subjects.append(entry)
     return {"take": take, "units": "m", "up_axis": up_axis, "subjects": subjects}
 
 
@@ -172,14 +212,16 @@ def import_file(
     roles = subject_roles(recording)
     detected = detect_up_axis(recording, roles)
     if up_axis is None:
-        if detected is None:
-            recording.warnings.append("up axis not detected from the data; assumed z (pass --up)")
-        up_axis = detected or "z"
+        if detected not in UP_AXES:
+            found = f"the trunks point along {detected}, which ingest cannot turn" if detected else "not detected"
+            recording.warnings.append(f"up axis {found}; assumed z (pass --up)")
+        up_axis = detected if detected in UP_AXES else "z"
     elif detected is not None and detected != up_axis:
         recording.warnings.append(f"up axis given as {up_axis}, but the people's trunks point along {detected}")
     recording.metadata["up_axis"] = up_axis
     recording.metadata["up_axis_detected"] = detected or "none"
     manifest = take_manifest(recording, take or path.stem, up_axis, roles, poses_as)
+    manifest_from_dict(manifest, f"{path}: manifest")  # what ingest will read back
     if not output.parent.is_dir():
         raise InputError(f"{output}: the folder {output.parent} does not exist")
     write_recording(recording, output, markers_as=markers_as, poses_as=poses_as, manifest=manifest)
