@@ -17,9 +17,13 @@ from rerun.chunk import RrdReader
 from pipeline.cli import main
 from pipeline.errors import InputError
 from pipeline.human import DEFAULT_BODY, JOINT_NAMES, POINT_INDEX, REST, Body, forward_kinematics
+from pipeline.io.c3d import read_c3d
+from pipeline.io.optitrack_csv import read_optitrack_folder
+from pipeline.io.recording import Recording
 from pipeline.viz import log, log_stage_dir, new_recording, save_stage_rrd, table_kind
 from pipeline.viz.log import SKELETON
 
+REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
 N_FRAMES = 6
 DT_NS = 8_333_333
 N_WAYPOINTS = 7
@@ -233,8 +237,8 @@ def test_weights_bar_chart_and_learning_curve(tmp_path, weights):
         log.log_learning_curve(rec, log.learning_curve_of({"loss_history": [3.0, 2.0, 1.5], "iterations": 3}))
 
     got = read_back(record(tmp_path, fn))
-    bars = column(got["/weights"], "BarChart:values")[0]
-    assert_allclose(np.ravel(bars[0]["buffer"]) if isinstance(bars[0], dict) else np.ravel(bars), [0.5, 0.2, 0.3])
+    bars = column(got["/weights"], "BarChart:values")[0][0]  # a tensor: {shape, names, buffer}
+    assert_allclose(bars["buffer"], [0.5, 0.2, 0.3])
     assert "visibility/wrist" in column(got["/weights/table"], "TextDocument:text")[0][0]
     loss = column(got["/plots/learning/loss"], "Scalars:scalars", "iteration")
     assert_allclose(np.ravel(loss), [3.0, 2.0, 1.5])
@@ -320,6 +324,27 @@ def test_two_tables_of_one_kind_are_refused(tmp_path, weights):
         log_stage_dir(new_recording(), tmp_path)
 
 
+def blueprint_views(path: Path) -> set[tuple[str, str]]:
+    """(view class, origin) of every view in the recording's blueprint."""
+    reader = RrdReader(path)
+    views = set()
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        data = chunk.to_record_batch().to_pydict()
+        if "ViewBlueprint:class_identifier" in data:
+            views.add((data["ViewBlueprint:class_identifier"][-1][0], data["ViewBlueprint:space_origin"][-1][0]))
+    return views
+
+
+def test_blueprint_lays_out_the_views_of_what_was_logged(tmp_path, run_dir):
+    views = blueprint_views(save_stage_rrd(run_dir, tmp_path / "run.rrd"))
+    assert {("3D", "/world/take\\ 1"), ("3D", "/reach"), ("3D", "/samples"), ("TimeSeries", "/plots/ik_rms_m"),
+            ("TimeSeries", "/plots/learning"), ("BarChart", "/weights"), ("TextDocument", "/reach/label"),
+            ("TextDocument", "/summary")} <= views
+    assert ("3D", "/evaluation") not in views  # no evaluation output in this run
+    learn_only = blueprint_views(save_stage_rrd(run_dir / "learn", tmp_path / "learn.rrd"))
+    assert not any(kind == "3D" for kind, _ in learn_only)
+
+
 def test_view_command_saves_and_reports_bad_input(tmp_path, run_dir, capsys):
     out = tmp_path / "view.rrd"
     assert main(["view", str(run_dir / "learn"), "--save", str(out)]) == 0
@@ -328,3 +353,45 @@ def test_view_command_saves_and_reports_bad_input(tmp_path, run_dir, capsys):
     assert "no such directory" in capsys.readouterr().err
     (tmp_path / "empty").mkdir()
     assert main(["view", str(tmp_path / "empty"), "--save", str(out)]) == 2
+
+
+# ------------------------------------------------------------------------------------------- real recordings
+
+def markers_table(rec: Recording, take: str) -> pd.DataFrame:
+    """The markers contract's rows of an imported recording (what ingest makes of it)."""
+    parts = []
+    for stream in rec.markers:
+        f, m = stream.xyz.shape[:2]
+        xyz = stream.xyz.reshape(-1, 3)
+        parts.append(pd.DataFrame(dict(take=take, time_ns=np.repeat(stream.time_ns, m), frame=np.repeat(np.arange(f), m),
+                                       subject=stream.subject, marker=np.tile(stream.names, f), x=xyz[:, 0],
+                                       y=xyz[:, 1], z=xyz[:, 2], occluded=~np.isfinite(xyz).all(axis=1))))
+    return pd.concat(parts, ignore_index=True)
+
+
+def bodies_table(rec: Recording, take: str) -> pd.DataFrame:
+    return pd.concat([pd.DataFrame(dict(take=take, time_ns=p.time_ns, subject=p.subject, body=p.body,
+                                        **dict(zip("xyz", p.position.T)), **dict(zip(("qx", "qy", "qz", "qw"), p.quaternion.T))))
+                      for p in rec.poses], ignore_index=True)
+
+
+@pytest.mark.skipif(not REAL.is_dir(), reason=f"real recordings not found at {REAL}")
+def test_real_two_person_recordings_round_trip(tmp_path):
+    """OptiTrack segment poses of the KTH handover and the two-subject tennis C3D, logged and read back."""
+    bodies = bodies_table(read_optitrack_folder(REAL / "kth_handover_sample"), "kth")
+    markers = markers_table(read_c3d(REAL / "ktk_kinematics_tennis_serve_2players.c3d"), "tennis")
+
+    def fn(rec):
+        log.log_bodies(rec, bodies)
+        log.log_markers(rec, markers)
+
+    got = read_back(record(tmp_path, fn))
+    hand = bodies[(bodies.subject == "taker") & (bodies.body == "RHand")].sort_values("time_ns")
+    translations = column(got["/world/kth/taker/bodies/RHand"], "Transform3D:translation", "time")
+    assert len(translations) == len(hand)
+    assert_allclose(np.ravel(translations[400]), hand[["x", "y", "z"]].to_numpy()[400], atol=1e-6)
+    subjects = sorted(markers.subject.unique())
+    assert len(subjects) == 2
+    chunks = got[f"/world/tennis/{subjects[1]}/markers"]
+    frame = markers[(markers.subject == subjects[1]) & (markers.frame == 300) & ~markers.occluded].sort_values("marker")
+    assert_allclose(column(chunks, "Points3D:positions", "frame")[300], frame[["x", "y", "z"]].to_numpy(), atol=1e-5)

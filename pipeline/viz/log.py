@@ -176,22 +176,24 @@ def log_markers(rec: rr.RecordingStream, markers: Table) -> None:
     """
     df = as_frame(markers, "markers", ("take", "time_ns", "frame", "subject", "marker", "x", "y", "z", "occluded"))
     for k, ((take, subject), g) in enumerate(df.groupby(["take", "subject"], sort=True)):
-        g = g.sort_values(["frame", "marker"], kind="stable")
-        names = sorted(g["marker"].unique())
+        keypoint, names = pd.factorize(g["marker"], sort=True)
+        frame = g["frame"].to_numpy()
+        order = np.lexsort((keypoint, frame))
+        keypoint, frame = keypoint[order].astype(np.uint16), frame[order]
         rec.log(
             entity("world", take, subject),
             rr.AnnotationContext([rr.ClassDescription(info=(0, str(subject)),
                                                       keypoint_annotations=list(enumerate(map(str, names))))]),
             static=True,
         )
-        xyz = g[["x", "y", "z"]].to_numpy(dtype=np.float64)
-        seen = ~g["occluded"].to_numpy(dtype=bool) & np.isfinite(xyz).all(axis=1)
-        frames, first, frame_code = np.unique(g["frame"].to_numpy(), return_index=True, return_inverse=True)
+        xyz = g[["x", "y", "z"]].to_numpy(dtype=np.float64)[order]
+        seen = ~g["occluded"].to_numpy(dtype=bool)[order] & np.isfinite(xyz).all(axis=1)
+        frames, first, frame_code = np.unique(frame, return_index=True, return_inverse=True)
         counts = np.bincount(frame_code[seen], minlength=len(frames))
-        keypoint = pd.Categorical(g["marker"], categories=names).codes.astype(np.uint16)
+        time_ns = g["time_ns"].to_numpy()[order][first]
         rr.send_columns(
             entity("world", take, subject, "markers"),
-            indexes=[time_column(g["time_ns"].to_numpy()[first]), rr.TimeColumn("frame", sequence=frames)],
+            indexes=[time_column(time_ns), rr.TimeColumn("frame", sequence=frames)],
             columns=rr.Points3D.columns(
                 positions=xyz[seen],
                 class_ids=np.zeros(int(seen.sum()), dtype=np.uint16),
