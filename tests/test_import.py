@@ -2,6 +2,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
 from mcap.reader import make_reader
@@ -224,3 +225,31 @@ def test_truncated_trc_gets_the_same_marker_names_as_its_c3d(tmp_path):
         for f in ("trc.mcap", "c3d.mcap")
     ]
     assert names[0] == names[1] and len(names[0]) == 51
+
+
+@needs_real
+@pytest.mark.parametrize(
+    ("name", "marker_rows", "occluded", "body_rows", "subjects"),
+    [
+        ("pyomeca_markers_analogs.c3d", 580 * 51, 305, 0, {"Daphnee", "boite"}),
+        ("ktk_kinematics_tennis_serve_2players.c3d", 599 * 78, 0, 0, {"Derrick", "Viktor"}),
+        ("rmr_thoracoscapular_FLX01.trc", 794 * 9, 0, 0, {"subject"}),
+        ("pyomeca_markers_truncated.trc", 93 * 51, 0, 0, {"subject", "boite"}),
+        ("kth_handover_sample", 0, 0, 801 * 27, {"giver", "taker", "baton"}),
+    ],
+)
+def test_ingest_of_the_imported_log(tmp_path, name, marker_rows, occluded, body_rows, subjects):
+    ingest = pytest.importorskip("pipeline.stages.ingest").ingest
+    import_file(REAL / name, tmp_path / "take.mcap")
+    result = ingest([tmp_path / "take.mcap"], None)
+    markers, bodies = result.markers.to_pandas(), result.bodies.to_pandas()
+    assert len(markers) == marker_rows and len(bodies) == body_rows
+    assert set(markers["subject"]) | set(bodies["subject"]) == subjects
+    if marker_rows:
+        assert int(markers["occluded"].sum()) == occluded
+        assert set(markers["take"]) == {Path(name).stem}
+    # z up after ingest, whatever the file's up axis: the trunk's top is above its bottom
+    heights = pd.concat([markers.groupby("marker")["z"].mean(), bodies.groupby("body")["z"].mean()])
+    above = {"STER": "ASISr", "C7": "LASI", "centijc7": "centpxt8", "head": "hip"}
+    pairs = [(a, b) for a, b in above.items() if a in heights and b in heights]
+    assert pairs and all(heights[a] > heights[b] + 0.1 for a, b in pairs)
