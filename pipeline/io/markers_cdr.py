@@ -1,8 +1,8 @@
 """Fast CDR codec for ``mocap4r2_msgs/msg/Markers`` (and the identical older ``mocap_msgs/msg/Markers``).
 
 mcap_ros2 encodes and decodes CDR field by field in Python (about 1 ms for a 50-marker frame). Here a frame
-is encoded from precomputed byte pieces, and a batch of frames is decoded at once with numpy: the messages
-are walked in parallel, one marker slot at a time, so the Python loop runs over slots, not over markers.
+is encoded from precomputed byte pieces, and a batch of frames is decoded in one compiled (numba) pass that
+interns marker names as it goes.
 
 Wire layout (little-endian CDR, alignment counted from the end of the 4-byte encapsulation header)::
 
@@ -17,6 +17,7 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 USE_NAME, USE_INDEX, USE_BOTH = 0, 1, 2
@@ -76,103 +77,159 @@ class MarkersBatch:
     xyz: np.ndarray  # (N, 3) float64
 
 
-def _u32(buf: np.ndarray, pos: np.ndarray) -> np.ndarray:
-    return buf[pos[:, None] + np.arange(4)].view("<u4")[:, 0].astype(np.int64)
+@numba.njit(cache=True, inline="always")
+def _u32(buf: np.ndarray, p: int) -> int:
+    return (np.int64(buf[p]) | (np.int64(buf[p + 1]) << 8) | (np.int64(buf[p + 2]) << 16)
+            | (np.int64(buf[p + 3]) << 24))
 
 
-_HASH_MULTIPLIERS = np.random.default_rng(20240607).integers(1, 2**63, size=64, dtype=np.uint64) | np.uint64(1)
+@numba.njit(cache=True, inline="always")
+def _i32(buf: np.ndarray, p: int) -> int:
+    v = _u32(buf, p)
+    return v - (1 << 32) if v >= (1 << 31) else v
 
 
-def _name_hash(buf: np.ndarray, start: np.ndarray, length: np.ndarray) -> np.ndarray:
-    """64-bit multiply-add hash of each name (its bytes, zero-padded, and its length)."""
-    width = max(8, int(-(-int(length.max(initial=0)) // 8) * 8))
-    cols = np.arange(width)
-    raw = buf[np.minimum(start[:, None] + cols, buf.size - 1)]
-    raw[cols[None, :] >= length[:, None]] = 0
-    words = raw.view("<u8")
-    multipliers = _HASH_MULTIPLIERS[np.arange(words.shape[1]) % _HASH_MULTIPLIERS.size]
-    with np.errstate(over="ignore"):
-        return (words * multipliers).sum(axis=1, dtype=np.uint64) ^ length.astype(np.uint64) * _HASH_MULTIPLIERS[-1]
+@numba.njit(cache=True)
+def _fnv1a(buf: np.ndarray, start: int, n: int) -> np.uint64:
+    h = np.uint64(0xCBF29CE484222325)
+    for i in range(start, start + n):
+        h = (h ^ np.uint64(buf[i])) * np.uint64(0x100000001B3)
+    return h
+
+
+@numba.njit(cache=True)
+def _same_bytes(buf: np.ndarray, a: int, b: int, n: int) -> bool:
+    for i in range(n):
+        if buf[a + i] != buf[b + i]:
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _intern(buf, ns, n, table, name_start, name_len, name_hash, n_names) -> int:
+    """Index of the name ``buf[ns : ns + n]``; a new name gets index ``n_names`` (the caller counts it)."""
+    h = _fnv1a(buf, ns, n)
+    mask = table.size - 1
+    slot = np.int64(h & np.uint64(mask))
+    while True:
+        j = table[slot]
+        if j < 0:
+            name_start[n_names] = ns
+            name_len[n_names] = n
+            name_hash[n_names] = h
+            table[slot] = n_names
+            return n_names
+        if name_hash[j] == h and name_len[j] == n and _same_bytes(buf, name_start[j], ns, n):
+            return j
+        slot = (slot + 1) & mask
+
+
+@numba.njit(cache=True)
+def _grow(table, name_start, name_len, name_hash, n_names):
+    size = table.size * 2
+    table = np.full(size, -1, np.int64)
+    for q in range(n_names):
+        slot = np.int64(name_hash[q] & np.uint64(size - 1))
+        while table[slot] >= 0:
+            slot = (slot + 1) & (size - 1)
+        table[slot] = q
+    extra = size - name_start.size
+    return (table, np.concatenate((name_start, np.empty(extra, np.int64))),
+            np.concatenate((name_len, np.empty(extra, np.int64))),
+            np.concatenate((name_hash, np.empty(extra, np.uint64))))
+
+
+@numba.njit(cache=True)
+def _walk(buf, start, length):
+    """One pass over all messages; names are interned in an open-addressing table keyed by FNV-1a hash."""
+    n_msg = start.size
+    stamp = np.zeros(n_msg, np.int64)
+    frame = np.zeros(n_msg, np.int64)
+    ok = np.zeros(n_msg, np.bool_)
+    cap = max(16, int(length.sum()) // 36 + 1)  # a marker takes at least 36 bytes
+    message = np.empty(cap, np.int64)
+    name = np.empty(cap, np.int64)
+    index = np.empty(cap, np.int32)
+    xyz = np.empty((cap, 24), np.uint8)
+    table = np.full(1024, -1, np.int64)
+    name_start = np.empty(table.size, np.int64)
+    name_len = np.empty(table.size, np.int64)
+    name_hash = np.empty(table.size, np.uint64)
+    n_names = 0
+    prev_start = np.zeros(256, np.int64)  # name of each marker slot in the previous message
+    prev_len = np.full(256, -1, np.int64)
+    prev_id = np.zeros(256, np.int64)
+    k = 0
+    for i in range(n_msg):
+        s = start[i]
+        e = s + length[i]
+        if length[i] < 24 or buf[s + 1] != 1:  # little-endian plain CDR only
+            continue
+        b = s + 4
+        r = 12 + _u32(buf, b + 8)
+        r += -r % 4
+        if b + r + 8 > e:
+            continue
+        frame_number = _u32(buf, b + r)
+        count = _u32(buf, b + r + 4)
+        first = k
+        good = True
+        r += 8
+        slot_of = 0
+        for _ in range(count):
+            r += 1
+            r += -r % 4
+            if b + r + 8 > e:
+                good = False
+                break
+            marker_index = _i32(buf, b + r)
+            n = _u32(buf, b + r + 4)
+            ns = b + r + 8
+            r += 8 + n
+            r += -r % 8
+            if b + r + 24 > e:
+                good = False
+                break
+            n = max(n - 1, 0)
+            # Frames mostly repeat the previous frame's names slot by slot: try that before hashing.
+            if slot_of < prev_len.size and prev_len[slot_of] == n and _same_bytes(buf, prev_start[slot_of], ns, n):
+                j = prev_id[slot_of]
+            else:
+                j = _intern(buf, ns, n, table, name_start, name_len, name_hash, n_names)
+                if j == n_names:
+                    n_names += 1
+                    if 2 * n_names > table.size:  # keep the table at most half full
+                        table, name_start, name_len, name_hash = _grow(table, name_start, name_len, name_hash,
+                                                                       n_names)
+            if slot_of < prev_len.size:
+                prev_start[slot_of], prev_len[slot_of], prev_id[slot_of] = ns, n, j
+            slot_of += 1
+            message[k] = i
+            name[k] = j
+            index[k] = marker_index
+            p = b + r
+            for q in range(24):
+                xyz[k, q] = buf[p + q]
+            k += 1
+            r += 24
+        # A message may carry trailing alignment padding, never a whole extra field.
+        if not good or e - (b + r) >= 8:
+            k = first
+            continue
+        ok[i] = True
+        stamp[i] = _i32(buf, b) * 1_000_000_000 + _u32(buf, b + 4)
+        frame[i] = frame_number
+    return stamp, frame, ok, message[:k], name[:k], index[:k], xyz[:k], name_start[:n_names], name_len[:n_names]
 
 
 def decode_markers(buf: np.ndarray, start: np.ndarray, length: np.ndarray) -> MarkersBatch:
     """Decode the messages at ``buf[start[i] : start[i] + length[i]]`` (``buf`` a uint8 array)."""
-    start = np.asarray(start, dtype=np.int64)
-    length = np.asarray(length, dtype=np.int64)
-    n_msg = start.size
-    end = start + length
-    ok = length >= 24
-    ok[ok] &= buf[start[ok] + 1] == 1  # little-endian plain CDR only
-    base = np.where(ok, start + 4, 0)
-    stamp_ns = np.zeros(n_msg, np.int64)
-    frame_number = np.zeros(n_msg, np.int64)
-    count = np.zeros(n_msg, np.int64)
-    rel = np.zeros(n_msg, np.int64)
-    idx = np.flatnonzero(ok)
-    if idx.size:
-        b = base[idx]
-        sec = buf[b[:, None] + np.arange(4)].view("<i4")[:, 0].astype(np.int64)
-        stamp_ns[idx] = sec * 1_000_000_000 + _u32(buf, b + 4)
-        fid = _u32(buf, b + 8)
-        r = 12 + fid
-        r += -r % 4
-        good = b + r + 8 <= end[idx]
-        bad = idx[~good]
-        ok[bad] = False
-        idx, r, b = idx[good], r[good], b[good]
-        frame_number[idx] = _u32(buf, b + r)
-        count[idx] = _u32(buf, b + r + 4)
-        rel[idx] = r + 8
-
-    messages, hashes, starts, lens, indices, xyzs = [], [], [], [], [], []
-    for slot in range(int(count.max(initial=0))):
-        idx = np.flatnonzero(ok & (count > slot))
-        if not idx.size:
-            break
-        b, r, e = base[idx], rel[idx], end[idx]
-        r = r + 1
-        r += -r % 4
-        fits = b + r + 8 <= e
-        marker_index = np.zeros(idx.size, np.int32)
-        name_len = np.zeros(idx.size, np.int64)
-        marker_index[fits] = buf[(b + r)[fits][:, None] + np.arange(4)].view("<i4")[:, 0]
-        name_len[fits] = _u32(buf, (b + r + 4)[fits])
-        name_start = b + r + 8
-        r = r + 8 + name_len
-        r += -r % 8
-        fits &= b + r + 24 <= e
-        if not fits.all():
-            ok[idx[~fits]] = False
-            idx, b, r, name_start, name_len, marker_index = (
-                a[fits] for a in (idx, b, r, name_start, name_len, marker_index))
-        text_len = np.maximum(name_len - 1, 0)
-        messages.append(idx)
-        hashes.append(_name_hash(buf, name_start, text_len))
-        starts.append(name_start)
-        lens.append(text_len)
-        indices.append(marker_index)
-        xyzs.append(buf[(b + r)[:, None] + np.arange(24)].view("<f8"))
-        rel[idx] = r + 24
-
-    # A message may carry trailing alignment padding, never a whole extra field.
-    ok &= (end - (base + rel)) < 8
-    if not messages:
-        empty = np.zeros(0, np.int64)
-        return MarkersBatch(stamp_ns, frame_number, ok, empty, empty, [], empty.astype(np.int32), np.zeros((0, 3)))
-    message = np.concatenate(messages)
-    keep = ok[message]
-    h = np.concatenate(hashes)[keep]
-    unique_hash, first, name_id = np.unique(h, return_index=True, return_inverse=True)
-    s = np.concatenate(starts)[keep][first]
-    n = np.concatenate(lens)[keep][first]
-    names = [bytes(buf[a: a + m]).decode("utf-8", errors="replace") for a, m in zip(s, n)]
-    return MarkersBatch(
-        stamp_ns=stamp_ns,
-        frame_number=frame_number,
-        ok=ok,
-        message=message[keep],
-        name_id=name_id.astype(np.int64),
-        names=names,
-        marker_index=np.concatenate(indices)[keep],
-        xyz=np.concatenate(xyzs)[keep],
-    )
+    stamp, frame, ok, message, name, index, xyz, name_start, name_len = _walk(
+        buf, np.asarray(start, np.int64), np.asarray(length, np.int64))
+    # Names met only in messages later found malformed are not kept.
+    used = np.bincount(name, minlength=name_start.size) > 0
+    remap = np.cumsum(used) - 1
+    names = [bytes(buf[a: a + n]).decode("utf-8", errors="replace")
+             for a, n in zip(name_start[used].tolist(), name_len[used].tolist())]
+    return MarkersBatch(stamp_ns=stamp, frame_number=frame, ok=ok, message=message, name_id=remap[name],
+                        names=names, marker_index=index, xyz=np.ascontiguousarray(xyz).view("<f8"))

@@ -1,0 +1,245 @@
+"""The take manifest: who is who in a log, and the log's units and up axis (format: ``schemas/manifest.md``).
+
+It is YAML, read from a file (:func:`load_manifest`) or from a log's MCAP metadata record
+``mocap-ioc/manifest`` (:func:`manifest_from_dict`). It maps what the log names (marker-name prefixes,
+rigid-body names, tf frame prefixes, topics) to subjects, each a person or an object.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from pipeline.errors import InputError
+
+METRES_PER_UNIT = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+UP_AXES = ("z", "y")
+ROLES = ("person", "object")
+POSE_TOPIC_SUFFIXES = ("/pose", "/poses", "/transform")
+
+_TOP_KEYS = {"take", "units", "up_axis", "subjects"}
+_SUBJECT_KEYS = {"name", "role", "markerset", "segments", "match"}
+_MATCH_KEYS = {"marker_prefix", "rigid_body_prefix", "rigid_bodies", "frame_prefix", "topics"}
+
+
+def _strip(name: str, prefix: str) -> str | None:
+    return name[len(prefix):] if prefix and name.startswith(prefix) else None
+
+
+@dataclass(frozen=True)
+class Subject:
+    """A person or an object of the take, and how its data are recognised in the log."""
+
+    name: str
+    role: str
+    markerset: str | None = None
+    segments: dict[str, str] = field(default_factory=dict)
+    marker_prefix: str | None = None
+    rigid_body_prefix: str | None = None
+    rigid_bodies: dict[str, str] = field(default_factory=dict)
+    frame_prefixes: tuple[str, ...] = ()
+    topics: dict[str, str | None] = field(default_factory=dict)
+    topic_prefix: str | None = None  # only by convention: "/<name>/<body>/pose"
+
+    @classmethod
+    def by_convention(cls, name: str, role: str, markerset: str | None = None,
+                      segments: dict[str, str] | None = None) -> Subject:
+        """The names this project's writer and the common drivers use for ``name``."""
+        return cls(name, role, markerset, dict(segments or {}), marker_prefix=f"{name}:",
+                   rigid_body_prefix=f"{name}:", rigid_bodies={name: name},
+                   frame_prefixes=(f"vicon/{name}/", f"{name}/"), topic_prefix=f"/{name}/")
+
+    def marker(self, topic: str, name: str) -> str | None:
+        """This subject's label for marker ``name`` seen on ``topic``, or None if it is not this subject's."""
+        if self.marker_prefix is not None and (rest := _strip(name, self.marker_prefix)):
+            return rest
+        if topic in self.topics:
+            return _strip(name, self.marker_prefix or "") or name
+        return None
+
+    def body_of_rigid_body(self, name: str) -> str | None:
+        if name in self.rigid_bodies:
+            return self.rigid_bodies[name]
+        return _strip(name, self.rigid_body_prefix or "") or None
+
+    def body_of_frame(self, frame: str) -> str | None:
+        frame = frame.lstrip("/")
+        for prefix in self.frame_prefixes:
+            if rest := _strip(frame, prefix):
+                return rest
+        return None
+
+    def body_of_topic(self, topic: str) -> str | None:
+        if topic in self.topics:
+            return self.topics[topic] or self.name
+        if self.topic_prefix and (rest := _strip(topic, self.topic_prefix)):
+            for suffix in POSE_TOPIC_SUFFIXES:
+                rest = rest.removesuffix(suffix)
+            return rest.strip("/") or self.name
+        return None
+
+
+@dataclass(frozen=True)
+class Manifest:
+    """A take's manifest; ``source`` says where it was read from (for error messages)."""
+
+    subjects: tuple[Subject, ...]
+    take: str | None = None
+    units: str = "m"
+    up_axis: str = "z"
+    source: str = "<manifest>"
+    raw: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def metres_per_unit(self) -> float:
+        return METRES_PER_UNIT[self.units]
+
+    def subject(self, name: str) -> Subject:
+        return next(s for s in self.subjects if s.name == name)
+
+    def assign_marker(self, topic: str, name: str) -> tuple[str, str] | None:
+        """(subject, marker label) of a marker named ``name`` on ``topic``; the longest matching prefix wins."""
+        hits = [(s.name, m) for s in self.subjects if (m := s.marker(topic, name)) is not None]
+        return min(hits, key=lambda h: len(h[1])) if hits else None
+
+    def assign_body(self, kind: str, topic: str, name: str) -> tuple[str, str] | None:
+        """(subject, body) of a pose; ``kind`` is "rigid_body", "frame" (tf-like child frame) or "topic"."""
+        hits = []
+        for s in self.subjects:
+            if kind == "rigid_body":
+                body = s.body_of_rigid_body(name)
+            elif kind == "frame":
+                body = s.body_of_frame(name)
+            else:
+                body = s.body_of_topic(topic)
+            if body is not None:
+                hits.append((s.name, body))
+        return min(hits, key=lambda h: len(h[1])) if hits else None
+
+
+def guess_marker(topic: str, name: str) -> tuple[str, str]:
+    """Without a manifest: ``subject:marker`` names split at the first colon; unprefixed names are "unlabelled"."""
+    subject, sep, marker = name.partition(":")
+    return (subject, marker) if sep and subject and marker else ("unlabelled", name)
+
+
+def guess_body(kind: str, topic: str, name: str) -> tuple[str, str]:
+    """Without a manifest: the conventions of :mod:`pipeline.io.mcap_writer` and the drivers it imitates."""
+    if kind == "rigid_body":
+        subject, sep, body = name.partition(":")
+        return (subject, body) if sep and subject and body else (name, name)
+    if kind == "frame":
+        parts = name.strip("/").split("/")
+    else:
+        parts = topic.strip("/").split("/")
+        if parts and "/" + parts[-1] in POSE_TOPIC_SUFFIXES:
+            parts = parts[:-1]
+    if parts and parts[0] == "vicon":
+        parts = parts[1:]
+    if not parts:
+        return (name or topic, name or topic)
+    return (parts[0], "/".join(parts[1:]) or parts[0])
+
+
+def _fail(source: str, where: str, message: str) -> InputError:
+    return InputError(f"{source}: {where}: {message}")
+
+
+def _string(value, source: str, where: str, *, optional: bool = False) -> str | None:
+    if value is None and optional:
+        return None
+    if not isinstance(value, str) or not value:
+        raise _fail(source, where, f"expected a non-empty string, got {value!r}")
+    return value
+
+
+def _string_map(value, source: str, where: str, *, null_values: bool = False) -> dict:
+    if isinstance(value, list):
+        value = {v: None if null_values else v for v in value}
+    if not isinstance(value, dict):
+        raise _fail(source, where, f"expected a mapping (or a list) of names, got {value!r}")
+    out = {}
+    for k, v in value.items():
+        _string(k, source, f"{where} key")
+        out[k] = _string(v, source, f"{where}[{k!r}]", optional=null_values)
+    return out
+
+
+def _subject(raw, source: str, where: str) -> Subject:
+    if not isinstance(raw, dict):
+        raise _fail(source, where, f"expected a mapping with name and role, got {raw!r}")
+    unknown = set(raw) - _SUBJECT_KEYS
+    if unknown:
+        raise _fail(source, f"{where}.{sorted(unknown)[0]}", f"unknown field (known: {', '.join(sorted(_SUBJECT_KEYS))})")
+    name = _string(raw.get("name"), source, f"{where}.name")
+    role = raw.get("role")
+    if role not in ROLES:
+        raise _fail(source, f"{where}.role", f"expected one of {', '.join(ROLES)}, got {role!r}")
+    markerset = _string(raw.get("markerset"), source, f"{where}.markerset", optional=True)
+    segments = _string_map(raw.get("segments", {}), source, f"{where}.segments")
+    if "match" not in raw:
+        return Subject.by_convention(name, role, markerset, segments)
+    match = raw["match"]
+    if not isinstance(match, dict) or not match:
+        raise _fail(source, f"{where}.match", f"expected a mapping with any of {', '.join(sorted(_MATCH_KEYS))}")
+    unknown = set(match) - _MATCH_KEYS
+    if unknown:
+        raise _fail(source, f"{where}.match.{sorted(unknown)[0]}",
+                    f"unknown field (known: {', '.join(sorted(_MATCH_KEYS))})")
+    frames = match.get("frame_prefix", [])
+    frames = [frames] if isinstance(frames, str) else frames
+    if not isinstance(frames, list):
+        raise _fail(source, f"{where}.match.frame_prefix", f"expected a string or a list, got {frames!r}")
+    return Subject(
+        name=name, role=role, markerset=markerset, segments=segments,
+        marker_prefix=_string(match.get("marker_prefix"), source, f"{where}.match.marker_prefix", optional=True),
+        rigid_body_prefix=_string(match.get("rigid_body_prefix"), source, f"{where}.match.rigid_body_prefix",
+                                  optional=True),
+        rigid_bodies=_string_map(match.get("rigid_bodies", {}), source, f"{where}.match.rigid_bodies"),
+        frame_prefixes=tuple(_string(f, source, f"{where}.match.frame_prefix[{i}]").lstrip("/")
+                             for i, f in enumerate(frames)),
+        topics=_string_map(match.get("topics", {}), source, f"{where}.match.topics", null_values=True),
+    )
+
+
+def manifest_from_dict(raw, source: str) -> Manifest:
+    """Validate a parsed manifest; errors name ``source`` and the field, e.g. ``subjects[1].role``."""
+    if not isinstance(raw, dict):
+        raise InputError(f"{source}: expected a YAML mapping with take, units, up_axis, subjects")
+    unknown = set(raw) - _TOP_KEYS
+    if unknown:
+        raise _fail(source, sorted(unknown)[0], f"unknown field (known: {', '.join(sorted(_TOP_KEYS))})")
+    take = raw.get("take")
+    take = None if take is None else _string(str(take), source, "take")
+    units = raw.get("units", "m")
+    if units not in METRES_PER_UNIT:
+        raise _fail(source, "units", f"expected one of {', '.join(METRES_PER_UNIT)}, got {units!r}")
+    up_axis = raw.get("up_axis", "z")
+    if up_axis not in UP_AXES:
+        raise _fail(source, "up_axis", f"expected one of {', '.join(UP_AXES)}, got {up_axis!r}")
+    subjects_raw = raw.get("subjects")
+    if not isinstance(subjects_raw, list) or not subjects_raw:
+        raise _fail(source, "subjects", f"expected a non-empty list of subjects, got {subjects_raw!r}")
+    subjects = tuple(_subject(s, source, f"subjects[{i}]") for i, s in enumerate(subjects_raw))
+    names = [s.name for s in subjects]
+    for i, n in enumerate(names):
+        if n in names[:i]:
+            raise _fail(source, f"subjects[{i}].name", f"{n!r} appears twice")
+    return Manifest(subjects=subjects, take=take, units=units, up_axis=up_axis, source=source, raw=raw)
+
+
+def load_manifest(path: str | os.PathLike) -> Manifest:
+    """Read and validate a take manifest YAML file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read manifest: {exc.strerror}") from exc
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise InputError(f"{path}: not valid YAML: {exc}") from exc
+    return manifest_from_dict(raw, str(path))
