@@ -112,16 +112,22 @@ def subjects() -> pd.DataFrame:
 def segment_tables() -> dict[str, pd.DataFrame]:
     reaches = pd.DataFrame(dict(reach_id=[0, 1], take="take 1", active=["alice", "bob"], passive=["bob", "alice"],
                                 object=["cup", "plate"], frame_start=[10, 200], frame_end=[110, 320],
-                                t_start=[0.08, 1.67], t_end=[0.92, 2.67], method="speed"))
+                                t_start=[83_333_330, 1_666_666_600], t_end=[916_666_630, 2_666_666_560],
+                                method="speed"))
     demos, contexts = [], []
     for demo_id, (reach_id, cut) in enumerate(((0, 0), (0, 10), (1, 0))):
         q = walk(REST, N_WAYPOINTS, 0.02 * (reach_id + 1))
         demos.append(pd.DataFrame(dict(demo_id=demo_id, reach_id=reach_id, cut=cut, i=np.arange(N_WAYPOINTS),
-                                       **joint_columns(q))))
+                                       time_ns=(cut + np.arange(N_WAYPOINTS)) * DT_NS, **joint_columns(q))))
         passive = REST.copy()
         passive[0] = 1.5 + demo_id
-        contexts.append(dict(demo_id=demo_id, **{k: v[0] for k, v in joint_columns(passive[None], "passive_").items()},
-                             object_x=0.5, object_y=0.1 * demo_id, object_z=0.8))
+        active, partner = (DEFAULT_BODY, BOB) if reach_id == 0 else (BOB, DEFAULT_BODY)
+        contexts.append(dict(demo_id=demo_id, reach_id=reach_id, time_ns=cut * DT_NS,
+                             **{k: v[0] for k, v in joint_columns(passive[None], "passive_").items()},
+                             **{f"active_body_{f}": v for f, v in active.as_dict().items()},
+                             **{f"passive_body_{f}": v for f, v in partner.as_dict().items()},
+                             obj_cup_x=0.5, obj_cup_y=0.1 * demo_id, obj_cup_z=0.8,
+                             obj_plate_x=np.nan, obj_plate_y=np.nan, obj_plate_z=np.nan))
     return dict(reaches=reaches, demos=pd.concat(demos, ignore_index=True), contexts=pd.DataFrame(contexts))
 
 
@@ -189,22 +195,24 @@ def test_bodies_are_transforms_over_time(tmp_path):
     assert column(chunks, "Boxes3D:half_sizes")  # the static box drawn at the body
 
 
-def test_each_reach_on_its_own_timeline_with_label_and_context(tmp_path, segment_tables, subjects):
+def test_each_reach_on_its_own_timeline_with_label_and_context(tmp_path, segment_tables):
     t = segment_tables
-    got = read_back(record(tmp_path, lambda rec: log.log_reaches(rec, t["reaches"], t["demos"], t["contexts"], subjects)))
+    got = read_back(record(tmp_path, lambda rec: log.log_reaches(rec, t["reaches"], t["demos"], t["contexts"])))
     labels = column(got["/reach/label"], "TextDocument:text", "reach_1")
     assert len(labels) == 1 and "plate" in labels[0][0] and "bob" in labels[0][0]
     assert "sub-demonstrations**: 2" in column(got["/reach/label"], "TextDocument:text", "reach_0")[0][0]
     active = column(got["/reach/active"], "LineStrips3D:strips", "reach_1")
     assert len(active) == N_WAYPOINTS
     q = t["demos"].query("demo_id == 2")[list(JOINT_NAMES)].to_numpy()
-    points, _ = forward_kinematics(q[-1], BOB)  # reach 1's active person is bob
+    points, _ = forward_kinematics(q[-1], BOB)  # reach 1's active person is bob: lengths from the contexts
     assert_allclose(active[-1][2], points[[POINT_INDEX[n] for n in SKELETON[2]]], atol=1e-6)
     # the context of reach 0 is that of its whole-reach demo (demo 0): passive pelvis at x = 1.5
     passive = column(got["/reach/passive"], "LineStrips3D:strips", "reach_0")
     assert_allclose(passive[0][0][0][0], 1.5, atol=1e-6)
     objects = column(got["/reach/objects"], "Points3D:positions", "reach_1")
-    assert_allclose(objects[0], [[0.5, 0.2, 0.8]], atol=1e-6)
+    assert_allclose(objects[0], [[0.5, 0.2, 0.8]], atol=1e-6)  # the plate was not seen: left out
+    assert column(got["/reach/objects"], "Points3D:labels", "reach_1") == [["cup"]]
+    assert "1.667 s to 2.667 s" in labels[0][0]
     # nothing of reach 1 leaks onto reach 0's timeline
     assert len(column(got["/reach/objects"], "Points3D:positions", "reach_0")) == 1
 
@@ -310,6 +318,11 @@ def test_stage_dir_recording_holds_every_table_and_a_blueprint(tmp_path, run_dir
     strips = column(got["/world/take\\ 1/bob/skeleton"], "LineStrips3D:strips", "frame")
     q = pd.read_parquet(run_dir / "retarget" / "joints.parquet").query("subject == 'bob'")[list(JOINT_NAMES)]
     assert_allclose(strips[0][0][-1], forward_kinematics(q.to_numpy()[0], BOB)[0][POINT_INDEX["head"]], atol=1e-6)
+    # and sampled demo 2 is bob's reach: his lengths come from the contexts table
+    paths = column(got["/samples/paths"], "LineStrips3D:strips", "demo")
+    g = pd.read_parquet(run_dir / "sample" / "samples_view.parquet").query("demo_id == 2 and sample == 1")
+    wrist = forward_kinematics(g[list(JOINT_NAMES)].to_numpy(), BOB)[0][:, POINT_INDEX["wrist_r"]]
+    assert_allclose(paths[1][0], wrist, atol=1e-6)
 
 
 def test_one_stage_folder_shows_only_its_tables(tmp_path, run_dir):
@@ -395,3 +408,13 @@ def test_real_two_person_recordings_round_trip(tmp_path):
     chunks = got[f"/world/tennis/{subjects[1]}/markers"]
     frame = markers[(markers.subject == subjects[1]) & (markers.frame == 300) & ~markers.occluded].sort_values("marker")
     assert_allclose(column(chunks, "Points3D:positions", "frame")[300], frame[["x", "y", "z"]].to_numpy(), atol=1e-5)
+
+
+def test_a_reach_without_partner_has_no_passive_skeleton(tmp_path, segment_tables):
+    t = segment_tables
+    contexts = t["contexts"].copy()
+    contexts.loc[contexts.demo_id == 2, [f"passive_{j}" for j in JOINT_NAMES]] = np.nan
+    got = read_back(record(tmp_path, lambda rec: log.log_reaches(rec, t["reaches"], t["demos"], contexts)))
+    assert column(got["/reach/passive"], "LineStrips3D:strips", "reach_0")
+    assert not column(got["/reach/passive"], "LineStrips3D:strips", "reach_1")
+    assert len(column(got["/reach/active"], "LineStrips3D:strips", "reach_1")) == N_WAYPOINTS

@@ -264,25 +264,49 @@ def log_joints(rec: rr.RecordingStream, joints: Table, subjects: Table | None = 
             )
 
 
-def _object_positions(row: pd.Series) -> np.ndarray:
-    """Object positions of a contexts row: columns ``<name>_x, <name>_y, <name>_z`` whose name starts with
-    ``object``, or an ``objects`` column of flat xyz lists; ``(M, 3)``."""
-    if "objects" in row.index and row["objects"] is not None:
-        return np.asarray(row["objects"], dtype=float).reshape(-1, 3)
-    stems = [c[:-2] for c in row.index if c.startswith("object") and c.endswith("_x")]
-    pts = [[row[f"{s}_x"], row[f"{s}_y"], row[f"{s}_z"]] for s in stems if f"{s}_y" in row.index and f"{s}_z" in row.index]
-    return np.asarray(pts, dtype=float).reshape(-1, 3)
-
-
 def reach_label(reach: pd.Series, n_demos: int | None = None) -> str:
-    """Markdown label of one reaches row."""
+    """Markdown label of one reaches row (times in seconds since the log start)."""
     lines = [f"# Reach {reach['reach_id']}", ""]
-    for key in ("take", "active", "passive", "object", "frame_start", "frame_end", "t_start", "t_end", "method"):
+    for key in ("take", "active", "passive", "object", "frame_start", "frame_end", "method"):
         if key in reach.index:
             lines.append(f"- **{key}**: {reach[key]}")
+    if "t_start" in reach.index and "t_end" in reach.index:
+        t0, t1 = (float(reach[k]) * (1e-9 if pd.api.types.is_integer(reach[k]) else 1.0) for k in ("t_start", "t_end"))
+        lines.append(f"- **time**: {t0:.3f} s to {t1:.3f} s ({t1 - t0:.3f} s)")
     if n_demos is not None:
         lines.append(f"- **sub-demonstrations**: {n_demos}")
     return "\n".join(lines)
+
+
+def context_bodies(contexts: Table | None) -> dict[object, tuple[Body, Body | None]]:
+    """Each demo's (active, passive) Body from the contexts table's ``active_body_*``/``passive_body_*`` lengths;
+    the passive one is None without a partner."""
+    if contexts is None:
+        return {}
+    df = as_frame(contexts, "contexts", ("demo_id",))
+    out = {}
+    for _, row in df.iterrows():
+        out[row["demo_id"]] = (context_body(row, "active_body_") or DEFAULT_BODY, context_body(row, "passive_body_"))
+    return out
+
+
+def context_body(row: pd.Series, prefix: str) -> Body | None:
+    """The Body of ``<prefix><segment>`` entries of a row, or None if they are absent or NaN."""
+    if not all(f"{prefix}{s}" in row.index for s in SEGMENTS):
+        return None
+    lengths = {s: float(row[f"{prefix}{s}"]) for s in SEGMENTS}
+    if not np.isfinite(list(lengths.values())).all():
+        return None
+    mass = float(row[f"{prefix}mass"]) if f"{prefix}mass" in row.index else DEFAULT_BODY.mass
+    return Body(**lengths, mass=mass if np.isfinite(mass) else DEFAULT_BODY.mass)
+
+
+def context_objects(row: pd.Series) -> tuple[list[str], np.ndarray]:
+    """Object names and positions ``(M, 3)`` of a contexts row (``obj_<name>_x/y/z``), unseen (NaN) ones left out."""
+    names = sorted({c[4:-2] for c in row.index if c.startswith("obj_") and c[-2:] in ("_x", "_y", "_z")})
+    xyz = np.array([[float(row.get(f"obj_{n}_{a}", np.nan)) for a in "xyz"] for n in names]).reshape(-1, 3)
+    seen = np.isfinite(xyz).all(axis=1)
+    return [n for n, ok in zip(names, seen) if ok], xyz[seen]
 
 
 def log_reaches(
@@ -294,26 +318,32 @@ def log_reaches(
 ) -> list[str]:
     """Each reach on its own timeline ``reach_<id>`` (sequence = waypoint of its whole-reach demo, cut 0):
     the label, the active skeleton over the waypoints and its wrist path, and the context at the reach's
-    start (the passive skeleton and the objects). Returns the timeline names."""
+    start (the passive skeleton and the objects, named). Segment lengths come from the contexts table, else
+    from the subjects table, else the default body. Returns the timeline names."""
     r = as_frame(reaches, "reaches", ("reach_id",))
     d = as_frame(demos, "demos", ("demo_id", "reach_id", "cut", "i")) if demos is not None else None
-    c = as_frame(contexts, "contexts", ("demo_id",)) if contexts is not None else None
+    c = as_frame(contexts, "contexts", ("demo_id",)).set_index("demo_id", drop=False) if contexts is not None else None
     bodies = bodies_by_subject(subjects)
+    by_reach = dict(tuple(d.groupby("reach_id", sort=False))) if d is not None else {}
     timelines = []
-    for reach in (row for _, row in r.iterrows()):
+    for _, reach in r.iterrows():
         timeline = f"reach_{reach['reach_id']}"
         timelines.append(timeline)
         take = reach.get("take", "")
-        mine = d[d["reach_id"] == reach["reach_id"]] if d is not None else None
-        n_demos = mine["demo_id"].nunique() if mine is not None else None
+        mine = by_reach.get(reach["reach_id"])
+        n_demos = (mine["demo_id"].nunique() if mine is not None else 0) if d is not None else None
         with at_time(rec, timeline, 0):
             rec.log("/reach/label", rr.TextDocument(reach_label(reach, n_demos), media_type=rr.MediaType.MARKDOWN))
-        if mine is None or mine.empty:
+        if mine is None:
             continue
-        whole = mine[mine["cut"] == mine["cut"].min()]
-        demo_id = whole["demo_id"].iloc[0]
-        whole = whole[whole["demo_id"] == demo_id].sort_values("i")
-        points, _ = forward_kinematics(joint_matrix(whole, "demos"), _body(bodies, take, reach.get("active", "")))
+        demo_id = mine.loc[mine["cut"] == mine["cut"].min(), "demo_id"].iloc[0]
+        whole = mine[mine["demo_id"] == demo_id].sort_values("i")
+        ctx = c.loc[demo_id] if c is not None and demo_id in c.index else None
+        if isinstance(ctx, pd.DataFrame):
+            ctx = ctx.iloc[0]
+        active_body = (context_body(ctx, "active_body_") if ctx is not None else None) or _body(
+            bodies, take, reach.get("active", ""))
+        points, _ = forward_kinematics(joint_matrix(whole, "demos"), active_body)
         strips, per = skeleton_strips(points)
         with at_time(rec, timeline, 0):
             rec.log("/reach/wrist_path", rr.LineStrips3D(strip_array(points[:, WRIST], [len(points)]),
@@ -325,20 +355,17 @@ def log_reaches(
                 np.full(len(points), per)),
             recording=rec,
         )
-        if c is None:
+        if ctx is None:
             continue
-        ctx = c[c["demo_id"] == demo_id]
-        if ctx.empty:
-            continue
-        ctx = ctx.iloc[0]
         passive = joint_matrix(ctx.to_frame().T, "contexts", prefix="passive_")
-        passive_points, _ = forward_kinematics(passive, _body(bodies, take, reach.get("passive", "")))
-        strips, _ = skeleton_strips(passive_points)
-        objects = _object_positions(ctx)
+        names, objects = context_objects(ctx)
         with at_time(rec, timeline, 0):
-            rec.log("/reach/passive", rr.LineStrips3D(strips, colors=[PALETTE[1]]))
+            if np.isfinite(passive).all():
+                passive_body = context_body(ctx, "passive_body_") or _body(bodies, take, reach.get("passive", ""))
+                passive_points, _ = forward_kinematics(passive, passive_body)
+                rec.log("/reach/passive", rr.LineStrips3D(skeleton_strips(passive_points)[0], colors=[PALETTE[1]]))
             if len(objects):
-                rec.log("/reach/objects", rr.Points3D(objects, radii=0.03, colors=[PALETTE[2]]))
+                rec.log("/reach/objects", rr.Points3D(objects, radii=0.03, colors=[PALETTE[2]], labels=names))
     return timelines
 
 
@@ -347,34 +374,18 @@ def _wrist_paths(q: np.ndarray, body: Body) -> np.ndarray:
     return forward_kinematics(q, body)[0][..., WRIST, :]
 
 
-def _demo_bodies(demo_ids: Iterable[object], demos: Table | None, reaches: Table | None,
-                 subjects: Table | None) -> dict[object, Body]:
-    """The active person's Body for each demo, via demos → reaches → subjects when those tables are at hand."""
-    if demos is None or reaches is None or subjects is None:
-        return {}
-    bodies = bodies_by_subject(subjects)
-    reach_of = as_frame(demos, "demos", ("demo_id", "reach_id")).drop_duplicates("demo_id").set_index("demo_id")["reach_id"]
-    r = as_frame(reaches, "reaches", ("reach_id", "take", "active")).set_index("reach_id")
-    out = {}
-    for d in demo_ids:
-        if d in reach_of.index and reach_of[d] in r.index:
-            row = r.loc[reach_of[d]]
-            out[d] = _body(bodies, row["take"], row["active"])
-    return out
-
-
-def log_samples(rec: rr.RecordingStream, samples: Table, demos: Table | None = None, reaches: Table | None = None,
-                subjects: Table | None = None) -> None:
+def log_samples(rec: rr.RecordingStream, samples: Table, contexts: Table | None = None) -> None:
     """Sampled trajectories kept for viewing (demo_id, sample, i, 15 joints, cost) → per demo, on the ``demo``
     timeline: ``/samples/paths`` (the perturbations' wrist paths coloured by cost, viridis: yellow cheap,
-    purple dear) and ``/samples/demo`` (sample 0, the demonstration)."""
+    purple dear) and ``/samples/demo`` (sample 0, the demonstration). The active person's segment lengths
+    come from the contexts table when given."""
     df = as_frame(samples, "samples", ("demo_id", "sample", "i"))
     seq = sequence_ids(df["demo_id"].tolist())
-    body_of = _demo_bodies(seq, demos, reaches, subjects)
+    body_of = context_bodies(contexts)
     for demo_id, g in df.groupby("demo_id", sort=True):
         g = g.sort_values(["sample", "i"], kind="stable")
         sample_ids, lengths = np.unique(g["sample"].to_numpy(), return_counts=True)
-        wrist = _wrist_paths(joint_matrix(g, "samples"), body_of.get(demo_id, DEFAULT_BODY))
+        wrist = _wrist_paths(joint_matrix(g, "samples"), body_of.get(demo_id, (DEFAULT_BODY,))[0])
         cost = (g.groupby("sample", sort=True)["cost"].first().to_numpy(dtype=float) if "cost" in g.columns
                 else np.zeros(len(sample_ids)))
         is_demo = np.repeat(sample_ids == 0, lengths)
@@ -386,8 +397,7 @@ def log_samples(rec: rr.RecordingStream, samples: Table, demos: Table | None = N
                                                          colors=[HUMAN_COLOR], radii=0.005, labels=[f"demo {demo_id}"]))
 
 
-def log_evaluation_paths(rec: rr.RecordingStream, paths: Table, demos: Table | None = None,
-                         reaches: Table | None = None, subjects: Table | None = None) -> None:
+def log_evaluation_paths(rec: rr.RecordingStream, paths: Table, contexts: Table | None = None) -> None:
     """Planned against human paths (demo_id, method, i, and either the 15 joints or wrist x, y, z) → per demo on
     the ``demo`` timeline, ``/evaluation/<method>``; the method ``human`` is drawn white and thicker."""
     df = as_frame(paths, "evaluation paths", ("demo_id", "method", "i"))
@@ -395,11 +405,11 @@ def log_evaluation_paths(rec: rr.RecordingStream, paths: Table, demos: Table | N
     if not has_joints and not {"x", "y", "z"} <= set(df.columns):
         raise InputError("table 'evaluation paths' needs the 15 joint columns or x, y, z")
     seq = sequence_ids(df["demo_id"].tolist())
-    body_of = _demo_bodies(seq, demos, reaches, subjects)
+    body_of = context_bodies(contexts)
     methods = sorted(m for m in df["method"].unique() if m != "human")
     for (demo_id, method), g in df.groupby(["demo_id", "method"], sort=True):
         g = g.sort_values("i", kind="stable")
-        xyz = (_wrist_paths(joint_matrix(g, "evaluation paths"), body_of.get(demo_id, DEFAULT_BODY)) if has_joints
+        xyz = (_wrist_paths(joint_matrix(g, "evaluation paths"), body_of.get(demo_id, (DEFAULT_BODY,))[0]) if has_joints
                else g[["x", "y", "z"]].to_numpy(dtype=float))
         human = method == "human"
         color = HUMAN_COLOR if human else PALETTE[methods.index(method) % len(PALETTE)]
