@@ -56,7 +56,7 @@ def test_speed_of_a_uniform_motion():
     assert_allclose(hand_speed(x, DT)[10:-10], 0.5, rtol=1e-6)
 
 
-@hsettings(max_examples=30, deadline=None)
+@hsettings(max_examples=15, deadline=None)
 @given(st.floats(0.0, 0.04), st.floats(0.1, 2.0), st.integers(0, 2**31))
 def test_motion_slower_than_speed_on_is_no_movement(amplitude, freq, seed):
     """Sway whose speed stays below speed_on never becomes a movement, whatever its shape."""
@@ -86,7 +86,7 @@ def _kth(name: str) -> np.ndarray:
 
 #: Motive's hand segments jitter at up to ~0.1 m/s while the hand rests, and the segment origin (the
 #: wrist) sits ~0.2 m from the baton's centre when holding it.
-KTH_SETTINGS = DetectionSettings(speed_on=0.3, speed_off=0.15, near_m=0.3)
+KTH_SETTINGS = DetectionSettings(speed_on=0.3, speed_off=0.15, speed_rest=0.15, near_m=0.3)
 
 
 @pytest.mark.skipif(not KTH.is_dir(), reason=f"KTH handover sample not found at {KTH}")

@@ -1,8 +1,10 @@
 """Reach detection from a hand's speed: hysteresis thresholds, a dwell at rest, and the grasp target.
 
 A *movement* is a run of frames where the low-passed hand speed ``v = ‖ẋ‖`` rises above ``speed_on``;
-its boundaries lie where ``v`` last / next falls below ``speed_off`` (hysteresis, so jitter around one
-threshold does not split or fake a movement). A movement that starts less than ``dwell_s`` after the
+it extends to where ``v`` last / next falls below ``speed_off`` (hysteresis, so jitter around one
+threshold does not split or fake a movement), and from there outward while ``v`` keeps falling, down
+to ``speed_rest``: a reach leaves rest smoothly, so its onset lies before the speed reaches any fixed
+threshold, where the speed stops falling (the hand is still, or only jitter remains). A movement that starts less than ``dwell_s`` after the
 previous one ended continues it (the hand never came to rest). Each movement is then classified by
 where it starts and ends relative to the *targets* (objects, the partner's hand): a **reach** starts
 away from every target and ends within ``near_m`` of one; a **retreat** starts near a target and ends
@@ -28,7 +30,8 @@ class DetectionSettings:
     """Thresholds of the speed detector (SI units)."""
 
     speed_on: float = 0.2  #: m/s: a movement is under way once the speed exceeds this
-    speed_off: float = 0.05  #: m/s: a movement's boundaries lie where the speed is below this
+    speed_off: float = 0.05  #: m/s: a movement lasts until the speed falls below this
+    speed_rest: float = 0.01  #: m/s: below this the hand is at rest (boundaries are not sought further)
     dwell_s: float = 0.2  #: rest between two movements; a shorter pause continues the movement
     min_duration_s: float = 0.25  #: shorter movements are jitter, not reaches
     near_m: float = 0.2  #: a hand this close to a target is at it (grasp, or still holding)
@@ -37,6 +40,8 @@ class DetectionSettings:
     def __post_init__(self) -> None:
         if not 0 < self.speed_off < self.speed_on:
             raise ValueError(f"need 0 < speed_off < speed_on, got {self.speed_off}, {self.speed_on}")
+        if not 0 <= self.speed_rest <= self.speed_off:
+            raise ValueError(f"need 0 <= speed_rest <= speed_off, got {self.speed_rest}, {self.speed_off}")
         if self.dwell_s < 0 or self.min_duration_s < 0 or self.near_m <= 0 or self.cutoff_hz <= 0:
             raise ValueError("dwell_s, min_duration_s must be >= 0; near_m, cutoff_hz > 0")
 
@@ -93,9 +98,12 @@ def movement_intervals(speed: np.ndarray, dt: float, settings: DetectionSettings
         end = t
         while end < n - 1 and not slow[end + 1]:
             end += 1
-        # the boundaries are the last / first slow frames, where the hand is still (or again) at rest
         start = max(start - 1, 0)
         end = min(end + 1, n - 1)
+        while start > 0 and settings.speed_rest < speed[start - 1] < speed[start]:
+            start -= 1
+        while end < n - 1 and settings.speed_rest < speed[end + 1] < speed[end]:
+            end += 1
         if intervals and (start - intervals[-1][1]) * dt < settings.dwell_s:
             intervals[-1] = (intervals[-1][0], end)
         else:

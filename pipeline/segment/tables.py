@@ -1,0 +1,203 @@
+"""The segment stage's science: joints, subjects and bodies tables → reaches, demos and contexts.
+
+Per take and person, the wrist's path comes from forward kinematics of the joints table; reaches are
+found by speed (:mod:`pipeline.segment.detection`) or taken from a splits table, against the take's
+objects and the partner's hand. Each reach is cut into receding-horizon sub-demonstrations
+(:mod:`pipeline.segment.receding`), each with the context at its own start
+(:mod:`pipeline.segment.context`). Frames marked invalid by retargeting are bridged for detection;
+a reach that contains one is left out, since its demonstration would be made up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from pipeline.errors import InputError
+from pipeline.human.body import Body
+from pipeline.human.joints import JOINT_NAMES
+from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
+from pipeline.segment.context import BODY_FIELDS, body_from_lengths, context_row, object_tracks
+from pipeline.segment.detection import DetectionSettings, detect_reaches
+from pipeline.segment.receding import cut_offsets, resample
+
+PARTNER_HAND = "partner_hand"
+JOINT_COLUMNS = ("take", "time_ns", "frame", "subject", *JOINT_NAMES)
+SUBJECT_COLUMNS = ("take", "subject", *(f for f in BODY_FIELDS if f != "mass"))
+BODY_COLUMNS = ("take", "time_ns", "body", "x", "y", "z")
+REACH_COLUMNS = ("reach_id", "take", "active", "passive", "object", "frame_start", "frame_end",
+                 "t_start", "t_end", "method")
+
+
+@dataclass(frozen=True)
+class SegmentSettings:
+    """Parameters of the segment stage."""
+
+    detection: DetectionSettings = field(default_factory=DetectionSettings)
+    step: int = 10  #: frames between receding-horizon starts
+    min_remaining: int = 80  #: a later start needs at least this many frames left to the grasp
+    n_waypoints: int = 100  #: waypoints of each resampled demonstration
+    speed_point: str = "wrist_r"  #: the point whose speed says when a reach starts and ends
+    grasp_point: str = "hand_r"  #: the point that must be near the object at the grasp
+
+
+@dataclass
+class Person:
+    """One subject's frames in one take, and the points the segmenter looks at."""
+
+    name: str
+    frame: np.ndarray  # (T,) int64
+    time_ns: np.ndarray  # (T,) int64
+    q: np.ndarray  # (T, 15)
+    valid: np.ndarray  # (T,) bool
+    body: Body
+    points: np.ndarray  # (T, P, 3), NaN where invalid
+
+
+def require_columns(table: pd.DataFrame, columns: tuple[str, ...], source: str) -> None:
+    missing = [c for c in columns if c not in table.columns]
+    if missing:
+        raise InputError(f"{source}: missing column(s) {', '.join(missing)}")
+
+
+def _people(joints: pd.DataFrame, subjects: pd.DataFrame, take: str) -> dict[str, Person]:
+    people = {}
+    lengths = subjects[subjects["take"] == take].set_index("subject")
+    for name, rows in joints[joints["take"] == take].groupby("subject", sort=True):
+        name = str(name)
+        if name not in lengths.index:
+            raise InputError(f"subjects: no row for take {take!r}, subject {name!r} (needed for its segment lengths)")
+        rows = rows.sort_values("frame")
+        q = rows[list(JOINT_NAMES)].to_numpy(dtype=float)
+        valid = np.isfinite(q).all(axis=1)
+        if "valid" in rows:
+            valid &= rows["valid"].to_numpy(dtype=bool)
+        body = body_from_lengths(lengths.loc[name])
+        points, _ = forward_kinematics(np.where(valid[:, None], q, 0.0), body)
+        points[~valid] = np.nan
+        people[name] = Person(name, rows["frame"].to_numpy(np.int64), rows["time_ns"].to_numpy(np.int64),
+                              q, valid, body, points)
+    return people
+
+
+def _at_times(person: Person, time_ns: np.ndarray) -> np.ndarray:
+    """Row index of ``person``'s frame nearest to each time."""
+    i = np.clip(np.searchsorted(person.time_ns, time_ns), 1, max(len(person.time_ns) - 1, 1))
+    if len(person.time_ns) == 1:
+        return np.zeros(len(time_ns), dtype=np.int64)
+    return np.where(np.abs(person.time_ns[i - 1] - time_ns) <= np.abs(person.time_ns[i] - time_ns), i - 1, i)
+
+
+def _partner(active: Person, others: list[Person]) -> Person | None:
+    """The other person nearest to the active one (pelvis to pelvis, over the take)."""
+    if not others:
+        return None
+    pelvis = POINT_INDEX["pelvis"]
+
+    def gap(o: Person) -> float:
+        d = np.linalg.norm(o.points[_at_times(o, active.time_ns), pelvis] - active.points[:, pelvis], axis=-1)
+        return float(np.nanmedian(d)) if np.isfinite(d).any() else np.inf
+
+    return min(others, key=gap)
+
+
+def _dt(person: Person, take: str) -> float:
+    steps = np.diff(person.time_ns)
+    if len(steps) == 0 or np.any(steps <= 0):
+        raise InputError(f"joints: take {take!r}, subject {person.name!r}: time_ns must increase with frame")
+    return float(np.median(steps)) * 1e-9
+
+
+def _frames_to_rows(person: Person, frames: np.ndarray, take: str) -> np.ndarray:
+    rows = np.searchsorted(person.frame, frames)
+    ok = (rows < len(person.frame)) & (person.frame[np.minimum(rows, len(person.frame) - 1)] == frames)
+    if not ok.all():
+        raise InputError(f"splits: take {take!r}, subject {person.name!r}: frame {frames[~ok][0]} is not in the joints table")
+    return rows
+
+
+def segment(
+    joints: pd.DataFrame,
+    subjects: pd.DataFrame,
+    bodies: pd.DataFrame,
+    splits: pd.DataFrame | None = None,
+    settings: SegmentSettings = SegmentSettings(),
+) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """Reaches, demos and contexts (the contracts of DESIGN.md) of every take in ``joints``.
+
+    Takes (and subjects) named in ``splits`` use its boundaries (method ``"splits"``); the others are
+    detected by speed (method ``"speed"``).
+    """
+    require_columns(joints, JOINT_COLUMNS, "joints")
+    require_columns(subjects, SUBJECT_COLUMNS, "subjects")
+    require_columns(bodies, BODY_COLUMNS, "bodies")
+    reach_rows, demo_blocks, context_rows = [], [], []
+    for take in sorted(joints["take"].unique()):
+        take = str(take)
+        people = _people(joints, subjects, take)
+        take_bodies = bodies[bodies["take"] == take]
+        for person in people.values():
+            partner = _partner(person, [p for p in people.values() if p is not person])
+            names, objects = object_tracks(take_bodies, set(people), person.time_ns)
+            if partner is not None:
+                partner_rows = _at_times(partner, person.time_ns)
+                partner_hand = partner.points[partner_rows, POINT_INDEX["hand_r"]][:, None]
+            else:
+                partner_rows = None
+                partner_hand = np.full((len(person.time_ns), 1, 3), np.nan)
+            targets = np.concatenate([objects, partner_hand], axis=1)
+            target_names = [*names, PARTNER_HAND]
+            for start, end, target, method in _reach_bounds(person, targets, take, splits, settings):
+                if not person.valid[start : end + 1].all():
+                    continue
+                reach_id = len(reach_rows)
+                reach_rows.append({
+                    "reach_id": reach_id, "take": take, "active": person.name,
+                    "passive": partner.name if partner else "", "object": target_names[target] if target >= 0 else "",
+                    "frame_start": int(person.frame[start]), "frame_end": int(person.frame[end]),
+                    "t_start": int(person.time_ns[start]), "t_end": int(person.time_ns[end]), "method": method,
+                })
+                for cut in cut_offsets(end - start + 1, settings.step, settings.min_remaining):
+                    demo_id = len(context_rows)
+                    first = start + int(cut)
+                    time_w, q_w = resample(person.time_ns[first : end + 1], person.q[first : end + 1],
+                                           settings.n_waypoints)
+                    block = pd.DataFrame(q_w, columns=list(JOINT_NAMES))
+                    block.insert(0, "time_ns", time_w)
+                    block.insert(0, "i", np.arange(settings.n_waypoints, dtype=np.int64))
+                    block.insert(0, "cut", np.int64(cut))
+                    block.insert(0, "reach_id", np.int64(reach_id))
+                    block.insert(0, "demo_id", np.int64(demo_id))
+                    demo_blocks.append(block)
+                    passive_q = partner.q[partner_rows[first]] if partner is not None else None
+                    row = {"demo_id": demo_id, "reach_id": reach_id, "time_ns": int(person.time_ns[first])}
+                    row.update(context_row(passive_q, objects[first], names, person.body,
+                                           partner.body if partner else None))
+                    context_rows.append(row)
+    reaches = pd.DataFrame(reach_rows, columns=list(REACH_COLUMNS)).astype(
+        {"reach_id": "int64", "frame_start": "int64", "frame_end": "int64", "t_start": "int64", "t_end": "int64"})
+    demo_columns = ["demo_id", "reach_id", "cut", "i", "time_ns", *JOINT_NAMES]
+    demos = pd.concat(demo_blocks, ignore_index=True) if demo_blocks else pd.DataFrame(columns=demo_columns)
+    contexts = pd.DataFrame(context_rows)
+    if contexts.empty:
+        contexts = pd.DataFrame(columns=["demo_id", "reach_id", "time_ns"])
+    return reaches, demos, contexts
+
+
+def _reach_bounds(person: Person, targets: np.ndarray, take: str, splits: pd.DataFrame | None,
+                  settings: SegmentSettings):
+    """``(start row, end row, target index, method)`` of each reach of one person."""
+    grasp = person.points[:, POINT_INDEX[settings.grasp_point]]
+    if splits is not None and take in set(splits["take"]):
+        mine = splits[(splits["take"] == take) & (splits["subject"] == person.name)]
+        starts = _frames_to_rows(person, mine["start_frame"].to_numpy(np.int64), take)
+        ends = _frames_to_rows(person, mine["end_frame"].to_numpy(np.int64), take)
+        for s, e in zip(starts, ends):
+            d = np.linalg.norm(targets[e] - grasp[e], axis=-1)
+            yield int(s), int(e), int(np.nanargmin(d)) if np.isfinite(d).any() else -1, "splits"
+        return
+    x = person.points[:, POINT_INDEX[settings.speed_point]]
+    for m in detect_reaches(x, targets, _dt(person, take), settings.detection, grasp=grasp):
+        yield m.start, m.end, m.target, "speed"

@@ -1,0 +1,400 @@
+"""A synthetic two-person session across a table, with its ground truth.
+
+Two people stand facing each other across a table with 3–5 objects on it and take turns: the
+*active* one reaches from rest to an object, holds it briefly, retreats to a (new) rest posture and
+rests; then the other. Every reach is planned by STOMP under a known weight vector w on the features
+the pipeline learns (``pipeline.features.waypoint_cost``), from the person's rest configuration to
+the damped-least-squares IK goal that puts the hand on the object, in the context the pipeline will
+see: the partner's configuration at the reach's start and the objects. The passive person sways
+(small smooth random joint motion) and changes rest posture between turns, so contexts vary.
+Markers ride the model's segments as a marker set places them, with Gaussian noise and a few
+occlusions; the objects are rigid bodies.
+
+Everything is drawn from one ``numpy.random.Generator``, so a session is a function of its seed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+import pandas as pd
+from scipy.interpolate import CubicSpline
+
+from pipeline.features import FEATURE_NAMES, Context, waypoint_cost
+from pipeline.human.body import Body
+from pipeline.human.ik import reach_configuration
+from pipeline.human.joints import JOINT_INDEX, JOINT_NAMES, LOWER, MOTION_RANGE, NQ, REST, UPPER
+from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
+from pipeline.human.markersets import MarkerSet
+from pipeline.io.recording import MarkerStream, PoseStream, Recording
+from pipeline.planning import StompSettings, stomp
+from pipeline.retarget.frames import frame_points
+
+#: the true cost: weights on FEATURE_NAMES in the units of ``waypoint_cost`` (features as defined,
+#: not normalised). Chosen so that each named term moves a reach by a visible amount: keep the arm
+#: away from the partner and in their view, little effort, smooth joint and wrist motion.
+TRUE_WEIGHTS: dict[str, float] = {
+    "distance/wrist-wrist": 60.0,
+    "distance/wrist-pelvis": 40.0,
+    "distance/elbow-wrist": 30.0,
+    "visibility/wrist_r": 2.0,
+    "visibility/elbow_r": 3.0,
+    "effort/displacement": 0.3,
+    "effort/potential": 0.2,
+    "smoothness/joint-acceleration": 0.04,
+    "smoothness/wrist-acceleration": 0.04,
+}
+
+#: joints that idle sway and rest-posture changes move, and how far (rad): torso and shoulder.
+_SWAY = {"torso_flexion": 0.008, "torso_bend": 0.005, "torso_rotation": 0.008,
+         "shoulder_flexion": 0.01, "shoulder_abduction": 0.006, "elbow_flexion": 0.01}
+_REST_VARIATION = {"torso_flexion": (0.0, 0.12), "torso_bend": (-0.05, 0.05), "torso_rotation": (-0.15, 0.15),
+                   "shoulder_flexion": (0.0, 0.08), "shoulder_abduction": (0.0, 0.06), "elbow_flexion": (0.2, 0.4)}
+
+
+@dataclass(frozen=True)
+class SessionSettings:
+    """What a session looks like; every range is drawn uniformly per session, person or reach."""
+
+    n_reaches: int = 12
+    rate_hz: float = 120.0
+    n_waypoints: int = 100
+    separation_m: tuple[float, float] = (1.0, 1.4)  # pelvis to pelvis, across the table
+    n_objects: tuple[int, int] = (3, 5)
+    stature_m: tuple[float, float] = (1.6, 1.9)
+    table_height_m: float = 0.72
+    object_height_m: float = 0.05  # the grasp point above the table top
+    reach_s: tuple[float, float] = (1.0, 1.5)
+    hold_s: tuple[float, float] = (0.3, 0.6)
+    retreat_s: tuple[float, float] = (0.8, 1.1)
+    dwell_s: tuple[float, float] = (0.4, 0.9)
+    lead_s: float = 1.0  # rest before the first and after the last movement
+    sway_hz: float = 0.25  # idle sway's bandwidth
+    marker_noise_m: float = 0.002
+    n_occlusions: int = 6
+    occlusion_s: tuple[float, float] = (0.05, 0.3)
+    stomp: StompSettings = field(default_factory=lambda: StompSettings(n_iterations=100, n_rollouts=15))
+    stomp_sigma: float = 0.05  # STOMP noise as a fraction of each body joint's range
+    weights: tuple[tuple[str, float], ...] = tuple(TRUE_WEIGHTS.items())
+
+    def weight_vector(self) -> np.ndarray:
+        unknown = [n for n, _ in self.weights if n not in FEATURE_NAMES]
+        if unknown:
+            raise ValueError(f"weights name unknown features {unknown}")
+        w = np.zeros(len(FEATURE_NAMES))
+        for name, value in self.weights:
+            w[FEATURE_NAMES.index(name)] = value
+        return w
+
+
+@dataclass
+class TrueReach:
+    """One planned reach: who, to what, its frames (inclusive) and the STOMP result."""
+
+    active: str
+    passive: str
+    object: str
+    frame_start: int
+    frame_end: int
+    ik_error_m: float
+    stomp_cost: float
+    stomp_initial_cost: float
+
+
+@dataclass
+class Session:
+    """A generated session: per-person configurations at every frame, objects, reaches, markers."""
+
+    take: str
+    seed: int
+    settings: SessionSettings
+    time_ns: np.ndarray  # (F,) int64
+    bodies: dict[str, Body]
+    q: dict[str, np.ndarray]  # person -> (F, 15)
+    objects: dict[str, np.ndarray]  # object -> (3,)
+    reaches: list[TrueReach]
+    retreats: list[tuple[str, int, int]]  # (person, frame_start, frame_end)
+    markers: dict[str, tuple[tuple[str, ...], np.ndarray]]  # person -> (names, (F, M, 3) with NaN)
+    markerset: str
+
+    def recording(self) -> Recording:
+        """The session as the neutral recording the MCAP writer takes (markers noisy, objects rigid)."""
+        streams = [MarkerStream(p, list(names), self.time_ns, xyz) for p, (names, xyz) in self.markers.items()]
+        identity = np.tile([0.0, 0.0, 0.0, 1.0], (len(self.time_ns), 1))
+        poses = [PoseStream(o, o, self.time_ns, np.tile(xyz, (len(self.time_ns), 1)), identity)
+                 for o, xyz in self.objects.items()]
+        return Recording(source=f"synth:{self.take}", markers=streams, poses=poses,
+                         metadata={"generator": "mocap-ioc synth", "seed": str(self.seed),
+                                   "rate_hz": f"{self.settings.rate_hz:g}"})
+
+    def manifest(self) -> dict:
+        people = [{"name": p, "role": "person", "markerset": self.markerset} for p in self.q]
+        return {"take": self.take, "units": "m", "up_axis": "z",
+                "subjects": people + [{"name": o, "role": "object"} for o in self.objects]}
+
+    def joints_table(self) -> pd.DataFrame:
+        """The true configurations in the layout of the ``joints`` table (exact: ik_rms_m 0, all valid)."""
+        blocks = []
+        for p, q in self.q.items():
+            block = pd.DataFrame(q, columns=list(JOINT_NAMES))
+            block.insert(0, "subject", p)
+            block.insert(0, "frame", np.arange(len(q), dtype=np.int64))
+            block.insert(0, "time_ns", self.time_ns)
+            block.insert(0, "take", self.take)
+            block["ik_rms_m"] = 0.0
+            block["valid"] = True
+            blocks.append(block)
+        return pd.concat(blocks, ignore_index=True)
+
+    def subjects_table(self) -> pd.DataFrame:
+        """Each person's true segment lengths in the layout of the ``subjects`` table."""
+        return pd.DataFrame([{"take": self.take, "subject": p, **b.as_dict()} for p, b in self.bodies.items()])
+
+    def bodies_table(self) -> pd.DataFrame:
+        """The objects' exact poses in the layout of the ``bodies`` table (one row per object and frame)."""
+        n = len(self.time_ns)
+        return pd.DataFrame({
+            "take": self.take,
+            "time_ns": np.tile(self.time_ns, len(self.objects)),
+            "subject": np.repeat(list(self.objects), n),
+            "body": np.repeat(list(self.objects), n),
+            **{a: np.repeat([xyz[k] for xyz in self.objects.values()], n) for k, a in enumerate("xyz")},
+            "qx": 0.0, "qy": 0.0, "qz": 0.0, "qw": 1.0,
+        })
+
+    def truth(self) -> dict:
+        """Ground truth as plain JSON types: weights, bodies, objects, reach boundaries (frames and ns)."""
+        ns = self.time_ns
+        w = self.settings.weight_vector()
+        return {
+            "take": self.take,
+            "seed": self.seed,
+            "rate_hz": self.settings.rate_hz,
+            "n_frames": int(len(ns)),
+            "weights": {name: float(v) for name, v in zip(FEATURE_NAMES, w)},
+            "weights_units": "raw features of pipeline.features.waypoint_cost (not normalised)",
+            "planner": {"n_waypoints": self.settings.n_waypoints, "stomp": _plain(asdict(self.settings.stomp)),
+                        "stomp_sigma_fraction_of_range": self.settings.stomp_sigma,
+                        "moving_joints": "torso and arm (pelvis fixed during a reach)"},
+            "subjects": {p: b.as_dict() for p, b in self.bodies.items()},
+            "objects": {o: [float(v) for v in xyz] for o, xyz in self.objects.items()},
+            "markerset": self.markerset,
+            "marker_noise_m": self.settings.marker_noise_m,
+            "reaches": [
+                {**asdict(r), "t_start_ns": int(ns[r.frame_start]), "t_end_ns": int(ns[r.frame_end])}
+                for r in self.reaches
+            ],
+            "retreats": [{"person": p, "frame_start": s, "frame_end": e, "t_start_ns": int(ns[s]),
+                          "t_end_ns": int(ns[e])} for p, s, e in self.retreats],
+            "configurations": "the .truth.parquet beside this file: take, time_ns, frame, subject, 15 joints",
+        }
+
+
+def _plain(d: dict) -> dict:
+    return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in d.items()}
+
+
+def ease(n: int) -> np.ndarray:
+    """Minimum-acceleration progress ``3s² − 2s³`` at n equally spaced s in [0, 1]."""
+    s = np.linspace(0.0, 1.0, n)
+    return 3 * s**2 - 2 * s**3
+
+
+def _smooth_noise(rng: np.random.Generator, n: int, dt: float, bandwidth_hz: float) -> np.ndarray:
+    """Unit-std noise ``(n,)`` low-passed to ``bandwidth_hz`` (Gaussian kernel in the frequency domain)."""
+    white = rng.standard_normal(n)
+    f = np.fft.rfftfreq(n, dt)
+    smooth = np.fft.irfft(np.fft.rfft(white) * np.exp(-0.5 * (f / bandwidth_hz) ** 2), n)
+    return smooth / max(smooth.std(), 1e-12)
+
+
+def _rest_posture(rng: np.random.Generator, base: np.ndarray) -> np.ndarray:
+    q = base.copy()
+    for name, (lo, hi) in _REST_VARIATION.items():
+        q[JOINT_INDEX[name]] = rng.uniform(lo, hi)
+    return q
+
+
+def _place_objects(rng: np.random.Generator, n: int, height: float, keep_away: np.ndarray,
+                   min_gap: float = 0.2, clearance: float = 0.35) -> np.ndarray:
+    """n object grasp points on the table top (x ∈ ±0.2 m, y ∈ ±0.4 m), at least ``min_gap`` apart and
+    ``clearance`` from every point of ``keep_away`` (the hands at rest, so a reach starts away from objects)."""
+    points: list[np.ndarray] = []
+    while len(points) < n:
+        p = np.array([rng.uniform(-0.2, 0.2), rng.uniform(-0.4, 0.4), height])
+        if all(np.linalg.norm(p[:2] - o[:2]) >= min_gap for o in points) and np.all(
+            np.linalg.norm(keep_away - p, axis=-1) >= clearance
+        ):
+            points.append(p)
+    return np.array(points)
+
+
+def _segment(q0: np.ndarray, q1: np.ndarray, n_frames: int) -> np.ndarray:
+    return q0 + ease(n_frames)[:, None] * (q1 - q0)
+
+
+def _to_frames(theta: np.ndarray, n_frames: int) -> np.ndarray:
+    """A waypoint trajectory ``(N, 15)`` at ``n_frames`` equally spaced times over the same span."""
+    s = np.linspace(0.0, 1.0, len(theta))
+    return CubicSpline(s, theta, axis=0)(np.linspace(0.0, 1.0, n_frames))
+
+
+def plan_reach(q_start: np.ndarray, goal: np.ndarray, ctx: Context, duration_s: float, w: np.ndarray,
+               settings: SessionSettings, rng: np.random.Generator) -> tuple[np.ndarray, float, float]:
+    """STOMP from ``q_start`` to ``goal`` under the cost wᵀφ in ``ctx``: ``(theta (N, 15), cost, initial cost)``.
+
+    The pelvis stays where it is (zero noise on its six joints), so the person reaches without stepping.
+    """
+    n = settings.n_waypoints
+    theta0 = _segment(q_start, goal, n)
+    sigma = settings.stomp_sigma * MOTION_RANGE
+    sigma[:6] = 0.0
+    cost = waypoint_cost(w, ctx, duration_s / (n - 1))
+    lower, upper = LOWER.copy(), UPPER.copy()
+    lower[3], upper[3] = q_start[3] - np.pi, q_start[3] + np.pi  # yaw π (facing −x) is not a limit
+    result = stomp(theta0, cost, replace(settings.stomp, sigma=sigma), rng, lower=lower, upper=upper)
+    return result.trajectory, result.cost, result.initial_cost
+
+
+@dataclass
+class _Turn:
+    active: str
+    passive: str
+    target: int
+    q_start: np.ndarray
+    goal: np.ndarray
+    ik_error: float
+    start: int  # frame of the reach's first (rest) configuration
+    n_reach: int
+    n_hold: int
+    n_retreat: int
+
+
+def _people(rng: np.random.Generator, settings: SessionSettings) -> tuple[dict[str, Body], dict[str, np.ndarray]]:
+    """Two people across the table: alice at −x facing +x, bob at +x facing −x (yaw π)."""
+    separation = rng.uniform(*settings.separation_m)
+    bodies, base = {}, {}
+    for k, person in enumerate(("alice", "bob")):
+        stature = rng.uniform(*settings.stature_m)
+        bodies[person] = Body.from_stature(stature, mass=rng.uniform(55, 95))
+        q = REST.copy()
+        q[0] = (-0.5 if k == 0 else 0.5) * separation
+        q[1] = rng.uniform(-0.1, 0.1)
+        q[2] = 0.53 * stature  # hip height in Body.from_stature's proportions
+        q[3] = 0.0 if k == 0 else np.pi
+        base[person] = q
+    return bodies, base
+
+
+def _schedule(rng, settings, bodies, base, objects) -> tuple[list[_Turn], dict[str, np.ndarray], int]:
+    """Draw who reaches for what and when, and lay down each person's configurations with the reaches
+    as straight-line placeholders (STOMP fills them in once the partner's sway is known)."""
+    rate = settings.rate_hz
+    names = tuple(bodies)
+    rest = {p: _rest_posture(rng, base[p]) for p in names}
+    lead = int(round(settings.lead_s * rate))
+    pieces = {p: [np.repeat(rest[p][None], lead, axis=0)] for p in names}
+    turns, frame = [], lead
+    last_object = {p: -1 for p in names}
+    for k in range(settings.n_reaches):
+        active, passive = names[k % 2], names[(k + 1) % 2]
+        q_start = rest[active]
+        goal, target, ik_err = None, -1, np.inf
+        order = [j for j in rng.permutation(len(objects)) if j != last_object[active]] + [last_object[active]]
+        for j in order[: len(objects)]:
+            q_goal, err = reach_configuration(objects[j], q_start, bodies[active])
+            if err < 0.005:
+                goal, target, ik_err = q_goal, int(j), err
+                break
+        if goal is None:
+            raise RuntimeError(f"{active} can reach none of the objects {objects.tolist()}")
+        last_object[active] = target
+        n_reach = int(round(rng.uniform(*settings.reach_s) * rate)) + 1
+        n_hold = int(round(rng.uniform(*settings.hold_s) * rate))
+        n_retreat = int(round(rng.uniform(*settings.retreat_s) * rate)) + 1
+        n_dwell = int(round(rng.uniform(*settings.dwell_s) * rate))
+        new_rest = _rest_posture(rng, base[active])
+        block = np.concatenate([
+            _segment(q_start, goal, n_reach)[1:],  # the first frame is the rest frame already laid down
+            np.repeat(goal[None], n_hold, axis=0),
+            _segment(goal, new_rest, n_retreat)[1:],
+            np.repeat(new_rest[None], n_dwell, axis=0),
+        ])
+        turns.append(_Turn(active, passive, target, q_start, goal, float(ik_err), frame - 1, n_reach, n_hold, n_retreat))
+        pieces[active].append(block)
+        pieces[passive].append(np.repeat(pieces[passive][-1][-1][None], len(block), axis=0))
+        rest[active] = new_rest
+        frame += len(block)
+    for p in names:
+        pieces[p].append(np.repeat(pieces[p][-1][-1][None], lead, axis=0))
+    return turns, {p: np.concatenate(pieces[p]) for p in names}, frame + lead
+
+
+def _add_sway(rng, settings, q: np.ndarray, busy: list[tuple[int, int]]) -> None:
+    """Idle sway: smooth noise on torso and shoulder joints, faded out around the person's own movements
+    (``busy`` frame ranges) so the planned reaches stay exactly as planned."""
+    n, rate = len(q), settings.rate_hz
+    fade = int(round(0.3 * rate))
+    envelope = np.ones(n)
+    for s, e in busy:
+        envelope[max(s - fade, 0) : e + fade + 1] = 0.0
+    kernel = np.hanning(2 * fade + 1)
+    envelope = np.minimum(envelope, np.convolve(envelope, kernel / kernel.sum(), mode="same"))
+    for name, amplitude in _SWAY.items():
+        q[:, JOINT_INDEX[name]] += amplitude * envelope * _smooth_noise(rng, n, 1.0 / rate, settings.sway_hz)
+
+
+def _markers(rng, settings, q, bodies, markerset: MarkerSet) -> dict[str, tuple[tuple[str, ...], np.ndarray]]:
+    """Marker positions on the model's segments with Gaussian noise, and a few occlusions (NaN)."""
+    frames_idx = np.array([m.frame for m in markerset.markers], dtype=np.int64)
+    markers = {}
+    for p in q:
+        offsets = np.array([m.offset(bodies[p]) for m in markerset.markers])
+        xyz = frame_points(q[p], bodies[p], frames_idx, offsets)
+        markers[p] = (markerset.marker_names, xyz + rng.normal(0.0, settings.marker_noise_m, xyz.shape))
+    names, n = tuple(q), len(next(iter(q.values())))
+    for _ in range(settings.n_occlusions):
+        p = names[int(rng.integers(len(names)))]
+        m = int(rng.integers(len(markerset.markers)))
+        length = int(round(rng.uniform(*settings.occlusion_s) * settings.rate_hz))
+        s = int(rng.integers(0, n - length))
+        markers[p][1][s : s + length, m] = np.nan
+    return markers
+
+
+def generate_session(seed: int, settings: SessionSettings, markerset: MarkerSet, take: str | None = None) -> Session:
+    """A session drawn from ``seed``: see the module docstring."""
+    rng = np.random.default_rng(seed)
+    w = settings.weight_vector()
+    bodies, base = _people(rng, settings)
+    n_objects = int(rng.integers(settings.n_objects[0], settings.n_objects[1] + 1))
+    hands = np.array([forward_kinematics(base[p], bodies[p])[0][POINT_INDEX["hand_r"]] for p in bodies])
+    objects = _place_objects(rng, n_objects, settings.table_height_m + settings.object_height_m, hands)
+    object_names = [f"object_{k}" for k in range(n_objects)]
+    turns, q, n_frames = _schedule(rng, settings, bodies, base, objects)
+    for p in q:
+        _add_sway(rng, settings, q[p], [(t.start, t.start + t.n_reach + t.n_hold + t.n_retreat)
+                                        for t in turns if t.active == p])
+    reaches, retreats = [], []
+    for t in turns:
+        ctx = Context(passive_q=q[t.passive][t.start], objects=objects,
+                      active_body=bodies[t.active], passive_body=bodies[t.passive])
+        duration = (t.n_reach - 1) / settings.rate_hz
+        theta, cost, cost0 = plan_reach(t.q_start, t.goal, ctx, duration, w, settings, rng)
+        end = t.start + t.n_reach - 1
+        q[t.active][t.start : end + 1] = _to_frames(theta, t.n_reach)
+        reaches.append(TrueReach(t.active, t.passive, object_names[t.target], t.start, end, t.ik_error, cost, cost0))
+        retreats.append((t.active, end + t.n_hold, end + t.n_hold + t.n_retreat - 1))
+    time_ns = np.round(np.arange(n_frames) * 1e9 / settings.rate_hz).astype(np.int64)
+    return Session(take=take or f"synth_{seed}", seed=seed, settings=settings, time_ns=time_ns, bodies=bodies,
+                   q=q, objects=dict(zip(object_names, objects)), reaches=reaches, retreats=retreats,
+                   markers=_markers(rng, settings, q, bodies, markerset), markerset=markerset.name)
+
+
+def hand_positions(session: Session, person: str) -> np.ndarray:
+    """The person's grasp point ``(F, 3)`` over the session (for checks and plots)."""
+    return forward_kinematics(session.q[person], session.bodies[person])[0][:, POINT_INDEX["hand_r"]]
+
+
+__all__ = ["NQ", "TRUE_WEIGHTS", "Session", "SessionSettings", "TrueReach", "generate_session", "plan_reach"]
