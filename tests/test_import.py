@@ -195,6 +195,9 @@ def test_cli_prints_summary_and_warnings(tmp_path, capsys):
     assert "100 Hz" in printed and "up z" in printed
     _, manifest, _ = _read_mcap(out)
     assert _subjects(manifest) == {"Dapo": "person", "boite": "object"}
+    with open(out, "rb") as f:
+        recording = next(m for m in make_reader(f).iter_metadata() if m.name == "mocap-ioc/recording")
+    assert "559 frames missing" in recording.metadata["import_warnings"]
 
 
 @needs_real

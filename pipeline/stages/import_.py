@@ -222,6 +222,8 @@ def import_file(
     recording.metadata["up_axis_detected"] = detected or "none"
     manifest = take_manifest(recording, take or path.stem, up_axis, roles, poses_as)
     manifest_from_dict(manifest, f"{path}: manifest")  # what ingest will read back
+    if recording.warnings:  # kept in the log's recording metadata, so a truncated source stays visible later
+        recording.metadata["import_warnings"] = "\n".join(recording.warnings)
     if not output.parent.is_dir():
         raise InputError(f"{output}: the folder {output.parent} does not exist")
     write_recording(recording, output, markers_as=markers_as, poses_as=poses_as, manifest=manifest)
