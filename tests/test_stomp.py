@@ -71,10 +71,10 @@ def test_pulls_a_smooth_trajectory_through_a_via_point():
     assert (result.cost - total(optimum)) / (total(theta0) - total(optimum)) < 0.01
 
 
-@pytest.mark.parametrize("n_reuse", [0, 5])
-def test_cost_of_theta_never_rises(n_reuse):
+@pytest.mark.parametrize("n_reuse, n_modes", [(0, 20), (5, 20), (5, None)])
+def test_cost_of_theta_never_rises(n_reuse, n_modes):
     theta0 = np.linspace(START, GOAL, N)
-    settings = StompSettings(n_reuse=n_reuse, control_weight=10.0, patience=1000)
+    settings = StompSettings(n_reuse=n_reuse, n_modes=n_modes, control_weight=10.0, patience=1000)
     result = stomp(theta0, obstacle_cost, settings, np.random.default_rng(3))
     history = result.cost_history
     assert history.shape == (settings.n_iterations,)
@@ -158,3 +158,12 @@ def test_bad_input_is_named():
         stomp(theta0, lambda t: np.zeros(t.shape[0]), StompSettings(), rng)
     with pytest.raises(ValueError, match="non-finite"):
         stomp(theta0, lambda t: np.full(t.shape[:2], np.nan), StompSettings(), rng)
+
+
+def test_limits_and_sigma_are_checked():
+    theta0 = np.linspace(START, GOAL, N)
+    rng = np.random.default_rng(0)
+    with pytest.raises(InputError, match="lower, upper"):
+        stomp(theta0, obstacle_cost, StompSettings(), rng, lower=np.ones(D), upper=np.zeros(D))
+    with pytest.raises(InputError, match="sigma"):
+        stomp(theta0, obstacle_cost, StompSettings(sigma=-0.1), rng)

@@ -119,20 +119,25 @@ class SmoothNoise:
             raise InputError(f"sigma: expected a 1-D array of finite non-negative standard deviations, got {sigma!r}")
         shape = (n_samples, self.n_waypoints, sigma.shape[0])
         if out is None:
-            out = np.zeros(shape)
+            out = np.empty(shape)
         elif out.shape != shape:
             raise InputError(f"out: expected shape {shape}, got {out.shape}")
-        else:
-            out[:, : self.free.start] = 0.0
-            out[:, self.free.stop :] = 0.0
+        self.draw_into(rng, sigma, out)
+        return out
+
+    def draw_into(self, rng: np.random.Generator, sigma: np.ndarray, out: np.ndarray) -> None:
+        """``sample`` without its checks, for hot loops: fills ``out`` (n_samples, N, D) given a
+        valid float ``sigma`` (D,)."""
+        n_samples, _, n_joints = out.shape
+        out[:, : self.free.start] = 0.0
+        out[:, self.free.stop :] = 0.0
         # Waypoint- (or mode-) major, so both paths act on contiguous rows of n_samples · D columns.
         if self._modes is None:
-            x = rng.standard_normal((self.n_free, n_samples, sigma.shape[0]))
+            x = rng.standard_normal((self.n_free, n_samples, n_joints))
             x *= sigma / np.sqrt(self.peak_variance)
             _back_substitute(self._diagonal, self._upper, x.reshape(self.n_free, -1))
         else:
-            z = rng.standard_normal((self._modes.shape[1], n_samples, sigma.shape[0]))
+            z = rng.standard_normal((self._modes.shape[1], n_samples, n_joints))
             z *= sigma
-            x = (self._modes @ z.reshape(z.shape[0], -1)).reshape(self.n_free, n_samples, sigma.shape[0])
+            x = (self._modes @ z.reshape(z.shape[0], -1)).reshape(self.n_free, n_samples, n_joints)
         out[:, self.free] = x.transpose(1, 0, 2)
-        return out

@@ -12,9 +12,9 @@ Symbols as in the paper:
 - q (K, N): the state cost of every waypoint of every rollout, from the caller's ``cost``; the local
   cost of waypoint i adds the control cost of the difference rows centred on it.
 - S (K, N): the cost that weighs ε_{k,i}. With ``cost_to_go`` it is the paper's cost-to-go
-  Σ_{j ≥ i} of the local costs; by default it is the local cost of waypoint i alone, which on a
-  quadratic test problem (tests/test_stomp.py) reached the optimum 2–10 times more closely: the
-  cost-to-go of an early waypoint is dominated by the noise of all the later ones.
+  Σ_{j ≥ i} of the local costs; by default it is the local cost of waypoint i alone: on the quadratic
+  tracking and via-point problems of tests/test_stomp.py it ended 2–6 times closer to the optimum,
+  as the cost-to-go of an early waypoint is dominated by the noise of all the later ones.
 - P (K, N): P_{k,i} ∝ exp(−h (S_{k,i} − min_k S_{k,i}) / (max_k S_{k,i} − min_k S_{k,i})), normalised
   over the rollouts k at each waypoint i; h is the sensitivity.
 - M (n_free, n_free): R⁻¹ with each column scaled so its maximum is 1/N; it projects the update onto
@@ -23,9 +23,9 @@ Symbols as in the paper:
 
 Two departures from the plain algorithm, both for a planner that is replanned many times:
 
-- The best ``n_reuse`` rollouts (by total cost) of an iteration are kept for the next one (their costs are known;
-  only their noise is re-expressed against the new θ), so each iteration evaluates
-  n_rollouts − n_reuse new rollouts.
+- The best ``n_reuse`` rollouts (by total cost) of an iteration are kept for the next one (their
+  costs are known; only their noise is re-expressed against the new θ), so each iteration
+  evaluates n_rollouts − n_reuse new rollouts.
 - Greedy acceptance: an update that would raise the total cost is rejected (θ stays; the noise
   keeps shrinking and the kept rollouts carry over). So J(θ) never rises, θ is the best trajectory
   seen, and the returned cost never exceeds the initial one.
@@ -35,6 +35,7 @@ Costs per iteration: one call of ``cost`` on the new rollouts and one on the can
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
@@ -181,7 +182,8 @@ def stomp(
     lower: np.ndarray | None = None,
     upper: np.ndarray | None = None,
 ) -> StompResult:
-    """Plan from ``theta0`` (N, D), typically the straight line start → goal; its fixed rows are kept.
+    """Plan from ``theta0`` (N, D), typically ``rest_to_rest(start, goal, N)`` or the uniformly timed
+    straight line; its fixed rows are kept exactly.
 
     ``cost`` maps trajectories (K, N, D) to per-waypoint state costs (K, N). ``lower``/``upper`` (D,)
     are joint limits: rollouts and updates are clipped to them (the fixed rows are never touched).
@@ -193,21 +195,27 @@ def stomp(
     noise, m, first_row = _planner(n, settings.order, settings.free_end, settings.n_modes)
     free = noise.free
     sigma = _per_joint(settings.sigma, d, "settings.sigma")
+    if not np.all(np.isfinite(sigma)) or np.any(sigma < 0):
+        raise InputError(f"settings.sigma: expected finite non-negative standard deviations, got {settings.sigma!r}")
     lower = None if lower is None else _per_joint(lower, d, "lower")
     upper = None if upper is None else _per_joint(upper, d, "upper")
+    if lower is not None and upper is not None and np.any(lower > upper):
+        raise InputError(f"lower, upper: a lower limit exceeds its upper limit at joints {np.flatnonzero(lower > upper)}")
     half_w = 0.5 * settings.control_weight
     k_total, k_reuse = settings.n_rollouts, settings.n_reuse
 
-    def state_cost(trajectories: np.ndarray) -> np.ndarray:
+    def state_cost(trajectories: np.ndarray) -> tuple[np.ndarray, float]:
+        """q (K, N) and its sum, which is finite only if every entry is (one reduction checks both)."""
         q = np.asarray(cost(trajectories), dtype=float)
         if q.shape != trajectories.shape[:2]:
             raise ValueError(f"cost: expected per-waypoint costs of shape {trajectories.shape[:2]}, got {q.shape}")
-        if not np.all(np.isfinite(q)):
-            raise ValueError("cost: returned non-finite state costs")
-        return q
+        total = float(q.sum())
+        if not math.isfinite(total):
+            raise ValueError("cost: returned non-finite state costs (or their sum overflowed)")
+        return q, total
 
     def total_cost(trajectory: np.ndarray) -> float:
-        j = float(state_cost(trajectory[None]).sum())
+        j = state_cost(trajectory[None])[1]
         return j + half_w * float(np.square(differences(trajectory, settings.order)).sum()) if half_w else j
 
     _clip(theta, free, lower, upper)
@@ -222,10 +230,10 @@ def stomp(
     iteration = 0
     for iteration in range(settings.n_iterations):
         new = rollouts[n_kept:]
-        noise.sample(rng, k_total - n_kept, sigma * settings.noise_decay**iteration, out=new)
+        noise.draw_into(rng, sigma * settings.noise_decay**iteration, new)
         new += theta
         _clip(new, free, lower, upper)
-        local_cost[n_kept:] = state_cost(new)
+        local_cost[n_kept:] = state_cost(new)[0]
         if half_w:
             squared = half_w * np.square(differences(new, settings.order)).sum(axis=2)
             to_go = np.pad(_reverse_cumsum(squared), ((0, 0), (0, 1)))[:, first_row]
