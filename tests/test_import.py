@@ -190,7 +190,7 @@ def test_cli_prints_summary_and_warnings(tmp_path, capsys):
     out = tmp_path / "t.mcap"
     assert main(["import", str(REAL / "pyomeca_markers_truncated.trc"), "-o", str(out), "--subject", "Dapo"]) == 0
     printed = capsys.readouterr().out
-    assert "Dapo (person): 43 markers, 93 frames" in printed and "boite (object): 8 markers" in printed
+    assert "Dapo (person, vicon_arm): 43 markers, 93 frames" in printed and "boite (object): 8 markers" in printed
     assert "559 frames missing" in printed
     assert "100 Hz" in printed and "up z" in printed
     _, manifest, _ = _read_mcap(out)

@@ -239,7 +239,8 @@ def summary(result: ImportResult) -> str:
         f"(file: {rec.metadata.get('file_units', '?')}), up {manifest['up_axis']} "
         f"(detected: {rec.metadata['up_axis_detected']})",
     ]
-    roles = {s["name"]: s["role"] for s in manifest["subjects"]}
+    roles = {s["name"]: ", ".join([s["role"], *([s["markerset"]] if "markerset" in s else [])])
+             for s in manifest["subjects"]}
     for stream in rec.markers:
         occluded = float(np.isnan(stream.xyz[..., 0]).mean()) if stream.xyz.size else 0.0
         lines.append(
