@@ -116,3 +116,10 @@ def test_split_label():
     assert split_label("Daphnee:STER") == ("Daphnee", "STER")
     assert split_label(" STER ") == ("", "STER")
     assert split_label("a:b:c") == ("a", "b:c")
+
+
+def test_more_than_255_markers_read_their_labels2(tmp_path):
+    labels = [f"S:m{i}" for i in range(300)]  # a C3D parameter holds 255 values; the rest go to LABELS2
+    _write_c3d(tmp_path / "big.c3d", labels, np.ones((2, 300, 3)), units="m")
+    (stream,) = read_c3d(tmp_path / "big.c3d").markers
+    assert stream.names == [label[2:] for label in labels]
