@@ -16,10 +16,14 @@ def _passive_at(x: float, y: float = 0.0, yaw: float = np.pi) -> np.ndarray:
 
 
 def test_proximity_is_five_at_contact_and_zero_from_the_cutoff():
-    assert distance.proximity(0.0) == 5.0
-    assert_allclose(distance.proximity(0.16), 5.0 / 6.0)
-    assert_allclose(distance.proximity(0.32), 5.0 / 36.0)
-    assert distance.proximity(np.nextafter(0.8, 0.0)) > 6e-4
+    floor = 6.0**-5
+    assert_allclose(distance.proximity(0.0), 5.0, rtol=1e-15)
+    assert_allclose(distance.proximity(0.16), 5.0 * (1 / 6 - floor) / (1 - floor))
+    assert_allclose(distance.proximity(0.32), 5.0 * (1 / 36 - floor) / (1 - floor))
+    # the authors' 5·6^(−d/0.16) to within its value at the cut-off, but continuous there
+    d = np.linspace(0.0, 0.8, 81)
+    assert np.all(np.abs(distance.proximity(d[:-1]) - 5.0 * 6.0 ** (-d[:-1] / 0.16)) <= 5.0 * floor)
+    assert 0.0 < distance.proximity(np.nextafter(0.8, 0.0)) < 1e-12
     assert_array_equal(distance.proximity(np.array([0.8, 0.81, 2.0, 100.0])), 0.0)
 
 
@@ -27,7 +31,7 @@ def test_proximity_is_five_at_contact_and_zero_from_the_cutoff():
 def test_proximity_decreases_with_distance_within_zero_and_five(d1, d2):
     near, far = sorted((d1, d2))
     p_near, p_far = distance.proximity(near), distance.proximity(far)
-    assert 0.0 <= p_far <= p_near <= 5.0
+    assert 0.0 <= p_far <= p_near <= 5.0 * (1 + 1e-15)
 
 
 def test_names_are_active_point_major():
@@ -50,9 +54,10 @@ def test_wrist_on_the_partner_pelvis_gives_five_and_pelvis_pairs_follow_the_form
     passive[:3] = wrist  # the passive pelvis point is its pelvis translation
     ctx = Context(passive)
     phi = distance.distance_features(points, ctx.passive_points)
-    assert phi[distance.NAMES.index("distance/wrist-pelvis")] == 5.0
+    assert_allclose(phi[distance.NAMES.index("distance/wrist-pelvis")], 5.0, rtol=1e-15)
     d = np.linalg.norm(points[POINT_INDEX["pelvis"]] - wrist)
-    assert_allclose(phi[distance.NAMES.index("distance/pelvis-pelvis")], 5.0 * 6.0 ** (-d / 0.16))
+    floor = 6.0**-5
+    assert_allclose(phi[distance.NAMES.index("distance/pelvis-pelvis")], 5.0 * (6.0 ** (-d / 0.16) - floor) / (1 - floor))
 
 
 def test_batch_shape_is_kept():

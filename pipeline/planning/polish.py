@@ -1,0 +1,100 @@
+"""Local refinement of a planned trajectory to a precise local optimum of its cost.
+
+STOMP ends near an optimum, not on it; PI-IRL assumes demonstrations that are locally optimal,
+and a residual gradient shows up as a bias in the recovered weights. ``polish`` finishes a plan
+with L-BFGS-B on the interior waypoints, within the joint limits.
+
+The gradient is by central finite differences, made cheap by the cost's locality: the per-waypoint
+cost c_m depends on waypoints m−2 … m+1 only (the widest smoothness stencil), so waypoints four
+apart can be perturbed together and each change of c_m attributed to a single waypoint — 4 colours
+× D joints × 2 rollouts per gradient instead of 2·N·D.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+#: the per-waypoint cost c_m depends on waypoints m − BACK … m + AHEAD.
+BACK, AHEAD = 1, 2
+COLOURS = BACK + AHEAD + 1
+
+
+@dataclass
+class PolishResult:
+    trajectory: np.ndarray
+    cost: float
+    initial_cost: float
+    n_iterations: int
+    grad_norm: float
+    message: str
+
+
+def _gradient_rollouts(theta: np.ndarray, free: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rollouts θ ± h·e for every (colour, joint): ``(2, COLOURS, D, N, D)`` and the perturbed mask ``(COLOURS, N)``."""
+    n, d = theta.shape
+    mask = np.zeros((COLOURS, n), dtype=bool)
+    for c in range(COLOURS):
+        mask[c, free[free % COLOURS == c]] = True
+    delta = mask[:, None, :, None] * (np.eye(d)[None, :, None, :] * h)  # (C, D, N, D)
+    return np.stack([theta + delta, theta - delta]), mask
+
+
+def finite_difference_gradient(theta: np.ndarray, cost: Callable[[np.ndarray], np.ndarray], free: np.ndarray,
+                               h: np.ndarray) -> np.ndarray:
+    """∂(Σ_m c_m)/∂θ_{i,j} for the waypoints ``free``, zero elsewhere, ``(N, D)``."""
+    n, d = theta.shape
+    rollouts, mask = _gradient_rollouts(theta, free, h)
+    c = cost(rollouts.reshape(-1, n, d)).reshape(2, COLOURS, d, n)
+    dc = (c[0] - c[1]) / (2 * h[None, :, None])  # (C, D, N): change of c_m
+    # waypoint i collects the change of c_{i−AHEAD} … c_{i+BACK}
+    padded = np.pad(dc, ((0, 0), (0, 0), (AHEAD, BACK)))
+    window = sum(padded[..., s : s + n] for s in range(COLOURS))
+    grad = np.zeros((n, d))
+    for col in range(COLOURS):
+        idx = np.flatnonzero(mask[col])
+        grad[idx] = window[col][:, idx].T
+    return grad
+
+
+def polish(theta: np.ndarray, cost: Callable[[np.ndarray], np.ndarray], *, scale: np.ndarray | None = None,
+           order: int = 2, free_end: bool = False, max_iter: int = 500, gtol: float = 1e-9,
+           rel_step: float = 1e-6) -> PolishResult:
+    """Minimise Σ_m c_m(θ) over the interior waypoints (and the last one if ``free_end``) from ``theta``.
+
+    The search runs in whitened coordinates z with θ = θ₀ + diag(scale)·L z, L Lᵀ = R⁻¹ (the
+    covariance of STOMP's and PI-IRL's smooth noise), so the optimiser sees the smooth modes that
+    perturbations excite as well conditioned and barely moves the rough ones; the stopping test
+    ‖∂C/∂z‖ ≤ gtol is then exactly the first-order change a unit perturbation would see.
+    ``scale`` (D,) is each joint's typical range; the finite-difference step is ``rel_step · scale``.
+    Joint limits are not enforced: check the result if the plan runs near them.
+    """
+    from pipeline.planning.noise import SmoothNoise
+
+    theta = np.array(theta, dtype=float, copy=True)
+    n, d = theta.shape
+    scale = np.ones(d) if scale is None else np.asarray(scale, dtype=float)
+    noise = SmoothNoise(n, order=order, free_end=free_end)
+    free = np.arange(n)[noise.free]
+    cov = noise.covariance()[np.ix_(free, free)]
+    L = np.linalg.cholesky(cov + 1e-14 * np.eye(len(free)))
+    h = rel_step * scale
+
+    def unpack(z: np.ndarray) -> np.ndarray:
+        t = theta.copy()
+        t[free] += (L @ z.reshape(len(free), d)) * scale
+        return t
+
+    def fun(z: np.ndarray) -> tuple[float, np.ndarray]:
+        t = unpack(z)
+        g = finite_difference_gradient(t, cost, free, h)[free]
+        return float(cost(t[None]).sum()), ((L.T @ g) * scale).ravel()
+
+    initial = float(cost(theta[None]).sum())
+    res = minimize(fun, np.zeros(len(free) * d), jac=True, method="L-BFGS-B",
+                   options={"maxiter": max_iter, "ftol": 0.0, "gtol": gtol, "maxcor": 30})
+    return PolishResult(unpack(res.x), float(res.fun), initial, int(res.nit), float(np.abs(res.jac).max()),
+                        str(res.message))
