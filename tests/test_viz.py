@@ -312,6 +312,8 @@ def test_stage_dir_recording_holds_every_table_and_a_blueprint(tmp_path, run_dir
         assert entity in got, entity
     summary = column(got["/summary"], "TextDocument:text")[0][0]
     assert "samples_view.parquet" in summary and "metrics.json" in summary
+    assert f"| take 1 | bob | {BOB.lumbar:.3f} |" in summary
+    assert path.stat().st_mode & 0o044  # readable by others, like the tables beside it
     assert RrdReader(path).blueprints()
     assert not list(path.parent.glob(".*"))  # the temp file was renamed, not left behind
     # the skeleton in a run folder uses the calibrated lengths found beside it
@@ -418,3 +420,10 @@ def test_a_reach_without_partner_has_no_passive_skeleton(tmp_path, segment_table
     assert column(got["/reach/passive"], "LineStrips3D:strips", "reach_0")
     assert not column(got["/reach/passive"], "LineStrips3D:strips", "reach_1")
     assert len(column(got["/reach/active"], "LineStrips3D:strips", "reach_1")) == N_WAYPOINTS
+
+
+def test_empty_stage_outputs_make_a_recording(tmp_path, segment_tables, weights):
+    for name, df in segment_tables.items():
+        write(tmp_path / "segment" / f"{name}.parquet", df.iloc[:0])
+    got = read_back(save_stage_rrd(tmp_path / "segment", tmp_path / "segment.rrd"))
+    assert "/summary" in got and "/reach/label" not in got

@@ -476,6 +476,15 @@ def log_summary(rec: rr.RecordingStream, sections: Mapping[str, str]) -> None:
     rec.log("/summary", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
 
 
+def subjects_markdown(subjects: Table) -> str:
+    """The subjects table's segment lengths as a Markdown table."""
+    df = as_frame(subjects, "subjects", ("take", "subject", *SEGMENTS))
+    head = ["take", "subject", *SEGMENTS]
+    rows = [f"| {r.take} | {r.subject} | " + " | ".join(f"{getattr(r, s):.3f}" for s in SEGMENTS) + " |"
+            for r in df.itertuples(index=False)]
+    return "\n".join(["| " + " | ".join(head) + " |", "|" + "---|" * len(head), *rows])
+
+
 def metrics_markdown(metrics: Mapping) -> str:
     """A metrics JSON as Markdown: scalars as a list, the rest as an indented JSON block."""
     scalars = {k: v for k, v in metrics.items() if isinstance(v, (int, float, str, bool))}

@@ -141,6 +141,8 @@ def log_stage_dir(rec: rr.RecordingStream, directory: str | os.PathLike) -> Cont
     roots += [r for r, on in (("/samples", contents.samples), ("/evaluation", contents.evaluation)) if on]
 
     sections = {"tables": "\n".join(_provenance(p) for p in found.values()) or "(none)"}
+    if "subjects" in found:
+        sections["subjects (segment lengths, m)"] = log.subjects_markdown(get("subjects"))
     if unknown:
         sections["not shown"] = "\n".join(f"- `{p.name}`: columns {', '.join(pq.read_schema(p).names[:8])}"
                                           for p in unknown)
@@ -174,12 +176,19 @@ def save_stage_rrd(directory: str | os.PathLike, path: str | os.PathLike) -> Pat
         contents = log_stage_dir(rec, directory)
         rec.send_blueprint(stage_blueprint(contents))
         rec.disconnect()  # flushes and writes the footer
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; a recording is shared like any output
         os.replace(tmp, path)
     except BaseException:
         rec.disconnect()
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def spawn_stage_viewer(directory: str | os.PathLike) -> Contents:
