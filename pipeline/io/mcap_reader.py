@@ -233,6 +233,8 @@ class _LogReader:
         self.undecodable: dict[str, int] = {}
         self.orphans = 0
         self.truncated: dict | None = None
+        self.record_bytes = 0  # over the chunk records walked so far
+        self.record_count = 0
         self.warnings: list[str] = []
         self.progress = progress
 
@@ -342,6 +344,8 @@ class _LogReader:
             elif ops[i] == _CHANNEL:
                 self._channel(raw, int(body[i]))
         is_message = ops == _MESSAGE
+        self.record_bytes += int(stop[-1] - body[0] + 9) if ops.size else 0
+        self.record_count += int(ops.size)
         if base is not None and is_message.any():
             self._messages(raw, array, body[is_message], stop[is_message], base)
         return int(end), int(is_message.sum())
@@ -378,7 +382,8 @@ class _LogReader:
             return
         parsed, seen = self._records(raw, base=self._add_pending(raw))
         if cut:
-            mean = parsed / seen if seen else None
+            # Records in the lost part are assumed as large as those read so far.
+            mean = self.record_bytes / self.record_count if self.record_count else None
             self.truncated.update({
                 "cut_record": "Chunk", "chunk_messages_recovered": seen,
                 "chunk_uncompressed_bytes_missing": uncompressed_size - parsed,

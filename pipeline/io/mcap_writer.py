@@ -210,6 +210,7 @@ def write_recording(
     manifest: dict | None = None,
     start_ns: int = 0,
     chunk_size: int = 1 << 20,
+    compression: Literal["zstd", "lz4", "none"] = "zstd",
 ) -> Path:
     """Write ``recording`` to ``path`` atomically (a temp file beside it, then renamed) and return the path."""
     if markers_as not in MARKERS_SCHEMA:
@@ -228,7 +229,7 @@ def write_recording(
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
-            writer = Writer(f, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+            writer = Writer(f, chunk_size=chunk_size, compression=CompressionType[compression.upper()])
             writer.start(profile="ros2", library="mocap-ioc")
             schema_ids: dict[str, int] = {}
             channel_ids: dict[str, int] = {}
