@@ -75,10 +75,11 @@ class Subject:
     def body_of_topic(self, topic: str) -> str | None:
         if topic in self.topics:
             return self.topics[topic] or self.name
-        if self.topic_prefix and (rest := _strip(topic, self.topic_prefix)):
+        if self.topic_prefix:
             for suffix in POSE_TOPIC_SUFFIXES:
-                rest = rest.removesuffix(suffix)
-            return rest.strip("/") or self.name
+                topic = topic.removesuffix(suffix)
+            if (topic + "/").startswith(self.topic_prefix):
+                return (topic + "/")[len(self.topic_prefix):].strip("/") or self.name
         return None
 
 
