@@ -31,6 +31,9 @@ LENGTH_NAMES: tuple[str, ...] = ("lumbar", "trunk", "neck", "shoulder_width", "u
 
 MARKERSET_DIR = Path(__file__).resolve().parents[2] / "schemas" / "markersets"
 
+#: other spellings in use (schemas/manifest.md writes ``plugin_gait_upper``).
+ALIASES = {"plugin_gait_upper": "plug_in_gait_upper"}
+
 
 @dataclass(frozen=True)
 class PointSpec:
@@ -132,9 +135,9 @@ def available_markersets() -> list[str]:
 
 def load_markerset(name_or_path: str | Path) -> MarkerSet:
     """Load a set by name (a file in ``schemas/markersets/``) or by path."""
-    path = Path(name_or_path)
+    path = Path(ALIASES.get(str(name_or_path), name_or_path))
     if not path.suffix:
-        path = MARKERSET_DIR / f"{name_or_path}.yaml"
+        path = MARKERSET_DIR / f"{path}.yaml"
     if not path.is_file():
         raise InputError(f"marker set {name_or_path!r}: no file {path} (known sets: {', '.join(available_markersets())})")
     try:

@@ -1,0 +1,148 @@
+"""Retarget: ``DIR/markers.parquet`` + ``DIR/bodies.parquet`` → ``DIR2/subjects.parquet`` + ``DIR2/joints.parquet``.
+
+Who is who comes from the take manifest: ``--manifest TAKE.yaml``, else the manifest ingest stored in the
+markers table's provenance; each person's marker set from it (or the set the names fit best). Per-subject
+overrides on the command line: ``--side``, ``--markerset``, ``--stature``, ``--calibration`` (seconds).
+Both tables are staged and moved into place together; a failed run leaves earlier outputs as they were.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import pandas as pd
+from tqdm import tqdm
+
+from pipeline.errors import InputError
+from pipeline.io.manifest import Manifest, load_manifest, manifest_from_dict
+from pipeline.io.store import read_table, table_metadata, write_table
+from pipeline.retarget.calibration import CalibrationParams
+from pipeline.retarget.ik import IKParams
+from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS, RetargetParams, SubjectSpec, retarget_take
+
+CONTRACT_VERSION = "1"
+
+
+def _pairs(values: list[str], option: str) -> dict[str, str]:
+    out = {}
+    for v in values or []:
+        subject, sep, value = v.partition("=")
+        if not sep or not subject or not value:
+            raise InputError(f"{option} {v!r}: expected SUBJECT=VALUE")
+        out[subject] = value
+    return out
+
+
+def subject_specs(manifest: Manifest | None, args: argparse.Namespace) -> dict[str, SubjectSpec]:
+    """Specs of the persons: the manifest's, with the command line's overrides."""
+    specs = {}
+    if manifest is not None:
+        for s in manifest.subjects:
+            if s.role == "person":
+                specs[s.name] = SubjectSpec(s.name, markerset=s.markerset, segments=dict(s.segments))
+    overrides = {
+        "side": _pairs(args.side, "--side"), "markerset": _pairs(args.markerset, "--markerset"),
+        "stature": _pairs(args.stature, "--stature"), "calibration_ns": _pairs(args.calibration, "--calibration"),
+    }
+    for field, per_subject in overrides.items():
+        for subject, value in per_subject.items():
+            if field == "stature":
+                value = float(value)
+            elif field == "calibration_ns":
+                start, sep, end = value.partition(":")
+                if not sep:
+                    raise InputError(f"--calibration {subject}={value}: expected START_S:END_S")
+                value = (int(float(start) * 1e9), int(float(end) * 1e9))
+            specs[subject] = replace(specs.get(subject, SubjectSpec(subject)), **{field: value})
+    return specs
+
+
+def _stored_manifest(markers_path: Path) -> Manifest | None:
+    raw = (table_metadata(markers_path).get("params") or {}).get("manifest")
+    return manifest_from_dict(raw, f"{markers_path} (manifest stored by ingest)") if raw else None
+
+
+def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetParams,
+                 progress: bool = True) -> tuple[pd.DataFrame, pd.DataFrame]:
+    markers = read_table(in_dir / "markers.parquet", contract="markers").to_pandas()
+    bodies_path = in_dir / "bodies.parquet"
+    bodies = read_table(bodies_path, contract="bodies").to_pandas() if bodies_path.exists() else pd.DataFrame(
+        columns=["take", "time_ns", "subject", "body", "x", "y", "z", "qx", "qy", "qz", "qw"])
+    takes = sorted(set(markers["take"]) | set(bodies["take"]))
+    subjects, joints = [], []
+    bar = tqdm(total=len(takes), desc="retarget", unit="take", file=sys.stderr, disable=not progress)
+    for take in takes:
+        m, b = markers[markers["take"] == take], bodies[bodies["take"] == take]
+        take_specs = {k: v for k, v in specs.items() if k in set(m["subject"]) | set(b["subject"])}
+        s, j = retarget_take(m, b, take_specs, params, progress=lambda name: bar.set_postfix_str(f"{take}/{name}"))
+        subjects.append(s)
+        joints.append(j)
+        bar.update()
+    bar.close()
+    subjects_df = pd.concat(subjects, ignore_index=True) if subjects else pd.DataFrame(columns=SUBJECT_COLUMNS)
+    joints_df = pd.concat(joints, ignore_index=True) if joints else pd.DataFrame(columns=JOINTS_TABLE_COLUMNS)
+    return (subjects_df.sort_values(["take", "subject"], ignore_index=True),
+            joints_df.sort_values(["take", "subject", "frame"], ignore_index=True))
+
+
+def write_outputs(subjects: pd.DataFrame, joints: pd.DataFrame, out_dir: Path, *, params: dict,
+                  inputs: list[Path]) -> list[Path]:
+    """Write subjects.parquet and joints.parquet into ``out_dir``, both or neither."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(dir=out_dir, prefix=".retarget-"))
+    try:
+        staged = [
+            write_table(subjects, staging / "subjects.parquet", contract="subjects", version=CONTRACT_VERSION,
+                        params=params, inputs=inputs),
+            write_table(joints, staging / "joints.parquet", contract="joints", version=CONTRACT_VERSION,
+                        params=params, inputs=inputs),
+        ]
+        targets = [out_dir / p.name for p in staged]
+        for src, dst in zip(staged, targets):
+            os.replace(src, dst)
+        return targets
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("input", type=Path, metavar="DIR", help="folder with markers.parquet (and bodies.parquet)")
+    parser.add_argument("-o", "--output", type=Path, required=True, metavar="DIR2",
+                        help="writes DIR2/subjects.parquet and DIR2/joints.parquet")
+    parser.add_argument("--manifest", type=Path, metavar="TAKE.yaml",
+                        help="take manifest; default: the one ingest stored with the markers table")
+    parser.add_argument("--side", action="append", metavar="SUBJECT=right|left|auto", help="the reaching arm")
+    parser.add_argument("--markerset", action="append", metavar="SUBJECT=NAME", help="marker set (schemas/markersets/)")
+    parser.add_argument("--stature", action="append", metavar="SUBJECT=METRES", help="stature prior")
+    parser.add_argument("--calibration", action="append", metavar="SUBJECT=START_S:END_S",
+                        help="calibration window in seconds (default: found automatically)")
+    parser.add_argument("--max-gap-s", type=float, default=RetargetParams.max_gap_s,
+                        help="bridge marker gaps up to this long (default %(default)s s)")
+    parser.add_argument("--max-rms-m", type=float, default=RetargetParams.max_rms_m,
+                        help="frames with a larger IK residual are invalid (default %(default)s m)")
+    parser.add_argument("--window-s", type=float, default=CalibrationParams.window_s,
+                        help="calibration window length (default %(default)s s)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    markers_path = args.input / "markers.parquet"
+    if not markers_path.exists():
+        raise InputError(f"{args.input}: no markers.parquet (run `mocap-ioc ingest` first)")
+    manifest = load_manifest(args.manifest) if args.manifest else _stored_manifest(markers_path)
+    specs = subject_specs(manifest, args)
+    params = RetargetParams(max_gap_s=args.max_gap_s, max_rms_m=args.max_rms_m,
+                            calibration=CalibrationParams(window_s=args.window_s), ik=IKParams())
+    subjects, joints = retarget_dir(args.input, specs, params, progress=not args.quiet)
+    inputs = [p for p in (markers_path, args.input / "bodies.parquet", args.manifest) if p and Path(p).exists()]
+    record = {"params": params.as_dict(), "subjects": {k: repr(v) for k, v in specs.items()}}
+    write_outputs(subjects, joints, args.output, params=record, inputs=inputs)
+    print(f"mocap-ioc retarget: {len(subjects)} subjects, {len(joints)} joint rows "
+          f"({joints['valid'].mean() if len(joints) else 0:.1%} valid) → {args.output}", file=sys.stderr)
+    return 0
