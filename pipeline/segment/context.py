@@ -37,14 +37,23 @@ def body_from_lengths(row: pd.Series | dict, prefix: str = "") -> Body:
 def object_tracks(bodies: pd.DataFrame, people: set[str], time_ns: np.ndarray) -> tuple[list[str], np.ndarray]:
     """Object names and positions ``(T, M, 3)`` at the times ``time_ns (T,)``: each object's nearest sample.
 
-    ``bodies`` holds one take's rows (``time_ns, body, x, y, z``); times farther than
+    ``bodies`` holds one take's rows (``time_ns, [subject,] body, x, y, z``); with a ``subject`` column
+    the objects are the subjects that are not people (named by the subject, or ``subject/body`` for an
+    object of several bodies), without one the bodies not named after a person. Times farther than
     :data:`MAX_LAG_NS` from any sample of an object are NaN for it.
     """
     time_ns = np.asarray(time_ns, dtype=np.int64)
-    names = sorted(b for b in bodies["body"].unique() if not is_person_body(str(b), people))
+    if "subject" in bodies.columns:
+        subject, body = bodies["subject"].astype(str), bodies["body"].astype(str)
+        label = subject.where(subject == body, subject + "/" + body)
+        label = label.where(~subject.isin(people))
+    else:
+        label = bodies["body"].astype(str)
+        label = label.where(~label.map(lambda b: is_person_body(b, people)))
+    names = sorted(label.dropna().unique())
     tracks = np.full((len(time_ns), len(names), 3), np.nan)
     for k, name in enumerate(names):
-        rows = bodies[bodies["body"] == name].sort_values("time_ns")
+        rows = bodies[label == name].sort_values("time_ns")
         t = rows["time_ns"].to_numpy(dtype=np.int64)
         xyz = rows[["x", "y", "z"]].to_numpy(dtype=float)
         i = np.clip(np.searchsorted(t, time_ns), 1, len(t) - 1) if len(t) > 1 else np.zeros(len(time_ns), int)

@@ -4,7 +4,8 @@ Per take and person, the wrist's path comes from forward kinematics of the joint
 found by speed (:mod:`pipeline.segment.detection`) or taken from a splits table, against the take's
 objects and the partner's hand. Each reach is cut into receding-horizon sub-demonstrations
 (:mod:`pipeline.segment.receding`), each with the context at its own start
-(:mod:`pipeline.segment.context`). Frames marked invalid by retargeting are bridged for detection;
+(:mod:`pipeline.segment.context`), expressed like the demo in the active person's model world (mirrored
+y → −y for a subject whose ``side`` is left, as retargeting left it). Frames marked invalid by retargeting are bridged for detection;
 a reach that contains one is left out, since its demonstration would be made up.
 """
 
@@ -19,6 +20,7 @@ from pipeline.errors import InputError
 from pipeline.human.body import Body
 from pipeline.human.joints import JOINT_NAMES
 from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
+from pipeline.human.mirror import mirror_configuration, mirror_points
 from pipeline.segment.context import BODY_FIELDS, body_from_lengths, context_row, object_tracks
 from pipeline.segment.detection import DetectionSettings, detect_reaches
 from pipeline.segment.receding import cut_offsets, resample
@@ -53,7 +55,8 @@ class Person:
     q: np.ndarray  # (T, 15)
     valid: np.ndarray  # (T,) bool
     body: Body
-    points: np.ndarray  # (T, P, 3), NaN where invalid
+    points: np.ndarray  # (T, P, 3) in the world, NaN where invalid
+    left: bool  # retargeted by mirroring: q is the right-arm model in the world mirrored y → −y
 
 
 def require_columns(table: pd.DataFrame, columns: tuple[str, ...], source: str) -> None:
@@ -75,10 +78,12 @@ def _people(joints: pd.DataFrame, subjects: pd.DataFrame, take: str) -> dict[str
         if "valid" in rows:
             valid &= rows["valid"].to_numpy(dtype=bool)
         body = body_from_lengths(lengths.loc[name])
+        left = str(lengths.loc[name].get("side", "right")) == "left"
         points, _ = forward_kinematics(np.where(valid[:, None], q, 0.0), body)
+        points = mirror_points(points) if left else points
         points[~valid] = np.nan
         people[name] = Person(name, rows["frame"].to_numpy(np.int64), rows["time_ns"].to_numpy(np.int64),
-                              q, valid, body, points)
+                              q, valid, body, points, left)
     return people
 
 
@@ -171,10 +176,14 @@ def segment(
                     block.insert(0, "reach_id", np.int64(reach_id))
                     block.insert(0, "demo_id", np.int64(demo_id))
                     demo_blocks.append(block)
+                    # the context in the active person's model world (mirrored for a left-arm reach)
                     passive_q = partner.q[partner_rows[first]] if partner is not None else None
-                    row = {"demo_id": demo_id, "reach_id": reach_id, "time_ns": int(person.time_ns[first])}
-                    row.update(context_row(passive_q, objects[first], names, person.body,
-                                           partner.body if partner else None))
+                    if partner is not None and partner.left != person.left:
+                        passive_q = mirror_configuration(passive_q)
+                    here = mirror_points(objects[first]) if person.left else objects[first]
+                    row = {"demo_id": demo_id, "reach_id": reach_id, "time_ns": int(person.time_ns[first]),
+                           "mirrored": person.left}
+                    row.update(context_row(passive_q, here, names, person.body, partner.body if partner else None))
                     context_rows.append(row)
     reaches = pd.DataFrame(reach_rows, columns=list(REACH_COLUMNS)).astype(
         {"reach_id": "int64", "frame_start": "int64", "frame_end": "int64", "t_start": "int64", "t_end": "int64"})

@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 import pandas as pd
 from scipy.interpolate import CubicSpline
+from scipy.spatial.transform import Rotation
 
 from pipeline.features import FEATURE_NAMES, Context, waypoint_cost
 from pipeline.human.body import Body
@@ -29,7 +30,7 @@ from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
 from pipeline.human.markersets import MarkerSet
 from pipeline.io.recording import MarkerStream, PoseStream, Recording
 from pipeline.planning import StompSettings, stomp
-from pipeline.retarget.frames import frame_points
+from pipeline.retarget.frames import frame_points, frame_poses
 
 #: the true cost: weights on FEATURE_NAMES in the units of ``waypoint_cost`` (features as defined,
 #: not normalised). Chosen so that each named term moves a reach by a visible amount: keep the arm
@@ -116,6 +117,7 @@ class Session:
     reaches: list[TrueReach]
     retreats: list[tuple[str, int, int]]  # (person, frame_start, frame_end)
     markers: dict[str, tuple[tuple[str, ...], np.ndarray]]  # person -> (names, (F, M, 3) with NaN)
+    tracked: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]  # person -> body -> ((F, 3), (F, 4) xyzw)
     markerset: str
 
     def recording(self) -> Recording:
@@ -124,6 +126,8 @@ class Session:
         identity = np.tile([0.0, 0.0, 0.0, 1.0], (len(self.time_ns), 1))
         poses = [PoseStream(o, o, self.time_ns, np.tile(xyz, (len(self.time_ns), 1)), identity)
                  for o, xyz in self.objects.items()]
+        poses += [PoseStream(p, b, self.time_ns, xyz, quat)
+                  for p, tracked in self.tracked.items() for b, (xyz, quat) in tracked.items()]
         return Recording(source=f"synth:{self.take}", markers=streams, poses=poses,
                          metadata={"generator": "mocap-ioc synth", "seed": str(self.seed),
                                    "rate_hz": f"{self.settings.rate_hz:g}"})
@@ -345,22 +349,40 @@ def _add_sway(rng, settings, q: np.ndarray, busy: list[tuple[int, int]]) -> None
         q[:, JOINT_INDEX[name]] += amplitude * envelope * _smooth_noise(rng, n, 1.0 / rate, settings.sway_hz)
 
 
-def _markers(rng, settings, q, bodies, markerset: MarkerSet) -> dict[str, tuple[tuple[str, ...], np.ndarray]]:
-    """Marker positions on the model's segments with Gaussian noise, and a few occlusions (NaN)."""
+#: positions are rounded to multiples of 2⁻¹³ m (0.12 mm, far below the marker noise): the low mantissa bits
+#: become zero, which lets the MCAP's zstd chunks compress the logs to about half.
+QUANTUM_M = 2.0**-13
+
+
+def _quantise(x: np.ndarray) -> np.ndarray:
+    return np.round(x / QUANTUM_M) * QUANTUM_M
+
+
+def _markers(rng, settings, q, bodies, markerset: MarkerSet):
+    """Marker positions on the model's segments with Gaussian noise and a few occlusions (NaN), and the
+    poses of the set's tracked rigid bodies (origin with the same noise; axes those of their segment)."""
     frames_idx = np.array([m.frame for m in markerset.markers], dtype=np.int64)
-    markers = {}
+    markers, tracked = {}, {}
     for p in q:
-        offsets = np.array([m.offset(bodies[p]) for m in markerset.markers])
+        offsets = np.array([m.offset(bodies[p]) for m in markerset.markers]).reshape(-1, 3)
         xyz = frame_points(q[p], bodies[p], frames_idx, offsets)
-        markers[p] = (markerset.marker_names, xyz + rng.normal(0.0, settings.marker_noise_m, xyz.shape))
+        markers[p] = (markerset.marker_names, _quantise(xyz + rng.normal(0.0, settings.marker_noise_m, xyz.shape)))
+        rotations, origins = frame_poses(q[p], bodies[p])
+        tracked[p] = {}
+        for spec in markerset.bodies:
+            R = rotations[:, spec.frame]
+            origin = origins[:, spec.frame] + R @ spec.offset(bodies[p])
+            origin = _quantise(origin + rng.normal(0.0, settings.marker_noise_m, origin.shape))
+            tracked[p][spec.name] = (origin, Rotation.from_matrix(R).as_quat())
     names, n = tuple(q), len(next(iter(q.values())))
-    for _ in range(settings.n_occlusions):
-        p = names[int(rng.integers(len(names)))]
-        m = int(rng.integers(len(markerset.markers)))
-        length = int(round(rng.uniform(*settings.occlusion_s) * settings.rate_hz))
-        s = int(rng.integers(0, n - length))
-        markers[p][1][s : s + length, m] = np.nan
-    return markers
+    if markerset.markers:
+        for _ in range(settings.n_occlusions):
+            p = names[int(rng.integers(len(names)))]
+            m = int(rng.integers(len(markerset.markers)))
+            length = int(round(rng.uniform(*settings.occlusion_s) * settings.rate_hz))
+            s = int(rng.integers(0, n - length))
+            markers[p][1][s : s + length, m] = np.nan
+    return markers, tracked
 
 
 def generate_session(seed: int, settings: SessionSettings, markerset: MarkerSet, take: str | None = None) -> Session:
@@ -387,9 +409,10 @@ def generate_session(seed: int, settings: SessionSettings, markerset: MarkerSet,
         reaches.append(TrueReach(t.active, t.passive, object_names[t.target], t.start, end, t.ik_error, cost, cost0))
         retreats.append((t.active, end + t.n_hold, end + t.n_hold + t.n_retreat - 1))
     time_ns = np.round(np.arange(n_frames) * 1e9 / settings.rate_hz).astype(np.int64)
+    markers, tracked = _markers(rng, settings, q, bodies, markerset)
     return Session(take=take or f"synth_{seed}", seed=seed, settings=settings, time_ns=time_ns, bodies=bodies,
                    q=q, objects=dict(zip(object_names, objects)), reaches=reaches, retreats=retreats,
-                   markers=_markers(rng, settings, q, bodies, markerset), markerset=markerset.name)
+                   markers=markers, tracked=tracked, markerset=markerset.name)
 
 
 def hand_positions(session: Session, person: str) -> np.ndarray:

@@ -1,0 +1,61 @@
+"""Synth: write a synthetic two-person session as MCAP, with its ground truth beside it.
+
+``mocap-ioc synth -o LOG.mcap [--seed S] [--reaches N] [--markerset NAME]`` writes
+
+* ``LOG.mcap``: the people's markers (``mocap4r2_msgs/Markers`` on ``/markers``, named ``<person>:<marker>``),
+  the objects and any tracked bodies of the marker set (``mocap4r2_msgs/RigidBodies``), and the take manifest
+  as metadata, so ``mocap-ioc ingest LOG.mcap`` needs nothing else;
+* ``LOG.truth.json``: weights by feature name, segment lengths, objects, reach and retreat boundaries
+  (frames and ns), planner settings;
+* ``LOG.truth.parquet``: the true configurations in the layout of the ``joints`` table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from pipeline.human.markersets import load_markerset
+from pipeline.io.mcap_writer import write_recording
+from pipeline.io.store import write_json_atomic, write_table
+from pipeline.synth.markers import model_point_markers
+from pipeline.synth.session import SessionSettings, generate_session
+
+DEFAULT_MARKERSET = "authors"
+
+
+def truth_paths(log: Path) -> tuple[Path, Path]:
+    """``LOG.truth.json`` and ``LOG.truth.parquet`` beside ``LOG.mcap``."""
+    stem = log.with_suffix("")
+    return stem.with_name(stem.name + ".truth.json"), stem.with_name(stem.name + ".truth.parquet")
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("-o", "--output", type=Path, required=True, metavar="LOG.mcap", help="the MCAP log to write")
+    parser.add_argument("--seed", type=int, default=0, help="random seed: the session is a function of it")
+    parser.add_argument("--reaches", type=int, default=12, metavar="N", help="number of reaches (alternating people)")
+    parser.add_argument("--markerset", default=DEFAULT_MARKERSET,
+                        help="marker set name in schemas/markersets/ or a YAML path; 'model' for skin markers "
+                             f"near the model's points (default {DEFAULT_MARKERSET})")
+    parser.add_argument("--rate", type=float, default=120.0, metavar="HZ", help="frame rate")
+    parser.add_argument("--take", help="take name (default synth_<seed>)")
+
+
+def run(args: argparse.Namespace) -> int:
+    markerset = model_point_markers() if args.markerset == "model" else load_markerset(args.markerset)
+    if args.reaches < 1:
+        raise ValueError(f"--reaches {args.reaches}: need at least one reach")
+    settings = SessionSettings(n_reaches=args.reaches, rate_hz=args.rate)
+    session = generate_session(args.seed, settings, markerset, take=args.take)
+    log = Path(args.output)
+    log.parent.mkdir(parents=True, exist_ok=True)
+    json_path, parquet_path = truth_paths(log)
+    write_table(session.joints_table(), parquet_path, contract="synth_truth_joints", version="1",
+                params={"seed": args.seed, "reaches": args.reaches, "markerset": markerset.name, "rate_hz": args.rate},
+                inputs=[])
+    write_json_atomic(session.truth(), json_path)
+    write_recording(session.recording(), log, manifest=session.manifest())
+    print(f"mocap-ioc synth: {len(session.reaches)} reaches, {len(session.time_ns)} frames "
+          f"({len(session.time_ns) / args.rate:.1f} s) -> {log}, {json_path.name}, {parquet_path.name}", file=sys.stderr)
+    return 0
