@@ -60,6 +60,17 @@ def default_reach() -> np.ndarray:
     return rest_to_rest(start, goal, N_WAYPOINTS)
 
 
+def _reference_cpu_s(repeats: int = 5) -> float:
+    """CPU time of drawing 10⁶ standard normals: the machine's speed at STOMP's commonest work."""
+    rng = np.random.default_rng(0)
+    times = []
+    for _ in range(repeats):
+        t0 = time.process_time()
+        rng.standard_normal(1_000_000)
+        times.append(time.process_time() - t0)
+    return float(np.median(times))
+
+
 def run(
     cost: Callable[[np.ndarray], np.ndarray] | None = None,
     theta0: np.ndarray | None = None,
@@ -91,6 +102,7 @@ def run(
              1.0 - result.cost / result.initial_cost)
         )
     wall, cpu, cost_wall, cost_cpu, n_configurations, iterations, reduction = np.median(np.array(rows), axis=0)
+    reference = _reference_cpu_s()
     overhead_wall, overhead_cpu = wall - cost_wall, cpu - cost_cpu
     figures = {
         "plan_s": wall,
@@ -103,6 +115,7 @@ def run(
         "iterations": iterations,
         "cost_reduction": reduction,
         "projected_real_plan_s": overhead_cpu + n_configurations / REAL_COST_THROUGHPUT,
+        "overhead_in_reference_units": overhead_cpu / reference,
     }
     print(f"STOMP plan, N={theta0.shape[0]} waypoints, D={theta0.shape[1]} joints, {settings}")
     print(f"                          wall (ms)   CPU (ms)   medians over {repeats} seeds")
@@ -111,6 +124,8 @@ def run(
           f"   {n_configurations / cost_wall / 1e6:.2f} M configurations/s (wall)")
     print(f"  STOMP's own overhead   {overhead_wall * 1e3:9.1f} {overhead_cpu * 1e3:10.1f}"
           f"   {overhead_wall / wall:.0%} of the plan, {overhead_wall / cost_wall:.2f} × the cost (target ≤ 15 ms)")
+    print(f"  machine reference: 10⁶ standard normals take {reference * 1e3:.1f} ms CPU here; "
+          f"STOMP's overhead = {overhead_cpu / reference:.1f} × that")
     print(f"  iterations {iterations:.0f}, configurations evaluated {n_configurations:.0f}, "
           f"cost reduced by {reduction:.1%}")
     print(f"  projected with the real cost at {REAL_COST_THROUGHPUT / 1e6:.0f} M configurations/s: "

@@ -55,6 +55,10 @@ StateCost = Callable[[np.ndarray], np.ndarray]
 class StompSettings:
     """Parameters of one STOMP plan.
 
+    n_rollouts, n_reuse: the pool of rollouts per iteration and how many of them are the best of the
+        previous iteration; 10 and 5 (5 new per iteration) converged as far as 15 and 5 on the
+        benchmark reach and the quadratic test problems, at half the cost evaluations.
+
     sigma: peak standard deviation of the noise per joint (scalar or (D,)), in the joints' units,
         at the first iteration; it decays by ``noise_decay`` per iteration.
     control_weight: w in the control cost ½ w ‖Aθ‖² (differences per waypoint, dt = 1). Off by
@@ -68,7 +72,7 @@ class StompSettings:
         ``patience`` consecutive iterations.
     """
 
-    n_rollouts: int = 15
+    n_rollouts: int = 10
     n_iterations: int = 100
     h: float = 10.0
     n_reuse: int = 5
