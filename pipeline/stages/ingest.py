@@ -35,6 +35,7 @@ CONTRACT_VERSION = "1"
 _Q_Y_UP_TO_Z_UP = np.array([np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5)])  # (x, y, z, w): +90° about x
 _UNIT_WORDS = {"m": "metres", "cm": "centimetres", "mm": "millimetres"}
 PERSON_SPAN_M = (0.05, 3.0)  # extent of a person's markers outside this range is not a person
+UPRIGHT_MARGIN_M = 0.03
 _LANDMARKS = {
     "head": re.compile(r"head|^[lr]?[fb]hd$", re.I),
     "shoulder": re.compile(r"sho(?!e)|acrom", re.I),
@@ -138,8 +139,9 @@ def _landmark_heights(names: list[str], points: np.ndarray) -> dict[str, np.ndar
 
 
 def _upright_along(heights: dict[str, np.ndarray], axis: np.ndarray) -> bool:
+    """Head above shoulders above pelvis along ``axis``, each by a clear margin (landmarks side by side are level)."""
     order = [heights[g] @ axis for g in ("head", "shoulder", "pelvis") if g in heights]
-    return all(a > b for a, b in zip(order, order[1:]))
+    return all(a - b > UPRIGHT_MARGIN_M for a, b in zip(order, order[1:]))
 
 
 def check_person(where: str, name: str, labels: list[str], points: np.ndarray, units: str, up_axis: str) -> str | None:
@@ -197,8 +199,11 @@ def _ingest_log(content: LogContent, manifest: Manifest | None, take: str, where
     m, p = content.markers, content.poses
     times = np.concatenate([m.message_time, p.time_ns])
     if not times.size:
-        raise InputError(f"{where}: no marker or pose messages of a known type "
-                         f"(unknown: {[u['schema'] for u in content.report['unknown_schemas']]})")
+        truncated = content.report["truncated"]
+        raise InputError(f"{where}: no marker or pose messages of a known type could be read"
+                         + (f" (truncated at byte {truncated['file_bytes']})" if truncated else "")
+                         + (f"; unknown types: {sorted({u['schema'] for u in content.report['unknown_schemas']})}"
+                            if content.report["unknown_schemas"] else ""))
     start = int(times.min())
     units = manifest.units if manifest else "m"
     up_axis = manifest.up_axis if manifest else "z"
@@ -224,9 +229,10 @@ def _ingest_log(content: LogContent, manifest: Manifest | None, take: str, where
         grid = y_up_to_z_up(grid)
     occluded = np.isnan(grid).any(axis=1)
     grid[occluded] = np.nan
-    if n_series and frame_times.size and not (~occluded).reshape(n_frames, n_series).any(axis=1).all():
-        # Frames where no assigned marker was seen carry nothing: drop them rather than fill with occlusions.
-        seen = (~occluded).reshape(n_frames, n_series).any(axis=1)
+    seen = np.zeros(n_frames, bool)
+    seen[cell[first] // max(n_series, 1)] = True
+    if not seen.all():
+        # Frames whose messages held no marker of any subject (only unassigned ones) are not frames of the take.
         frame_times = frame_times[seen]
         grid = grid.reshape(n_frames, n_series, 3)[seen].reshape(-1, 3)
         occluded = occluded.reshape(n_frames, n_series)[seen].ravel()
