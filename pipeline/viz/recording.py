@@ -65,9 +65,8 @@ def find_tables(directory: str | os.PathLike) -> tuple[dict[str, Path], list[Pat
         raise InputError(f"{directory}: no such directory")
     found: dict[str, Path] = {}
     unknown: list[Path] = []
-    for path in sorted(directory.rglob("*.parquet")):
-        if any(part.startswith(".") for part in path.relative_to(directory).parts):
-            continue
+    parquets, jsons = _walk(directory)
+    for path in parquets:
         try:
             kind = table_kind(pq.read_schema(path).names)
         except (OSError, pa.ArrowInvalid) as exc:
@@ -78,8 +77,25 @@ def find_tables(directory: str | os.PathLike) -> tuple[dict[str, Path], list[Pat
             raise InputError(f"{directory}: two {kind} tables, {found[kind]} and {path}; point at one stage's folder")
         else:
             found[kind] = path
-    jsons = [p for p in sorted(directory.rglob("*.json")) if not any(s.startswith(".") for s in p.parts)]
     return found, unknown, jsons
+
+
+def _walk(directory: Path) -> tuple[list[Path], list[Path]]:
+    """Parquet and JSON files under ``directory``, following symlinked folders once, skipping hidden ones."""
+    parquets, jsons, seen = [], [], set()
+    for root, dirs, files in os.walk(directory, followlinks=True):
+        real = os.path.realpath(root)
+        if real in seen:
+            dirs[:] = []
+            continue
+        seen.add(real)
+        dirs[:] = sorted(d for d in dirs if not d.startswith("."))
+        for name in sorted(files):
+            if name.endswith(".parquet") and not name.startswith("."):
+                parquets.append(Path(root) / name)
+            elif name.endswith(".json") and not name.startswith("."):
+                jsons.append(Path(root) / name)
+    return parquets, jsons
 
 
 def _provenance(path: Path) -> str:
