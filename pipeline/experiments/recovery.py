@@ -22,6 +22,7 @@ from pipeline.human.joints import LOWER, UPPER
 from pipeline.human.kinematics import POINT_INDEX
 from pipeline.ioc import pi_irl
 from pipeline.planning import SmoothNoise, StompSettings, stomp
+from pipeline.planning.polish import polish
 
 KS = (10, 20, 50, 100, 200, 500, 1000)
 
@@ -78,9 +79,12 @@ class RecoverySettings:
     runs: int = 10
     seed: int = 0
     n_waypoints: int = 100
-    #: sampling σ_j = sigma · range_j (DESIGN: one to two orders of magnitude below the demo's curvature)
-    sigma: float = 2e-3
-    stomp: StompSettings = field(default_factory=StompSettings)
+    #: sampling σ_j = sigma · range_j. Small enough that each feature's first-order change dominates
+    #: (DESIGN "What makes PI-IRL work"; the authors used 1e-4/3): see the sweep in the README.
+    sigma: float = 1e-5
+    #: the planner: STOMP exploring with σ_j = 0.05 · range_j, then ``polish`` to a stationary point
+    stomp: StompSettings = field(default_factory=lambda: StompSettings(sigma=0.05 * MOTION_RANGE))
+    polish_iterations: int = 300
 
 
 def straight_line(start: np.ndarray, goal: np.ndarray, n: int) -> np.ndarray:
@@ -99,7 +103,8 @@ def plan(w: np.ndarray, scene: Scene, normaliser: np.ndarray, settings: Recovery
          rng: np.random.Generator) -> np.ndarray:
     theta0 = straight_line(scene.start, scene.goal, settings.n_waypoints)
     cost = waypoint_cost(w / normaliser, scene.context, scene.dt)
-    return stomp(theta0, cost, settings.stomp, rng, lower=LOWER, upper=UPPER).trajectory
+    explored = stomp(theta0, cost, settings.stomp, rng, lower=LOWER, upper=UPPER).trajectory
+    return polish(explored, cost, scale=MOTION_RANGE, max_iter=settings.polish_iterations).trajectory
 
 
 def recover(demo: np.ndarray, k: int, scene: Scene, normaliser: np.ndarray, settings: RecoverySettings,
@@ -108,7 +113,7 @@ def recover(demo: np.ndarray, k: int, scene: Scene, normaliser: np.ndarray, sett
     idx = experiment_features()
     eps = SmoothNoise(len(demo)).sample(rng, k, settings.sigma * MOTION_RANGE)
     samples = np.concatenate([demo[None], demo[None] + eps])
-    phi = trajectory_features(np.clip(samples, LOWER, UPPER), scene.context, scene.dt) / normaliser
+    phi = trajectory_features(samples, scene.context, scene.dt) / normaliser
     result = pi_irl(phi[None, :, idx])
     w = np.zeros(len(FEATURE_NAMES))
     w[idx] = result.weights_original

@@ -67,6 +67,7 @@ class IrlResult:
         the per-demonstration loss L/D at the end, whether it stopped on a tolerance, and its message.
     heldout_nll: per held-out demonstration, of the fit on the training split with λ = lam
         (None when no split was made).
+    loss_history: L(w) after each L-BFGS-B iteration of the final fit (the learning curve).
     """
 
     weights: np.ndarray
@@ -82,6 +83,7 @@ class IrlResult:
     converged: bool
     message: str
     heldout_nll: float | None = None
+    loss_history: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -196,6 +198,7 @@ def pi_irl_from_differences(
         converged=fit.converged,
         message=fit.message,
         heldout_nll=heldout_nll,
+        loss_history=fit.loss_history,
     )
 
 
@@ -228,6 +231,7 @@ class _Fit:
     grad_norm: float
     converged: bool
     message: str
+    loss_history: np.ndarray
 
 
 def _normaliser(delta_phi: np.ndarray, normalise: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -267,9 +271,14 @@ def _fit(
     if u0 is None:
         u0 = identifiable / max(int(identifiable.sum()), 1)
     bounds = [(0.0, None) if ok else (0.0, 0.0) for ok in identifiable]
+    history: list[float] = []
+
+    def record(intermediate_result) -> None:
+        history.append(float(intermediate_result.fun) * n_demos)
+
     result = minimize(
         objective, np.where(identifiable, u0, 0.0), jac=True, method="L-BFGS-B", bounds=bounds,
-        options={"maxiter": max_iter, "gtol": tol, "ftol": 1e-15},
+        options={"maxiter": max_iter, "gtol": tol, "ftol": 1e-15}, callback=record,
     )
     u = np.where(identifiable, np.maximum(result.x, 0.0), 0.0)
     value, gradient = objective(u)
@@ -282,6 +291,7 @@ def _fit(
         grad_norm=float(np.linalg.norm(projected)),
         converged=bool(result.success),
         message=str(result.message),
+        loss_history=np.array(history),
     )
 
 

@@ -1,0 +1,65 @@
+"""Stage parameters: each stage reads its own section of ``params.yaml``, with ``--set key=value`` overrides.
+
+Defaults live with each stage (a dataclass or a dict); the file and the overrides only change them, and
+an unknown key is an error that names it, so a typo never passes silently.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from pipeline.errors import InputError
+
+
+def add_params_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--params", type=Path, default=None,
+                        help="parameters file (YAML); the stage reads its own section (default: defaults)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one parameter of this stage's section (repeatable), e.g. --set k=300")
+
+
+def read_section(path: Path | None, section: str) -> dict[str, Any]:
+    if path is None:
+        return {}
+    try:
+        data = yaml.safe_load(Path(path).read_text()) or {}
+    except FileNotFoundError as exc:
+        raise InputError(f"{path}: parameters file not found") from exc
+    except yaml.YAMLError as exc:
+        raise InputError(f"{path}: not valid YAML: {exc}") from exc
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: expected a mapping of stage sections")
+    value = data.get(section, {}) or {}
+    if not isinstance(value, dict):
+        raise InputError(f"{path}: section {section!r} must be a mapping")
+    return value
+
+
+def resolve(defaults: dict[str, Any], path: Path | None, section: str, overrides: list[str]) -> dict[str, Any]:
+    """Defaults, updated by the file's section, then by ``KEY=VALUE`` overrides (values parsed as YAML)."""
+    params = dict(defaults)
+    for source, updates in [(str(path), read_section(path, section)), ("--set", _parse_overrides(overrides))]:
+        unknown = sorted(set(updates) - set(defaults))
+        if unknown:
+            raise InputError(f"{source}: unknown parameter(s) {', '.join(unknown)} for stage {section!r}; "
+                             f"known: {', '.join(sorted(defaults))}")
+        params.update(updates)
+    return params
+
+
+def _parse_overrides(items: list[str]) -> dict[str, Any]:
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise InputError(f"--set {item!r}: expected KEY=VALUE")
+        out[key.strip()] = yaml.safe_load(value)
+    return out
+
+
+def params_from_args(args: argparse.Namespace, defaults: dict[str, Any], section: str) -> dict[str, Any]:
+    return resolve(defaults, args.params, section, args.overrides)

@@ -1,0 +1,10 @@
+# Contract of the `weights` table (written by `mocap-ioc learn`).
+name: weights
+version: "1"
+row: one feature
+fields:
+  - {name: feature, type: string, unit: null, meaning: feature name (pipeline.features.FEATURE_NAMES)}
+  - {name: weight, type: double, unit: null, meaning: "learned weight on the normalised feature Φ/normaliser; the weights sum to 1 (simplex)"}
+  - {name: normaliser, type: double, unit: "feature's unit", meaning: "spread (RMS) of the feature's differences ΔΦ over the samples; 1 if not identifiable"}
+  - {name: weight_original, type: double, unit: "1 / feature's unit", meaning: "the same weight in the feature's own units, weight / normaliser"}
+  - {name: identifiable, type: bool, unit: null, meaning: "false when the feature never changed across the samples: its weight is not learned (held at 0)"}
