@@ -353,18 +353,22 @@ def initial_guess(targets: np.ndarray, weights: np.ndarray, body: Body, frames: 
     local = frame_points(q[0], body, frames, offsets)  # pelvis at the origin, torso upright
     R_rest, p_rest = frame_poses(q[0], body)
     on_pelvis, on_thorax = frames == PELVIS_FRAME, frames == THORAX_FRAME
-    rigid = on_pelvis if (w[:, on_pelvis] > 0).sum(axis=1).min(initial=0) >= 3 else on_pelvis | on_thorax
-    ok = (w[:, rigid] > 0).sum(axis=1) >= 3
-    if ok.any():
+    by_pelvis = (w[:, on_pelvis] > 0).sum(axis=1) >= 3
+    placed = np.zeros(n, dtype=bool)
+    for rows, rigid in ((by_pelvis, on_pelvis), (~by_pelvis, on_pelvis | on_thorax)):
+        ok = rows & ((w[:, rigid] > 0).sum(axis=1) >= 3)
+        if not ok.any():
+            continue
         R, t = _kabsch(local[rigid], x[ok][:, rigid], w[ok][:, rigid] + 1e-12)
         q[ok, 0:3] = t
         q[ok, 3] = np.arctan2(R[:, 1, 0], R[:, 0, 0])
         q[ok, 4] = np.arcsin(np.clip(-R[:, 2, 0], -1, 1))
         q[ok, 5] = np.arctan2(R[:, 2, 1], R[:, 2, 2])
-    else:  # nothing rigid seen: stand the body at the centroid of whatever is seen
-        seen = w > 0
-        centroid = (x * seen[..., None]).sum(axis=1) / np.maximum(seen.sum(axis=1), 1)[:, None]
-        q[:, 0:3] = centroid - (local * seen[..., None]).sum(axis=1) / np.maximum(seen.sum(axis=1), 1)[:, None]
+        placed |= ok
+    if not placed.all():  # nothing rigid seen: stand the body at the centroid of whatever is seen
+        seen = w[~placed] > 0
+        count = np.maximum(seen.sum(axis=1), 1)[:, None]
+        q[~placed, 0:3] = ((x[~placed] - local[None]) * seen[..., None]).sum(axis=1) / count
     ok_t = (w[:, on_thorax] > 0).sum(axis=1) >= 3
     if ok_t.any() and on_thorax.any():
         R_p, p_p = frame_poses(q[ok_t], body)

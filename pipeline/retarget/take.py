@@ -157,20 +157,19 @@ def _nearest_frame(time_ns: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.n
 
 
 def reaching_side(markers: pd.DataFrame, bodies: pd.DataFrame, subject: str, ms: MarkerSet, model: PointModel) -> str:
-    """The arm whose distal markers travel further over the take; right when the other arm is not tracked."""
-    right = gather_points(markers, bodies, subject, model, {}, mirrored=False)
-    left = gather_points(markers, bodies, subject, model, ms.mirror_names(), mirrored=False)
+    """The arm whose distal markers travel further over the take (only one arm tracked: that one)."""
     distal = np.flatnonzero((model.frames >= FOREARM_FRAME) & ~np.array(["/" in n for n in model.names]))
+    swap = ms.mirror_names()
+    if all(swap.get(model.names[i], model.names[i]) == model.names[i] for i in distal):
+        return "right"  # the set names no left-arm counterparts: its arm markers are on whichever arm reaches
 
-    def travel(d: SubjectData) -> np.ndarray:
+    def travel(d: SubjectData) -> float:
         steps = np.linalg.norm(np.diff(d.x[:, distal], axis=0), axis=-1)
-        return np.where(np.isfinite(steps), steps, 0.0).sum(axis=0)
+        return float(np.where(np.isfinite(steps), steps, 0.0).sum())
 
-    both = right.present[distal] & left.present[distal]
-    both &= np.array([ms.mirror_names().get(model.names[i], model.names[i]) != model.names[i] for i in distal])
-    if not both.any():
-        return "right"
-    return "left" if travel(left)[both].sum() > travel(right)[both].sum() else "right"
+    right = gather_points(markers, bodies, subject, model, {}, mirrored=False)
+    left = gather_points(markers, bodies, subject, model, swap, mirrored=False)
+    return "left" if travel(left) > travel(right) else "right"
 
 
 def _valid(x: np.ndarray, model: PointModel, present: np.ndarray, rms: np.ndarray, params: RetargetParams) -> np.ndarray:
