@@ -64,6 +64,8 @@ def test_subjects_by_explicit_match(manifest):
     assert manifest.assign_body("frame", "/tf", "/other/bob/hand") == ("bob", "hand")
     assert manifest.assign_body("frame", "/tf", "mocap/bob/hand") == ("bob", "hand")
     assert manifest.assign_body("topic", "/box_pose", "/box_pose") == ("box", "box")
+    assert manifest.assign_body("frame", "/box_pose", "some/frame") == ("box", "box")
+    assert manifest.assign_body("rigid_body", "/box_markers", "lid") == ("box", "lid")
     assert manifest.assign_marker("/markers", "carol:LSHO") is None
 
 

@@ -112,8 +112,12 @@ class Manifest:
         for s in self.subjects:
             if kind == "rigid_body":
                 body = s.body_of_rigid_body(name)
+                if body is None and topic in s.topics:  # every rigid body on the subject's topic
+                    body = name
             elif kind == "frame":
                 body = s.body_of_frame(name)
+                if body is None and topic in s.topics:
+                    body = s.topics[topic] or s.name
             else:
                 body = s.body_of_topic(topic)
             if body is not None:
