@@ -239,6 +239,14 @@ def log_rgba(rgba: np.ndarray) -> int:
     return (r << 24) | (g << 16) | (b << 8) | a
 
 
+def test_sample_cost_is_the_learned_weights_on_normalised_features(samples, weights):
+    features = features_of(samples, weights)
+    cost = log.sample_costs(features, weights.assign(weight_original=weights.weight / weights.normaliser))
+    expected = samples.groupby(["demo_id", "sample"])["cost"].first()
+    assert_allclose(cost.loc[expected.index].to_numpy(), expected.to_numpy())
+    assert_allclose(log.sample_costs(features, weights).to_numpy(), cost.to_numpy())  # weight / normaliser
+
+
 def test_weights_bar_chart_and_learning_curve(tmp_path, weights):
     def fn(rec):
         log.log_weights(rec, weights)
@@ -247,7 +255,7 @@ def test_weights_bar_chart_and_learning_curve(tmp_path, weights):
     got = read_back(record(tmp_path, fn))
     bars = column(got["/weights"], "BarChart:values")[0][0]  # a tensor: {shape, names, buffer}
     assert_allclose(bars["buffer"], [0.5, 0.2, 0.3])
-    assert "visibility/wrist" in column(got["/weights/table"], "TextDocument:text")[0][0]
+    assert "| 1 | visibility/wrist | 0.2 | 2 |" in column(got["/weights/table"], "TextDocument:text")[0][0]
     loss = column(got["/plots/learning/loss"], "Scalars:scalars", "iteration")
     assert_allclose(np.ravel(loss), [3.0, 2.0, 1.5])
 
@@ -290,6 +298,15 @@ def test_table_kinds_are_told_by_their_columns(markers, joints, subjects, segmen
     assert table_kind(["a", "b"]) is None
 
 
+def features_of(samples: pd.DataFrame, weights: pd.DataFrame) -> pd.DataFrame:
+    """A features table whose learned cost under ``weights`` is the samples' ``cost`` column: every feature
+    equal to cost / Σ weight_original."""
+    rows = samples.groupby(["demo_id", "sample"], as_index=False)["cost"].first()
+    per_unit = (weights.weight / weights.normaliser).sum()
+    return rows.assign(reach_id=0, take="take 1", **{f: rows.cost / per_unit for f in weights.feature}).drop(
+        columns="cost")
+
+
 @pytest.fixture
 def run_dir(tmp_path, markers, joints, subjects, segment_tables, samples, weights) -> Path:
     run = tmp_path / "run"
@@ -298,7 +315,8 @@ def run_dir(tmp_path, markers, joints, subjects, segment_tables, samples, weight
     write(run / "retarget" / "subjects.parquet", subjects)
     for name, df in segment_tables.items():
         write(run / "segment" / f"{name}.parquet", df)
-    write(run / "sample" / "samples_view.parquet", samples)
+    write(run / "sample" / "samples_view.parquet", samples.drop(columns="cost"))  # the contract has no cost
+    write(run / "sample" / "features.parquet", features_of(samples, weights))
     write(run / "learn" / "weights.parquet", weights)
     (run / "learn" / "metrics.json").write_text(json.dumps({"loss": 1.5, "loss_history": [3.0, 2.0, 1.5]}))
     return run
@@ -312,7 +330,7 @@ def test_stage_dir_recording_holds_every_table_and_a_blueprint(tmp_path, run_dir
         assert entity in got, entity
     summary = column(got["/summary"], "TextDocument:text")[0][0]
     assert "samples_view.parquet" in summary and "metrics.json" in summary
-    assert f"| take 1 | bob | {BOB.lumbar:.3f} |" in summary
+    assert f"| take 1 | bob | {BOB.lumbar:.4g} |" in summary
     assert path.stat().st_mode & 0o044  # readable by others, like the tables beside it
     assert RrdReader(path).blueprints()
     assert not list(path.parent.glob(".*"))  # the temp file was renamed, not left behind
@@ -322,6 +340,11 @@ def test_stage_dir_recording_holds_every_table_and_a_blueprint(tmp_path, run_dir
     assert_allclose(strips[0][0][-1], forward_kinematics(q.to_numpy()[0], BOB)[0][POINT_INDEX["head"]], atol=1e-6)
     # and sampled demo 2 is bob's reach: his lengths come from the contexts table
     paths = column(got["/samples/paths"], "LineStrips3D:strips", "demo")
+    colors = column(got["/samples/paths"], "LineStrips3D:colors", "demo")
+    cheap, dear = (log_rgba(c) for c in log.cost_colors(np.array([0.0, 1.0])))
+    assert (colors[0][1], colors[0][2]) == (cheap, dear)  # costs 3, 2, 5 from features × weights
+    label = column(got["/samples/demo"], "LineStrips3D:labels", "demo")[0][0]
+    assert label == "demo 0: cost 1, 100% of its samples cost more"
     g = pd.read_parquet(run_dir / "sample" / "samples_view.parquet").query("demo_id == 2 and sample == 1")
     wrist = forward_kinematics(g[list(JOINT_NAMES)].to_numpy(), BOB)[0][:, POINT_INDEX["wrist_r"]]
     assert_allclose(paths[1][0], wrist, atol=1e-6)

@@ -374,27 +374,54 @@ def _wrist_paths(q: np.ndarray, body: Body) -> np.ndarray:
     return forward_kinematics(q, body)[0][..., WRIST, :]
 
 
-def log_samples(rec: rr.RecordingStream, samples: Table, contexts: Table | None = None) -> None:
-    """Sampled trajectories kept for viewing (demo_id, sample, i, 15 joints, cost) → per demo, on the ``demo``
-    timeline: ``/samples/paths`` (the perturbations' wrist paths coloured by cost, viridis: yellow cheap,
-    purple dear) and ``/samples/demo`` (sample 0, the demonstration). The active person's segment lengths
-    come from the contexts table when given."""
+def sample_costs(features: Table, weights: Table) -> pd.Series:
+    """The learned cost ``C = Σ_f w_f Φ_f / n_f`` of every (demo_id, sample) of a features table: the weights
+    apply to features divided by their normalisers n_f (the weights contract), i.e. ``weight_original``."""
+    w = as_frame(weights, "weights", ("feature", "weight"))
+    if "weight_original" in w.columns:
+        per_unit = w["weight_original"].to_numpy(dtype=float)
+    else:
+        per_unit = w["weight"].to_numpy(dtype=float) / (w["normaliser"].to_numpy(dtype=float)
+                                                        if "normaliser" in w.columns else 1.0)
+    f = as_frame(features, "features", ("demo_id", "sample", *w["feature"]))
+    phi = f[list(w["feature"])].to_numpy(dtype=float)
+    return pd.Series(phi @ per_unit, index=pd.MultiIndex.from_frame(f[["demo_id", "sample"]]), name="cost")
+
+
+def log_samples(rec: rr.RecordingStream, samples: Table, contexts: Table | None = None,
+                cost: pd.Series | None = None) -> None:
+    """Sampled trajectories kept for viewing (demo_id, sample, i, 15 joints) → per demo, on the ``demo``
+    timeline: ``/samples/paths`` (the perturbations' wrist paths) and ``/samples/demo`` (sample 0, the
+    demonstration). With a cost per (demo_id, sample) — a ``cost`` column, or ``cost`` from
+    :func:`sample_costs` — the paths are coloured by it (viridis: yellow cheap, purple dear) and the demo's
+    label says how many of its samples cost more; without one they are grey. Segment lengths of the active
+    person come from the contexts table when given."""
     df = as_frame(samples, "samples", ("demo_id", "sample", "i"))
+    if cost is None and "cost" in df.columns:
+        cost = df.groupby(["demo_id", "sample"])["cost"].first()
     seq = sequence_ids(df["demo_id"].tolist())
     body_of = context_bodies(contexts)
     for demo_id, g in df.groupby("demo_id", sort=True):
         g = g.sort_values(["sample", "i"], kind="stable")
         sample_ids, lengths = np.unique(g["sample"].to_numpy(), return_counts=True)
         wrist = _wrist_paths(joint_matrix(g, "samples"), body_of.get(demo_id, (DEFAULT_BODY,))[0])
-        cost = (g.groupby("sample", sort=True)["cost"].first().to_numpy(dtype=float) if "cost" in g.columns
-                else np.zeros(len(sample_ids)))
         is_demo = np.repeat(sample_ids == 0, lengths)
+        perturbed = sample_ids != 0
+        c = None
+        if cost is not None:
+            c = cost.reindex(pd.MultiIndex.from_product([[demo_id], sample_ids])).to_numpy(dtype=float)
+            c = c if np.isfinite(c).all() else None
+        colors = cost_colors(c[perturbed]) if c is not None else np.tile(PALETTE[7], (int(perturbed.sum()), 1))
+        label = f"demo {demo_id}"
+        if c is not None and (sample_ids == 0).any() and perturbed.any():
+            dearer = float(np.mean(c[perturbed] > c[sample_ids == 0][0]))
+            label += f": cost {c[sample_ids == 0][0]:.4g}, {dearer:.0%} of its samples cost more"
         with at_time(rec, "demo", seq[demo_id]):
-            rec.log("/samples/paths", rr.LineStrips3D(strip_array(wrist[~is_demo], lengths[sample_ids != 0]),
-                                                      colors=cost_colors(cost[sample_ids != 0]), radii=0.002))
+            rec.log("/samples/paths", rr.LineStrips3D(strip_array(wrist[~is_demo], lengths[perturbed]),
+                                                      colors=colors, radii=0.002))
             if is_demo.any():
                 rec.log("/samples/demo", rr.LineStrips3D(strip_array(wrist[is_demo], [int(is_demo.sum())]),
-                                                         colors=[HUMAN_COLOR], radii=0.005, labels=[f"demo {demo_id}"]))
+                                                         colors=[HUMAN_COLOR], radii=0.005, labels=[label]))
 
 
 def log_evaluation_paths(rec: rr.RecordingStream, paths: Table, contexts: Table | None = None) -> None:
@@ -433,14 +460,22 @@ def log_evaluation(rec: rr.RecordingStream, per_demo: Table) -> None:
 
 
 def log_weights(rec: rr.RecordingStream, weights: Table) -> None:
-    """weights (feature, weight, normaliser) → a static BarChart at ``/weights`` (bars in table order) and the
-    feature names with their values as a Markdown table at ``/weights/table``."""
+    """weights (feature, weight, normaliser, …) → a static BarChart of ``weight`` at ``/weights`` (bars in table
+    order) and the whole table, bar numbers first, as Markdown at ``/weights/table``."""
     df = as_frame(weights, "weights", ("feature", "weight"))
     rec.log("/weights", rr.BarChart(df["weight"].to_numpy(dtype=np.float64)), static=True)
-    norm = df["normaliser"] if "normaliser" in df.columns else pd.Series([np.nan] * len(df))
-    rows = [f"| {k} | {f} | {w:.6g} | {n:.6g} |" for k, (f, w, n) in enumerate(zip(df["feature"], df["weight"], norm))]
-    text = "\n".join(["| bar | feature | weight | normaliser |", "|---|---|---|---|", *rows])
-    rec.log("/weights/table", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
+    rec.log("/weights/table", rr.TextDocument(markdown_table(df, index="bar"), media_type=rr.MediaType.MARKDOWN),
+            static=True)
+
+
+def markdown_table(df: pd.DataFrame, index: str | None = None) -> str:
+    """A DataFrame as a Markdown table (floats to 4 significant digits), optionally numbering the rows."""
+    def cell(v: object) -> str:
+        return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+    head = ([index] if index else []) + [str(c) for c in df.columns]
+    rows = [([str(k)] if index else []) + [cell(v) for v in row] for k, row in enumerate(df.itertuples(index=False))]
+    return "\n".join("| " + " | ".join(r) + " |" for r in [head, ["---"] * len(head), *rows])
 
 
 def log_learning_curve(rec: rr.RecordingStream, curve: Table | Mapping[str, Sequence[float]]) -> None:
@@ -478,11 +513,7 @@ def log_summary(rec: rr.RecordingStream, sections: Mapping[str, str]) -> None:
 
 def subjects_markdown(subjects: Table) -> str:
     """The subjects table's segment lengths as a Markdown table."""
-    df = as_frame(subjects, "subjects", ("take", "subject", *SEGMENTS))
-    head = ["take", "subject", *SEGMENTS]
-    rows = [f"| {r.take} | {r.subject} | " + " | ".join(f"{getattr(r, s):.3f}" for s in SEGMENTS) + " |"
-            for r in df.itertuples(index=False)]
-    return "\n".join(["| " + " | ".join(head) + " |", "|" + "---|" * len(head), *rows])
+    return markdown_table(as_frame(subjects, "subjects", ("take", "subject", *SEGMENTS))[["take", "subject", *SEGMENTS]])
 
 
 def metrics_markdown(metrics: Mapping) -> str:

@@ -14,6 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import rerun as rr
 
@@ -41,8 +42,6 @@ KINDS: tuple[tuple[str, frozenset[str]], ...] = (
     ("features", frozenset({"demo_id", "sample"})),
     ("learning_curve", frozenset({"iteration"})),
 )
-#: kinds only described in the summary (too large to draw, or drawn through another kind)
-SUMMARY_ONLY = frozenset({"features", "subjects", "contexts"})
 
 
 def table_kind(columns: list[str]) -> str | None:
@@ -78,6 +77,18 @@ def find_tables(directory: str | os.PathLike) -> tuple[dict[str, Path], list[Pat
         else:
             found[kind] = path
     return found, unknown, jsons
+
+
+def _sample_costs(found: dict[str, Path], get: Callable[[str], pa.Table | None]):
+    """The learned cost of the viewed samples, when the tree holds both the features and the weights; only the
+    viewed demos' feature rows are read (the table holds every demo × K samples)."""
+    if "features" not in found or "weights" not in found:
+        return None
+    ids = pc.unique(get("samples").column("demo_id")).to_pylist()
+    if not ids:
+        return None
+    features = pq.read_table(found["features"], filters=[("demo_id", "in", ids)])
+    return log.sample_costs(features, get("weights"))
 
 
 def _walk(directory: Path) -> tuple[list[Path], list[Path]]:
@@ -136,7 +147,7 @@ def log_stage_dir(rec: rr.RecordingStream, directory: str | os.PathLike) -> Cont
         ("markers", lambda: log.log_markers(rec, get("markers"))),
         ("bodies", lambda: log.log_bodies(rec, get("bodies"))),
         ("joints", lambda: log.log_joints(rec, get("joints"), get("subjects"))),
-        ("samples", lambda: log.log_samples(rec, get("samples"), get("contexts"))),
+        ("samples", lambda: log.log_samples(rec, get("samples"), get("contexts"), _sample_costs(found, get))),
         ("evaluation_paths", lambda: log.log_evaluation_paths(rec, get("evaluation_paths"), get("contexts"))),
         ("evaluation", lambda: log.log_evaluation(rec, get("evaluation"))),
         ("weights", lambda: log.log_weights(rec, get("weights"))),
