@@ -268,7 +268,7 @@ def test_evaluation_overlays_and_metrics(tmp_path, segment_tables):
                                  dtw=[0.1, 0.2, 0.5, 0.6], goal_error=[0.01, 0.02, 0.1, 0.2]))
 
     def fn(rec):
-        log.log_evaluation_paths(rec, paths[["demo_id", "method", "i", *JOINT_NAMES]])
+        log.log_evaluation_paths(rec, paths[["demo_id", "method", "i", *JOINT_NAMES]], segment_tables["contexts"])
         log.log_evaluation(rec, per_demo)
 
     got = read_back(record(tmp_path, fn))
@@ -277,6 +277,11 @@ def test_evaluation_overlays_and_metrics(tmp_path, segment_tables):
     assert len(human) == len(learned) == 2
     assert_allclose(np.array(learned[0][0])[:, 0] - np.array(human[0][0])[:, 0], 0.1, atol=1e-6)
     assert_allclose(np.ravel(column(got["/plots/evaluation/dtw/zero"], "Scalars:scalars", "demo")), [0.5, 0.6])
+    objects = column(got["/evaluation/context/objects"], "Points3D:positions", "demo")
+    assert_allclose(np.array(objects)[:, 0], [[0.5, 0.0, 0.8], [0.5, 0.2, 0.8]], atol=1e-6)  # demos 0 and 2
+    # demo 2 is bob's reach: his wrist path uses his lengths, from the contexts
+    q = paths.query("demo_id == 2 and method == 'human'")[list(JOINT_NAMES)].to_numpy()
+    assert_allclose(human[1][0], forward_kinematics(q, BOB)[0][:, POINT_INDEX["wrist_r"]], atol=1e-6)
 
 
 def test_bad_table_names_the_missing_column(markers):

@@ -355,18 +355,22 @@ def log_reaches(
                 np.full(len(points), per)),
             recording=rec,
         )
-        if ctx is None:
-            continue
-        passive = joint_matrix(ctx.to_frame().T, "contexts", prefix="passive_")
-        names, objects = context_objects(ctx)
-        with at_time(rec, timeline, 0):
-            if np.isfinite(passive).all():
-                passive_body = context_body(ctx, "passive_body_") or _body(bodies, take, reach.get("passive", ""))
-                passive_points, _ = forward_kinematics(passive, passive_body)
-                rec.log("/reach/passive", rr.LineStrips3D(skeleton_strips(passive_points)[0], colors=[PALETTE[1]]))
-            if len(objects):
-                rec.log("/reach/objects", rr.Points3D(objects, radii=0.03, colors=[PALETTE[2]], labels=names))
+        if ctx is not None:
+            with at_time(rec, timeline, 0):
+                log_context(rec, "/reach", ctx, _body(bodies, take, reach.get("passive", "")))
     return timelines
+
+
+def log_context(rec: rr.RecordingStream, root: str, ctx: pd.Series, passive_body: Body = DEFAULT_BODY) -> None:
+    """A contexts row at the stream's current time: ``<root>/passive`` (the partner's skeleton, if there is a
+    partner; lengths from the row, else ``passive_body``) and ``<root>/objects`` (named points)."""
+    passive = joint_matrix(ctx.to_frame().T, "contexts", prefix="passive_")
+    if np.isfinite(passive).all():
+        points, _ = forward_kinematics(passive, context_body(ctx, "passive_body_") or passive_body)
+        rec.log(f"{root}/passive", rr.LineStrips3D(skeleton_strips(points)[0], colors=[PALETTE[1]]))
+    names, objects = context_objects(ctx)
+    if len(objects):
+        rec.log(f"{root}/objects", rr.Points3D(objects, radii=0.03, colors=[PALETTE[2]], labels=names))
 
 
 def _wrist_paths(q: np.ndarray, body: Body) -> np.ndarray:
@@ -426,7 +430,8 @@ def log_samples(rec: rr.RecordingStream, samples: Table, contexts: Table | None 
 
 def log_evaluation_paths(rec: rr.RecordingStream, paths: Table, contexts: Table | None = None) -> None:
     """Planned against human paths (demo_id, method, i, and either the 15 joints or wrist x, y, z) → per demo on
-    the ``demo`` timeline, ``/evaluation/<method>``; the method ``human`` is drawn white and thicker."""
+    the ``demo`` timeline, ``/evaluation/<method>``; the method ``human`` is drawn white and thicker. With the
+    contexts table, each demo's partner and objects are drawn at ``/evaluation/context``."""
     df = as_frame(paths, "evaluation paths", ("demo_id", "method", "i"))
     has_joints = all(j in df.columns for j in JOINT_NAMES)
     if not has_joints and not {"x", "y", "z"} <= set(df.columns):
@@ -434,6 +439,12 @@ def log_evaluation_paths(rec: rr.RecordingStream, paths: Table, contexts: Table 
     seq = sequence_ids(df["demo_id"].tolist())
     body_of = context_bodies(contexts)
     methods = sorted(m for m in df["method"].unique() if m != "human")
+    if contexts is not None:
+        ctx = as_frame(contexts, "contexts", ("demo_id",)).drop_duplicates("demo_id").set_index("demo_id", drop=False)
+        for demo_id in seq:
+            if demo_id in ctx.index:
+                with at_time(rec, "demo", seq[demo_id]):
+                    log_context(rec, "/evaluation/context", ctx.loc[demo_id])
     for (demo_id, method), g in df.groupby(["demo_id", "method"], sort=True):
         g = g.sort_values("i", kind="stable")
         xyz = (_wrist_paths(joint_matrix(g, "evaluation paths"), body_of.get(demo_id, (DEFAULT_BODY,))[0]) if has_joints
