@@ -2,8 +2,8 @@
 
 A *movement* is a run of frames where the low-passed hand speed ``v = ‖ẋ‖`` rises above ``speed_on``;
 it extends to where ``v`` last / next falls below ``speed_off`` (hysteresis, so jitter around one
-threshold does not split or fake a movement), and from there outward while ``v`` keeps falling, down
-to ``speed_rest``: a reach leaves rest smoothly, so its onset lies before the speed reaches any fixed
+threshold does not split or fake a movement), and from there outward while ``v`` keeps falling (up to
+wiggles of ``speed_rest``), down to ``speed_rest``: a reach leaves rest smoothly, so its onset lies before the speed reaches any fixed
 threshold, where the speed stops falling (the hand is still, or only jitter remains). A movement that starts less than ``dwell_s`` after the
 previous one ended continues it (the hand never came to rest). Each movement is then classified by
 where it starts and ends relative to the *targets* (objects, the partner's hand): a **reach** starts
@@ -100,9 +100,12 @@ def movement_intervals(speed: np.ndarray, dt: float, settings: DetectionSettings
             end += 1
         start = max(start - 1, 0)
         end = min(end + 1, n - 1)
-        while start > 0 and settings.speed_rest < speed[start - 1] < speed[start]:
+        # walk out to the onset through the slow tail (wiggles smaller than speed_rest do not stop it)
+        while start > 0 and settings.speed_rest < speed[start - 1] < min(speed[start] + settings.speed_rest,
+                                                                         settings.speed_off):
             start -= 1
-        while end < n - 1 and settings.speed_rest < speed[end + 1] < speed[end]:
+        while end < n - 1 and settings.speed_rest < speed[end + 1] < min(speed[end] + settings.speed_rest,
+                                                                         settings.speed_off):
             end += 1
         if intervals and (start - intervals[-1][1]) * dt < settings.dwell_s:
             intervals[-1] = (intervals[-1][0], end)

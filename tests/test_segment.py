@@ -1,0 +1,106 @@
+"""Segmentation on synthetic sessions whose reach boundaries are known (configurations straight from the
+generator, so the test does not depend on retargeting), and the segment stage's CLI."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+
+from pipeline.cli import main
+from pipeline.errors import InputError
+from pipeline.human.joints import JOINT_NAMES
+from pipeline.io.store import write_table
+from pipeline.planning import StompSettings
+from pipeline.segment.receding import cut_offsets
+from pipeline.segment.tables import SegmentSettings, segment
+from pipeline.synth.markers import model_point_markers
+from pipeline.synth.session import SessionSettings, generate_session
+
+SEEDS = (0, 1, 2, 3)
+#: a cheaper planner than the fixtures': detection needs reach-shaped motion, not an exact optimum
+FAST = SessionSettings(n_reaches=6, stomp=StompSettings(n_iterations=25))
+
+
+@pytest.fixture(scope="module")
+def sessions():
+    return {seed: generate_session(seed, FAST, model_point_markers()) for seed in SEEDS}
+
+
+def _tables(session):
+    return session.joints_table(), session.subjects_table(), session.bodies_table()
+
+
+def test_speed_detection_finds_every_reach_within_50_ms_and_nothing_else(sessions):
+    found, total, false, errors_ms = 0, 0, 0, []
+    for session in sessions.values():
+        reaches, _, _ = segment(*_tables(session))
+        rate = session.settings.rate_hz
+        matched = set()
+        for truth in session.reaches:
+            total += 1
+            mine = reaches[(reaches["active"] == truth.active)
+                           & (np.abs(reaches["frame_start"] - truth.frame_start) <= 0.05 * rate)
+                           & (np.abs(reaches["frame_end"] - truth.frame_end) <= 0.05 * rate)]
+            if len(mine) == 1 and mine["object"].iloc[0] == truth.object and mine["passive"].iloc[0] == truth.passive:
+                found += 1
+                matched.add(int(mine["reach_id"].iloc[0]))
+                errors_ms += [(mine["frame_start"].iloc[0] - truth.frame_start) / rate * 1e3,
+                              (mine["frame_end"].iloc[0] - truth.frame_end) / rate * 1e3]
+        false += len(set(reaches["reach_id"]) - matched)
+        assert (reaches["method"] == "speed").all()
+    assert found / total >= 0.95, f"{found}/{total} reaches found"
+    assert false == 0
+    assert np.abs(errors_ms).max() <= 50.0
+
+
+def test_demos_are_receding_cuts_resampled_with_their_context(sessions):
+    session = sessions[0]
+    settings = SegmentSettings()
+    reaches, demos, contexts = segment(*_tables(session), settings=settings)
+    n_cuts = [len(cut_offsets(r.frame_end - r.frame_start + 1)) for r in reaches.itertuples()]
+    assert len(contexts) == sum(n_cuts) == demos["demo_id"].nunique()
+    assert (demos.groupby("demo_id")["i"].agg(list) == [list(range(settings.n_waypoints))] * len(contexts)).all()
+    for ctx in contexts.itertuples():
+        demo = demos[demos["demo_id"] == ctx.demo_id]
+        reach = reaches.set_index("reach_id").loc[ctx.reach_id]
+        first = reach.frame_start + demo["cut"].iloc[0]
+        assert_allclose(demo[list(JOINT_NAMES)].iloc[0], session.q[reach.active][first], atol=1e-12)
+        assert_allclose(demo[list(JOINT_NAMES)].iloc[-1], session.q[reach.active][reach.frame_end], atol=1e-12)
+        assert demo["time_ns"].iloc[0] == session.time_ns[first] == ctx.time_ns
+        passive = [getattr(ctx, f"passive_{j}") for j in JOINT_NAMES]
+        assert_allclose(passive, session.q[reach.passive][first])
+        for name, xyz in session.objects.items():
+            assert_allclose([getattr(ctx, f"obj_{name}_{a}") for a in "xyz"], xyz)
+        assert ctx.active_body_trunk == session.bodies[reach.active].trunk
+
+
+def test_splits_replace_detection_for_their_take(sessions):
+    session = sessions[1]
+    splits = pd.DataFrame([{"take": session.take, "subject": r.active, "start_frame": r.frame_start,
+                            "end_frame": r.frame_end} for r in session.reaches])
+    reaches, _, _ = segment(*_tables(session), splits=splits)
+    reaches = reaches.sort_values("frame_start")
+    assert (reaches["method"] == "splits").all()
+    assert_array_equal(reaches["frame_start"], [r.frame_start for r in session.reaches])
+    assert reaches["object"].tolist() == [r.object for r in session.reaches]
+
+
+def test_missing_column_names_table_and_column(sessions):
+    joints, subjects, bodies = _tables(sessions[0])
+    with pytest.raises(InputError, match="joints: missing column.*elbow_flexion"):
+        segment(joints.drop(columns="elbow_flexion"), subjects, bodies)
+    with pytest.raises(InputError, match="subjects: no row for take"):
+        segment(joints, subjects.iloc[:1], bodies)
+
+
+def test_cli_writes_the_three_tables(sessions, tmp_path):
+    joints, subjects, bodies = _tables(sessions[2])
+    for name, table in (("joints", joints), ("subjects", subjects), ("bodies", bodies)):
+        write_table(table, tmp_path / "in" / f"{name}.parquet", contract=f"test_{name}", version="1", params={}, inputs=[])
+    assert main(["segment", str(tmp_path / "in"), "-o", str(tmp_path / "out")]) == 0
+    reaches = pd.read_parquet(tmp_path / "out" / "reaches.parquet")
+    assert len(reaches) == len(sessions[2].reaches)
+    assert {"demos.parquet", "contexts.parquet"} <= {p.name for p in (tmp_path / "out").iterdir()}
+    (tmp_path / "in" / "bodies.parquet").unlink()
+    assert main(["segment", str(tmp_path / "in"), "-o", str(tmp_path / "out2")]) == 2
+    assert not (tmp_path / "out2").exists()

@@ -1,0 +1,76 @@
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from numpy.testing import assert_allclose, assert_array_equal
+
+from pipeline.cli import main
+from pipeline.features import FEATURE_NAMES
+from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
+from pipeline.planning import StompSettings
+from pipeline.retarget.frames import frame_points
+from pipeline.synth.markers import model_point_markers
+from pipeline.synth.session import TRUE_WEIGHTS, SessionSettings, generate_session
+
+TINY = SessionSettings(n_reaches=3, stomp=StompSettings(n_iterations=10))
+FIXTURES = Path(__file__).resolve().parents[1] / "datasets" / "fixtures"
+
+
+@pytest.fixture(scope="module")
+def session():
+    return generate_session(7, TINY, model_point_markers())
+
+
+def test_same_seed_same_session(session):
+    again = generate_session(7, TINY, model_point_markers())
+    for p in session.q:
+        assert_array_equal(session.q[p], again.q[p])
+        assert_array_equal(session.markers[p][1], again.markers[p][1])
+    assert [r.frame_start for r in session.reaches] == [r.frame_start for r in again.reaches]
+
+
+def test_reaches_alternate_run_from_rest_and_end_on_the_object(session):
+    assert [r.active for r in session.reaches] == ["alice", "bob", "alice"]
+    for r in session.reaches:
+        q = session.q[r.active]
+        assert_allclose(q[r.frame_start - 1], q[r.frame_start])  # at rest when the reach starts
+        hand = forward_kinematics(q[r.frame_end], session.bodies[r.active])[0][POINT_INDEX["hand_r"]]
+        assert np.linalg.norm(hand - session.objects[r.object]) < 0.005
+        assert r.stomp_cost <= r.stomp_initial_cost
+
+
+def test_markers_carry_2_mm_noise_and_some_occlusions(session):
+    markerset = model_point_markers()
+    frames = np.array([m.frame for m in markerset.markers])
+    for p, (names, xyz) in session.markers.items():
+        offsets = np.array([m.offset(session.bodies[p]) for m in markerset.markers])
+        clean = frame_points(session.q[p], session.bodies[p], frames, offsets)
+        noise = (xyz - clean)[~np.isnan(xyz)]
+        assert 0.0018 < noise.std() < 0.0022
+    assert sum(np.isnan(xyz).any(axis=-1).sum() for _, xyz in session.markers.values()) > 0
+
+
+def test_cli_writes_mcap_with_manifest_and_truth(tmp_path):
+    log = tmp_path / "s.mcap"
+    assert main(["synth", "-o", str(log), "--seed", "3", "--reaches", "2", "--markerset", "model"]) == 0
+    truth = json.loads((tmp_path / "s.truth.json").read_text())
+    assert list(truth["weights"]) == list(FEATURE_NAMES)
+    assert len(truth["reaches"]) == 2 and (tmp_path / "s.truth.parquet").is_file()
+    with open(log, "rb") as f:
+        reader = make_reader(f)
+        topics = {c.topic for c in reader.get_summary().channels.values()}
+        metadata = {m.name for m in reader.iter_metadata()}
+    assert {"/markers", "/rigid_bodies"} <= topics
+    assert "mocap-ioc/manifest" in metadata
+
+
+def test_fixtures_are_small_and_planned_under_the_known_weights():
+    logs = sorted(FIXTURES.glob("*.mcap"))
+    assert len(logs) == 2
+    assert sum(p.stat().st_size for p in FIXTURES.iterdir()) <= 5 * 2**20
+    for log in logs:
+        truth = json.loads(log.with_name(log.stem + ".truth.json").read_text())
+        assert {k: v for k, v in truth["weights"].items() if v} == TRUE_WEIGHTS
+        assert len(truth["reaches"]) >= 10
