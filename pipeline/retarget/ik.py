@@ -47,7 +47,7 @@ class IKParams:
     """``prior_weight`` is W's diagonal in m² per rad² (or per m² for the translations)."""
 
     max_iterations: int = 30
-    tolerance: float = 1e-6  # stop when no joint moves more than this (rad or m)
+    tolerance: float = 1e-5  # stop when no joint moves more than this (rad or m)
     prior_weight: float = 1e-4
     warm_start: bool = True  # False: every frame starts from its own initial guess
     restart_rms: float = 0.015  # frames left with a larger RMS residual (m) are solved again from other seeds
@@ -60,22 +60,6 @@ class IKResult:
     q: np.ndarray  # (n, 15)
     rms: np.ndarray  # (n,) RMS marker residual over the markers seen (m); NaN when none is
     iterations: np.ndarray  # (n,)
-
-
-@numba.njit(cache=True, nogil=True)
-def _marker_cost(q, target, weight, frame, off, joint_off, axis_index, axis_sign, is_prismatic, Rs, ps):
-    chain_frames(q, joint_off, axis_index, axis_sign, is_prismatic, Rs, ps)
-    cost = 0.0
-    for m in range(frame.shape[0]):
-        w = weight[m]
-        if w == 0.0:
-            continue
-        f = frame[m]
-        for r in range(3):
-            x = ps[f, r] + Rs[f, r, 0] * off[m, 0] + Rs[f, r, 1] * off[m, 1] + Rs[f, r, 2] * off[m, 2]
-            d = x - target[m, r]
-            cost += w * d * d
-    return cost
 
 
 @numba.njit(cache=True, nogil=True)
@@ -218,15 +202,29 @@ def _cholesky_solve(A, b, L, x):
 
 
 @numba.njit(cache=True, nogil=True)
+def _add_prior(q, q_ref, prior_w, H, g):
+    """Add the posture prior ‖q − q_ref‖²_W to H and g; return its cost."""
+    cost = 0.0
+    for j in range(NQ):
+        dq = q[j] - q_ref[j]
+        cost += prior_w[j] * dq * dq
+        g[j] += prior_w[j] * dq
+        H[j, j] += prior_w[j]
+    return cost
+
+
+@numba.njit(cache=True, nogil=True)
 def _solve_kernel(targets, weights, q_init, restart, frame, off, joint_off, axis_index, axis_sign, is_prismatic,
                   lower, upper, prior_w, max_iter, tol, q_out, iters_out):
     n = targets.shape[0]
     Rs = np.empty((NQ, 3, 3))
     ps = np.empty((NQ, 3))
     H = np.empty((NQ, NQ))
+    H_new = np.empty((NQ, NQ))
     A = np.empty((NQ, NQ))
     L = np.empty((NQ, NQ))
     g = np.empty(NQ)
+    g_new = np.empty(NQ)
     b = np.empty(NQ)
     step = np.empty(NQ)
     mom = np.empty((NQ, 16))
@@ -235,7 +233,8 @@ def _solve_kernel(targets, weights, q_init, restart, frame, off, joint_off, axis
     q_new = np.empty(NQ)
     free = np.empty(NQ, dtype=np.bool_)
     for i in range(n):
-        if i == 0 or restart[i]:
+        cold = i == 0 or restart[i]
+        if cold:
             q[:] = q_init[i]
         else:
             q[:] = q_out[i - 1]
@@ -243,23 +242,18 @@ def _solve_kernel(targets, weights, q_init, restart, frame, off, joint_off, axis
             q[j] = min(max(q[j], lower[j]), upper[j])
         q_ref[:] = q
         # a cold start's prior pulls towards a guess, not a neighbour: once converged, re-anchor it there
-        anchored = not (i == 0 or restart[i])
+        anchored = not cold
         target = targets[i]
         weight = weights[i]
-        mu = 1e-3
+        cost = _normal_equations(q, target, weight, frame, off, joint_off, axis_index, axis_sign, is_prismatic,
+                                 Rs, ps, H, g, mom) + _add_prior(q, q_ref, prior_w, H, g)
+        mu = 1e-3 if cold else 1e-5
         it = 0
         while it < max_iter:
             it += 1
-            cost = _normal_equations(q, target, weight, frame, off, joint_off, axis_index, axis_sign, is_prismatic,
-                                     Rs, ps, H, g, mom)
             for j in range(NQ):
-                dq = q[j] - q_ref[j]
-                cost += prior_w[j] * dq * dq
-                g[j] += prior_w[j] * dq
-                H[j, j] += prior_w[j]
                 free[j] = not ((q[j] <= lower[j] and g[j] > 0.0) or (q[j] >= upper[j] and g[j] < 0.0))
-            accepted = False
-            moved = 0.0
+            converged = True
             for _ in range(10):
                 for j in range(NQ):
                     for k in range(NQ):
@@ -273,33 +267,33 @@ def _solve_kernel(targets, weights, q_init, restart, frame, off, joint_off, axis
                 if not _cholesky_solve(A, b, L, step):
                     mu *= 10.0
                     continue
-                longest = 0.0
-                for j in range(NQ):
-                    longest = max(longest, abs(step[j]))
-                if longest < tol:
-                    break
+                moved = 0.0
                 for j in range(NQ):
                     q_new[j] = min(max(q[j] + step[j], lower[j]), upper[j])
-                new_cost = _marker_cost(q_new, target, weight, frame, off, joint_off, axis_index, axis_sign,
-                                        is_prismatic, Rs, ps)
-                for j in range(NQ):
-                    dq = q_new[j] - q_ref[j]
-                    new_cost += prior_w[j] * dq * dq
+                    moved = max(moved, abs(q_new[j] - q[j]))
+                if moved < tol:
+                    break
+                # the trial point's normal equations serve the next iteration when the step is accepted
+                new_cost = _normal_equations(q_new, target, weight, frame, off, joint_off, axis_index, axis_sign,
+                                             is_prismatic, Rs, ps, H_new, g_new, mom)
+                new_cost += _add_prior(q_new, q_ref, prior_w, H_new, g_new)
                 if new_cost <= cost:
-                    moved = 0.0
-                    for j in range(NQ):
-                        moved = max(moved, abs(q_new[j] - q[j]))
-                    q[:] = q_new
+                    q, q_new = q_new, q
+                    H, H_new = H_new, H
+                    g, g_new = g_new, g
+                    cost = new_cost
                     mu = max(mu * 0.3, 1e-9)
-                    accepted = True
+                    converged = False
                     break
                 mu *= 4.0
-            if not accepted or moved < tol:
+            if converged:
                 if anchored:
                     break
                 anchored = True
                 q_ref[:] = q
-                mu = 1e-3
+                cost = _normal_equations(q, target, weight, frame, off, joint_off, axis_index, axis_sign,
+                                         is_prismatic, Rs, ps, H, g, mom) + _add_prior(q, q_ref, prior_w, H, g)
+                mu = 1e-5
         q_out[i] = q
         iters_out[i] = it
 
