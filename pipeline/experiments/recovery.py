@@ -58,15 +58,20 @@ class Scene:
     dt: float
 
 
-def reach_past_partner() -> Scene:
-    """The active person at the origin facing +x reaches to the front right; the partner stands beside the path."""
+def reach_past_partner(rng: np.random.Generator | None = None) -> Scene:
+    """The active person at the origin facing +x reaches to the front right; the partner stands beside the path.
+
+    With ``rng`` the partner's place and posture and the target are jittered (±10 cm, ±0.2 rad), for
+    sets of demonstrations in varied contexts.
+    """
+    u = (lambda lo, hi: rng.uniform(lo, hi)) if rng is not None else (lambda lo, hi: 0.0)
     start = REST.copy()
     passive = REST.copy()
-    passive[:2] = (0.70, -0.60)
-    passive[3] = np.arctan2(0.60, -0.70) - 0.6  # facing the active person, looking across the table
-    passive[9] = 0.5  # the partner's arm half raised towards the table
-    passive[12] = 1.2
-    target = np.array([0.50, -0.30, 1.00])
+    passive[:2] = (0.70 + u(-0.1, 0.1), -0.60 + u(-0.1, 0.1))
+    passive[3] = np.arctan2(0.60, -0.70) - 0.6 + u(-0.2, 0.2)  # facing the active person, looking across the table
+    passive[9] = 0.5 + u(-0.2, 0.2)  # the partner's arm half raised towards the table
+    passive[12] = 1.2 + u(-0.2, 0.2)
+    target = np.array([0.50 + u(-0.1, 0.1), -0.30 + u(-0.1, 0.1), 1.00 + u(-0.1, 0.1)])
     goal, err = reach_configuration(target, start)
     if err > 1e-3:
         raise RuntimeError(f"the reach target is out of reach ({err:.3f} m)")
