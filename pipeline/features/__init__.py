@@ -21,6 +21,7 @@ import numpy as np
 from pipeline.errors import InputError
 from pipeline.features import distance, effort, smoothness, visibility
 from pipeline.features.context import Context
+from pipeline.features.kernel import fused_waypoint_features
 from pipeline.human.joints import NQ
 from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
 
@@ -67,8 +68,9 @@ def reference_waypoint_features(q: np.ndarray, ctx: Context, dt: float) -> np.nd
 
 def waypoint_features(q: np.ndarray, ctx: Context, dt: float) -> np.ndarray:
     """Per-waypoint rates φ_i ``(T, N, 34)`` of configurations q ``(T, N, 15)`` sampled every dt
-    seconds, in the order of FEATURE_NAMES; Φ = Σ_i φ_i δt."""
-    return reference_waypoint_features(q, ctx, dt)
+    seconds, in the order of FEATURE_NAMES; Φ = Σ_i φ_i δt. Computed by the fused kernel
+    (``kernel``), which equals ``reference_waypoint_features`` to rounding."""
+    return fused_waypoint_features(_check(q, dt), ctx, dt)
 
 
 def trajectory_features(q: np.ndarray, ctx: Context, dt: float) -> np.ndarray:

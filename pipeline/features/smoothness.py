@@ -22,6 +22,9 @@ import numpy as np
 
 from pipeline.human.joints import MOTION_RANGE
 
+#: joint-space paths are q · JOINT_SCALE, i.e. q / MOTION_RANGE.
+JOINT_SCALE = 1.0 / MOTION_RANGE
+
 TERMS: tuple[str, ...] = ("length", "velocity", "acceleration", "jerk")
 NAMES: tuple[str, ...] = tuple(f"smoothness/{space}-{term}" for space in ("joint", "wrist") for term in TERMS)
 
@@ -46,4 +49,4 @@ def path_rates(x: np.ndarray, dt: float) -> np.ndarray:
 def smoothness_features(q: np.ndarray, wrist: np.ndarray, dt: float) -> np.ndarray:
     """φ for the 8 features of NAMES, ``(T, N, 8)``, from configurations q (T, N, 15) and the
     active wrist positions (T, N, 3)."""
-    return np.concatenate([path_rates(q / MOTION_RANGE, dt), path_rates(wrist, dt)], axis=-1)
+    return np.concatenate([path_rates(q * JOINT_SCALE, dt), path_rates(wrist, dt)], axis=-1)
