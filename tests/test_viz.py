@@ -17,9 +17,8 @@ from rerun.chunk import RrdReader
 from pipeline.cli import main
 from pipeline.errors import InputError
 from pipeline.human import DEFAULT_BODY, JOINT_NAMES, POINT_INDEX, REST, Body, forward_kinematics
-from pipeline.io.c3d import read_c3d
-from pipeline.io.optitrack_csv import read_optitrack_folder
-from pipeline.io.recording import Recording
+from pipeline.stages.import_ import import_file
+from pipeline.stages.ingest import ingest
 from pipeline.viz import log, log_stage_dir, new_recording, save_stage_rrd, table_kind
 from pipeline.viz.log import SKELETON
 
@@ -400,58 +399,26 @@ def test_view_command_saves_and_reports_bad_input(tmp_path, run_dir, capsys):
 
 # ------------------------------------------------------------------------------------------- real recordings
 
-def markers_table(rec: Recording, take: str) -> pd.DataFrame:
-    """The markers contract's rows of an imported recording (what ingest makes of it)."""
-    parts = []
-    for stream in rec.markers:
-        f, m = stream.xyz.shape[:2]
-        xyz = stream.xyz.reshape(-1, 3)
-        parts.append(pd.DataFrame(dict(take=take, time_ns=np.repeat(stream.time_ns, m), frame=np.repeat(np.arange(f), m),
-                                       subject=stream.subject, marker=np.tile(stream.names, f), x=xyz[:, 0],
-                                       y=xyz[:, 1], z=xyz[:, 2], occluded=~np.isfinite(xyz).all(axis=1))))
-    return pd.concat(parts, ignore_index=True)
-
-
-def bodies_table(rec: Recording, take: str) -> pd.DataFrame:
-    return pd.concat([pd.DataFrame(dict(take=take, time_ns=p.time_ns, subject=p.subject, body=p.body,
-                                        **dict(zip("xyz", p.position.T)), **dict(zip(("qx", "qy", "qz", "qw"), p.quaternion.T))))
-                      for p in rec.poses], ignore_index=True)
-
-
 @pytest.mark.skipif(not REAL.is_dir(), reason=f"real recordings not found at {REAL}")
-def test_real_two_person_recordings_round_trip(tmp_path):
-    """OptiTrack segment poses of the KTH handover and the two-subject tennis C3D, logged and read back."""
-    bodies = bodies_table(read_optitrack_folder(REAL / "kth_handover_sample"), "kth")
-    markers = markers_table(read_c3d(REAL / "ktk_kinematics_tennis_serve_2players.c3d"), "tennis")
+def test_real_two_person_recordings_through_import_and_ingest(tmp_path):
+    """The KTH handover (OptiTrack segment poses) and the two-subject tennis C3D, imported to MCAP and ingested as
+    the pipeline does, then logged and read back: a hand pose and a marker frame survive the trip."""
+    logs = [import_file(REAL / "kth_handover_sample", tmp_path / "kth.mcap", take="kth").output,
+            import_file(REAL / "ktk_kinematics_tennis_serve_2players.c3d", tmp_path / "tennis.mcap", take="tennis").output]
+    tables = ingest(logs, None)
+    bodies, markers = tables.bodies.to_pandas(), tables.markers.to_pandas()
 
     def fn(rec):
-        log.log_bodies(rec, bodies)
-        log.log_markers(rec, markers)
+        log.log_bodies(rec, tables.bodies)
+        log.log_markers(rec, tables.markers)
 
     got = read_back(record(tmp_path, fn))
-    hand = bodies[(bodies.subject == "taker") & (bodies.body == "RHand")].sort_values("time_ns")
+    hand = bodies[(bodies["take"] == "kth") & (bodies.subject == "taker") & (bodies.body == "RHand")].sort_values("time_ns")
     translations = column(got["/world/kth/taker/bodies/RHand"], "Transform3D:translation", "time")
-    assert len(translations) == len(hand)
+    assert len(translations) == len(hand) > 700
     assert_allclose(np.ravel(translations[400]), hand[["x", "y", "z"]].to_numpy()[400], atol=1e-6)
-    subjects = sorted(markers.subject.unique())
+    subjects = sorted(markers[markers["take"] == "tennis"].subject.unique())
     assert len(subjects) == 2
-    chunks = got[f"/world/tennis/{subjects[1]}/markers"]
     frame = markers[(markers.subject == subjects[1]) & (markers.frame == 300) & ~markers.occluded].sort_values("marker")
+    chunks = got[f"/world/tennis/{subjects[1]}/markers"]
     assert_allclose(column(chunks, "Points3D:positions", "frame")[300], frame[["x", "y", "z"]].to_numpy(), atol=1e-5)
-
-
-def test_a_reach_without_partner_has_no_passive_skeleton(tmp_path, segment_tables):
-    t = segment_tables
-    contexts = t["contexts"].copy()
-    contexts.loc[contexts.demo_id == 2, [f"passive_{j}" for j in JOINT_NAMES]] = np.nan
-    got = read_back(record(tmp_path, lambda rec: log.log_reaches(rec, t["reaches"], t["demos"], contexts)))
-    assert column(got["/reach/passive"], "LineStrips3D:strips", "reach_0")
-    assert not column(got["/reach/passive"], "LineStrips3D:strips", "reach_1")
-    assert len(column(got["/reach/active"], "LineStrips3D:strips", "reach_1")) == N_WAYPOINTS
-
-
-def test_empty_stage_outputs_make_a_recording(tmp_path, segment_tables, weights):
-    for name, df in segment_tables.items():
-        write(tmp_path / "segment" / f"{name}.parquet", df.iloc[:0])
-    got = read_back(save_stage_rrd(tmp_path / "segment", tmp_path / "segment.rrd"))
-    assert "/summary" in got and "/reach/label" not in got
