@@ -133,7 +133,7 @@ def _run(q, body, frame_idx, local_offsets, with_jac):
 def frame_points(q: np.ndarray, body: Body, frame_idx: np.ndarray, local_offsets: np.ndarray) -> np.ndarray:
     """World positions ``(..., M, 3)`` of points at ``local_offsets`` (M, 3) on joint frames ``frame_idx`` (M,)."""
     batch, points, _, _, _ = _run(q, body, frame_idx, local_offsets, with_jac=False)
-    return points.reshape(*batch, -1, 3)
+    return points.reshape(*batch, points.shape[1], 3)
 
 
 def frame_point_jacobians(q: np.ndarray, body: Body, frame_idx: np.ndarray,
