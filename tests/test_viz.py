@@ -216,6 +216,16 @@ def test_each_reach_on_its_own_timeline_with_label_and_context(tmp_path, segment
     assert len(column(got["/reach/objects"], "Points3D:positions", "reach_0")) == 1
 
 
+def test_a_reach_without_partner_has_no_passive_skeleton(tmp_path, segment_tables):
+    t = segment_tables
+    contexts = t["contexts"].copy()
+    contexts.loc[contexts.demo_id == 2, [f"passive_{j}" for j in JOINT_NAMES]] = np.nan
+    got = read_back(record(tmp_path, lambda rec: log.log_reaches(rec, t["reaches"], t["demos"], contexts)))
+    assert column(got["/reach/passive"], "LineStrips3D:strips", "reach_0")
+    assert not column(got["/reach/passive"], "LineStrips3D:strips", "reach_1")
+    assert len(column(got["/reach/active"], "LineStrips3D:strips", "reach_1")) == N_WAYPOINTS
+
+
 def test_samples_are_wrist_paths_coloured_by_cost(tmp_path, samples):
     got = read_back(record(tmp_path, lambda rec: log.log_samples(rec, samples)))
     paths = column(got["/samples/paths"], "LineStrips3D:strips", "demo")
@@ -385,6 +395,13 @@ def test_blueprint_lays_out_the_views_of_what_was_logged(tmp_path, run_dir):
     assert ("3D", "/evaluation") not in views  # no evaluation output in this run
     learn_only = blueprint_views(save_stage_rrd(run_dir / "learn", tmp_path / "learn.rrd"))
     assert not any(kind == "3D" for kind, _ in learn_only)
+
+
+def test_empty_stage_outputs_make_a_recording(tmp_path, segment_tables):
+    for name, df in segment_tables.items():
+        write(tmp_path / "segment" / f"{name}.parquet", df.iloc[:0])
+    got = read_back(save_stage_rrd(tmp_path / "segment", tmp_path / "segment.rrd"))
+    assert "/summary" in got and "/reach/label" not in got
 
 
 def test_view_command_saves_and_reports_bad_input(tmp_path, run_dir, capsys):
