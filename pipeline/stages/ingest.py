@@ -36,10 +36,13 @@ _Q_Y_UP_TO_Z_UP = np.array([np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5)])  # (x, y, z, 
 _UNIT_WORDS = {"m": "metres", "cm": "centimetres", "mm": "millimetres"}
 PERSON_SPAN_M = (0.05, 3.0)  # extent of a person's markers outside this range is not a person
 UPRIGHT_MARGIN_M = 0.03
+# Landmarks found by name, with their level on a standing person: each is clearly above any of a lower level.
 _LANDMARKS = {
-    "head": re.compile(r"head|^[lr]?[fb]hd$", re.I),
-    "shoulder": re.compile(r"sho(?!e)|acrom", re.I),
-    "pelvis": re.compile(r"pelvis|hip|sacr|^[lr]?[ap]sis?$", re.I),
+    "head": (3, re.compile(r"head|^[lr]?[fb]hd$", re.I)),
+    "shoulder": (2, re.compile(r"sho(?!e)|acro", re.I)),
+    "upper sternum": (2, re.compile(r"^ster$|clav|jugul|manub", re.I)),
+    "lower sternum": (1, re.compile(r"xiph|strn", re.I)),
+    "pelvis": (0, re.compile(r"pelvis|hip|sacr|^[lr]?[ap]sis?$", re.I)),
 }
 
 
@@ -127,7 +130,7 @@ def _units_mistake(span: float, units: str) -> str:
 def _landmark_heights(names: list[str], points: np.ndarray) -> dict[str, np.ndarray]:
     """Median position (3,) of each landmark group found by name."""
     out = {}
-    for group, pattern in _LANDMARKS.items():
+    for group, (_, pattern) in _LANDMARKS.items():
         cols = [i for i, n in enumerate(names) if pattern.search(n)]
         if cols:
             with warnings.catch_warnings():
@@ -139,23 +142,30 @@ def _landmark_heights(names: list[str], points: np.ndarray) -> dict[str, np.ndar
 
 
 def _upright_along(heights: dict[str, np.ndarray], axis: np.ndarray) -> bool:
-    """Head above shoulders above pelvis along ``axis``, each by a clear margin (landmarks side by side are level)."""
-    order = [heights[g] @ axis for g in ("head", "shoulder", "pelvis") if g in heights]
-    return all(a - b > UPRIGHT_MARGIN_M for a, b in zip(order, order[1:]))
+    """Every landmark above every one of a lower level along ``axis``, by a clear margin and mostly vertically
+    (within 60°: a side-by-side pair such as acromion and xiphoid would otherwise pass on a lying person)."""
+    for a, pa in heights.items():
+        for b, pb in heights.items():
+            if _LANDMARKS[a][0] > _LANDMARKS[b][0]:
+                rise = (pa - pb) @ axis
+                if rise < max(UPRIGHT_MARGIN_M, 0.5 * np.linalg.norm(pa - pb)):
+                    return False
+    return True
 
 
 def check_person(where: str, name: str, labels: list[str], points: np.ndarray, units: str, up_axis: str) -> str | None:
     """Raise InputError naming the likely mistake if a person's points (F, M, 3; metres, z up) are implausible.
 
-    Returns a note if the up axis could not be checked (no head/shoulder/pelvis landmarks recognised).
+    Returns a note if the up axis could not be checked (too few landmarks recognised by name).
     """
     span = _span(points)
     if not np.isnan(span) and not PERSON_SPAN_M[0] <= span <= PERSON_SPAN_M[1]:
         raise InputError(f"{where}: person {name!r} spans {span:.3g} m, not a person's size: "
                          f"{_units_mistake(span, units)}")
     heights = _landmark_heights(labels, points)
-    if len(heights) < 2:
-        return f"{where}: person {name!r}: no head/shoulder/pelvis landmarks recognised; up axis not checked"
+    if len({_LANDMARKS[g][0] for g in heights}) < 2:
+        return (f"{where}: person {name!r}: fewer than two levels of head/shoulder/sternum/pelvis landmarks "
+                "recognised by name; up axis not checked")
     if _upright_along(heights, np.array([0.0, 0.0, 1.0])):
         return None
     # Which axis of the log, as recorded, is the person upright along?
@@ -164,7 +174,7 @@ def check_person(where: str, name: str, labels: list[str], points: np.ndarray, u
                 "y": {"+x": [1, 0, 0], "-x": [-1, 0, 0], "+y": [0, 0, 1], "-y": [0, 0, -1], "+z": [0, -1, 0],
                       "-z": [0, 1, 0]}}[up_axis]
     upright = [axis for axis, v in log_axes.items() if _upright_along(heights, np.array(v, float))]
-    found = ", ".join(f"{g} at height {heights[g][2]:.2f} m" for g in ("head", "shoulder", "pelvis") if g in heights)
+    found = ", ".join(f"{g} at height {heights[g][2]:.2f} m" for g in _LANDMARKS if g in heights)
     if upright and upright[0][1] in "yz" and upright[0][1] != up_axis:
         hint = f"{upright[0][1]}-up read as {up_axis}-up? (the person stands along the log's {upright[0]} axis)"
     elif upright:
