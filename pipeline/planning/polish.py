@@ -61,8 +61,8 @@ def finite_difference_gradient(theta: np.ndarray, cost: Callable[[np.ndarray], n
 
 
 def polish(theta: np.ndarray, cost: Callable[[np.ndarray], np.ndarray], *, scale: np.ndarray | None = None,
-           order: int = 2, free_end: bool = False, max_iter: int = 500, gtol: float = 1e-9,
-           rel_step: float = 1e-6) -> PolishResult:
+           active: np.ndarray | None = None, order: int = 2, free_end: bool = False, max_iter: int = 500,
+           gtol: float = 1e-9, rel_step: float = 1e-6) -> PolishResult:
     """Minimise Σ_m c_m(θ) over the interior waypoints (and the last one if ``free_end``) from ``theta``.
 
     The search runs in whitened coordinates z with θ = θ₀ + diag(scale)·L z, L Lᵀ = R⁻¹ (the
@@ -70,7 +70,8 @@ def polish(theta: np.ndarray, cost: Callable[[np.ndarray], np.ndarray], *, scale
     perturbations excite as well conditioned and barely moves the rough ones; the stopping test
     ‖∂C/∂z‖ ≤ gtol is then exactly the first-order change a unit perturbation would see.
     ``scale`` (D,) is each joint's typical range; the finite-difference step is ``rel_step · scale``.
-    Joint limits are not enforced: check the result if the plan runs near them.
+    ``active`` (D,) bool selects the joints that may move (default all), as when a planner holds the
+    pelvis still. Joint limits are not enforced: check the result if the plan runs near them.
     """
     from pipeline.planning.noise import SmoothNoise
 
@@ -82,19 +83,21 @@ def polish(theta: np.ndarray, cost: Callable[[np.ndarray], np.ndarray], *, scale
     cov = noise.covariance()[np.ix_(free, free)]
     L = np.linalg.cholesky(cov + 1e-14 * np.eye(len(free)))
     h = rel_step * scale
+    joints = np.arange(d) if active is None else np.flatnonzero(active)
+    m = len(joints)
 
     def unpack(z: np.ndarray) -> np.ndarray:
         t = theta.copy()
-        t[free] += (L @ z.reshape(len(free), d)) * scale
+        t[np.ix_(free, joints)] += (L @ z.reshape(len(free), m)) * scale[joints]
         return t
 
     def fun(z: np.ndarray) -> tuple[float, np.ndarray]:
         t = unpack(z)
-        g = finite_difference_gradient(t, cost, free, h)[free]
-        return float(cost(t[None]).sum()), ((L.T @ g) * scale).ravel()
+        g = finite_difference_gradient(t, cost, free, h)[np.ix_(free, joints)]
+        return float(cost(t[None]).sum()), ((L.T @ g) * scale[joints]).ravel()
 
     initial = float(cost(theta[None]).sum())
-    res = minimize(fun, np.zeros(len(free) * d), jac=True, method="L-BFGS-B",
+    res = minimize(fun, np.zeros(len(free) * m), jac=True, method="L-BFGS-B",
                    options={"maxiter": max_iter, "ftol": 0.0, "gtol": gtol, "maxcor": 30})
     return PolishResult(unpack(res.x), float(res.fun), initial, int(res.nit), float(np.abs(res.jac).max()),
                         str(res.message))

@@ -62,13 +62,17 @@ def plan_reach(demo: np.ndarray, w: np.ndarray, normaliser: np.ndarray, ctx, dt:
                rng: np.random.Generator) -> np.ndarray:
     theta0 = np.linspace(0.0, 1.0, len(demo))[:, None] * (demo[-1] - demo[0]) + demo[0]
     cost = waypoint_cost(w / normaliser, ctx, dt)
+    sigma = float(params["stomp_sigma"]) * MOTION_RANGE
+    sigma[:6] = 0.0  # the person reaches without stepping, as in the demonstrations
     settings = StompSettings(n_rollouts=int(params["stomp_rollouts"]), n_iterations=int(params["stomp_iterations"]),
-                             sigma=float(params["stomp_sigma"]) * MOTION_RANGE,
-                             control_weight=float(params["control_weight"]))
-    explored = stomp(theta0, cost, settings, rng, lower=LOWER, upper=UPPER).trajectory
+                             sigma=sigma, control_weight=float(params["control_weight"]))
+    lower, upper = LOWER.copy(), UPPER.copy()
+    lower[3], upper[3] = demo[0, 3] - np.pi, demo[0, 3] + np.pi  # a partner facing −x sits at yaw π
+    explored = stomp(theta0, cost, settings, rng, lower=lower, upper=upper).trajectory
     if not np.any(w):
         return explored
-    return polish(explored, cost, scale=MOTION_RANGE, max_iter=int(params["polish_iterations"])).trajectory
+    return polish(explored, cost, scale=MOTION_RANGE, active=sigma > 0,
+                  max_iter=int(params["polish_iterations"])).trajectory
 
 
 def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, progress: bool = True) -> dict:
@@ -137,7 +141,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("segment_dir", type=Path, help="segment output (demos, contexts)")
     parser.add_argument("learn_dir", type=Path, help="learn output (weights.parquet, learn_metrics.json)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="output directory")
-    add_params_arguments(parser)
+    add_params_arguments(parser, DEFAULTS)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -100,7 +100,7 @@ def learn(features_path: Path, out_dir: Path, params: dict) -> dict:
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", type=Path, help="sample output directory (features.parquet)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="output directory")
-    add_params_arguments(parser)
+    add_params_arguments(parser, DEFAULTS)
 
 
 def run(args: argparse.Namespace) -> int:

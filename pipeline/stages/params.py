@@ -15,7 +15,12 @@ import yaml
 from pipeline.errors import InputError
 
 
-def add_params_arguments(parser: argparse.ArgumentParser) -> None:
+def add_params_arguments(parser: argparse.ArgumentParser, defaults: dict[str, Any] | None = None) -> None:
+    """``--params`` and ``--set``; with ``defaults``, the help lists every parameter and its default."""
+    if defaults:
+        parser.formatter_class = argparse.RawDescriptionHelpFormatter
+        parser.epilog = "parameters (--set KEY=VALUE, or this stage's section of --params):\n" + "\n".join(
+            f"  {k} = {v!r}" for k, v in defaults.items())
     parser.add_argument("--params", type=Path, default=None,
                         help="parameters file (YAML); the stage reads its own section (default: defaults)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",

@@ -36,6 +36,7 @@ CONTRACT, VERSION = "features", "1"
 DEFAULTS = {
     "k": 300,  # perturbations per demonstration
     "sigma": 1e-5,  # σ_j = sigma · range_j (see the recovery experiment's sweep)
+    "joints": "body",  # perturb the torso and arm only ("body"; people reach without stepping) or "all"
     "seed": 0,
     "workers": 2,
     "chunk": 32,  # demos per task and per Parquet row group
@@ -136,6 +137,10 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
 
     k, chunk = int(params["k"]), int(params["chunk"])
     sigma = float(params["sigma"]) * MOTION_RANGE
+    if params["joints"] == "body":
+        sigma[:6] = 0.0
+    elif params["joints"] != "all":
+        raise InputError(f"sample.joints: expected 'body' or 'all', got {params['joints']!r}")
     view = set(int(i) for i in ids[: int(params["view_demos"])])
     tasks = [(ids[s:s + chunk], q[s:s + chunk], dt[s:s + chunk], [ctx[int(i)] for i in ids[s:s + chunk]],
               k, sigma, int(params["seed"]), view) for s in range(0, len(ids), chunk)]
@@ -200,7 +205,7 @@ def view_table(kept: dict[int, np.ndarray], max_samples: int | None = None) -> p
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", type=Path, help="segment output directory (demos.parquet, contexts.parquet)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="output directory")
-    add_params_arguments(parser)
+    add_params_arguments(parser, DEFAULTS)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -30,6 +30,7 @@ from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
 from pipeline.human.markersets import MarkerSet
 from pipeline.io.recording import MarkerStream, PoseStream, Recording
 from pipeline.planning import StompSettings, stomp
+from pipeline.planning.polish import polish
 from pipeline.retarget.frames import frame_points, frame_poses
 
 #: the true cost: weights on FEATURE_NAMES in the units of ``waypoint_cost`` (features as defined,
@@ -77,6 +78,7 @@ class SessionSettings:
     occlusion_s: tuple[float, float] = (0.05, 0.3)
     stomp: StompSettings = field(default_factory=lambda: StompSettings(n_iterations=100, n_rollouts=15))
     stomp_sigma: float = 0.05  # STOMP noise as a fraction of each body joint's range
+    polish_iterations: int = 300  # L-BFGS iterations of pipeline.planning.polish after STOMP
     weights: tuple[tuple[str, float], ...] = tuple(TRUE_WEIGHTS.items())
 
     def weight_vector(self) -> np.ndarray:
@@ -258,7 +260,10 @@ def plan_reach(q_start: np.ndarray, goal: np.ndarray, ctx: Context, duration_s: 
     lower, upper = LOWER.copy(), UPPER.copy()
     lower[3], upper[3] = q_start[3] - np.pi, q_start[3] + np.pi  # yaw π (facing −x) is not a limit
     result = stomp(theta0, cost, replace(settings.stomp, sigma=sigma), rng, lower=lower, upper=upper)
-    return result.trajectory, result.cost, result.initial_cost
+    # PI-IRL reads the weights from a demonstration's first-order changes: finish on a stationary point
+    polished = polish(result.trajectory, cost, scale=MOTION_RANGE, active=sigma > 0,
+                      max_iter=settings.polish_iterations)
+    return polished.trajectory, polished.cost, result.initial_cost
 
 
 @dataclass
