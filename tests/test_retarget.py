@@ -118,6 +118,8 @@ def test_retarget_take_recovers_the_motion_bridges_short_gaps_and_flags_long_one
           f"median residual {joints['ik_rms_m'].median() * 1e3:.1f} mm")
     assert err < 2.0
     assert list(joints.columns) == ["take", "time_ns", "frame", "subject", *JOINT_COLUMNS, "ik_rms_m", "valid"]
+    _, bridged = retarget_take(df, no_bodies(), {"alice": SubjectSpec("alice")}, RetargetParams(max_gap_s=1.5))
+    assert bridged["valid"].to_numpy()[500:620].all()
 
 
 def test_left_arm_reach_is_retargeted_by_mirroring():
@@ -147,9 +149,26 @@ def test_subjects_without_a_matching_marker_set_are_skipped_or_refused():
         retarget_take(both, no_bodies(), {"box": SubjectSpec("box")})
 
 
-def _write_inputs(d: Path, markers: pd.DataFrame) -> None:
-    write_table(markers, d / "markers.parquet", contract="markers", version="1", params={"manifest": None}, inputs=[])
-    write_table(no_bodies(), d / "bodies.parquet", contract="bodies", version="1", params={"manifest": None}, inputs=[])
+def _write_inputs(d: Path, markers: pd.DataFrame, manifest: dict | None = None) -> None:
+    params = {"manifest": manifest}
+    write_table(markers, d / "markers.parquet", contract="markers", version="1", params=params, inputs=[])
+    write_table(no_bodies(), d / "bodies.parquet", contract="bodies", version="1", params=params, inputs=[])
+
+
+def test_stage_takes_people_and_marker_sets_from_the_manifest_ingest_stored(tmp_path):
+    rng = np.random.default_rng(4)
+    q = reach_session(rng, n_reaches=1)
+    # two copies of one person; the manifest says only alice is a person, and names her set
+    both = pd.concat([marker_table(q), marker_table(q, subject="statue")], ignore_index=True)
+    manifest = {"subjects": [{"name": "alice", "role": "person", "markerset": "plugin_gait_upper"},
+                             {"name": "statue", "role": "object"}]}
+    _write_inputs(tmp_path / "in", both, manifest)
+    assert main(["retarget", str(tmp_path / "in"), "-o", str(tmp_path / "out"), "--quiet", "--side", "alice=right",
+                 "--calibration", "alice=0.1:0.6"]) == 0
+    subjects = read_table(tmp_path / "out" / "subjects.parquet", contract="subjects").to_pandas()
+    assert list(subjects["subject"]) == ["alice"] and subjects.iloc[0]["markerset"] == "plug_in_gait_upper"
+    assert subjects.iloc[0]["calibration_kind"] == "given"
+    assert subjects.iloc[0]["calibration_start_ns"] == times(len(q))[12]
 
 
 def test_stage_writes_both_tables_and_a_failed_run_keeps_them(tmp_path):

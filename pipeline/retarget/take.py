@@ -194,6 +194,7 @@ def retarget_subject(markers: pd.DataFrame, bodies: pd.DataFrame, take: str, spe
     if spec.side not in SIDES:
         raise InputError(f"take {take!r}, subject {spec.name!r}: side {spec.side!r} is not one of {', '.join(SIDES)}")
     ms = load_markerset(set_name)
+    set_name = ms.name
     model = point_model(ms)
     side = reaching_side(markers, bodies, spec.name, ms, model) if spec.side == "auto" else spec.side
     data = gather_points(markers, bodies, spec.name, model, _rename_map(ms, spec, side == "left"), side == "left")

@@ -28,4 +28,4 @@ markers:
   RPalmBack: {segment: hand, at: {hand: [0, 0, -0.6]}, offset: [0.01, -0.02, 0], mirror: LPalmBack}
 bodies:
   Pelvis: {segment: pelvis, offset: [-0.12, 0, 0.1]}                                      # rigid-body cluster on the sacrum
-  Head: {segment: head, at: {trunk: [0, 0, 1], neck: [0, 0, 1]}, offset: [0, 0, 0.12]}    # rigid-body cluster on top of the head (cap)
+  Head: {segment: head, at: {trunk: [0, 0, 1], neck: [0, 0, 1]}, offset: [0, 0, 0.12], orientation_weight: 0.2}  # cluster on a cap; the neck turns the head, so its axes count little

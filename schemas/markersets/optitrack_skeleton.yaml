@@ -13,7 +13,7 @@ bodies:
   ab: {segment: thorax, orientation_weight: 0.5}                                         # lower spine joint (lumbosacral)
   chest: {segment: thorax, at: {trunk: [0, 0, 0.45]}}                                    # mid-thoracic spine joint
   neck: {segment: thorax, at: {trunk: [0, 0, 1]}, offset: [0, 0, 0.05], orientation_weight: 0.5}   # base of the neck (C7/T1)
-  head: {segment: head, at: {trunk: [0, 0, 1], neck: [0, 0, 0.8]}}                      # base of the skull
+  head: {segment: head, at: {trunk: [0, 0, 1], neck: [0, 0, 0.8]}, orientation_weight: 0.2}  # base of the skull (the neck turns it: its axes count little)
   RShoulder: {segment: thorax, at: {trunk: [0, 0, 1]}, offset: [0, -0.03, 0.005], orientation_weight: 0, mirror: LShoulder}  # medial end of the right clavicle
   LShoulder: {segment: thorax, at: {trunk: [0, 0, 1]}, offset: [0, 0.03, 0.005], orientation_weight: 0, mirror: RShoulder}   # medial end of the left clavicle
   RUArm: {segment: upper_arm, mirror: LUArm}                                             # right shoulder joint centre; the upper arm's axes
