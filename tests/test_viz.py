@@ -212,8 +212,9 @@ def test_each_reach_on_its_own_timeline_with_label_and_context(tmp_path, segment
     assert_allclose(objects[0], [[0.5, 0.2, 0.8]], atol=1e-6)  # the plate was not seen: left out
     assert column(got["/reach/objects"], "Points3D:labels", "reach_1") == [["cup"]]
     assert "1.667 s to 2.667 s" in labels[0][0]
-    # nothing of reach 1 leaks onto reach 0's timeline
+    # nothing of reach 1 leaks onto reach 0's timeline, and no wall-clock timeline plays them in turn
     assert len(column(got["/reach/objects"], "Points3D:positions", "reach_0")) == 1
+    assert all(timelines == ["reach_1"] for timelines, _ in got["/reach/objects"] if "reach_1" in timelines)
 
 
 def test_a_reach_without_partner_has_no_passive_skeleton(tmp_path, segment_tables):

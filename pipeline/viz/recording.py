@@ -50,8 +50,14 @@ def table_kind(columns: list[str]) -> str | None:
 
 
 def new_recording(recording_id: str | None = None) -> rr.RecordingStream:
-    """A dedicated stream (never the global one), so several recordings can be made in one process."""
-    return rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
+    """A dedicated stream (never the global one), so several recordings can be made in one process.
+
+    Without the automatic ``log_time``: the wall clock of the ``view`` command means nothing here, and on it
+    every reach's label and context would play one after another.
+    """
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
+    rec.set_log_time_enabled(False)
+    return rec
 
 
 def find_tables(directory: str | os.PathLike) -> tuple[dict[str, Path], list[Path], list[Path]]:
