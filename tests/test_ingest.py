@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
@@ -312,3 +313,29 @@ def test_a_failure_while_writing_leaves_earlier_outputs_untouched(tmp_path, monk
     monkeypatch.setattr(stage, "write_json_atomic", fail)  # after both tables were staged
     assert main(["ingest", str(_log(tmp_path, "other.mcap")), "-o", str(out), "--quiet"]) == 1
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
+
+
+@pytest.mark.skipif(not REAL.is_dir(), reason=f"real recordings not found at {REAL}")
+@pytest.mark.parametrize("name, roles", [
+    ("pyomeca_markers_analogs.c3d", {"Daphnee": "person", "boite": "object"}),  # Vicon arm set, no head
+    ("ktk_kinematics_tennis_serve_2players.c3d", {"Derrick": "person", "Viktor": "person"}),
+    ("kth_handover_sample", {"giver": "person", "taker": "person", "baton": "object"}),  # segment poses only
+])
+def test_real_recordings_pass_and_a_wrong_axis_or_unit_is_named(tmp_path, name, roles):
+    from pipeline.io.c3d import read_c3d
+    from pipeline.io.optitrack_csv import read_optitrack_folder
+
+    path = REAL / name
+    recording = read_c3d(path) if path.suffix == ".c3d" else read_optitrack_folder(path)
+    log = write_recording(recording, tmp_path / "real.mcap")
+    subjects = [{"name": n, "role": r} for n, r in roles.items()]
+    result = ingest([log], manifest_from_dict({"subjects": subjects}, "m.yaml"))
+    assert result.markers.num_rows + result.bodies.num_rows > 0
+    assert not [w for w in result.report["warnings"] if "not checked" in w or "matched nothing" in w]
+    with pytest.raises(InputError, match=r"is not upright .*z-up read as y-up\?"):
+        ingest([log], manifest_from_dict({"up_axis": "y", "subjects": subjects}, "m.yaml"))
+    with pytest.raises(InputError, match=r"not a person's size: metres read as millimetres\?"):
+        ingest([log], manifest_from_dict({"units": "mm", "subjects": subjects}, "m.yaml"))
