@@ -370,6 +370,23 @@ def test_one_stage_folder_shows_only_its_tables(tmp_path, run_dir):
     assert "/weights" in got and not any(e.startswith("/world") for e in got)
 
 
+def test_other_stages_lend_lookups_but_are_not_drawn(tmp_path, run_dir):
+    plain = read_back(save_stage_rrd(run_dir / "sample", tmp_path / "plain.rrd"))
+    grey = column(plain["/samples/paths"], "LineStrips3D:colors", "demo")[0]
+    assert len(set(grey)) == 1  # no weights at hand: no cost to colour by
+    out = tmp_path / "sample.rrd"
+    assert main(["view", str(run_dir / "sample"), "--with", str(run_dir / "segment"), "--with", str(run_dir / "learn"),
+                 "--save", str(out)]) == 0
+    got = read_back(out)
+    colors = column(got["/samples/paths"], "LineStrips3D:colors", "demo")[0]
+    cheap, dear = (log_rgba(c) for c in log.cost_colors(np.array([0.0, 1.0])))
+    assert (colors[1], colors[2]) == (cheap, dear)
+    assert "/weights" not in got and "/reach/label" not in got
+    g = pd.read_parquet(run_dir / "sample" / "samples_view.parquet").query("demo_id == 2 and sample == 1")
+    wrist = forward_kinematics(g[list(JOINT_NAMES)].to_numpy(), BOB)[0][:, POINT_INDEX["wrist_r"]]
+    assert_allclose(column(got["/samples/paths"], "LineStrips3D:strips", "demo")[1][0], wrist, atol=1e-6)
+
+
 def test_two_tables_of_one_kind_are_refused(tmp_path, weights):
     write(tmp_path / "a" / "weights.parquet", weights)
     write(tmp_path / "b" / "weights.parquet", weights)

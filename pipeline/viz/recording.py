@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 import pyarrow as pa
@@ -42,6 +42,10 @@ KINDS: tuple[tuple[str, frozenset[str]], ...] = (
     ("features", frozenset({"demo_id", "sample"})),
     ("learning_curve", frozenset({"iteration"})),
 )
+
+
+#: kinds another stage's output may lend to the one shown: looked up, never drawn.
+CONTEXT_KINDS = frozenset({"subjects", "contexts", "weights", "features"})
 
 
 def table_kind(columns: list[str]) -> str | None:
@@ -126,16 +130,26 @@ def _provenance(path: Path) -> str:
     return line
 
 
-def log_stage_dir(rec: rr.RecordingStream, directory: str | os.PathLike) -> Contents:
-    """Log every known table under ``directory`` to ``rec`` and return what was logged (for the blueprint)."""
+def log_stage_dir(rec: rr.RecordingStream, directory: str | os.PathLike,
+                  context: Iterable[str | os.PathLike] = ()) -> Contents:
+    """Log every known table under ``directory`` to ``rec`` and return what was logged (for the blueprint).
+
+    Tables of the :data:`CONTEXT_KINDS` under the ``context`` folders (other stages' outputs) are not drawn,
+    only looked up: segment lengths, contexts, learned weights and features for the sample costs.
+    """
     found, unknown, jsons = find_tables(directory)
     if not found and not jsons:
         raise InputError(f"{directory}: no stage tables (Parquet) or metrics (JSON) to show")
+    lookup = dict(found)
+    for folder in context:
+        for kind, path in find_tables(folder)[0].items():
+            if kind in CONTEXT_KINDS:
+                lookup.setdefault(kind, path)
     tables: dict[str, pa.Table] = {}
 
     def get(kind: str) -> pa.Table | None:
-        if kind in found and kind not in tables:
-            tables[kind] = pq.read_table(found[kind])
+        if kind in lookup and kind not in tables:
+            tables[kind] = pq.read_table(lookup[kind])
         return tables.get(kind)
 
     contents = Contents()
@@ -153,7 +167,7 @@ def log_stage_dir(rec: rr.RecordingStream, directory: str | os.PathLike) -> Cont
         ("markers", lambda: log.log_markers(rec, get("markers"))),
         ("bodies", lambda: log.log_bodies(rec, get("bodies"))),
         ("joints", lambda: log.log_joints(rec, get("joints"), get("subjects"))),
-        ("samples", lambda: log.log_samples(rec, get("samples"), get("contexts"), _sample_costs(found, get))),
+        ("samples", lambda: log.log_samples(rec, get("samples"), get("contexts"), _sample_costs(lookup, get))),
         ("evaluation_paths", lambda: log.log_evaluation_paths(rec, get("evaluation_paths"), get("contexts"))),
         ("evaluation", lambda: log.log_evaluation(rec, get("evaluation"))),
         ("weights", lambda: log.log_weights(rec, get("weights"))),
@@ -174,6 +188,9 @@ def log_stage_dir(rec: rr.RecordingStream, directory: str | os.PathLike) -> Cont
     roots += [r for r, on in (("/samples", contents.samples), ("/evaluation", contents.evaluation)) if on]
 
     sections = {"tables": "\n".join(_provenance(p) for p in found.values()) or "(none)"}
+    if lookup.keys() - found.keys():
+        sections["looked up in other stages' outputs"] = "\n".join(
+            f"- {kind}: `{lookup[kind]}`" for kind in sorted(lookup.keys() - found.keys()))
     if "subjects" in found:
         sections["subjects (segment lengths, m)"] = log.subjects_markdown(get("subjects"))
     if unknown:
@@ -197,8 +214,10 @@ def log_stage_dir(rec: rr.RecordingStream, directory: str | os.PathLike) -> Cont
     return contents
 
 
-def save_stage_rrd(directory: str | os.PathLike, path: str | os.PathLike) -> Path:
-    """Write an ``.rrd`` of ``directory``'s stage output (atomically) with its blueprint; return the path."""
+def save_stage_rrd(directory: str | os.PathLike, path: str | os.PathLike,
+                   context: Iterable[str | os.PathLike] = ()) -> Path:
+    """Write an ``.rrd`` of ``directory``'s stage output (atomically) with its blueprint; return the path.
+    ``context``: other stages' folders to look segment lengths, contexts, weights and features up in."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".rrd")
@@ -206,7 +225,7 @@ def save_stage_rrd(directory: str | os.PathLike, path: str | os.PathLike) -> Pat
     rec = new_recording()
     try:
         rec.save(tmp)  # before logging, so nothing is buffered for a sink that does not exist yet
-        contents = log_stage_dir(rec, directory)
+        contents = log_stage_dir(rec, directory, context)
         rec.send_blueprint(stage_blueprint(contents))
         rec.disconnect()  # flushes and writes the footer
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; a recording is shared like any output
@@ -224,11 +243,11 @@ def _umask() -> int:
     return mask
 
 
-def spawn_stage_viewer(directory: str | os.PathLike) -> Contents:
+def spawn_stage_viewer(directory: str | os.PathLike, context: Iterable[str | os.PathLike] = ()) -> Contents:
     """Open a Rerun viewer on ``directory``'s stage output."""
     rec = new_recording()
     rec.spawn()
-    contents = log_stage_dir(rec, directory)
+    contents = log_stage_dir(rec, directory, context)
     rec.send_blueprint(stage_blueprint(contents))
     rec.flush()
     return contents
