@@ -94,11 +94,10 @@ def _series(keys: list[tuple[str, str] | None]) -> tuple[np.ndarray, list[tuple[
     return np.array([where[k] if k is not None else -1 for k in keys], np.int64), distinct
 
 
-def _first_per_cell(cell: np.ndarray) -> np.ndarray:
-    """Indices of the first occurrence of each distinct cell, in arrival order."""
-    counts = np.bincount(cell)
-    if (counts <= 1).all():
-        return np.arange(cell.size)
+def _first_per_cell(cell: np.ndarray) -> np.ndarray | None:
+    """Indices of the first occurrence of each distinct cell, in arrival order; None if all are distinct."""
+    if not cell.size or np.bincount(cell).max() <= 1:
+        return None
     _, first = np.unique(cell, return_index=True)
     return np.sort(first)
 
@@ -230,24 +229,27 @@ def _ingest_log(content: LogContent, manifest: Manifest | None, take: str, where
     n_frames, n_series = frame_times.size, len(marker_series)
     cell = frame_of_message[m.message[keep]] * n_series + series[keep]
     xyz = m.xyz[keep]
-    first = _first_per_cell(cell) if cell.size else cell
-    duplicates_markers = int(cell.size - first.size)
+    first = _first_per_cell(cell)
+    duplicates_markers = 0
+    if first is not None:
+        duplicates_markers = int(cell.size - first.size)
+        cell, xyz = cell[first], xyz[first]
     grid = np.full((n_frames * n_series, 3), np.nan)
-    grid[cell[first]] = xyz[first] * scale
-    nan_in_messages = int(np.isnan(xyz[first]).any(axis=1).sum())
+    grid[cell] = xyz if scale == 1.0 else xyz * scale
+    nan_in_messages = int(np.isnan(xyz).any(axis=1).sum())
     if up_axis == "y":
         grid = y_up_to_z_up(grid)
     occluded = np.isnan(grid).any(axis=1)
     grid[occluded] = np.nan
     seen = np.zeros(n_frames, bool)
-    seen[cell[first] // max(n_series, 1)] = True
+    seen[cell // max(n_series, 1)] = True
     if not seen.all():
         # Frames whose messages held no marker of any subject (only unassigned ones) are not frames of the take.
         frame_times = frame_times[seen]
         grid = grid.reshape(n_frames, n_series, 3)[seen].reshape(-1, 3)
         occluded = occluded.reshape(n_frames, n_series)[seen].ravel()
-        first = first[np.isin(cell[first] // n_series, np.flatnonzero(seen))]
         n_frames = frame_times.size
+    observed = cell.size  # cells in frames that were seen, by construction of ``seen``
 
     # Bodies: (kind, topic, name) -> (subject, body)
     n_t, n_n = max(len(p.topics), 1), max(len(p.names), 1)
@@ -345,7 +347,7 @@ def _ingest_log(content: LogContent, manifest: Manifest | None, take: str, where
         "units": units, "metres_per_unit": scale, "up_axis": up_axis,
         "frames": int(n_frames),
         "markers": {"series": n_series, "rows": int(n_rows), "occluded": int(occluded.sum()),
-                    "missing_from_messages": int(n_rows - first.size), "nan_in_messages": nan_in_messages,
+                    "missing_from_messages": int(n_rows - observed), "nan_in_messages": nan_in_messages,
                     "duplicates_dropped": duplicates_markers},
         "bodies": {"series": len(body_series), "rows": int(b_t.size), "nan_dropped": nan_poses,
                    "duplicates_dropped": duplicates_bodies},
