@@ -104,3 +104,29 @@ def test_cli_writes_the_three_tables(sessions, tmp_path):
     (tmp_path / "in" / "bodies.parquet").unlink()
     assert main(["segment", str(tmp_path / "in"), "-o", str(tmp_path / "out2")]) == 2
     assert not (tmp_path / "out2").exists()
+
+
+def test_objects_tracked_by_markers_count_as_their_centroid(sessions):
+    from pipeline.segment.context import marker_centroids
+
+    session = sessions[3]
+    joints, subjects, bodies = _tables(session)
+    # each object seen as two markers 4 cm either side of its centre, one of them occluded now and then
+    markers = pd.concat([bodies.assign(marker=f"m{k}", x=bodies["x"] + d, occluded=(k == 1) & (bodies["time_ns"] % 7 == 0))
+                         for k, d in enumerate((-0.04, 0.04))])
+    markers.loc[markers["occluded"], "x"] = np.nan
+    centroids = marker_centroids(markers, set(session.q), "markers")
+    reaches_b, _, contexts_b = segment(joints, subjects, bodies)
+    reaches_m, _, contexts_m = segment(joints, subjects, centroids)
+    assert reaches_m["object"].tolist() == reaches_b["object"].tolist()
+    obj = [c for c in contexts_b.columns if c.startswith("obj_")]
+    assert_allclose(contexts_m[obj].iloc[0], contexts_b[obj].iloc[0], atol=0.041)
+
+
+def test_no_reaches_gives_typed_empty_tables(sessions):
+    session = sessions[0]
+    joints, subjects, bodies = _tables(session)
+    still = joints.groupby("subject").head(100)  # the lead-in rest only
+    reaches, demos, contexts = segment(still, subjects, bodies)
+    assert len(reaches) == len(demos) == len(contexts) == 0
+    assert reaches["frame_start"].dtype == "int64" and demos["elbow_flexion"].dtype == float

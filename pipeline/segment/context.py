@@ -2,8 +2,8 @@
 
 The context of a demonstration is the passive person's configuration and the object positions at its
 first frame (DESIGN.md, "Segmentation and context"), plus both people's segment lengths so the
-features can place their bodies. Objects come from the ``bodies`` table: every rigid body that is not
-part of a person (a person's bodies are named ``<subject>``, ``<subject>/…``, ``<subject>:…`` or
+features can place their bodies. Objects come from the ``bodies`` table (and marker centroids of object
+subjects, :func:`marker_centroids`): every rigid body that is not part of a person (a person's bodies are named ``<subject>``, ``<subject>/…``, ``<subject>:…`` or
 ``<subject>_…``).
 """
 
@@ -14,6 +14,7 @@ from dataclasses import fields
 import numpy as np
 import pandas as pd
 
+from pipeline.errors import InputError
 from pipeline.human.body import DEFAULT_BODY, Body
 from pipeline.human.joints import JOINT_NAMES
 
@@ -62,6 +63,21 @@ def object_tracks(bodies: pd.DataFrame, people: set[str], time_ns: np.ndarray) -
         near = np.abs(t[i] - time_ns) <= MAX_LAG_NS
         tracks[near, k] = xyz[i[near]]
     return [str(n) for n in names], tracks
+
+
+def marker_centroids(markers: pd.DataFrame, people: set[str], source: str) -> pd.DataFrame:
+    """Objects tracked by markers as bodies rows (``take, time_ns, subject, body, x, y, z``): per object
+    subject and sample time, the centroid of its markers seen then (occluded ones left out)."""
+    missing = [c for c in ("take", "time_ns", "subject", "x", "y", "z") if c not in markers.columns]
+    if missing:
+        raise InputError(f"{source}: missing column(s) {', '.join(missing)}")
+    rows = markers[~markers["subject"].astype(str).isin(people)]
+    if "occluded" in rows.columns:
+        rows = rows[~rows["occluded"].astype(bool)]
+    rows = rows.dropna(subset=["x", "y", "z"])
+    centroids = rows.groupby(["take", "time_ns", "subject"], as_index=False)[["x", "y", "z"]].mean()
+    centroids.insert(3, "body", centroids["subject"])
+    return centroids
 
 
 def context_row(

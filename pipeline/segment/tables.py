@@ -143,6 +143,7 @@ def segment(
         take = str(take)
         people = _people(joints, subjects, take)
         take_bodies = bodies[bodies["take"] == take]
+        found = []  # (t_start, person, partner, partner rows, object names, objects, start, end, target, method)
         for person in people.values():
             partner = _partner(person, [p for p in people.values() if p is not person])
             names, objects = object_tracks(take_bodies, set(people), person.time_ns)
@@ -153,46 +154,67 @@ def segment(
                 partner_rows = None
                 partner_hand = np.full((len(person.time_ns), 1, 3), np.nan)
             targets = np.concatenate([objects, partner_hand], axis=1)
-            target_names = [*names, PARTNER_HAND]
             for start, end, target, method in _reach_bounds(person, targets, take, splits, settings):
-                if not person.valid[start : end + 1].all():
-                    continue
-                reach_id = len(reach_rows)
-                reach_rows.append({
-                    "reach_id": reach_id, "take": take, "active": person.name,
-                    "passive": partner.name if partner else "", "object": target_names[target] if target >= 0 else "",
-                    "frame_start": int(person.frame[start]), "frame_end": int(person.frame[end]),
-                    "t_start": int(person.time_ns[start]), "t_end": int(person.time_ns[end]), "method": method,
-                })
-                for cut in cut_offsets(end - start + 1, settings.step, settings.min_remaining):
-                    demo_id = len(context_rows)
-                    first = start + int(cut)
-                    time_w, q_w = resample(person.time_ns[first : end + 1], person.q[first : end + 1],
-                                           settings.n_waypoints)
-                    block = pd.DataFrame(q_w, columns=list(JOINT_NAMES))
-                    block.insert(0, "time_ns", time_w)
-                    block.insert(0, "i", np.arange(settings.n_waypoints, dtype=np.int64))
-                    block.insert(0, "cut", np.int64(cut))
-                    block.insert(0, "reach_id", np.int64(reach_id))
-                    block.insert(0, "demo_id", np.int64(demo_id))
-                    demo_blocks.append(block)
-                    # the context in the active person's model world (mirrored for a left-arm reach)
-                    passive_q = partner.q[partner_rows[first]] if partner is not None else None
-                    if partner is not None and partner.left != person.left:
-                        passive_q = mirror_configuration(passive_q)
-                    here = mirror_points(objects[first]) if person.left else objects[first]
-                    row = {"demo_id": demo_id, "reach_id": reach_id, "time_ns": int(person.time_ns[first]),
-                           "mirrored": person.left}
-                    row.update(context_row(passive_q, here, names, person.body, partner.body if partner else None))
-                    context_rows.append(row)
-    reaches = pd.DataFrame(reach_rows, columns=list(REACH_COLUMNS)).astype(
-        {"reach_id": "int64", "frame_start": "int64", "frame_end": "int64", "t_start": "int64", "t_end": "int64"})
-    demo_columns = ["demo_id", "reach_id", "cut", "i", "time_ns", *JOINT_NAMES]
-    demos = pd.concat(demo_blocks, ignore_index=True) if demo_blocks else pd.DataFrame(columns=demo_columns)
-    contexts = pd.DataFrame(context_rows)
-    if contexts.empty:
-        contexts = pd.DataFrame(columns=["demo_id", "reach_id", "time_ns"])
-    return reaches, demos, contexts
+                if person.valid[start : end + 1].all():
+                    object_name = [*names, PARTNER_HAND][target] if target >= 0 else ""
+                    found.append((int(person.time_ns[start]), person.name, partner, partner_rows, names, objects,
+                                  start, end, object_name, method))
+        for t_start, name, partner, partner_rows, names, objects, start, end, object_name, method in sorted(
+            found, key=lambda f: (f[0], f[1])
+        ):
+            person = people[name]
+            reach_id = len(reach_rows)
+            reach_rows.append({
+                "reach_id": reach_id, "take": take, "active": person.name,
+                "passive": partner.name if partner else "", "object": object_name,
+                "frame_start": int(person.frame[start]), "frame_end": int(person.frame[end]),
+                "t_start": t_start, "t_end": int(person.time_ns[end]), "method": method,
+            })
+            for cut in cut_offsets(end - start + 1, settings.step, settings.min_remaining):
+                demo_id = len(context_rows)
+                first = start + int(cut)
+                time_w, q_w = resample(person.time_ns[first : end + 1], person.q[first : end + 1], settings.n_waypoints)
+                block = pd.DataFrame(q_w, columns=list(JOINT_NAMES))
+                block.insert(0, "time_ns", time_w)
+                block.insert(0, "i", np.arange(settings.n_waypoints, dtype=np.int64))
+                block.insert(0, "cut", np.int64(cut))
+                block.insert(0, "reach_id", np.int64(reach_id))
+                block.insert(0, "demo_id", np.int64(demo_id))
+                demo_blocks.append(block)
+                # the context in the active person's model world (mirrored for a left-arm reach)
+                passive_q = partner.q[partner_rows[first]] if partner is not None else None
+                if partner is not None and partner.left != person.left:
+                    passive_q = mirror_configuration(passive_q)
+                here = mirror_points(objects[first]) if person.left else objects[first]
+                row = {"demo_id": demo_id, "reach_id": reach_id, "time_ns": int(person.time_ns[first]),
+                       "mirrored": person.left}
+                row.update(context_row(passive_q, here, names, person.body, partner.body if partner else None))
+                context_rows.append(row)
+    return _reach_table(reach_rows), _demo_table(demo_blocks, settings.n_waypoints), _context_table(context_rows)
+
+
+_INT = "int64"
+_REACH_TYPES = {"reach_id": _INT, "take": "str", "active": "str", "passive": "str", "object": "str",
+                "frame_start": _INT, "frame_end": _INT, "t_start": _INT, "t_end": _INT, "method": "str"}
+
+
+def _reach_table(rows: list[dict]) -> pd.DataFrame:
+    return pd.DataFrame(rows, columns=list(REACH_COLUMNS)).astype(_REACH_TYPES)
+
+
+def _demo_table(blocks: list[pd.DataFrame], n_waypoints: int) -> pd.DataFrame:
+    if blocks:
+        return pd.concat(blocks, ignore_index=True)
+    ids = {c: pd.Series(dtype=_INT) for c in ("demo_id", "reach_id", "cut", "i", "time_ns")}
+    return pd.DataFrame({**ids, **{j: pd.Series(dtype=float) for j in JOINT_NAMES}})
+
+
+def _context_table(rows: list[dict]) -> pd.DataFrame:
+    if rows:
+        return pd.DataFrame(rows)
+    empty = context_row(None, np.empty((0, 3)), [], Body.from_stature(), None)
+    return pd.DataFrame({**{c: pd.Series(dtype=_INT) for c in ("demo_id", "reach_id", "time_ns")},
+                         "mirrored": pd.Series(dtype=bool), **{c: pd.Series(dtype=float) for c in empty}})
 
 
 def _reach_bounds(person: Person, targets: np.ndarray, take: str, splits: pd.DataFrame | None,

@@ -1,26 +1,41 @@
 """Segment: joints (and subjects, bodies) → reaches, demos and contexts.
 
-``mocap-ioc segment DIR2 -o DIR3 [--splits FILE.csv] [--bodies FILE]`` reads ``DIR2/joints.parquet`` and
-``DIR2/subjects.parquet`` (from ``mocap-ioc retarget``) and the ``bodies`` table of ingest (``--bodies``, default
-``DIR2/bodies.parquet``), and writes ``DIR3/reaches.parquet``, ``DIR3/demos.parquet``, ``DIR3/contexts.parquet``.
+``mocap-ioc segment DIR2 -o DIR3 [--bodies FILE] [--markers FILE] [--splits FILE.csv] [--params params.yaml]
+[--set key=value]`` reads ``DIR2/joints.parquet`` and ``DIR2/subjects.parquet`` (from ``mocap-ioc retarget``)
+and the objects from ingest's tables: rigid bodies from ``--bodies`` (default ``DIR2/bodies.parquet``) and
+marker centroids of object subjects from ``--markers`` (default ``DIR2/markers.parquet``), whichever exist
+(at least one must). Writes ``DIR3/reaches.parquet``, ``DIR3/demos.parquet``, ``DIR3/contexts.parquet``.
+Parameters (section ``segment``): the fields of :class:`DetectionSettings` and of :class:`SegmentSettings`.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import asdict
+from dataclasses import asdict, fields
 from pathlib import Path
 
 import pandas as pd
 
 from pipeline.errors import InputError
 from pipeline.io.store import read_table, write_table
+from pipeline.segment.context import marker_centroids
 from pipeline.segment.detection import DetectionSettings
 from pipeline.segment.splits import validate_splits
 from pipeline.segment.tables import SegmentSettings, segment
+from pipeline.stages.params import add_params_arguments, params_from_args
 
 VERSION = "1"
+_DETECTION = tuple(f.name for f in fields(DetectionSettings))
+DEFAULTS = {**asdict(DetectionSettings()), **{k: v for k, v in asdict(SegmentSettings()).items() if k != "detection"}}
+
+
+def settings_from_params(params: dict) -> SegmentSettings:
+    try:
+        detection = DetectionSettings(**{k: float(params[k]) for k in _DETECTION})
+        return SegmentSettings(detection=detection, **{k: v for k, v in params.items() if k not in _DETECTION})
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"segment parameters: {exc}") from exc
 
 
 def _read(path: Path) -> pd.DataFrame:
@@ -38,43 +53,43 @@ def _read_splits(path: Path) -> pd.DataFrame:
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    d, s = DetectionSettings(), SegmentSettings()
     parser.add_argument("input", type=Path, metavar="DIR2", help="folder with joints.parquet and subjects.parquet")
     parser.add_argument("-o", "--output", type=Path, required=True, metavar="DIR3",
                         help="writes DIR3/reaches.parquet, demos.parquet, contexts.parquet")
-    parser.add_argument("--bodies", type=Path, metavar="FILE", help="the bodies table (default DIR2/bodies.parquet)")
+    parser.add_argument("--bodies", type=Path, metavar="FILE", help="ingest's bodies table (default DIR2/bodies.parquet)")
+    parser.add_argument("--markers", type=Path, metavar="FILE",
+                        help="ingest's markers table, for objects tracked by markers (default DIR2/markers.parquet)")
     parser.add_argument("--splits", type=Path, metavar="FILE.csv",
                         help="reach boundaries by hand: take, subject, start_frame, end_frame (replaces detection for its takes)")
-    parser.add_argument("--speed-on", type=float, default=d.speed_on, help="m/s above which a movement is under way")
-    parser.add_argument("--speed-off", type=float, default=d.speed_off, help="m/s below which a movement ends")
-    parser.add_argument("--speed-rest", type=float, default=d.speed_rest, help="m/s below which the hand is at rest")
-    parser.add_argument("--dwell", type=float, default=d.dwell_s, metavar="S", help="rest needed between movements")
-    parser.add_argument("--near", type=float, default=d.near_m, metavar="M", help="hand-to-target distance of a grasp")
-    parser.add_argument("--step", type=int, default=s.step, metavar="FRAMES", help="frames between receding-horizon starts")
-    parser.add_argument("--min-remaining", type=int, default=s.min_remaining, metavar="FRAMES",
-                        help="frames a later start needs before the grasp")
-    parser.add_argument("--waypoints", type=int, default=s.n_waypoints, metavar="N", help="waypoints per demo")
+    add_params_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
+    settings = settings_from_params(params_from_args(args, DEFAULTS, "segment"))
     joints_path, subjects_path = args.input / "joints.parquet", args.input / "subjects.parquet"
     bodies_path = args.bodies or args.input / "bodies.parquet"
-    if not bodies_path.is_file():
-        raise InputError(f"{bodies_path}: no bodies table (give the ingest output with --bodies FILE)")
-    try:
-        detection = DetectionSettings(speed_on=args.speed_on, speed_off=args.speed_off, speed_rest=args.speed_rest,
-                                      dwell_s=args.dwell, near_m=args.near)
-    except ValueError as exc:
-        raise InputError(f"detection settings: {exc}") from exc
-    settings = SegmentSettings(detection=detection, step=args.step, min_remaining=args.min_remaining,
-                               n_waypoints=args.waypoints)
+    markers_path = args.markers or args.input / "markers.parquet"
+    for given in (args.bodies, args.markers):
+        if given is not None and not given.is_file():
+            raise InputError(f"{given}: no such table")
+    object_sources = [p for p in (bodies_path, markers_path) if p.is_file()]
+    if not object_sources:
+        raise InputError(f"{bodies_path}: no bodies table and no markers table {markers_path} "
+                         "(give ingest's output with --bodies FILE or --markers FILE)")
     splits = _read_splits(args.splits) if args.splits else None
-    inputs = [joints_path, subjects_path, bodies_path, *([args.splits] if args.splits else [])]
-    joints, subjects, bodies = _read(joints_path), _read(subjects_path), _read(bodies_path)
+    joints, subjects = _read(joints_path), _read(subjects_path)
+    people = set(joints["subject"].astype(str)) if "subject" in joints.columns else set()
+    objects = []
+    if bodies_path.is_file():
+        objects.append(_read(bodies_path))
+    if markers_path.is_file():
+        objects.append(marker_centroids(_read(markers_path), people, str(markers_path)))
+    bodies = pd.concat(objects, ignore_index=True)
     try:
         reaches, demos, contexts = segment(joints, subjects, bodies, splits, settings)
     except InputError as exc:
         raise InputError(f"{args.input}: {exc}") from exc
+    inputs = [joints_path, subjects_path, *object_sources, *([args.splits] if args.splits else [])]
     params = {**asdict(settings), "splits": str(args.splits) if args.splits else None}
     for name, table in (("reaches", reaches), ("demos", demos), ("contexts", contexts)):
         write_table(table, args.output / f"{name}.parquet", contract=name, version=VERSION, params=params, inputs=inputs)
