@@ -1,11 +1,11 @@
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 from hypothesis import given, settings as hsettings, strategies as st
 from numpy.testing import assert_allclose
 
+from pipeline.io.optitrack_csv import read_optitrack_folder
 from pipeline.segment.detection import DetectionSettings, detect_movements, hand_speed, movement_intervals
 
 RATE = 120.0
@@ -80,8 +80,8 @@ def test_settings_reject_inverted_hysteresis():
         DetectionSettings(speed_on=0.05, speed_off=0.1)
 
 
-def _kth(name: str) -> np.ndarray:
-    return pd.read_csv(KTH / f"{name}_pose_saved.csv")[["x", "y", "z"]].to_numpy()
+def _kth_positions() -> dict[tuple[str, str], np.ndarray]:
+    return {(s.subject, s.body): s.position for s in read_optitrack_folder(KTH).poses}
 
 
 #: Motive's hand segments jitter at up to ~0.1 m/s while the hand rests, and the segment origin (the
@@ -92,8 +92,8 @@ KTH_SETTINGS = DetectionSettings(speed_on=0.3, speed_off=0.15, speed_rest=0.15, 
 @pytest.mark.skipif(not KTH.is_dir(), reason=f"KTH handover sample not found at {KTH}")
 def test_kth_taker_reach_and_giver_retreat_at_the_readme_frames():
     """README: the taker reaches in ~240–360 to the shared hold ~400; the giver releases ~440 and retracts."""
-    baton = _kth("baton")
-    taker, giver = _kth("taker_RHand"), _kth("giver_RHand")
+    poses = _kth_positions()
+    baton, taker, giver = poses[("baton", "baton")], poses[("taker", "RHand")], poses[("giver", "RHand")]
     taker_moves = detect_movements(taker, np.stack([baton, giver], axis=1), DT, KTH_SETTINGS)
     giver_moves = detect_movements(giver, np.stack([baton, taker], axis=1), DT, KTH_SETTINGS)
     reaches = [m for m in taker_moves if m.kind == "reach"]
