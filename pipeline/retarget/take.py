@@ -125,24 +125,29 @@ def gather_points(markers: pd.DataFrame, bodies: pd.DataFrame, subject: str, mod
         frame = np.arange(time_ns.size, dtype=np.int64)
     x = np.full((time_ns.size, len(model.names), 3), np.nan)
     if len(m):
-        names = m["marker"].map(lambda s: rename.get(s, s))
-        col = names.map(index)
-        keep = col.notna().to_numpy() & ~m["occluded"].to_numpy(bool)
+        col = _columns(m["marker"], lambda s: rename.get(s, s), index)
+        keep = (col >= 0) & ~m["occluded"].to_numpy(bool)
         row = np.searchsorted(time_ns, m["time_ns"].to_numpy(np.int64)[keep])
-        x[row, col.to_numpy()[keep].astype(np.int64)] = m[["x", "y", "z"]].to_numpy(float)[keep]
+        x[row, col[keep]] = m[["x", "y", "z"]].to_numpy(float)[keep]
     if len(b):
-        names = b["body"].map(lambda s: rename.get(_strip_subject(s, subject), _strip_subject(s, subject)))
-        col = names.map(index)
-        keep = col.notna().to_numpy()
+        col = _columns(b["body"], lambda s: rename.get(_strip_subject(s, subject), _strip_subject(s, subject)), index)
+        keep = col >= 0
         t = b["time_ns"].to_numpy(np.int64)[keep]
         row, on_line = _nearest_frame(time_ns, t)
         pts = body_points(b[["x", "y", "z"]].to_numpy(float)[keep], b[["qx", "qy", "qz", "qw"]].to_numpy(float)[keep])
-        c = col.to_numpy()[keep].astype(np.int64)
+        c = col[keep]
         for k in range(4):
             x[row[on_line], c[on_line] + k] = pts[on_line, k]
     if mirrored:
         x = mirror_points(x)
     return SubjectData(time_ns=time_ns, frame=frame, x=x, present=np.isfinite(x).all(axis=-1).any(axis=0))
+
+
+def _columns(names: pd.Series, to_set_name: Callable[[str], str], index: dict[str, int]) -> np.ndarray:
+    """Each row's point index in the model (−1 for names the set does not follow), mapping distinct names once."""
+    codes, uniques = pd.factorize(names)
+    lookup = np.array([index.get(to_set_name(str(u)), -1) for u in uniques] + [-1], dtype=np.int64)
+    return lookup[codes]
 
 
 def _nearest_frame(time_ns: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
