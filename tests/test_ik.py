@@ -72,6 +72,21 @@ def test_frame_poses_equal_pinocchio_joint_placements():
             assert_allclose(p[i, j], data.oMi[j + 1].translation, atol=1e-12)
 
 
+def test_marker_jacobians_equal_pinocchio_frame_jacobians():
+    body = Body.from_stature(1.8)
+    model = build_model(body)
+    offsets = PIG.default_offsets(body)
+    ids = [model.addFrame(pin.Frame(f"m{i}", int(f) + 1, pin.SE3(np.eye(3), o), pin.FrameType.OP_FRAME))
+           for i, (f, o) in enumerate(zip(PIG.frames, offsets))]
+    data = model.createData()
+    for q in np.random.default_rng(5).uniform(LOWER, UPPER, (5, NQ)):
+        x, J = frame_point_jacobians(q, body, PIG.frames, offsets)
+        pin.framesForwardKinematics(model, data, q)
+        for m, k in enumerate(ids):
+            assert_allclose(x[m], data.oMf[k].translation, atol=1e-12)
+            assert_allclose(J[m], pin.computeFrameJacobian(model, data, q, k, pin.LOCAL_WORLD_ALIGNED)[:3], atol=1e-12)
+
+
 def test_noise_free_random_configurations_within_one_degree():
     rng = np.random.default_rng(1)
     q_true = rng.uniform(*reaching_box(), (500, NQ))
