@@ -249,6 +249,15 @@ def log_rgba(rgba: np.ndarray) -> int:
     return (r << 24) | (g << 16) | (b << 8) | a
 
 
+def test_cost_colours_are_viridis_cheap_yellow():
+    from matplotlib import colormaps
+
+    cost = np.linspace(2.0, 7.0, 501)
+    expected = np.round(colormaps["viridis"]((cost.max() - cost) / np.ptp(cost)) * 255)
+    assert np.abs(log.cost_colors(cost).astype(int) - expected).max() <= 6
+    assert_array_equal(log.cost_colors(np.array([3.0, 3.0]))[0], log.cost_colors(np.array([0.0, 1.0, 2.0]))[1])
+
+
 def test_sample_cost_is_the_learned_weights_on_normalised_features(samples, weights):
     features = features_of(samples, weights)
     cost = log.sample_costs(features, weights.assign(weight_original=weights.weight / weights.normaliser))

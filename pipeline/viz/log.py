@@ -139,14 +139,21 @@ def sequence_ids(ids: Sequence[object]) -> dict[object, int]:
     return {i: k for k, i in enumerate(sorted(unique, key=str))}
 
 
+#: matplotlib's viridis at 17 equal stops (interpolated within 6/255 of it; importing matplotlib would cost more
+#: than the logging).
+VIRIDIS = np.array([[68, 1, 84], [72, 24, 106], [71, 45, 123], [66, 64, 134], [59, 82, 139], [51, 99, 141],
+                    [44, 114, 142], [38, 130, 142], [33, 145, 140], [31, 160, 136], [40, 174, 128], [63, 188, 115],
+                    [94, 201, 98], [132, 212, 75], [173, 220, 48], [216, 226, 25], [253, 231, 37]], dtype=float)
+
+
 def cost_colors(cost: np.ndarray) -> np.ndarray:
     """RGBA per cost: viridis from high cost (dark purple) to low cost (yellow), scaled over ``cost``."""
-    from matplotlib import colormaps
-
     cost = np.asarray(cost, dtype=float)
     span = np.ptp(cost) if cost.size else 0.0
     u = (cost.max() - cost) / span if span > 0 else np.full(cost.shape, 0.5)
-    return (colormaps["viridis"](u) * 255).astype(np.uint8)
+    stops = np.linspace(0.0, 1.0, len(VIRIDIS))
+    rgb = np.stack([np.interp(u, stops, VIRIDIS[:, c]) for c in range(3)], axis=-1)
+    return np.concatenate([np.round(rgb), np.full((*u.shape, 1), 255.0)], axis=-1).astype(np.uint8)
 
 
 @contextmanager
