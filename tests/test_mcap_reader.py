@@ -1,4 +1,4 @@
-"""The MCAP reader: every family round-trips through the writer; damaged logs keep what can be kept and say what was lost."""
+"""The MCAP reader: every family round-trips through the writer; a damaged log keeps what it can, says what it lost."""
 
 from __future__ import annotations
 
@@ -10,10 +10,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from mcap.reader import NonSeekingReader
+from mcap.records import Schema
 from mcap.writer import Writer
 from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
-from mcap.records import Schema
 from numpy.testing import assert_allclose, assert_array_equal
 
 from pipeline.errors import InputError
@@ -104,7 +104,8 @@ def test_every_pose_family_round_trips(tmp_path, poses_as):
 def test_fast_decoder_agrees_with_mcap_ros2(frames):
     schema = "mocap4r2_msgs/msg/Markers"
     encode = serialize_dynamic(schema, ros2_msgdef(schema))[schema]
-    decode = DecoderFactory().decoder_for("cdr", Schema(id=1, name=schema, encoding="ros2msg", data=ros2_msgdef(schema).encode()))
+    reference = Schema(id=1, name=schema, encoding="ros2msg", data=ros2_msgdef(schema).encode())
+    decode = DecoderFactory().decoder_for("cdr", reference)
     payloads = [encode({"header": {"stamp": {"sec": k, "nanosec": 7}, "frame_id": fid}, "frame_number": k,
                         "markers": [{"id_type": 1, "marker_index": idx, "marker_name": name,
                                      "translation": {"x": v, "y": -1.5, "z": 2.0}} for name, idx, v in markers]})

@@ -59,7 +59,8 @@ def test_markers_decode_with_mcap_ros2_and_omit_occluded(tmp_path):
         assert msg.frame_number == frame
         assert msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec == log_time == 5_000_000_000 + frame * 10**7
         present = ~np.isnan(rec.markers[0].xyz[frame]).any(axis=1)
-        assert [m.marker_name for m in msg.markers] == [f"alice:{n}" for n, p in zip(rec.markers[0].names, present) if p]
+        names = [f"alice:{n}" for n, p in zip(rec.markers[0].names, present) if p]
+        assert [m.marker_name for m in msg.markers] == names
         got = np.array([[m.translation.x, m.translation.y, m.translation.z] for m in msg.markers])
         assert_array_equal(got, rec.markers[0].xyz[frame][present])
 

@@ -178,7 +178,8 @@ def _subject(raw, source: str, where: str) -> Subject:
         raise _fail(source, where, f"expected a mapping with name and role, got {raw!r}")
     unknown = set(raw) - _SUBJECT_KEYS
     if unknown:
-        raise _fail(source, f"{where}.{sorted(unknown)[0]}", f"unknown field (known: {', '.join(sorted(_SUBJECT_KEYS))})")
+        raise _fail(source, f"{where}.{sorted(unknown)[0]}",
+                    f"unknown field (known: {', '.join(sorted(_SUBJECT_KEYS))})")
     name = _string(raw.get("name"), source, f"{where}.name")
     role = raw.get("role")
     if role not in ROLES:

@@ -563,7 +563,9 @@ class _LogReader:
                 p_parts["values"].append(np.array([r[4:] for r in rows], dtype=float))
                 pose_names += list(index)
                 pose_topics.append(ch.topic)
-        cat = (lambda parts, dtype, shape=(0,): np.concatenate(parts) if parts else np.zeros(shape, dtype))
+        def cat(parts: list[np.ndarray], dtype, shape=(0,)) -> np.ndarray:
+            return np.concatenate(parts) if parts else np.zeros(shape, dtype)
+
         markers = MarkerSamples(cat(m_parts["time"], np.int64), cat(m_parts["message"], np.int64),
                                 cat(m_parts["name"], np.int64), cat(m_parts["xyz"], float, (0, 3)),
                                 marker_names, name_topic)

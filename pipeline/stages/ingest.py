@@ -1,4 +1,4 @@
-"""Ingest: MCAP logs + take manifest → the ``markers`` and ``bodies`` tables (``schemas/markers.yaml``, ``bodies.yaml``).
+"""Ingest: MCAP logs + take manifest → the ``markers`` and ``bodies`` tables (``schemas/markers.yaml``, ``bodies``).
 
 Per log (one take): samples are assigned to subjects by the manifest (or by naming conventions without one),
 timed in nanoseconds since the log's earliest sample, sorted, de-duplicated (the first sample of a marker or
@@ -27,7 +27,7 @@ import yaml
 
 from pipeline.errors import InputError
 from pipeline.io.manifest import METRES_PER_UNIT, Manifest, guess_body, guess_marker, load_manifest, manifest_from_dict
-from pipeline.io.mcap_reader import POSE_KINDS, LogContent, read_log
+from pipeline.io.mcap_reader import POSE_KINDS, LogContent, MarkerSamples, PoseSamples, read_log
 from pipeline.io.mcap_writer import MANIFEST_METADATA
 from pipeline.io.store import write_json_atomic, write_table
 
@@ -71,7 +71,8 @@ def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _strings(index: np.ndarray, values: list[str]) -> pa.Array:
     if not values:
         return pa.array([], pa.string())
-    return pa.DictionaryArray.from_arrays(pa.array(index.astype(np.int32)), pa.array(values, pa.string())).dictionary_decode()
+    codes = pa.array(index.astype(np.int32))
+    return pa.DictionaryArray.from_arrays(codes, pa.array(values, pa.string())).dictionary_decode()
 
 
 def _empty_markers() -> pa.Table:
@@ -143,11 +144,11 @@ def _landmark_heights(names: list[str], points: np.ndarray) -> dict[str, np.ndar
 def _upright_along(heights: dict[str, np.ndarray], axis: np.ndarray) -> bool:
     """Every landmark above every one of a lower level along ``axis``, by a clear margin and mostly vertically
     (within 60°: a side-by-side pair such as acromion and xiphoid would otherwise pass on a lying person)."""
-    for a, pa in heights.items():
-        for b, pb in heights.items():
-            if _LANDMARKS[a][0] > _LANDMARKS[b][0]:
-                rise = (pa - pb) @ axis
-                if rise < max(UPRIGHT_MARGIN_M, 0.5 * np.linalg.norm(pa - pb)):
+    for upper, p_upper in heights.items():
+        for lower, p_lower in heights.items():
+            if _LANDMARKS[upper][0] > _LANDMARKS[lower][0]:
+                rise = (p_upper - p_lower) @ axis
+                if rise < max(UPRIGHT_MARGIN_M, 0.5 * np.linalg.norm(p_upper - p_lower)):
                     return False
     return True
 
@@ -202,43 +203,80 @@ def _log_manifest(content: LogContent, manifest: Manifest | None) -> tuple[Manif
     return manifest_from_dict(raw, source), "embedded"
 
 
-def _ingest_log(content: LogContent, manifest: Manifest | None, take: str, where: str):
-    report: dict = {}
-    notes: list[str] = []
-    m, p = content.markers, content.poses
-    times = np.concatenate([m.message_time, p.time_ns])
-    if not times.size:
-        truncated = content.report["truncated"]
-        raise InputError(f"{where}: no marker or pose messages of a known type could be read"
-                         + (f" (truncated at byte {truncated['file_bytes']})" if truncated else "")
-                         + (f"; unknown types: {sorted({u['schema'] for u in content.report['unknown_schemas']})}"
-                            if content.report["unknown_schemas"] else ""))
-    start = int(times.min())
-    units = manifest.units if manifest else "m"
-    up_axis = manifest.up_axis if manifest else "z"
-    scale = METRES_PER_UNIT[units]
+@dataclass
+class _Frame:
+    """How a log's samples are brought into the tables' frame: t ← t − start, p ← R·(scale·p)."""
 
-    # Markers: (topic, name) -> (subject, marker)
+    start: int
+    scale: float
+    up_axis: str
+
+    def positions(self, p: np.ndarray) -> np.ndarray:
+        p = p if self.scale == 1.0 else p * self.scale
+        return y_up_to_z_up(p) if self.up_axis == "y" else p
+
+    def orientations(self, q: np.ndarray) -> np.ndarray:
+        return quaternion_multiply(_Q_Y_UP_TO_Z_UP, q) if self.up_axis == "y" else q
+
+
+@dataclass
+class _Markers:
+    """Dense marker grid of one take: F frames × S (subject, marker) series."""
+
+    frame_times: np.ndarray  # (F,) int64, ns since the log start
+    series: list[tuple[str, str]]
+    xyz: np.ndarray  # (F·S, 3), frame-major
+    occluded: np.ndarray  # (F·S,)
+    stats: dict
+    unassigned: list[str]
+
+    def of_subject(self, subject: str) -> tuple[list[str], np.ndarray]:
+        cols = [i for i, (s, _) in enumerate(self.series) if s == subject]
+        grid = self.xyz.reshape(self.frame_times.size, len(self.series), 3)
+        return [self.series[i][1] for i in cols], grid[:: max(1, self.frame_times.size // 500)][:, cols]
+
+
+@dataclass
+class _Bodies:
+    """Sorted, de-duplicated body poses of one take."""
+
+    series: list[tuple[str, str]]
+    index: np.ndarray  # (N,) into series
+    time_ns: np.ndarray  # (N,) ns since the log start
+    position: np.ndarray  # (N, 3)
+    quaternion: np.ndarray  # (N, 4)
+    stats: dict
+    unassigned: list[str]
+
+    def of_subject(self, subject: str) -> tuple[list[str], np.ndarray]:
+        """The subject's body origins on a common time grid (F, B, 3)."""
+        bodies = [i for i, (s, _) in enumerate(self.series) if s == subject]
+        mask = np.isin(self.index, bodies)
+        times, row = np.unique(self.time_ns[mask], return_inverse=True)
+        pts = np.full((times.size, len(bodies), 3), np.nan)
+        pts[row, np.searchsorted(np.array(bodies), self.index[mask])] = self.position[mask]
+        return [self.series[i][1] for i in bodies], pts[:: max(1, times.size // 500)]
+
+
+def _dense_markers(m: MarkerSamples, manifest: Manifest | None, frame: _Frame) -> _Markers:
     keys = [manifest.assign_marker(topic, name) if manifest else guess_marker(topic, name)
             for topic, name in zip(m.name_topic, m.names)]
     unassigned = [f"{topic}: {name}" for topic, name, key in zip(m.name_topic, m.names, keys) if key is None]
-    name_series, marker_series = _series(keys)
-    frame_times, frame_of_message = np.unique(m.message_time - start, return_inverse=True)
-    series = name_series[m.name] if m.names else np.zeros(0, np.int64)
-    keep = series >= 0
-    n_frames, n_series = frame_times.size, len(marker_series)
-    cell = frame_of_message[m.message[keep]] * n_series + series[keep]
+    name_series, series = _series(keys)
+    frame_times, frame_of_message = np.unique(m.message_time - frame.start, return_inverse=True)
+    of_name = name_series[m.name] if m.names else np.zeros(0, np.int64)
+    keep = of_name >= 0
+    n_frames, n_series = frame_times.size, len(series)
+    cell = frame_of_message[m.message[keep]] * n_series + of_name[keep]
     xyz = m.xyz[keep]
     first = _first_per_cell(cell)
-    duplicates_markers = 0
+    duplicates = 0
     if first is not None:
-        duplicates_markers = int(cell.size - first.size)
+        duplicates = int(cell.size - first.size)
         cell, xyz = cell[first], xyz[first]
     grid = np.full((n_frames * n_series, 3), np.nan)
-    grid[cell] = xyz if scale == 1.0 else xyz * scale
-    nan_in_messages = int(np.isnan(xyz).any(axis=1).sum())
-    if up_axis == "y":
-        grid = y_up_to_z_up(grid)
+    grid[cell] = xyz
+    grid = frame.positions(grid)
     occluded = np.isnan(grid).any(axis=1)
     grid[occluded] = np.nan
     seen = np.zeros(n_frames, bool)
@@ -248,127 +286,145 @@ def _ingest_log(content: LogContent, manifest: Manifest | None, take: str, where
         frame_times = frame_times[seen]
         grid = grid.reshape(n_frames, n_series, 3)[seen].reshape(-1, 3)
         occluded = occluded.reshape(n_frames, n_series)[seen].ravel()
-        n_frames = frame_times.size
-    observed = cell.size  # cells in frames that were seen, by construction of ``seen``
+    rows = frame_times.size * n_series
+    stats = {"series": n_series, "rows": int(rows), "occluded": int(occluded.sum()),
+             "missing_from_messages": int(rows - cell.size), "nan_in_messages": int(np.isnan(xyz).any(axis=1).sum()),
+             "duplicates_dropped": duplicates}
+    return _Markers(frame_times, series, grid, occluded, stats, unassigned)
 
-    # Bodies: (kind, topic, name) -> (subject, body)
+
+def _sorted_bodies(p: PoseSamples, manifest: Manifest | None, frame: _Frame) -> _Bodies:
     n_t, n_n = max(len(p.topics), 1), max(len(p.names), 1)
     triple, triple_index = np.unique((p.kind * n_t + p.topic) * n_n + p.name, return_inverse=True)
-    body_keys, unassigned_bodies = [], []
+    keys, unassigned = [], []
     for code in triple.tolist():
         kind, rest = POSE_KINDS[code // (n_t * n_n)], code % (n_t * n_n)
         topic, name = p.topics[rest // n_n], p.names[rest % n_n]
         key = manifest.assign_body(kind, topic, name) if manifest else guess_body(kind, topic, name)
-        body_keys.append(key)
+        keys.append(key)
         if key is None:
-            unassigned_bodies.append(f"{topic}: {name}")
-    triple_series, body_series = _series(body_keys)
-    b_series = triple_series[triple_index] if triple.size else np.zeros(0, np.int64)
+            unassigned.append(f"{topic}: {name}")
+    triple_series, series = _series(keys)
+    index = triple_series[triple_index] if triple.size else np.zeros(0, np.int64)
     finite = ~(np.isnan(p.position).any(axis=1) | np.isnan(p.quaternion).any(axis=1))
-    nan_poses = int((~finite & (b_series >= 0)).sum())
-    keep = (b_series >= 0) & finite
-    b_series, b_t = b_series[keep], p.time_ns[keep] - start
-    position, quaternion = p.position[keep] * scale, p.quaternion[keep]
-    if up_axis == "y":
-        position, quaternion = y_up_to_z_up(position), quaternion_multiply(_Q_Y_UP_TO_Z_UP, quaternion)
-    order = np.lexsort((b_t, b_series))
-    b_series, b_t, position, quaternion = b_series[order], b_t[order], position[order], quaternion[order]
-    distinct = np.ones(b_t.size, bool)
-    distinct[1:] = (b_series[1:] != b_series[:-1]) | (b_t[1:] != b_t[:-1])
-    duplicates_bodies = int((~distinct).sum())
-    b_series, b_t, position, quaternion = b_series[distinct], b_t[distinct], position[distinct], quaternion[distinct]
+    nan_dropped = int((~finite & (index >= 0)).sum())
+    keep = (index >= 0) & finite
+    index, t = index[keep], p.time_ns[keep] - frame.start
+    order = np.lexsort((t, index))  # stable: of samples at the same time, the first to arrive comes first
+    index, t = index[order], t[order]
+    distinct = np.ones(t.size, bool)
+    distinct[1:] = (index[1:] != index[:-1]) | (t[1:] != t[:-1])
+    rows = np.flatnonzero(keep)[order][distinct]
+    stats = {"series": len(series), "rows": int(rows.size), "nan_dropped": nan_dropped,
+             "duplicates_dropped": int((~distinct).sum())}
+    return _Bodies(series, index[distinct], t[distinct], frame.positions(p.position[rows]),
+                   frame.orientations(p.quaternion[rows]), stats, unassigned)
 
-    # Plausibility of persons, on the normalised data.
-    subjects_found = {s for s, _ in marker_series} | {s for s, _ in body_series}
+
+def _check_persons(where: str, manifest: Manifest, markers: _Markers, bodies: _Bodies) -> list[str]:
+    notes = []
+    found = {s for s, _ in markers.series} | {s for s, _ in bodies.series}
+    for subject in manifest.subjects:
+        if subject.name not in found:
+            notes.append(f"{where}: manifest subject {subject.name!r} matched nothing in the log")
+        if subject.role != "person":
+            continue
+        for data in (markers, bodies):
+            labels, points = data.of_subject(subject.name)
+            if labels:
+                note = check_person(where, subject.name, labels, points, manifest.units, manifest.up_axis)
+                if note:
+                    notes.append(note)
+    return notes
+
+
+def _markers_table(take: str, markers: _Markers) -> pa.Table:
+    n_frames, n_series = markers.frame_times.size, len(markers.series)
+    if not n_frames * n_series:
+        return _empty_markers()
+    frame = np.repeat(np.arange(n_frames, dtype=np.int64), n_series)
+    series = np.tile(np.arange(n_series), n_frames)
+    subjects = sorted({s for s, _ in markers.series})
+    subject_of = np.array([subjects.index(s) for s, _ in markers.series], np.int64)
+    return pa.table({
+        "take": _strings(np.zeros(frame.size, np.int64), [take]),
+        "time_ns": markers.frame_times[frame],
+        "frame": frame,
+        "subject": _strings(subject_of[series], subjects),
+        "marker": _strings(series, [n for _, n in markers.series]),
+        "x": markers.xyz[:, 0], "y": markers.xyz[:, 1], "z": markers.xyz[:, 2],
+        "occluded": markers.occluded,
+    })
+
+
+def _bodies_table(take: str, bodies: _Bodies) -> pa.Table:
+    if not bodies.time_ns.size:
+        return _empty_bodies()
+    subjects = sorted({s for s, _ in bodies.series})
+    subject_of = np.array([subjects.index(s) for s, _ in bodies.series], np.int64)
+    p, q = bodies.position, bodies.quaternion
+    return pa.table({
+        "take": _strings(np.zeros(bodies.time_ns.size, np.int64), [take]),
+        "time_ns": bodies.time_ns,
+        "subject": _strings(subject_of[bodies.index], subjects),
+        "body": _strings(bodies.index, [b for _, b in bodies.series]),
+        "x": p[:, 0], "y": p[:, 1], "z": p[:, 2], "qx": q[:, 0], "qy": q[:, 1], "qz": q[:, 2], "qw": q[:, 3],
+    })
+
+
+def _listing(items: list[str], limit: int = 8) -> str:
+    return ", ".join(items[:limit]) + (" …" if len(items) > limit else "")
+
+
+def _ingest_log(content: LogContent, manifest: Manifest | None, take: str, where: str):
+    """The tables of one log, its report section and its warnings."""
+    m, p = content.markers, content.poses
+    times = np.concatenate([m.message_time, p.time_ns])
+    if not times.size:
+        truncated = content.report["truncated"]
+        raise InputError(f"{where}: no marker or pose messages of a known type could be read"
+                         + (f" (truncated at byte {truncated['file_bytes']})" if truncated else "")
+                         + (f"; unknown types: {sorted({u['schema'] for u in content.report['unknown_schemas']})}"
+                            if content.report["unknown_schemas"] else ""))
+    units = manifest.units if manifest else "m"
+    frame = _Frame(int(times.min()), METRES_PER_UNIT[units], manifest.up_axis if manifest else "z")
+    markers = _dense_markers(m, manifest, frame)
+    bodies = _sorted_bodies(p, manifest, frame)
+
     if manifest:
-        for subject in manifest.subjects:
-            if subject.name not in subjects_found:
-                notes.append(f"{where}: manifest subject {subject.name!r} matched nothing in the log")
-            if subject.role != "person":
-                continue
-            cols = [i for i, (s, _) in enumerate(marker_series) if s == subject.name]
-            if cols:
-                pts = grid.reshape(n_frames, n_series, 3)[:: max(1, n_frames // 500)][:, cols]
-                note = check_person(where, subject.name, [marker_series[i][1] for i in cols], pts, units, up_axis)
-                if note:
-                    notes.append(note)
-            bodies = [i for i, (s, _) in enumerate(body_series) if s == subject.name]
-            if bodies:
-                labels, pts = _body_points(b_series, b_t, position, bodies, body_series)
-                note = check_person(where, subject.name, labels, pts, units, up_axis)
-                if note:
-                    notes.append(note)
+        notes = _check_persons(where, manifest, markers, bodies)
     else:
-        notes.append(f"{where}: no manifest: subjects from naming conventions, units m, z up, "
-                        "plausibility not checked")
-
-    if unassigned:
-        notes.append(f"{where}: {len(unassigned)} marker names belong to no subject, skipped: "
-                        + ", ".join(unassigned[:8]) + (" …" if len(unassigned) > 8 else ""))
-    if unassigned_bodies:
-        notes.append(f"{where}: {len(unassigned_bodies)} bodies belong to no subject, skipped: "
-                        + ", ".join(unassigned_bodies[:8]) + (" …" if len(unassigned_bodies) > 8 else ""))
+        notes = [f"{where}: no manifest: subjects from naming conventions, units m, z up, plausibility not checked"]
+    if markers.unassigned:
+        notes.append(f"{where}: {len(markers.unassigned)} marker names belong to no subject, skipped: "
+                     + _listing(markers.unassigned))
+    if bodies.unassigned:
+        notes.append(f"{where}: {len(bodies.unassigned)} bodies belong to no subject, skipped: "
+                     + _listing(bodies.unassigned))
     out_of_order = int(sum(content.report["out_of_order_messages"].values()))
     if out_of_order:
         notes.append(f"{where}: {out_of_order} messages arrived out of time order; sorted")
-    if duplicates_markers or duplicates_bodies:
-        notes.append(f"{where}: duplicated timestamps: {duplicates_markers} marker and {duplicates_bodies} body "
-                        "samples dropped (the first of each kept)")
+    dropped = markers.stats["duplicates_dropped"], bodies.stats["duplicates_dropped"]
+    if any(dropped):
+        notes.append(f"{where}: duplicated timestamps: {dropped[0]} marker and {dropped[1]} body samples dropped "
+                     "(the first of each kept)")
 
-    n_rows = n_frames * n_series
-    frame_col = np.repeat(np.arange(n_frames, dtype=np.int64), n_series)
-    marker_ids = np.tile(np.arange(n_series), n_frames)
-    subjects = sorted({s for s, _ in marker_series})
-    subject_of_series = np.array([subjects.index(s) for s, _ in marker_series], np.int64)
-    markers = pa.table({
-        "take": _strings(np.zeros(n_rows, np.int64), [take]),
-        "time_ns": frame_times[frame_col] if n_rows else np.zeros(0, np.int64),
-        "frame": frame_col,
-        "subject": _strings(subject_of_series[marker_ids] if n_rows else marker_ids, subjects),
-        "marker": _strings(marker_ids, [n for _, n in marker_series]),
-        "x": grid[:, 0], "y": grid[:, 1], "z": grid[:, 2],
-        "occluded": occluded,
-    }) if n_rows else _empty_markers()
-    body_subjects = sorted({s for s, _ in body_series})
-    bodies = pa.table({
-        "take": _strings(np.zeros(b_t.size, np.int64), [take]),
-        "time_ns": b_t.astype(np.int64),
-        "subject": _strings(np.array([body_subjects.index(body_series[i][0]) for i in range(len(body_series))],
-                                     np.int64)[b_series], body_subjects),
-        "body": _strings(b_series, [b for _, b in body_series]),
-        "x": position[:, 0], "y": position[:, 1], "z": position[:, 2],
-        "qx": quaternion[:, 0], "qy": quaternion[:, 1], "qz": quaternion[:, 2], "qw": quaternion[:, 3],
-    }) if b_t.size else _empty_bodies()
-
-    report.update({
+    roles = {s.name: s.role for s in manifest.subjects} if manifest else {}
+    subjects = sorted({s for s, _ in markers.series} | {s for s, _ in bodies.series})
+    report = {
         "take": take,
-        "start_time_ns": start,
-        "duration_s": float((times.max() - start) / 1e9),
-        "units": units, "metres_per_unit": scale, "up_axis": up_axis,
-        "frames": int(n_frames),
-        "markers": {"series": n_series, "rows": int(n_rows), "occluded": int(occluded.sum()),
-                    "missing_from_messages": int(n_rows - observed), "nan_in_messages": nan_in_messages,
-                    "duplicates_dropped": duplicates_markers},
-        "bodies": {"series": len(body_series), "rows": int(b_t.size), "nan_dropped": nan_poses,
-                   "duplicates_dropped": duplicates_bodies},
+        "start_time_ns": frame.start,
+        "duration_s": float((times.max() - frame.start) / 1e9),
+        "units": units, "metres_per_unit": frame.scale, "up_axis": frame.up_axis,
+        "frames": int(markers.frame_times.size),
+        "markers": markers.stats,
+        "bodies": bodies.stats,
         "out_of_order_messages": out_of_order,
-        "unassigned": {"markers": unassigned, "bodies": unassigned_bodies},
-        "subjects": {s: {"role": manifest.subject(s).role if manifest and s in {x.name for x in manifest.subjects}
-                         else None,
-                         "markers": sum(1 for x, _ in marker_series if x == s),
-                         "bodies": sum(1 for x, _ in body_series if x == s)} for s in sorted(subjects_found)},
-    })
-    return markers, bodies, report, notes
-
-
-def _body_points(b_series, b_t, position, bodies: list[int], body_series) -> tuple[list[str], np.ndarray]:
-    """A person's body origins on a common time grid (F, B, 3), for the plausibility check."""
-    mask = np.isin(b_series, bodies)
-    times, row = np.unique(b_t[mask], return_inverse=True)
-    col = np.searchsorted(np.array(bodies), b_series[mask])
-    pts = np.full((times.size, len(bodies), 3), np.nan)
-    pts[row, col] = position[mask]
-    return [body_series[i][1] for i in bodies], pts[:: max(1, times.size // 500)]
+        "unassigned": {"markers": markers.unassigned, "bodies": bodies.unassigned},
+        "subjects": {s: {"role": roles.get(s), "markers": sum(x == s for x, _ in markers.series),
+                         "bodies": sum(x == s for x, _ in bodies.series)} for s in subjects},
+    }
+    return _markers_table(take, markers), _bodies_table(take, bodies), report, notes
 
 
 def ingest(logs: list[Path], manifest: Manifest | None, *, progress: bool = False) -> IngestResult:
