@@ -404,13 +404,15 @@ def test_two_tables_of_one_kind_are_refused(tmp_path, weights):
 
 
 def blueprint_views(path: Path) -> set[tuple[str, str]]:
-    """(view class, origin) of every view in the recording's blueprint."""
+    """(view class, origin) of every view in the recording's blueprint, and ("timeline", name) it opens on."""
     reader = RrdReader(path)
     views = set()
     for chunk in reader.stream(store=reader.blueprints()[0]):
         data = chunk.to_record_batch().to_pydict()
         if "ViewBlueprint:class_identifier" in data:
             views.add((data["ViewBlueprint:class_identifier"][-1][0], data["ViewBlueprint:space_origin"][-1][0]))
+        if "TimePanelBlueprint:timeline" in data:
+            views.add(("timeline", data["TimePanelBlueprint:timeline"][-1][0]))
     return views
 
 
@@ -418,10 +420,12 @@ def test_blueprint_lays_out_the_views_of_what_was_logged(tmp_path, run_dir):
     views = blueprint_views(save_stage_rrd(run_dir, tmp_path / "run.rrd"))
     assert {("3D", "/world/take\\ 1"), ("3D", "/reach"), ("3D", "/samples"), ("TimeSeries", "/plots/ik_rms_m"),
             ("TimeSeries", "/plots/learning"), ("BarChart", "/weights"), ("TextDocument", "/reach/label"),
-            ("TextDocument", "/summary")} <= views
+            ("TextDocument", "/summary"), ("timeline", "time")} <= views
     assert ("3D", "/evaluation") not in views  # no evaluation output in this run
     learn_only = blueprint_views(save_stage_rrd(run_dir / "learn", tmp_path / "learn.rrd"))
     assert not any(kind == "3D" for kind, _ in learn_only)
+    assert ("timeline", "iteration") in learn_only
+    assert ("timeline", "reach_0") in blueprint_views(save_stage_rrd(run_dir / "segment", tmp_path / "segment.rrd"))
 
 
 def test_empty_stage_outputs_make_a_recording(tmp_path, segment_tables):

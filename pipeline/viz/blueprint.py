@@ -77,4 +77,21 @@ def stage_blueprint(contents: Contents) -> rrb.Blueprint:
     if not columns:
         return rrb.Blueprint(auto_layout=True, auto_views=True, collapse_panels=False)
     shares = [2, 1] if len(columns) == 2 else None
-    return rrb.Blueprint(rrb.Horizontal(*columns, column_shares=shares), collapse_panels=False)
+    parts: list = [rrb.Horizontal(*columns, column_shares=shares)]
+    timeline = first_timeline(contents)
+    if timeline is not None:
+        parts.append(rrb.TimePanel(timeline=timeline, expanded=True))
+    return rrb.Blueprint(*parts, collapse_panels=False)
+
+
+def first_timeline(contents: Contents) -> str | None:
+    """The timeline to open on: the takes' time, else the first reach, the demos, the learning iterations."""
+    if contents.takes:
+        return "time"
+    if contents.reach_timelines:
+        return contents.reach_timelines[0]
+    if contents.samples or contents.evaluation or contents.evaluation_metrics:
+        return "demo"
+    if contents.learning_curve:
+        return "iteration"
+    return None
