@@ -296,6 +296,9 @@ def test_evaluation_overlays_and_metrics(tmp_path, segment_tables):
     assert len(human) == len(learned) == 2
     assert_allclose(np.array(learned[0][0])[:, 0] - np.array(human[0][0])[:, 0], 0.1, atol=1e-6)
     assert_allclose(np.ravel(column(got["/plots/evaluation/dtw/zero"], "Scalars:scalars", "demo")), [0.5, 0.6])
+    # one colour per method in the overlay and the plot
+    assert (column(got["/evaluation/learned"], "LineStrips3D:colors", "demo")[0]
+            == column(got["/plots/evaluation/dtw/learned"], "SeriesPoints:colors")[0])
     objects = column(got["/evaluation/context/objects"], "Points3D:positions", "demo")
     assert_allclose(np.array(objects)[:, 0], [[0.5, 0.0, 0.8], [0.5, 0.2, 0.8]], atol=1e-6)  # demos 0 and 2
     # demo 2 is bob's reach: his wrist path uses his lengths, from the contexts

@@ -156,6 +156,13 @@ def cost_colors(cost: np.ndarray) -> np.ndarray:
     return np.concatenate([np.round(rgb), np.full((*u.shape, 1), 255.0)], axis=-1).astype(np.uint8)
 
 
+def method_colors(methods: Iterable[str]) -> dict[str, np.ndarray]:
+    """One colour per planning method, the same in overlays and plots: ``learned`` first, ``human`` white."""
+    ordered = sorted((m for m in set(map(str, methods)) if m != "human"), key=lambda m: (m != "learned", m))
+    colors = {m: PALETTE[k % len(PALETTE)] for k, m in enumerate(ordered)}
+    return {**colors, "human": HUMAN_COLOR}
+
+
 @contextmanager
 def at_time(rec: rr.RecordingStream, timeline: str, sequence: int) -> Iterator[None]:
     """Log on this one timeline only: the stream's time state is cleared before and after, so a reach's
@@ -263,6 +270,8 @@ def log_joints(rec: rr.RecordingStream, joints: Table, subjects: Table | None = 
             recording=rec,
         )
         if "ik_rms_m" in g.columns:
+            rec.log(entity("plots", "ik_rms_m", take, subject),
+                    rr.SeriesLines(names=[f"{subject} ({take})"], colors=[PALETTE[k % len(PALETTE)]]), static=True)
             rr.send_columns(
                 entity("plots", "ik_rms_m", take, subject),
                 indexes=indexes,
@@ -445,7 +454,7 @@ def log_evaluation_paths(rec: rr.RecordingStream, paths: Table, contexts: Table 
         raise InputError("table 'evaluation paths' needs the 15 joint columns or x, y, z")
     seq = sequence_ids(df["demo_id"].tolist())
     body_of = context_bodies(contexts)
-    methods = sorted(m for m in df["method"].unique() if m != "human")
+    colors = method_colors(df["method"].unique())
     if contexts is not None:
         ctx = as_frame(contexts, "contexts", ("demo_id",)).drop_duplicates("demo_id").set_index("demo_id", drop=False)
         for demo_id in seq:
@@ -457,7 +466,7 @@ def log_evaluation_paths(rec: rr.RecordingStream, paths: Table, contexts: Table 
         xyz = (_wrist_paths(joint_matrix(g, "evaluation paths"), body_of.get(demo_id, (DEFAULT_BODY,))[0]) if has_joints
                else g[["x", "y", "z"]].to_numpy(dtype=float))
         human = method == "human"
-        color = HUMAN_COLOR if human else PALETTE[methods.index(method) % len(PALETTE)]
+        color = colors[str(method)]
         with at_time(rec, "demo", seq[demo_id]):
             rec.log(entity("evaluation", method), rr.LineStrips3D(strip_array(xyz, [len(xyz)]), colors=[color],
                                                                 radii=0.005 if human else 0.003, labels=[str(method)]))
@@ -465,14 +474,18 @@ def log_evaluation_paths(rec: rr.RecordingStream, paths: Table, contexts: Table 
 
 def log_evaluation(rec: rr.RecordingStream, per_demo: Table) -> None:
     """Per-demo evaluation (demo_id, method, metric columns) → ``/plots/evaluation/<metric>/<method>`` over the
-    ``demo`` timeline."""
+    ``demo`` timeline, as points (demos are not a continuum); ``learned`` in the first colour."""
     df = as_frame(per_demo, "evaluation", ("demo_id", "method"))
     metrics = [c for c in df.columns if c not in ("demo_id", "method", "reach_id", "take")
                and pd.api.types.is_numeric_dtype(df[c])]
     seq = sequence_ids(df["demo_id"].tolist())
+    colors = method_colors(df["method"].unique())
     for method, g in df.groupby("method", sort=True):
         index = rr.TimeColumn("demo", sequence=[seq[d] for d in g["demo_id"]])
+        color = colors[str(method)]
         for metric in metrics:
+            rec.log(entity("plots", "evaluation", metric, method),
+                    rr.SeriesPoints(names=[f"{metric} {method}"], colors=[color], marker_sizes=[4.0]), static=True)
             rr.send_columns(entity("plots", "evaluation", metric, method), indexes=[index],
                             columns=rr.Scalars.columns(scalars=g[metric].to_numpy(dtype=float)), recording=rec)
 
@@ -504,6 +517,7 @@ def log_learning_curve(rec: rr.RecordingStream, curve: Table | Mapping[str, Sequ
     for series in df.columns:
         if series == "iteration" or not pd.api.types.is_numeric_dtype(df[series]):
             continue
+        rec.log(entity("plots", "learning", series), rr.SeriesLines(names=[str(series)]), static=True)
         rr.send_columns(entity("plots", "learning", series), indexes=[rr.TimeColumn("iteration", sequence=iteration)],
                         columns=rr.Scalars.columns(scalars=df[series].to_numpy(dtype=float)), recording=rec)
 
