@@ -44,7 +44,8 @@ def reach_session(rng, n_reaches=4) -> np.ndarray:
 
 def marker_table(q, markerset=PIG, subject="alice", take="t1", noise=0.0, rng=None, mirrored=False) -> pd.DataFrame:
     pm = point_model(markerset)
-    x = frame_points(q, TRUE, pm.frames, pm.default_offsets(TRUE))
+    k = pm.n_markers
+    x = frame_points(q, TRUE, pm.frames[:k], pm.default_offsets(TRUE)[:k])
     if noise:
         x = x + rng.normal(0, noise, x.shape)
     names = list(markerset.marker_names)
@@ -135,6 +136,54 @@ def test_left_arm_reach_is_retargeted_by_mirroring():
     # auto: the arm that travels is the left one, whose markers only exist under their left names
     s_auto, _ = retarget_take(left, no_bodies(), {"bob": SubjectSpec("bob")})
     assert s_auto.iloc[0]["side"] == "left"
+
+
+def pose_table(q, markerset, subject="carol", take="t1", shift_ns=0, seed=0) -> pd.DataFrame:
+    """Tracked-body poses of ``markerset``'s bodies, each body's axes turned from its segment's by a fixed
+    random rotation (a tracker's bone frames are not the model's), time-stamped ``shift_ns`` off the frames."""
+    from scipy.spatial.transform import Rotation
+
+    from pipeline.retarget.frames import frame_poses
+
+    R, p = frame_poses(q, TRUE)
+    turn = Rotation.random(len(markerset.bodies), random_state=seed).as_matrix()
+    rows = []
+    for spec, T in zip(markerset.bodies, turn):
+        f = spec.frame
+        pos = p[:, f] + np.einsum("nij,j->ni", R[:, f], spec.offset(TRUE))
+        quat = Rotation.from_matrix(R[:, f] @ T).as_quat()
+        rows.append(pd.DataFrame({"take": take, "time_ns": times(len(q)) + shift_ns, "subject": subject,
+                                  "body": spec.name, **dict(zip("xyz", pos.T)),
+                                  **dict(zip(["qx", "qy", "qz", "qw"], quat.T))}))
+    return pd.concat(rows, ignore_index=True)
+
+
+def test_segment_poses_are_followed_through_calibrated_virtual_markers():
+    rng = np.random.default_rng(5)
+    q = reach_session(rng, n_reaches=2)
+    skeleton = load_markerset("optitrack_skeleton")
+    poses = pose_table(q, skeleton)
+    empty = marker_table(q[:0])
+    subjects, joints = retarget_take(empty, poses, {})
+    row = subjects.iloc[0]
+    assert row["markerset"] == "optitrack_skeleton" and row["calibration_kind"] == "rest"
+    assert abs(row["upper_arm"] - 0.30) < 0.01 and abs(row["forearm"] - TRUE.forearm) < 0.01
+    err = angle_rms_deg(joints[JOINT_COLUMNS].to_numpy(), q)
+    print(f"segment poses (axes turned at random from the model's): RMS joint error {err:.3f} deg")
+    assert err < 0.5 and joints["valid"].all()
+
+
+def test_markers_with_rigid_bodies_sampled_off_the_marker_frames():
+    rng = np.random.default_rng(6)
+    q = reach_session(rng, n_reaches=2)
+    authors = load_markerset("authors")
+    markers = marker_table(q, markerset=authors, subject="carol", noise=0.002, rng=rng)
+    poses = pose_table(q, authors, shift_ns=1_000_000)  # rigid bodies stamped 1 ms after the marker frames
+    subjects, joints = retarget_take(markers, poses, {"carol": SubjectSpec("carol", markerset="authors")})
+    assert subjects.iloc[0]["markerset"] == "authors"
+    err = angle_rms_deg(joints[JOINT_COLUMNS].to_numpy(), q)
+    print(f"authors' set with pelvis and head rigid bodies, 2 mm noise: RMS joint error {err:.2f} deg")
+    assert err < 2.0 and joints["valid"].mean() > 0.95
 
 
 def test_subjects_without_a_matching_marker_set_are_skipped_or_refused():
