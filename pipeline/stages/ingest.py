@@ -26,6 +26,7 @@ import pyarrow as pa
 import yaml
 
 from pipeline.errors import InputError
+from pipeline.stages.params import add_params_arguments, params_from_args
 from pipeline.io.manifest import METRES_PER_UNIT, Manifest, guess_body, guess_marker, load_manifest, manifest_from_dict
 from pipeline.io.mcap_reader import POSE_KINDS, LogContent, MarkerSamples, PoseSamples, read_log
 from pipeline.io.mcap_writer import MANIFEST_METADATA
@@ -480,9 +481,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", type=Path, required=True, metavar="DIR",
                         help="writes DIR/markers.parquet, DIR/bodies.parquet, DIR/ingest_report.json")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_params_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
+    params_from_args(args, {}, "ingest")  # ingest has no parameters yet; refuse unknown ones
     manifest = load_manifest(args.manifest) if args.manifest else None
     result = ingest(args.logs, manifest, progress=not args.quiet)
     for warning in result.report["warnings"]:

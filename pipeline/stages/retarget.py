@@ -20,6 +20,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from pipeline.errors import InputError
+from pipeline.stages.params import add_params_arguments, params_from_args
 from pipeline.io.manifest import Manifest, load_manifest, manifest_from_dict
 from pipeline.io.store import read_table, table_metadata, write_table
 from pipeline.retarget.calibration import CalibrationParams
@@ -129,6 +130,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--window-s", type=float, default=CalibrationParams.window_s,
                         help="calibration window length (default %(default)s s)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_params_arguments(parser, {"max_gap_s": RetargetParams.max_gap_s, "max_rms_m": RetargetParams.max_rms_m,
+                                  "window_s": CalibrationParams.window_s})
 
 
 def run(args: argparse.Namespace) -> int:
@@ -137,8 +140,10 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"{args.input}: no markers.parquet (run `mocap-ioc ingest` first)")
     manifest = load_manifest(args.manifest) if args.manifest else _stored_manifest(markers_path)
     specs = subject_specs(manifest, args)
-    params = RetargetParams(max_gap_s=args.max_gap_s, max_rms_m=args.max_rms_m,
-                            calibration=CalibrationParams(window_s=args.window_s), ik=IKParams())
+    section = params_from_args(args, {"max_gap_s": args.max_gap_s, "max_rms_m": args.max_rms_m,
+                                      "window_s": args.window_s}, "retarget")
+    params = RetargetParams(max_gap_s=float(section["max_gap_s"]), max_rms_m=float(section["max_rms_m"]),
+                            calibration=CalibrationParams(window_s=float(section["window_s"])), ik=IKParams())
     subjects, joints = retarget_dir(args.input, specs, params, progress=not args.quiet)
     inputs = [p for p in (markers_path, args.input / "bodies.parquet", args.manifest) if p and Path(p).exists()]
     record = {"params": params.as_dict(), "subjects": {k: repr(v) for k, v in specs.items()}}

@@ -1,0 +1,26 @@
+# Parameters of every stage; each stage reads its own section (`mocap-ioc <stage> ... --params params.yaml`).
+# DVC tracks each section as that stage's parameters: change one and `dvc repro` reruns that stage and
+# the ones after it.
+ingest: {}
+retarget:
+  max_gap_s: 0.1       # marker gaps up to this long are bridged; longer ones make frames invalid
+  max_rms_m: 0.05      # frames with a larger IK marker residual are invalid
+  window_s: 0.5        # calibration window length
+segment:
+  step: 10             # frames between receding-horizon starts
+  min_remaining: 80    # a later start needs at least this many frames before the grasp
+  n_waypoints: 100     # waypoints per demonstration
+sample:
+  k: 300               # perturbations per demonstration
+  sigma: 1.0e-5        # sampling sigma as a fraction of each joint's range
+  joints: body         # perturb torso and arm ("body") or "all"
+  seed: 0
+  workers: 2
+learn:
+  lam: 1.0e-4          # L1 weight as a fraction of lambda_max
+  holdout: 0.25        # fraction of reaches held out for NLL and evaluation
+  seed: 0
+evaluate:
+  seed: 0
+  stomp_iterations: 100
+  polish_iterations: 200
