@@ -82,6 +82,9 @@ def learn(features_path: Path, out_dir: Path, params: dict) -> dict:
     curve = pd.DataFrame({"iteration": np.arange(1, len(result.loss_history) + 1), "loss": result.loss_history})
     write_table(curve, out_dir / "learn_curve.parquet", contract="learn_curve", version="1", params=params,
                 inputs=[features_path])
+    tmp = out_dir / ".learn_curve.csv.tmp"
+    curve.to_csv(tmp, index=False)  # for `dvc plots`, which reads CSV
+    tmp.replace(out_dir / "learn_curve.csv")
     metrics = {
         "loss": result.loss, "iterations": result.n_iterations, "grad_norm": result.grad_norm,
         "converged": result.converged, "message": result.message, "temperature": result.temperature,
