@@ -31,7 +31,7 @@ from pipeline.human.body import LENGTH_FRACTIONS, Body
 from pipeline.human.joints import NQ, REST
 from pipeline.human.markersets import LENGTH_NAMES
 from pipeline.retarget.frames import frame_points, frame_poses
-from pipeline.retarget.ik import IK_LOWER, IK_UPPER, IKParams, initial_guess, solve_ik, wrap_yaw
+from pipeline.retarget.ik import IK_LOWER, IK_UPPER, YAW, IKParams, initial_guess, solve_ik, wrap_yaw
 from pipeline.retarget.virtual_markers import PointModel
 
 _FRACTIONS = np.array([LENGTH_FRACTIONS[k] for k in LENGTH_NAMES])
@@ -205,5 +205,6 @@ def _rest_posture(x, time_ns, model, body, offsets, params, q_cal, ik_params, wi
             rest[:6] = q_cal[:6]
             return wrap_yaw(rest)
         window_q = solve_ik(x[a:b], model.weights, body, model.frames, offsets, params=ik_params).q
-    rest = np.median(np.unwrap(window_q, axis=0), axis=0)
-    return wrap_yaw(rest)
+    window_q = window_q.copy()
+    window_q[:, YAW] = np.unwrap(window_q[:, YAW])  # a heading near ±π must not average to 0
+    return wrap_yaw(np.median(window_q, axis=0))

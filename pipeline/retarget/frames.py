@@ -72,15 +72,16 @@ def chain_frames(q, joint_off, axis_index, axis_sign, is_prismatic, Rs, ps):
 
 
 @numba.njit(cache=True, nogil=True)
-def _points_kernel(q, joint_off, frame, off, axis_index, axis_sign, is_prismatic, with_jac,
+def _points_kernel(q, joint_off, frame, off, axis_index, axis_sign, is_prismatic, with_jac, with_frames,
                    points, jac, frame_R, frame_p):
     n = q.shape[0]
     Rs = np.empty((NQ, 3, 3))
     ps = np.empty((NQ, 3))
     for i in range(n):
         chain_frames(q[i], joint_off, axis_index, axis_sign, is_prismatic, Rs, ps)
-        frame_R[i] = Rs
-        frame_p[i] = ps
+        if with_frames:
+            frame_R[i] = Rs
+            frame_p[i] = ps
         for m in range(frame.shape[0]):
             f = frame[m]
             for r in range(3):
@@ -108,7 +109,7 @@ def _points_kernel(q, joint_off, frame, off, axis_index, axis_sign, is_prismatic
                         jac[i, m, 2, j] = a0 * d1 - a1 * d0
 
 
-def _run(q, body, frame_idx, local_offsets, with_jac):
+def _run(q, body, frame_idx, local_offsets, with_jac, with_frames=False):
     q = np.asarray(q, dtype=np.float64)
     if q.shape[-1] != NQ:
         raise ValueError(f"configurations must have shape (..., {NQ}), got {q.shape}")
@@ -123,10 +124,10 @@ def _run(q, body, frame_idx, local_offsets, with_jac):
     n, m = flat.shape[0], off.shape[0]
     points = np.empty((n, m, 3))
     jac = np.empty((n, m, 3, NQ) if with_jac else (1, 1, 3, NQ))
-    frame_R = np.empty((n, NQ, 3, 3))
-    frame_p = np.empty((n, NQ, 3))
+    frame_R = np.empty((n if with_frames else 1, NQ, 3, 3))
+    frame_p = np.empty((n if with_frames else 1, NQ, 3))
     _points_kernel(flat, joint_offsets(body), frame_idx, off, _AXIS_INDEX, _AXIS_SIGN, _IS_PRISMATIC,
-                   with_jac, points, jac, frame_R, frame_p)
+                   with_jac, with_frames, points, jac, frame_R, frame_p)
     return batch, points, jac, frame_R, frame_p
 
 
@@ -146,5 +147,6 @@ def frame_point_jacobians(q: np.ndarray, body: Body, frame_idx: np.ndarray,
 
 def frame_poses(q: np.ndarray, body: Body = DEFAULT_BODY) -> tuple[np.ndarray, np.ndarray]:
     """Every joint frame's rotation ``(..., 15, 3, 3)`` and origin ``(..., 15, 3)`` in the world."""
-    batch, _, _, frame_R, frame_p = _run(q, body, np.zeros(0, np.int64), np.zeros((0, 3)), with_jac=False)
+    batch, _, _, frame_R, frame_p = _run(q, body, np.zeros(0, np.int64), np.zeros((0, 3)), with_jac=False,
+                                         with_frames=True)
     return frame_R.reshape(*batch, NQ, 3, 3), frame_p.reshape(*batch, NQ, 3)
