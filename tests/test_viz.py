@@ -178,6 +178,9 @@ def test_skeleton_is_forward_kinematics_with_each_subjects_lengths(tmp_path, joi
     points, _ = forward_kinematics(bob[list(JOINT_NAMES)].to_numpy()[5], BOB)
     for strip, names in zip(strips[5], SKELETON):
         assert_allclose(strip, points[[POINT_INDEX[n] for n in names]], atol=1e-6)
+    # a subject's colour is the same wherever it is drawn
+    assert column(got["/world/take\\ 1/bob/skeleton"], "LineStrips3D:colors", "frame")[0][0] == log_rgba(
+        log.subject_color("bob"))
     ik = column(got["/plots/ik_rms_m/take\\ 1/alice"], "Scalars:scalars", "frame")
     assert_allclose(np.ravel(ik), 0.01 + 0.001 * np.arange(N_FRAMES))
 

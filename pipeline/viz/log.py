@@ -25,6 +25,7 @@ frame: a 20 000-frame skeleton logs in tens of milliseconds.
 from __future__ import annotations
 
 import json
+import zlib
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 
@@ -156,6 +157,11 @@ def cost_colors(cost: np.ndarray) -> np.ndarray:
     return np.concatenate([np.round(rgb), np.full((*u.shape, 1), 255.0)], axis=-1).astype(np.uint8)
 
 
+def subject_color(name: object) -> np.ndarray:
+    """A person's or object's colour, fixed by its name, so markers, skeleton, plots and reaches agree."""
+    return PALETTE[zlib.crc32(str(name).encode()) % (len(PALETTE) - 1)]  # the last (grey) is kept for "no cost"
+
+
 def method_colors(methods: Iterable[str]) -> dict[str, np.ndarray]:
     """One colour per planning method, the same in overlays and plots: ``learned`` first, ``human`` white."""
     ordered = sorted((m for m in set(map(str, methods)) if m != "human"), key=lambda m: (m != "learned", m))
@@ -189,7 +195,7 @@ def log_markers(rec: rr.RecordingStream, markers: Table) -> None:
     context, so one integer per point carries the name.
     """
     df = as_frame(markers, "markers", ("take", "time_ns", "frame", "subject", "marker", "x", "y", "z", "occluded"))
-    for k, ((take, subject), g) in enumerate(df.groupby(["take", "subject"], sort=True)):
+    for (take, subject), g in df.groupby(["take", "subject"], sort=True):
         keypoint, names = pd.factorize(g["marker"], sort=True)
         frame = g["frame"].to_numpy()
         order = np.lexsort((keypoint, frame))
@@ -212,7 +218,7 @@ def log_markers(rec: rr.RecordingStream, markers: Table) -> None:
                 positions=xyz[seen],
                 class_ids=np.zeros(int(seen.sum()), dtype=np.uint16),
                 keypoint_ids=keypoint[seen],
-                colors=np.tile(PALETTE[k % len(PALETTE)], (int(seen.sum()), 1)),
+                colors=np.tile(subject_color(subject), (int(seen.sum()), 1)),
                 radii=np.full(int(seen.sum()), 0.008, dtype=np.float32),
             ).partition(counts),
             recording=rec,
@@ -249,7 +255,7 @@ def log_joints(rec: rr.RecordingStream, joints: Table, subjects: Table | None = 
     """
     df = as_frame(joints, "joints", ("take", "time_ns", "frame", "subject"))
     bodies = bodies_by_subject(subjects)
-    for k, ((take, subject), g) in enumerate(df.groupby(["take", "subject"], sort=True)):
+    for (take, subject), g in df.groupby(["take", "subject"], sort=True):
         g = g.sort_values("frame", kind="stable")
         q = joint_matrix(g, "joints")
         valid = np.isfinite(q).all(axis=1)
@@ -264,14 +270,14 @@ def log_joints(rec: rr.RecordingStream, joints: Table, subjects: Table | None = 
             indexes=indexes,
             columns=rr.LineStrips3D.columns(
                 strips=strips,
-                colors=np.tile(PALETTE[k % len(PALETTE)], (n, 1)),
+                colors=np.tile(subject_color(subject), (n, 1)),
                 radii=np.full(n, 0.01, dtype=np.float32),
             ).partition(valid.astype(np.int64) * per),
             recording=rec,
         )
         if "ik_rms_m" in g.columns:
             rec.log(entity("plots", "ik_rms_m", take, subject),
-                    rr.SeriesLines(names=[f"{subject} ({take})"], colors=[PALETTE[k % len(PALETTE)]]), static=True)
+                    rr.SeriesLines(names=[f"{subject} ({take})"], colors=[subject_color(subject)]), static=True)
             rr.send_columns(
                 entity("plots", "ik_rms_m", take, subject),
                 indexes=indexes,
@@ -361,32 +367,38 @@ def log_reaches(
             bodies, take, reach.get("active", ""))
         points, _ = forward_kinematics(joint_matrix(whole, "demos"), active_body)
         strips, per = skeleton_strips(points)
+        color = subject_color(reach.get("active", ""))
         with at_time(rec, timeline, 0):
             rec.log("/reach/wrist_path", rr.LineStrips3D(strip_array(points[:, WRIST], [len(points)]),
-                                                         colors=[PALETTE[0]], radii=0.004))
+                                                         colors=[color], radii=0.004))
         rr.send_columns(
             "/reach/active",
             indexes=[rr.TimeColumn(timeline, sequence=whole["i"].to_numpy())],
-            columns=rr.LineStrips3D.columns(strips=strips, colors=np.tile(PALETTE[0], (len(strips), 1))).partition(
+            columns=rr.LineStrips3D.columns(strips=strips, colors=np.tile(color, (len(strips), 1))).partition(
                 np.full(len(points), per)),
             recording=rec,
         )
         if ctx is not None:
             with at_time(rec, timeline, 0):
-                log_context(rec, "/reach", ctx, _body(bodies, take, reach.get("passive", "")))
+                passive_color = subject_color(reach.get("passive", ""))
+                if np.array_equal(passive_color, color):  # two names may hash to one colour: tell them apart
+                    passive_color = PALETTE[(int(np.flatnonzero((PALETTE == color).all(axis=1))[0]) + 1) % 7]
+                log_context(rec, "/reach", ctx, _body(bodies, take, reach.get("passive", "")), passive_color)
     return timelines
 
 
-def log_context(rec: rr.RecordingStream, root: str, ctx: pd.Series, passive_body: Body = DEFAULT_BODY) -> None:
+def log_context(rec: rr.RecordingStream, root: str, ctx: pd.Series, passive_body: Body = DEFAULT_BODY,
+                passive_color: np.ndarray = PALETTE[1]) -> None:
     """A contexts row at the stream's current time: ``<root>/passive`` (the partner's skeleton, if there is a
     partner; lengths from the row, else ``passive_body``) and ``<root>/objects`` (named points)."""
     passive = joint_matrix(ctx.to_frame().T, "contexts", prefix="passive_")
     if np.isfinite(passive).all():
         points, _ = forward_kinematics(passive, context_body(ctx, "passive_body_") or passive_body)
-        rec.log(f"{root}/passive", rr.LineStrips3D(skeleton_strips(points)[0], colors=[PALETTE[1]]))
+        rec.log(f"{root}/passive", rr.LineStrips3D(skeleton_strips(points)[0], colors=[passive_color]))
     names, objects = context_objects(ctx)
     if len(objects):
-        rec.log(f"{root}/objects", rr.Points3D(objects, radii=0.03, colors=[PALETTE[2]], labels=names))
+        rec.log(f"{root}/objects", rr.Points3D(objects, radii=0.03, colors=[subject_color(n) for n in names],
+                                               labels=names))
 
 
 def _wrist_paths(q: np.ndarray, body: Body) -> np.ndarray:
