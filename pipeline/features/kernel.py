@@ -194,49 +194,67 @@ def _body_chain(s, c, chain):
 
 @numba.njit(fastmath=_FAST, error_model="numpy", cache=True, inline="always")
 def _pow100(x):
+    """x^100 for x in [0, 1]; 0 below 1e-3 (where x^100 < 1e-300), so that no lane ever
+    computes with subnormals, which cost x86 a hundred cycles each."""
+    tiny = x < 1e-3
+    x = 1e-3 if tiny else x
     x2 = x * x
     x4 = x2 * x2
     x8 = x4 * x4
     x16 = x8 * x8
     x32 = x16 * x16
-    return (x32 * x32) * x32 * x4
+    return 0.0 if tiny else (x32 * x32) * x32 * x4
 
 
-#: lanes per block: each per-block quantity is one row of a (rows, BLOCK) workspace, and every
-#: stage is a loop over a block's lanes on whole rows, which LLVM vectorises.
-BLOCK = 64
+#: lanes per block: each per-block quantity is one row of a flat workspace of rows BLOCK long,
+#: and every stage is a loop over a block's lanes on whole rows, which LLVM vectorises.
+BLOCK = 128
 _Q, _SIN, _COS, _X, _DH, _PHI = 0, NQ, 2 * NQ, 3 * NQ, 3 * NQ + 21, 3 * NQ + 23
 _ROWS = _PHI + 26
 # rows of the world points in _X (pelvis, shoulder r/l, elbow r/l, wrist r/l; xyz each)
 _DISTANCE_ROWS = (0, 15, 9, 3)  # pelvis, wrist_r, elbow_r, shoulder_r
 _VISIBILITY_ROWS = (0, 3, 6, 9, 12, 15, 18)
 _FAR = distance.CUTOFF**2 * (1 + 1e-6)  # every lane of a pair beyond this: the pair's exp is skipped
+_COS_CONE = np.cos(visibility.CONE_HALF_ANGLE) + 1e-12  # cos θ above this: φ = 0 exactly
+_COS_SATURATION = np.cos(visibility.SATURATION_ANGLE) - 1e-12  # cos θ below this: φ = 1 exactly
 
 
 @numba.njit(fastmath=_FAST, error_model="numpy", nogil=True, cache=True)
 def _kinematics(ws, nb, chain, rest_com):
-    """World points and the arm's centre-of-mass heights above rest for lanes 0..nb of a block."""
+    """World points and the arm's centre-of-mass heights above rest for lanes 0..nb of a block.
+
+    ``ws`` is the flat workspace: with its rows a compile-time BLOCK apart, LLVM proves them
+    independent and vectorises this loop without runtime alias checks."""
+    B = BLOCK
+    q, sn, cs, x, dh = _Q * B, _SIN * B, _COS * B, _X * B, _DH * B
     cu_rest = (rest_com[0], rest_com[1], rest_com[2])
     cf_rest = (rest_com[3], rest_com[4], rest_com[5])
+    identity = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
     for b in range(nb):
-        P = _rotate((1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), _K[3], _S[3] * ws[_SIN + 3, b], ws[_COS + 3, b])
-        P = _rotate(P, _K[4], _S[4] * ws[_SIN + 4, b], ws[_COS + 4, b])
-        P = _rotate(P, _K[5], _S[5] * ws[_SIN + 5, b], ws[_COS + 5, b])
-        p = (_S[0] * ws[_Q, b], _S[1] * ws[_Q + 1, b], _S[2] * ws[_Q + 2, b])
-        sb = (ws[_SIN + 6, b], ws[_SIN + 7, b], ws[_SIN + 8, b], ws[_SIN + 9, b],
-              ws[_SIN + 10, b], ws[_SIN + 11, b], ws[_SIN + 12, b])
-        cb = (ws[_COS + 6, b], ws[_COS + 7, b], ws[_COS + 8, b], ws[_COS + 9, b],
-              ws[_COS + 10, b], ws[_COS + 11, b], ws[_COS + 12, b])
-        sr, sl, er, el, wr, wl, cu, cf = _body_chain(sb, cb, chain)
-        ws[_X, b], ws[_X + 1, b], ws[_X + 2, b] = p
-        ws[_X + 3, b], ws[_X + 4, b], ws[_X + 5, b] = _apply(P, p, sr[0], sr[1], sr[2])
-        ws[_X + 6, b], ws[_X + 7, b], ws[_X + 8, b] = _apply(P, p, sl[0], sl[1], sl[2])
-        ws[_X + 9, b], ws[_X + 10, b], ws[_X + 11, b] = _apply(P, p, er[0], er[1], er[2])
-        ws[_X + 12, b], ws[_X + 13, b], ws[_X + 14, b] = _apply(P, p, el[0], el[1], el[2])
-        ws[_X + 15, b], ws[_X + 16, b], ws[_X + 17, b] = _apply(P, p, wr[0], wr[1], wr[2])
-        ws[_X + 18, b], ws[_X + 19, b], ws[_X + 20, b] = _apply(P, p, wl[0], wl[1], wl[2])
-        ws[_DH, b] = P[6] * (cu[0] - cu_rest[0]) + P[7] * (cu[1] - cu_rest[1]) + P[8] * (cu[2] - cu_rest[2])
-        ws[_DH + 1, b] = P[6] * (cf[0] - cf_rest[0]) + P[7] * (cf[1] - cf_rest[1]) + P[8] * (cf[2] - cf_rest[2])
+        P = _rotate(identity, _K[3], _S[3] * ws[sn + 3 * B + b], ws[cs + 3 * B + b])
+        P = _rotate(P, _K[4], _S[4] * ws[sn + 4 * B + b], ws[cs + 4 * B + b])
+        P = _rotate(P, _K[5], _S[5] * ws[sn + 5 * B + b], ws[cs + 5 * B + b])
+        p = (_S[0] * ws[q + b], _S[1] * ws[q + B + b], _S[2] * ws[q + 2 * B + b])
+        s = (ws[sn + 6 * B + b], ws[sn + 7 * B + b], ws[sn + 8 * B + b], ws[sn + 9 * B + b],
+             ws[sn + 10 * B + b], ws[sn + 11 * B + b], ws[sn + 12 * B + b])
+        c = (ws[cs + 6 * B + b], ws[cs + 7 * B + b], ws[cs + 8 * B + b], ws[cs + 9 * B + b],
+             ws[cs + 10 * B + b], ws[cs + 11 * B + b], ws[cs + 12 * B + b])
+        sr, sl, er, el, wr, wl, cu, cf = _body_chain(s, c, chain)
+        ws[x + b], ws[x + B + b], ws[x + 2 * B + b] = p
+        # written out: a loop over the tuple of points would not vectorise
+        ws[x + 3 * B + b], ws[x + 4 * B + b], ws[x + 5 * B + b] = _apply(P, p, sr[0], sr[1], sr[2])
+        ws[x + 6 * B + b], ws[x + 7 * B + b], ws[x + 8 * B + b] = _apply(P, p, sl[0], sl[1], sl[2])
+        ws[x + 9 * B + b], ws[x + 10 * B + b], ws[x + 11 * B + b] = _apply(P, p, er[0], er[1], er[2])
+        ws[x + 12 * B + b], ws[x + 13 * B + b], ws[x + 14 * B + b] = _apply(P, p, el[0], el[1], el[2])
+        ws[x + 15 * B + b], ws[x + 16 * B + b], ws[x + 17 * B + b] = _apply(P, p, wr[0], wr[1], wr[2])
+        ws[x + 18 * B + b], ws[x + 19 * B + b], ws[x + 20 * B + b] = _apply(P, p, wl[0], wl[1], wl[2])
+        ws[dh + b] = P[6] * (cu[0] - cu_rest[0]) + P[7] * (cu[1] - cu_rest[1]) + P[8] * (cu[2] - cu_rest[2])
+        ws[dh + B + b] = P[6] * (cf[0] - cf_rest[0]) + P[7] * (cf[1] - cf_rest[1]) + P[8] * (cf[2] - cf_rest[2])
+
+
+@numba.njit(fastmath=_FAST, error_model="numpy", nogil=True, cache=True, inline="always")
+def _row(ws, r):
+    return ws[r * BLOCK:(r + 1) * BLOCK]
 
 
 @numba.njit(fastmath=_FAST, error_model="numpy", nogil=True, cache=True)
@@ -266,13 +284,24 @@ def _proximity_row(x0, x1, x2, c0, c1, c2, out, nb):
 
 @numba.njit(fastmath=_FAST, error_model="numpy", nogil=True, cache=True)
 def _off_gaze_row(x0, x1, x2, sight, out, nb):
-    """clip((acos(g·p̂) + 1)/2 − 0.8, 0, 1) for the points (x0, x1, x2), sight = (head, gaze)."""
+    """clip((acos(g·p̂) + 1)/2 − 0.8, 0, 1) for the points (x0, x1, x2), sight = (head, gaze).
+
+    φ is 0 inside the cone and 1 past the saturation angle; when every lane of the block is
+    clearly (1e-12 in the cosine) in one of the two, the acos is skipped."""
     h0, h1, h2, g0, g1, g2 = sight[0], sight[1], sight[2], sight[3], sight[4], sight[5]
+    between = 0
     for b in range(nb):
         v0, v1, v2 = x0[b] - h0, x1[b] - h1, x2[b] - h2
         norm = max(np.sqrt(v0 * v0 + v1 * v1 + v2 * v2), 1e-300)
         cos = min(max((v0 * g0 + v1 * g1 + v2 * g2) / norm, -1.0), 1.0)
-        out[b] = min(max(0.5 * (_acos(cos) + 1.0) - visibility.OFFSET, 0.0), 1.0)
+        out[b] = cos
+        between += (cos < _COS_CONE) & (cos > _COS_SATURATION)
+    if between == 0:
+        for b in range(nb):
+            out[b] = 0.0 if out[b] >= _COS_CONE else 1.0
+        return
+    for b in range(nb):
+        out[b] = min(max(0.5 * (_acos(out[b]) + 1.0) - visibility.OFFSET, 0.0), 1.0)
 
 
 @numba.njit(fastmath=_FAST, error_model="numpy", nogil=True, cache=True)
@@ -287,40 +316,42 @@ def _joint_effort_row(qj, w, rest, hi, inv_range, displacement, discomfort, nb):
 
 
 @numba.njit(fastmath=_FAST, error_model="numpy", nogil=True, cache=True)
-def _configuration_features(q, chain, rest_com, passive, sight, seg_w2, disp_w, lo, hi, rest_q, out, wrist, block):
+def _configuration_features(q, chain, rest_com, passive, sight, seg_w2, disp_w, lo, hi, rest_q, out, wrist):
     """φ 0..25 (distance, visibility, effort) of every configuration q (n, 15) into out[:, :26],
     and the world wrist into wrist (n, 3), BLOCK configurations at a time in structure of arrays."""
     n = q.shape[0]
-    ws = np.zeros((_ROWS, block))
-    for start in range(0, n, block):
-        nb = min(block, n - start)
+    B = BLOCK
+    ws = np.zeros(_ROWS * B)
+    for start in range(0, n, B):
+        nb = min(B, n - start)
         for b in range(nb):
             for j in range(NQ):
-                ws[_Q + j, b] = q[start + b, j]
+                ws[(_Q + j) * B + b] = q[start + b, j]
         for j in range(3, 13):
-            _sincos_row(ws[_Q + j], ws[_SIN + j], ws[_COS + j], nb)
+            _sincos_row(_row(ws, _Q + j), _row(ws, _SIN + j), _row(ws, _COS + j), nb)
         _kinematics(ws, nb, chain, rest_com)
         for a in range(4):
             r = _X + _DISTANCE_ROWS[a]
             for p in range(4):
-                _proximity_row(ws[r], ws[r + 1], ws[r + 2], passive[3 * p], passive[3 * p + 1], passive[3 * p + 2],
-                               ws[_PHI + 4 * a + p], nb)
+                _proximity_row(_row(ws, r), _row(ws, r + 1), _row(ws, r + 2),
+                               passive[3 * p], passive[3 * p + 1], passive[3 * p + 2], _row(ws, _PHI + 4 * a + p), nb)
         for k in range(7):
             r = _X + _VISIBILITY_ROWS[k]
-            _off_gaze_row(ws[r], ws[r + 1], ws[r + 2], sight, ws[_PHI + 16 + k], nb)
-        ws[_PHI + 23] = 0.0
-        ws[_PHI + 25] = 0.0
+            _off_gaze_row(_row(ws, r), _row(ws, r + 1), _row(ws, r + 2), sight, _row(ws, _PHI + 16 + k), nb)
+        displacement, potential, discomfort = _row(ws, _PHI + 23), _row(ws, _PHI + 24), _row(ws, _PHI + 25)
+        displacement[:] = 0.0
+        discomfort[:] = 0.0
         for m in range(9):
-            _joint_effort_row(ws[_Q + 6 + m], disp_w[m], rest_q[m], hi[m], 1.0 / (hi[m] - lo[m]),
-                              ws[_PHI + 23], ws[_PHI + 25], nb)
+            _joint_effort_row(_row(ws, _Q + 6 + m), disp_w[m], rest_q[m], hi[m], 1.0 / (hi[m] - lo[m]),
+                              displacement, discomfort, nb)
+        dhu, dhf = _row(ws, _DH), _row(ws, _DH + 1)
         for b in range(nb):
-            ws[_PHI + 24, b] = seg_w2[0] * ws[_DH, b] * ws[_DH, b] + seg_w2[1] * ws[_DH + 1, b] * ws[_DH + 1, b]
+            potential[b] = seg_w2[0] * dhu[b] * dhu[b] + seg_w2[1] * dhf[b] * dhf[b]
         for b in range(nb):
             for f in range(26):
-                out[start + b, f] = ws[_PHI + f, b]
-            wrist[start + b, 0] = ws[_X + 15, b]
-            wrist[start + b, 1] = ws[_X + 16, b]
-            wrist[start + b, 2] = ws[_X + 17, b]
+                out[start + b, f] = ws[(_PHI + f) * B + b]
+            for k in range(3):
+                wrist[start + b, k] = ws[(_X + 15 + k) * B + b]
 
 
 @numba.njit(error_model="numpy", nogil=True, cache=True)
@@ -344,16 +375,22 @@ def _smoothness(q, wrist, joint_scale, dt, out):
                     for k in range(3):
                         x[k, i] = wrist[t, i, k]
             sums[:] = 0.0
+            step, acc, jerk = sums[0], sums[1], sums[2]
             for k in range(dims):
                 xk = x[k]
-                step, acc, jerk = sums[0], sums[1], sums[2]
-                for i in range(n - 1):
+                if n >= 2:  # the ends, where only some of the stencils fit
+                    d = xk[1] - xk[0]
+                    step[0] += d * d
+                if n >= 3:
+                    d = xk[n - 1] - xk[n - 2]
+                    step[n - 2] += d * d
+                    a = (xk[n - 1] - 2.0 * xk[n - 2]) + xk[n - 3]
+                    acc[n - 2] += a * a
+                for i in range(1, n - 2):  # all three fit
                     d = xk[i + 1] - xk[i]
                     step[i] += d * d
-                for i in range(1, n - 1):
                     a = (xk[i + 1] - 2.0 * xk[i]) + xk[i - 1]
                     acc[i] += a * a
-                for i in range(1, n - 2):
                     j = ((xk[i + 2] - 3.0 * xk[i + 1]) + 3.0 * xk[i]) - xk[i - 1]
                     jerk[i] += j * j
             col = 26 + 4 * space
@@ -390,7 +427,7 @@ def _rest_com_in_pelvis(chain: tuple[float, ...]) -> np.ndarray:
     return np.array(_rest_centres_of_mass(tuple(s for s, _ in sc), tuple(c for _, c in sc), chain))
 
 
-def fused_waypoint_features(q: np.ndarray, ctx: Context, dt: float, block: int = BLOCK) -> np.ndarray:
+def fused_waypoint_features(q: np.ndarray, ctx: Context, dt: float) -> np.ndarray:
     """φ_i ``(T, N, 34)`` for configurations q ``(T, N, 15)`` (already validated), in one pass."""
     t, n, _ = q.shape
     q = np.ascontiguousarray(q, dtype=np.float64)
@@ -404,6 +441,6 @@ def fused_waypoint_features(q: np.ndarray, ctx: Context, dt: float, block: int =
         q.reshape(t * n, NQ), chain, _rest_com_in_pelvis(chain), passive,
         np.concatenate([ctx.passive_head, ctx.passive_gaze]), effort.segment_weights(body) ** 2,
         effort.DISPLACEMENT_WEIGHTS / MOTION_RANGE[bj], LOWER[bj], UPPER[bj], REST[bj],
-        out.reshape(t * n, NF), wrist.reshape(t * n, 3), block)
+        out.reshape(t * n, NF), wrist.reshape(t * n, 3))
     _smoothness(q, wrist, smoothness.JOINT_SCALE, float(dt), out)
     return out
