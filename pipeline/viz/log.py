@@ -112,16 +112,11 @@ def joint_matrix(df: pd.DataFrame, name: str, prefix: str = "") -> np.ndarray:
 
 
 def bodies_by_subject(subjects: Table | None) -> dict[tuple[str, str], Body]:
-    """Each ``(take, subject)``'s Body from the subjects table's segment lengths (the default body if none)."""
+    """Each ``(take, subject)``'s Body from the subjects table's segment lengths."""
     if subjects is None:
         return {}
     df = as_frame(subjects, "subjects", ("take", "subject", *SEGMENTS))
-    out = {}
-    for row in df.itertuples(index=False):
-        lengths = {s: float(getattr(row, s)) for s in SEGMENTS}
-        mass = float(row.mass) if "mass" in df.columns else DEFAULT_BODY.mass
-        out[(str(row.take), str(row.subject))] = Body(**lengths, mass=mass)
-    return out
+    return {(str(row["take"]), str(row["subject"])): row_body(row) or DEFAULT_BODY for _, row in df.iterrows()}
 
 
 def _body(bodies: Mapping[tuple[str, str], Body], take: object, subject: object) -> Body:
@@ -160,6 +155,12 @@ def cost_colors(cost: np.ndarray) -> np.ndarray:
 def subject_color(name: object) -> np.ndarray:
     """A person's or object's colour, fixed by its name, so markers, skeleton, plots and reaches agree."""
     return PALETTE[zlib.crc32(str(name).encode()) % (len(PALETTE) - 1)]  # the last (grey) is kept for "no cost"
+
+
+def next_color(color: np.ndarray) -> np.ndarray:
+    """The subject colour after ``color`` in the palette."""
+    k = int(np.flatnonzero((PALETTE == color).all(axis=1))[0])
+    return PALETTE[(k + 1) % (len(PALETTE) - 1)]
 
 
 def method_colors(methods: Iterable[str]) -> dict[str, np.ndarray]:
@@ -308,11 +309,11 @@ def context_bodies(contexts: Table | None) -> dict[object, tuple[Body, Body | No
     df = as_frame(contexts, "contexts", ("demo_id",))
     out = {}
     for _, row in df.iterrows():
-        out[row["demo_id"]] = (context_body(row, "active_body_") or DEFAULT_BODY, context_body(row, "passive_body_"))
+        out[row["demo_id"]] = (row_body(row, "active_body_") or DEFAULT_BODY, row_body(row, "passive_body_"))
     return out
 
 
-def context_body(row: pd.Series, prefix: str) -> Body | None:
+def row_body(row: pd.Series, prefix: str = "") -> Body | None:
     """The Body of ``<prefix><segment>`` entries of a row, or None if they are absent or NaN."""
     if not all(f"{prefix}{s}" in row.index for s in SEGMENTS):
         return None
@@ -363,7 +364,7 @@ def log_reaches(
         ctx = c.loc[demo_id] if c is not None and demo_id in c.index else None
         if isinstance(ctx, pd.DataFrame):
             ctx = ctx.iloc[0]
-        active_body = (context_body(ctx, "active_body_") if ctx is not None else None) or _body(
+        active_body = (row_body(ctx, "active_body_") if ctx is not None else None) or _body(
             bodies, take, reach.get("active", ""))
         points, _ = forward_kinematics(joint_matrix(whole, "demos"), active_body)
         strips, per = skeleton_strips(points)
@@ -382,7 +383,7 @@ def log_reaches(
             with at_time(rec, timeline, 0):
                 passive_color = subject_color(reach.get("passive", ""))
                 if np.array_equal(passive_color, color):  # two names may hash to one colour: tell them apart
-                    passive_color = PALETTE[(int(np.flatnonzero((PALETTE == color).all(axis=1))[0]) + 1) % 7]
+                    passive_color = next_color(color)
                 log_context(rec, "/reach", ctx, _body(bodies, take, reach.get("passive", "")), passive_color)
     return timelines
 
@@ -393,7 +394,7 @@ def log_context(rec: rr.RecordingStream, root: str, ctx: pd.Series, passive_body
     partner; lengths from the row, else ``passive_body``) and ``<root>/objects`` (named points)."""
     passive = joint_matrix(ctx.to_frame().T, "contexts", prefix="passive_")
     if np.isfinite(passive).all():
-        points, _ = forward_kinematics(passive, context_body(ctx, "passive_body_") or passive_body)
+        points, _ = forward_kinematics(passive, row_body(ctx, "passive_body_") or passive_body)
         rec.log(f"{root}/passive", rr.LineStrips3D(skeleton_strips(points)[0], colors=[passive_color]))
     names, objects = context_objects(ctx)
     if len(objects):
