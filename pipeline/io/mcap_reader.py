@@ -5,7 +5,7 @@ so a truncated log keeps every complete message before the cut, including those 
 compressed stream is decompressed as far as it goes). Chunk CRCs are checked; a chunk that fails is dropped
 and reported with its byte offset. Channels whose schema is not a known family are listed and skipped.
 
-Families: ``mocap4r2_msgs/msg/Markers`` and ``mocap_msgs/msg/Markers`` (fast numpy decoder,
+Families: ``mocap4r2_msgs/msg/Markers`` and ``mocap_msgs/msg/Markers`` (fast compiled decoder,
 :mod:`pipeline.io.markers_cdr`, checked against mcap_ros2 on each channel's first message), their
 ``RigidBodies``, ``geometry_msgs/msg/PoseStamped`` and ``TransformStamped``, ``tf2_msgs/msg/TFMessage``
 (mcap_ros2), and ``foxglove.FrameTransform``, ``FrameTransforms``, ``PoseInFrame``, ``PosesInFrame`` (JSON).
@@ -16,6 +16,7 @@ A sample's time is its header stamp when every stamp on its channel is set (non-
 from __future__ import annotations
 
 import json
+import mmap
 import os
 import struct
 import sys
@@ -398,10 +399,21 @@ class _LogReader:
     # -- the file -------------------------------------------------------------------------------------------
 
     def read(self) -> None:
-        data = memoryview(self.path.read_bytes())
+        with open(self.path, "rb") as f:
+            if os.fstat(f.fileno()).st_size < len(MAGIC) or f.read(len(MAGIC)) != MAGIC:
+                raise InputError(f"{self.path}: not an MCAP file (no MCAP magic at byte 0)")
+            # Mapped, not read: a chunk is copied out only while it is decompressed.
+            mapped = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
+            try:
+                self._walk(memoryview(mapped))
+            finally:
+                try:
+                    mapped.close()
+                except BufferError:  # a view still held by an exception's traceback: the collector closes it
+                    pass
+
+    def _walk(self, data: memoryview) -> None:
         n = len(data)
-        if bytes(data[:8]) != MAGIC:
-            raise InputError(f"{self.path}: not an MCAP file (no MCAP magic at byte 0)")
         pos, complete = 8, False
         with tqdm(total=n, unit="B", unit_scale=True, desc=self.path.name, file=sys.stderr, leave=False,
                   disable=not self.progress or n < _PROGRESS_MIN_BYTES) as bar:

@@ -21,6 +21,7 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
+import numba
 import numpy as np
 import pyarrow as pa
 import yaml
@@ -96,12 +97,31 @@ def _series(keys: list[tuple[str, str] | None]) -> tuple[np.ndarray, list[tuple[
     return np.array([where[k] if k is not None else -1 for k in keys], np.int64), distinct
 
 
-def _first_per_cell(cell: np.ndarray) -> np.ndarray | None:
-    """Indices of the first occurrence of each distinct cell, in arrival order; None if all are distinct."""
-    if not cell.size or np.bincount(cell).max() <= 1:
-        return None
-    _, first = np.unique(cell, return_index=True)
-    return np.sort(first)
+@numba.njit(cache=True)
+def _scatter_first(series_of_name, frame_of_message, message, name, xyz, n_frames, n_series):
+    """Dense (F·S, 3) grid of marker positions; of several samples in one cell the first to arrive is kept.
+
+    Returns the grid (NaN where unobserved), which cells were observed, the duplicates dropped and how many
+    kept samples were NaN on the wire.
+    """
+    grid = np.full((n_frames * n_series, 3), np.nan)
+    observed = np.zeros(n_frames * n_series, np.bool_)
+    duplicates = 0
+    nan = 0
+    for k in range(name.size):
+        s = series_of_name[name[k]]
+        if s < 0:
+            continue
+        cell = frame_of_message[message[k]] * n_series + s
+        if observed[cell]:
+            duplicates += 1
+            continue
+        observed[cell] = True
+        for j in range(3):
+            grid[cell, j] = xyz[k, j]
+        if np.isnan(xyz[k, 0]) or np.isnan(xyz[k, 1]) or np.isnan(xyz[k, 2]):
+            nan += 1
+    return grid, observed, duplicates, nan
 
 
 # -- plausibility ------------------------------------------------------------------------------------------
@@ -265,23 +285,14 @@ def _dense_markers(m: MarkerSamples, manifest: Manifest | None, frame: _Frame) -
     unassigned = [f"{topic}: {name}" for topic, name, key in zip(m.name_topic, m.names, keys) if key is None]
     name_series, series = _series(keys)
     frame_times, frame_of_message = np.unique(m.message_time - frame.start, return_inverse=True)
-    of_name = name_series[m.name] if m.names else np.zeros(0, np.int64)
-    keep = of_name >= 0
     n_frames, n_series = frame_times.size, len(series)
-    cell = frame_of_message[m.message[keep]] * n_series + of_name[keep]
-    xyz = m.xyz[keep]
-    first = _first_per_cell(cell)
-    duplicates = 0
-    if first is not None:
-        duplicates = int(cell.size - first.size)
-        cell, xyz = cell[first], xyz[first]
-    grid = np.full((n_frames * n_series, 3), np.nan)
-    grid[cell] = xyz
+    grid, observed, duplicates, nan_in_messages = _scatter_first(
+        name_series, frame_of_message.astype(np.int64), m.message, m.name, m.xyz, n_frames, n_series)
     grid = frame.positions(grid)
     occluded = np.isnan(grid).any(axis=1)
     grid[occluded] = np.nan
-    seen = np.zeros(n_frames, bool)
-    seen[cell // max(n_series, 1)] = True
+    seen = observed.reshape(n_frames, n_series).any(axis=1)
+    n_observed = int(observed.sum())
     if not seen.all():
         # Frames whose messages held no marker of any subject (only unassigned ones) are not frames of the take.
         frame_times = frame_times[seen]
@@ -289,8 +300,8 @@ def _dense_markers(m: MarkerSamples, manifest: Manifest | None, frame: _Frame) -
         occluded = occluded.reshape(n_frames, n_series)[seen].ravel()
     rows = frame_times.size * n_series
     stats = {"series": n_series, "rows": int(rows), "occluded": int(occluded.sum()),
-             "missing_from_messages": int(rows - cell.size), "nan_in_messages": int(np.isnan(xyz).any(axis=1).sum()),
-             "duplicates_dropped": duplicates}
+             "missing_from_messages": int(rows - n_observed), "nan_in_messages": int(nan_in_messages),
+             "duplicates_dropped": int(duplicates)}
     return _Markers(frame_times, series, grid, occluded, stats, unassigned)
 
 
