@@ -272,7 +272,7 @@ def test_sample_cost_is_the_learned_weights_on_normalised_features(samples, weig
 def test_weights_bar_chart_and_learning_curve(tmp_path, weights):
     def fn(rec):
         log.log_weights(rec, weights)
-        log.log_learning_curve(rec, log.learning_curve_of({"loss_history": [3.0, 2.0, 1.5], "iterations": 3}))
+        log.log_learning_curve(rec, pd.DataFrame(dict(iteration=[1, 2, 3], loss=[3.0, 2.0, 1.5])))
 
     got = read_back(record(tmp_path, fn))
     bars = column(got["/weights"], "BarChart:values")[0][0]  # a tensor: {shape, names, buffer}
@@ -348,7 +348,8 @@ def run_dir(tmp_path, markers, joints, subjects, segment_tables, samples, weight
     write(run / "sample" / "samples_view.parquet", samples.drop(columns="cost"))  # the contract has no cost
     write(run / "sample" / "features.parquet", features_of(samples, weights))
     write(run / "learn" / "weights.parquet", weights)
-    (run / "learn" / "metrics.json").write_text(json.dumps({"loss": 1.5, "loss_history": [3.0, 2.0, 1.5]}))
+    write(run / "learn" / "learn_curve.parquet", pd.DataFrame(dict(iteration=[1, 2, 3], loss=[3.0, 2.0, 1.5])))
+    (run / "learn" / "learn_metrics.json").write_text(json.dumps({"loss": 1.5, "iterations": 3, "converged": True}))
     return run
 
 
@@ -359,7 +360,7 @@ def test_stage_dir_recording_holds_every_table_and_a_blueprint(tmp_path, run_dir
                    "/samples/paths", "/weights", "/plots/learning/loss", "/summary"):
         assert entity in got, entity
     summary = column(got["/summary"], "TextDocument:text")[0][0]
-    assert "samples_view.parquet" in summary and "metrics.json" in summary
+    assert "samples_view.parquet" in summary and "learn_metrics.json" in summary and "**iterations**: 3" in summary
     assert f"| take 1 | bob | {BOB.lumbar:.4g} |" in summary
     assert path.stat().st_mode & 0o044  # readable by others, like the tables beside it
     assert RrdReader(path).blueprints()

@@ -522,32 +522,17 @@ def markdown_table(df: pd.DataFrame, index: str | None = None) -> str:
     return "\n".join("| " + " | ".join(r) + " |" for r in [head, ["---"] * len(head), *rows])
 
 
-def log_learning_curve(rec: rr.RecordingStream, curve: Table | Mapping[str, Sequence[float]]) -> None:
-    """A learning curve (an ``iteration`` column or the row order, plus numeric series such as loss) →
-    ``/plots/learning/<series>`` over the ``iteration`` timeline."""
-    df = pd.DataFrame(dict(curve)) if isinstance(curve, Mapping) else as_frame(curve, "learning curve")
-    iteration = df["iteration"].to_numpy(dtype=np.int64) if "iteration" in df.columns else np.arange(len(df))
+def log_learning_curve(rec: rr.RecordingStream, curve: Table) -> None:
+    """learn_curve (iteration, loss, and any other numeric series) → ``/plots/learning/<series>`` over the
+    ``iteration`` timeline."""
+    df = as_frame(curve, "learn_curve", ("iteration",))
+    iteration = df["iteration"].to_numpy(dtype=np.int64)
     for series in df.columns:
         if series == "iteration" or not pd.api.types.is_numeric_dtype(df[series]):
             continue
         rec.log(entity("plots", "learning", series), rr.SeriesLines(names=[str(series)]), static=True)
         rr.send_columns(entity("plots", "learning", series), indexes=[rr.TimeColumn("iteration", sequence=iteration)],
                         columns=rr.Scalars.columns(scalars=df[series].to_numpy(dtype=float)), recording=rec)
-
-
-def learning_curve_of(metrics: Mapping) -> dict[str, list[float]] | None:
-    """The loss history inside a learn-stage metrics JSON: the first value under a key naming a history or
-    curve that is a list of numbers, or a list of records / a dict of equal-length lists of numbers."""
-    for key, value in metrics.items():
-        if not any(word in key for word in ("history", "curve", "trace")):
-            continue
-        if isinstance(value, list) and value and all(isinstance(v, (int, float)) for v in value):
-            return {key.replace("_history", "") or "loss": [float(v) for v in value]}
-        if isinstance(value, list) and value and all(isinstance(v, Mapping) for v in value):
-            return pd.DataFrame(value).to_dict(orient="list")
-        if isinstance(value, Mapping) and value and all(isinstance(v, list) for v in value.values()):
-            return {k: list(v) for k, v in value.items()}
-    return None
 
 
 def log_summary(rec: rr.RecordingStream, sections: Mapping[str, str]) -> None:

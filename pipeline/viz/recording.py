@@ -204,10 +204,6 @@ def log_stage_dir(rec: rr.RecordingStream, directory: str | os.PathLike,
         if not isinstance(metrics, dict):
             continue
         sections[path.name] = log.metrics_markdown(metrics)
-        curve = log.learning_curve_of(metrics)
-        if curve is not None and not contents.learning_curve:
-            log.log_learning_curve(rec, curve)
-            contents.learning_curve = True
     log.log_summary(rec, sections)
     contents.summary = True
     log.log_world_axes(rec, *roots)
