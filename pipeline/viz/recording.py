@@ -1,8 +1,9 @@
 """A recording of whatever stage output a directory holds: find the tables, log each, lay them out.
 
 Tables are recognised by their columns, not their file names, so a stage that renames an output (or a run
-directory that nests every stage's folder) still shows. Tables that are only read for context (subjects
-for segment lengths, demos and reaches for who did a sampled demo) are joined across the directory tree.
+directory that nests every stage's folder) still shows. Tables that others need are joined across the tree:
+subjects and contexts for segment lengths and the partner, features and weights for the sample costs; other
+stages' folders can lend those without being drawn (``context``).
 """
 
 from __future__ import annotations
