@@ -4,17 +4,13 @@ Markers of every stream go out together, one ``Markers`` message per frame time 
 marker named ``<subject>:<name>``; an occluded (NaN) marker is left out of its frame, as a live driver would.
 Poses go out in one of these families (topic and naming as the drivers that publish them):
 
-=========================== ===================================== =================================================
-``poses_as``                topic                                  body named by
-=========================== ===================================== =================================================
-``mocap4r2_rigidbodies``    ``/rigid_bodies`` (one msg per frame)  ``rigid_body_name = <subject>:<body>``
-``mocap_msgs_rigidbodies``  ``/rigid_bodies`` (older package)      same
-``tf``                      ``/tf`` (TFMessage per frame)          ``child_frame_id = vicon/<subject>/<body>``
-``transform_stamped``       ``/vicon/<subject>/<body>``            topic and ``child_frame_id`` (vicon_bridge)
-``pose_stamped``            ``/<subject>/<body>/pose``             topic
-``foxglove_frame_transform`` ``/frame_transforms`` (JSON)          ``child_frame_id = <subject>/<body>``
-``foxglove_poses_in_frame`` ``/<subject>/<body>/poses`` (JSON)     topic
-=========================== ===================================== =================================================
+- ``mocap4r2_rigidbodies`` / ``mocap_msgs_rigidbodies``: ``/rigid_bodies``, one RigidBodies message per frame,
+  ``rigid_body_name = <subject>:<body>``;
+- ``tf``: ``/tf``, one TFMessage per frame, ``child_frame_id = vicon/<subject>/<body>`` (vicon_bridge);
+- ``transform_stamped``: topic ``/vicon/<subject>/<body>``, ``child_frame_id = vicon/<subject>/<body>`` (vicon_bridge);
+- ``pose_stamped``: topic ``/<subject>/<body>/pose``;
+- ``foxglove_frame_transform``: ``/frame_transforms`` (JSON), ``child_frame_id = <subject>/<body>``;
+- ``foxglove_poses_in_frame``: topic ``/<subject>/<body>/poses`` (JSON), one pose per message.
 
 A body that is its own subject (an object: ``subject == body``) is named by the subject alone where the
 family uses one name (``rigid_body_name = box``). Parent frame: ``world``. Log time and header stamps are
