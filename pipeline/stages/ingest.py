@@ -27,11 +27,11 @@ import pyarrow as pa
 import yaml
 
 from pipeline.errors import InputError
-from pipeline.stages.params import add_params_arguments, params_from_args
 from pipeline.io.manifest import METRES_PER_UNIT, Manifest, guess_body, guess_marker, load_manifest, manifest_from_dict
 from pipeline.io.mcap_reader import POSE_KINDS, LogContent, MarkerSamples, PoseSamples, read_log
 from pipeline.io.mcap_writer import MANIFEST_METADATA
 from pipeline.io.store import write_json_atomic, write_table
+from pipeline.stages.params import add_params_arguments, params_from_args
 
 CONTRACT_VERSION = "1"
 _Q_Y_UP_TO_Z_UP = np.array([np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5)])  # (x, y, z, w): +90° about x
