@@ -5,13 +5,20 @@ ifeq ($(UV),)
 UV := python3 -m uv
 endif
 
-.PHONY: setup run test test-fast bench
+.PHONY: setup run recovery test test-fast bench
 
 setup:
 	@command -v uv >/dev/null 2>&1 || python3 -m uv --version >/dev/null 2>&1 || python3 -m pip install --quiet "uv==0.13.14"
 	$(UV) sync --frozen
 
 run: setup
+	@git rev-parse --git-dir >/dev/null 2>&1 || git init -q
+	$(UV) run dvc repro
+	@echo "tables: runs/fixtures/<stage>/*.parquet   recordings: runs/fixtures/<stage>.rrd (mocap-ioc view DIR)"
+	@echo "metrics: runs/fixtures/learn/learn_metrics.json runs/fixtures/evaluate/evaluate_metrics.json"
+	$(UV) run dvc metrics show
+
+recovery: setup
 	$(UV) run mocap-ioc experiment recovery --out out/recovery
 
 test: setup

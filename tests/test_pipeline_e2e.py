@@ -1,0 +1,81 @@
+"""End to end on the bundled fixtures: the stages chained by DVC, cached, and rerun only downstream of a change."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
+FAST = {  # small enough for CI, large enough to exercise every stage
+    "sample": {"k": 20, "workers": 2},
+    "evaluate": {"stomp_iterations": 20, "polish_iterations": 20, "max_demos": 2},
+}
+
+
+def _project_copy(tmp_path: Path) -> Path:
+    work = tmp_path / "project"
+    work.mkdir()
+    for name in ("dvc.yaml", "params.yaml", ".dvcignore"):
+        if (ROOT / name).exists():
+            shutil.copy(ROOT / name, work / name)
+    for name in ("pipeline", "schemas", "datasets"):
+        shutil.copytree(ROOT / name, work / name, ignore=shutil.ignore_patterns("__pycache__"))
+    params = yaml.safe_load((work / "params.yaml").read_text())
+    for stage, values in FAST.items():
+        params.setdefault(stage, {}).update(values)
+    (work / "params.yaml").write_text(yaml.safe_dump(params))
+    env = _env()
+    for cmd in (["git", "init", "-q"], [str(BIN / "dvc"), "init", "-q"]):
+        subprocess.run(cmd, cwd=work, check=True, env=env)
+    return work
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ)
+    env["PATH"] = f"{BIN}{os.pathsep}{env['PATH']}"
+    env["DVC_NO_ANALYTICS"] = "1"
+    env.setdefault("GIT_AUTHOR_NAME", "ci")
+    env.setdefault("GIT_AUTHOR_EMAIL", "ci@example.invalid")
+    return env
+
+
+def _repro(work: Path) -> tuple[set[str], str]:
+    out = subprocess.run([str(BIN / "dvc"), "repro"], cwd=work, env=_env(), capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    return set(re.findall(r"Running stage '(\w+)'", out.stdout)), out.stdout
+
+
+@pytest.mark.slow
+def test_dvc_repro_runs_every_stage_caches_and_reruns_only_downstream(tmp_path):
+    work = _project_copy(tmp_path)
+    ran, _ = _repro(work)
+    assert ran == {"ingest", "retarget", "segment", "sample", "learn", "evaluate"}
+    run = work / "runs" / "fixtures"
+    for table in ("ingest/markers.parquet", "retarget/joints.parquet", "segment/demos.parquet",
+                  "sample/features.parquet", "learn/weights.parquet", "evaluate/evaluation.parquet"):
+        assert pq.ParquetFile(run / table).metadata.num_rows > 0, table
+    for stage in ("ingest", "retarget", "segment", "sample", "learn", "evaluate"):
+        assert (run / f"{stage}.rrd").stat().st_size > 0
+    metrics = json.loads((run / "learn" / "learn_metrics.json").read_text())
+    assert metrics["demos_train"] > 0 and metrics["heldout_reaches"]
+    evaluation = json.loads((run / "evaluate" / "evaluate_metrics.json").read_text())
+    assert set(evaluation["median"]) == {"learned", "uniform", "distance", "zero", "straight"}
+
+    ran, stdout = _repro(work)
+    assert ran == set(), stdout
+
+    params = yaml.safe_load((work / "params.yaml").read_text())
+    params["learn"]["lam"] = 2e-4
+    (work / "params.yaml").write_text(yaml.safe_dump(params))
+    ran, _ = _repro(work)
+    assert ran == {"learn", "evaluate"}
