@@ -12,6 +12,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
+import rerun as rr
 from rerun.chunk import RrdReader
 
 from pipeline.cli import main
@@ -433,6 +434,25 @@ def test_blueprint_lays_out_the_views_of_what_was_logged(tmp_path, run_dir):
     assert not any(kind == "3D" for kind, _ in learn_only)
     assert ("timeline", "iteration") in learn_only
     assert ("timeline", "reach_0") in blueprint_views(save_stage_rrd(run_dir / "segment", tmp_path / "segment.rrd"))
+
+
+def test_view_without_save_spawns_a_viewer(tmp_path, run_dir, monkeypatch):
+    """The viewer is never started in tests: spawn is replaced by a save, to see what the viewer would get."""
+    sink = tmp_path / "spawned.rrd"
+    monkeypatch.setattr(rr.RecordingStream, "spawn", lambda self, **kw: self.save(sink))
+    assert main(["view", str(run_dir / "learn")]) == 0
+    got = read_back(sink)
+    assert "/weights" in got and RrdReader(sink).blueprints()
+
+
+def test_strip_array_cuts_vertices_by_lengths():
+    rng = np.random.default_rng(2)
+    lengths = rng.integers(0, 5, size=40)
+    vertices = rng.normal(size=(int(lengths.sum()), 3))
+    strips = log.strip_array(vertices, lengths).to_pylist()
+    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    for strip, s0, n in zip(strips, starts, lengths):
+        assert_allclose(np.array(strip).reshape(-1, 3), vertices[s0:s0 + n], atol=1e-6)
 
 
 def test_empty_stage_outputs_make_a_recording(tmp_path, segment_tables):
