@@ -24,6 +24,8 @@ tests/test_features.py holds the kernel to the reference.
 
 from __future__ import annotations
 
+import functools
+
 import numba
 import numpy as np
 from numba import types
@@ -31,7 +33,7 @@ from numba.extending import intrinsic
 
 from pipeline.features import distance, effort, smoothness, visibility
 from pipeline.features.context import Context
-from pipeline.human.body import COM_FRACTIONS
+from pipeline.human.body import COM_FRACTIONS, Body
 from pipeline.human.joints import AXES, BODY_JOINTS, LOWER, MOTION_RANGE, NQ, REST, UPPER
 from pipeline.human.kinematics import POINT_INDEX, joint_offsets, point_offsets
 
@@ -47,6 +49,8 @@ _PELVIS, _SHOULDER_R, _SHOULDER_L = POINT_INDEX["pelvis"], POINT_INDEX["shoulder
 _ELBOW_R, _ELBOW_L = POINT_INDEX["elbow_r"], POINT_INDEX["elbow_l"]
 _WRIST_R, _WRIST_L = POINT_INDEX["wrist_r"], POINT_INDEX["wrist_l"]
 _OFFSET_JOINTS = (6, 9, 12)  # the only joints whose origin is offset from their parent's, up to the wrist
+_FIRST_BODY_JOINT, _N_BODY_JOINTS = int(BODY_JOINTS[0]), len(BODY_JOINTS)
+assert np.array_equal(BODY_JOINTS, np.arange(_FIRST_BODY_JOINT, _FIRST_BODY_JOINT + _N_BODY_JOINTS))
 
 # fdlibm (Sun Microsystems, 1993) kernel coefficients.
 _TWO_OVER_PI = 6.36619772367581382433e-01
@@ -341,9 +345,9 @@ def _configuration_features(q, chain, rest_com, passive, sight, seg_w2, disp_w, 
         displacement, potential, discomfort = _row(ws, _PHI + 23), _row(ws, _PHI + 24), _row(ws, _PHI + 25)
         displacement[:] = 0.0
         discomfort[:] = 0.0
-        for m in range(9):
-            _joint_effort_row(_row(ws, _Q + 6 + m), disp_w[m], rest_q[m], hi[m], 1.0 / (hi[m] - lo[m]),
-                              displacement, discomfort, nb)
+        for m in range(_N_BODY_JOINTS):
+            _joint_effort_row(_row(ws, _Q + _FIRST_BODY_JOINT + m), disp_w[m], rest_q[m], hi[m],
+                              1.0 / (hi[m] - lo[m]), displacement, discomfort, nb)
         dhu, dhf = _row(ws, _DH), _row(ws, _DH + 1)
         for b in range(nb):
             potential[b] = seg_w2[0] * dhu[b] * dhu[b] + seg_w2[1] * dhf[b] * dhf[b]
@@ -408,7 +412,8 @@ def _rest_centres_of_mass(s, c, chain):
     return cu + cf
 
 
-def _chain_constants(body) -> tuple[float, ...]:
+@functools.cache
+def _chain_constants(body: Body) -> tuple[float, ...]:
     """Torso, shoulder and elbow joint offsets, the six points' offsets and the two centre-of-mass
     fractions, as the flat tuple _body_chain reads."""
     joff = joint_offsets(body)
@@ -420,11 +425,14 @@ def _chain_constants(body) -> tuple[float, ...]:
     return tuple(float(v) for v in (*joff[list(_OFFSET_JOINTS)].ravel(), *poff.ravel(), *frac))
 
 
+@functools.cache
 def _rest_com_in_pelvis(chain: tuple[float, ...]) -> np.ndarray:
     """The arm's centres of mass at rest in the pelvis frame by the kernel's own chain and sin/cos,
     so that Δh is exactly 0 at rest, (6,)."""
     sc = [_sincos(REST[j]) for j in range(6, 13)]
-    return np.array(_rest_centres_of_mass(tuple(s for s, _ in sc), tuple(c for _, c in sc), chain))
+    com = np.array(_rest_centres_of_mass(tuple(s for s, _ in sc), tuple(c for _, c in sc), chain))
+    com.setflags(write=False)
+    return com
 
 
 def fused_waypoint_features(q: np.ndarray, ctx: Context, dt: float) -> np.ndarray:
