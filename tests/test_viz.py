@@ -186,6 +186,16 @@ def test_skeleton_is_forward_kinematics_with_each_subjects_lengths(tmp_path, joi
     assert_allclose(np.ravel(ik), 0.01 + 0.001 * np.arange(N_FRAMES))
 
 
+def test_segment_chains_skip_unseen_segments(tmp_path):
+    rows = [dict(take="t", time_ns=t, subject="p", body=b, x=float(k), y=float(t), z=1.0, qx=0.0, qy=0.0, qz=0.0, qw=1.0)
+            for t in (0, 10) for k, b in enumerate(("Hip", "Ab", "Chest", "Neck", "Head")) if not (t == 10 and b == "Ab")]
+    rows.append(dict(take="t", time_ns=20, subject="p", body="Head", x=0.0, y=0.0, z=0.0, qx=0.0, qy=0.0, qz=0.0, qw=1.0))
+    got = read_back(record(tmp_path, lambda rec: log.log_bodies(rec, pd.DataFrame(rows))))
+    chains = column(got["/world/t/p/segments"], "LineStrips3D:strips", "time")
+    assert [len(c) for c in chains] == [1, 1, 0]  # the spine; at 20 ns only the head is seen
+    assert_allclose(np.array(chains[1][0])[:, 0], [0, 2, 3, 4])  # the unseen Ab is left out of the line
+
+
 def test_bodies_are_transforms_over_time(tmp_path):
     bodies = pd.DataFrame(dict(take="t", time_ns=[0, 10, 20], subject="cup", body="cup", x=[0.1, 0.2, 0.3], y=0.0,
                                z=0.8, qx=0.0, qy=0.0, qz=np.sin(0.25), qw=np.cos(0.25)))
@@ -492,6 +502,11 @@ def test_real_two_person_recordings_through_import_and_ingest(tmp_path):
     translations = column(got["/world/kth/taker/bodies/RHand"], "Transform3D:translation", "time")
     assert len(translations) == len(hand) > 700
     assert_allclose(np.ravel(translations[400]), hand[["x", "y", "z"]].to_numpy()[400], atol=1e-6)
+    # the taker's tracked segments are joined up: spine, and each arm from the chest
+    chains = column(got["/world/kth/taker/segments"], "LineStrips3D:strips", "time")
+    assert len(chains) == len(hand) and [len(c) for c in chains[400]] == [5, 5, 5]
+    at = bodies[(bodies["take"] == "kth") & (bodies.subject == "taker")].query("time_ns == @hand.time_ns.iloc[400]")
+    assert_allclose(chains[400][2][-1], at[at.body == "RHand"][["x", "y", "z"]].to_numpy()[0], atol=1e-6)
     subjects = sorted(markers[markers["take"] == "tennis"].subject.unique())
     assert len(subjects) == 2
     frame = markers[(markers.subject == subjects[1]) & (markers.frame == 300) & ~markers.occluded].sort_values("marker")

@@ -6,6 +6,7 @@ Entity layout (timelines in brackets; ``time`` is a duration timeline of ``time_
 ========================================  ============================================  =========================
 ``/world/<take>/<subject>/markers``       Points3D, keypoint ids = marker names          [time, frame]
 ``/world/<take>/<subject>/bodies/<body>`` Transform3D + static box and axes              [time]
+``/world/<take>/<subject>/segments``      LineStrips3D through tracked segments          [time]
 ``/world/<take>/<subject>/skeleton``      LineStrips3D of the 15-DoF model's points      [time, frame]
 ``/plots/ik_rms_m/<take>/<subject>``      Scalars                                        [time, frame]
 ``/reach/{active,passive,objects,label}`` one reach per timeline, sequence = waypoint     [reach_<id>]
@@ -52,6 +53,12 @@ _SKELETON_INDEX = np.array([POINT_INDEX[p] for strip in SKELETON for p in strip]
 _SKELETON_LENGTHS = np.array([len(strip) for strip in SKELETON])
 WRIST = POINT_INDEX["wrist_r"]
 SEGMENTS = ("lumbar", "trunk", "neck", "shoulder_width", "upper_arm", "forearm", "hand")
+#: tracked segments joined by lines, in the names of OptiTrack Motive skeletons (matched case-insensitively).
+SEGMENT_CHAINS: tuple[tuple[str, ...], ...] = (
+    ("hip", "ab", "chest", "neck", "head"),
+    ("chest", "lshoulder", "luarm", "lfarm", "lhand"),
+    ("chest", "rshoulder", "ruarm", "rfarm", "rhand"),
+)
 
 #: distinguishable colours (RGBA) for subjects and methods, in order of appearance.
 PALETTE = np.array(
@@ -228,10 +235,13 @@ def log_markers(rec: rr.RecordingStream, markers: Table) -> None:
 
 def log_bodies(rec: rr.RecordingStream, bodies: Table) -> None:
     """bodies (take, time_ns, subject, body, x, y, z, qx, qy, qz, qw) → ``/world/<take>/<subject>/bodies/<body>``
-    as a Transform3D series, with a small box and axes drawn in the body frame."""
+    as a Transform3D series, with a small box and axes drawn in the body frame. A person tracked as segments
+    (OptiTrack skeleton names) also gets its :data:`SEGMENT_CHAINS` drawn at ``…/<subject>/segments``."""
     df = as_frame(bodies, "bodies", ("take", "time_ns", "body", "x", "y", "z", "qx", "qy", "qz", "qw"))
     if "subject" not in df.columns:
         df = df.assign(subject=df["body"])
+    for (take, subject), g in df.groupby(["take", "subject"], sort=True):
+        log_segment_chains(rec, take, subject, g)
     for (take, subject, body), g in df.groupby(["take", "subject", "body"], sort=True):
         g = g.sort_values("time_ns", kind="stable")
         path = entity("world", take, subject, "bodies", body)
@@ -246,6 +256,34 @@ def log_bodies(rec: rr.RecordingStream, bodies: Table) -> None:
             ),
             recording=rec,
         )
+
+
+def log_segment_chains(rec: rr.RecordingStream, take: object, subject: object, g: pd.DataFrame) -> None:
+    """Lines through the origins of one subject's tracked segments (rows ``g`` of the bodies table) along
+    SEGMENT_CHAINS, per sample time; a chain is drawn through the segments seen at that time, if two are."""
+    names = {str(b).lower(): b for b in g["body"].unique()}
+    chains = [[names[n] for n in chain if n in names] for chain in SEGMENT_CHAINS]
+    chains = [c for c in chains if len(c) >= 2]
+    if not chains:
+        return
+    links = [b for chain in chains for b in chain]
+    chain_of = np.repeat(np.arange(len(chains)), [len(c) for c in chains])
+    wide = g.pivot_table(index="time_ns", columns="body", values=["x", "y", "z"], aggfunc="first")
+    p = np.stack([wide[a].reindex(columns=links).to_numpy(dtype=float) for a in "xyz"], axis=-1)  # (T, V, 3)
+    seen = np.isfinite(p).all(axis=-1)
+    n = np.stack([seen[:, chain_of == c].sum(axis=1) for c in range(len(chains))], axis=1)  # (T, C)
+    drawn = n >= 2
+    # row-major order (time, chain, link) of the kept vertices is the order of the strips n[drawn]
+    vertices = p[seen & drawn[:, chain_of]]
+    lengths = n[drawn]
+    rr.send_columns(
+        entity("world", take, subject, "segments"),
+        indexes=[time_column(wide.index.to_numpy())],
+        columns=rr.LineStrips3D.columns(strips=strip_array(vertices, lengths),
+                                        colors=np.tile(subject_color(subject), (len(lengths), 1))).partition(
+            drawn.sum(axis=1)),
+        recording=rec,
+    )
 
 
 def log_joints(rec: rr.RecordingStream, joints: Table, subjects: Table | None = None) -> None:
