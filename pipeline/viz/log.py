@@ -13,6 +13,7 @@ Entity layout (timelines in brackets; ``time`` is a duration timeline of ``time_
 ``/reach/wrist_path``                     the active wrist's whole path                  [reach_<id>]
 ``/samples/{paths,demo}``                 sampled wrist paths coloured by cost           [demo = demo_id]
 ``/evaluation/<method>``                  planned and human wrist paths                  [demo = demo_id]
+``/evaluation/context/{passive,objects}`` the demo's partner and objects                 [demo]
 ``/plots/evaluation/<metric>/<method>``   Scalars per demo                               [demo]
 ``/plots/learning/<series>``              Scalars                                        [iteration]
 ``/weights``, ``/weights/table``          BarChart and its feature names (static)
