@@ -251,6 +251,11 @@ def test_a_truncated_log_is_ingested_up_to_the_cut(tmp_path):
     assert any("truncated at byte" in w for w in result.report["warnings"])
     frames = result.report["logs"][0]["frames"]
     assert 0 < frames < FRAMES
+    # The manifest travels at the head of the log, so a cut log still knows its take.
+    embedded = write_recording(_recording(), tmp_path / "e.mcap", start_ns=START, chunk_size=2048,
+                               manifest=_manifest(take="kept"))
+    embedded.write_bytes(embedded.read_bytes()[: len(data) // 2])
+    assert set(ingest([embedded], None).markers["take"].to_pylist()) == {"kept"}
     path.write_bytes(data[:200])
     with pytest.raises(InputError, match=r"t.mcap: no marker or pose messages .* \(truncated at byte 200\)"):
         ingest([path], None)

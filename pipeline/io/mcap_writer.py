@@ -227,6 +227,11 @@ def write_recording(
         with os.fdopen(fd, "wb") as f:
             writer = Writer(f, chunk_size=chunk_size, compression=CompressionType[compression.upper()])
             writer.start(profile="ros2", library="mocap-ioc")
+            # Metadata first, so that a log cut short still says what it is.
+            if manifest is not None:
+                writer.add_metadata(MANIFEST_METADATA, {"yaml": yaml.safe_dump(manifest, sort_keys=False)})
+            writer.add_metadata(RECORDING_METADATA,
+                                {"source": recording.source, **{k: str(v) for k, v in recording.metadata.items()}})
             schema_ids: dict[str, int] = {}
             channel_ids: dict[str, int] = {}
             for t, _, topic, schema, data in heapq.merge(*sources, key=lambda e: (e[0], e[1])):
@@ -241,10 +246,6 @@ def write_recording(
                     encoding = MessageEncoding.JSON if schema.startswith("foxglove.") else MessageEncoding.CDR
                     channel_ids[topic] = writer.register_channel(topic, encoding, schema_ids[schema])
                 writer.add_message(channel_ids[topic], log_time=t, data=data, publish_time=t)
-            if manifest is not None:
-                writer.add_metadata(MANIFEST_METADATA, {"yaml": yaml.safe_dump(manifest, sort_keys=False)})
-            writer.add_metadata(RECORDING_METADATA,
-                                {"source": recording.source, **{k: str(v) for k, v in recording.metadata.items()}})
             writer.finish()
         os.replace(tmp, path)
     except BaseException:
