@@ -44,7 +44,7 @@ stages:
   segment:
     cmd:
       - mocap-ioc segment ${out}/retarget --bodies ${out}/ingest/bodies.parquet -o ${out}/segment --params params.yaml
-      - mocap-ioc view ${out}/segment --save ${out}/segment.rrd
+      - mocap-ioc view ${out}/segment --with ${out}/retarget --save ${out}/segment.rrd
     deps:
       - ${out}/retarget/subjects.parquet
       - ${out}/retarget/joints.parquet
@@ -62,7 +62,7 @@ stages:
   sample:
     cmd:
       - mocap-ioc sample ${out}/segment -o ${out}/sample --params params.yaml
-      - mocap-ioc view ${out}/sample --save ${out}/sample.rrd
+      - mocap-ioc view ${out}/sample --with ${out}/segment --save ${out}/sample.rrd
     deps:
       - ${out}/segment/reaches.parquet
       - ${out}/segment/demos.parquet
@@ -104,7 +104,7 @@ stages:
   evaluate:
     cmd:
       - mocap-ioc evaluate ${out}/segment ${out}/learn -o ${out}/evaluate --params params.yaml
-      - mocap-ioc view ${out}/evaluate --save ${out}/evaluate.rrd
+      - mocap-ioc view ${out}/evaluate --with ${out}/segment --save ${out}/evaluate.rrd
     deps:
       - ${out}/segment/demos.parquet
       - ${out}/segment/contexts.parquet

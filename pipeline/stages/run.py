@@ -13,6 +13,8 @@ from pathlib import Path
 from pipeline.errors import InputError
 
 STAGES = ("ingest", "retarget", "segment", "sample", "learn", "evaluate")
+#: the stage folders a stage's recording borrows context from (segment lengths, partner, weights)
+VIEW_WITH = {"segment": ("retarget",), "sample": ("segment", "learn"), "evaluate": ("segment",)}
 
 
 def stage_commands(logs: list[Path], out: Path, params: Path | None, manifest: Path | None,
@@ -59,7 +61,8 @@ def run(args: argparse.Namespace) -> int:
             return code
         if not args.no_rrd:
             rrd = args.output / f"{name}.rrd"
-            code = cli_main(["view", str(args.output / name), "--save", str(rrd)])
+            lend = [x for stage in VIEW_WITH.get(name, ()) for x in ("--with", str(args.output / stage))]
+            code = cli_main(["view", str(args.output / name), *lend, "--save", str(rrd)])
             if code != 0:
                 return code
     print(f"run: tables under {args.output}/<stage>/, recordings {args.output}/<stage>.rrd; "
