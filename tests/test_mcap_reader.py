@@ -188,7 +188,7 @@ def _messages_mcap_reads(data: bytes, topic: str) -> int:
     return n
 
 
-@pytest.mark.parametrize("compression", ["zstd", "none"])
+@pytest.mark.parametrize("compression", ["zstd", "lz4", "none"])
 @pytest.mark.parametrize("fraction", [0.2, 0.5, 0.77, 0.999])
 def test_truncated_log_keeps_every_message_before_the_cut(tmp_path, fraction, compression):
     rec = _recording(frames=400, markers=6)
