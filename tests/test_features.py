@@ -7,12 +7,12 @@ from pipeline.features import (
     FAMILIES,
     FEATURE_NAMES,
     Context,
+    kernel,
     reference_waypoint_features,
     trajectory_features,
     waypoint_cost,
     waypoint_features,
 )
-from pipeline.features import kernel
 from pipeline.features.normaliser import (
     random_configuration_normaliser,
     random_smooth_trajectories,
