@@ -137,6 +137,10 @@ fields:
     type: string
     unit: null
     meaning: "JSON {point: [x, y, z]}: each followed point's calibrated local offset in its segment frame (m)"
+  - name: marker_residuals_m
+    type: string
+    unit: null
+    meaning: "JSON {point: metres}: each followed point's median distance from the model over the take (which markers the model fits worst)"
   - name: valid_fraction
     type: double
     unit: null

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numba
 import numpy as np
@@ -445,9 +445,7 @@ def solve_ik(targets: np.ndarray, weights: np.ndarray, body: Body, frames: np.nd
 def _restart(q, rms, iters, bad, x, w, q_init, frames, offsets, body, prior_w, params):
     """Solve the badly converged frames again from each arm seed (torso and pelvis from the initial guess)."""
     q, rms, iters = q.copy(), rms.copy(), iters.copy()
-    single = IKParams(max_iterations=params.max_iterations * 2, tolerance=params.tolerance,
-                      prior_weight=params.prior_weight, warm_start=False, chunk_frames=params.chunk_frames,
-                      threads=params.threads)
+    single = replace(params, max_iterations=params.max_iterations * 2, warm_start=False)
     for seed in _ARM_SEEDS:
         start = q_init[bad].copy()
         start[:, 9:13] = seed

@@ -23,6 +23,7 @@ from pipeline.human.joints import JOINT_NAMES
 from pipeline.human.markersets import LENGTH_NAMES, MarkerSet, available_markersets, load_markerset
 from pipeline.human.mirror import mirror_points
 from pipeline.retarget.calibration import FOREARM_FRAME, CalibrationParams, calibrate
+from pipeline.retarget.frames import frame_points
 from pipeline.retarget.gaps import bridge_gaps
 from pipeline.retarget.ik import IKParams, solve_ik
 from pipeline.retarget.virtual_markers import PointModel, body_points, point_model
@@ -32,7 +33,7 @@ JOINT_COLUMNS = list(JOINT_NAMES)
 REST_COLUMNS = [f"rest_{name}" for name in JOINT_NAMES]
 SUBJECT_COLUMNS = ["take", "subject", *LENGTH_NAMES, "mass", *REST_COLUMNS, "calibration_rms_m", "scaling_rms_m",
                    "markerset", "side", "calibration_start_ns", "calibration_end_ns", "calibration_kind",
-                   "marker_offsets", "valid_fraction"]
+                   "marker_offsets", "marker_residuals_m", "valid_fraction"]
 JOINTS_TABLE_COLUMNS = ["take", "time_ns", "frame", "subject", *JOINT_COLUMNS, "ik_rms_m", "valid"]
 #: a subject is retargeted with a guessed marker set if at least this fraction of the set's names appear.
 GUESS_COVERAGE = 0.6
@@ -215,6 +216,9 @@ def retarget_subject(markers: pd.DataFrame, bodies: pd.DataFrame, take: str, spe
     cal = calibrate(x, data.time_ns, model, cal_params, window=window, ik_params=params.ik)
     result = solve_ik(x, model.weights, cal.body, model.frames, cal.offsets, params=params.ik, q_rest=cal.rest)
     valid = _valid(x, model, data.present, result.rms, params)
+    residual = np.linalg.norm(frame_points(result.q, cal.body, model.frames, cal.offsets) - x, axis=-1)
+    per_point = np.full(len(model.names), np.nan)
+    per_point[data.present] = np.nanmedian(residual[:, data.present], axis=0)
 
     joints = pd.DataFrame({"take": take, "time_ns": data.time_ns, "frame": data.frame, "subject": spec.name})
     joints[JOINT_COLUMNS] = result.q
@@ -226,6 +230,8 @@ def retarget_subject(markers: pd.DataFrame, bodies: pd.DataFrame, take: str, spe
            "calibration_start_ns": int(data.time_ns[cal.window[0]]),
            "calibration_end_ns": int(data.time_ns[cal.window[1] - 1]), "calibration_kind": cal.window_kind,
            "marker_offsets": json.dumps({n: [round(float(v), 6) for v in o] for n, o in zip(model.names, cal.offsets)}),
+           "marker_residuals_m": json.dumps({n: round(float(r), 4) for n, r in zip(model.names, per_point)
+                                             if np.isfinite(r)}),
            "valid_fraction": float(valid.mean())}
     return row, joints
 
