@@ -108,6 +108,17 @@ class PinocchioLoop:
         return phi
 
 
+def cpu_description() -> str:
+    """Model name, family and model from /proc/cpuinfo (where available): the figures depend on it."""
+    try:
+        text = open("/proc/cpuinfo").read()
+    except OSError:
+        return "unknown cpu"
+    fields = dict(line.split(":", 1) for line in text.splitlines() if ":" in line)
+    fields = {k.strip(): v.strip() for k, v in fields.items()}
+    return f"{fields.get('model name', '?')} (family {fields.get('cpu family', '?')}, model {fields.get('model', '?')})"
+
+
 def timed(fn, repeats: int) -> tuple[float, float]:
     """Best wall and CPU seconds of ``repeats`` calls."""
     wall, cpu = [], []
@@ -159,7 +170,8 @@ def main() -> None:
     best = max(rate["batch"])
     verdict = "met" if best >= TARGET_RATE else "MISSED"
     print(f"batch rate: {rate['batch'][0] / 1e6:.2f} M/s wall, {rate['batch'][1] / 1e6:.2f} M/s CPU "
-          f"(target >= {TARGET_RATE / 1e6:.0f} M/s: {verdict}); load average {os.getloadavg()[0]:.1f}")
+          f"(target >= {TARGET_RATE / 1e6:.0f} M/s: {verdict})")
+    print(f"cpu: {cpu_description()}; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 
 
 if __name__ == "__main__":
