@@ -296,3 +296,24 @@ def test_real_kth_handover_segment_poses():
     # the taker reaches in between frames ~240 and ~400 (README): the shoulder flexes, then comes back down
     assert np.rad2deg(taker.loc[240:400, "shoulder_flexion"].max()) > 40
     assert np.rad2deg(taker.loc[0:200, "shoulder_flexion"].abs().max()) < 20
+
+
+def test_real_tennis_serves_of_a_recording_and_its_shifted_copy_calibrate_alike():
+    path = REAL / "ktk_kinematics_tennis_serve_2players.c3d"
+    if not path.exists():
+        pytest.skip(f"real data not found at {path}")
+    from pipeline.io.c3d import read_c3d
+
+    markers, bodies = _recording_tables(read_c3d(path), "tennis")
+    subjects, joints = retarget_take(markers, bodies, {})
+    assert sorted(subjects["subject"]) == ["Derrick", "Viktor"]
+    assert (subjects["markerset"] == "plug_in_gait_upper").all() and (subjects["side"] == "right").all()
+    lengths = subjects.set_index("subject")[["lumbar", "trunk", "shoulder_width", "upper_arm", "forearm"]]
+    lengths = lengths.assign(spine=lengths["lumbar"] + lengths["trunk"]).drop(columns=["lumbar", "trunk"])
+    print(f"tennis C3D: lengths\n{lengths.round(3)}\nIK residual median "
+          f"{joints.groupby('subject')['ik_rms_m'].median().round(4).to_dict()} m")
+    # Viktor is Derrick's recording moved ~2.8 m and shifted in time (README): the same body comes out, though
+    # calibrated in another still window (a still posture measures lumbar + trunk, not their split)
+    assert np.abs(lengths.loc["Derrick"] - lengths.loc["Viktor"]).max() < 0.015
+    # serves leave the model's range (abduction past 85°, the head turning on the neck): residuals stay moderate
+    assert (joints.groupby("subject")["ik_rms_m"].median() < 0.05).all()

@@ -22,11 +22,12 @@ markers:
   # acromion (the scapula is not modelled, so the shoulder markers ride the thorax; they rise with the arm, hence the lower weight)
   RSHO: {segment: thorax, at: {trunk: [0, 0, 1], shoulder_width: [0, -0.5, 0]}, offset: [0, -0.005, 0.045], weight: 0.5, mirror: LSHO}
   LSHO: {segment: thorax, at: {trunk: [0, 0, 1], shoulder_width: [0, 0.5, 0]}, offset: [0, 0.005, 0.045], weight: 0.5, mirror: RSHO}
-  # head (rigid on the trunk; the head centre is at eye level, trunk + neck above the lumbosacral joint)
-  RFHD: {segment: head, at: {trunk: [0, 0, 1], neck: [0, 0, 1]}, offset: [0.08, -0.05, 0.04], mirror: LFHD}   # right temple
-  LFHD: {segment: head, at: {trunk: [0, 0, 1], neck: [0, 0, 1]}, offset: [0.08, 0.05, 0.04], mirror: RFHD}    # left temple
-  RBHD: {segment: head, at: {trunk: [0, 0, 1], neck: [0, 0, 1]}, offset: [-0.09, -0.05, 0.03], mirror: LBHD}  # right back of the head
-  LBHD: {segment: head, at: {trunk: [0, 0, 1], neck: [0, 0, 1]}, offset: [-0.09, 0.05, 0.03], mirror: RBHD}   # left back of the head
+  # head (rigid on the trunk in the model, while the neck turns it: low weight, so the torso does not follow the
+  # head; the head centre is at eye level, trunk + neck above the lumbosacral joint)
+  RFHD: {segment: head, at: {trunk: [0, 0, 1], neck: [0, 0, 1]}, offset: [0.08, -0.05, 0.04], weight: 0.3, mirror: LFHD}   # right temple
+  LFHD: {segment: head, at: {trunk: [0, 0, 1], neck: [0, 0, 1]}, offset: [0.08, 0.05, 0.04], weight: 0.3, mirror: RFHD}    # left temple
+  RBHD: {segment: head, at: {trunk: [0, 0, 1], neck: [0, 0, 1]}, offset: [-0.09, -0.05, 0.03], weight: 0.3, mirror: LBHD}  # right back of the head
+  LBHD: {segment: head, at: {trunk: [0, 0, 1], neck: [0, 0, 1]}, offset: [-0.09, 0.05, 0.03], weight: 0.3, mirror: RBHD}   # left back of the head
   # right upper arm
   RUPA: {segment: upper_arm, at: {upper_arm: [0, 0, -0.55]}, offset: [0, -0.05, 0], mirror: LUPA}   # lateral upper arm, between shoulder and elbow
   RELB: {segment: upper_arm, at: {upper_arm: [0, 0, -1]}, offset: [0, -0.035, 0], mirror: LELB}     # lateral epicondyle of the humerus
