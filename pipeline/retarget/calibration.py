@@ -10,8 +10,11 @@
 
    with the markers at their marker set's default offsets (which scale with L). The second term, with f_k
    the stature fractions of ``pipeline.human.body``, keeps the lengths the markers cannot measure (or only
-   measure as a sum, lumbar + trunk from a still posture) at the proportions of a body of the stature the
-   measured ones imply. Started from the rest arm and from a T-pose; the better fit is kept.
+   measure only weakly) at the proportions of a body of the stature the measured ones imply. The lumbar
+   length gets a λ ten times larger: a still posture tells it from the trunk only through the heights of
+   the thorax markers along the trunk, where real marker placement varies most (on the tennis C3D, a weak
+   prior let the lumbar length swing by 3 cm between two windows of the same person). Started from the rest
+   arm and from a T-pose; the better fit is kept.
 3. **Placement.** As OpenSim's marker placement: each marker's local offset becomes where it is seen in its
    segment frame at the fitted posture (virtual axis markers of tracked bodies always; real markers when
    ``move_markers``).
@@ -46,6 +49,7 @@ class CalibrationParams:
     stature: float | None = None  # m; a prior guess, else 1.75
     mass: float = 75.0
     length_prior: float = 0.03  # λ (m): a 10 % departure from body proportions costs as 3 mm of marker error
+    lumbar_prior: float = 0.3  # λ for the lumbar length, which only the thorax markers' heights tell from the trunk
     move_markers: bool = True
     min_visible: float = 0.5  # a marker counts in the window if seen in this fraction of its frames
 
@@ -123,6 +127,7 @@ def fit_segment_lengths(x_mean: np.ndarray, weights: np.ndarray, model: PointMod
     frames, maps, sw, target = model.frames[use], model.offset_maps[use], np.sqrt(weights[use]), x_mean[use]
     H0 = params.stature or 1.75
     W = np.sqrt(IKParams().prior_weight)
+    prior = np.where(np.array(LENGTH_NAMES) == "lumbar", params.lumbar_prior, params.length_prior)
 
     def unpack(z):
         return z[:NQ], z[NQ:NQ + 7], z[-1]
@@ -132,7 +137,7 @@ def fit_segment_lengths(x_mean: np.ndarray, weights: np.ndarray, model: PointMod
         body = _lengths_body(L, params.mass)
         pts = frame_points(q, body, frames, maps @ np.append(L, 1.0))
         r_markers = (sw[:, None] * (pts - target)).ravel()
-        r_lengths = params.length_prior * (L / (_FRACTIONS * H) - 1.0)
+        r_lengths = prior * (L / (_FRACTIONS * H) - 1.0)
         r_posture = W * (q[6:] - q_seed[6:])
         return np.concatenate([r_markers, r_lengths, r_posture])
 
