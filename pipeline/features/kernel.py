@@ -359,51 +359,44 @@ def _configuration_features(q, chain, rest_com, passive, sight, seg_w2, disp_w, 
 
 
 @numba.njit(error_model="numpy", nogil=True, cache=True)
-def _smoothness(q, wrist, joint_scale, dt, out):
-    """φ 26..33 of trajectories q (T, N, 15) with wrist paths (T, N, 3) into out (T, N, 34): the
-    stencils and operation order of smoothness.path_rates, without FMA contraction, so that the
-    two agree to rounding."""
-    t_count, n = q.shape[0], q.shape[1]
-    x = np.empty((NQ, n))  # one path, coordinate-major
-    sums = np.empty((3, n))  # squared step, acceleration and jerk numerators
+def _path_rates(path, t, scale, dt, out, col):
+    """The four smoothness rates of path t of ``path`` (T, N, D), scaled per coordinate, into
+    out[t, :, col:col + 4]: the stencils and operation order of smoothness.path_rates, without
+    FMA contraction, so that the two agree to rounding."""
+    n, dims = path.shape[1], path.shape[2]
     inv_dt, inv_dt4, inv_dt6 = 1.0 / dt, 1.0 / dt**4, 1.0 / dt**6
-    for t in range(t_count):
-        for space in range(2):
-            dims = NQ if space == 0 else 3
-            if space == 0:
-                for i in range(n):
-                    for k in range(NQ):
-                        x[k, i] = q[t, i, k] * joint_scale[k]
-            else:
-                for i in range(n):
-                    for k in range(3):
-                        x[k, i] = wrist[t, i, k]
-            sums[:] = 0.0
-            step, acc, jerk = sums[0], sums[1], sums[2]
-            for k in range(dims):
-                xk = x[k]
-                if n >= 2:  # the ends, where only some of the stencils fit
-                    d = xk[1] - xk[0]
-                    step[0] += d * d
-                if n >= 3:
-                    d = xk[n - 1] - xk[n - 2]
-                    step[n - 2] += d * d
-                    a = (xk[n - 1] - 2.0 * xk[n - 2]) + xk[n - 3]
-                    acc[n - 2] += a * a
-                for i in range(1, n - 2):  # all three fit
-                    d = xk[i + 1] - xk[i]
-                    step[i] += d * d
-                    a = (xk[i + 1] - 2.0 * xk[i]) + xk[i - 1]
-                    acc[i] += a * a
-                    j = ((xk[i + 2] - 3.0 * xk[i + 1]) + 3.0 * xk[i]) - xk[i - 1]
-                    jerk[i] += j * j
-            col = 26 + 4 * space
-            for i in range(n):
-                speed = np.sqrt(sums[0, i]) * inv_dt if i < n - 1 else 0.0
-                out[t, i, col] = speed
-                out[t, i, col + 1] = speed * speed
-                out[t, i, col + 2] = sums[1, i] * inv_dt4
-                out[t, i, col + 3] = sums[2, i] * inv_dt6
+    for i in range(n):
+        step = 0.0
+        acc = 0.0
+        jerk = 0.0
+        for k in range(dims):
+            s = scale[k]
+            xi = path[t, i, k] * s
+            if i + 1 < n:
+                x1 = path[t, i + 1, k] * s
+                d = x1 - xi
+                step += d * d
+                if i >= 1:
+                    x0 = path[t, i - 1, k] * s
+                    a = (x1 - 2.0 * xi) + x0
+                    acc += a * a
+                    if i + 2 < n:
+                        j = ((path[t, i + 2, k] * s - 3.0 * x1) + 3.0 * xi) - x0
+                        jerk += j * j
+        speed = np.sqrt(step) * inv_dt
+        out[t, i, col] = speed
+        out[t, i, col + 1] = speed * speed
+        out[t, i, col + 2] = acc * inv_dt4
+        out[t, i, col + 3] = jerk * inv_dt6
+
+
+@numba.njit(error_model="numpy", nogil=True, cache=True)
+def _smoothness(q, wrist, joint_scale, dt, out):
+    """φ 26..33 of trajectories q (T, N, 15) with wrist paths (T, N, 3) into out (T, N, 34)."""
+    metres = np.ones(3)
+    for t in range(q.shape[0]):
+        _path_rates(q, t, joint_scale, dt, out, 26)
+        _path_rates(wrist, t, metres, dt, out, 30)
 
 
 @numba.njit(fastmath=_FAST, error_model="numpy", cache=True)
