@@ -3,7 +3,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from numpy.testing import assert_allclose
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numpy.testing import assert_allclose, assert_array_equal
 
 from pipeline.cli import main
 from pipeline.errors import InputError
@@ -91,6 +93,23 @@ def test_short_gaps_are_interpolated_long_ones_and_edges_left_missing():
     assert_allclose(filled[10:20, 0], truth[10:20, 0])
     assert np.isnan(filled[40:60, 0]).all() and np.isnan(filled[:5, 1]).all()
     assert mask[10:20, 0].all() and mask.sum() == 10
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.booleans(), min_size=30, max_size=30), st.floats(0.0, 0.2))
+def test_bridging_fills_exactly_the_gaps_short_enough(seen, max_gap_s):
+    t = times(30)
+    truth = np.stack([np.linspace(0, 1, 30), np.linspace(1, 3, 30), np.zeros(30)], axis=1)[:, None]
+    x = np.where(np.array(seen)[:, None, None], truth, np.nan)
+    filled, mask = bridge_gaps(x, t, max_gap_s)
+    idx = np.flatnonzero(seen)
+    expect = np.zeros(30, bool)
+    for a, b in zip(idx[:-1], idx[1:]):
+        if b - a > 1 and (t[b] - t[a]) * 1e-9 - 1 / RATE <= max_gap_s + 1e-9:
+            expect[a + 1:b] = True
+    assert_array_equal(mask[:, 0], expect)
+    assert_allclose(filled[mask[:, 0] | np.array(seen), 0], truth[mask[:, 0] | np.array(seen), 0], atol=1e-12)
+    assert np.isnan(filled[~(mask[:, 0] | np.array(seen)), 0]).all()
 
 
 def test_body_points_are_the_origin_and_its_axes():
