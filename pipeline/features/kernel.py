@@ -79,23 +79,6 @@ _SIN_A, _COS_A = np.sin(effort.DISCOMFORT_PHASE), np.cos(effort.DISCOMFORT_PHASE
 _SIN_B, _COS_B = np.sin(_DISCOMFORT_B), np.cos(_DISCOMFORT_B)
 
 
-@numba.njit(fastmath=_FAST, error_model="numpy", cache=True)
-def _sincos(x):
-    """sin x, cos x: Cody–Waite reduction by π/2 (exact enough for |x| ≲ 1e5) and fdlibm kernels."""
-    k = np.floor(x * _TWO_OVER_PI + 0.5)
-    r = (x - k * _PIO2_1) - k * _PIO2_1T
-    z = r * r
-    s = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
-    c = 1.0 - 0.5 * z + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
-    n = k - 4.0 * np.floor(k * 0.25)  # quadrant 0..3
-    odd = (n == 1.0) | (n == 3.0)
-    sr = c if odd else s
-    cr = s if odd else c
-    sr = -sr if n >= 2.0 else sr
-    cr = -cr if (n == 1.0) | (n == 2.0) else cr
-    return sr, cr
-
-
 @intrinsic
 def _float_bits(typingctx, x):
     """The IEEE-754 bits of a float64 as an int64."""
@@ -110,6 +93,25 @@ def _bits_float(typingctx, bits):
     def codegen(context, builder, signature, args):
         return builder.bitcast(args[0], context.get_value_type(types.float64))
     return types.float64(types.int64), codegen
+
+
+@numba.njit(fastmath=_FAST, error_model="numpy", cache=True)
+def _sincos(x):
+    """sin x, cos x: Cody–Waite reduction by π/2 (exact enough for |x| ≲ 1e5) and fdlibm kernels.
+
+    The quadrant n comes from the bits of x·2/π + 1.5·2^52 (as in _exp_nonpositive): odd n swaps
+    sin and cos, bit 1 of n (of n + 1) is the sign of sin (of cos), xor-ed into the sign bit."""
+    t = x * _TWO_OVER_PI + _ROUNDING
+    k = t - _ROUNDING
+    r = (x - k * _PIO2_1) - k * _PIO2_1T
+    z = r * r
+    s = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
+    c = 1.0 - 0.5 * z + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
+    n = _float_bits(t)
+    odd = (n & 1) != 0
+    sr = c if odd else s
+    cr = s if odd else c
+    return _bits_float(_float_bits(sr) ^ ((n & 2) << 62)), _bits_float(_float_bits(cr) ^ (((n + 1) & 2) << 62))
 
 
 @numba.njit(fastmath=_FAST, error_model="numpy", cache=True)
