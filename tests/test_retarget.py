@@ -254,6 +254,21 @@ def test_stage_writes_both_tables_and_a_failed_run_keeps_them(tmp_path):
     assert main(["retarget", str(tmp_path / "nowhere"), "-o", str(out), "--quiet"]) == 2
 
 
+def test_stage_reads_its_params_section_and_refuses_unknown_keys(tmp_path):
+    rng = np.random.default_rng(7)
+    q = reach_session(rng, n_reaches=1)
+    _write_inputs(tmp_path / "in", occlude(marker_table(q), "RFIN", range(30, 100)))  # during the rest
+    params = tmp_path / "params.yaml"
+    params.write_text("retarget:\n  max_gap_s: 0.1\n  window_s: 0.5\n")
+    out = tmp_path / "out"
+    assert main(["retarget", str(tmp_path / "in"), "-o", str(out), "--quiet", "--params", str(params)]) == 0
+    assert not read_table(out / "joints.parquet").to_pandas()["valid"].iloc[30:100].any()
+    assert main(["retarget", str(tmp_path / "in"), "-o", str(out), "--quiet", "--params", str(params),
+                 "--set", "max_gap_s=0.7"]) == 0
+    assert read_table(out / "joints.parquet").to_pandas()["valid"].iloc[30:100].all()
+    assert main(["retarget", str(tmp_path / "in"), "-o", str(out), "--quiet", "--set", "max_gap=1"]) == 2
+
+
 def _recording_tables(recording, take: str) -> tuple[pd.DataFrame, pd.DataFrame]:
     markers, bodies = [], []
     for s in recording.markers:

@@ -3,6 +3,7 @@
 Who is who comes from the take manifest: ``--manifest TAKE.yaml``, else the manifest ingest stored in the
 markers table's provenance; each person's marker set from it (or the set the names fit best). Per-subject
 overrides on the command line: ``--side``, ``--markerset``, ``--stature``, ``--calibration`` (seconds).
+Parameters: the ``retarget`` section of ``--params params.yaml``, with ``--set KEY=VALUE`` overrides.
 Both tables are staged and moved into place together; a failed run leaves earlier outputs as they were.
 """
 
@@ -20,14 +21,38 @@ import pandas as pd
 from tqdm import tqdm
 
 from pipeline.errors import InputError
-from pipeline.stages.params import add_params_arguments, params_from_args
 from pipeline.io.manifest import Manifest, load_manifest, manifest_from_dict
 from pipeline.io.store import read_table, table_metadata, write_table
 from pipeline.retarget.calibration import CalibrationParams
 from pipeline.retarget.ik import IKParams
 from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS, RetargetParams, SubjectSpec, retarget_take
+from pipeline.stages.params import add_params_arguments, params_from_args
 
 CONTRACT_VERSION = "1"
+
+#: this stage's section of params.yaml: key → (the part of RetargetParams it sets, its default).
+_PARAMS = {
+    "max_gap_s": ("", RetargetParams.max_gap_s),
+    "min_seen_fraction": ("", RetargetParams.min_seen_fraction),
+    "max_rms_m": ("", RetargetParams.max_rms_m),
+    "window_s": ("calibration", CalibrationParams.window_s),
+    "length_prior": ("calibration", CalibrationParams.length_prior),
+    "lumbar_prior": ("calibration", CalibrationParams.lumbar_prior),
+    "move_markers": ("calibration", CalibrationParams.move_markers),
+    "prior_weight": ("ik", IKParams.prior_weight),
+    "restart_rms": ("ik", IKParams.restart_rms),
+    "threads": ("ik", IKParams.threads),
+}
+DEFAULTS = {k: v for k, (_, v) in _PARAMS.items()}
+
+
+def retarget_params(values: dict) -> RetargetParams:
+    """RetargetParams from this stage's flat parameter section (``DEFAULTS`` keys)."""
+    groups: dict[str, dict] = {"": {}, "calibration": {}, "ik": {}}
+    for key, value in values.items():
+        groups[_PARAMS[key][0]][key] = value
+    return RetargetParams(**groups[""], calibration=CalibrationParams(**groups["calibration"]),
+                          ik=IKParams(**groups["ik"]))
 
 
 def _pairs(values: list[str], option: str) -> dict[str, str]:
@@ -123,15 +148,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--stature", action="append", metavar="SUBJECT=METRES", help="stature prior")
     parser.add_argument("--calibration", action="append", metavar="SUBJECT=START_S:END_S",
                         help="calibration window in seconds (default: found automatically)")
-    parser.add_argument("--max-gap-s", type=float, default=RetargetParams.max_gap_s,
-                        help="bridge marker gaps up to this long (default %(default)s s)")
-    parser.add_argument("--max-rms-m", type=float, default=RetargetParams.max_rms_m,
-                        help="frames with a larger IK residual are invalid (default %(default)s m)")
-    parser.add_argument("--window-s", type=float, default=CalibrationParams.window_s,
-                        help="calibration window length (default %(default)s s)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    add_params_arguments(parser, {"max_gap_s": RetargetParams.max_gap_s, "max_rms_m": RetargetParams.max_rms_m,
-                                  "window_s": CalibrationParams.window_s})
+    add_params_arguments(parser, DEFAULTS)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -140,10 +158,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"{args.input}: no markers.parquet (run `mocap-ioc ingest` first)")
     manifest = load_manifest(args.manifest) if args.manifest else _stored_manifest(markers_path)
     specs = subject_specs(manifest, args)
-    section = params_from_args(args, {"max_gap_s": args.max_gap_s, "max_rms_m": args.max_rms_m,
-                                      "window_s": args.window_s}, "retarget")
-    params = RetargetParams(max_gap_s=float(section["max_gap_s"]), max_rms_m=float(section["max_rms_m"]),
-                            calibration=CalibrationParams(window_s=float(section["window_s"])), ik=IKParams())
+    params = retarget_params(params_from_args(args, DEFAULTS, "retarget"))
     subjects, joints = retarget_dir(args.input, specs, params, progress=not args.quiet)
     inputs = [p for p in (markers_path, args.input / "bodies.parquet", args.manifest) if p and Path(p).exists()]
     record = {"params": params.as_dict(), "subjects": {k: repr(v) for k, v in specs.items()}}
