@@ -62,11 +62,17 @@ def _plots(table: pd.DataFrame, paths: dict, scene, out: Path) -> None:
 
     fig = plt.figure(figsize=(6, 5))
     ax = fig.add_subplot(projection="3d")
-    colours = {"user": "tab:blue", "recovered": "tab:green", "random": "tab:red"}
+    style = {"user": dict(color="tab:blue", lw=4, alpha=0.5), "recovered": dict(color="tab:green", lw=1.5, ls="--"),
+             "random": dict(color="tab:red", lw=1.5)}
     for name, path in paths.items():
-        ax.plot(*path.T, color=colours[name], label=f"{name} weights")
-    passive, _ = forward_kinematics(scene.context.passive_q)
-    ax.scatter(*passive.T, color="k", s=12, label="partner")
+        ax.plot(*path.T, **style[name], label=f"{name} weights")
+    from pipeline.human.kinematics import POINT_INDEX
+    from pipeline.viz.log import SKELETON
+
+    for who, q, colour in (("partner", scene.context.passive_q, "k"), ("active (start)", scene.start, "tab:gray")):
+        points, _ = forward_kinematics(q)
+        for i, strip in enumerate(SKELETON):
+            ax.plot(*points[[POINT_INDEX[p] for p in strip]].T, color=colour, lw=2, label=who if i == 0 else None)
     ax.scatter(*scene.context.objects.T, color="orange", s=40, marker="*", label="target")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
