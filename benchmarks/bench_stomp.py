@@ -133,5 +133,21 @@ def run(
     return figures
 
 
+def human_aware_reach() -> tuple[Callable[[np.ndarray], np.ndarray], np.ndarray, StompSettings]:
+    """The recovery experiment's reach past a partner under its user weights: the real cost of a plan."""
+    from pipeline.experiments import recovery
+    from pipeline.features import waypoint_cost
+    from pipeline.features.normaliser import random_configuration_normaliser
+
+    scene = recovery.reach_past_partner()
+    normaliser = random_configuration_normaliser(scene.context, np.random.default_rng(0))
+    cost = waypoint_cost(recovery.default_user_weights() / normaliser, scene.context, scene.dt)
+    return cost, recovery.straight_line(scene.start, scene.goal, N_WAYPOINTS), recovery.RecoverySettings().stomp
+
+
 if __name__ == "__main__":
+    print("== synthetic chain cost")
     run()
+    print("\n== the human-aware cost (34 features, FK of both people), the recovery experiment's reach")
+    real_cost, real_line, real_settings = human_aware_reach()
+    run(cost=real_cost, theta0=real_line, settings=real_settings)
