@@ -312,7 +312,20 @@ def _off_gaze_row(x0, x1, x2, sight, out, nb):
 
 @numba.njit(fastmath=_FAST, error_model="numpy", nogil=True, cache=True)
 def _joint_effort_row(qj, w, rest, hi, inv_range, displacement, discomfort, nb):
-    """Add joint j's displacement w|q − rest| and its two joint-limit discomfort terms."""
+    """Add joint j's displacement w|q − rest| and its two joint-limit discomfort terms.
+
+    A block whose lanes all keep this joint in the middle of its range, u = (q_max − q)/range in
+    [0.3, 0.7], skips the discomfort terms: each is below 6e-28 there, far under the rounding of any
+    sum it joins, and most perturbed reaches keep most joints that far from their limits.
+    """
+    middle = True
+    for b in range(nb):
+        u = (hi - qj[b]) * inv_range
+        middle &= (u >= 0.3) & (u <= 0.7)
+    if middle:
+        for b in range(nb):
+            displacement[b] += w * abs(qj[b] - rest)
+        return
     for b in range(nb):
         s5, c5 = _sincos(effort.DISCOMFORT_GAIN * ((hi - qj[b]) * inv_range))
         near_hi = 0.5 * (s5 * _COS_A + c5 * _SIN_A + 1.0)  # ½(sin(5u + 1.571) + 1)
