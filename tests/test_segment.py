@@ -1,6 +1,10 @@
 """Segmentation on synthetic sessions whose reach boundaries are known (configurations straight from the
 generator, so the test does not depend on retargeting), and the segment stage's CLI."""
 
+import json
+from dataclasses import asdict
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -12,13 +16,18 @@ from pipeline.human.joints import JOINT_NAMES
 from pipeline.io.store import write_table
 from pipeline.planning import StompSettings
 from pipeline.segment.receding import cut_offsets
+from pipeline.segment.detection import DetectionSettings
 from pipeline.segment.tables import SegmentSettings, segment
 from pipeline.synth.markers import model_point_markers
 from pipeline.synth.session import SessionSettings, generate_session
 
 SEEDS = (0, 1, 2, 3)
-#: a cheaper planner than the fixtures': detection needs reach-shaped motion, not an exact optimum
-FAST = SessionSettings(n_reaches=6, stomp=StompSettings(n_iterations=25))
+FIXTURES = Path(__file__).resolve().parents[1] / "datasets" / "fixtures"
+#: true configurations are noise-free, so the hand at rest is exactly still: the onset is sought down to 1 cm/s
+#: (the default, 2 cm/s, sits above the speed noise of retargeted markers)
+EXACT = SegmentSettings(detection=DetectionSettings(speed_rest=0.01))
+#: a cheaper planner than the fixtures' (shorter STOMP and polish), for the tests of the tables' structure
+FAST = SessionSettings(n_reaches=6, stomp=StompSettings(n_iterations=25), polish_iterations=30)
 
 
 @pytest.fixture(scope="module")
@@ -30,27 +39,62 @@ def _tables(session):
     return session.joints_table(), session.subjects_table(), session.bodies_table()
 
 
-def test_speed_detection_finds_every_reach_within_50_ms_and_nothing_else(sessions):
-    found, total, false, errors_ms = 0, 0, 0, []
-    for session in sessions.values():
-        reaches, _, _ = segment(*_tables(session))
-        rate = session.settings.rate_hz
-        matched = set()
-        for truth in session.reaches:
-            total += 1
-            mine = reaches[(reaches["active"] == truth.active)
-                           & (np.abs(reaches["frame_start"] - truth.frame_start) <= 0.05 * rate)
-                           & (np.abs(reaches["frame_end"] - truth.frame_end) <= 0.05 * rate)]
-            if len(mine) == 1 and mine["object"].iloc[0] == truth.object and mine["passive"].iloc[0] == truth.passive:
-                found += 1
-                matched.add(int(mine["reach_id"].iloc[0]))
-                errors_ms += [(mine["frame_start"].iloc[0] - truth.frame_start) / rate * 1e3,
-                              (mine["frame_end"].iloc[0] - truth.frame_end) / rate * 1e3]
-        false += len(set(reaches["reach_id"]) - matched)
-        assert (reaches["method"] == "speed").all()
+def _score(reaches: pd.DataFrame, truth: list[dict], rate: float) -> tuple[int, int, list[float]]:
+    """(reaches found within ±50 ms with the right object and partner, false reaches, boundary errors in ms)."""
+    found, matched, errors_ms = 0, set(), []
+    for t in truth:
+        mine = reaches[(reaches["active"] == t["active"])
+                       & (np.abs(reaches["frame_start"] - t["frame_start"]) <= 0.05 * rate)
+                       & (np.abs(reaches["frame_end"] - t["frame_end"]) <= 0.05 * rate)]
+        if len(mine) == 1 and mine["object"].iloc[0] == t["object"] and mine["passive"].iloc[0] == t["passive"]:
+            found += 1
+            matched.add(int(mine["reach_id"].iloc[0]))
+            errors_ms += [(mine["frame_start"].iloc[0] - t["frame_start"]) / rate * 1e3,
+                          (mine["frame_end"].iloc[0] - t["frame_end"]) / rate * 1e3]
+    return found, len(set(reaches["reach_id"]) - matched), errors_ms
+
+
+def _check_acceptance(results: list[tuple[int, int, list[float]]], total: int) -> None:
+    found = sum(r[0] for r in results)
     assert found / total >= 0.95, f"{found}/{total} reaches found"
-    assert false == 0
-    assert np.abs(errors_ms).max() <= 50.0
+    assert sum(r[1] for r in results) == 0, "false reaches"
+    assert np.abs(np.concatenate([r[2] for r in results])).max() <= 50.0
+
+
+def _fixture_tables(log: Path):
+    truth = json.loads(log.with_name(log.stem + ".truth.json").read_text())
+    joints = pd.read_parquet(log.with_name(log.stem + ".truth.parquet"))
+    subjects = pd.DataFrame([{"take": truth["take"], "subject": p, **b} for p, b in truth["subjects"].items()])
+    times = np.unique(joints["time_ns"])
+    bodies = pd.concat([pd.DataFrame({"take": truth["take"], "time_ns": times, "subject": o, "body": o,
+                                      "x": xyz[0], "y": xyz[1], "z": xyz[2]}) for o, xyz in truth["objects"].items()])
+    return truth, joints, subjects, bodies
+
+
+def test_speed_detection_on_the_fixture_sessions_finds_every_reach_within_50_ms():
+    """The fixtures' true configurations (seeds 1 and 2, planned as the pipeline will learn them)."""
+    results, total = [], 0
+    for log in sorted(FIXTURES.glob("*.mcap")):
+        truth, joints, subjects, bodies = _fixture_tables(log)
+        reaches, _, _ = segment(joints, subjects, bodies, settings=EXACT)
+        assert (reaches["method"] == "speed").all()
+        results.append(_score(reaches, truth["reaches"], truth["rate_hz"]))
+        total += len(truth["reaches"])
+    assert total == 20
+    _check_acceptance(results, total)
+
+
+@pytest.mark.slow
+def test_speed_detection_on_fresh_seeds_finds_every_reach_within_50_ms():
+    """Sessions planned as the fixtures are (full STOMP + polish), from other seeds."""
+    results, total = [], 0
+    for seed in (3, 4, 5):
+        session = generate_session(seed, SessionSettings(n_reaches=6), model_point_markers())
+        truth = [asdict(r) for r in session.reaches]
+        reaches, _, _ = segment(*_tables(session), settings=EXACT)
+        results.append(_score(reaches, truth, session.settings.rate_hz))
+        total += len(truth)
+    _check_acceptance(results, total)
 
 
 def test_demos_are_receding_cuts_resampled_with_their_context(sessions):

@@ -14,7 +14,7 @@ from pipeline.retarget.frames import frame_points
 from pipeline.synth.markers import model_point_markers
 from pipeline.synth.session import TRUE_WEIGHTS, SessionSettings, generate_session
 
-TINY = SessionSettings(n_reaches=3, stomp=StompSettings(n_iterations=10))
+TINY = SessionSettings(n_reaches=3, stomp=StompSettings(n_iterations=10), polish_iterations=5)
 FIXTURES = Path(__file__).resolve().parents[1] / "datasets" / "fixtures"
 
 
@@ -38,7 +38,7 @@ def test_reaches_alternate_run_from_rest_and_end_on_the_object(session):
         assert_allclose(q[r.frame_start - 1], q[r.frame_start])  # at rest when the reach starts
         hand = forward_kinematics(q[r.frame_end], session.bodies[r.active])[0][POINT_INDEX["hand_r"]]
         assert np.linalg.norm(hand - session.objects[r.object]) < 0.005
-        assert r.stomp_cost <= r.stomp_initial_cost
+        assert r.cost <= r.initial_cost and r.limit_excess <= 0.0
 
 
 def test_markers_carry_2_mm_noise_and_some_occlusions(session):
@@ -58,6 +58,7 @@ def test_cli_writes_mcap_with_manifest_and_truth(tmp_path):
     truth = json.loads((tmp_path / "s.truth.json").read_text())
     assert list(truth["weights"]) == list(FEATURE_NAMES)
     assert len(truth["reaches"]) == 2 and (tmp_path / "s.truth.parquet").is_file()
+    assert (tmp_path / "s.plans.parquet").is_file()
     with open(log, "rb") as f:
         reader = make_reader(f)
         topics = {c.topic for c in reader.get_summary().channels.values()}
@@ -74,3 +75,7 @@ def test_fixtures_are_small_and_planned_under_the_known_weights():
         truth = json.loads(log.with_name(log.stem + ".truth.json").read_text())
         assert {k: v for k, v in truth["weights"].items() if v} == TRUE_WEIGHTS
         assert len(truth["reaches"]) >= 10
+        # polished to stationary points of their cost, within the joint limits
+        assert max(r["grad_norm"] for r in truth["reaches"]) < 0.05
+        assert max(r["limit_excess"] for r in truth["reaches"]) <= 0.0
+        assert log.with_name(log.stem + ".plans.parquet").is_file()

@@ -5,7 +5,8 @@ it extends to where ``v`` last / next falls below ``speed_off`` (hysteresis, so 
 threshold does not split or fake a movement), and from there outward while ``v`` keeps falling (up to
 wiggles of ``speed_rest``), down to ``speed_rest``: a reach leaves rest smoothly, so its onset lies before the speed reaches any fixed
 threshold, where the speed stops falling (the hand is still, or only jitter remains). A movement that starts less than ``dwell_s`` after the
-previous one ended continues it (the hand never came to rest). Each movement is then classified by
+previous one ended continues it (the hand never came to rest), and so does a slower movement (one that
+stays below ``speed_on``) that the hand makes without a dwell before the movement proper. Each movement is then classified by
 where it starts and ends relative to the *targets* (objects, the partner's hand): a **reach** starts
 away from every target and ends within ``near_m`` of one; a **retreat** starts near a target and ends
 away from all; a **transport** starts and ends near targets (carrying, adjusting a grasp); anything
@@ -31,11 +32,11 @@ class DetectionSettings:
 
     speed_on: float = 0.2  #: m/s: a movement is under way once the speed exceeds this
     speed_off: float = 0.05  #: m/s: a movement lasts until the speed falls below this
-    speed_rest: float = 0.01  #: m/s: below this the hand is at rest (boundaries are not sought further)
+    speed_rest: float = 0.02  #: m/s: below this the hand is at rest (boundaries are not sought further)
     dwell_s: float = 0.2  #: rest between two movements; a shorter pause continues the movement
     min_duration_s: float = 0.25  #: shorter movements are jitter, not reaches
     near_m: float = 0.2  #: a hand this close to a target is at it (grasp, or still holding)
-    cutoff_hz: float = 6.0  #: low-pass cut-off applied to positions before differentiation
+    cutoff_hz: float = 7.0  #: low-pass cut-off applied to positions before differentiation
 
     def __post_init__(self) -> None:
         if not 0 < self.speed_off < self.speed_on:
@@ -71,7 +72,7 @@ def fill_gaps(x: np.ndarray) -> np.ndarray:
     return flat.reshape(x.shape)
 
 
-def hand_speed(x: np.ndarray, dt: float, cutoff_hz: float = 6.0) -> np.ndarray:
+def hand_speed(x: np.ndarray, dt: float, cutoff_hz: float = 7.0) -> np.ndarray:
     """Speed ``‖ẋ‖`` (m/s) of a point trajectory ``x (T, 3)``, zero-phase low-passed (2nd-order Butterworth)."""
     x = fill_gaps(np.asarray(x, dtype=float))
     nyquist = 0.5 / dt
@@ -100,6 +101,18 @@ def movement_intervals(speed: np.ndarray, dt: float, settings: DetectionSettings
             end += 1
         start = max(start - 1, 0)
         end = min(end + 1, n - 1)
+        # a start needs a dwell at rest before it: a shorter pause after a slower movement (one that
+        # never reached speed_on) means the reach began with that movement
+        floor = intervals[-1][1] if intervals else 0
+        while True:
+            rest_from = start
+            while rest_from > floor and slow[rest_from - 1]:
+                rest_from -= 1
+            if rest_from <= floor or (start - rest_from + 1) * dt >= settings.dwell_s:
+                break
+            start = rest_from - 1
+            while start > floor and not slow[start]:
+                start -= 1
         # walk out to the onset through the slow tail (wiggles smaller than speed_rest do not stop it)
         while start > 0 and settings.speed_rest < speed[start - 1] < min(speed[start] + settings.speed_rest,
                                                                          settings.speed_off):

@@ -7,7 +7,8 @@
   as metadata, so ``mocap-ioc ingest LOG.mcap`` needs nothing else;
 * ``LOG.truth.json``: weights by feature name, segment lengths, objects, reach and retreat boundaries
   (frames and ns), planner settings;
-* ``LOG.truth.parquet``: the true configurations in the layout of the ``joints`` table.
+* ``LOG.truth.parquet``: the true configurations in the layout of the ``joints`` table;
+* ``LOG.plans.parquet``: each reach's planned waypoints (``reach, i, time_ns``, 15 joints).
 """
 
 from __future__ import annotations
@@ -39,6 +40,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="marker set name in schemas/markersets/ or a YAML path; 'model' for skin markers "
                              f"near the model's points (default {DEFAULT_MARKERSET})")
     parser.add_argument("--rate", type=float, default=120.0, metavar="HZ", help="frame rate")
+    parser.add_argument("--polish", type=int, default=SessionSettings().polish_iterations, metavar="ITERATIONS",
+                        help="L-BFGS iterations that take each STOMP plan to a stationary point of its cost "
+                             "(the main cost of a session; 0 for STOMP only)")
     parser.add_argument("--take", help="take name (default synth_<seed>)")
 
 
@@ -46,13 +50,16 @@ def run(args: argparse.Namespace) -> int:
     markerset = model_point_markers() if args.markerset == "model" else load_markerset(args.markerset)
     if args.reaches < 1:
         raise ValueError(f"--reaches {args.reaches}: need at least one reach")
-    settings = SessionSettings(n_reaches=args.reaches, rate_hz=args.rate)
+    settings = SessionSettings(n_reaches=args.reaches, rate_hz=args.rate, polish_iterations=args.polish)
     session = generate_session(args.seed, settings, markerset, take=args.take)
     log = Path(args.output)
     log.parent.mkdir(parents=True, exist_ok=True)
     json_path, parquet_path = truth_paths(log)
+    write_table(session.plans_table(), parquet_path.with_name(parquet_path.name.replace(".truth.", ".plans.")),
+                contract="synth_plans", version="1", params={"seed": args.seed, "reaches": args.reaches}, inputs=[])
     write_table(session.joints_table(), parquet_path, contract="synth_truth_joints", version="1",
-                params={"seed": args.seed, "reaches": args.reaches, "markerset": markerset.name, "rate_hz": args.rate},
+                params={"seed": args.seed, "reaches": args.reaches, "markerset": markerset.name, "rate_hz": args.rate,
+                        "polish": args.polish},
                 inputs=[])
     write_json_atomic(session.truth(), json_path)
     write_recording(session.recording(), log, manifest=session.manifest())

@@ -2,7 +2,7 @@
 
 Two people stand facing each other across a table with 3–5 objects on it and take turns: the
 *active* one reaches from rest to an object, holds it briefly, retreats to a (new) rest posture and
-rests; then the other. Every reach is planned by STOMP under a known weight vector w on the features
+rests; then the other. Every reach is planned by STOMP, then polished to a stationary point, under a known weight vector w on the features
 the pipeline learns (``pipeline.features.waypoint_cost``), from the person's rest configuration to
 the damped-least-squares IK goal that puts the hand on the object, in the context the pipeline will
 see: the partner's configuration at the reach's start and the objects. The passive person sways
@@ -25,11 +25,12 @@ from scipy.spatial.transform import Rotation
 from pipeline.features import FEATURE_NAMES, Context, waypoint_cost
 from pipeline.human.body import Body
 from pipeline.human.ik import reach_configuration
-from pipeline.human.joints import JOINT_INDEX, JOINT_NAMES, LOWER, MOTION_RANGE, NQ, REST, UPPER
+from pipeline.human.joints import BODY_JOINTS, JOINT_INDEX, JOINT_NAMES, LOWER, MOTION_RANGE, REST, UPPER
 from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
 from pipeline.human.markersets import MarkerSet
 from pipeline.io.recording import MarkerStream, PoseStream, Recording
 from pipeline.planning import StompSettings, stomp
+from pipeline.planning.polish import polish
 from pipeline.planning.polish import polish
 from pipeline.retarget.frames import frame_points, frame_poses
 
@@ -76,8 +77,9 @@ class SessionSettings:
     marker_noise_m: float = 0.002
     n_occlusions: int = 6
     occlusion_s: tuple[float, float] = (0.05, 0.3)
-    stomp: StompSettings = field(default_factory=lambda: StompSettings(n_iterations=100, n_rollouts=15))
+    stomp: StompSettings = field(default_factory=lambda: StompSettings(n_iterations=60, n_rollouts=15))
     stomp_sigma: float = 0.05  # STOMP noise as a fraction of each body joint's range
+    polish_iterations: int = 150  # L-BFGS iterations of pipeline.planning.polish after STOMP (0: none)
     polish_iterations: int = 300  # L-BFGS iterations of pipeline.planning.polish after STOMP
     weights: tuple[tuple[str, float], ...] = tuple(TRUE_WEIGHTS.items())
 
@@ -101,8 +103,10 @@ class TrueReach:
     frame_start: int
     frame_end: int
     ik_error_m: float
-    stomp_cost: float
-    stomp_initial_cost: float
+    cost: float  #: Σ wᵀφ δt of the plan
+    initial_cost: float  #: of the straight-line start STOMP set out from
+    grad_norm: float  #: largest first-order change left after the polish (whitened coordinates)
+    limit_excess: float  #: largest excursion of a body joint past its limits (rad; ≤ 0 inside)
 
 
 @dataclass
@@ -121,6 +125,7 @@ class Session:
     markers: dict[str, tuple[tuple[str, ...], np.ndarray]]  # person -> (names, (F, M, 3) with NaN)
     tracked: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]  # person -> body -> ((F, 3), (F, 4) xyzw)
     markerset: str
+    plans: list[np.ndarray]  #: each reach as planned, (N, 15) waypoints over its frames' span
 
     def recording(self) -> Recording:
         """The session as the neutral recording the MCAP writer takes (markers noisy, objects rigid)."""
@@ -153,6 +158,19 @@ class Session:
             blocks.append(block)
         return pd.concat(blocks, ignore_index=True)
 
+    def plans_table(self) -> pd.DataFrame:
+        """Each reach as planned: ``reach`` (index into ``reaches``), ``i``, ``time_ns`` and the 15 joints of its
+        N waypoints, equally spaced from the reach's first to its last frame."""
+        blocks = []
+        for k, (r, theta) in enumerate(zip(self.reaches, self.plans)):
+            block = pd.DataFrame(theta, columns=list(JOINT_NAMES))
+            t = np.linspace(self.time_ns[r.frame_start], self.time_ns[r.frame_end], len(theta))
+            block.insert(0, "time_ns", np.round(t).astype(np.int64))
+            block.insert(0, "i", np.arange(len(theta), dtype=np.int64))
+            block.insert(0, "reach", np.int64(k))
+            blocks.append(block)
+        return pd.concat(blocks, ignore_index=True)
+
     def subjects_table(self) -> pd.DataFrame:
         """Each person's true segment lengths in the layout of the ``subjects`` table."""
         return pd.DataFrame([{"take": self.take, "subject": p, **b.as_dict()} for p, b in self.bodies.items()])
@@ -182,7 +200,9 @@ class Session:
             "weights_units": "raw features of pipeline.features.waypoint_cost (not normalised)",
             "planner": {"n_waypoints": self.settings.n_waypoints, "stomp": _plain(asdict(self.settings.stomp)),
                         "stomp_sigma_fraction_of_range": self.settings.stomp_sigma,
-                        "moving_joints": "torso and arm (pelvis fixed during a reach)"},
+                        "polish_iterations": self.settings.polish_iterations,
+                        "moving_joints": "torso and arm (pelvis fixed during a reach)",
+                        "cost": "sum over waypoints of w . phi_i * dt, dt = reach duration / (N - 1)"},
             "subjects": {p: b.as_dict() for p, b in self.bodies.items()},
             "objects": {o: [float(v) for v in xyz] for o, xyz in self.objects.items()},
             "markerset": self.markerset,
@@ -194,6 +214,7 @@ class Session:
             "retreats": [{"person": p, "frame_start": s, "frame_end": e, "t_start_ns": int(ns[s]),
                           "t_end_ns": int(ns[e])} for p, s, e in self.retreats],
             "configurations": "the .truth.parquet beside this file: take, time_ns, frame, subject, 15 joints",
+            "plans": "the .plans.parquet beside this file: reach, i, time_ns, 15 joints (the planned waypoints)",
         }
 
 
@@ -247,10 +268,12 @@ def _to_frames(theta: np.ndarray, n_frames: int) -> np.ndarray:
 
 
 def plan_reach(q_start: np.ndarray, goal: np.ndarray, ctx: Context, duration_s: float, w: np.ndarray,
-               settings: SessionSettings, rng: np.random.Generator) -> tuple[np.ndarray, float, float]:
-    """STOMP from ``q_start`` to ``goal`` under the cost wᵀφ in ``ctx``: ``(theta (N, 15), cost, initial cost)``.
+               settings: SessionSettings, rng: np.random.Generator) -> tuple[np.ndarray, float, float, float]:
+    """STOMP from ``q_start`` to ``goal`` under the cost wᵀφ in ``ctx``, then ``polish`` to a stationary point.
 
-    The pelvis stays where it is (zero noise on its six joints), so the person reaches without stepping.
+    Returns ``(theta (N, 15), cost, cost of the straight start, largest remaining gradient)``. The pelvis
+    stays where it is (no noise, not polished), so the person reaches without stepping; PI-IRL reads the
+    weights from first-order changes around a demonstration, hence the polish.
     """
     n = settings.n_waypoints
     theta0 = _segment(q_start, goal, n)
@@ -259,11 +282,13 @@ def plan_reach(q_start: np.ndarray, goal: np.ndarray, ctx: Context, duration_s: 
     cost = waypoint_cost(w, ctx, duration_s / (n - 1))
     lower, upper = LOWER.copy(), UPPER.copy()
     lower[3], upper[3] = q_start[3] - np.pi, q_start[3] + np.pi  # yaw π (facing −x) is not a limit
-    result = stomp(theta0, cost, replace(settings.stomp, sigma=sigma), rng, lower=lower, upper=upper)
-    # PI-IRL reads the weights from a demonstration's first-order changes: finish on a stationary point
-    polished = polish(result.trajectory, cost, scale=MOTION_RANGE, active=sigma > 0,
-                      max_iter=settings.polish_iterations)
-    return polished.trajectory, polished.cost, result.initial_cost
+    explored = stomp(theta0, cost, replace(settings.stomp, sigma=sigma), rng, lower=lower, upper=upper)
+    if settings.polish_iterations == 0:
+        return explored.trajectory, explored.cost, explored.initial_cost, np.nan
+    body = np.zeros(len(q_start), dtype=bool)
+    body[BODY_JOINTS] = True
+    polished = polish(explored.trajectory, cost, scale=MOTION_RANGE, active=body, max_iter=settings.polish_iterations)
+    return polished.trajectory, polished.cost, explored.initial_cost, polished.grad_norm
 
 
 @dataclass
@@ -403,26 +428,23 @@ def generate_session(seed: int, settings: SessionSettings, markerset: MarkerSet,
     for p in q:
         _add_sway(rng, settings, q[p], [(t.start, t.start + t.n_reach + t.n_hold + t.n_retreat)
                                         for t in turns if t.active == p])
-    reaches, retreats = [], []
+    reaches, retreats, plans = [], [], []
     for t in turns:
         ctx = Context(passive_q=q[t.passive][t.start], objects=objects,
                       active_body=bodies[t.active], passive_body=bodies[t.passive])
         duration = (t.n_reach - 1) / settings.rate_hz
-        theta, cost, cost0 = plan_reach(t.q_start, t.goal, ctx, duration, w, settings, rng)
+        theta, cost, cost0, grad = plan_reach(t.q_start, t.goal, ctx, duration, w, settings, rng)
+        plans.append(theta)
         end = t.start + t.n_reach - 1
         q[t.active][t.start : end + 1] = _to_frames(theta, t.n_reach)
-        reaches.append(TrueReach(t.active, t.passive, object_names[t.target], t.start, end, t.ik_error, cost, cost0))
+        reaches.append(TrueReach(t.active, t.passive, object_names[t.target], t.start, end, t.ik_error, cost, cost0,
+                                 grad, float(np.maximum(LOWER[6:] - theta[:, 6:], theta[:, 6:] - UPPER[6:]).max())))
         retreats.append((t.active, end + t.n_hold, end + t.n_hold + t.n_retreat - 1))
     time_ns = np.round(np.arange(n_frames) * 1e9 / settings.rate_hz).astype(np.int64)
     markers, tracked = _markers(rng, settings, q, bodies, markerset)
     return Session(take=take or f"synth_{seed}", seed=seed, settings=settings, time_ns=time_ns, bodies=bodies,
                    q=q, objects=dict(zip(object_names, objects)), reaches=reaches, retreats=retreats,
-                   markers=markers, tracked=tracked, markerset=markerset.name)
+                   markers=markers, tracked=tracked, markerset=markerset.name, plans=plans)
 
 
-def hand_positions(session: Session, person: str) -> np.ndarray:
-    """The person's grasp point ``(F, 3)`` over the session (for checks and plots)."""
-    return forward_kinematics(session.q[person], session.bodies[person])[0][:, POINT_INDEX["hand_r"]]
-
-
-__all__ = ["NQ", "TRUE_WEIGHTS", "Session", "SessionSettings", "TrueReach", "generate_session", "plan_reach"]
+__all__ = ["TRUE_WEIGHTS", "Session", "SessionSettings", "TrueReach", "generate_session", "plan_reach"]
