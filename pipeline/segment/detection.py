@@ -12,6 +12,10 @@ away from every target and ends within ``near_m`` of one; a **retreat** starts n
 away from all; a **transport** starts and ends near targets (carrying, adjusting a grasp); anything
 else is **other**.
 
+The boundaries are then refined on the raw positions (:func:`refine_boundaries`): the low-pass smears
+an abrupt start or stop over a few frames, and a demonstration that includes frames of rest or hold
+before or after the motion is not the motion the person planned.
+
 The detector takes positions, not joint angles, so it runs on forward kinematics of the joints table
 and on raw point trajectories (segment poses, a wrist marker) alike.
 """
@@ -36,6 +40,7 @@ class DetectionSettings:
     dwell_s: float = 0.2  #: rest between two movements; a shorter pause continues the movement
     min_duration_s: float = 0.25  #: shorter movements are jitter, not reaches
     near_m: float = 0.2  #: a hand this close to a target is at it (grasp, or still holding)
+    still_m: float = 0.002  #: boundaries are refined to where the hand is within this of its rest / hold place
     cutoff_hz: float = 7.0  #: low-pass cut-off applied to positions before differentiation
 
     def __post_init__(self) -> None:
@@ -43,8 +48,8 @@ class DetectionSettings:
             raise ValueError(f"need 0 < speed_off < speed_on, got {self.speed_off}, {self.speed_on}")
         if not 0 <= self.speed_rest <= self.speed_off:
             raise ValueError(f"need 0 <= speed_rest <= speed_off, got {self.speed_rest}, {self.speed_off}")
-        if self.dwell_s < 0 or self.min_duration_s < 0 or self.near_m <= 0 or self.cutoff_hz <= 0:
-            raise ValueError("dwell_s, min_duration_s must be >= 0; near_m, cutoff_hz > 0")
+        if self.dwell_s < 0 or self.min_duration_s < 0 or self.near_m <= 0 or self.cutoff_hz <= 0 or self.still_m < 0:
+            raise ValueError("dwell_s, min_duration_s, still_m must be >= 0; near_m, cutoff_hz > 0")
 
 
 @dataclass(frozen=True)
@@ -128,6 +133,37 @@ def movement_intervals(speed: np.ndarray, dt: float, settings: DetectionSettings
     return [(s, e) for s, e in intervals if (e - s) * dt >= settings.min_duration_s]
 
 
+#: how far (s) a boundary may move when refined on the raw positions.
+REFINE_S = 0.1
+
+
+def refine_boundaries(x: np.ndarray, start: int, end: int, lo: int, hi: int, dt: float,
+                      settings: DetectionSettings) -> tuple[int, int]:
+    """Move a movement's boundaries onto the raw positions ``x (T, 3)``: the start to the last frame still
+    within ``still_m`` of where the hand rested before it, the end to the first frame within ``still_m`` of
+    where it holds after it, each within :data:`REFINE_S` of the estimate from the low-passed speed (which
+    smears an abrupt start or stop over a few frames). ``lo``/``hi`` bound the rest windows (the
+    neighbouring movements). Where the hand is nowhere that still, the boundary stays."""
+    if settings.still_m == 0:
+        return start, end
+    reach, window = int(round(REFINE_S / dt)), max(int(round(settings.dwell_s / dt)), 1)
+    before = x[max(lo, start - window) : start + 1]
+    if len(before) >= 2:
+        rest = np.median(before, axis=0)
+        span = np.arange(max(lo, start - reach), min(end, start + reach) + 1)
+        still = np.flatnonzero(np.linalg.norm(x[span] - rest, axis=-1) <= settings.still_m)
+        if len(still):  # the hand leaves its rest place for good after the last still frame
+            start = int(span[still[-1]])
+    after = x[end : min(hi, end + window) + 1]
+    if len(after) >= 2:
+        hold = np.median(after, axis=0)
+        span = np.arange(max(start, end - reach), min(hi, end + reach) + 1)
+        still = np.flatnonzero(np.linalg.norm(x[span] - hold, axis=-1) <= settings.still_m)
+        if len(still):  # and arrives where it holds at the first
+            end = int(span[still[0]])
+    return start, end
+
+
 def _nearest(x: np.ndarray, targets: np.ndarray) -> tuple[int, float]:
     """Index of the target nearest to the point ``x (3,)`` among ``targets (M, 3)`` (NaN ones ignored)."""
     if targets.shape[0] == 0:
@@ -163,8 +199,13 @@ def detect_movements(
         raise ValueError(f"targets must be (T, M, 3) with T = {x.shape[0]}, got {targets.shape}")
     speed = hand_speed(x, dt, settings.cutoff_hz)
     grasp = fill_gaps(grasp)
+    raw = fill_gaps(x)
+    intervals = movement_intervals(speed, dt, settings)
     movements = []
-    for start, end in movement_intervals(speed, dt, settings):
+    for k, (start, end) in enumerate(intervals):
+        lo = intervals[k - 1][1] if k > 0 else 0
+        hi = intervals[k + 1][0] if k + 1 < len(intervals) else len(x) - 1
+        start, end = refine_boundaries(raw, start, end, lo, hi, dt, settings)
         k_start, d_start = _nearest(grasp[start], targets[start])
         k_end, d_end = _nearest(grasp[end], targets[end])
         at_start, at_end = d_start <= settings.near_m, d_end <= settings.near_m
