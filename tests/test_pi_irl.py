@@ -227,3 +227,13 @@ def test_bad_input_names_the_field():
         pi_irl(np.ones((2, 4, 3)), scale="sphere")
     with pytest.raises(InputError, match="holdout"):
         pi_irl(np.ones((2, 4, 3)), holdout=0.1)
+
+
+def test_identifiability_is_judged_per_feature_not_against_other_units():
+    rng = np.random.default_rng(0)
+    phi = np.zeros((3, 11, 3))
+    phi[..., 0] = 1e9 + rng.normal(scale=1e6, size=(3, 11))  # a jerk-like feature, huge changes
+    phi[..., 1] = 0.5 + rng.normal(scale=1e-7, size=(3, 11))  # a distance-like feature, tiny changes
+    phi[..., 2] = 0.25  # never changes
+    result = pi_irl(phi)
+    assert_array_equal(result.identifiable, [True, True, False])

@@ -13,7 +13,8 @@ import numpy as np
 from pipeline.errors import InputError
 
 
-def difference_normaliser(delta_phi: np.ndarray, *, rtol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
+def difference_normaliser(delta_phi: np.ndarray, *, magnitude: np.ndarray | None = None,
+                          rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
     """Spread n_f = sqrt(mean_{d,k} ΔΦ_{d,k,f}²) of each feature's differences, and which features change.
 
     The root mean square (not the standard deviation) is used so that a feature shifted by the same amount
@@ -21,8 +22,11 @@ def difference_normaliser(delta_phi: np.ndarray, *, rtol: float = 1e-9) -> tuple
 
     Args:
         delta_phi: (D, K, F) feature differences, samples minus their demonstration.
-        rtol: a feature is identifiable when n_f > rtol · max_f n_f (the floor absorbs round-off in
-            Φ_{d,k} − Φ_d of a feature that does not really change).
+        magnitude: (F,) typical size of each feature's values Φ (e.g. their RMS). A feature is then
+            identifiable when n_f > rtol · magnitude_f: the floor absorbs the round-off of Φ_{d,k} − Φ_d
+            of a feature that does not really change. The test is per feature, never against other
+            features, whose units are unrelated (a jerk's differences dwarf a distance's). Without
+            it, a feature is identifiable when any difference is non-zero.
 
     Returns:
         normaliser: (F,) n_f, set to 1 for features that are not identifiable.
@@ -35,5 +39,6 @@ def difference_normaliser(delta_phi: np.ndarray, *, rtol: float = 1e-9) -> tuple
         raise InputError(f"delta_phi: no demonstrations or no samples, shape {delta_phi.shape}")
     flat = delta_phi.reshape(-1, delta_phi.shape[2])
     rms = np.sqrt(np.einsum("nf,nf->f", flat, flat) / flat.shape[0])
-    identifiable = rms > rtol * rms.max(initial=0.0)
+    floor = 0.0 if magnitude is None else rtol * np.abs(np.asarray(magnitude, dtype=np.float64))
+    identifiable = rms > floor
     return np.where(identifiable, rms, 1.0), identifiable

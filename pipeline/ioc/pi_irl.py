@@ -142,9 +142,11 @@ def pi_irl(
             The split only scores; the returned weights are always fitted on all demonstrations.
         seed: of the held-out split.
     """
+    phi = _check_phi(phi)
     return pi_irl_from_differences(
         feature_differences(phi), lam=lam, scale=scale, normalise=normalise,
         max_iter=max_iter, tol=tol, holdout=holdout, seed=seed,
+        magnitude=np.sqrt(np.mean(phi.reshape(-1, phi.shape[-1]) ** 2, axis=0)),
     )
 
 
@@ -158,6 +160,7 @@ def pi_irl_from_differences(
     tol: float = 1e-8,
     holdout: float | None = None,
     seed: int = 0,
+    magnitude: np.ndarray | None = None,
 ) -> IrlResult:
     """:func:`pi_irl` on precomputed differences delta_phi (D, K, F), e.g. from a sampler that forms them
     without the cancellation of Φ_{d,k} − Φ_d at small perturbations."""
@@ -165,7 +168,7 @@ def pi_irl_from_differences(
     if scale not in ("simplex", "l1"):
         raise InputError(f"scale: expected 'simplex' or 'l1', got {scale!r}")
     lams = _check_lams(lam)
-    normaliser, identifiable = _normaliser(delta_phi, normalise)
+    normaliser, identifiable = _normaliser(delta_phi, normalise, magnitude)
 
     heldout_nll = None
     if holdout is not None or len(lams) > 1:
@@ -234,8 +237,9 @@ class _Fit:
     loss_history: np.ndarray
 
 
-def _normaliser(delta_phi: np.ndarray, normalise: bool) -> tuple[np.ndarray, np.ndarray]:
-    normaliser, identifiable = difference_normaliser(delta_phi)
+def _normaliser(delta_phi: np.ndarray, normalise: bool,
+                magnitude: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    normaliser, identifiable = difference_normaliser(delta_phi, magnitude=magnitude)
     return (normaliser if normalise else np.ones_like(normaliser)), identifiable
 
 
