@@ -104,3 +104,13 @@ def test_kth_taker_reach_and_giver_retreat_at_the_readme_frames():
     assert 425 <= retreats[0].start <= 455 and 510 <= retreats[0].end <= 590 and retreats[0].target == 0
     # during the handover the giver holds the baton: lifting it is a transport, not a reach
     assert not [m for m in giver_moves if m.kind == "reach" and m.end > 230]
+
+
+def test_abrupt_start_and_stop_are_found_on_the_frame():
+    """A motion that leaves rest and arrives at speed (as an unpadded optimum does) is not smeared by the low-pass."""
+    x = np.zeros((400, 3))
+    x[150:271, 0] = np.linspace(0.0, 0.5, 121)  # constant 0.5 m/s from frame 150 to 270
+    x[271:, 0] = 0.5
+    targets = np.full((400, 1, 3), [0.5, 0.0, 0.0])
+    (m,) = detect_movements(x, targets, DT)
+    assert (m.start, m.end, m.kind) == (150, 270, "reach")
