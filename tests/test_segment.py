@@ -24,8 +24,8 @@ from pipeline.synth.session import SessionSettings, generate_session
 SEEDS = (0, 1, 2, 3)
 FIXTURES = Path(__file__).resolve().parents[1] / "datasets" / "fixtures"
 #: true configurations are noise-free, so the hand at rest is exactly still: the onset is sought down to 1 cm/s
-#: (the default, 2 cm/s, sits above the speed noise of retargeted markers)
-EXACT = SegmentSettings(detection=DetectionSettings(speed_rest=0.01))
+#: and 0.5 mm from rest (the defaults, 2 cm/s and 2 mm, sit above the noise of retargeted markers)
+EXACT = SegmentSettings(detection=DetectionSettings(speed_rest=0.01, still_m=0.0005))
 #: a cheaper planner than the fixtures' (shorter STOMP and polish), for the tests of the tables' structure
 FAST = SessionSettings(n_reaches=6, stomp=StompSettings(n_iterations=25), polish_iterations=30)
 
