@@ -6,6 +6,7 @@ retarget:
   max_gap_s: 0.1       # marker gaps up to this long are bridged; longer ones make frames invalid
   max_rms_m: 0.05      # frames with a larger IK marker residual are invalid
   window_s: 0.5        # calibration window length
+  workers: 2           # takes retargeted in parallel worker processes
 segment:
   step: 10             # frames between receding-horizon starts
   min_remaining: 80    # a later start needs at least this many frames before the grasp

@@ -351,3 +351,22 @@ def test_real_tennis_serves_of_a_recording_and_its_shifted_copy_calibrate_alike(
     assert np.abs(lengths.loc["Derrick"] - lengths.loc["Viktor"]).max() < 0.015
     # serves leave the model's range (abduction past 85°, the head turning on the neck): residuals stay moderate
     assert (joints.groupby("subject")["ik_rms_m"].median() < 0.05).all()
+
+
+def test_takes_in_worker_processes_give_the_same_tables(tmp_path):
+    from pipeline.retarget.take import SubjectSpec
+    from pipeline.stages.retarget import DEFAULTS, retarget_dir, retarget_params
+
+    rng = np.random.default_rng(11)
+    q = reach_session(rng, n_reaches=1)
+    one = marker_table(q)
+    two = marker_table(q)
+    two["take"] = "second"
+    _write_inputs(tmp_path, pd.concat([one, two], ignore_index=True))
+    specs = {"alice": SubjectSpec("alice", markerset="plugin_gait_upper", side="right")}
+    params = retarget_params(DEFAULTS)
+    serial = retarget_dir(tmp_path, specs, params, progress=False, workers=1)
+    parallel = retarget_dir(tmp_path, specs, params, progress=False, workers=2)
+    assert sorted(serial[1]["take"].unique()) == sorted(one["take"].unique().tolist() + ["second"])
+    for a, b in zip(serial, parallel):
+        pd.testing.assert_frame_equal(a, b)

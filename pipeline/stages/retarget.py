@@ -14,6 +14,7 @@ import os
 import shutil
 import sys
 import tempfile
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 
@@ -43,14 +44,16 @@ _PARAMS = {
     "restart_rms": ("ik", IKParams.restart_rms),
     "threads": ("ik", IKParams.threads),
 }
-DEFAULTS = {k: v for k, (_, v) in _PARAMS.items()}
+#: worker processes, one take each (per-take work is independent; IK threads run inside each)
+DEFAULTS = {**{k: v for k, (_, v) in _PARAMS.items()}, "workers": 1}
 
 
 def retarget_params(values: dict) -> RetargetParams:
     """RetargetParams from this stage's flat parameter section (``DEFAULTS`` keys)."""
     groups: dict[str, dict] = {"": {}, "calibration": {}, "ik": {}}
     for key, value in values.items():
-        groups[_PARAMS[key][0]][key] = value
+        if key in _PARAMS:
+            groups[_PARAMS[key][0]][key] = value
     return RetargetParams(**groups[""], calibration=CalibrationParams(**groups["calibration"]),
                           ik=IKParams(**groups["ik"]))
 
@@ -94,8 +97,13 @@ def _stored_manifest(markers_path: Path) -> Manifest | None:
     return manifest_from_dict(raw, f"{markers_path} (manifest stored by ingest)") if raw else None
 
 
+def _retarget_one(task):
+    markers, bodies, specs, params = task
+    return retarget_take(markers, bodies, specs, params)
+
+
 def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetParams,
-                 progress: bool = True) -> tuple[pd.DataFrame, pd.DataFrame]:
+                 progress: bool = True, workers: int = 1) -> tuple[pd.DataFrame, pd.DataFrame]:
     markers = read_table(in_dir / "markers.parquet", contract="markers").to_pandas()
     bodies_path = in_dir / "bodies.parquet"
     bodies = read_table(bodies_path, contract="bodies").to_pandas() if bodies_path.exists() else pd.DataFrame(
@@ -103,13 +111,24 @@ def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetPa
     takes = sorted(set(markers["take"]) | set(bodies["take"]))
     subjects, joints = [], []
     bar = tqdm(total=len(takes), desc="retarget", unit="take", file=sys.stderr, disable=not progress)
+    tasks = []
     for take in takes:
         m, b = markers[markers["take"] == take], bodies[bodies["take"] == take]
         take_specs = {k: v for k, v in specs.items() if k in set(m["subject"]) | set(b["subject"])}
-        s, j = retarget_take(m, b, take_specs, params, progress=lambda name: bar.set_postfix_str(f"{take}/{name}"))
-        subjects.append(s)
-        joints.append(j)
-        bar.update()
+        tasks.append((m, b, take_specs, params))
+    if workers > 1 and len(tasks) > 1:
+        with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
+            for s, j in pool.map(_retarget_one, tasks):  # in take order, whatever finishes first
+                subjects.append(s)
+                joints.append(j)
+                bar.update()
+    else:
+        for take, (m, b, take_specs, _) in zip(takes, tasks):
+            s, j = retarget_take(m, b, take_specs, params,
+                                 progress=lambda name, take=take: bar.set_postfix_str(f"{take}/{name}"))
+            subjects.append(s)
+            joints.append(j)
+            bar.update()
     bar.close()
     subjects_df = pd.concat(subjects, ignore_index=True) if subjects else pd.DataFrame(columns=SUBJECT_COLUMNS)
     joints_df = pd.concat(joints, ignore_index=True) if joints else pd.DataFrame(columns=JOINTS_TABLE_COLUMNS)
@@ -158,8 +177,10 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"{args.input}: no markers.parquet (run `mocap-ioc ingest` first)")
     manifest = load_manifest(args.manifest) if args.manifest else _stored_manifest(markers_path)
     specs = subject_specs(manifest, args)
-    params = retarget_params(params_from_args(args, DEFAULTS, "retarget"))
-    subjects, joints = retarget_dir(args.input, specs, params, progress=not args.quiet)
+    section = params_from_args(args, DEFAULTS, "retarget")
+    params = retarget_params(section)
+    subjects, joints = retarget_dir(args.input, specs, params, progress=not args.quiet,
+                                    workers=int(section["workers"]))
     inputs = [p for p in (markers_path, args.input / "bodies.parquet", args.manifest) if p and Path(p).exists()]
     record = {"params": params.as_dict(), "subjects": {k: repr(v) for k, v in specs.items()}}
     write_outputs(subjects, joints, args.output, params=record, inputs=inputs)
