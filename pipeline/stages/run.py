@@ -14,7 +14,7 @@ from pipeline.errors import InputError
 
 STAGES = ("ingest", "retarget", "segment", "sample", "learn", "evaluate")
 #: the stage folders a stage's recording borrows context from (segment lengths, partner, weights)
-VIEW_WITH = {"segment": ("retarget",), "sample": ("segment", "learn"), "evaluate": ("segment",)}
+VIEW_WITH = {"segment": ("retarget",), "sample": ("segment",), "evaluate": ("segment",)}
 
 
 def stage_commands(logs: list[Path], out: Path, params: Path | None, manifest: Path | None,
