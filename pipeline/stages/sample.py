@@ -142,8 +142,9 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
     elif params["joints"] != "all":
         raise InputError(f"sample.joints: expected 'body' or 'all', got {params['joints']!r}")
     view = set(int(i) for i in ids[: int(params["view_demos"])])
+    starts = range(0, len(ids), chunk)
     tasks = [(ids[s:s + chunk], q[s:s + chunk], dt[s:s + chunk], [ctx[int(i)] for i in ids[s:s + chunk]],
-              k, sigma, int(params["seed"]), view) for s in range(0, len(ids), chunk)]
+              k, sigma, int(params["seed"]), view) for s in starts]
 
     out_dir.mkdir(parents=True, exist_ok=True)
     features_path = out_dir / "features.parquet"
@@ -158,14 +159,18 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
     bar = tqdm(total=len(ids), desc="sample", unit="demo", file=sys.stderr, disable=not progress)
     try:
         with pq.ParquetWriter(tmp, schema) as writer:
-            if workers == 1:
-                results = map(_sample_chunk, tasks)
-                for task, (phi, view_samples) in zip(tasks, results):
-                    _write(writer, schema, task, phi, reach, take, ids, kept, view_samples, bar)
-            else:
-                with ProcessPoolExecutor(max_workers=workers) as pool:
-                    for task, (phi, view_samples) in zip(tasks, pool.map(_sample_chunk, tasks)):
-                        _write(writer, schema, task, phi, reach, take, ids, kept, view_samples, bar)
+            pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+            try:
+                results = pool.map(_sample_chunk, tasks) if pool else map(_sample_chunk, tasks)
+                for start, (phi, view_samples) in zip(starts, results):  # in order, row group by row group
+                    part = slice(start, start + len(phi))
+                    batch = _features_batch(ids[part], reach[part], take[part], phi)
+                    writer.write_table(pa.Table.from_batches([batch]).cast(schema))
+                    kept.update(view_samples)
+                    bar.update(len(phi))
+            finally:
+                if pool:
+                    pool.shutdown()
         contract_check(pq.read_table(tmp, columns=None).slice(0, 0), CONTRACT, str(features_path))
         os.replace(tmp, features_path)
     except BaseException:
@@ -176,15 +181,6 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
     write_table(view_table(kept), out_dir / "samples_view.parquet", contract="samples_view", version="1",
                 params=params, inputs=[demos_path, contexts_path])
     return {"demos": len(ids), "skipped_without_partner": skipped, "k": k, "rows": len(ids) * (k + 1)}
-
-
-def _write(writer, schema, task, phi, reach, take, ids, kept, view_samples, bar) -> None:
-    task_ids = task[0]
-    pos = np.searchsorted(ids, task_ids) if np.all(np.diff(ids) > 0) else np.array([np.flatnonzero(ids == i)[0] for i in task_ids])
-    batch = _features_batch(task_ids, reach[pos], take[pos], phi)
-    writer.write_table(pa.Table.from_batches([batch]).cast(schema))
-    kept.update(view_samples)
-    bar.update(len(task_ids))
 
 
 def view_table(kept: dict[int, np.ndarray], max_samples: int | None = None) -> pd.DataFrame:

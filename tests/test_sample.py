@@ -1,0 +1,60 @@
+"""The sample stage: K perturbations per demo, sample 0 the demo itself, the same table for any worker count."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from numpy.testing import assert_allclose
+
+from pipeline.errors import InputError
+from pipeline.features import FEATURE_NAMES, trajectory_features
+from pipeline.io.store import read_table, table_metadata
+from pipeline.stages.sample import DEFAULTS, contexts_by_demo, demo_arrays, sample
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+from bench_sample import make_inputs  # noqa: E402  (the benchmark's small synthetic inputs)
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("segment")
+    make_inputs(d, 6)
+    return d
+
+
+def _run(inputs, out, **params):
+    return sample(inputs / "demos.parquet", inputs / "contexts.parquet", None, out,
+                  {**DEFAULTS, "k": 8, "chunk": 4, **params}, progress=False)
+
+
+def test_sample_zero_is_the_demonstration_and_every_demo_has_k_samples(inputs, tmp_path):
+    _run(inputs, tmp_path)
+    table = read_table(tmp_path / "features.parquet", contract="features").to_pandas()
+    assert len(table) == 6 * 9 and set(table["sample"]) == set(range(9))
+    assert table_metadata(tmp_path / "features.parquet")["params"]["k"] == 8
+    assert pq.ParquetFile(tmp_path / "features.parquet").metadata.num_row_groups == 2  # streamed by chunk
+    ids, _, q, dt = demo_arrays(read_table(inputs / "demos.parquet").to_pandas(), "demos")
+    ctx = contexts_by_demo(read_table(inputs / "contexts.parquet").to_pandas(), "contexts")
+    demo0 = table[(table["demo_id"] == ids[0]) & (table["sample"] == 0)][list(FEATURE_NAMES)].to_numpy()[0]
+    assert_allclose(demo0, trajectory_features(q[:1], ctx[int(ids[0])], float(dt[0]))[0], rtol=1e-12)
+    perturbed = table[(table["demo_id"] == ids[0]) & (table["sample"] > 0)][list(FEATURE_NAMES)].to_numpy()
+    assert np.all(np.any(perturbed != demo0, axis=1))
+
+
+def test_same_seed_same_table_whatever_the_workers(inputs, tmp_path):
+    _run(inputs, tmp_path / "one", workers=1)
+    _run(inputs, tmp_path / "two", workers=2)
+    _run(inputs, tmp_path / "other", workers=1, seed=1)
+    one = pq.read_table(tmp_path / "one" / "features.parquet")
+    assert one.equals(pq.read_table(tmp_path / "two" / "features.parquet"))
+    assert not one.equals(pq.read_table(tmp_path / "other" / "features.parquet"))
+
+
+def test_bad_input_names_the_file_and_keeps_earlier_output(inputs, tmp_path):
+    _run(inputs, tmp_path)
+    before = (tmp_path / "features.parquet").read_bytes()
+    with pytest.raises(InputError, match="joints"):
+        _run(inputs, tmp_path, joints="arms")
+    assert (tmp_path / "features.parquet").read_bytes() == before
