@@ -79,57 +79,70 @@ def point_offsets(body: Body = DEFAULT_BODY) -> np.ndarray:
 
 
 @numba.njit(cache=True, nogil=True)
+def chain_frames(q, joint_off, axis_index, axis_sign, is_prismatic, Rs, ps):
+    """Fill Rs (15, 3, 3) and ps (15, 3): frame j's rotation and origin after joint j's motion.
+
+    A revolute joint's pivot is ps[j]; a joint's world axis is ``axis_sign[j] * Rs[j][:, axis_index[j]]``
+    (rotating about an axis leaves that column unchanged).
+    """
+    r00 = 1.0; r01 = 0.0; r02 = 0.0  # noqa: E702 - the running rotation, unrolled for speed
+    r10 = 0.0; r11 = 1.0; r12 = 0.0  # noqa: E702
+    r20 = 0.0; r21 = 0.0; r22 = 1.0  # noqa: E702
+    p0 = 0.0
+    p1 = 0.0
+    p2 = 0.0
+    R = np.empty((3, 3))
+    for j in range(NQ):
+        o0 = joint_off[j, 0]
+        o1 = joint_off[j, 1]
+        o2 = joint_off[j, 2]
+        p0 += r00 * o0 + r01 * o1 + r02 * o2
+        p1 += r10 * o0 + r11 * o1 + r12 * o2
+        p2 += r20 * o0 + r21 * o1 + r22 * o2
+        R[0, 0] = r00; R[0, 1] = r01; R[0, 2] = r02  # noqa: E702
+        R[1, 0] = r10; R[1, 1] = r11; R[1, 2] = r12  # noqa: E702
+        R[2, 0] = r20; R[2, 1] = r21; R[2, 2] = r22  # noqa: E702
+        k = axis_index[j]
+        sg = axis_sign[j]
+        if is_prismatic[j]:
+            d = sg * q[j]
+            p0 += R[0, k] * d
+            p1 += R[1, k] * d
+            p2 += R[2, k] * d
+        else:
+            a = (k + 1) % 3
+            b = (k + 2) % 3
+            c = math.cos(q[j])
+            s = sg * math.sin(q[j])
+            for r in range(3):
+                ra = R[r, a]
+                rb = R[r, b]
+                R[r, a] = c * ra + s * rb
+                R[r, b] = c * rb - s * ra
+        r00 = R[0, 0]; r01 = R[0, 1]; r02 = R[0, 2]  # noqa: E702
+        r10 = R[1, 0]; r11 = R[1, 1]; r12 = R[1, 2]  # noqa: E702
+        r20 = R[2, 0]; r21 = R[2, 1]; r22 = R[2, 2]  # noqa: E702
+        for r in range(3):
+            for cc in range(3):
+                Rs[j, r, cc] = R[r, cc]
+        ps[j, 0] = p0
+        ps[j, 1] = p1
+        ps[j, 2] = p2
+
+
+@numba.njit(cache=True, nogil=True)
 def _fk_kernel(q, joint_off, point_frame, point_off, axis_index, axis_sign, is_prismatic,
                points, gaze, joint_axes, joint_origins, with_joints):
     n = q.shape[0]
-    R = np.empty((3, 3))
     Rs = np.empty((NQ, 3, 3))
     ps = np.empty((NQ, 3))
     for i in range(n):
-        R[:] = 0.0
-        R[0, 0] = 1.0
-        R[1, 1] = 1.0
-        R[2, 2] = 1.0
-        p0 = 0.0
-        p1 = 0.0
-        p2 = 0.0
-        for j in range(NQ):
-            o0 = joint_off[j, 0]
-            o1 = joint_off[j, 1]
-            o2 = joint_off[j, 2]
-            p0 += R[0, 0] * o0 + R[0, 1] * o1 + R[0, 2] * o2
-            p1 += R[1, 0] * o0 + R[1, 1] * o1 + R[1, 2] * o2
-            p2 += R[2, 0] * o0 + R[2, 1] * o1 + R[2, 2] * o2
-            k = axis_index[j]
-            sg = axis_sign[j]
-            if with_joints:
-                joint_axes[i, j, 0] = sg * R[0, k]
-                joint_axes[i, j, 1] = sg * R[1, k]
-                joint_axes[i, j, 2] = sg * R[2, k]
-                joint_origins[i, j, 0] = p0
-                joint_origins[i, j, 1] = p1
-                joint_origins[i, j, 2] = p2
-            if is_prismatic[j]:
-                d = sg * q[i, j]
-                p0 += R[0, k] * d
-                p1 += R[1, k] * d
-                p2 += R[2, k] * d
-            else:
-                a = (k + 1) % 3
-                b = (k + 2) % 3
-                c = math.cos(q[i, j])
-                s = sg * math.sin(q[i, j])
+        chain_frames(q[i], joint_off, axis_index, axis_sign, is_prismatic, Rs, ps)
+        if with_joints:
+            for j in range(NQ):
                 for r in range(3):
-                    ra = R[r, a]
-                    rb = R[r, b]
-                    R[r, a] = c * ra + s * rb
-                    R[r, b] = c * rb - s * ra
-            for r in range(3):
-                for cc in range(3):
-                    Rs[j, r, cc] = R[r, cc]
-            ps[j, 0] = p0
-            ps[j, 1] = p1
-            ps[j, 2] = p2
+                    joint_axes[i, j, r] = axis_sign[j] * Rs[j, r, axis_index[j]]
+                    joint_origins[i, j, r] = ps[j, r]
         for m in range(point_frame.shape[0]):
             f = point_frame[m]
             for r in range(3):
