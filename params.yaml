@@ -14,6 +14,7 @@ segment:
 sample:
   k: 300               # perturbations per demonstration
   sigma: 1.0e-5        # sampling sigma as a fraction of each joint's range
+  n_modes: 10          # perturb in the 10 smoothest modes (null: all); see pipeline/ioc/sampling.py
   joints: body         # perturb torso and arm ("body") or "all"
   seed: 0
   workers: 2

@@ -58,3 +58,27 @@ def test_bad_input_names_the_file_and_keeps_earlier_output(inputs, tmp_path):
     with pytest.raises(InputError, match="joints"):
         _run(inputs, tmp_path, joints="arms")
     assert (tmp_path / "features.parquet").read_bytes() == before
+
+
+def test_n_modes_keeps_the_perturbations_in_the_smoothest_modes(inputs, tmp_path):
+    """With n_modes = 3 every perturbation's waypoint path lies in the span of R's three smoothest eigenvectors."""
+    from pipeline.planning.finite_difference import precision_matrix
+
+    _run(inputs, tmp_path, n_modes=3, view_demos=1, view_samples=8)
+    view = read_table(tmp_path / "samples_view.parquet").to_pandas()
+    demo = view[view["demo_id"] == view["demo_id"].min()]
+    n = int(demo["i"].max()) + 1
+    q = demo.sort_values(["sample", "i"])["torso_flexion"].to_numpy().reshape(-1, n)
+    eps = q[1:] - q[0]
+    assert np.abs(eps).max() > 0
+    _, vectors = np.linalg.eigh(precision_matrix(n, 2, False))
+    smooth = vectors[:, :3]
+    inner = eps[:, 1:-1]
+    assert_allclose(inner - (inner @ smooth) @ smooth.T, 0.0, atol=1e-12 * np.abs(inner).max() + 1e-18)
+    assert_allclose(eps[:, [0, -1]], 0.0, atol=1e-18)
+
+
+@pytest.mark.parametrize("bad", [0, -2, 2.5, "ten", True])
+def test_bad_n_modes_is_refused_by_name(inputs, tmp_path, bad):
+    with pytest.raises(InputError, match="sample.n_modes"):
+        _run(inputs, tmp_path, n_modes=bad)

@@ -1,4 +1,8 @@
-"""`mocap-ioc experiment recovery --out DIR`: Figures 2 and 3 of the paper, as CSV, PNG and a printed table."""
+"""`mocap-ioc experiment recovery|acceptance --out DIR`.
+
+recovery: Figures 2 and 3 of the paper, as CSV, PNG and a printed table. acceptance: the cosine of the
+learned to the true weights on the fixtures, input by input (``pipeline.experiments.acceptance``).
+"""
 
 from __future__ import annotations
 
@@ -23,6 +27,19 @@ def configure(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--ks", type=str, default="10,20,50,100,200,500,1000", help="comma-separated sample counts K")
     p.add_argument("--sigma", type=float, default=None, help="sampling σ as a fraction of each joint's range")
+    p.set_defaults(_experiment=_run_recovery)
+
+    a = sub.add_parser("acceptance", help="cosine of learned to true weights on the fixtures, input by input")
+    a.add_argument("--out", type=Path, required=True, help="output directory (acceptance.csv)")
+    a.add_argument("--fixtures", type=Path, default=Path("datasets/fixtures"),
+                   help="folder with TAKE.truth.json and TAKE.truth.parquet (default datasets/fixtures)")
+    a.add_argument("--ingest", type=Path, default=Path("runs/fixtures/ingest"), help="ingest output (bodies.parquet)")
+    a.add_argument("--retarget", type=Path, default=Path("runs/fixtures/retarget"),
+                   help="retarget output (joints.parquet, subjects.parquet)")
+    a.add_argument("--params", type=Path, default=None, help="params.yaml (its segment, sample and learn sections)")
+    a.add_argument("--noise", type=str, default="0.001,0.01,0.1,1", help="comma-separated joint noise levels in degrees")
+    a.add_argument("--seed", type=int, default=0, help="of the added noise")
+    a.set_defaults(_experiment=_run_acceptance)
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -85,6 +102,35 @@ def _plots(table: pd.DataFrame, paths: dict, scene, out: Path) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    return args._experiment(args)
+
+
+def _run_acceptance(args: argparse.Namespace) -> int:
+    from pipeline.experiments.acceptance import acceptance
+    from pipeline.stages import learn, sample, segment
+    from pipeline.stages.params import resolve
+
+    try:
+        noise = tuple(float(d) for d in args.noise.split(",")) if args.noise else ()
+    except ValueError as exc:
+        raise InputError(f"--noise: expected comma-separated degrees, got {args.noise!r}") from exc
+    for needed in (args.ingest / "bodies.parquet", args.retarget / "joints.parquet", args.retarget / "subjects.parquet"):
+        if not needed.is_file():
+            raise InputError(f"{needed}: not found (run the pipeline first: `dvc repro` or `mocap-ioc run`)")
+    params = {name: resolve(stage.DEFAULTS, args.params, name, [])
+              for name, stage in (("segment", segment), ("sample", sample), ("learn", learn))}
+    args.out.mkdir(parents=True, exist_ok=True)
+    with tqdm(total=4 + len(noise), desc="acceptance", unit="rung", file=sys.stderr) as bar:
+        table = acceptance(args.fixtures, args.ingest, args.retarget, params, noise, args.seed,
+                           progress=lambda row: bar.update(1))
+    _atomic_write(args.out / "acceptance.csv", lambda p: table.to_csv(p, index=False, float_format="%.6g"))
+    with pd.option_context("display.float_format", "{:.4g}".format, "display.width", 120):
+        print(table.to_string(index=False))
+    print(f"wrote {args.out / 'acceptance.csv'}")
+    return 0
+
+
+def _run_recovery(args: argparse.Namespace) -> int:
     from pipeline.experiments import recovery
 
     try:

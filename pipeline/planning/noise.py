@@ -18,8 +18,8 @@ eigenvectors of R⁻¹ with the largest variances (for N = 100 and order 2, 20 m
 0.02 % of the variance, for order 3 all but 3·10⁻⁶). The dropped modes are the rough ones; STOMP's
 update M damps them by a further factor of their variance, so a planner loses nothing it uses,
 while the squared accelerations of a draw (an equal share per mode in expectation) do lose the dropped
-modes' share. Sample with the exact draw (the default) whenever smoothness features are computed
-from the noise, as in PI-IRL.
+modes' share. That share is a second-order change of the smoothness features; PI-IRL at small σ reads
+first-order changes, and perturbs in the smoothest modes on purpose (see ``pipeline.ioc.sampling``).
 """
 
 from __future__ import annotations

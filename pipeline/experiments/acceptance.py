@@ -1,0 +1,121 @@
+"""Acceptance on fixtures with known weights: how close the learned weights come, input by input.
+
+Each rung runs the pipeline's own segment → sample → learn (the stages' functions and their
+``params.yaml`` sections) on one version of the joints and boundaries, and reports the cosine between
+the learned weights and the true ones on the identifiable features, both in the learned normaliser's
+units (``w_true ⊙ normaliser`` against the learned simplex weights):
+
+* the true configurations (the fixtures' ``truth.parquet``) with the true reach boundaries, then with
+  boundaries detected by speed;
+* the true configurations plus white noise of a given size on the torso and arm joints (the tolerance
+  of the learner to demonstration error, true boundaries);
+* the retargeted configurations with the true boundaries, and with detected ones (the pipeline as run).
+
+The partner's posture, the bodies and the objects come from the same joints, the retargeted subjects
+and the ingested bodies in every rung, so rungs differ only in what they name.
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pipeline.errors import InputError
+from pipeline.features import FEATURE_NAMES
+from pipeline.human.joints import BODY_JOINTS, JOINT_NAMES
+from pipeline.io.store import read_table, write_table
+from pipeline.stages import learn as learn_stage
+from pipeline.stages import sample as sample_stage
+from pipeline.stages import segment as segment_stage
+from pipeline.segment.tables import segment
+
+
+@dataclass(frozen=True)
+class Truth:
+    weights: np.ndarray  # (F,) raw feature units
+    joints: pd.DataFrame  # the joints table of the true configurations
+    splits: pd.DataFrame  # take, subject, start_frame, end_frame of every true reach
+
+
+def read_truth(fixtures: Path, takes: list[str]) -> Truth:
+    """The true weights, configurations and reach boundaries of the fixture takes ``takes``."""
+    weights, joints, splits = None, [], []
+    for take in takes:
+        meta_path = fixtures / f"{take}.truth.json"
+        if not meta_path.is_file():
+            raise InputError(f"{meta_path}: no truth for take {take!r}")
+        meta = json.loads(meta_path.read_text())
+        w = np.array([float(meta["weights"].get(name, 0.0)) for name in FEATURE_NAMES])
+        if weights is not None and not np.array_equal(w, weights):
+            raise InputError(f"{meta_path}: weights differ from the other takes'")
+        weights = w
+        joints.append(read_table(fixtures / f"{take}.truth.parquet").to_pandas())
+        splits += [{"take": take, "subject": r["active"], "start_frame": r["frame_start"], "end_frame": r["frame_end"]}
+                   for r in meta["reaches"]]
+    return Truth(weights, pd.concat(joints, ignore_index=True), pd.DataFrame(splits))
+
+
+def with_joint_noise(joints: pd.DataFrame, degrees: float, seed: int) -> pd.DataFrame:
+    """``joints`` with independent N(0, degrees²) added to every torso and arm joint of every frame."""
+    out = joints.copy()
+    columns = [JOINT_NAMES[j] for j in BODY_JOINTS]
+    rng = np.random.default_rng(seed)
+    out[columns] = out[columns].to_numpy() + rng.normal(0.0, np.deg2rad(degrees), (len(out), len(columns)))
+    return out
+
+
+def cosine_to_truth(weights: pd.DataFrame, w_true: np.ndarray) -> float:
+    """cos(learned, w_true ⊙ normaliser) over the identifiable features of a ``weights`` table."""
+    ok = weights["identifiable"].to_numpy(dtype=bool)
+    learned = weights["weight"].to_numpy(dtype=float)[ok]
+    truth = (w_true * weights["normaliser"].to_numpy(dtype=float))[ok]
+    if not np.any(learned) or not np.any(truth):
+        return 0.0
+    return float(learned @ truth / np.linalg.norm(learned) / np.linalg.norm(truth))
+
+
+def learned_from(joints: pd.DataFrame, subjects: pd.DataFrame, bodies: pd.DataFrame, splits: pd.DataFrame | None,
+                 params: dict[str, dict], work: Path) -> tuple[pd.DataFrame, dict]:
+    """segment → sample → learn in ``work``; the weights table and learn's metrics."""
+    reaches, demos, contexts = segment(joints, subjects, bodies, splits, segment_stage.settings_from_params(params["segment"]))
+    seg = work / "segment"
+    for name, table in (("reaches", reaches), ("demos", demos), ("contexts", contexts)):
+        write_table(table, seg / f"{name}.parquet", contract=name, version=segment_stage.VERSION,
+                    params=params["segment"], inputs=[])
+    sample_stage.sample(seg / "demos.parquet", seg / "contexts.parquet", seg / "reaches.parquet", work / "sample",
+                        params["sample"], progress=False)
+    metrics = learn_stage.learn(work / "sample" / "features.parquet", work / "learn", params["learn"])
+    return read_table(work / "learn" / "weights.parquet").to_pandas(), metrics
+
+
+def acceptance(fixtures: Path, ingest: Path, retarget: Path, params: dict[str, dict],
+               noise_degrees: tuple[float, ...] = (0.001, 0.01, 0.1, 1.0), seed: int = 0,
+               progress=None) -> pd.DataFrame:
+    """One row per rung: joints, boundaries, noise_deg, held-out reaches, training demos, cosine, NLLs.
+
+    ``params``: the ``segment``, ``sample`` and ``learn`` sections, complete (the stages' defaults filled in).
+    """
+    retargeted = read_table(retarget / "joints.parquet").to_pandas()
+    subjects = read_table(retarget / "subjects.parquet").to_pandas()
+    bodies = read_table(ingest / "bodies.parquet").to_pandas()
+    truth = read_truth(fixtures, sorted(retargeted["take"].astype(str).unique()))
+    rungs = [("true", truth.joints, "true", None), ("true", truth.joints, "detected", None)]
+    rungs += [("true + noise", with_joint_noise(truth.joints, d, seed), "true", d) for d in noise_degrees]
+    rungs += [("retargeted", retargeted, "true", None), ("retargeted", retargeted, "detected", None)]
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="acceptance-") as tmp:
+        for i, (name, joints, boundaries, noise) in enumerate(rungs):
+            splits = truth.splits if boundaries == "true" else None
+            weights, metrics = learned_from(joints, subjects, bodies, splits, params, Path(tmp) / str(i))
+            rows.append({"joints": name, "boundaries": boundaries, "noise_deg": noise,
+                         "heldout_reaches": len(metrics["heldout_reaches"]), "demos_train": metrics["demos_train"],
+                         "cosine": cosine_to_truth(weights, truth.weights), "heldout_nll": metrics["heldout_nll"],
+                         "uniform_nll": metrics["uniform_nll"]})
+            if progress:
+                progress(rows[-1])
+    return pd.DataFrame(rows)
