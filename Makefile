@@ -5,7 +5,7 @@ ifeq ($(UV),)
 UV := python3 -m uv
 endif
 
-.PHONY: setup run recovery test test-fast bench
+.PHONY: setup run recovery acceptance test test-fast bench
 
 setup:
 	@command -v uv >/dev/null 2>&1 || python3 -m uv --version >/dev/null 2>&1 || python3 -m pip install --quiet "uv==0.13.14"
@@ -20,6 +20,9 @@ run: setup
 
 recovery: setup
 	$(UV) run mocap-ioc experiment recovery --out out/recovery
+
+acceptance: run
+	$(UV) run mocap-ioc experiment acceptance --out out/acceptance --params params.yaml
 
 test: setup
 	$(UV) run pytest -q
