@@ -15,6 +15,7 @@ sample:
   k: 300               # perturbations per demonstration
   sigma: 1.0e-5        # sampling sigma as a fraction of each joint's range
   n_modes: 10          # perturb in the 10 smoothest modes (null: all); see pipeline/ioc/sampling.py
+  held: 2              # waypoints held fixed at each end (the end and its neighbour)
   joints: body         # perturb torso and arm ("body") or "all"
   seed: 0
   workers: 2

@@ -64,7 +64,7 @@ def test_n_modes_keeps_the_perturbations_in_the_smoothest_modes(inputs, tmp_path
     """With n_modes = 3 every perturbation's waypoint path lies in the span of R's three smoothest eigenvectors."""
     from pipeline.planning.finite_difference import precision_matrix
 
-    _run(inputs, tmp_path, n_modes=3, view_demos=1, view_samples=8)
+    _run(inputs, tmp_path, n_modes=3, held=1, view_demos=1, view_samples=8)
     view = read_table(tmp_path / "samples_view.parquet").to_pandas()
     demo = view[view["demo_id"] == view["demo_id"].min()]
     n = int(demo["i"].max()) + 1
@@ -82,3 +82,51 @@ def test_n_modes_keeps_the_perturbations_in_the_smoothest_modes(inputs, tmp_path
 def test_bad_n_modes_is_refused_by_name(inputs, tmp_path, bad):
     with pytest.raises(InputError, match="sample.n_modes"):
         _run(inputs, tmp_path, n_modes=bad)
+
+
+def test_held_waypoints_do_not_move(inputs, tmp_path):
+    _run(inputs, tmp_path, held=2, view_demos=1, view_samples=8)
+    view = read_table(tmp_path / "samples_view.parquet").to_pandas()
+    demo = view[view["demo_id"] == view["demo_id"].min()]
+    n = int(demo["i"].max()) + 1
+    q = demo.sort_values(["sample", "i"])["shoulder_flexion"].to_numpy().reshape(-1, n)
+    eps = q[1:] - q[0]
+    assert_allclose(eps[:, [0, 1, n - 2, n - 1]], 0.0, atol=1e-18)
+    assert np.abs(eps[:, 2]).min() > 0 and np.abs(eps[:, n - 3]).min() > 0
+
+
+def test_with_two_held_waypoints_r_is_the_joint_acceleration_hessian():
+    """The reason for held = 2: over the perturbed waypoints, R equals the Hessian of Σ_i φ_i δt of the
+    joint-acceleration feature (per joint, up to its scale 2 δt / (range² δt⁴)); with held = 1 it does not."""
+    from pipeline.features.smoothness import path_rates
+    from pipeline.planning.finite_difference import precision_matrix
+
+    n, dt = 12, 0.1
+    rng = np.random.default_rng(0)
+    x0 = rng.normal(size=(1, n, 1))
+
+    def acceleration_feature(x):
+        return path_rates(x, dt)[..., 2].sum(axis=-1) * dt
+
+    def hessian(free):
+        h, f = 1e-3, len(free)
+        out = np.zeros((f, f))
+        for a in range(f):
+            for b in range(f):
+                e = np.zeros((4, n, 1))
+                e[0, free[a]] += h; e[0, free[b]] += h
+                e[1, free[a]] += h; e[1, free[b]] -= h
+                e[2, free[a]] -= h; e[2, free[b]] += h
+                e[3, free[a]] -= h; e[3, free[b]] -= h
+                v = acceleration_feature(x0 + e)
+                out[a, b] = (v[0] - v[1] - v[2] + v[3]) / (4 * h * h)
+        return out * dt**3 / 2  # Σ (Δ²x)² / δt³ has Hessian 2 DᵀD / δt³
+
+    assert_allclose(hessian(np.arange(2, n - 2)), precision_matrix(n - 2, 2, False), atol=1e-6)
+    assert np.abs(hessian(np.arange(1, n - 1)) - precision_matrix(n, 2, False)).max() > 0.5
+
+
+@pytest.mark.parametrize("held", [0, 51, 1.5, "two"])
+def test_bad_held_is_refused_by_name(inputs, tmp_path, held):
+    with pytest.raises(InputError, match="sample.held"):
+        _run(inputs, tmp_path, held=held)

@@ -13,18 +13,48 @@ of a smooth reach and most of that error. Measured on the fixtures' true
 configurations (20 reaches, K = 300, σ = 1e-5): cosine to the true weights 0.934 → 0.987 on whole
 reaches and 0.779 → 0.951 with the receding-horizon cuts; with 0.01° of white noise added to the
 joints, 0.11 → 0.83 (``mocap-ioc experiment acceptance`` reproduces these).
+
+Holding the waypoint next to each end fixed as well (:class:`PerturbationNoise`, ``held = 2``, the
+stage's default) makes R exactly the Hessian of the joint-acceleration feature over the perturbed
+waypoints: that feature has no term centred on an end waypoint, so with only the ends fixed its
+Hessian lacks the corner entries that R's ends-at-rest padding adds, and R's modes are not its
+eigenvectors; a perturbation then reads rough demonstration error through the corners. Measured as
+above (10 modes): 0.951 → 0.988 from the true configurations, 0.196 → 0.22 from the retargeted ones.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from pipeline.errors import InputError
 from pipeline.features import Context, trajectory_features
 from pipeline.planning import SmoothNoise
 
 
+class PerturbationNoise:
+    """Smooth perturbations ε (n_samples, N, D) that keep ``held`` waypoints fixed at each end.
+
+    ε is :class:`~pipeline.planning.SmoothNoise` over waypoints held − 1 … N − held (its own ends, zero),
+    so waypoints 0 … held − 1 and N − held … N − 1 do not move; ``held = 1`` is SmoothNoise itself.
+    """
+
+    def __init__(self, n_waypoints: int, n_modes: int | None = None, held: int = 2) -> None:
+        if isinstance(held, bool) or not isinstance(held, int) or held < 1:
+            raise InputError(f"held: expected a whole number of waypoints ≥ 1, got {held!r}")
+        inner = n_waypoints - 2 * (held - 1)
+        if inner < 3:
+            raise InputError(f"held: {held} waypoints at each end leave nothing to perturb of {n_waypoints}")
+        self.n_waypoints, self.held = n_waypoints, held
+        self.noise = SmoothNoise(inner, n_modes=None if n_modes is None else min(n_modes, inner - 2))
+
+    def sample(self, rng: np.random.Generator, n_samples: int, sigma: np.ndarray) -> np.ndarray:
+        out = np.zeros((n_samples, self.n_waypoints, len(sigma)))
+        out[:, self.held - 1 : self.n_waypoints - self.held + 1] = self.noise.sample(rng, n_samples, sigma)
+        return out
+
+
 def perturbation_features(demo: np.ndarray, ctx: Context, dt: float, k: int, sigma: np.ndarray,
-                          rng: np.random.Generator, noise: SmoothNoise | None = None,
+                          rng: np.random.Generator, noise: SmoothNoise | PerturbationNoise | None = None,
                           keep_samples: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
     """Φ of the demonstration and its K perturbations, ``(K + 1, F)``; the perturbed trajectories too if asked."""
     noise = noise or SmoothNoise(len(demo))

@@ -27,8 +27,7 @@ from pipeline.errors import InputError
 from pipeline.features import FEATURE_NAMES, Context
 from pipeline.human.joints import JOINT_NAMES, MOTION_RANGE
 from pipeline.io.store import METADATA_KEY, _atomic_target, contract_check, file_sha256, params_sha256, read_table, write_table
-from pipeline.ioc.sampling import perturbation_features
-from pipeline.planning import SmoothNoise
+from pipeline.ioc.sampling import PerturbationNoise, perturbation_features
 from pipeline.segment.context import body_from_lengths, context_objects, context_passive
 from pipeline.stages.params import add_params_arguments, params_from_args
 
@@ -37,6 +36,7 @@ DEFAULTS = {
     "k": 300,  # perturbations per demonstration
     "sigma": 1e-5,  # σ_j = sigma · range_j (see the recovery experiment's sweep)
     "n_modes": 10,  # perturb in the n smoothest modes of R⁻¹ (pipeline.ioc.sampling); null: all of them
+    "held": 2,  # waypoints held fixed at each end (2: the end and its neighbour; see pipeline.ioc.sampling)
     "joints": "body",  # perturb the torso and arm only ("body"; people reach without stepping) or "all"
     "seed": 0,
     "workers": 2,
@@ -89,8 +89,8 @@ def contexts_by_demo(contexts: pd.DataFrame, source: str) -> dict[int, Context |
 
 
 def _sample_chunk(task):
-    ids, q, dt, contexts, k, sigma, n_modes, seed, view = task
-    noise = SmoothNoise(q.shape[1], n_modes=n_modes)
+    ids, q, dt, contexts, k, sigma, n_modes, held, seed, view = task
+    noise = PerturbationNoise(q.shape[1], n_modes=n_modes, held=held)
     phis, kept = [], {}
     for demo_id, demo, step, ctx in zip(ids, q, dt, contexts):
         rng = np.random.default_rng([seed, int(demo_id)])
@@ -142,16 +142,17 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
         sigma[:6] = 0.0
     elif params["joints"] != "all":
         raise InputError(f"sample.joints: expected 'body' or 'all', got {params['joints']!r}")
-    n_modes = params["n_modes"]
-    if n_modes is not None:
-        n_free = q.shape[1] - 2
-        if isinstance(n_modes, bool) or not isinstance(n_modes, int) or not 1 <= n_modes:
-            raise InputError(f"sample.n_modes: expected a positive whole number of modes or null, got {n_modes!r}")
-        n_modes = min(n_modes, n_free)
+    n_modes, held = params["n_modes"], params["held"]
+    if n_modes is not None and (isinstance(n_modes, bool) or not isinstance(n_modes, int) or n_modes < 1):
+        raise InputError(f"sample.n_modes: expected a positive whole number of modes or null, got {n_modes!r}")
+    try:
+        PerturbationNoise(q.shape[1], n_modes=n_modes, held=held)
+    except InputError as exc:
+        raise InputError(f"sample.{exc}") from exc
     view = set(int(i) for i in ids[: int(params["view_demos"])])
     starts = range(0, len(ids), chunk)
     tasks = [(ids[s:s + chunk], q[s:s + chunk], dt[s:s + chunk], [ctx[int(i)] for i in ids[s:s + chunk]],
-              k, sigma, n_modes, int(params["seed"]), view) for s in starts]
+              k, sigma, n_modes, held, int(params["seed"]), view) for s in starts]
 
     out_dir.mkdir(parents=True, exist_ok=True)
     features_path = out_dir / "features.parquet"
