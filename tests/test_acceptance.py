@@ -11,11 +11,11 @@ from numpy.testing import assert_allclose
 
 from pipeline.cli import main
 from pipeline.errors import InputError
-from pipeline.experiments.acceptance import cosine_to_truth, learned_from, read_truth, with_joint_noise
+from pipeline.experiments.acceptance import cosine_to_truth, learned_from, read_truth, replanned, with_joint_noise
 from pipeline.features import FEATURE_NAMES
 from pipeline.human.joints import BODY_JOINTS, JOINT_NAMES
 from pipeline.io.store import read_table
-from pipeline.stages import learn, sample, segment
+from pipeline.stages import evaluate, learn, sample, segment
 from pipeline.stages.params import resolve
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -67,5 +67,19 @@ def test_learned_weights_match_the_truth_from_true_configurations(tmp_path):
     for splits in (truth.splits, None):
         weights, _ = learned_from(truth.joints, subjects, bodies, splits, params, tmp_path / str(splits is None))
         assert cosine_to_truth(weights, truth.weights) >= 0.9
+    # replanning the held-out reaches: the learned and the true weights both beat every baseline
+    dtw = replanned(tmp_path / "True", truth.weights, {**evaluate.DEFAULTS, "max_demos": 3})
+    assert dtw["dtw_true_m"] < dtw["dtw_best_baseline_m"]
+    assert dtw["dtw_learned_m"] < dtw["dtw_best_baseline_m"]
     assert cosine_to_truth(pd.DataFrame({"weight": np.ones(len(FEATURE_NAMES)), "normaliser": weights["normaliser"],
                                          "identifiable": weights["identifiable"]}), truth.weights) < 0.8
+
+
+def test_the_command_refuses_bad_noise_and_missing_pipeline_outputs(tmp_path, capsys):
+    base = ["experiment", "acceptance", "--out", str(tmp_path / "out"), "--ingest", str(tmp_path / "none"),
+            "--retarget", str(tmp_path / "none")]
+    assert main([*base, "--noise", "0.1,lots"]) == 2
+    assert "--noise" in capsys.readouterr().err
+    assert main(base) == 2
+    assert "bodies.parquet: not found" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

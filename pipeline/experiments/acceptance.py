@@ -11,6 +11,10 @@ units (``w_true ⊙ normaliser`` against the learned simplex weights):
   of the learner to demonstration error, true boundaries);
 * the retargeted configurations with the true boundaries, and with detected ones (the pipeline as run).
 
+For the rungs with detected boundaries it also replans the held-out reaches (the ``evaluate`` stage) with
+the learned and with the true weights: the true weights' median DTW is the floor the learned ones are
+measured against, besides the baselines.
+
 The partner's posture, the bodies and the objects come from the same joints, the retargeted subjects
 and the ingested bodies in every rung, so rungs differ only in what they name.
 """
@@ -18,6 +22,7 @@ and the ingested bodies in every rung, so rungs differ only in what they name.
 from __future__ import annotations
 
 import json
+import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,6 +34,7 @@ from pipeline.errors import InputError
 from pipeline.features import FEATURE_NAMES
 from pipeline.human.joints import BODY_JOINTS, JOINT_NAMES
 from pipeline.io.store import read_table, write_table
+from pipeline.stages import evaluate as evaluate_stage
 from pipeline.stages import learn as learn_stage
 from pipeline.stages import sample as sample_stage
 from pipeline.stages import segment as segment_stage
@@ -93,12 +99,31 @@ def learned_from(joints: pd.DataFrame, subjects: pd.DataFrame, bodies: pd.DataFr
     return read_table(work / "learn" / "weights.parquet").to_pandas(), metrics
 
 
+def replanned(work: Path, w_true: np.ndarray, params: dict) -> dict[str, float]:
+    """Median DTW (m) of the held-out reaches of a :func:`learned_from` run in ``work``, replanned with the
+    learned weights (``dtw_learned_m``), the true ones (``dtw_true_m``) and the best baseline."""
+    learned = evaluate_stage.evaluate(work / "segment", work / "learn", work / "evaluate", params, progress=False)
+    weights = read_table(work / "learn" / "weights.parquet").to_pandas()
+    true = w_true * weights["normaliser"].to_numpy(dtype=float) * weights["identifiable"].to_numpy(dtype=bool)
+    weights["weight"] = true / true.sum()
+    weights["weight_original"] = weights["weight"] / weights["normaliser"]
+    truth_dir = work / "learn_true_weights"
+    write_table(weights, truth_dir / "weights.parquet", contract="weights", version="1", params={}, inputs=[])
+    shutil.copy(work / "learn" / "learn_metrics.json", truth_dir / "learn_metrics.json")
+    with_truth = evaluate_stage.evaluate(work / "segment", truth_dir, work / "evaluate_true_weights", params,
+                                         progress=False)
+    median = {m: v["dtw_m"] for m, v in learned["median"].items()}
+    return {"dtw_learned_m": median.pop("learned"), "dtw_true_m": with_truth["median"]["learned"]["dtw_m"],
+            "dtw_best_baseline_m": min(median.values())}
+
+
 def acceptance(fixtures: Path, ingest: Path, retarget: Path, params: dict[str, dict],
                noise_degrees: tuple[float, ...] = (0.001, 0.01, 0.1, 1.0), seed: int = 0,
                progress=None) -> pd.DataFrame:
     """One row per rung: joints, boundaries, noise_deg, held-out reaches, training demos, cosine, NLLs.
 
-    ``params``: the ``segment``, ``sample`` and ``learn`` sections, complete (the stages' defaults filled in).
+    ``params``: the ``segment``, ``sample``, ``learn`` and ``evaluate`` sections, complete (the stages'
+    defaults filled in).
     """
     retargeted = read_table(retarget / "joints.parquet").to_pandas()
     subjects = read_table(retarget / "subjects.parquet").to_pandas()
@@ -111,11 +136,13 @@ def acceptance(fixtures: Path, ingest: Path, retarget: Path, params: dict[str, d
     with tempfile.TemporaryDirectory(prefix="acceptance-") as tmp:
         for i, (name, joints, boundaries, noise) in enumerate(rungs):
             splits = truth.splits if boundaries == "true" else None
-            weights, metrics = learned_from(joints, subjects, bodies, splits, params, Path(tmp) / str(i))
+            work = Path(tmp) / str(i)
+            weights, metrics = learned_from(joints, subjects, bodies, splits, params, work)
             rows.append({"joints": name, "boundaries": boundaries, "noise_deg": noise,
                          "heldout_reaches": len(metrics["heldout_reaches"]), "demos_train": metrics["demos_train"],
                          "cosine": cosine_to_truth(weights, truth.weights), "heldout_nll": metrics["heldout_nll"],
-                         "uniform_nll": metrics["uniform_nll"]})
+                         "uniform_nll": metrics["uniform_nll"],
+                         **(replanned(work, truth.weights, params["evaluate"]) if boundaries == "detected" else {})})
             if progress:
                 progress(rows[-1])
     return pd.DataFrame(rows)

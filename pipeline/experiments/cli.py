@@ -36,7 +36,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     a.add_argument("--ingest", type=Path, default=Path("runs/fixtures/ingest"), help="ingest output (bodies.parquet)")
     a.add_argument("--retarget", type=Path, default=Path("runs/fixtures/retarget"),
                    help="retarget output (joints.parquet, subjects.parquet)")
-    a.add_argument("--params", type=Path, default=None, help="params.yaml (its segment, sample and learn sections)")
+    a.add_argument("--params", type=Path, default=None,
+                   help="params.yaml (its segment, sample, learn and evaluate sections)")
     a.add_argument("--noise", type=str, default="0.001,0.01,0.1,1", help="comma-separated joint noise levels in degrees")
     a.add_argument("--seed", type=int, default=0, help="of the added noise")
     a.set_defaults(_experiment=_run_acceptance)
@@ -107,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_acceptance(args: argparse.Namespace) -> int:
     from pipeline.experiments.acceptance import acceptance
-    from pipeline.stages import learn, sample, segment
+    from pipeline.stages import evaluate, learn, sample, segment
     from pipeline.stages.params import resolve
 
     try:
@@ -118,7 +119,7 @@ def _run_acceptance(args: argparse.Namespace) -> int:
         if not needed.is_file():
             raise InputError(f"{needed}: not found (run the pipeline first: `dvc repro` or `mocap-ioc run`)")
     params = {name: resolve(stage.DEFAULTS, args.params, name, [])
-              for name, stage in (("segment", segment), ("sample", sample), ("learn", learn))}
+              for name, stage in (("segment", segment), ("sample", sample), ("learn", learn), ("evaluate", evaluate))}
     args.out.mkdir(parents=True, exist_ok=True)
     with tqdm(total=4 + len(noise), desc="acceptance", unit="rung", file=sys.stderr) as bar:
         table = acceptance(args.fixtures, args.ingest, args.retarget, params, noise, args.seed,
