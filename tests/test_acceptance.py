@@ -11,12 +11,11 @@ from numpy.testing import assert_allclose
 
 from pipeline.cli import main
 from pipeline.errors import InputError
-from pipeline.experiments.acceptance import cosine_to_truth, learned_from, read_truth, replanned, with_joint_noise
+from pipeline.experiments.acceptance import (cosine_to_truth, learned_from, read_truth, replanned, stage_params,
+                                             with_joint_noise)
 from pipeline.features import FEATURE_NAMES
 from pipeline.human.joints import BODY_JOINTS, JOINT_NAMES
 from pipeline.io.store import read_table
-from pipeline.stages import evaluate, learn, sample, segment
-from pipeline.stages.params import resolve
 
 ROOT = Path(__file__).resolve().parents[1]
 FIXTURES = ROOT / "datasets" / "fixtures"
@@ -62,13 +61,12 @@ def test_learned_weights_match_the_truth_from_true_configurations(tmp_path):
     truth = read_truth(FIXTURES, ["session_a", "session_b"])
     subjects = read_table(tmp_path / "retarget" / "subjects.parquet").to_pandas()
     bodies = read_table(tmp_path / "ingest" / "bodies.parquet").to_pandas()
-    params = {name: resolve(stage.DEFAULTS, ROOT / "params.yaml", name, [])
-              for name, stage in (("segment", segment), ("sample", sample), ("learn", learn))}
+    params = stage_params(ROOT / "params.yaml")
     for splits in (truth.splits, None):
         weights, _ = learned_from(truth.joints, subjects, bodies, splits, params, tmp_path / str(splits is None))
         assert cosine_to_truth(weights, truth.weights) >= 0.9
     # replanning the held-out reaches: the learned and the true weights both beat every baseline
-    dtw = replanned(tmp_path / "True", truth.weights, {**evaluate.DEFAULTS, "max_demos": 3})
+    dtw = replanned(tmp_path / "True", truth.weights, {**params["evaluate"], "max_demos": 3})
     assert dtw["dtw_true_m"] < dtw["dtw_best_baseline_m"]
     assert dtw["dtw_learned_m"] < dtw["dtw_best_baseline_m"]
     assert cosine_to_truth(pd.DataFrame({"weight": np.ones(len(FEATURE_NAMES)), "normaliser": weights["normaliser"],

@@ -38,6 +38,7 @@ from pipeline.stages import evaluate as evaluate_stage
 from pipeline.stages import learn as learn_stage
 from pipeline.stages import sample as sample_stage
 from pipeline.stages import segment as segment_stage
+from pipeline.stages.params import resolve
 from pipeline.segment.tables import segment
 
 
@@ -85,14 +86,19 @@ def cosine_to_truth(weights: pd.DataFrame, w_true: np.ndarray) -> float:
     return float(learned @ truth / np.linalg.norm(learned) / np.linalg.norm(truth))
 
 
+def stage_params(path: Path | None) -> dict[str, dict]:
+    """The segment, sample, learn and evaluate sections of a params file, the stages' defaults filled in."""
+    return {name: resolve(stage.DEFAULTS, path, name, [])
+            for name, stage in (("segment", segment_stage), ("sample", sample_stage), ("learn", learn_stage),
+                                ("evaluate", evaluate_stage))}
+
+
 def learned_from(joints: pd.DataFrame, subjects: pd.DataFrame, bodies: pd.DataFrame, splits: pd.DataFrame | None,
                  params: dict[str, dict], work: Path) -> tuple[pd.DataFrame, dict]:
     """segment → sample → learn in ``work``; the weights table and learn's metrics."""
     reaches, demos, contexts = segment(joints, subjects, bodies, splits, segment_stage.settings_from_params(params["segment"]))
     seg = work / "segment"
-    for name, table in (("reaches", reaches), ("demos", demos), ("contexts", contexts)):
-        write_table(table, seg / f"{name}.parquet", contract=name, version=segment_stage.VERSION,
-                    params=params["segment"], inputs=[])
+    segment_stage.write_outputs(reaches, demos, contexts, seg, params=params["segment"], inputs=[])
     sample_stage.sample(seg / "demos.parquet", seg / "contexts.parquet", seg / "reaches.parquet", work / "sample",
                         params["sample"], progress=False)
     metrics = learn_stage.learn(work / "sample" / "features.parquet", work / "learn", params["learn"])
@@ -122,8 +128,7 @@ def acceptance(fixtures: Path, ingest: Path, retarget: Path, params: dict[str, d
                progress=None) -> pd.DataFrame:
     """One row per rung: joints, boundaries, noise_deg, held-out reaches, training demos, cosine, NLLs.
 
-    ``params``: the ``segment``, ``sample``, ``learn`` and ``evaluate`` sections, complete (the stages'
-    defaults filled in).
+    ``params``: :func:`stage_params`.
     """
     retargeted = read_table(retarget / "joints.parquet").to_pandas()
     subjects = read_table(retarget / "subjects.parquet").to_pandas()

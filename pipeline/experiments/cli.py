@@ -107,9 +107,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_acceptance(args: argparse.Namespace) -> int:
-    from pipeline.experiments.acceptance import acceptance
-    from pipeline.stages import evaluate, learn, sample, segment
-    from pipeline.stages.params import resolve
+    from pipeline.experiments.acceptance import acceptance, stage_params
 
     try:
         noise = tuple(float(d) for d in args.noise.split(",")) if args.noise else ()
@@ -118,8 +116,7 @@ def _run_acceptance(args: argparse.Namespace) -> int:
     for needed in (args.ingest / "bodies.parquet", args.retarget / "joints.parquet", args.retarget / "subjects.parquet"):
         if not needed.is_file():
             raise InputError(f"{needed}: not found (run the pipeline first: `dvc repro` or `mocap-ioc run`)")
-    params = {name: resolve(stage.DEFAULTS, args.params, name, [])
-              for name, stage in (("segment", segment), ("sample", sample), ("learn", learn), ("evaluate", evaluate))}
+    params = stage_params(args.params)
     args.out.mkdir(parents=True, exist_ok=True)
     with tqdm(total=4 + len(noise), desc="acceptance", unit="rung", file=sys.stderr) as bar:
         table = acceptance(args.fixtures, args.ingest, args.retarget, params, noise, args.seed,

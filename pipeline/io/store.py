@@ -17,8 +17,10 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shutil
 import tempfile
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import pandas as pd
@@ -157,3 +159,19 @@ def write_json_atomic(obj: object, path: str | os.PathLike) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+@contextmanager
+def published_together(out_dir: str | os.PathLike, prefix: str) -> Iterator[Path]:
+    """A staging folder inside ``out_dir``: what is written there replaces its namesakes in ``out_dir``
+    when the block ends without an error, and is dropped otherwise, so a failed stage leaves every
+    earlier output in place (each file moves by an atomic rename)."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(dir=out_dir, prefix=f".{prefix}-"))
+    try:
+        yield staging
+        for src in sorted(staging.iterdir()):
+            os.replace(src, out_dir / src.name)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)

@@ -44,26 +44,22 @@ class PointModel:
 
 def point_model(markerset: MarkerSet) -> PointModel:
     names, frames, maps, weights, measured = [], [], [], [], []
+
+    def add(name, frame, offset_map, weight, is_measured):
+        names.append(name)
+        frames.append(frame)
+        maps.append(offset_map)
+        weights.append(weight)
+        measured.append(is_measured)
+
     for spec in markerset.markers:
-        names.append(spec.name)
-        frames.append(spec.frame)
-        maps.append(spec.offset_map)
-        weights.append(spec.weight)
-        measured.append(False)
+        add(spec.name, spec.frame, spec.offset_map, spec.weight, False)
     for spec in markerset.bodies:
-        names.append(spec.name)
-        frames.append(spec.frame)
-        maps.append(spec.offset_map)
-        weights.append(spec.weight)
-        measured.append(False)
+        add(spec.name, spec.frame, spec.offset_map, spec.weight, False)
         for k, axis in enumerate(AXES):
             axis_map = spec.offset_map.copy()
             axis_map[k, -1] += AXIS_LENGTH  # a guess (body axes along the model's); calibration measures it
-            names.append(f"{spec.name}/{axis}")
-            frames.append(spec.frame)
-            maps.append(axis_map)
-            weights.append(spec.weight * spec.orientation_weight)
-            measured.append(True)
+            add(f"{spec.name}/{axis}", spec.frame, axis_map, spec.weight * spec.orientation_weight, True)
     return PointModel(names=tuple(names), frames=np.array(frames, dtype=np.int64), offset_maps=np.array(maps),
                       weights=np.array(weights, dtype=float), measured=np.array(measured), n_markers=len(markerset.markers))
 

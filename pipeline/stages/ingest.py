@@ -12,11 +12,8 @@ y-up logs are turned z-up by R = rotation of +90° about x: (x, y, z) → (x, �
 from __future__ import annotations
 
 import argparse
-import os
 import re
-import shutil
 import sys
-import tempfile
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,7 +27,7 @@ from pipeline.errors import InputError
 from pipeline.io.manifest import METRES_PER_UNIT, Manifest, guess_body, guess_marker, load_manifest, manifest_from_dict
 from pipeline.io.mcap_reader import POSE_KINDS, LogContent, MarkerSamples, PoseSamples, read_log
 from pipeline.io.mcap_writer import MANIFEST_METADATA
-from pipeline.io.store import write_json_atomic, write_table
+from pipeline.io.store import published_together, write_json_atomic, write_table
 from pipeline.stages.params import add_params_arguments, params_from_args
 
 CONTRACT_VERSION = "1"
@@ -467,9 +464,7 @@ def ingest(logs: list[Path], manifest: Manifest | None, *, progress: bool = Fals
 
 def write_outputs(result: IngestResult, out_dir: Path, *, params: dict, inputs: list[Path]) -> list[Path]:
     """Write markers.parquet, bodies.parquet and ingest_report.json into ``out_dir``, all or nothing."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(dir=out_dir, prefix=".ingest-"))
-    try:
+    with published_together(out_dir, "ingest") as staging:
         staged = [
             write_table(result.markers, staging / "markers.parquet", contract="markers", version=CONTRACT_VERSION,
                         params=params, inputs=inputs),
@@ -477,12 +472,7 @@ def write_outputs(result: IngestResult, out_dir: Path, *, params: dict, inputs: 
                         params=params, inputs=inputs),
             write_json_atomic(result.report, staging / "ingest_report.json"),
         ]
-        targets = [out_dir / p.name for p in staged]
-        for src, dst in zip(staged, targets):
-            os.replace(src, dst)
-        return targets
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+    return [out_dir / p.name for p in staged]
 
 
 def configure(parser: argparse.ArgumentParser) -> None:

@@ -10,10 +10,7 @@ Both tables are staged and moved into place together; a failed run leaves earlie
 from __future__ import annotations
 
 import argparse
-import os
-import shutil
 import sys
-import tempfile
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
@@ -23,7 +20,7 @@ from tqdm import tqdm
 
 from pipeline.errors import InputError
 from pipeline.io.manifest import Manifest, load_manifest, manifest_from_dict
-from pipeline.io.store import read_table, table_metadata, write_table
+from pipeline.io.store import published_together, read_table, table_metadata, write_table
 from pipeline.retarget.calibration import CalibrationParams
 from pipeline.retarget.ik import IKParams
 from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS, RetargetParams, SubjectSpec, retarget_take
@@ -139,21 +136,14 @@ def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetPa
 def write_outputs(subjects: pd.DataFrame, joints: pd.DataFrame, out_dir: Path, *, params: dict,
                   inputs: list[Path]) -> list[Path]:
     """Write subjects.parquet and joints.parquet into ``out_dir``, both or neither."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(dir=out_dir, prefix=".retarget-"))
-    try:
+    with published_together(out_dir, "retarget") as staging:
         staged = [
             write_table(subjects, staging / "subjects.parquet", contract="subjects", version=CONTRACT_VERSION,
                         params=params, inputs=inputs),
             write_table(joints, staging / "joints.parquet", contract="joints", version=CONTRACT_VERSION,
                         params=params, inputs=inputs),
         ]
-        targets = [out_dir / p.name for p in staged]
-        for src, dst in zip(staged, targets):
-            os.replace(src, dst)
-        return targets
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+    return [out_dir / p.name for p in staged]
 
 
 def configure(parser: argparse.ArgumentParser) -> None:

@@ -89,8 +89,7 @@ def contexts_by_demo(contexts: pd.DataFrame, source: str) -> dict[int, Context |
 
 
 def _sample_chunk(task):
-    ids, q, dt, contexts, k, sigma, n_modes, held, seed, view = task
-    noise = PerturbationNoise(q.shape[1], n_modes=n_modes, held=held)
+    ids, q, dt, contexts, k, sigma, noise, seed, view = task
     phis, kept = [], {}
     for demo_id, demo, step, ctx in zip(ids, q, dt, contexts):
         rng = np.random.default_rng([seed, int(demo_id)])
@@ -146,13 +145,13 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
     if n_modes is not None and (isinstance(n_modes, bool) or not isinstance(n_modes, int) or n_modes < 1):
         raise InputError(f"sample.n_modes: expected a positive whole number of modes or null, got {n_modes!r}")
     try:
-        PerturbationNoise(q.shape[1], n_modes=n_modes, held=held)
+        noise = PerturbationNoise(q.shape[1], n_modes=n_modes, held=held)
     except InputError as exc:
         raise InputError(f"sample.{exc}") from exc
     view = set(int(i) for i in ids[: int(params["view_demos"])])
     starts = range(0, len(ids), chunk)
     tasks = [(ids[s:s + chunk], q[s:s + chunk], dt[s:s + chunk], [ctx[int(i)] for i in ids[s:s + chunk]],
-              k, sigma, n_modes, held, int(params["seed"]), view) for s in starts]
+              k, sigma, noise, int(params["seed"]), view) for s in starts]
 
     out_dir.mkdir(parents=True, exist_ok=True)
     features_path = out_dir / "features.parquet"

@@ -18,7 +18,7 @@ from pathlib import Path
 import pandas as pd
 
 from pipeline.errors import InputError
-from pipeline.io.store import read_table, write_table
+from pipeline.io.store import published_together, read_table, write_table
 from pipeline.segment.context import marker_centroids
 from pipeline.segment.detection import DetectionSettings
 from pipeline.segment.splits import validate_splits
@@ -50,6 +50,14 @@ def _read_splits(path: Path) -> pd.DataFrame:
     except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
         raise InputError(f"{path}: not a readable CSV ({exc})") from exc
     return validate_splits(table, str(path))
+
+
+def write_outputs(reaches: pd.DataFrame, demos: pd.DataFrame, contexts: pd.DataFrame, out_dir: Path, *,
+                  params: dict, inputs: list[Path]) -> None:
+    """Write reaches.parquet, demos.parquet and contexts.parquet into ``out_dir``, all or nothing."""
+    with published_together(out_dir, "segment") as staging:
+        for name, table in (("reaches", reaches), ("demos", demos), ("contexts", contexts)):
+            write_table(table, staging / f"{name}.parquet", contract=name, version=VERSION, params=params, inputs=inputs)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -91,7 +99,6 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"{args.input}: {exc}") from exc
     inputs = [joints_path, subjects_path, *object_sources, *([args.splits] if args.splits else [])]
     params = {**asdict(settings), "splits": str(args.splits) if args.splits else None}
-    for name, table in (("reaches", reaches), ("demos", demos), ("contexts", contexts)):
-        write_table(table, args.output / f"{name}.parquet", contract=name, version=VERSION, params=params, inputs=inputs)
+    write_outputs(reaches, demos, contexts, args.output, params=params, inputs=inputs)
     print(f"mocap-ioc segment: {len(reaches)} reaches, {len(contexts)} demos -> {args.output}", file=sys.stderr)
     return 0
