@@ -39,6 +39,8 @@ class PerturbationNoise:
     """
 
     def __init__(self, n_waypoints: int, n_modes: int | None = None, held: int = 2) -> None:
+        if n_modes is not None and (isinstance(n_modes, bool) or not isinstance(n_modes, int) or n_modes < 1):
+            raise InputError(f"n_modes: expected a positive whole number of modes or null, got {n_modes!r}")
         if isinstance(held, bool) or not isinstance(held, int) or held < 1:
             raise InputError(f"held: expected a whole number of waypoints ≥ 1, got {held!r}")
         inner = n_waypoints - 2 * (held - 1)

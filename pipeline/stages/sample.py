@@ -141,11 +141,8 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
         sigma[:6] = 0.0
     elif params["joints"] != "all":
         raise InputError(f"sample.joints: expected 'body' or 'all', got {params['joints']!r}")
-    n_modes, held = params["n_modes"], params["held"]
-    if n_modes is not None and (isinstance(n_modes, bool) or not isinstance(n_modes, int) or n_modes < 1):
-        raise InputError(f"sample.n_modes: expected a positive whole number of modes or null, got {n_modes!r}")
     try:
-        noise = PerturbationNoise(q.shape[1], n_modes=n_modes, held=held)
+        noise = PerturbationNoise(q.shape[1], n_modes=params["n_modes"], held=params["held"])
     except InputError as exc:
         raise InputError(f"sample.{exc}") from exc
     view = set(int(i) for i in ids[: int(params["view_demos"])])
