@@ -1,7 +1,9 @@
-"""`mocap-ioc experiment recovery|acceptance --out DIR`.
+"""`mocap-ioc experiment recovery|acceptance|matching --out DIR`.
 
 recovery: Figures 2 and 3 of the paper, as CSV, PNG and a printed table. acceptance: the cosine of the
-learned to the true weights on the fixtures, input by input (``pipeline.experiments.acceptance``).
+learned to the true weights on the fixtures, input by input (``pipeline.experiments.acceptance``). matching:
+the trajectory-matching learner on a segment output, scored against the true weights
+(``pipeline.experiments.matching``).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from pipeline.errors import InputError
+from pipeline.io.store import read_table
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -41,6 +44,18 @@ def configure(parser: argparse.ArgumentParser) -> None:
     a.add_argument("--noise", type=str, default="0.001,0.01,0.1,1", help="comma-separated joint noise levels in degrees")
     a.add_argument("--seed", type=int, default=0, help="of the added noise")
     a.set_defaults(_experiment=_run_acceptance)
+
+    m = sub.add_parser("matching", help="trajectory matching on a segment output, cosine to the true weights")
+    m.add_argument("--out", type=Path, required=True, help="output directory (matching.csv)")
+    m.add_argument("--segment", type=Path, default=Path("runs/fixtures/segment"), help="segment output")
+    m.add_argument("--learn", type=Path, default=Path("runs/fixtures/learn"),
+                   help="learn output (its normaliser and identifiable features)")
+    m.add_argument("--fixtures", type=Path, default=Path("datasets/fixtures"), help="folder with TAKE.truth.json")
+    m.add_argument("--params", type=Path, default=None, help="params.yaml (its learn section: holdout, seed)")
+    m.add_argument("--trim-start", type=int, default=2, help="waypoints dropped at each demo's start (default 2)")
+    m.add_argument("--trim-end", type=int, default=6, help="waypoints dropped at each demo's end (default 6)")
+    m.add_argument("--max-iter", type=int, default=150, help="L-BFGS iterations per start (default 150)")
+    m.set_defaults(_experiment=_run_matching)
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -154,4 +169,30 @@ def _run_recovery(args: argparse.Namespace) -> int:
     ratio = summary.gap_recovered_mean.iloc[-1] / summary.gap_random_mean.iloc[-1]
     print(f"K={summary.index[-1]}: mean recovered gap / mean random gap = {ratio:.3g}")
     print(f"wrote {args.out / 'recovery.csv'}, {args.out / 'recovery.png'}, {args.out / 'trajectories.png'}")
+    return 0
+
+
+def _run_matching(args: argparse.Namespace) -> int:
+    from pipeline.experiments.acceptance import read_truth, stage_params
+    from pipeline.experiments.matching import START_FEATURES, cosine, matching_from_segment
+
+    for needed in (args.segment / "demos.parquet", args.learn / "weights.parquet"):
+        if not needed.is_file():
+            raise InputError(f"{needed}: not found (run the pipeline first: `dvc repro` or `mocap-ioc run`)")
+    learn = stage_params(args.params)["learn"]
+    takes = sorted(read_table(args.segment / "reaches.parquet").to_pandas()["take"].astype(str).unique())
+    truth = read_truth(args.fixtures, takes)
+    with tqdm(desc="matching", unit="step", file=sys.stderr) as bar:
+        result, identifiable, normaliser = matching_from_segment(
+            args.segment, args.learn, learn["holdout"], learn["seed"], (args.trim_start, args.trim_end),
+            args.max_iter, progress=lambda what, loss: bar.update(1))
+    rows = [{"start": name, "loss": loss, "cosine": cosine(w, truth.weights, identifiable, normaliser)}
+            for name, loss, w in result.starts]
+    table = pd.DataFrame(rows)
+    args.out.mkdir(parents=True, exist_ok=True)
+    _atomic_write(args.out / "matching.csv", lambda p: table.to_csv(p, index=False, float_format="%.6g"))
+    print(table.to_string(index=False))
+    best = cosine(result.weights, truth.weights, identifiable, normaliser)
+    print(f"lowest J {result.loss:.6g}: cosine to the true weights {best:.3f} ({len(START_FEATURES) + 1} starts)")
+    print(f"wrote {args.out / 'matching.csv'}")
     return 0

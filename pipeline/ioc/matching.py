@@ -1,0 +1,198 @@
+"""Trajectory matching: the weights under which the planner's plans reproduce the demonstrations.
+
+A demonstration x ``(N, 15)`` is modelled as x = x*(v, b) + o_s + e: the plan of the cost vᵀΦ between
+boundary waypoints b (the ``n_boundary`` first and last ones), a constant body-joint offset o_s per
+subject (the bias a retargeting calibration leaves), and white error e ~ N(0, S), S diagonal per body
+joint. The weights minimise
+
+    J(v) = Σ_d min_{b_d, o_s} ‖x_d − o_s − x*(v, b_d)‖²_{S⁻¹} + Σ_s ‖o_s‖² / σ_o²
+
+PI-IRL's first-order test needs demonstrations stationary to ~0.01° (see the acceptance experiment);
+retargeting leaves ~1° of white error and, worse, boundary waypoints whose noise fixes the boundary
+velocity wrong by ~100°/s, which moves a plan by 10–30°. Matching fits b and o instead.
+
+The lower level is one Newton step on the features' quadratic models (``quadratic_model``) at a
+smooth fit x₀ of each demonstration (its minimum-joint-acceleration plan with fitted boundary), so
+x*(v, b) is linear in b and J, its minimisers b, o and its gradient in v are closed-form (the gradient
+by the envelope theorem over b and o). The pelvis is frozen at its mean over the demonstration: the
+planner holds it, and its retargeting jitter would otherwise enter the wrist features.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import cho_solve_banded, cholesky_banded
+from scipy.optimize import minimize
+
+from pipeline.errors import InputError
+from pipeline.features.context import Context
+from pipeline.human.joints import BODY_JOINTS
+from pipeline.ioc.quadratic_model import BAND_WAYPOINTS, NB, joint_acceleration_model, quadratic_model
+
+BW = (BAND_WAYPOINTS + 1) * NB - 1  # sub-diagonals of a waypoint-major model Hessian
+
+
+@dataclass(frozen=True)
+class MatchingDemo:
+    """One demonstration's quadratic models over the features k: g (K, 9N), the free-free band of H
+    (K, BW+1, n_free) in LAPACK lower storage, the free-boundary block (K, n_free, n_b), the data
+    y = x − x₀ (9N,) and its subject's index."""
+
+    g: np.ndarray
+    band: np.ndarray
+    coupling: np.ndarray
+    y: np.ndarray
+    subject: int
+
+
+@dataclass(frozen=True)
+class MatchingResult:
+    weights: np.ndarray  # (K,) on the simplex
+    loss: float  # J at weights
+    offsets: np.ndarray  # (subjects, 9) radians
+    starts: list[tuple[str, float, np.ndarray]]  # (start name, J reached, weights) per start
+    iterations: int
+
+
+def freeze_pelvis(q: np.ndarray) -> np.ndarray:
+    """q ``(N, 15)`` with the pelvis (joints 0–5) at its mean over the trajectory."""
+    out = np.array(q, dtype=np.float64, copy=True)
+    out[:, :6] = out[:, :6].mean(axis=0)
+    return out
+
+
+def noise_std(trajectories: list[np.ndarray]) -> np.ndarray:
+    """Per body joint std of white error in trajectories ``(N, 15)``, from their third differences
+    (var D₃e = 20 σ², robust median estimate; a reach's own third differences are far smaller)."""
+    d3 = np.concatenate([np.diff(np.asarray(x)[:, BODY_JOINTS], 3, axis=0) for x in trajectories])
+    mad = np.median(np.abs(d3 - np.median(d3, axis=0)), axis=0)
+    return 1.4826 * mad / np.sqrt(20.0)
+
+
+def _indices(n_waypoints: int, n_boundary: int) -> tuple[np.ndarray, np.ndarray]:
+    n = n_waypoints * NB
+    boundary = np.r_[np.arange(n_boundary * NB), np.arange((n_waypoints - n_boundary) * NB, n)]
+    return boundary, np.arange(n_boundary * NB, (n_waypoints - n_boundary) * NB)
+
+
+def _to_band(h: np.ndarray) -> np.ndarray:
+    nf = h.shape[-1]
+    out = np.zeros(h.shape[:-2] + (BW + 1, nf))
+    for u in range(BW + 1):
+        out[..., u, : nf - u] = np.diagonal(h, offset=-u, axis1=-2, axis2=-1)
+    return out
+
+
+def _band_matvec(band: np.ndarray, x: np.ndarray) -> np.ndarray:
+    nf = band.shape[-1]
+    y = band[..., 0, :] * x
+    for u in range(1, BW + 1):
+        y[..., u:] += band[..., u, : nf - u] * x[: nf - u]
+        y[..., : nf - u] += band[..., u, : nf - u] * x[u:]
+    return y
+
+
+class _Plan:
+    """x*(v, ·) − x₀ for one demonstration: δ_f = c + A δ_b, and the data fit of δ_b."""
+
+    def __init__(self, band: np.ndarray, coupling: np.ndarray, g: np.ndarray, boundary: np.ndarray,
+                 free: np.ndarray, s_b: np.ndarray, s_f: np.ndarray):
+        band = band.copy()
+        # The jerk terms' curvature spans ~16 decades; a relative floor keeps the factor finite.
+        band[0] += 1e-12 * band[0].max()
+        self.factor = (cholesky_banded(band, lower=True), True)
+        self.c = -cho_solve_banded(self.factor, g[free])
+        self.a = -cho_solve_banded(self.factor, coupling)
+        self.boundary, self.free, self.s_b, self.s_f = boundary, free, s_b, s_f
+        self.normal = np.diag(1 / s_b) + self.a.T @ (self.a / s_f[:, None])
+
+    def delta(self, y: np.ndarray, with_c: bool = True) -> np.ndarray:
+        """The plan's δ whose boundary best fits data y (with ``with_c`` False: the linear part only)."""
+        c = self.c if with_c else 0.0
+        db = np.linalg.solve(self.normal, y[self.boundary] / self.s_b + self.a.T @ ((y[self.free] - c) / self.s_f))
+        out = np.zeros(len(y))
+        out[self.boundary] = db
+        out[self.free] = c + self.a @ db
+        return out
+
+
+def build_demo(q: np.ndarray, ctx: Context, dt: float, features: np.ndarray, scale: np.ndarray, subject: int,
+               noise_var: np.ndarray, n_boundary: int = 2) -> MatchingDemo:
+    """The quadratic models of ``features`` (indices into FEATURE_NAMES), divided by ``scale`` (the
+    normaliser: v is in normalised units), at the smooth fit of demonstration q ``(N, 15)``."""
+    q = freeze_pelvis(q)
+    n = q.shape[0]
+    if n < 2 * n_boundary + 4:
+        raise InputError(f"a demonstration of {n} waypoints is too short for {n_boundary} boundary waypoints a side")
+    boundary, free = _indices(n, n_boundary)
+    s = np.tile(noise_var, n)
+    g_acc, h_acc = joint_acceleration_model(q, dt)
+    fit = _Plan(_to_band(h_acc[np.ix_(free, free)]), h_acc[np.ix_(free, boundary)], g_acc, boundary, free,
+                s[boundary], s[free]).delta(np.zeros(n * NB))
+    x0 = q.copy()
+    x0[:, BODY_JOINTS] += fit.reshape(n, NB)
+    g, h = quadratic_model(x0, ctx, dt)
+    g, h = g[features] / scale[:, None], h[features] / scale[:, None, None]
+    return MatchingDemo(g=g, band=_to_band(h[:, free][:, :, free]), coupling=np.ascontiguousarray(h[:, free][:, :, boundary]),
+                        y=(q - x0)[:, BODY_JOINTS].ravel(), subject=subject)
+
+
+def matching_loss(v: np.ndarray, demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: int,
+                  offset_std: float = np.deg2rad(5.0), n_boundary: int = 2) -> tuple[float, np.ndarray, np.ndarray]:
+    """J(v), dJ/dv and the fitted offsets o ``(n_subjects, 9)``."""
+    n = len(demos[0].y)
+    n_waypoints = n // NB
+    boundary, free = _indices(n_waypoints, n_boundary)
+    s = np.tile(noise_var, n_waypoints)
+    e = np.tile(np.eye(NB), (n_waypoints, 1))
+    plans = [_Plan(np.tensordot(v, d.band, 1), np.tensordot(v, d.coupling, 1), v @ d.g, boundary, free,
+                   s[boundary], s[free]) for d in demos]
+    # o enters the residual r = (y − E o) − δ(y − E o) linearly; its normal equations sum over demos.
+    normal = np.tile(np.eye(NB) / offset_std**2, (n_subjects, 1, 1))
+    rhs = np.zeros((n_subjects, NB))
+    for d, p in zip(demos, plans):
+        r0 = d.y - p.delta(d.y)
+        dr = -np.stack([e[:, j] - p.delta(e[:, j], with_c=False) for j in range(NB)], axis=1)
+        normal[d.subject] += dr.T @ (dr / s[:, None])
+        rhs[d.subject] -= dr.T @ (r0 / s)
+    offsets = np.linalg.solve(normal, rhs[..., None])[..., 0]
+    loss = float(np.sum(offsets**2) / offset_std**2)
+    grad = np.zeros(len(v))
+    for d, p in zip(demos, plans):
+        y = d.y - e @ offsets[d.subject]
+        delta = p.delta(y)
+        r = y - delta
+        loss += float(r @ (r / s))
+        a = cho_solve_banded(p.factor, r[free] / s[free])
+        grad += 2 * ((_band_matvec(d.band, delta[free]) + d.coupling @ delta[boundary]) @ a + d.g[:, free] @ a)
+    return loss, grad, offsets
+
+
+def fit_matching(demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: int,
+                 starts: dict[str, np.ndarray], max_iter: int = 150, offset_std: float = np.deg2rad(5.0),
+                 progress=None) -> MatchingResult:
+    """Minimise J over the simplex (J is scale-free) by L-BFGS on log v from each start; keep the lowest J."""
+    if not demos:
+        raise InputError("trajectory matching needs at least one demonstration")
+
+    def objective(theta):
+        v = np.exp(theta - theta.max())
+        loss, grad, _ = matching_loss(v, demos, noise_var, n_subjects, offset_std)
+        return loss, grad * v
+
+    runs, iterations = [], 0
+    for name, v0 in starts.items():
+        v0 = np.asarray(v0, dtype=float)
+        if v0.shape != demos[0].g.shape[:1] or np.any(v0 <= 0):
+            raise InputError(f"matching start {name!r}: expected {demos[0].g.shape[0]} positive weights")
+        res = minimize(objective, np.log(v0 / v0.sum()), jac=True, method="L-BFGS-B", options={"maxiter": max_iter})
+        w = np.exp(res.x - res.x.max())
+        runs.append((name, float(res.fun), w / w.sum()))
+        iterations += int(res.nit)
+        if progress:
+            progress(name, float(res.fun))
+    name, loss, w = min(runs, key=lambda r: r[1])
+    _, _, offsets = matching_loss(w, demos, noise_var, n_subjects, offset_std)
+    return MatchingResult(weights=w, loss=loss, offsets=offsets, starts=runs, iterations=iterations)

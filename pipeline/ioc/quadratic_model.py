@@ -1,0 +1,126 @@
+"""Quadratic models of the features around a trajectory: Φ_k(x + δ) ≈ Φ_k(x) + g_kᵀδ + ½ δᵀH_kδ.
+
+δ runs over the body joints (``joints.BODY_JOINTS``, 9) of every waypoint, waypoint-major: entry
+9 i + j is body joint j of waypoint i. The pelvis is not a variable (the planner holds it).
+
+* joint-space smoothness (``features.smoothness``): exact — velocity², acceleration² and jerk² are
+  quadratic in q, and length's Hessian is that of the norm;
+* wrist-space smoothness: Gauss–Newton through the wrist's Jacobian J_i (``point_jacobians``), i.e.
+  H = Σ Jᵀ ∇²_p Φ J without the wrist's own curvature;
+* distance, visibility and effort: φ_i depends on waypoint i alone, so g and the 9×9 blocks of H
+  come from central differences of all waypoints at once, each block projected on the PSD cone.
+
+Every H is banded: no stencil spans more than 4 waypoints, so H couples waypoints at most
+``BAND_WAYPOINTS`` = 3 apart.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.features import FAMILIES, FEATURE_NAMES, waypoint_features
+from pipeline.features.context import Context
+from pipeline.features.smoothness import JOINT_SCALE
+from pipeline.human.joints import BODY_JOINTS
+from pipeline.human.kinematics import POINT_INDEX, point_jacobians
+
+NB = len(BODY_JOINTS)
+BAND_WAYPOINTS = 3
+JOINT_ACCELERATION = FEATURE_NAMES.index("smoothness/joint-acceleration")
+_SMOOTH = FAMILIES["smoothness"].start
+
+
+def difference_operator(n: int, order: int) -> np.ndarray:
+    """The one-sided differences of ``features.smoothness`` as a matrix (rows, n): order 1 on waypoints
+    0 … n−2, 2 on 1 … n−2, 3 (stencil i−1 … i+2) on 1 … n−3."""
+    offsets, coefficients, rows = {1: ((0, 1), (-1, 1), range(n - 1)),
+                                   2: ((-1, 0, 1), (1, -2, 1), range(1, n - 1)),
+                                   3: ((-1, 0, 1, 2), (-1, 3, -3, 1), range(1, n - 2))}[order]
+    d = np.zeros((len(rows), n))
+    for r, i in enumerate(rows):
+        d[r, [i + o for o in offsets]] = coefficients
+    return d
+
+
+def joint_acceleration_model(q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """g (9N,) and H (9N, 9N) of smoothness/joint-acceleration, Φ = δt⁻³ Σ‖D₂ (q ⊙ s)‖², exactly."""
+    n = q.shape[0]
+    d = difference_operator(n, 2)
+    s2 = JOINT_SCALE[BODY_JOINTS] ** 2
+    dtd = 2.0 / dt**3 * (d.T @ d)
+    g = (dtd @ (q * JOINT_SCALE**2))[:, BODY_JOINTS].ravel()
+    return g, np.kron(dtd, np.diag(s2))
+
+
+def _task_blocks(q: np.ndarray, ctx: Context, dt: float, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """g (F_task, N, 9) and per-waypoint H blocks (F_task, N, 9, 9) of the per-waypoint features."""
+    n_task = _SMOOTH
+    pairs = [(a, b) for a in range(NB) for b in range(a + 1, NB)]
+    batch = [q]
+    for a in range(NB):
+        for sign in (1.0, -1.0):
+            x = q.copy()
+            x[:, BODY_JOINTS[a]] += sign * step
+            batch.append(x)
+    for a, b in pairs:
+        for sa, sb in ((1, 1), (1, -1), (-1, 1), (-1, -1)):
+            x = q.copy()
+            x[:, BODY_JOINTS[a]] += sa * step
+            x[:, BODY_JOINTS[b]] += sb * step
+            batch.append(x)
+    phi = waypoint_features(np.stack(batch), ctx, dt)[..., :n_task] * dt  # (E, N, F_task)
+    n = q.shape[0]
+    g = np.zeros((n_task, n, NB))
+    blocks = np.zeros((n_task, n, NB, NB))
+    for a in range(NB):
+        plus, minus = phi[1 + 2 * a], phi[2 + 2 * a]
+        g[:, :, a] = ((plus - minus) / (2 * step)).T
+        blocks[:, :, a, a] = ((plus - 2 * phi[0] + minus) / step**2).T
+    for k, (a, b) in enumerate(pairs):
+        e = 1 + 2 * NB + 4 * k
+        cross = ((phi[e] - phi[e + 1] - phi[e + 2] + phi[e + 3]) / (4 * step**2)).T
+        blocks[:, :, a, b] = blocks[:, :, b, a] = cross
+    # Kinks (|·| in displacement, limits in discomfort) make raw blocks indefinite; a model to be
+    # minimised needs them PSD.
+    ev, u = np.linalg.eigh(blocks)
+    return g, np.einsum("fiab,fib,ficb->fiac", u, np.maximum(ev, 0.0), u)
+
+
+def _smoothness_terms(y: np.ndarray, jac: np.ndarray, dt: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(g (N, 9), H (N, 9, N, 9)) of length, velocity², acceleration², jerk² of path y (N, m) whose
+    Jacobians wrt the body joints are jac (N, m, 9) — Gauss–Newton when y is nonlinear in q."""
+    n = y.shape[0]
+    out = []
+    d1 = difference_operator(n, 1)
+    dy = d1 @ y
+    length = np.linalg.norm(dy, axis=1)
+    u = dy / np.where(length > 0, length, 1.0)[:, None]
+    proj = (np.eye(y.shape[1]) - u[:, :, None] * u[:, None, :]) / np.where(length > 0, length, np.inf)[:, None, None]
+    hy = np.einsum("ri,rmk,rj->imjk", d1, proj, d1, optimize=True)
+    out.append((np.einsum("ima,im->ia", jac, d1.T @ u), np.einsum("ima,imjk,jkb->iajb", jac, hy, jac, optimize=True)))
+    for order, c in ((1, 1 / dt), (2, 1 / dt**3), (3, 1 / dt**5)):
+        d = difference_operator(n, order)
+        dtd = 2 * c * (d.T @ d)
+        out.append((np.einsum("ima,im->ia", jac, dtd @ y), np.einsum("ij,ima,jmb->iajb", dtd, jac, jac, optimize=True)))
+    return out
+
+
+def quadratic_model(q: np.ndarray, ctx: Context, dt: float, step: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
+    """g ``(F, 9N)`` and H ``(F, 9N, 9N)`` of every feature at trajectory q ``(N, 15)`` sampled every dt
+    seconds (``step``: radians, of the central differences of the per-waypoint features)."""
+    q = np.asarray(q, dtype=np.float64)
+    n = q.shape[0]
+    g = np.zeros((len(FEATURE_NAMES), n, NB))
+    h = np.zeros((len(FEATURE_NAMES), n, NB, n, NB))
+    g_task, blocks = _task_blocks(q, ctx, dt, step)
+    g[:_SMOOTH] = g_task
+    wp = np.arange(n)
+    h[:_SMOOTH, wp, :, wp, :] = blocks.transpose(1, 0, 2, 3)
+    points, jac = point_jacobians(q, ctx.active_body)
+    joint_jac = np.broadcast_to(np.diag(JOINT_SCALE)[:, BODY_JOINTS], (n, len(JOINT_SCALE), NB))
+    wrist = POINT_INDEX["wrist_r"]
+    for space, (y, jy) in enumerate(((q * JOINT_SCALE, joint_jac), (points[:, wrist], jac[:, wrist][:, :, BODY_JOINTS]))):
+        for t, (gt, ht) in enumerate(_smoothness_terms(y, jy, dt)):
+            g[_SMOOTH + 4 * space + t] = gt
+            h[_SMOOTH + 4 * space + t] = ht
+    return g.reshape(len(FEATURE_NAMES), n * NB), h.reshape(len(FEATURE_NAMES), n * NB, n * NB)
