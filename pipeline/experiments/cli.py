@@ -173,8 +173,8 @@ def _run_recovery(args: argparse.Namespace) -> int:
 
 
 def _run_matching(args: argparse.Namespace) -> int:
-    from pipeline.experiments.acceptance import read_truth, stage_params
-    from pipeline.experiments.matching import START_FEATURES, cosine, matching_from_segment
+    from pipeline.experiments.acceptance import cosine_to_truth, read_truth, stage_params
+    from pipeline.experiments.matching import matching_from_segment, with_weights
 
     for needed in (args.segment / "demos.parquet", args.learn / "weights.parquet"):
         if not needed.is_file():
@@ -183,16 +183,16 @@ def _run_matching(args: argparse.Namespace) -> int:
     takes = sorted(read_table(args.segment / "reaches.parquet").to_pandas()["take"].astype(str).unique())
     truth = read_truth(args.fixtures, takes)
     with tqdm(desc="matching", unit="step", file=sys.stderr) as bar:
-        result, identifiable, normaliser = matching_from_segment(
+        result, weights = matching_from_segment(
             args.segment, args.learn, learn["holdout"], learn["seed"], (args.trim_start, args.trim_end),
             args.max_iter, progress=lambda what, loss: bar.update(1))
-    rows = [{"start": name, "loss": loss, "cosine": cosine(w, truth.weights, identifiable, normaliser)}
+    rows = [{"start": name, "loss": loss, "cosine": cosine_to_truth(with_weights(weights, w), truth.weights)}
             for name, loss, w in result.starts]
     table = pd.DataFrame(rows)
     args.out.mkdir(parents=True, exist_ok=True)
     _atomic_write(args.out / "matching.csv", lambda p: table.to_csv(p, index=False, float_format="%.6g"))
     print(table.to_string(index=False))
-    best = cosine(result.weights, truth.weights, identifiable, normaliser)
-    print(f"lowest J {result.loss:.6g}: cosine to the true weights {best:.3f} ({len(START_FEATURES) + 1} starts)")
+    best = cosine_to_truth(with_weights(weights, result.weights), truth.weights)
+    print(f"lowest J {result.loss:.6g}: cosine to the true weights {best:.3f} ({len(result.starts)} starts)")
     print(f"wrote {args.out / 'matching.csv'}")
     return 0

@@ -13,6 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from pipeline.errors import InputError
 from pipeline.features import FEATURE_NAMES
@@ -27,15 +28,16 @@ START_FEATURES = tuple(name for name in FEATURE_NAMES if name.startswith("smooth
 
 
 def matching_from_segment(segment: Path, learn: Path, holdout: float, seed: int, trim: tuple[int, int] = (2, 6),
-                          max_iter: int = 150, progress=None) -> tuple[MatchingResult, np.ndarray, np.ndarray]:
-    """The matching fit on ``segment``'s whole training reaches; (result, identifiable mask, normaliser)."""
+                          max_iter: int = 150, progress=None) -> tuple[MatchingResult, pd.DataFrame]:
+    """The matching fit on ``segment``'s whole training reaches, and the learn output's weights table
+    whose normaliser and identifiable features it used."""
     demos = read_table(segment / "demos.parquet").to_pandas()
+    demos = demos[demos["cut"] == 0]
     contexts = contexts_by_demo(read_table(segment / "contexts.parquet").to_pandas(), str(segment / "contexts.parquet"))
     reaches = read_table(segment / "reaches.parquet").to_pandas().set_index("reach_id")
     weights = read_table(learn / "weights.parquet").to_pandas()
     ids, reach, q, dt = demo_arrays(demos, str(segment / "demos.parquet"))
-    cut = demos.sort_values(["demo_id", "i"]).groupby("demo_id")["cut"].first().loc[ids].to_numpy()
-    keep = np.flatnonzero((cut == 0) & np.array([contexts[int(i)] is not None for i in ids]))
+    keep = np.flatnonzero([contexts[int(i)] is not None for i in ids])
     keep = keep[~np.isin(reach[keep], split_reaches(reach[keep], holdout, seed))]
     if len(keep) == 0:
         raise InputError(f"{segment}: no whole training reach with a partner to learn from")
@@ -57,10 +59,12 @@ def matching_from_segment(segment: Path, learn: Path, holdout: float, seed: int,
     starts |= {name: np.eye(len(features))[list(features).index(FEATURE_NAMES.index(name))] + 1e-2
                for name in START_FEATURES if FEATURE_NAMES.index(name) in features}
     result = fit_matching(models, noise_var, len(subjects), starts, max_iter=max_iter, progress=progress)
-    return result, identifiable, normaliser
+    return result, weights
 
 
-def cosine(weights: np.ndarray, w_true: np.ndarray, identifiable: np.ndarray, normaliser: np.ndarray) -> float:
-    """cos(learned, w_true ⊙ normaliser) over the identifiable features, as ``acceptance.cosine_to_truth``."""
-    truth = (w_true * normaliser)[identifiable]
-    return float(weights @ truth / np.linalg.norm(weights) / np.linalg.norm(truth))
+def with_weights(weights: pd.DataFrame, learned: np.ndarray) -> pd.DataFrame:
+    """``weights`` (a learn output's table) with its identifiable features' weights set to ``learned``."""
+    out = weights.copy()
+    out["weight"] = 0.0
+    out.loc[out["identifiable"].to_numpy(dtype=bool), "weight"] = learned
+    return out

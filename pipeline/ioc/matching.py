@@ -109,13 +109,16 @@ class _Plan:
         self.normal = np.diag(1 / s_b) + self.a.T @ (self.a / s_f[:, None])
 
     def delta(self, y: np.ndarray, with_c: bool = True) -> np.ndarray:
-        """The plan's δ whose boundary best fits data y (with ``with_c`` False: the linear part only)."""
-        c = self.c if with_c else 0.0
-        db = np.linalg.solve(self.normal, y[self.boundary] / self.s_b + self.a.T @ ((y[self.free] - c) / self.s_f))
-        out = np.zeros(len(y))
+        """The plan's δ whose boundary best fits data y ``(n,)`` or ``(n, m)`` column by column (with
+        ``with_c`` False: the linear part only)."""
+        y2 = y.reshape(len(y), -1)
+        c = self.c[:, None] if with_c else 0.0
+        db = np.linalg.solve(self.normal, y2[self.boundary] / self.s_b[:, None]
+                             + self.a.T @ ((y2[self.free] - c) / self.s_f[:, None]))
+        out = np.empty_like(y2)
         out[self.boundary] = db
         out[self.free] = c + self.a @ db
-        return out
+        return out.reshape(y.shape)
 
 
 def build_demo(q: np.ndarray, ctx: Context, dt: float, features: np.ndarray, scale: np.ndarray, subject: int,
@@ -154,7 +157,7 @@ def matching_loss(v: np.ndarray, demos: list[MatchingDemo], noise_var: np.ndarra
     rhs = np.zeros((n_subjects, NB))
     for d, p in zip(demos, plans):
         r0 = d.y - p.delta(d.y)
-        dr = -np.stack([e[:, j] - p.delta(e[:, j], with_c=False) for j in range(NB)], axis=1)
+        dr = p.delta(e, with_c=False) - e
         normal[d.subject] += dr.T @ (dr / s[:, None])
         rhs[d.subject] -= dr.T @ (r0 / s)
     offsets = np.linalg.solve(normal, rhs[..., None])[..., 0]
