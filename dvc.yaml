@@ -80,11 +80,15 @@ stages:
 
   learn:
     cmd:
-      - mocap-ioc learn ${out}/sample -o ${out}/learn --params params.yaml
+      - mocap-ioc learn ${out}/sample --segment ${out}/segment -o ${out}/learn --params params.yaml
       - mocap-ioc view ${out}/learn --save ${out}/learn.rrd
     deps:
       - ${out}/sample/features.parquet
+      - ${out}/segment/reaches.parquet
+      - ${out}/segment/demos.parquet
+      - ${out}/segment/contexts.parquet
       - pipeline/ioc
+      - pipeline/planning
       - pipeline/stages/learn.py
     params:
       - learn

@@ -20,9 +20,14 @@ sample:
   seed: 0
   workers: 2
 learn:
-  lam: 1.0e-4          # L1 weight as a fraction of lambda_max
+  method: matching     # trajectory matching on the whole reaches ("pi_irl": PI-IRL on the sampled features)
   holdout: 0.25        # fraction of reaches held out for NLL and evaluation
   seed: 0
+  lam: 1.0e-4          # pi_irl: L1 weight as a fraction of lambda_max
+  trim: [2, 6]         # matching: waypoints dropped at a reach's start and end (speed boundaries run into the hold)
+  offset_std_deg: 5.0  # matching: prior std of a subject's constant joint offset (retargeting calibration bias)
+  select_tolerance: 0.02  # matching: local minima within 2 % of the lowest J are compared by their plans
+  workers: 2
 evaluate:
   seed: 0
   stomp_iterations: 100

@@ -54,7 +54,8 @@ def test_read_truth_has_every_reach_of_the_fixtures():
 
 @pytest.mark.slow
 def test_learned_weights_match_the_truth_from_true_configurations(tmp_path):
-    """Cosine ≥ 0.9 with the true and with detected boundaries; the default parameters of every stage."""
+    """PI-IRL: cosine ≥ 0.9 with the true and with detected boundaries; the default parameters of every other
+    stage. (Trajectory matching, the default learner, is tested from the raw MCAP in test_pipeline_e2e.)"""
     logs = [str(FIXTURES / f"session_{s}.mcap") for s in "ab"]
     assert main(["ingest", *logs, "-o", str(tmp_path / "ingest"), "--quiet"]) == 0
     assert main(["retarget", str(tmp_path / "ingest"), "-o", str(tmp_path / "retarget"), "--quiet"]) == 0
@@ -62,6 +63,7 @@ def test_learned_weights_match_the_truth_from_true_configurations(tmp_path):
     subjects = read_table(tmp_path / "retarget" / "subjects.parquet").to_pandas()
     bodies = read_table(tmp_path / "ingest" / "bodies.parquet").to_pandas()
     params = stage_params(ROOT / "params.yaml")
+    params["learn"]["method"] = "pi_irl"
     for splits in (truth.splits, None):
         weights, _ = learned_from(truth.joints, subjects, bodies, splits, params, tmp_path / str(splits is None))
         assert cosine_to_truth(weights, truth.weights) >= 0.9

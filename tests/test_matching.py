@@ -45,6 +45,35 @@ def test_loss_gradient_matches_finite_differences():
     assert_allclose(matching_loss(3 * v, demos, noise_var, 2)[0], loss, rtol=1e-8)
 
 
+def _small_problem():
+    features = np.array([FEATURE_NAMES.index(n) for n in ("smoothness/joint-acceleration", "smoothness/wrist-acceleration",
+                                                          "effort/potential")])
+    noise_var = np.full(len(BODY_JOINTS), np.deg2rad(0.5) ** 2)
+    return [build_demo(*_small_demo(k), 0.05, features, np.ones(len(features)), k % 2, noise_var) for k in range(4)], noise_var
+
+
+def test_loss_at_its_own_fitted_offsets_is_the_loss():
+    demos, noise_var = _small_problem()
+    v = np.array([1.0, 0.5, 0.2])
+    loss, _, offsets = matching_loss(v, demos, noise_var, 2)
+    assert_allclose(matching_loss(v, demos, noise_var, 2, offsets=offsets)[0], loss, rtol=1e-10)
+    # the fitted offsets minimise J over o: moving them costs
+    assert matching_loss(v, demos, noise_var, 2, offsets=offsets + np.deg2rad(0.5))[0] > loss
+
+
+def test_fit_matching_in_worker_processes_gives_the_same_runs():
+    demos, noise_var = _small_problem()
+    starts = {"uniform": np.ones(3), "joint-acceleration": np.array([1.0, 0.01, 0.01])}
+    serial = fit_matching(demos, noise_var, 2, starts, max_iter=20)
+    parallel = fit_matching(demos, noise_var, 2, starts, max_iter=20, workers=2)
+    assert [r.start for r in parallel] == list(starts)
+    for a, b in zip(serial, parallel):
+        assert_allclose(b.weights, a.weights, rtol=1e-12)
+        assert b.loss == a.loss
+        assert len(a.history) > 0 and a.history[-1] == pytest.approx(a.loss)
+        assert_allclose(a.weights.sum(), 1.0)
+
+
 def test_noise_std_recovers_white_error_on_a_smooth_reach():
     rng = np.random.default_rng(3)
     sigma = np.deg2rad(np.linspace(0.2, 2.0, len(BODY_JOINTS)))
@@ -99,9 +128,10 @@ def test_learns_the_fixture_weights_from_its_exact_plans():
     demos = [build_demo(q, ctx, dt, features, scale[features], subjects.index(s), noise_var) for q, ctx, dt, s in plans]
     starts = {"uniform": np.ones(len(features)),
               "joint-velocity": np.eye(len(features))[list(features).index(FEATURE_NAMES.index("smoothness/joint-velocity"))] + 1e-2}
-    result = fit_matching(demos, noise_var, len(subjects), starts)
+    runs = fit_matching(demos, noise_var, len(subjects), starts)
+    best = min(runs, key=lambda r: r.loss)
     truth = w_true[features] * scale[features]
-    cosine = result.weights @ truth / np.linalg.norm(result.weights) / np.linalg.norm(truth)
-    assert cosine >= 0.9, (cosine, [(name, loss) for name, loss, _ in result.starts])
+    cosine = best.weights @ truth / np.linalg.norm(best.weights) / np.linalg.norm(truth)
+    assert cosine >= 0.9, (cosine, [(r.start, r.loss) for r in runs])
     uniform_cosine = np.ones(len(features)) @ truth / np.sqrt(len(features)) / np.linalg.norm(truth)
     assert cosine > uniform_cosine + 0.3

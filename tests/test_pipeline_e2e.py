@@ -1,4 +1,5 @@
-"""End to end on the bundled fixtures: the stages chained by DVC, cached, and rerun only downstream of a change."""
+"""End to end on the bundled fixtures: the stages chained by DVC, cached, and rerun only downstream of a change;
+from the raw MCAP, the learned weights are the fixture's true ones (acceptance)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,8 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 import yaml
+
+from pipeline.experiments.acceptance import cosine_to_truth, read_truth
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
@@ -70,12 +73,17 @@ def test_dvc_repro_runs_every_stage_caches_and_reruns_only_downstream(tmp_path):
     assert metrics["demos_train"] > 0 and metrics["heldout_reaches"]
     evaluation = json.loads((run / "evaluate" / "evaluate_metrics.json").read_text())
     assert set(evaluation["median"]) == {"learned", "uniform", "distance", "zero", "straight"}
+    # the default learner, trajectory matching, recovers the weights the fixture's planner used
+    truth = read_truth(ROOT / "datasets" / "fixtures", ["session_a", "session_b"])
+    cosine = cosine_to_truth(pq.read_table(run / "learn" / "weights.parquet").to_pandas(), truth.weights)
+    assert cosine >= 0.9, (cosine, metrics["starts"])
 
     ran, stdout = _repro(work)
     assert ran == set(), stdout
 
     params = yaml.safe_load((work / "params.yaml").read_text())
-    params["learn"]["lam"] = 2e-4
+    params["learn"]["method"] = "pi_irl"
     (work / "params.yaml").write_text(yaml.safe_dump(params))
     ran, _ = _repro(work)
     assert ran == {"learn", "evaluate"}
+    assert json.loads((run / "learn" / "learn_metrics.json").read_text())["method"] == "pi_irl"

@@ -10,7 +10,8 @@ from pipeline.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 LOG = ROOT / "datasets" / "fixtures" / "session_a.mcap"
 QUICK = ["--set", "sample.k=20", "--set", "evaluate.max_demos=1", "--set", "evaluate.stomp_iterations=10",
-         "--set", "evaluate.polish_iterations=10"]
+         "--set", "evaluate.polish_iterations=10", "--set", "learn.matching_iterations=5",
+         "--set", "learn.select_max_reaches=1"]
 
 
 @pytest.mark.slow

@@ -1,9 +1,10 @@
 """Acceptance on fixtures with known weights: how close the learned weights come, input by input.
 
 Each rung runs the pipeline's own segment → sample → learn (the stages' functions and their
-``params.yaml`` sections) on one version of the joints and boundaries, and reports the cosine between
-the learned weights and the true ones on the identifiable features, both in the learned normaliser's
-units (``w_true ⊙ normaliser`` against the learned simplex weights):
+``params.yaml`` sections), once per learner (``learn.method``), on one version of the joints and
+boundaries, and reports the cosine between the learned weights and the true ones on the identifiable
+features, both in the learned normaliser's units (``w_true ⊙ normaliser`` against the learned simplex
+weights):
 
 * the true configurations (the fixtures' ``truth.parquet``) with the true reach boundaries, then with
   boundaries detected by speed;
@@ -101,7 +102,8 @@ def learned_from(joints: pd.DataFrame, subjects: pd.DataFrame, bodies: pd.DataFr
     segment_stage.write_outputs(reaches, demos, contexts, seg, params=params["segment"], inputs=[])
     sample_stage.sample(seg / "demos.parquet", seg / "contexts.parquet", seg / "reaches.parquet", work / "sample",
                         params["sample"], progress=False)
-    metrics = learn_stage.learn(work / "sample" / "features.parquet", work / "learn", params["learn"])
+    metrics = learn_stage.learn(work / "sample" / "features.parquet", work / "learn", params["learn"],
+                                segment_dir=work / "segment")
     return read_table(work / "learn" / "weights.parquet").to_pandas(), metrics
 
 
@@ -125,11 +127,15 @@ def replanned(work: Path, w_true: np.ndarray, params: dict) -> dict[str, float]:
 
 def acceptance(fixtures: Path, ingest: Path, retarget: Path, params: dict[str, dict],
                noise_degrees: tuple[float, ...] = (0.001, 0.01, 0.1, 1.0), seed: int = 0,
-               progress=None) -> pd.DataFrame:
-    """One row per rung: joints, boundaries, noise_deg, held-out reaches, training demos, cosine, NLLs.
+               methods: tuple[str, ...] = learn_stage.METHODS, progress=None) -> pd.DataFrame:
+    """One row per rung and learner (``learn.method``): joints, boundaries, noise_deg, method, held-out
+    reaches, training demos, cosine, NLLs, and for detected boundaries the replanned median DTWs.
 
     ``params``: :func:`stage_params`.
     """
+    unknown = sorted(set(methods) - set(learn_stage.METHODS))
+    if unknown:
+        raise InputError(f"methods: unknown {', '.join(unknown)}; known: {', '.join(learn_stage.METHODS)}")
     retargeted = read_table(retarget / "joints.parquet").to_pandas()
     subjects = read_table(retarget / "subjects.parquet").to_pandas()
     bodies = read_table(ingest / "bodies.parquet").to_pandas()
@@ -141,13 +147,15 @@ def acceptance(fixtures: Path, ingest: Path, retarget: Path, params: dict[str, d
     with tempfile.TemporaryDirectory(prefix="acceptance-") as tmp:
         for i, (name, joints, boundaries, noise) in enumerate(rungs):
             splits = truth.splits if boundaries == "true" else None
-            work = Path(tmp) / str(i)
-            weights, metrics = learned_from(joints, subjects, bodies, splits, params, work)
-            rows.append({"joints": name, "boundaries": boundaries, "noise_deg": noise,
-                         "heldout_reaches": len(metrics["heldout_reaches"]), "demos_train": metrics["demos_train"],
-                         "cosine": cosine_to_truth(weights, truth.weights), "heldout_nll": metrics["heldout_nll"],
-                         "uniform_nll": metrics["uniform_nll"],
-                         **(replanned(work, truth.weights, params["evaluate"]) if boundaries == "detected" else {})})
-            if progress:
-                progress(rows[-1])
+            for method in methods:
+                work = Path(tmp) / str(i) / method
+                with_method = {**params, "learn": {**params["learn"], "method": method}}
+                weights, metrics = learned_from(joints, subjects, bodies, splits, with_method, work)
+                rows.append({"joints": name, "boundaries": boundaries, "noise_deg": noise, "method": method,
+                             "heldout_reaches": len(metrics["heldout_reaches"]), "demos_train": metrics["demos_train"],
+                             "cosine": cosine_to_truth(weights, truth.weights), "heldout_nll": metrics["heldout_nll"],
+                             "uniform_nll": metrics["uniform_nll"],
+                             **(replanned(work, truth.weights, params["evaluate"]) if boundaries == "detected" else {})})
+                if progress:
+                    progress(rows[-1])
     return pd.DataFrame(rows)

@@ -1,9 +1,7 @@
-"""`mocap-ioc experiment recovery|acceptance|matching --out DIR`.
+"""`mocap-ioc experiment recovery|acceptance --out DIR`.
 
 recovery: Figures 2 and 3 of the paper, as CSV, PNG and a printed table. acceptance: the cosine of the
-learned to the true weights on the fixtures, input by input (``pipeline.experiments.acceptance``). matching:
-the trajectory-matching learner on a segment output, scored against the true weights
-(``pipeline.experiments.matching``).
+learned to the true weights on the fixtures, input by input (``pipeline.experiments.acceptance``).
 """
 
 from __future__ import annotations
@@ -14,12 +12,10 @@ import sys
 import tempfile
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
 from pipeline.errors import InputError
-from pipeline.io.store import read_table
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -43,19 +39,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                    help="params.yaml (its segment, sample, learn and evaluate sections)")
     a.add_argument("--noise", type=str, default="0.001,0.01,0.1,1", help="comma-separated joint noise levels in degrees")
     a.add_argument("--seed", type=int, default=0, help="of the added noise")
+    a.add_argument("--methods", type=str, default="matching,pi_irl",
+                   help="comma-separated learners (learn.method) to run on every rung (default matching,pi_irl)")
     a.set_defaults(_experiment=_run_acceptance)
-
-    m = sub.add_parser("matching", help="trajectory matching on a segment output, cosine to the true weights")
-    m.add_argument("--out", type=Path, required=True, help="output directory (matching.csv)")
-    m.add_argument("--segment", type=Path, default=Path("runs/fixtures/segment"), help="segment output")
-    m.add_argument("--learn", type=Path, default=Path("runs/fixtures/learn"),
-                   help="learn output (its normaliser and identifiable features)")
-    m.add_argument("--fixtures", type=Path, default=Path("datasets/fixtures"), help="folder with TAKE.truth.json")
-    m.add_argument("--params", type=Path, default=None, help="params.yaml (its learn section: holdout, seed)")
-    m.add_argument("--trim-start", type=int, default=2, help="waypoints dropped at each demo's start (default 2)")
-    m.add_argument("--trim-end", type=int, default=6, help="waypoints dropped at each demo's end (default 6)")
-    m.add_argument("--max-iter", type=int, default=150, help="L-BFGS iterations per start (default 150)")
-    m.set_defaults(_experiment=_run_matching)
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -131,10 +117,11 @@ def _run_acceptance(args: argparse.Namespace) -> int:
     for needed in (args.ingest / "bodies.parquet", args.retarget / "joints.parquet", args.retarget / "subjects.parquet"):
         if not needed.is_file():
             raise InputError(f"{needed}: not found (run the pipeline first: `dvc repro` or `mocap-ioc run`)")
+    methods = tuple(m for m in args.methods.split(",") if m)
     params = stage_params(args.params)
     args.out.mkdir(parents=True, exist_ok=True)
-    with tqdm(total=4 + len(noise), desc="acceptance", unit="rung", file=sys.stderr) as bar:
-        table = acceptance(args.fixtures, args.ingest, args.retarget, params, noise, args.seed,
+    with tqdm(total=(4 + len(noise)) * len(methods), desc="acceptance", unit="learner", file=sys.stderr) as bar:
+        table = acceptance(args.fixtures, args.ingest, args.retarget, params, noise, args.seed, methods,
                            progress=lambda row: bar.update(1))
     _atomic_write(args.out / "acceptance.csv", lambda p: table.to_csv(p, index=False, float_format="%.6g"))
     with pd.option_context("display.float_format", "{:.4g}".format, "display.width", 120):
@@ -169,30 +156,4 @@ def _run_recovery(args: argparse.Namespace) -> int:
     ratio = summary.gap_recovered_mean.iloc[-1] / summary.gap_random_mean.iloc[-1]
     print(f"K={summary.index[-1]}: mean recovered gap / mean random gap = {ratio:.3g}")
     print(f"wrote {args.out / 'recovery.csv'}, {args.out / 'recovery.png'}, {args.out / 'trajectories.png'}")
-    return 0
-
-
-def _run_matching(args: argparse.Namespace) -> int:
-    from pipeline.experiments.acceptance import cosine_to_truth, read_truth, stage_params
-    from pipeline.experiments.matching import matching_from_segment, with_weights
-
-    for needed in (args.segment / "demos.parquet", args.learn / "weights.parquet"):
-        if not needed.is_file():
-            raise InputError(f"{needed}: not found (run the pipeline first: `dvc repro` or `mocap-ioc run`)")
-    learn = stage_params(args.params)["learn"]
-    takes = sorted(read_table(args.segment / "reaches.parquet").to_pandas()["take"].astype(str).unique())
-    truth = read_truth(args.fixtures, takes)
-    with tqdm(desc="matching", unit="step", file=sys.stderr) as bar:
-        result, weights = matching_from_segment(
-            args.segment, args.learn, learn["holdout"], learn["seed"], (args.trim_start, args.trim_end),
-            args.max_iter, progress=lambda what, loss: bar.update(1))
-    rows = [{"start": name, "loss": loss, "cosine": cosine_to_truth(with_weights(weights, w), truth.weights)}
-            for name, loss, w in result.starts]
-    table = pd.DataFrame(rows)
-    args.out.mkdir(parents=True, exist_ok=True)
-    _atomic_write(args.out / "matching.csv", lambda p: table.to_csv(p, index=False, float_format="%.6g"))
-    print(table.to_string(index=False))
-    best = cosine_to_truth(with_weights(weights, result.weights), truth.weights)
-    print(f"lowest J {result.loss:.6g}: cosine to the true weights {best:.3f} ({len(result.starts)} starts)")
-    print(f"wrote {args.out / 'matching.csv'}")
     return 0

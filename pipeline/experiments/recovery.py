@@ -16,7 +16,7 @@ import numpy as np
 
 from pipeline.features import FEATURE_NAMES, Context, trajectory_features, waypoint_cost
 from pipeline.features.normaliser import random_configuration_normaliser
-from pipeline.human import DEFAULT_BODY, MOTION_RANGE, REST, forward_kinematics
+from pipeline.human import MOTION_RANGE, REST, forward_kinematics
 from pipeline.human.ik import reach_configuration
 from pipeline.human.joints import LOWER, UPPER
 from pipeline.human.kinematics import POINT_INDEX

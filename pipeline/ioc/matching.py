@@ -20,6 +20,7 @@ planner holds it, and its retargeting jitter would otherwise enter the wrist fea
 
 from __future__ import annotations
 
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,12 +49,16 @@ class MatchingDemo:
 
 
 @dataclass(frozen=True)
-class MatchingResult:
-    weights: np.ndarray  # (K,) on the simplex
-    loss: float  # J at weights
-    offsets: np.ndarray  # (subjects, 9) radians
-    starts: list[tuple[str, float, np.ndarray]]  # (start name, J reached, weights) per start
-    iterations: int
+class MatchingRun:
+    """The L-BFGS search from one start: where it ended (weights on the simplex), J there, J per
+    iteration, and the norm of the gradient in log v at the end."""
+
+    start: str
+    weights: np.ndarray
+    loss: float
+    history: np.ndarray
+    grad_norm: float
+    converged: bool
 
 
 def freeze_pelvis(q: np.ndarray) -> np.ndarray:
@@ -143,8 +148,10 @@ def build_demo(q: np.ndarray, ctx: Context, dt: float, features: np.ndarray, sca
 
 
 def matching_loss(v: np.ndarray, demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: int,
-                  offset_std: float = np.deg2rad(5.0), n_boundary: int = 2) -> tuple[float, np.ndarray, np.ndarray]:
-    """J(v), dJ/dv and the fitted offsets o ``(n_subjects, 9)``."""
+                  offset_std: float = np.deg2rad(5.0), n_boundary: int = 2,
+                  offsets: np.ndarray | None = None) -> tuple[float, np.ndarray, np.ndarray]:
+    """J(v), dJ/dv and the fitted offsets o ``(n_subjects, 9)`` (with ``offsets`` given, J at those: the
+    fit of new reaches of the same subjects; the gradient then ignores their dependence on v)."""
     n = len(demos[0].y)
     n_waypoints = n // NB
     boundary, free = _indices(n_waypoints, n_boundary)
@@ -152,15 +159,16 @@ def matching_loss(v: np.ndarray, demos: list[MatchingDemo], noise_var: np.ndarra
     e = np.tile(np.eye(NB), (n_waypoints, 1))
     plans = [_Plan(np.tensordot(v, d.band, 1), np.tensordot(v, d.coupling, 1), v @ d.g, boundary, free,
                    s[boundary], s[free]) for d in demos]
-    # o enters the residual r = (y − E o) − δ(y − E o) linearly; its normal equations sum over demos.
-    normal = np.tile(np.eye(NB) / offset_std**2, (n_subjects, 1, 1))
-    rhs = np.zeros((n_subjects, NB))
-    for d, p in zip(demos, plans):
-        r0 = d.y - p.delta(d.y)
-        dr = p.delta(e, with_c=False) - e
-        normal[d.subject] += dr.T @ (dr / s[:, None])
-        rhs[d.subject] -= dr.T @ (r0 / s)
-    offsets = np.linalg.solve(normal, rhs[..., None])[..., 0]
+    if offsets is None:
+        # o enters the residual r = (y − E o) − δ(y − E o) linearly; its normal equations sum over demos.
+        normal = np.tile(np.eye(NB) / offset_std**2, (n_subjects, 1, 1))
+        rhs = np.zeros((n_subjects, NB))
+        for d, p in zip(demos, plans):
+            r0 = d.y - p.delta(d.y)
+            dr = p.delta(e, with_c=False) - e
+            normal[d.subject] += dr.T @ (dr / s[:, None])
+            rhs[d.subject] -= dr.T @ (r0 / s)
+        offsets = np.linalg.solve(normal, rhs[..., None])[..., 0]
     loss = float(np.sum(offsets**2) / offset_std**2)
     grad = np.zeros(len(v))
     for d, p in zip(demos, plans):
@@ -173,29 +181,57 @@ def matching_loss(v: np.ndarray, demos: list[MatchingDemo], noise_var: np.ndarra
     return loss, grad, offsets
 
 
-def fit_matching(demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: int,
-                 starts: dict[str, np.ndarray], max_iter: int = 150, offset_std: float = np.deg2rad(5.0),
-                 progress=None) -> MatchingResult:
-    """Minimise J over the simplex (J is scale-free) by L-BFGS on log v from each start; keep the lowest J."""
-    if not demos:
-        raise InputError("trajectory matching needs at least one demonstration")
+def _search(demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: int, offset_std: float, max_iter: int,
+            name: str, v0: np.ndarray) -> MatchingRun:
+    history: list[float] = []
 
     def objective(theta):
         v = np.exp(theta - theta.max())
         loss, grad, _ = matching_loss(v, demos, noise_var, n_subjects, offset_std)
         return loss, grad * v
 
-    runs, iterations = [], 0
+    res = minimize(objective, np.log(v0 / v0.sum()), jac=True, method="L-BFGS-B", options={"maxiter": max_iter},
+                   callback=lambda intermediate_result: history.append(float(intermediate_result.fun)))
+    w = np.exp(res.x - res.x.max())
+    return MatchingRun(start=name, weights=w / w.sum(), loss=float(res.fun), history=np.asarray(history),
+                       grad_norm=float(np.linalg.norm(res.jac)), converged=bool(res.success))
+
+
+_WORKER: dict = {}
+
+
+def _init_worker(*args) -> None:
+    _WORKER["args"] = args
+
+
+def _search_in_worker(name: str, v0: np.ndarray) -> MatchingRun:
+    return _search(*_WORKER["args"], name, v0)
+
+
+def fit_matching(demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: int,
+                 starts: dict[str, np.ndarray], max_iter: int = 150, offset_std: float = np.deg2rad(5.0),
+                 workers: int = 1, progress=None) -> list[MatchingRun]:
+    """Minimise J over the simplex (J is scale-free) by L-BFGS on log v from each start, the starts in
+    ``workers`` processes. J has several local minima of nearly the same value (the data fix the joint-
+    against wrist-smoothness ratio only loosely): the caller chooses among the runs."""
+    if not demos:
+        raise InputError("trajectory matching needs at least one demonstration")
     for name, v0 in starts.items():
         v0 = np.asarray(v0, dtype=float)
         if v0.shape != demos[0].g.shape[:1] or np.any(v0 <= 0):
             raise InputError(f"matching start {name!r}: expected {demos[0].g.shape[0]} positive weights")
-        res = minimize(objective, np.log(v0 / v0.sum()), jac=True, method="L-BFGS-B", options={"maxiter": max_iter})
-        w = np.exp(res.x - res.x.max())
-        runs.append((name, float(res.fun), w / w.sum()))
-        iterations += int(res.nit)
-        if progress:
-            progress(name, float(res.fun))
-    name, loss, w = min(runs, key=lambda r: r[1])
-    _, _, offsets = matching_loss(w, demos, noise_var, n_subjects, offset_std)
-    return MatchingResult(weights=w, loss=loss, offsets=offsets, starts=runs, iterations=iterations)
+    args = (demos, noise_var, n_subjects, offset_std, max_iter)
+    runs = []
+    if workers > 1 and len(starts) > 1:
+        with ProcessPoolExecutor(max_workers=min(workers, len(starts)), initializer=_init_worker, initargs=args) as pool:
+            futures = [pool.submit(_search_in_worker, name, np.asarray(v0, dtype=float)) for name, v0 in starts.items()]
+            for future in futures:
+                runs.append(future.result())
+                if progress:
+                    progress(runs[-1])
+    else:
+        for name, v0 in starts.items():
+            runs.append(_search(*args, name, np.asarray(v0, dtype=float)))
+            if progress:
+                progress(runs[-1])
+    return runs

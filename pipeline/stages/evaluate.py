@@ -25,23 +25,14 @@ from tqdm import tqdm
 
 from pipeline.errors import InputError
 from pipeline.evaluation import reach_errors
-from pipeline.features import FAMILIES, FEATURE_NAMES, waypoint_cost
-from pipeline.human.joints import JOINT_NAMES, LOWER, MOTION_RANGE, UPPER
+from pipeline.features import FAMILIES, FEATURE_NAMES
+from pipeline.human.joints import JOINT_NAMES
 from pipeline.io.store import read_table, write_json_atomic, write_table
-from pipeline.planning import StompSettings, stomp
-from pipeline.planning.polish import polish
+from pipeline.planning.reach import PLANNER_DEFAULTS, plan_reach, straight_line
 from pipeline.stages.params import add_params_arguments, params_from_args
 from pipeline.stages.sample import contexts_by_demo, demo_arrays
 
-DEFAULTS = {
-    "seed": 0,
-    "stomp_iterations": 100,
-    "stomp_rollouts": 15,
-    "stomp_sigma": 0.05,  # exploration noise as a fraction of each joint's range
-    "control_weight": 1e-6,  # ½ w ‖Aθ‖², so that "zero" weights still plan the smoothest reach
-    "polish_iterations": 200,
-    "max_demos": 50,
-}
+DEFAULTS = {"seed": 0, **PLANNER_DEFAULTS, "max_demos": 50}
 METHODS = ("learned", "uniform", "distance", "zero", "straight")
 
 
@@ -56,23 +47,6 @@ def baseline_weights(weights: pd.DataFrame) -> dict[str, np.ndarray]:
     distance /= max(distance.sum(), 1e-300)
     return {"learned": w["weight"].to_numpy(dtype=float), "uniform": uniform, "distance": distance,
             "zero": np.zeros(len(FEATURE_NAMES))}
-
-
-def plan_reach(demo: np.ndarray, w: np.ndarray, normaliser: np.ndarray, ctx, dt: float, params: dict,
-               rng: np.random.Generator) -> np.ndarray:
-    theta0 = np.linspace(0.0, 1.0, len(demo))[:, None] * (demo[-1] - demo[0]) + demo[0]
-    cost = waypoint_cost(w / normaliser, ctx, dt)
-    sigma = float(params["stomp_sigma"]) * MOTION_RANGE
-    sigma[:6] = 0.0  # the person reaches without stepping, as in the demonstrations
-    settings = StompSettings(n_rollouts=int(params["stomp_rollouts"]), n_iterations=int(params["stomp_iterations"]),
-                             sigma=sigma, control_weight=float(params["control_weight"]))
-    lower, upper = LOWER.copy(), UPPER.copy()
-    lower[3], upper[3] = demo[0, 3] - np.pi, demo[0, 3] + np.pi  # a partner facing −x sits at yaw π
-    explored = stomp(theta0, cost, settings, rng, lower=lower, upper=upper).trajectory
-    if not np.any(w):
-        return explored
-    return polish(explored, cost, scale=MOTION_RANGE, active=sigma > 0,
-                  max_iter=int(params["polish_iterations"])).trajectory
 
 
 def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, progress: bool = True) -> dict:
@@ -99,12 +73,13 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
     bar = tqdm(total=len(keep) * len(METHODS), desc="evaluate", unit="plan", file=sys.stderr, disable=not progress)
     for i in keep:
         demo_id, c = int(ids[i]), ctx[int(ids[i])]
-        rng = np.random.default_rng([int(params["seed"]), demo_id])
         plans = {}
-        for method, w in methods.items():
+        for k, (method, w) in enumerate(methods.items()):
+            # a stream per method, so that a baseline's plan does not depend on what the learned one drew
+            rng = np.random.default_rng([int(params["seed"]), demo_id, k])
             plans[method] = plan_reach(q[i], w, normaliser, c, float(dt[i]), params, rng)
             bar.update(1)
-        plans["straight"] = np.linspace(0.0, 1.0, q.shape[1])[:, None] * (q[i, -1] - q[i, 0]) + q[i, 0]
+        plans["straight"] = straight_line(q[i])
         bar.update(1)
         for method, traj in plans.items():
             rows.append({"demo_id": demo_id, "reach_id": int(reach[i]), "method": method,

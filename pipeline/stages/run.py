@@ -35,7 +35,7 @@ def stage_commands(logs: list[Path], out: Path, params: Path | None, manifest: P
         ("segment", ["segment", str(d["retarget"]), "--bodies", str(d["ingest"] / "bodies.parquet"), "-o",
                      str(d["segment"]), *p, *per_stage["segment"]]),
         ("sample", ["sample", str(d["segment"]), "-o", str(d["sample"]), *p, *per_stage["sample"]]),
-        ("learn", ["learn", str(d["sample"]), "-o", str(d["learn"]), *p, *per_stage["learn"]]),
+        ("learn", ["learn", str(d["sample"]), "--segment", str(d["segment"]), "-o", str(d["learn"]), *p, *per_stage["learn"]]),
         ("evaluate", ["evaluate", str(d["segment"]), str(d["learn"]), "-o", str(d["evaluate"]), *p,
                       *per_stage["evaluate"]]),
     ]

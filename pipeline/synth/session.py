@@ -31,7 +31,6 @@ from pipeline.human.markersets import MarkerSet
 from pipeline.io.recording import MarkerStream, PoseStream, Recording
 from pipeline.planning import StompSettings, stomp
 from pipeline.planning.polish import polish
-from pipeline.planning.polish import polish
 from pipeline.retarget.frames import frame_points, frame_poses
 
 #: the true cost: weights on FEATURE_NAMES in the units of ``waypoint_cost`` (features as defined,

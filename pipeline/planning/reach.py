@@ -1,0 +1,47 @@
+"""Replanning a demonstrated reach: STOMP from the straight line between its ends, then ``polish``.
+
+Used by ``evaluate`` (the learned weights against baselines on held-out reaches) and by ``learn``
+(trajectory matching keeps, among the local minima of its loss, the weights whose plans reproduce the
+training reaches best).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.features import waypoint_cost
+from pipeline.human.joints import LOWER, MOTION_RANGE, UPPER
+from pipeline.planning.polish import polish
+from pipeline.planning.stomp import StompSettings, stomp
+
+#: the planner's parameters, as the ``evaluate`` section names them
+PLANNER_DEFAULTS = {
+    "stomp_iterations": 100,
+    "stomp_rollouts": 15,
+    "stomp_sigma": 0.05,  # exploration noise as a fraction of each joint's range
+    "control_weight": 1e-6,  # ½ w ‖Aθ‖², so that "zero" weights still plan the smoothest reach
+    "polish_iterations": 200,
+}
+
+
+def straight_line(demo: np.ndarray) -> np.ndarray:
+    """The straight line in joint space from demo[0] to demo[-1], as many waypoints as ``demo``."""
+    return np.linspace(0.0, 1.0, len(demo))[:, None] * (demo[-1] - demo[0]) + demo[0]
+
+
+def plan_reach(demo: np.ndarray, w: np.ndarray, normaliser: np.ndarray, ctx, dt: float, params: dict,
+               rng: np.random.Generator) -> np.ndarray:
+    """The plan ``(N, 15)`` from demo[0] to demo[-1] under the cost Σ_f (w_f / normaliser_f) Φ_f, the
+    pelvis held (the person reaches without stepping, as in the demonstrations)."""
+    cost = waypoint_cost(w / normaliser, ctx, dt)
+    sigma = float(params["stomp_sigma"]) * MOTION_RANGE
+    sigma[:6] = 0.0
+    settings = StompSettings(n_rollouts=int(params["stomp_rollouts"]), n_iterations=int(params["stomp_iterations"]),
+                             sigma=sigma, control_weight=float(params["control_weight"]))
+    lower, upper = LOWER.copy(), UPPER.copy()
+    lower[3], upper[3] = demo[0, 3] - np.pi, demo[0, 3] + np.pi  # a partner facing −x sits at yaw π
+    explored = stomp(straight_line(demo), cost, settings, rng, lower=lower, upper=upper).trajectory
+    if not np.any(w):
+        return explored
+    return polish(explored, cost, scale=MOTION_RANGE, active=sigma > 0,
+                  max_iter=int(params["polish_iterations"])).trajectory

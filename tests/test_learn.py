@@ -1,0 +1,50 @@
+"""The learn stage: its choice among matching's minima and its refusals."""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from pipeline.errors import InputError
+from pipeline.ioc.matching import MatchingRun
+from pipeline.stages.learn import DEFAULTS, compared_minima, learn
+
+
+def _run(name: str, loss: float, weights) -> MatchingRun:
+    w = np.asarray(weights, dtype=float)
+    return MatchingRun(start=name, weights=w / w.sum(), loss=loss, history=np.array([loss]), grad_norm=0.0,
+                       converged=True)
+
+
+def test_compared_minima_keep_one_run_per_minimum_within_the_tolerance():
+    runs = [_run("far", 110.0, [1, 0, 0]), _run("a", 100.5, [0.5, 0.5, 0.0]), _run("a-again", 100.6, [0.5, 0.5, 1e-4]),
+            _run("b", 100.0, [0.0, 0.1, 0.9])]
+    assert [r.start for r in compared_minima(runs, 0.02)] == ["b", "a"]
+    assert [r.start for r in compared_minima(runs, 0.2)] == ["b", "a", "far"]
+    assert [r.start for r in compared_minima(runs, 0.0)] == ["b"]
+
+
+@given(st.lists(st.tuples(st.floats(1.0, 1e4), st.lists(st.floats(0.01, 1.0), min_size=3, max_size=3)),
+                min_size=1, max_size=8), st.floats(0.0, 0.5))
+def test_compared_minima_always_keep_the_lowest_and_never_one_beyond_the_tolerance(rows, tolerance):
+    runs = [_run(str(k), loss, w) for k, (loss, w) in enumerate(rows)]
+    kept = compared_minima(runs, tolerance)
+    lowest = min(loss for loss, _ in rows)
+    assert kept[0].loss == lowest
+    assert all(r.loss <= lowest * (1 + tolerance) for r in kept)
+    assert [r.loss for r in kept] == sorted(r.loss for r in kept)
+
+
+def test_learn_refuses_an_unknown_method_and_matching_without_the_segment_output(tmp_path):
+    features = tmp_path / "sample" / "features.parquet"
+    with pytest.raises(InputError, match="learn.method.*'gradient'"):
+        learn(features, tmp_path / "out", {**DEFAULTS, "method": "gradient"})
+    with pytest.raises(InputError, match="--segment"):
+        learn(features, tmp_path / "out", DEFAULTS)
+    with pytest.raises(InputError, match="features.parquet: not found"):
+        learn(features, tmp_path / "out", DEFAULTS, segment_dir=tmp_path / "segment")
+    features.parent.mkdir()
+    features.touch()
+    with pytest.raises(InputError, match=r"segment/demos.parquet: not found \(run `mocap-ioc segment`"):
+        learn(features, tmp_path / "out", DEFAULTS, segment_dir=tmp_path / "segment")
+    assert not (tmp_path / "out").exists()
