@@ -3,10 +3,12 @@ import pytest
 from numpy.testing import assert_allclose
 
 from pipeline.features import FAMILIES, FEATURE_NAMES, Context, trajectory_features
-from pipeline.human.joints import BODY_JOINTS, LOWER, REST, UPPER
+from pipeline.features.effort import DISPLACEMENT_WEIGHTS
+from pipeline.human.joints import BODY_JOINTS, LOWER, MOTION_RANGE, REST, UPPER
 from pipeline.ioc.quadratic_model import (
     BAND_WAYPOINTS,
     JOINT_ACCELERATION,
+    KINKED,
     NB,
     joint_acceleration_model,
     quadratic_model,
@@ -78,3 +80,23 @@ def test_joint_acceleration_model_matches(model):
     g_acc, h_acc = joint_acceleration_model(q, DT)
     assert_allclose(g_acc, g[JOINT_ACCELERATION], rtol=1e-12, atol=1e-12 * np.abs(g_acc).max())
     assert_allclose(h_acc, h[JOINT_ACCELERATION], rtol=1e-12, atol=1e-12 * np.abs(h_acc).max())
+
+
+def test_kinked_features_take_wide_differences_and_the_others_are_unchanged():
+    q, ctx = _reach()  # starts exactly at rest, displacement's kink
+    g_narrow, h_narrow = quadratic_model(q, ctx, DT)
+    g_wide, h_wide = quadratic_model(q, ctx, DT, kink_step=0.01)
+    others = np.setdiff1d(np.arange(len(FEATURE_NAMES)), KINKED)
+    assert_allclose(g_wide[others], g_narrow[others])
+    assert_allclose(h_wide[others], h_narrow[others])
+    k = FEATURE_NAMES.index("effort/displacement")
+    # a second difference of w|x|/r over ±h is at most 2w/(r h); the model carries φ·δt
+    bound = np.tile(2 * DISPLACEMENT_WEIGHTS / MOTION_RANGE[BODY_JOINTS] * DT, N)
+    assert np.all(np.diag(h_wide[k]) <= bound / 0.01 * (1 + 1e-6))
+    assert np.diag(h_narrow[k]).max() > 50 * np.diag(h_wide[k]).max()
+    # a waypoint whose joints are all further than a step from rest sees no kink: the same slope, no curvature
+    far = np.flatnonzero(np.all(np.abs(q[:, BODY_JOINTS] - REST[BODY_JOINTS]) > 0.011, axis=1))
+    assert len(far) > 0
+    cols = (far[:, None] * NB + np.arange(NB)).ravel()
+    assert_allclose(g_wide[k][cols], g_narrow[k][cols], rtol=1e-6)
+    assert_allclose(h_wide[k][np.ix_(cols, cols)], 0.0, atol=1e-9)

@@ -127,9 +127,10 @@ class _Plan:
 
 
 def build_demo(q: np.ndarray, ctx: Context, dt: float, features: np.ndarray, scale: np.ndarray, subject: int,
-               noise_var: np.ndarray, n_boundary: int = 2) -> MatchingDemo:
+               noise_var: np.ndarray, n_boundary: int = 2, kink_step: float | None = 0.01) -> MatchingDemo:
     """The quadratic models of ``features`` (indices into FEATURE_NAMES), divided by ``scale`` (the
-    normaliser: v is in normalised units), at the smooth fit of demonstration q ``(N, 15)``."""
+    normaliser: v is in normalised units), at the smooth fit of demonstration q ``(N, 15)``; the kinked
+    features' from differences ``kink_step`` radians wide (``quadratic_model``)."""
     q = freeze_pelvis(q)
     n = q.shape[0]
     if n < 2 * n_boundary + 4:
@@ -141,7 +142,7 @@ def build_demo(q: np.ndarray, ctx: Context, dt: float, features: np.ndarray, sca
                 s[boundary], s[free]).delta(np.zeros(n * NB))
     x0 = q.copy()
     x0[:, BODY_JOINTS] += fit.reshape(n, NB)
-    g, h = quadratic_model(x0, ctx, dt)
+    g, h = quadratic_model(x0, ctx, dt, kink_step=kink_step)
     g, h = g[features] / scale[:, None], h[features] / scale[:, None, None]
     return MatchingDemo(g=g, band=_to_band(h[:, free][:, :, free]), coupling=np.ascontiguousarray(h[:, free][:, :, boundary]),
                         y=(q - x0)[:, BODY_JOINTS].ravel(), subject=subject)

@@ -8,7 +8,11 @@
 * wrist-space smoothness: Gauss–Newton through the wrist's Jacobian J_i (``point_jacobians``), i.e.
   H = Σ Jᵀ ∇²_p Φ J without the wrist's own curvature;
 * distance, visibility and effort: φ_i depends on waypoint i alone, so g and the 9×9 blocks of H
-  come from central differences of all waypoints at once, each block projected on the PSD cone.
+  come from central differences of all waypoints at once, each block projected on the PSD cone. The
+  kinked ones (``KINKED``: |q − rest| in displacement, a 100th power at the joint limits in discomfort)
+  take wider differences (``kink_step``): at 1e-4 rad a waypoint within a step of the kink gets a
+  curvature spike ~1e4 times the feature's scale, and the reach starts at rest. A difference as wide as
+  the demonstrations' error (~0.5°) is the model of the feature smoothed at that scale.
 
 Every H is banded: no stencil spans more than 4 waypoints, so H couples waypoints at most
 ``BAND_WAYPOINTS`` = 3 apart.
@@ -28,6 +32,7 @@ NB = len(BODY_JOINTS)
 BAND_WAYPOINTS = 3
 JOINT_ACCELERATION = FEATURE_NAMES.index("smoothness/joint-acceleration")
 _SMOOTH = FAMILIES["smoothness"].start
+KINKED = [FEATURE_NAMES.index("effort/displacement"), FEATURE_NAMES.index("effort/discomfort")]
 
 
 def difference_operator(n: int, order: int) -> np.ndarray:
@@ -105,14 +110,19 @@ def _smoothness_terms(y: np.ndarray, jac: np.ndarray, dt: float) -> list[tuple[n
     return out
 
 
-def quadratic_model(q: np.ndarray, ctx: Context, dt: float, step: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
+def quadratic_model(q: np.ndarray, ctx: Context, dt: float, step: float = 1e-4,
+                    kink_step: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """g ``(F, 9N)`` and H ``(F, 9N, 9N)`` of every feature at trajectory q ``(N, 15)`` sampled every dt
-    seconds (``step``: radians, of the central differences of the per-waypoint features)."""
+    seconds (``step``: radians, of the central differences of the per-waypoint features; ``kink_step``:
+    theirs for the kinked features, ``KINKED``, whose differences at ``step`` are spikes)."""
     q = np.asarray(q, dtype=np.float64)
     n = q.shape[0]
     g = np.zeros((len(FEATURE_NAMES), n, NB))
     h = np.zeros((len(FEATURE_NAMES), n, NB, n, NB))
     g_task, blocks = _task_blocks(q, ctx, dt, step)
+    if kink_step is not None:
+        g_kink, blocks_kink = _task_blocks(q, ctx, dt, kink_step)
+        g_task[KINKED], blocks[KINKED] = g_kink[KINKED], blocks_kink[KINKED]
     g[:_SMOOTH] = g_task
     wp = np.arange(n)
     h[:_SMOOTH, wp, :, wp, :] = blocks.transpose(1, 0, 2, 3)

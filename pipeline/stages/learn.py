@@ -9,9 +9,7 @@ simplex over features normalised by the spread of their sampled differences (the
   output's whole training reaches. J has local minima within ~0.3 % of each other, some of them far
   from the demonstrators' weights (joint jerk alone); of the minima within ``select_tolerance`` of the
   lowest J, the one whose plans (``pipeline.planning.reach``, the planner ``evaluate`` uses) come
-  closest to the training reaches (mean DTW) is kept. Effort displacement (|q − rest|) and joint-limit
-  discomfort (a 100th power) are kinked at the scale of a waypoint's motion, so their second-order
-  models are spikes: matching leaves them at weight 0. Held-out NLL: the Gaussian error model's, per
+  closest to the training reaches (mean DTW) is kept. Held-out NLL: the Gaussian error model's, per
   joint value, of the held-out whole reaches.
 * ``method: pi_irl``: PI-IRL on the sampled features; it needs demonstrations stationary to ~0.01°,
   which retargeted ones are not (README, results).
@@ -47,6 +45,7 @@ DEFAULTS = {
     "max_iter": 1000,  # pi_irl: L-BFGS iterations
     "trim": [2, 6],  # matching: waypoints dropped at the start and the end of a reach (see below)
     "offset_std_deg": 5.0,  # matching: prior std of a subject's constant joint offset
+    "kink_step": 0.01,  # matching: rad, width of the differences modelling displacement and discomfort
     "matching_iterations": 150,  # matching: L-BFGS iterations per start
     "select_tolerance": 0.02,  # matching: minima with J within this fraction of the lowest are compared by plans
     "select_max_reaches": 20,  # matching: training reaches planned per compared minimum
@@ -54,8 +53,6 @@ DEFAULTS = {
     **PLANNER_DEFAULTS,  # matching: the planner of the comparison
 }
 METHODS = ("matching", "pi_irl")
-#: features whose quadratic models are spikes (see the module docstring)
-MATCHING_EXCLUDED = ("effort/displacement", "effort/discomfort")
 #: the starts of the multi-start search: uniform weights and each smoothness feature (nearly) alone
 START_FEATURES = tuple(name for name in FEATURE_NAMES if name.startswith("smoothness/"))
 
@@ -177,8 +174,7 @@ def _matching(phi_train: np.ndarray, held: np.ndarray, segment_dir: Path, params
     # the same normaliser and identifiable features as PI-IRL's, from the sampled differences
     normaliser, identifiable = difference_normaliser(
         feature_differences(phi_train), magnitude=np.sqrt(np.mean(phi_train.reshape(-1, phi_train.shape[-1]) ** 2, axis=0)))
-    learnt = identifiable & ~np.isin(FEATURE_NAMES, MATCHING_EXCLUDED)
-    features = np.flatnonzero(learnt)
+    features = np.flatnonzero(identifiable)
     data = _whole_reaches(segment_dir, held)
     trim = tuple(int(t) for t in params["trim"])
     if len(trim) != 2 or min(trim) < 0:
@@ -190,7 +186,8 @@ def _matching(phi_train: np.ndarray, held: np.ndarray, segment_dir: Path, params
 
     def models(name):
         part = data[name]
-        return [build_demo(x, c, float(dt), features, normaliser[features], subjects.index(s), noise_var)
+        return [build_demo(x, c, float(dt), features, normaliser[features], subjects.index(s), noise_var,
+                           kink_step=float(params["kink_step"]))
                 for x, c, dt, s in tqdm(zip(windows[name], part["ctx"], part["dt"], part["subject"]),
                                         total=len(windows[name]), desc=f"learn: models ({name})", unit="reach",
                                         file=sys.stderr, disable=not progress) if s in subjects]
@@ -231,9 +228,9 @@ def _matching(phi_train: np.ndarray, held: np.ndarray, segment_dir: Path, params
         "uniform_nll": nll(np.full(len(features), 1.0 / len(features)), heldout),
         "noise_std_deg": [float(x) for x in np.rad2deg(np.sqrt(noise_var))],
         "offsets_deg": {f"{take}/{active}": [float(x) for x in np.rad2deg(o)] for (take, active), o in zip(subjects, offsets)},
-        "excluded": list(MATCHING_EXCLUDED),
         "starts": [{"start": r.start, "loss": r.loss / n_train, "planned_dtw_m": dtw.get(r.start),
-                    "chosen": r.start == chosen} for r in runs],
+                    "chosen": r.start == chosen,
+                    "weights": {FEATURE_NAMES[f]: float(x) for f, x in zip(features, r.weights)}} for r in runs],
     }
     return weights, curve, metrics
 
