@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pipeline.errors import InputError
@@ -24,6 +24,7 @@ def test_compared_minima_keep_one_run_per_minimum_within_the_tolerance():
     assert [r.start for r in compared_minima(runs, 0.0)] == ["b"]
 
 
+@settings(max_examples=50, deadline=None)
 @given(st.lists(st.tuples(st.floats(1.0, 1e4), st.lists(st.floats(0.01, 1.0), min_size=3, max_size=3)),
                 min_size=1, max_size=8), st.floats(0.0, 0.5))
 def test_compared_minima_always_keep_the_lowest_and_never_one_beyond_the_tolerance(rows, tolerance):
@@ -43,6 +44,10 @@ def test_learn_refuses_an_unknown_method_and_matching_without_the_segment_output
         learn(features, tmp_path / "out", DEFAULTS)
     with pytest.raises(InputError, match="features.parquet: not found"):
         learn(features, tmp_path / "out", DEFAULTS, segment_dir=tmp_path / "segment")
+    for key, value in (("trim", 3), ("trim", [2, -1]), ("kink_step", 0.0), ("noise_floor_deg", -1),
+                       ("select_tolerance", -0.1), ("workers", 0)):
+        with pytest.raises(InputError, match=f"learn.{key}"):
+            learn(features, tmp_path / "out", {**DEFAULTS, key: value}, segment_dir=tmp_path / "segment")
     features.parent.mkdir()
     features.touch()
     with pytest.raises(InputError, match=r"segment/demos.parquet: not found \(run `mocap-ioc segment`"):

@@ -24,7 +24,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import cho_solve_banded, cholesky_banded
+from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
 from scipy.optimize import minimize
 
 from pipeline.errors import InputError
@@ -33,6 +33,7 @@ from pipeline.human.joints import BODY_JOINTS
 from pipeline.ioc.quadratic_model import BAND_WAYPOINTS, NB, joint_acceleration_model, quadratic_model
 
 BW = (BAND_WAYPOINTS + 1) * NB - 1  # sub-diagonals of a waypoint-major model Hessian
+LOG_WEIGHT_BOUND = 25.0
 
 
 @dataclass(frozen=True)
@@ -99,15 +100,27 @@ def _band_matvec(band: np.ndarray, x: np.ndarray) -> np.ndarray:
     return y
 
 
+def _cholesky(band: np.ndarray) -> np.ndarray:
+    """The banded Cholesky factor of H + εI, ε the smallest of 1e-12 … 1e-6 of H's largest diagonal
+    entry that makes it positive definite: the jerk terms' curvature spans ~16 decades, and the rounding
+    of the PSD-projected task blocks can leave a sum of PSD terms a little indefinite."""
+    diagonal = band[0]
+    band = band.copy()
+    for ridge in (1e-12, 1e-10, 1e-8, 1e-6):
+        band[0] = diagonal + ridge * diagonal.max()
+        try:
+            return cholesky_banded(band, lower=True)
+        except LinAlgError:
+            continue
+    raise LinAlgError("matching: a plan's Hessian is not positive definite even with a 1e-6 relative ridge")
+
+
 class _Plan:
     """x*(v, ·) − x₀ for one demonstration: δ_f = c + A δ_b, and the data fit of δ_b."""
 
     def __init__(self, band: np.ndarray, coupling: np.ndarray, g: np.ndarray, boundary: np.ndarray,
                  free: np.ndarray, s_b: np.ndarray, s_f: np.ndarray):
-        band = band.copy()
-        # The jerk terms' curvature spans ~16 decades; a relative floor keeps the factor finite.
-        band[0] += 1e-12 * band[0].max()
-        self.factor = (cholesky_banded(band, lower=True), True)
+        self.factor = (_cholesky(band), True)
         self.c = -cho_solve_banded(self.factor, g[free])
         self.a = -cho_solve_banded(self.factor, coupling)
         self.boundary, self.free, self.s_b, self.s_f = boundary, free, s_b, s_f
@@ -191,8 +204,11 @@ def _search(demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: int, o
         loss, grad, _ = matching_loss(v, demos, noise_var, n_subjects, offset_std)
         return loss, grad * v
 
-    res = minimize(objective, np.log(v0 / v0.sum()), jac=True, method="L-BFGS-B", options={"maxiter": max_iter},
-                   callback=lambda intermediate_result: history.append(float(intermediate_result.fun)))
+    # Bounded log weights: a long L-BFGS step would otherwise underflow every weight with curvature to 0
+    # (weight ratios beyond e^50 mean nothing to a plan).
+    theta0 = np.clip(np.log(v0 / v0.sum()), -LOG_WEIGHT_BOUND, LOG_WEIGHT_BOUND)
+    res = minimize(objective, theta0, jac=True, method="L-BFGS-B", options={"maxiter": max_iter},
+                   bounds=[(-LOG_WEIGHT_BOUND, LOG_WEIGHT_BOUND)] * len(v0), callback=lambda intermediate_result: history.append(float(intermediate_result.fun)))
     w = np.exp(res.x - res.x.max())
     return MatchingRun(start=name, weights=w / w.sum(), loss=float(res.fun), history=np.asarray(history),
                        grad_norm=float(np.linalg.norm(res.jac)), converged=bool(res.success))

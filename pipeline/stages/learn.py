@@ -45,6 +45,7 @@ DEFAULTS = {
     "max_iter": 1000,  # pi_irl: L-BFGS iterations
     "trim": [2, 6],  # matching: waypoints dropped at the start and the end of a reach (see below)
     "offset_std_deg": 5.0,  # matching: prior std of a subject's constant joint offset
+    "noise_floor_deg": 0.01,  # matching: least per-joint error std, the model's own resolution
     "kink_step": 0.01,  # matching: rad, width of the differences modelling displacement and discomfort
     "matching_iterations": 150,  # matching: L-BFGS iterations per start
     "select_tolerance": 0.02,  # matching: minima with J within this fraction of the lowest are compared by plans
@@ -95,6 +96,7 @@ def learn(features_path: Path, out_dir: Path, params: dict, segment_dir: Path | 
         raise InputError(f"learn.method: expected one of {', '.join(METHODS)}, got {method!r}")
     inputs = [features_path]
     if method == "matching":
+        check_matching_params(params)
         if segment_dir is None:
             raise InputError("learn.method matching needs the segment output (--segment DIR)")
         inputs += [segment_dir / f"{name}.parquet" for name in ("demos", "contexts", "reaches")]
@@ -122,6 +124,19 @@ def learn(features_path: Path, out_dir: Path, params: dict, segment_dir: Path | 
     tmp.replace(out_dir / "learn_curve.csv")
     write_json_atomic(metrics, out_dir / "learn_metrics.json")
     return metrics
+
+
+def check_matching_params(params: dict) -> None:
+    """Refuse matching parameters out of their range, naming the parameter, before any work."""
+    trim = params["trim"]
+    if not (isinstance(trim, (list, tuple)) and len(trim) == 2 and all(isinstance(t, int) and t >= 0 for t in trim)):
+        raise InputError(f"learn.trim: expected two waypoint counts ≥ 0, e.g. [2, 6], got {trim!r}")
+    for key, low, strict in (("offset_std_deg", 0, True), ("noise_floor_deg", 0, True), ("kink_step", 0, True),
+                             ("select_tolerance", 0, False), ("matching_iterations", 1, False),
+                             ("select_max_reaches", 1, False), ("workers", 1, False)):
+        value = params[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or value < low or (strict and value == low):
+            raise InputError(f"learn.{key}: expected a number {'>' if strict else '≥'} {low}, got {value!r}")
 
 
 def _pi_irl(phi: np.ndarray, test: np.ndarray, params: dict) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
@@ -177,10 +192,9 @@ def _matching(phi_train: np.ndarray, held: np.ndarray, segment_dir: Path, params
     features = np.flatnonzero(identifiable)
     data = _whole_reaches(segment_dir, held)
     trim = tuple(int(t) for t in params["trim"])
-    if len(trim) != 2 or min(trim) < 0:
-        raise InputError(f"learn.trim: expected two waypoint counts ≥ 0, got {params['trim']}")
     windows = {name: [freeze_pelvis(x[trim[0]: x.shape[0] - trim[1]]) for x in part["q"]] for name, part in data.items()}
-    noise_var = noise_std(windows["train"]) ** 2
+    # below the floor, the error is the model's (resampling, one Newton step), not the demonstrations'
+    noise_var = np.maximum(noise_std(windows["train"]), np.deg2rad(float(params["noise_floor_deg"]))) ** 2
     subjects = sorted(set(data["train"]["subject"]))
     offset_std = np.deg2rad(float(params["offset_std_deg"]))
 
