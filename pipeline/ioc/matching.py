@@ -33,7 +33,6 @@ from pipeline.human.joints import BODY_JOINTS
 from pipeline.ioc.quadratic_model import BAND_WAYPOINTS, NB, joint_acceleration_model, quadratic_model
 
 BW = (BAND_WAYPOINTS + 1) * NB - 1  # sub-diagonals of a waypoint-major model Hessian
-LOG_WEIGHT_BOUND = 25.0
 
 
 @dataclass(frozen=True)
@@ -200,15 +199,20 @@ def _search(demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: int, o
     history: list[float] = []
 
     def objective(theta):
-        v = np.exp(theta - theta.max())
-        loss, grad, _ = matching_loss(v, demos, noise_var, n_subjects, offset_std)
+        # A long L-BFGS step can underflow every weight that carries curvature to exactly 0; floored, the
+        # plan is merely absurd, J huge, and the line search steps back.
+        v = np.maximum(np.exp(theta - theta.max()), 1e-300)
+        try:
+            with np.errstate(over="ignore", invalid="ignore"):
+                loss, grad, _ = matching_loss(v, demos, noise_var, n_subjects, offset_std)
+        except LinAlgError:
+            loss = np.inf
+        if not np.isfinite(loss):
+            return 1e300, np.zeros_like(theta)
         return loss, grad * v
 
-    # Bounded log weights: a long L-BFGS step would otherwise underflow every weight with curvature to 0
-    # (weight ratios beyond e^50 mean nothing to a plan).
-    theta0 = np.clip(np.log(v0 / v0.sum()), -LOG_WEIGHT_BOUND, LOG_WEIGHT_BOUND)
-    res = minimize(objective, theta0, jac=True, method="L-BFGS-B", options={"maxiter": max_iter},
-                   bounds=[(-LOG_WEIGHT_BOUND, LOG_WEIGHT_BOUND)] * len(v0), callback=lambda intermediate_result: history.append(float(intermediate_result.fun)))
+    res = minimize(objective, np.log(v0 / v0.sum()), jac=True, method="L-BFGS-B", options={"maxiter": max_iter},
+                   callback=lambda intermediate_result: history.append(float(intermediate_result.fun)))
     w = np.exp(res.x - res.x.max())
     return MatchingRun(start=name, weights=w / w.sum(), loss=float(res.fun), history=np.asarray(history),
                        grad_norm=float(np.linalg.norm(res.jac)), converged=bool(res.success))
