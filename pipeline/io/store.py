@@ -1,25 +1,37 @@
-"""The Parquet store every stage reads and writes.
+"""The Parquet store every stage reads and writes, and the one way a stage publishes its outputs.
 
 Each table carries, in its Arrow schema metadata under the key ``mocap_ioc``, a JSON object::
 
     {"contract": "markers", "version": "1", "params": {...}, "params_sha256": "...",
-     "inputs": {"<path>": "<sha256 of the file>"}, "package_version": "0.1.0"}
+     "inputs": {"<path>": "<sha256 of the bytes read>"}, "package_version": "0.1.0"}
 
-Writes are atomic (a temp file in the target directory, then ``os.replace``). Read tables through pyarrow:
-pandas' ``read_parquet`` drops field metadata.
+Publishing (:func:`publish`, :func:`publishing`): every output of a stage is written into a staging folder
+inside the output folder, named with the writer's pid; only when all of them are written are they renamed
+into place, so a failed or killed stage leaves the previous outputs as they were. The staging folders and
+temp files of a run that was killed are removed by the next publish into the same folder. Outputs get the
+modes of the umask (files 0666 & ~umask), as any file a user creates.
 
-Contracts: if ``schemas/<contract>.yaml`` exists, a table is checked against it when written and when read
-with ``contract=``; the check is :data:`contract_check`, a replaceable function ``(table, contract, where)``.
+Provenance: the I/O helpers here (:func:`read_table`, :func:`read_json`, :func:`read_bytes`) hash the bytes
+they read and keep the hash in a per-process registry; provenance records that hash, so a file replaced
+during a run is recorded as the bytes the stage used. An input never read through them is hashed when the
+output is written.
+
+Contracts: ``schemas/<contract>.yaml`` holds each contract's fields and its version (the one spelling of it:
+:func:`contract_version`); a table is checked against it when written and when read with ``contract=``; the
+check is :data:`contract_check`, a replaceable function ``(table, contract, where)``. Read tables through
+pyarrow: pandas' ``read_parquet`` drops field metadata.
 """
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
+import re
+import secrets
 import shutil
-import tempfile
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -33,17 +45,87 @@ from pipeline.errors import InputError
 
 METADATA_KEY = b"mocap_ioc"
 SCHEMAS_DIR = Path(__file__).resolve().parents[2] / "schemas"
+#: staging folders and temp files carry the writer's pid, so the next run can tell a dead writer's from a live one's
+_STAGING = re.compile(r"^\.publish\.pid(\d+)\.[0-9a-f]+$")
+_TEMP = re.compile(r"^\..+\.pid(\d+)\.[0-9a-f]+\.tmp$")
+#: the fixed or unmarked temp names of earlier versions (mkstemp ``.NAME.XXXXXXXX.tmp``, ``.learn_curve.csv.tmp``,
+#: published_together's ``.PREFIX-XXXXXXXX``): no live writer uses them any more
+_LEGACY = re.compile(r"^\.(?:[^.].*\.(?:[a-z0-9_]{8}\.)?tmp|(?:ingest|retarget|segment)-[a-z0-9_]{8})$")
+_NO_SPACE = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EFBIG)
 
 
 class ContractError(InputError):
     """A table does not follow its contract: the message names the table and the field."""
 
 
+# -- what was read ------------------------------------------------------------------------------------------
+
+_read_hashes: dict[str, str] = {}
+
+
+def _key(path: str | os.PathLike) -> str:
+    return str(Path(path).resolve())
+
+
+def record_read(path: str | os.PathLike, sha256: str) -> None:
+    """Note that this process read bytes of hash ``sha256`` from ``path`` (readers outside this module call it)."""
+    _read_hashes[_key(path)] = sha256
+
+
+def read_sha256(path: str | os.PathLike) -> str | None:
+    """The hash of the bytes this process last read from ``path``, or None if it read none."""
+    return _read_hashes.get(_key(path))
+
+
+def input_hashes(inputs: Iterable[str | os.PathLike]) -> dict[str, str]:
+    """Provenance of ``inputs``: the hash of the bytes read from each, else of the file as it is now."""
+    out = {}
+    for p in inputs:
+        digest = read_sha256(p)
+        out[str(p)] = digest if digest is not None else file_sha256(p)
+    return out
+
+
+def read_bytes(path: str | os.PathLike, what: str = "file") -> bytes:
+    """The bytes of ``path``, hashed into the registry; an unreadable file is an InputError naming it."""
+    try:
+        data = Path(path).read_bytes()
+    except IsADirectoryError as exc:
+        raise InputError(f"{path}: is a folder, expected a {what}") from exc
+    except FileNotFoundError as exc:
+        raise InputError(f"{path}: {what} not found") from exc
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read {what}: {exc.strerror or exc}") from exc
+    record_read(path, hashlib.sha256(data).hexdigest())
+    return data
+
+
+def read_text(path: str | os.PathLike, what: str = "file") -> str:
+    """``read_bytes`` decoded as UTF-8; a binary file is an InputError naming it and the byte offset."""
+    data = read_bytes(path, what)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not a text {what} (byte {exc.start} is not UTF-8)") from exc
+
+
+def read_json(path: str | os.PathLike, what: str = "JSON file") -> object:
+    """A JSON file's content; an unreadable or malformed one is an InputError naming the file and line."""
+    text = read_text(path, what)
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from exc
+
+
 def file_sha256(path: str | os.PathLike) -> str:
     h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
+    try:
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read input to hash it: {exc.strerror or exc}") from exc
     return h.hexdigest()
 
 
@@ -52,12 +134,22 @@ def params_sha256(params: dict) -> str:
     return hashlib.sha256(json.dumps(params, sort_keys=True, default=str).encode()).hexdigest()
 
 
+# -- contracts ----------------------------------------------------------------------------------------------
+
 def load_contract(contract: str) -> dict | None:
     """The contract ``schemas/<contract>.yaml`` as a dict, or None if there is none."""
     path = SCHEMAS_DIR / f"{contract}.yaml"
     if not path.exists():
         return None
     return yaml.safe_load(path.read_text())
+
+
+def contract_version(contract: str) -> str:
+    """The version of ``contract``, as its ``schemas/<contract>.yaml`` states it."""
+    spec = load_contract(contract)
+    if spec is None or "version" not in spec:
+        raise ContractError(f"{SCHEMAS_DIR / (contract + '.yaml')}: no contract {contract!r} with a version")
+    return str(spec["version"])
 
 
 def check_columns(table: pa.Table, contract: str, where: str) -> None:
@@ -77,11 +169,128 @@ def check_columns(table: pa.Table, contract: str, where: str) -> None:
 contract_check: Callable[[pa.Table, str, str], None] = check_columns
 
 
-def _atomic_target(path: Path) -> str:
+def _provenance(contract: str, version: str | None, params: dict, inputs: Iterable[str | os.PathLike]) -> bytes:
+    stated = contract_version(contract) if load_contract(contract) is not None else None
+    if version is not None and stated is not None and str(version) != stated:
+        raise ContractError(f"table {contract!r}: written as version {version}, its contract is version {stated}")
+    if version is None and stated is None:
+        raise ContractError(f"table {contract!r}: no contract in {SCHEMAS_DIR} and no version given")
+    return json.dumps({
+        "contract": contract,
+        "version": str(version if version is not None else stated),
+        "params": params,
+        "params_sha256": params_sha256(params),
+        "inputs": input_hashes(inputs),
+        "package_version": pipeline.__version__,
+    }, default=str).encode()
+
+
+def _arrow(table: pa.Table | pd.DataFrame) -> pa.Table:
+    if isinstance(table, pd.DataFrame):
+        table = pa.Table.from_pandas(table, preserve_index=False)
+    # pandas 3 strings arrive as large_string; one string type keeps contracts and readers simple.
+    return table.cast(pa.schema([f.with_type(pa.string()) if f.type == pa.large_string() else f
+                                 for f in table.schema], metadata=table.schema.metadata))
+
+
+def _with_provenance(schema: pa.Schema, provenance: bytes) -> pa.Schema:
+    metadata = dict(schema.metadata or {})
+    metadata.pop(b"pandas", None)
+    metadata[METADATA_KEY] = provenance
+    return schema.with_metadata(metadata)
+
+
+# -- writing ------------------------------------------------------------------------------------------------
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _file_mode() -> int:
+    return 0o666 & ~_umask()
+
+
+def _token() -> str:
+    return secrets.token_hex(4)
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's live process
+        return True
+    return True
+
+
+def clean_stale(out_dir: str | os.PathLike) -> list[str]:
+    """Remove the staging folders and temp files that killed writers left in ``out_dir``; return their names."""
+    removed = []
+    try:
+        entries = list(os.scandir(out_dir))
+    except OSError:
+        return removed
+    for entry in entries:
+        match = _STAGING.match(entry.name) or _TEMP.match(entry.name)
+        if match and _alive(int(match.group(1))):
+            continue
+        if not match and not _LEGACY.match(entry.name):
+            continue
+        if entry.is_dir(follow_symlinks=False):
+            shutil.rmtree(entry.path, ignore_errors=True)
+        else:
+            Path(entry.path).unlink(missing_ok=True)
+        removed.append(entry.name)
+    return removed
+
+
+def _output_error(exc: OSError, path: Path) -> InputError | None:
+    """The user-facing error of a failed write, or None if it is not about the output's place."""
+    if exc.errno in _NO_SPACE:
+        return InputError(f"{path}: cannot write: {os.strerror(exc.errno)}")
+    return None
+
+
+def prepare_output_dir(out_dir: str | os.PathLike) -> Path:
+    """``out_dir``, created if needed, cleaned of a killed run's leftovers; one that cannot hold outputs is an
+    InputError naming it."""
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"{out_dir}: output folder is an existing file")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError) as exc:
+        raise InputError(f"{out_dir}: cannot create output folder: a part of its path is a file") from exc
+    except OSError as exc:
+        raise InputError(f"{out_dir}: cannot create output folder: {exc.strerror or exc}") from exc
+    if not os.access(out_dir, os.W_OK | os.X_OK):
+        raise InputError(f"{out_dir}: output folder is not writable")
+    clean_stale(out_dir)
+    return out_dir
+
+
+def _temp_path(path: Path) -> Path:
+    return path.with_name(f".{path.name}.pid{os.getpid()}.{_token()}.tmp")
+
+
+@contextmanager
+def _atomic(path: Path) -> Iterator[Path]:
+    """A temp path next to ``path`` that replaces it when the block ends without an error."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    return tmp
+    tmp = _temp_path(path)
+    try:
+        yield tmp
+        os.chmod(tmp, _file_mode())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    _read_hashes.pop(_key(path), None)
 
 
 def write_table(
@@ -89,89 +298,163 @@ def write_table(
     path: str | os.PathLike,
     *,
     contract: str,
-    version: str,
     params: dict,
     inputs: Iterable[str | os.PathLike],
+    version: str | None = None,
 ) -> Path:
-    """Write ``table`` to ``path`` atomically with its provenance in the schema metadata; return the path."""
+    """Write ``table`` to ``path`` atomically with its provenance in the schema metadata; return the path.
+
+    ``version`` defaults to the contract's; a table without a contract file needs one."""
     path = Path(path)
-    if isinstance(table, pd.DataFrame):
-        table = pa.Table.from_pandas(table, preserve_index=False)
-    # pandas 3 strings arrive as large_string; one string type keeps contracts and readers simple.
-    table = table.cast(pa.schema([f.with_type(pa.string()) if f.type == pa.large_string() else f
-                                  for f in table.schema], metadata=table.schema.metadata))
+    table = _arrow(table)
     contract_check(table, contract, str(path))
-    provenance = {
-        "contract": contract,
-        "version": str(version),
-        "params": params,
-        "params_sha256": params_sha256(params),
-        "inputs": {str(p): file_sha256(p) for p in inputs},
-        "package_version": pipeline.__version__,
-    }
-    metadata = dict(table.schema.metadata or {})
-    metadata.pop(b"pandas", None)
-    metadata[METADATA_KEY] = json.dumps(provenance, default=str).encode()
-    table = table.replace_schema_metadata(metadata)
-    tmp = _atomic_target(path)
-    try:
+    table = table.replace_schema_metadata(_with_provenance(table.schema, _provenance(contract, version, params,
+                                                                                      inputs)).metadata)
+    with _atomic(path) as tmp:
         pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path
 
 
-def table_metadata(path: str | os.PathLike) -> dict:
-    """The provenance record of a stored table (contract, version, params, hashes, package version)."""
-    schema = pq.read_schema(path)
-    raw = (schema.metadata or {}).get(METADATA_KEY)
-    if raw is None:
-        raise InputError(f"{path}: not a mocap-ioc table (no {METADATA_KEY.decode()!r} schema metadata)")
-    return json.loads(raw)
-
-
-def read_table(path: str | os.PathLike, contract: str | None = None) -> pa.Table:
-    """Read a stored table; with ``contract``, refuse a table of another contract or one that breaks it."""
-    try:
-        table = pq.read_table(path)
-    except (OSError, pa.ArrowInvalid) as exc:
-        raise InputError(f"{path}: cannot read Parquet table: {exc}") from exc
-    if contract is not None:
-        stored = table_metadata(path)["contract"]
-        if stored != contract:
-            raise ContractError(f"{path}: holds table {stored!r}, expected {contract!r}")
-        contract_check(table, contract, str(path))
-    return table
+def _write_file(obj: object, path: Path) -> None:
+    if isinstance(obj, bytes):
+        path.write_bytes(obj)
+    elif isinstance(obj, str):
+        path.write_text(obj)
+    elif isinstance(obj, pd.DataFrame):  # a CSV for plotting tools
+        obj.to_csv(path, index=False)
+    else:
+        with open(path, "w") as f:
+            json.dump(obj, f, indent=2, default=str)
+            f.write("\n")
 
 
 def write_json_atomic(obj: object, path: str | os.PathLike) -> Path:
     """Write ``obj`` as indented JSON atomically; return the path."""
     path = Path(path)
-    tmp = _atomic_target(path)
-    try:
-        with open(tmp, "w") as f:
-            json.dump(obj, f, indent=2, default=str)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with _atomic(path) as tmp:
+        _write_file(obj, tmp)
     return path
+
+
+class Publication:
+    """The outputs of one stage run, staged until :func:`publishing` moves them all into place."""
+
+    def __init__(self, staging: Path, out_dir: Path, params: dict, inputs: list) -> None:
+        self.staging, self.out_dir, self.params, self.inputs = staging, out_dir, params, inputs
+
+    def table(self, contract: str, table: pa.Table | pd.DataFrame, *, version: str | None = None) -> Path:
+        """Stage ``table`` as ``<contract>.parquet``."""
+        return write_table(table, self.staging / f"{contract}.parquet", contract=contract, version=version,
+                           params=self.params, inputs=self.inputs)
+
+    def file(self, name: str, obj: object) -> Path:
+        """Stage a file: bytes or str as they are, a DataFrame as CSV, anything else as indented JSON."""
+        path = self.staging / name
+        _write_file(obj, path)
+        return path
+
+    @contextmanager
+    def stream(self, contract: str, schema: pa.Schema) -> Iterator[Callable[[pa.Table | pa.RecordBatch], None]]:
+        """Stage ``<contract>.parquet`` written row group by row group: yields ``write(batch)``; the file is
+        checked against its contract when the block ends."""
+        path = self.staging / f"{contract}.parquet"
+        schema = _with_provenance(schema, _provenance(contract, None, self.params, self.inputs))
+        contract_check(schema.empty_table(), contract, str(self.out_dir / path.name))
+        with pq.ParquetWriter(path, schema) as writer:
+            def write(batch: pa.Table | pa.RecordBatch) -> None:
+                table = pa.Table.from_batches([batch]) if isinstance(batch, pa.RecordBatch) else batch
+                writer.write_table(table.cast(schema))
+            yield write
+
+
+@contextmanager
+def publishing(out_dir: str | os.PathLike, params: dict, inputs: Iterable[str | os.PathLike]) -> Iterator[Publication]:
+    """Stage a stage's outputs (``pub.table``, ``pub.file``, ``pub.stream``) and move them into ``out_dir``
+    together when the block ends without an error; otherwise drop them, leaving every earlier output."""
+    out_dir = prepare_output_dir(out_dir)
+    inputs = list(inputs)
+    staging = out_dir / f".publish.pid{os.getpid()}.{_token()}"
+    try:
+        try:
+            staging.mkdir()
+            yield Publication(staging, out_dir, params, inputs)
+            mode = _file_mode()
+            for src in sorted(staging.iterdir()):
+                os.chmod(src, mode)
+            for src in sorted(staging.iterdir()):
+                os.replace(src, out_dir / src.name)
+                _read_hashes.pop(_key(out_dir / src.name), None)
+        except OSError as exc:
+            error = _output_error(exc, out_dir)
+            if error is None:
+                raise
+            raise error from exc
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+def publish(out_dir: str | os.PathLike, tables: Mapping[str, pa.Table | pd.DataFrame],
+            files: Mapping[str, object] | None = None, *, params: dict,
+            inputs: Iterable[str | os.PathLike]) -> list[Path]:
+    """Write ``tables`` (contract → table, as ``<contract>.parquet``) and ``files`` (name → content, see
+    :meth:`Publication.file`) into ``out_dir``, all or nothing; return the published paths."""
+    with publishing(out_dir, params, inputs) as pub:
+        names = [pub.table(contract, table).name for contract, table in tables.items()]
+        names += [pub.file(name, obj).name for name, obj in (files or {}).items()]
+    return [Path(out_dir) / name for name in names]
 
 
 @contextmanager
 def published_together(out_dir: str | os.PathLike, prefix: str) -> Iterator[Path]:
     """A staging folder inside ``out_dir``: what is written there replaces its namesakes in ``out_dir``
-    when the block ends without an error, and is dropped otherwise, so a failed stage leaves every
-    earlier output in place (each file moves by an atomic rename)."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(dir=out_dir, prefix=f".{prefix}-"))
+    when the block ends without an error, and is dropped otherwise (:func:`publishing`, for writers that
+    stage files themselves). ``prefix`` is no longer used."""
+    with publishing(out_dir, {}, []) as pub:
+        yield pub.staging
+
+
+# -- reading ------------------------------------------------------------------------------------------------
+
+def _parquet(path: str | os.PathLike) -> pa.Table:
+    data = read_bytes(path, "Parquet table")
     try:
-        yield staging
-        for src in sorted(staging.iterdir()):
-            os.replace(src, out_dir / src.name)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+        return pq.read_table(pa.BufferReader(data))
+    except (pa.ArrowException, OSError) as exc:
+        raise InputError(f"{path}: cannot read Parquet table: {exc}") from exc
+
+
+def _metadata_of(schema: pa.Schema, path: str | os.PathLike) -> dict:
+    raw = (schema.metadata or {}).get(METADATA_KEY)
+    if raw is None:
+        raise InputError(f"{path}: not a mocap-ioc table (no {METADATA_KEY.decode()!r} schema metadata)")
+    try:
+        meta = json.loads(raw)
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: damaged {METADATA_KEY.decode()!r} schema metadata ({exc})") from exc
+    if not isinstance(meta, dict) or "contract" not in meta:
+        raise InputError(f"{path}: {METADATA_KEY.decode()!r} schema metadata names no contract")
+    return meta
+
+
+def table_metadata(path: str | os.PathLike) -> dict:
+    """The provenance record of a stored table (contract, version, params, hashes, package version)."""
+    try:
+        schema = pq.read_schema(path)
+    except (pa.ArrowException, OSError) as exc:
+        raise InputError(f"{path}: cannot read Parquet table: {exc}") from exc
+    return _metadata_of(schema, path)
+
+
+def read_table(path: str | os.PathLike, contract: str | None = None) -> pa.Table:
+    """Read a stored table (hashing the bytes read, see :func:`read_sha256`); with ``contract``, refuse a
+    table of another contract or one that breaks it."""
+    if Path(path).is_dir():
+        raise InputError(f"{path}: is a folder, expected a Parquet table")
+    table = _parquet(path)
+    if contract is not None:
+        stored = _metadata_of(table.schema, path)["contract"]
+        if stored != contract:
+            raise ContractError(f"{path}: holds table {stored!r}, expected {contract!r}")
+        contract_check(table, contract, str(path))
+    return table
+

@@ -10,8 +10,6 @@ seeded by (seed, demo_id), so the table does not depend on the number of workers
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -19,19 +17,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pyarrow as pa
-import pyarrow.parquet as pq
 from tqdm import tqdm
 
-import pipeline
 from pipeline.errors import InputError
 from pipeline.features import FEATURE_NAMES, Context
 from pipeline.human.joints import JOINT_NAMES, MOTION_RANGE
-from pipeline.io.store import METADATA_KEY, _atomic_target, contract_check, file_sha256, params_sha256, read_table, write_table
+from pipeline.io.store import publishing, read_table
 from pipeline.ioc.sampling import PerturbationNoise, perturbation_features
 from pipeline.segment.context import body_from_lengths, context_objects, context_passive
 from pipeline.stages.params import add_params_arguments, params_from_args
 
-CONTRACT, VERSION = "features", "1"
+CONTRACT = "features"
 DEFAULTS = {
     "k": 300,  # perturbations per demonstration
     "sigma": 1e-5,  # σ_j = sigma · range_j (see the recovery experiment's sweep)
@@ -145,45 +141,30 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
         noise = PerturbationNoise(q.shape[1], n_modes=params["n_modes"], held=params["held"])
     except InputError as exc:
         raise InputError(f"sample.{exc}") from exc
-    view = set(int(i) for i in ids[: int(params["view_demos"])])
+    view = {int(i) for i in ids[: int(params["view_demos"])]}
     starts = range(0, len(ids), chunk)
     tasks = [(ids[s:s + chunk], q[s:s + chunk], dt[s:s + chunk], [ctx[int(i)] for i in ids[s:s + chunk]],
               k, sigma, noise, int(params["seed"]), view) for s in starts]
 
-    out_dir.mkdir(parents=True, exist_ok=True)
-    features_path = out_dir / "features.parquet"
-    provenance = {"contract": CONTRACT, "version": VERSION, "params": params, "params_sha256": params_sha256(params),
-                  "inputs": {str(p): file_sha256(p) for p in (demos_path, contexts_path)},
-                  "package_version": pipeline.__version__}
     schema = _features_batch(ids[:1], reach[:1], take[:1], np.zeros((1, k + 1, len(FEATURE_NAMES)))).schema
-    schema = schema.with_metadata({METADATA_KEY: json.dumps(provenance, default=str).encode()})
-    tmp = _atomic_target(features_path)
     kept: dict[int, np.ndarray] = {}
     workers = max(1, int(params["workers"]))
     bar = tqdm(total=len(ids), desc="sample", unit="demo", file=sys.stderr, disable=not progress)
+    pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
     try:
-        with pq.ParquetWriter(tmp, schema) as writer:
-            pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
-            try:
+        with publishing(out_dir, params, [demos_path, contexts_path]) as pub:
+            with pub.stream(CONTRACT, schema) as write:
                 results = pool.map(_sample_chunk, tasks) if pool else map(_sample_chunk, tasks)
                 for start, (phi, view_samples) in zip(starts, results):  # in order, row group by row group
                     part = slice(start, start + len(phi))
-                    batch = _features_batch(ids[part], reach[part], take[part], phi)
-                    writer.write_table(pa.Table.from_batches([batch]).cast(schema))
+                    write(_features_batch(ids[part], reach[part], take[part], phi))
                     kept.update(view_samples)
                     bar.update(len(phi))
-            finally:
-                if pool:
-                    pool.shutdown()
-        contract_check(pq.read_table(tmp, columns=None).slice(0, 0), CONTRACT, str(features_path))
-        os.replace(tmp, features_path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+            pub.table("samples_view", view_table(kept))
     finally:
+        if pool:  # a failed run stops its workers instead of leaving them to finish the queue
+            pool.shutdown(cancel_futures=True)
         bar.close()
-    write_table(view_table(kept), out_dir / "samples_view.parquet", contract="samples_view", version="1",
-                params=params, inputs=[demos_path, contexts_path])
     return {"demos": len(ids), "skipped_without_partner": skipped, "k": k, "rows": len(ids) * (k + 1)}
 
 
