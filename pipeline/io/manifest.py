@@ -11,9 +11,8 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
-
 from pipeline.errors import InputError
+from pipeline.io import yaml_safe
 
 METRES_PER_UNIT = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 UP_AXES = ("z", "y")
@@ -240,12 +239,4 @@ def manifest_from_dict(raw, source: str) -> Manifest:
 def load_manifest(path: str | os.PathLike) -> Manifest:
     """Read and validate a take manifest YAML file."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read manifest: {exc.strerror}") from exc
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise InputError(f"{path}: not valid YAML: {exc}") from exc
-    return manifest_from_dict(raw, str(path))
+    return manifest_from_dict(yaml_safe.load(path, "manifest"), str(path))

@@ -92,8 +92,6 @@ def read_bytes(path: str | os.PathLike, what: str = "file") -> bytes:
         data = Path(path).read_bytes()
     except IsADirectoryError as exc:
         raise InputError(f"{path}: is a folder, expected a {what}") from exc
-    except FileNotFoundError as exc:
-        raise InputError(f"{path}: {what} not found") from exc
     except OSError as exc:
         raise InputError(f"{path}: cannot read {what}: {exc.strerror or exc}") from exc
     record_read(path, hashlib.sha256(data).hexdigest())

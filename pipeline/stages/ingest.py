@@ -21,9 +21,9 @@ from pathlib import Path
 import numba
 import numpy as np
 import pyarrow as pa
-import yaml
 
 from pipeline.errors import InputError
+from pipeline.io import yaml_safe
 from pipeline.io.manifest import METRES_PER_UNIT, Manifest, guess_body, guess_marker, load_manifest, manifest_from_dict
 from pipeline.io.mcap_reader import POSE_KINDS, LogContent, MarkerSamples, PoseSamples, read_log
 from pipeline.io.mcap_writer import MANIFEST_METADATA
@@ -214,11 +214,7 @@ def _log_manifest(content: LogContent, manifest: Manifest | None) -> tuple[Manif
     source = f"{content.path}: metadata record {MANIFEST_METADATA!r}"
     if "yaml" not in record:
         raise InputError(f"{source}: has no 'yaml' entry")
-    try:
-        raw = yaml.safe_load(record["yaml"])
-    except yaml.YAMLError as exc:
-        raise InputError(f"{source}: not valid YAML: {exc}") from exc
-    return manifest_from_dict(raw, source), "embedded"
+    return manifest_from_dict(yaml_safe.loads(record["yaml"], source), source), "embedded"
 
 
 @dataclass

@@ -10,9 +10,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from pipeline.errors import InputError
+from pipeline.io import yaml_safe
 
 
 def add_params_arguments(parser: argparse.ArgumentParser, defaults: dict[str, Any] | None = None) -> None:
@@ -30,12 +29,7 @@ def add_params_arguments(parser: argparse.ArgumentParser, defaults: dict[str, An
 def read_section(path: Path | None, section: str) -> dict[str, Any]:
     if path is None:
         return {}
-    try:
-        data = yaml.safe_load(Path(path).read_text()) or {}
-    except FileNotFoundError as exc:
-        raise InputError(f"{path}: parameters file not found") from exc
-    except yaml.YAMLError as exc:
-        raise InputError(f"{path}: not valid YAML: {exc}") from exc
+    data = yaml_safe.load(path, "parameters file") or {}
     if not isinstance(data, dict):
         raise InputError(f"{path}: expected a mapping of stage sections")
     value = data.get(section, {}) or {}
@@ -62,7 +56,7 @@ def _parse_overrides(items: list[str]) -> dict[str, Any]:
         key, sep, value = item.partition("=")
         if not sep or not key:
             raise InputError(f"--set {item!r}: expected KEY=VALUE")
-        out[key.strip()] = yaml.safe_load(value)
+        out[key.strip()] = yaml_safe.loads(value, f"--set {item!r}")
     return out
 
 

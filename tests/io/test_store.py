@@ -204,7 +204,7 @@ def test_garbage_parquet_is_an_input_error(tmp_path, content, match):
 def test_a_folder_or_missing_file_given_as_a_table_is_an_input_error(tmp_path):
     with pytest.raises(InputError, match="is a folder"):
         read_table(tmp_path)
-    with pytest.raises(InputError, match="nope.parquet: Parquet table not found"):
+    with pytest.raises(InputError, match="nope.parquet: cannot read Parquet table: No such file"):
         read_table(tmp_path / "nope.parquet")
 
 
