@@ -12,7 +12,7 @@ import importlib
 import sys
 import traceback
 
-from pipeline.errors import InputError
+from pipeline.errors import as_input_error
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "experiment": ("pipeline.experiments.cli", "run a paper experiment (recovery: Figures 2 and 3)"),
@@ -50,12 +50,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args._run(args) or 0)
-    except InputError as exc:
-        print(f"mocap-ioc {args.command}: error: {exc}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         return 130
-    except Exception:  # noqa: BLE001 - the CLI boundary reports any crash as an internal error
+    except Exception as exc:  # noqa: BLE001 - the CLI boundary reports any crash as an internal error
+        if (error := as_input_error(exc)) is not None:
+            print(f"mocap-ioc {args.command}: error: {error}", file=sys.stderr)
+            return 2
         traceback.print_exc()
         print(f"mocap-ioc {args.command}: internal error (exit 1)", file=sys.stderr)
         return 1

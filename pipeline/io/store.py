@@ -107,13 +107,18 @@ def read_text(path: str | os.PathLike, what: str = "file") -> str:
         raise InputError(f"{path}: not a text {what} (byte {exc.start} is not UTF-8)") from exc
 
 
-def read_json(path: str | os.PathLike, what: str = "JSON file") -> object:
-    """A JSON file's content; an unreadable or malformed one is an InputError naming the file and line."""
+def read_json(path: str | os.PathLike, what: str = "JSON file", *, expect: type = object) -> object:
+    """A JSON file's content, of type ``expect``; an unreadable or malformed one is an InputError naming the
+    file and line."""
     text = read_text(path, what)
     try:
-        return json.loads(text)
+        value = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from exc
+    if not isinstance(value, expect):
+        raise InputError(f"{path}: expected a JSON {'object' if expect is dict else expect.__name__}, "
+                         f"got {type(value).__name__}")
+    return value
 
 
 def file_sha256(path: str | os.PathLike) -> str:

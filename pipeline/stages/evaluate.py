@@ -15,7 +15,6 @@ mean wrist error and goal error → ``evaluation.parquet``; the planned and huma
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -27,7 +26,7 @@ from pipeline.errors import InputError
 from pipeline.evaluation import reach_errors
 from pipeline.features import FAMILIES, FEATURE_NAMES
 from pipeline.human.joints import JOINT_NAMES
-from pipeline.io.store import read_table, write_json_atomic, write_table
+from pipeline.io.store import read_json, read_table, write_json_atomic, write_table
 from pipeline.planning.reach import PLANNER_DEFAULTS, plan_reach, straight_line
 from pipeline.stages.params import add_params_arguments, params_from_args
 from pipeline.stages.sample import contexts_by_demo, demo_arrays
@@ -56,7 +55,7 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
         if not p.exists():
             raise InputError(f"{p}: not found")
     demos = read_table(demos_path).to_pandas()
-    held = json.loads(metrics_path.read_text()).get("heldout_reaches", [])
+    held = read_json(metrics_path, "learn metrics file", expect=dict).get("heldout_reaches", [])
     if not held:
         raise InputError(f"{metrics_path}: no held-out reaches to evaluate (learn.holdout is 0?)")
     demos = demos[demos["reach_id"].isin(held) & (demos["cut"] == 0)]

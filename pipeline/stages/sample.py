@@ -22,7 +22,7 @@ from tqdm import tqdm
 from pipeline.errors import InputError
 from pipeline.features import FEATURE_NAMES, Context
 from pipeline.human.joints import JOINT_NAMES, MOTION_RANGE
-from pipeline.io.store import publishing, read_table
+from pipeline.io.store import prepare_output_dir, publishing, read_table
 from pipeline.ioc.sampling import PerturbationNoise, perturbation_features
 from pipeline.segment.context import body_from_lengths, context_objects, context_passive
 from pipeline.stages.params import add_params_arguments, params_from_args
@@ -195,6 +195,7 @@ def run(args: argparse.Namespace) -> int:
     for p in (demos, contexts):
         if not p.exists():
             raise InputError(f"{p}: not found (run `mocap-ioc segment` first)")
+    prepare_output_dir(args.output)  # refuse an unusable -o before the work, not after it
     summary = sample(demos, contexts, args.input / "reaches.parquet", args.output, params)
     print(f"sample: {summary['demos']} demos × {summary['k'] + 1} samples → {args.output / 'features.parquet'}"
           + (f" ({summary['skipped_without_partner']} demos without a partner skipped)" if summary["skipped_without_partner"] else ""))
