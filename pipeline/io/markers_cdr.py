@@ -163,7 +163,7 @@ def _walk(buf, start, length):
     for i in range(n_msg):
         s = start[i]
         e = s + length[i]
-        if length[i] < 24 or buf[s + 1] != 1:  # little-endian plain CDR only
+        if length[i] < 24 or s < 0 or e > buf.size or buf[s + 1] != 1:  # in the buffer, little-endian plain CDR
             continue
         b = s + 4
         r = 12 + _u32(buf, b + 8)

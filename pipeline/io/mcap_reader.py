@@ -45,6 +45,10 @@ _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _METADATA, _DATA_END, _FOOTER = 0x03, 0x04,
 MARKERS_SCHEMAS = ("mocap4r2_msgs/Markers", "mocap_msgs/Markers")
 POSE_KINDS = ("rigid_body", "frame", "topic")  # how a pose names its body: rigid_body_name, child frame, topic
 _BATCH_BYTES = 64 << 20
+#: the most a chunk may decompress to: a chunk states its size, and one stating more (or inflating past what it
+#: states, as a decompression bomb does) is refused before that memory is taken; writers use chunks of ~1-8 MB
+MAX_CHUNK_BYTES = 256 << 20
+_INFLATE_STEP = 1 << 20
 _PROGRESS_MIN_BYTES = 32 << 20
 
 _u16 = struct.Struct("<H").unpack_from
@@ -65,17 +69,37 @@ def _family(schema_name: str) -> str:
     return schema_name.replace("/msg/", "/")
 
 
-def _string(buf, pos: int) -> tuple[str, int]:
-    (n,) = _u32(buf, pos)
+class _Short(Exception):
+    """A record ends before one of its fields does (the field is named for the error message)."""
+
+    def __init__(self, field: str) -> None:
+        super().__init__(field)
+        self.field = field
+
+
+def _need(end: int, pos: int, size: int, field: str) -> None:
+    if pos + size > end:
+        raise _Short(field)
+
+
+def _uint(unpack, size: int, buf, pos: int, end: int, field: str) -> int:
+    _need(end, pos, size, field)
+    return unpack(buf, pos)[0]
+
+
+def _string(buf, pos: int, end: int, field: str) -> tuple[str, int]:
+    n = _uint(_u32, 4, buf, pos, end, field)
+    _need(end, pos + 4, n, field)
     return bytes(buf[pos + 4: pos + 4 + n]).decode("utf-8", errors="replace"), pos + 4 + n
 
 
-def _string_map(buf, pos: int) -> dict[str, str]:
-    (n,) = _u32(buf, pos)
-    pos, end, out = pos + 4, pos + 4 + n, {}
-    while pos < end:
-        key, pos = _string(buf, pos)
-        out[key], pos = _string(buf, pos)
+def _string_map(buf, pos: int, end: int, field: str) -> dict[str, str]:
+    n = _uint(_u32, 4, buf, pos, end, field)
+    _need(end, pos + 4, n, field)
+    pos, stop, out = pos + 4, pos + 4 + n, {}
+    while pos < stop:
+        key, pos = _string(buf, pos, stop, f"{field} key")
+        out[key], pos = _string(buf, pos, stop, f"{field} value")
     return out
 
 
@@ -241,17 +265,19 @@ class _LogReader:
 
     # -- records --------------------------------------------------------------------------------------------
 
-    def _schema(self, buf, s: int) -> None:
-        (sid,) = _u16(buf, s)
-        name, p = _string(buf, s + 2)
-        encoding, p = _string(buf, p)
-        (n,) = _u32(buf, p)
+    def _schema(self, buf, s: int, e: int) -> None:
+        sid = _uint(_u16, 2, buf, s, e, "id")
+        name, p = _string(buf, s + 2, e, "name")
+        encoding, p = _string(buf, p, e, "encoding")
+        n = _uint(_u32, 4, buf, p, e, "data length")
+        _need(e, p + 4, n, "data")
         self.schemas[sid] = Schema(id=sid, name=name, encoding=encoding, data=bytes(buf[p + 4: p + 4 + n]))
 
-    def _channel(self, buf, s: int) -> None:
+    def _channel(self, buf, s: int, e: int) -> None:
+        _need(e, s, 4, "id")
         cid, sid = struct.unpack_from("<HH", buf, s)
-        topic, p = _string(buf, s + 4)
-        encoding, _ = _string(buf, p)
+        topic, p = _string(buf, s + 4, e, "topic")
+        encoding, _ = _string(buf, p, e, "message_encoding")
         if cid in self.channels:
             return
         ch = _Channel(topic, encoding, sid)
@@ -270,6 +296,7 @@ class _LogReader:
 
     def _message(self, buf, s: int, e: int) -> None:
         """A Message record at ``buf[s:e]`` outside any chunk."""
+        _need(e, s, 22, "header (channel_id, sequence, log_time, publish_time)")
         cid, _, log_time = _message_head(buf, s)
         ch = self.channels.get(cid)
         if ch is None:
@@ -333,40 +360,81 @@ class _LogReader:
         self.pending_bytes += len(data)
         return base
 
-    def _records(self, raw: bytes, *, base: int | None) -> tuple[int, int]:
-        """Walk the records of a chunk's bytes; return (end of the last complete record, messages seen).
+    def _records(self, raw: bytes, *, base: int | None, pos: int) -> tuple[int, int]:
+        """Walk the records of the bytes of the chunk at ``pos``; return (end of the last complete record,
+        messages seen).
 
         With ``base`` None the messages are only counted (a chunk that failed its CRC)."""
         array = np.frombuffer(raw, np.uint8)
         ops, body, stop, end = _scan_records(array, 0, array.size)
-        for i in np.flatnonzero(ops != _MESSAGE).tolist():
-            if ops[i] == _SCHEMA:
-                self._schema(raw, int(body[i]))
-            elif ops[i] == _CHANNEL:
-                self._channel(raw, int(body[i]))
         is_message = ops == _MESSAGE
+        if base is None:
+            return int(end), int(is_message.sum())
+        for i in np.flatnonzero(~is_message).tolist():
+            try:
+                if ops[i] == _SCHEMA:
+                    self._schema(raw, int(body[i]), int(stop[i]))
+                elif ops[i] == _CHANNEL:
+                    self._channel(raw, int(body[i]), int(stop[i]))
+            except _Short as short:
+                raise InputError(f"{self.path}: chunk at byte {pos}: {OPCODES[int(ops[i])]} record at byte "
+                                 f"{int(body[i]) - 9} of its records is shorter than its {short.field}") from None
+        short = np.flatnonzero(stop[is_message] - body[is_message] < 22)
+        if short.size:
+            b = int(body[is_message][short[0]])
+            cid = f" (channel {int(array[b]) | int(array[b + 1]) << 8})" if stop[is_message][short[0]] - b >= 2 else ""
+            raise InputError(f"{self.path}: chunk at byte {pos}: Message record at byte {b - 9} of its records"
+                             f"{cid} is shorter than its 22-byte header ({short.size} such)")
         self.record_bytes += int(stop[-1] - body[0] + 9) if ops.size else 0
         self.record_count += int(ops.size)
         if base is not None and is_message.any():
             self._messages(raw, array, body[is_message], stop[is_message], base)
         return int(end), int(is_message.sum())
 
+    def _inflate(self, compression: str, records: bytes, limit: int, cut: bool) -> bytes:
+        """A chunk's records decompressed, at most ``limit + 1`` bytes of them (so a bomb shows as too long)."""
+        if compression == "zstd":
+            pieces, n = [], 0
+            try:
+                for piece in zstandard.ZstdDecompressor().read_to_iter(records, read_size=_INFLATE_STEP,
+                                                                       write_size=_INFLATE_STEP):
+                    pieces.append(piece)
+                    n += len(piece)
+                    if n > limit:
+                        break
+            except zstandard.ZstdError:
+                if not cut:
+                    raise
+            return b"".join(pieces)[: limit + 1]
+        decompressor = lz4.frame.LZ4FrameDecompressor()
+        raw = decompressor.decompress(records, max_length=limit + 1)
+        if not cut and not decompressor.eof and len(raw) <= limit:
+            raise RuntimeError("LZ4 frame ends early")
+        return raw
+
     def _chunk(self, data, pos: int, s: int, e: int, available: int) -> None:
         """A Chunk record at ``pos``; only ``available`` bytes of it exist if the file was cut inside it."""
-        _, end_time, uncompressed_size, crc = struct.unpack_from("<QQQI", data, s)
-        compression, p = _string(data, s + 28)
-        (records_length,) = _u64(data, p)
-        records = data[p + 8: min(p + 8 + records_length, available)]
         cut = available < e
+        try:
+            _need(e, s, 28, "header (message times, uncompressed size and CRC)")
+            _, end_time, uncompressed_size, crc = struct.unpack_from("<QQQI", data, s)
+            compression, p = _string(data, s + 28, min(e, available), "compression")
+            records_length = _uint(_u64, 8, data, p, min(e, available), "records length")
+            if not cut:
+                _need(e, p + 8, records_length, "records")
+        except _Short as short:
+            if cut:  # the cut fell inside the chunk's header: nothing of it is readable
+                return
+            raise InputError(f"{self.path}: Chunk record at byte {pos} is shorter than its {short.field}") from None
+        if uncompressed_size > MAX_CHUNK_BYTES:
+            raise InputError(f"{self.path}: chunk at byte {pos} states {uncompressed_size} bytes uncompressed, more "
+                             f"than this reader's limit of {MAX_CHUNK_BYTES} (a damaged or hostile file)")
+        records = data[p + 8: min(p + 8 + records_length, available)]
         try:
             if compression == "":
                 raw = bytes(records)
-            elif compression == "zstd":
-                raw = (zstandard.ZstdDecompressor().decompressobj().decompress(bytes(records)) if cut else
-                       zstandard.ZstdDecompressor().decompress(bytes(records), max_output_size=uncompressed_size))
-            elif compression == "lz4":
-                raw = (lz4.frame.LZ4FrameDecompressor().decompress(bytes(records)) if cut else
-                       lz4.frame.decompress(bytes(records)))
+            elif compression in ("zstd", "lz4"):
+                raw = self._inflate(compression, bytes(records), uncompressed_size, cut)
             else:
                 self.warnings.append(f"{self.path}: chunk at byte {pos}: unknown compression {compression!r}, skipped")
                 return
@@ -376,12 +444,15 @@ class _LogReader:
                                         "messages_dropped": None})
                 return
             raw = b""
+        if len(raw) > uncompressed_size:
+            raise InputError(f"{self.path}: chunk at byte {pos} decompresses to more than the {uncompressed_size} "
+                             "bytes it states (a damaged file or a decompression bomb)")
         if not cut and crc != 0 and (computed := zlib.crc32(raw)) != crc:
-            _, dropped = self._records(raw, base=None)
+            _, dropped = self._records(raw, base=None, pos=pos)
             self.crc_errors.append({"offset": pos, "record": "Chunk", "stored_crc": crc, "computed_crc": computed,
                                     "messages_dropped": dropped})
             return
-        parsed, seen = self._records(raw, base=self._add_pending(raw))
+        parsed, seen = self._records(raw, base=self._add_pending(raw), pos=pos)
         if cut:
             # Records in the lost part are assumed as large as those read so far.
             mean = self.record_bytes / self.record_count if self.record_count else None
@@ -392,9 +463,9 @@ class _LogReader:
                 "chunk_message_end_time": end_time,
             })
 
-    def _metadata(self, buf, s: int) -> None:
-        name, p = _string(buf, s)
-        self.metadata[name] = _string_map(buf, p)
+    def _metadata(self, buf, s: int, e: int) -> None:
+        name, p = _string(buf, s, e, "name")
+        self.metadata[name] = _string_map(buf, p, e, "metadata")
 
     # -- the file -------------------------------------------------------------------------------------------
 
@@ -433,17 +504,21 @@ class _LogReader:
                     elif op == _CHUNK and n - s >= 40:
                         self._chunk(data, pos, s, e, n)
                     break
-                if op == _MESSAGE:
-                    self._message(data, s, e)
-                elif op == _CHUNK:
-                    self._chunk(data, pos, s, e, e)
-                elif op == _SCHEMA:
-                    self._schema(data, s)
-                elif op == _CHANNEL:
-                    self._channel(data, s)
-                elif op == _METADATA:
-                    self._metadata(data, s)
-                elif op in (_DATA_END, _FOOTER):
+                try:
+                    if op == _MESSAGE:
+                        self._message(data, s, e)
+                    elif op == _CHUNK:
+                        self._chunk(data, pos, s, e, e)
+                    elif op == _SCHEMA:
+                        self._schema(data, s, e)
+                    elif op == _CHANNEL:
+                        self._channel(data, s, e)
+                    elif op == _METADATA:
+                        self._metadata(data, s, e)
+                except _Short as short:
+                    raise InputError(f"{self.path}: {OPCODES[op]} record at byte {pos} is shorter than its "
+                                     f"{short.field}") from None
+                if op in (_DATA_END, _FOOTER):
                     complete = True
                     break
                 bar.update(e - pos)
