@@ -15,6 +15,7 @@ A sample's time is its header stamp when every stamp on its channel is set (non-
 
 from __future__ import annotations
 
+import hashlib
 import json
 import mmap
 import os
@@ -36,6 +37,7 @@ from tqdm import tqdm
 
 from pipeline.errors import InputError
 from pipeline.io.markers_cdr import decode_markers
+from pipeline.io.store import record_read
 
 MAGIC = b"\x89MCAP0\r\n"
 OPCODES = {0x01: "Header", 0x02: "Footer", 0x03: "Schema", 0x04: "Channel", 0x05: "Message", 0x06: "Chunk",
@@ -257,6 +259,7 @@ class _LogReader:
         self.crc_errors: list[dict] = []
         self.undecodable: dict[str, int] = {}
         self.orphans = 0
+        self.infinite: dict[str, int] = {}  # per topic, samples holding ±inf, read as not seen
         self.truncated: dict | None = None
         self.record_bytes = 0  # over the chunk records walked so far
         self.record_count = 0
@@ -426,7 +429,7 @@ class _LogReader:
             if cut:  # the cut fell inside the chunk's header: nothing of it is readable
                 return
             raise InputError(f"{self.path}: Chunk record at byte {pos} is shorter than its {short.field}") from None
-        if uncompressed_size > MAX_CHUNK_BYTES:
+        if compression and uncompressed_size > MAX_CHUNK_BYTES:
             raise InputError(f"{self.path}: chunk at byte {pos} states {uncompressed_size} bytes uncompressed, more "
                              f"than this reader's limit of {MAX_CHUNK_BYTES} (a damaged or hostile file)")
         records = data[p + 8: min(p + 8 + records_length, available)]
@@ -444,7 +447,7 @@ class _LogReader:
                                         "messages_dropped": None})
                 return
             raw = b""
-        if len(raw) > uncompressed_size:
+        if compression and len(raw) > uncompressed_size:
             raise InputError(f"{self.path}: chunk at byte {pos} decompresses to more than the {uncompressed_size} "
                              "bytes it states (a damaged file or a decompression bomb)")
         if not cut and crc != 0 and (computed := zlib.crc32(raw)) != crc:
@@ -475,6 +478,7 @@ class _LogReader:
                 raise InputError(f"{self.path}: not an MCAP file (no MCAP magic at byte 0)")
             # Mapped, not read: a chunk is copied out only while it is decompressed.
             mapped = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
+            record_read(self.path, hashlib.sha256(mapped).hexdigest())  # provenance: the bytes walked below
             try:
                 self._walk(memoryview(mapped))
             finally:
@@ -607,6 +611,17 @@ class _LogReader:
             return stamp, "header"
         return log_time, "log_time"
 
+    def _finite(self, ch: _Channel, values: np.ndarray, what: str) -> np.ndarray:
+        """``values`` with ±inf rows made NaN (unseen, as occluded markers are sent), counted per topic."""
+        bad = np.isinf(values).any(axis=1)
+        if bad.any():
+            values = values.copy()
+            values[bad] = np.nan
+            self.infinite[ch.topic] = int(bad.sum())
+            self.warnings.append(f"{self.path}: topic {ch.topic}: {int(bad.sum())} {what} hold ±inf (the first at "
+                                 f"row {int(np.argmax(bad))} of the topic); read as not seen")
+        return values
+
     def result(self) -> LogContent:
         pose_topics: list[str] = []
         marker_names: list[str] = []
@@ -630,7 +645,7 @@ class _LogReader:
                 m_parts["time"].append(msg_time)
                 m_parts["message"].append(n_marker_messages + np.concatenate(ch.obs_message))
                 m_parts["name"].append(len(marker_names) + np.concatenate(ch.obs_name))
-                m_parts["xyz"].append(np.concatenate(ch.obs_xyz))
+                m_parts["xyz"].append(self._finite(ch, np.concatenate(ch.obs_xyz), "marker positions"))
                 n_marker_messages += msg_time.size
                 marker_names += list(ch.names)
                 name_topic += [ch.topic] * len(ch.names)
@@ -647,7 +662,7 @@ class _LogReader:
                 p_parts["topic"].append(np.full(len(rows), len(pose_topics), np.int64))
                 p_parts["name"].append(np.array(
                     [index.setdefault(r[3], len(pose_names) + len(index)) for r in rows], np.int64))
-                p_parts["values"].append(np.array([r[4:] for r in rows], dtype=float))
+                p_parts["values"].append(self._finite(ch, np.array([r[4:] for r in rows], dtype=float), "poses"))
                 pose_names += list(index)
                 pose_topics.append(ch.topic)
         def cat(parts: list[np.ndarray], dtype, shape=(0,)) -> np.ndarray:
@@ -675,6 +690,7 @@ class _LogReader:
             "unknown_schemas": [{"topic": t, "schema": s, "encoding": e, "messages": n}
                                 for (t, s, e), n in unknown.items()],
             "undecodable_messages": self.undecodable,
+            "infinite_samples": self.infinite,
             "messages_without_channel": self.orphans,
             "time_source": time_source,
             "out_of_order_messages": out_of_order,

@@ -395,6 +395,11 @@ def _ingest_log(content: LogContent, manifest: Manifest | None, take: str, where
     frame = _Frame(int(times.min()), METRES_PER_UNIT[units], manifest.up_axis if manifest else "z")
     markers = _dense_markers(m, manifest, frame)
     bodies = _sorted_bodies(p, manifest, frame)
+    unseen = markers.occluded.reshape(-1, max(len(markers.series), 1)).all(axis=0)
+    markers.stats["never_seen"] = [f"{s}/{n}" for (s, n), gone in zip(markers.series, unseen) if gone]
+    if markers.series and unseen.all() and not bodies.stats["rows"]:
+        raise InputError(f"{where}: no marker is ever seen (every position missing, NaN or ±inf) and no body pose "
+                         f"was read: nothing to ingest")
 
     if manifest:
         notes = _check_persons(where, manifest, markers, bodies)
@@ -406,6 +411,9 @@ def _ingest_log(content: LogContent, manifest: Manifest | None, take: str, where
     if bodies.unassigned:
         notes.append(f"{where}: {len(bodies.unassigned)} bodies belong to no subject, skipped: "
                      + _listing(bodies.unassigned))
+    if markers.stats["never_seen"]:
+        notes.append(f"{where}: {len(markers.stats['never_seen'])} markers never seen in any frame: "
+                     + _listing(markers.stats["never_seen"]))
     out_of_order = int(sum(content.report["out_of_order_messages"].values()))
     if out_of_order:
         notes.append(f"{where}: {out_of_order} messages arrived out of time order; sorted")

@@ -154,3 +154,36 @@ def test_damaged_bytes_give_a_result_or_an_input_error_never_a_crash(tmp_path, d
         assert "damaged.mcap" in str(exc)
     else:
         assert content.report["path"] == str(path)
+
+
+def test_the_bytes_read_are_recorded_for_provenance(tmp_path):
+    import hashlib
+
+    from pipeline.io.store import read_sha256
+
+    raw = _valid_log(tmp_path)
+    path = tmp_path / "valid.mcap"
+    read_log(path)
+    path.write_bytes(raw + b"appended later")
+    assert read_sha256(path) == hashlib.sha256(raw).hexdigest()
+
+
+def test_infinite_positions_are_read_as_not_seen_and_reported_by_topic(tmp_path):
+    from pipeline.io.recording import PoseStream
+
+    t = np.arange(10, dtype=np.int64) * 10_000_000
+    xyz = np.ones((10, 2, 3))
+    xyz[3, 1, 0] = np.inf
+    xyz[6, 0, 2] = -np.inf
+    pos = np.zeros((10, 3))
+    pos[2, 1] = np.inf
+    q = np.tile([0.0, 0.0, 0.0, 1.0], (10, 1))
+    rec = Recording(source="unit", markers=[MarkerStream("alice", ["A", "B"], t, xyz)],
+                    poses=[PoseStream("box", "box", t, pos, q)])
+    path = write_recording(rec, tmp_path / "inf.mcap", start_ns=10**18)
+    content = read_log(path)
+    assert not np.isinf(content.markers.xyz).any() and not np.isinf(content.poses.position).any()
+    assert np.isnan(content.markers.xyz).any(axis=1).sum() == 2
+    assert np.isnan(content.poses.position).any(axis=1).sum() == 1
+    assert sum(content.report["infinite_samples"].values()) == 3
+    assert any("2 marker positions hold ±inf" in w and "inf.mcap: topic " in w for w in content.report["warnings"])
