@@ -36,8 +36,8 @@ from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
 from tqdm import tqdm
 
 from pipeline.errors import InputError
+from pipeline.io.inputs import record_read
 from pipeline.io.markers_cdr import decode_markers
-from pipeline.io.store import record_read
 
 MAGIC = b"\x89MCAP0\r\n"
 OPCODES = {0x01: "Header", 0x02: "Footer", 0x03: "Schema", 0x04: "Channel", 0x05: "Message", 0x06: "Chunk",

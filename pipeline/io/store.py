@@ -42,6 +42,23 @@ import yaml
 
 import pipeline
 from pipeline.errors import InputError
+from pipeline.io.inputs import (
+    file_sha256,
+    input_hashes,
+    read_bytes,
+    read_json,
+    read_sha256,
+    read_text,
+    record_read,
+)
+from pipeline.io.inputs import forget as _forget
+
+__all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages read their inputs here
+    "METADATA_KEY", "ContractError", "Publication", "check_columns", "clean_stale", "contract_check",
+    "contract_version", "file_sha256", "input_hashes", "load_contract", "params_sha256", "prepare_output_dir",
+    "publish", "published_together", "publishing", "read_bytes", "read_json", "read_sha256", "read_table",
+    "read_text", "record_read", "table_metadata", "write_json_atomic", "write_table",
+]
 
 METADATA_KEY = b"mocap_ioc"
 SCHEMAS_DIR = Path(__file__).resolve().parents[2] / "schemas"
@@ -56,80 +73,6 @@ _NO_SPACE = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM,
 
 class ContractError(InputError):
     """A table does not follow its contract: the message names the table and the field."""
-
-
-# -- what was read ------------------------------------------------------------------------------------------
-
-_read_hashes: dict[str, str] = {}
-
-
-def _key(path: str | os.PathLike) -> str:
-    return str(Path(path).resolve())
-
-
-def record_read(path: str | os.PathLike, sha256: str) -> None:
-    """Note that this process read bytes of hash ``sha256`` from ``path`` (readers outside this module call it)."""
-    _read_hashes[_key(path)] = sha256
-
-
-def read_sha256(path: str | os.PathLike) -> str | None:
-    """The hash of the bytes this process last read from ``path``, or None if it read none."""
-    return _read_hashes.get(_key(path))
-
-
-def input_hashes(inputs: Iterable[str | os.PathLike]) -> dict[str, str]:
-    """Provenance of ``inputs``: the hash of the bytes read from each, else of the file as it is now."""
-    out = {}
-    for p in inputs:
-        digest = read_sha256(p)
-        out[str(p)] = digest if digest is not None else file_sha256(p)
-    return out
-
-
-def read_bytes(path: str | os.PathLike, what: str = "file") -> bytes:
-    """The bytes of ``path``, hashed into the registry; an unreadable file is an InputError naming it."""
-    try:
-        data = Path(path).read_bytes()
-    except IsADirectoryError as exc:
-        raise InputError(f"{path}: is a folder, expected a {what}") from exc
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read {what}: {exc.strerror or exc}") from exc
-    record_read(path, hashlib.sha256(data).hexdigest())
-    return data
-
-
-def read_text(path: str | os.PathLike, what: str = "file") -> str:
-    """``read_bytes`` decoded as UTF-8; a binary file is an InputError naming it and the byte offset."""
-    data = read_bytes(path, what)
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{path}: not a text {what} (byte {exc.start} is not UTF-8)") from exc
-
-
-def read_json(path: str | os.PathLike, what: str = "JSON file", *, expect: type = object) -> object:
-    """A JSON file's content, of type ``expect``; an unreadable or malformed one is an InputError naming the
-    file and line."""
-    text = read_text(path, what)
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from exc
-    if not isinstance(value, expect):
-        raise InputError(f"{path}: expected a JSON {'object' if expect is dict else expect.__name__}, "
-                         f"got {type(value).__name__}")
-    return value
-
-
-def file_sha256(path: str | os.PathLike) -> str:
-    h = hashlib.sha256()
-    try:
-        with open(path, "rb") as f:
-            for block in iter(lambda: f.read(1 << 20), b""):
-                h.update(block)
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read input to hash it: {exc.strerror or exc}") from exc
-    return h.hexdigest()
 
 
 def params_sha256(params: dict) -> str:
@@ -293,7 +236,7 @@ def _atomic(path: Path) -> Iterator[Path]:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    _read_hashes.pop(_key(path), None)
+    _forget(path)
 
 
 def write_table(
@@ -386,7 +329,7 @@ def publishing(out_dir: str | os.PathLike, params: dict, inputs: Iterable[str | 
                 os.chmod(src, mode)
             for src in sorted(staging.iterdir()):
                 os.replace(src, out_dir / src.name)
-                _read_hashes.pop(_key(out_dir / src.name), None)
+                _forget(out_dir / src.name)
         except OSError as exc:
             error = _output_error(exc, out_dir)
             if error is None:

@@ -14,7 +14,7 @@ import yaml
 from yaml.nodes import MappingNode, Node, SequenceNode
 
 from pipeline.errors import InputError
-from pipeline.io.store import read_text
+from pipeline.io.inputs import read_text
 
 #: nodes a document may expand to; a take manifest or params.yaml has a few hundred
 MAX_NODES = 100_000

@@ -12,6 +12,7 @@ from typing import Any
 
 from pipeline.errors import InputError
 from pipeline.io import yaml_safe
+from pipeline.io.params_spec import check_section, check_value
 
 
 def add_params_arguments(parser: argparse.ArgumentParser, defaults: dict[str, Any] | None = None) -> None:
@@ -46,8 +47,8 @@ def resolve(defaults: dict[str, Any], path: Path | None, section: str, overrides
         if unknown:
             raise InputError(f"{source}: unknown parameter(s) {', '.join(unknown)} for stage {section!r}; "
                              f"known: {', '.join(sorted(defaults))}")
-        params.update(updates)
-    return params
+        params.update({k: check_value(section, k, v, source) for k, v in updates.items()})
+    return check_section(section, params)
 
 
 def _parse_overrides(items: list[str]) -> dict[str, Any]:

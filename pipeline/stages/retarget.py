@@ -20,6 +20,7 @@ from tqdm import tqdm
 
 from pipeline.errors import InputError
 from pipeline.io.manifest import Manifest, load_manifest, manifest_from_dict
+from pipeline.io.params_spec import check_subject_overrides
 from pipeline.io.store import published_together, read_table, table_metadata, write_table
 from pipeline.retarget.calibration import CalibrationParams
 from pipeline.retarget.ik import IKParams
@@ -76,6 +77,7 @@ def subject_specs(manifest: Manifest | None, args: argparse.Namespace) -> dict[s
         "side": _pairs(args.side, "--side"), "markerset": _pairs(args.markerset, "--markerset"),
         "stature": _pairs(args.stature, "--stature"), "calibration_ns": _pairs(args.calibration, "--calibration"),
     }
+    check_subject_overrides(overrides, {s.name for s in manifest.subjects if s.role == "person"} if manifest else None)
     for field, per_subject in overrides.items():
         for subject, value in per_subject.items():
             if field == "stature":
