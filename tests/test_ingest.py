@@ -310,12 +310,12 @@ def test_a_failure_while_writing_leaves_earlier_outputs_untouched(tmp_path, monk
     log, manifest = _log(tmp_path), _write_manifest(tmp_path, _manifest())
     assert main(["ingest", str(log), "--manifest", manifest, "-o", str(out), "--quiet"]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    import pipeline.stages.ingest as stage
+    from pipeline.io import store
 
     def fail(*args, **kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr(stage, "write_json_atomic", fail)  # after both tables were staged
+    monkeypatch.setattr(store, "_write_file", fail)  # the report, after both tables were staged
     assert main(["ingest", str(_log(tmp_path, "other.mcap")), "-o", str(out), "--quiet"]) == 1
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 

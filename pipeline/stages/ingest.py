@@ -27,10 +27,9 @@ from pipeline.io import yaml_safe
 from pipeline.io.manifest import METRES_PER_UNIT, Manifest, guess_body, guess_marker, load_manifest, manifest_from_dict
 from pipeline.io.mcap_reader import POSE_KINDS, LogContent, MarkerSamples, PoseSamples, read_log
 from pipeline.io.mcap_writer import MANIFEST_METADATA
-from pipeline.io.store import published_together, write_json_atomic, write_table
+from pipeline.io.store import publish
 from pipeline.stages.params import add_params_arguments, params_from_args
 
-CONTRACT_VERSION = "1"
 _Q_Y_UP_TO_Z_UP = np.array([np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5)])  # (x, y, z, w): +90° about x
 _UNIT_WORDS = {"m": "metres", "cm": "centimetres", "mm": "millimetres"}
 PERSON_SPAN_M = (0.05, 3.0)  # extent of a person's markers outside this range is not a person
@@ -468,15 +467,8 @@ def ingest(logs: list[Path], manifest: Manifest | None, *, progress: bool = Fals
 
 def write_outputs(result: IngestResult, out_dir: Path, *, params: dict, inputs: list[Path]) -> list[Path]:
     """Write markers.parquet, bodies.parquet and ingest_report.json into ``out_dir``, all or nothing."""
-    with published_together(out_dir, "ingest") as staging:
-        staged = [
-            write_table(result.markers, staging / "markers.parquet", contract="markers", version=CONTRACT_VERSION,
-                        params=params, inputs=inputs),
-            write_table(result.bodies, staging / "bodies.parquet", contract="bodies", version=CONTRACT_VERSION,
-                        params=params, inputs=inputs),
-            write_json_atomic(result.report, staging / "ingest_report.json"),
-        ]
-    return [out_dir / p.name for p in staged]
+    return publish(out_dir, {"markers": result.markers, "bodies": result.bodies},
+                   {"ingest_report.json": result.report}, params=params, inputs=inputs)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:

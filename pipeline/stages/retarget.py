@@ -21,13 +21,11 @@ from tqdm import tqdm
 from pipeline.errors import InputError
 from pipeline.io.manifest import Manifest, load_manifest, manifest_from_dict
 from pipeline.io.params_spec import check_subject_overrides
-from pipeline.io.store import published_together, read_table, table_metadata, write_table
+from pipeline.io.store import publish, read_table, table_metadata
 from pipeline.retarget.calibration import CalibrationParams
 from pipeline.retarget.ik import IKParams
 from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS, RetargetParams, SubjectSpec, retarget_take
 from pipeline.stages.params import add_params_arguments, params_from_args
-
-CONTRACT_VERSION = "1"
 
 #: this stage's section of params.yaml: key → (the part of RetargetParams it sets, its default).
 _PARAMS = {
@@ -138,14 +136,7 @@ def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetPa
 def write_outputs(subjects: pd.DataFrame, joints: pd.DataFrame, out_dir: Path, *, params: dict,
                   inputs: list[Path]) -> list[Path]:
     """Write subjects.parquet and joints.parquet into ``out_dir``, both or neither."""
-    with published_together(out_dir, "retarget") as staging:
-        staged = [
-            write_table(subjects, staging / "subjects.parquet", contract="subjects", version=CONTRACT_VERSION,
-                        params=params, inputs=inputs),
-            write_table(joints, staging / "joints.parquet", contract="joints", version=CONTRACT_VERSION,
-                        params=params, inputs=inputs),
-        ]
-    return [out_dir / p.name for p in staged]
+    return publish(out_dir, {"subjects": subjects, "joints": joints}, params=params, inputs=inputs)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:

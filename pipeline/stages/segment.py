@@ -18,14 +18,13 @@ from pathlib import Path
 import pandas as pd
 
 from pipeline.errors import InputError
-from pipeline.io.store import published_together, read_table, write_table
+from pipeline.io.store import publish, read_table
 from pipeline.segment.context import marker_centroids
 from pipeline.segment.detection import DetectionSettings
 from pipeline.segment.splits import validate_splits
 from pipeline.segment.tables import SegmentSettings, segment
 from pipeline.stages.params import add_params_arguments, params_from_args
 
-VERSION = "1"
 _DETECTION = tuple(f.name for f in fields(DetectionSettings))
 DEFAULTS = {**asdict(DetectionSettings()), **{k: v for k, v in asdict(SegmentSettings()).items() if k != "detection"}}
 
@@ -55,9 +54,7 @@ def _read_splits(path: Path) -> pd.DataFrame:
 def write_outputs(reaches: pd.DataFrame, demos: pd.DataFrame, contexts: pd.DataFrame, out_dir: Path, *,
                   params: dict, inputs: list[Path]) -> None:
     """Write reaches.parquet, demos.parquet and contexts.parquet into ``out_dir``, all or nothing."""
-    with published_together(out_dir, "segment") as staging:
-        for name, table in (("reaches", reaches), ("demos", demos), ("contexts", contexts)):
-            write_table(table, staging / f"{name}.parquet", contract=name, version=VERSION, params=params, inputs=inputs)
+    publish(out_dir, {"reaches": reaches, "demos": demos, "contexts": contexts}, params=params, inputs=inputs)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
