@@ -362,7 +362,15 @@ def published_together(out_dir: str | os.PathLike, prefix: str) -> Iterator[Path
 # -- reading ------------------------------------------------------------------------------------------------
 
 def _parquet(path: str | os.PathLike) -> pa.Table:
-    data = read_bytes(path, "Parquet table")
+    """The table in ``path``, parsed from the very bytes that are hashed (mapped, not copied: tables are large)."""
+    try:
+        with open(path, "rb"):  # the OS's own message for a missing or unreadable file
+            pass
+        with pa.memory_map(str(path)) as source:
+            data = source.read_buffer()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read Parquet table: {exc.strerror or exc}") from exc
+    record_read(path, hashlib.sha256(data).hexdigest())
     try:
         return pq.read_table(pa.BufferReader(data))
     except (pa.ArrowException, OSError) as exc:
