@@ -89,3 +89,67 @@ fields:
     type: bool
     unit: null
     meaning: false where too few markers are seen (gaps longer than the bridging limit) or the residual exceeds the limit
+  - name: observed_pelvis_tx
+    type: bool
+    unit: null
+    meaning: "pelvis_tx is observed in the frame: markers are seen on the segments on both sides of it (the pelvis pose: on the pelvis) and the set does not hold it; false: the value is the posture prior's (a held joint) or carried from neighbouring frames, not measured"
+  - name: observed_pelvis_ty
+    type: bool
+    unit: null
+    meaning: "pelvis_ty is observed in the frame: markers are seen on the segments on both sides of it (the pelvis pose: on the pelvis) and the set does not hold it; false: the value is the posture prior's (a held joint) or carried from neighbouring frames, not measured"
+  - name: observed_pelvis_tz
+    type: bool
+    unit: null
+    meaning: "pelvis_tz is observed in the frame: markers are seen on the segments on both sides of it (the pelvis pose: on the pelvis) and the set does not hold it; false: the value is the posture prior's (a held joint) or carried from neighbouring frames, not measured"
+  - name: observed_pelvis_yaw
+    type: bool
+    unit: null
+    meaning: "pelvis_yaw is observed in the frame: markers are seen on the segments on both sides of it (the pelvis pose: on the pelvis) and the set does not hold it; false: the value is the posture prior's (a held joint) or carried from neighbouring frames, not measured"
+  - name: observed_pelvis_pitch
+    type: bool
+    unit: null
+    meaning: "pelvis_pitch is observed in the frame: markers are seen on the segments on both sides of it (the pelvis pose: on the pelvis) and the set does not hold it; false: the value is the posture prior's (a held joint) or carried from neighbouring frames, not measured"
+  - name: observed_pelvis_roll
+    type: bool
+    unit: null
+    meaning: "pelvis_roll is observed in the frame: markers are seen on the segments on both sides of it (the pelvis pose: on the pelvis) and the set does not hold it; false: the value is the posture prior's (a held joint) or carried from neighbouring frames, not measured"
+  - name: observed_torso_flexion
+    type: bool
+    unit: null
+    meaning: "torso_flexion is observed in the frame: markers are seen on the segments on both sides of it (the pelvis pose: on the pelvis) and the set does not hold it; false: the value is the posture prior's (a held joint) or carried from neighbouring frames, not measured"
+  - name: observed_torso_bend
+    type: bool
+    unit: null
+    meaning: "torso_bend is observed in the frame: markers are seen on the segments on both sides of it (the pelvis pose: on the pelvis) and the set does not hold it; false: the value is the posture prior's (a held joint) or carried from neighbouring frames, not measured"
+  - name: observed_torso_rotation
+    type: bool
+    unit: null
+    meaning: "torso_rotation is observed in the frame: markers are seen on the segments on both sides of it (the pelvis pose: on the pelvis) and the set does not hold it; false: the value is the posture prior's (a held joint) or carried from neighbouring frames, not measured"
+  - name: observed_shoulder_flexion
+    type: bool
+    unit: null
+    meaning: "shoulder_flexion is observed in the frame: markers are seen on the segments on both sides of it (the pelvis pose: on the pelvis) and the set does not hold it; false: the value is the posture prior's (a held joint) or carried from neighbouring frames, not measured"
+  - name: observed_shoulder_abduction
+    type: bool
+    unit: null
+    meaning: "shoulder_abduction is observed in the frame: markers are seen on the segments on both sides of it (the pelvis pose: on the pelvis) and the set does not hold it; false: the value is the posture prior's (a held joint) or carried from neighbouring frames, not measured"
+  - name: observed_shoulder_rotation
+    type: bool
+    unit: null
+    meaning: "shoulder_rotation is observed in the frame: markers are seen on the segments on both sides of it (the pelvis pose: on the pelvis) and the set does not hold it; false: the value is the posture prior's (a held joint) or carried from neighbouring frames, not measured"
+  - name: observed_elbow_flexion
+    type: bool
+    unit: null
+    meaning: "elbow_flexion is observed in the frame: markers are seen on the segments on both sides of it (the pelvis pose: on the pelvis) and the set does not hold it; false: the value is the posture prior's (a held joint) or carried from neighbouring frames, not measured"
+  - name: observed_wrist_flexion
+    type: bool
+    unit: null
+    meaning: "wrist_flexion is observed in the frame: markers are seen on the segments on both sides of it (the pelvis pose: on the pelvis) and the set does not hold it; false: the value is the posture prior's (a held joint) or carried from neighbouring frames, not measured"
+  - name: observed_wrist_deviation
+    type: bool
+    unit: null
+    meaning: "wrist_deviation is observed in the frame: markers are seen on the segments on both sides of it (the pelvis pose: on the pelvis) and the set does not hold it; false: the value is the posture prior's (a held joint) or carried from neighbouring frames, not measured"
+  - name: cluster_rms_m
+    type: double
+    unit: m
+    meaning: "cluster marker sets (CAST): the largest rigidity residual over the subject's clusters in the frame, the RMS distance of a cluster's markers from its static shape after the least-squares rigid fit (pipeline/retarget/cast.py); null for sets without clusters or where no cluster is fitted"

@@ -48,7 +48,7 @@ fields:
   - name: rest_pelvis_tx
     type: double
     unit: m
-    meaning: "rest posture: pelvis_tx (median over the hanging-arm window)"
+    meaning: "rest posture: pelvis_tx (median over the hanging-arm window; with a static trial, over the take's stillest window)"
   - name: rest_pelvis_ty
     type: double
     unit: m
@@ -108,7 +108,7 @@ fields:
   - name: calibration_rms_m
     type: double
     unit: m
-    meaning: RMS marker error over the calibration window's frames after calibration
+    meaning: RMS marker error over the calibration window's frames (or the static trial's) after calibration
   - name: scaling_rms_m
     type: double
     unit: m
@@ -132,7 +132,7 @@ fields:
   - name: calibration_kind
     type: string
     unit: null
-    meaning: "how the window was found: rest, t-pose, still or given"
+    meaning: "how the window was found: rest, t-pose, still or given; static: the take's static trial (cluster marker sets, whose joint centres come from its landmarks)"
   - name: marker_offsets
     type: string
     unit: null
@@ -145,3 +145,27 @@ fields:
     type: double
     unit: null
     meaning: fraction of the subject's frames marked valid in the joints table
+  - name: stature_m
+    type: double
+    unit: m
+    meaning: the stature the anthropometric bounds were checked against (the manifest's, else the calibration's fitted stature)
+  - name: motion_rms_m
+    type: double
+    unit: m
+    meaning: RMS marker error of the IK over all the take's frames
+  - name: overfit
+    type: bool
+    unit: null
+    meaning: "the calibration fits far better than the motion: motion_rms_m above retarget.overfit_ratio × calibration_rms_m and above 1 cm (a warning, printed by retarget)"
+  - name: unobserved_segments
+    type: string
+    unit: null
+    meaning: "comma-separated model segments (pelvis, thorax, head, upper_arm, forearm, hand) no point of the marker set was seen on in the take; empty when every segment was"
+  - name: held_joints
+    type: string
+    unit: null
+    meaning: "comma-separated joints held at the rest posture by the prior because no marker observes them (the torso joints of a body without pelvis markers, whose thorax pose the pelvis joints carry)"
+  - name: cluster_rigidity_m
+    type: string
+    unit: null
+    meaning: "JSON {cluster: metres}: each cluster's median rigidity residual over the take (pipeline/retarget/cast.py); {} for sets without clusters"

@@ -137,7 +137,9 @@ def test_retarget_take_recovers_the_motion_bridges_short_gaps_and_flags_long_one
     print(f"synthetic take, 2 mm noise: RMS joint error {err:.2f} deg over valid frames, "
           f"median residual {joints['ik_rms_m'].median() * 1e3:.1f} mm")
     assert err < 2.0
-    assert list(joints.columns) == ["take", "time_ns", "frame", "subject", *JOINT_COLUMNS, "ik_rms_m", "valid"]
+    assert list(joints.columns) == ["take", "time_ns", "frame", "subject", *JOINT_COLUMNS, "ik_rms_m", "valid",
+                                    *[f"observed_{j}" for j in JOINT_COLUMNS], "cluster_rms_m"]
+    assert joints[[f"observed_{j}" for j in JOINT_COLUMNS]].to_numpy()[valid].all()  # pelvis markers: all observed
     _, bridged = retarget_take(df, no_bodies(), {"alice": SubjectSpec("alice")}, RetargetParams(max_gap_s=1.5))
     assert bridged["valid"].to_numpy()[500:620].all()
 

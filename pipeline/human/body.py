@@ -78,3 +78,42 @@ class Body:
 
 
 DEFAULT_BODY = Body.from_stature()
+
+
+#: the default departure a fitted segment may take from its expected length before the fit is rejected
+#: (Drillis-Contini fractions describe a population mean; individual segment ratios vary by roughly ±10-15 %).
+LENGTH_TOLERANCE = 0.25
+
+
+def segment_bounds(stature: float, measured: dict[str, float] | None = None,
+                   tolerance: float = LENGTH_TOLERANCE) -> dict[str, tuple[float, float, float, str]]:
+    """Per segment: (lowest, highest, expected length, where the expectation comes from).
+
+    The expectation is a measured length where one is given (e.g. tape-measured), else the stature fraction
+    f_k H of ``LENGTH_FRACTIONS``; the bounds are the expectation × (1 ∓ ``tolerance``).
+    """
+    measured = measured or {}
+    unknown = set(measured) - set(LENGTH_FRACTIONS)
+    if unknown:
+        raise ValueError(f"unknown segment(s) {sorted(unknown)}; known: {sorted(LENGTH_FRACTIONS)}")
+    out = {}
+    for name, frac in LENGTH_FRACTIONS.items():
+        if name in measured:
+            expected, source = float(measured[name]), "measured"
+        else:
+            expected, source = frac * stature, f"{frac:.3f} x stature {stature:.2f} m (Drillis-Contini)"
+        out[name] = ((1 - tolerance) * expected, (1 + tolerance) * expected, expected, source)
+    return out
+
+
+def implausible_segments(body: Body, bounds: dict[str, tuple[float, float, float, str]],
+                         segments: tuple[str, ...] | None = None) -> list[str]:
+    """One line per segment of ``body`` (those in ``segments``, default all) outside its bounds."""
+    lines = []
+    for name in segments or tuple(bounds):
+        lo, hi, expected, source = bounds[name]
+        length = getattr(body, name)
+        if not lo <= length <= hi:
+            lines.append(f"{name} {length:.3f} m against {expected:.3f} m expected ({source}; allowed "
+                         f"{lo:.3f}-{hi:.3f} m)")
+    return lines

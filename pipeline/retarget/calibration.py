@@ -20,6 +20,9 @@
    ``move_markers``).
 4. **Residual.** IK over every frame of the window with the calibrated model; ``rms`` is the RMS marker
    error over them. The rest posture is the mean IK posture over the hanging-arm window.
+
+A measured segment length M_k (tape, from the manifest) replaces that segment's stature prior by
+λ² (L_k / M_k − 1)². Joints no marker observes (``held``) stay at the model's rest values in both fits.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ from pipeline.human.body import LENGTH_FRACTIONS, Body
 from pipeline.human.joints import NQ, REST
 from pipeline.human.markersets import LENGTH_NAMES
 from pipeline.retarget.frames import frame_points, frame_poses
-from pipeline.retarget.ik import IK_LOWER, IK_UPPER, YAW, IKParams, initial_guess, solve_ik, wrap_yaw
+from pipeline.retarget.ik import YAW, IKParams, held_bounds, initial_guess, solve_ik, wrap_yaw
 from pipeline.retarget.virtual_markers import PointModel
 
 _FRACTIONS = np.array([LENGTH_FRACTIONS[k] for k in LENGTH_NAMES])
@@ -52,6 +55,7 @@ class CalibrationParams:
     lumbar_prior: float = 0.3  # λ for the lumbar length, which only the thorax markers' heights tell from the trunk
     move_markers: bool = True
     min_visible: float = 0.5  # a marker counts in the window if seen in this fraction of its frames
+    measured_lengths: tuple[tuple[str, float], ...] = ()  # (segment, m) priors, e.g. tape-measured
 
 
 @dataclass(frozen=True)
@@ -64,6 +68,7 @@ class Calibration:
     window_kind: str  # "rest", "t-pose", "still" or "given"
     rms: float  # RMS marker error over the window's frames after calibration (m)
     scaling_rms: float  # RMS marker error of the scaling fit with default offsets (m)
+    stature: float  # H of the scaling fit (m)
 
 
 def _rolling_mean(v: np.ndarray, k: int) -> np.ndarray:
@@ -119,15 +124,27 @@ def _lengths_body(L: np.ndarray, mass: float) -> Body:
 
 
 def fit_segment_lengths(x_mean: np.ndarray, weights: np.ndarray, model: PointModel, params: CalibrationParams,
-                        q_seeds: list[np.ndarray]) -> tuple[Body, np.ndarray, float]:
-    """The scaling step: (body, posture, RMS marker error) fitted to one still frame ``x_mean`` (P, 3)."""
+                        q_seeds: list[np.ndarray], held: np.ndarray | None = None
+                        ) -> tuple[Body, np.ndarray, float, float]:
+    """The scaling step: (body, posture, RMS marker error, stature H) fitted to one still frame ``x_mean`` (P, 3)."""
     use = (weights > 0) & np.isfinite(x_mean).all(axis=1) & ~model.measured
-    if use.sum() < 6:
-        raise InputError(f"calibration window: only {use.sum()} markers seen, at least 6 are needed")
+    # a cluster set has few points at known places (its joint centres); its placed markers pin the rest
+    needed = min(6, int((~model.measured).sum()))
+    if use.sum() < max(needed, 3):
+        raise InputError(f"calibration window: only {use.sum()} points at known places on the model seen, "
+                         f"at least {max(needed, 3)} are needed")
     frames, maps, sw, target = model.frames[use], model.offset_maps[use], np.sqrt(weights[use]), x_mean[use]
     H0 = params.stature or 1.75
     W = np.sqrt(IKParams().prior_weight)
     prior = np.where(np.array(LENGTH_NAMES) == "lumbar", params.lumbar_prior, params.length_prior)
+    measured = dict(params.measured_lengths)
+    unknown = set(measured) - set(LENGTH_NAMES)
+    if unknown:
+        raise InputError(f"measured segment lengths: unknown segment(s) {', '.join(sorted(unknown))}; known: "
+                         f"{', '.join(LENGTH_NAMES)}")
+    is_measured = np.array([k in measured for k in LENGTH_NAMES])
+    measured_L = np.array([measured.get(k, 1.0) for k in LENGTH_NAMES])
+    prior = np.where(is_measured, params.length_prior, prior)
 
     def unpack(z):
         return z[:NQ], z[NQ:NQ + 7], z[-1]
@@ -137,12 +154,14 @@ def fit_segment_lengths(x_mean: np.ndarray, weights: np.ndarray, model: PointMod
         body = _lengths_body(L, params.mass)
         pts = frame_points(q, body, frames, maps @ np.append(L, 1.0))
         r_markers = (sw[:, None] * (pts - target)).ravel()
-        r_lengths = prior * (L / (_FRACTIONS * H) - 1.0)
+        r_lengths = prior * (L / np.where(is_measured, measured_L, _FRACTIONS * H) - 1.0)
         r_posture = W * (q[6:] - q_seed[6:])
         return np.concatenate([r_markers, r_lengths, r_posture])
 
-    lo = np.concatenate([IK_LOWER, 0.4 * _FRACTIONS * 1.0, [1.0]])
-    hi = np.concatenate([IK_UPPER, 1.6 * _FRACTIONS * 2.4, [2.4]])
+    q_lo, q_hi = held_bounds(held, REST)
+    q_lo, q_hi = np.where(q_lo == q_hi, q_lo - 1e-9, q_lo), np.where(q_lo == q_hi, q_hi + 1e-9, q_hi)
+    lo = np.concatenate([q_lo, 0.4 * _FRACTIONS * 1.0, [1.0]])
+    hi = np.concatenate([q_hi, 1.6 * _FRACTIONS * 2.4, [2.4]])
     best = None
     for q_seed in q_seeds:
         z0 = np.concatenate([q_seed, _FRACTIONS * H0, [H0]])
@@ -150,11 +169,13 @@ def fit_segment_lengths(x_mean: np.ndarray, weights: np.ndarray, model: PointMod
         sol = least_squares(residual, z0, bounds=(lo, hi), args=(q_seed,), x_scale="jac", xtol=1e-10, ftol=1e-12)
         if best is None or sol.cost < best.cost:
             best = sol
-    q, L, _ = unpack(best.x)
+    q, L, H = unpack(best.x)
+    if held is not None:
+        q = np.where(held, REST, q)
     body = _lengths_body(L, params.mass)
     pts = frame_points(q, body, frames, maps @ np.append(L, 1.0))
     rms = float(np.sqrt(np.mean(np.sum((pts - target) ** 2, axis=1))))
-    return body, q, rms
+    return body, q, rms, float(H)
 
 
 def place_markers(x_mean: np.ndarray, q: np.ndarray, body: Body, model: PointModel, move_markers: bool) -> np.ndarray:
@@ -162,15 +183,17 @@ def place_markers(x_mean: np.ndarray, q: np.ndarray, body: Body, model: PointMod
     offsets = model.default_offsets(body)
     R, p = frame_poses(q, body)
     seen = np.isfinite(x_mean).all(axis=1)
-    move = seen & (model.measured | move_markers)
+    move = seen & (model.measured | move_markers) & ~model.is_exact
     f = model.frames[move]
     offsets[move] = np.einsum("mji,mj->mi", R[f], x_mean[move] - p[f])
     return offsets
 
 
 def calibrate(x: np.ndarray, time_ns: np.ndarray, model: PointModel, params: CalibrationParams = CalibrationParams(),
-              window: tuple[int, int] | None = None, ik_params: IKParams = IKParams()) -> Calibration:
-    """Calibrate one subject from its followed points ``x`` (n, P, 3), NaN where missing."""
+              window: tuple[int, int] | None = None, ik_params: IKParams = IKParams(),
+              held: np.ndarray | None = None) -> Calibration:
+    """Calibrate one subject from its followed points ``x`` (n, P, 3), NaN where missing; ``held`` joints
+    (bool (15,)) stay at the rest posture."""
     if window is None:
         a, b, kind = find_window(x, time_ns, model, params.window_s)
     else:
@@ -187,20 +210,22 @@ def calibrate(x: np.ndarray, time_ns: np.ndarray, model: PointModel, params: Cal
     w = np.where(visible, model.weights, 0.0)
     seed = initial_guess(x_mean[None], np.where(model.measured, 0.0, w)[None], guess_body, model.frames,
                          model.default_offsets(guess_body))[0]
+    if held is not None:
+        seed = np.where(held, REST, seed)
     t_pose = seed.copy()
     t_pose[9:13] = _T_POSE_ARM
-    body, q_cal, scaling_rms = fit_segment_lengths(x_mean, w, model, params, [seed, t_pose])
+    body, q_cal, scaling_rms, stature = fit_segment_lengths(x_mean, w, model, params, [seed, t_pose], held)
     offsets = place_markers(x_mean, q_cal, body, model, params.move_markers)
 
-    window_ik = solve_ik(xw, model.weights, body, model.frames, offsets, params=ik_params)
+    window_ik = solve_ik(xw, model.weights, body, model.frames, offsets, params=ik_params, held=held)
     rms = float(np.sqrt(np.nanmean(window_ik.rms ** 2)))
     rest = _rest_posture(x, time_ns, model, body, offsets, params, q_cal, ik_params,
-                         window_ik.q if kind in ("rest", "given") else None)
+                         window_ik.q if kind in ("rest", "given") else None, held)
     return Calibration(body=body, offsets=offsets, q_calibration=wrap_yaw(q_cal), rest=rest, window=(a, b),
-                       window_kind=kind, rms=rms, scaling_rms=scaling_rms)
+                       window_kind=kind, rms=rms, scaling_rms=scaling_rms, stature=stature)
 
 
-def _rest_posture(x, time_ns, model, body, offsets, params, q_cal, ik_params, window_q) -> np.ndarray:
+def _rest_posture(x, time_ns, model, body, offsets, params, q_cal, ik_params, window_q, held=None) -> np.ndarray:
     """Mean posture over the hanging-arm window; the model's REST at the calibrated pelvis if the arm never hangs."""
     if window_q is None:
         try:
@@ -209,7 +234,7 @@ def _rest_posture(x, time_ns, model, body, offsets, params, q_cal, ik_params, wi
             rest = REST.copy()
             rest[:6] = q_cal[:6]
             return wrap_yaw(rest)
-        window_q = solve_ik(x[a:b], model.weights, body, model.frames, offsets, params=ik_params).q
+        window_q = solve_ik(x[a:b], model.weights, body, model.frames, offsets, params=ik_params, held=held).q
     window_q = window_q.copy()
     window_q[:, YAW] = np.unwrap(window_q[:, YAW])  # a heading near ±π must not average to 0
     return wrap_yaw(np.median(window_q, axis=0))

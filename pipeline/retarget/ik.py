@@ -388,13 +388,13 @@ _ARM_SEEDS = np.deg2rad(np.array([
 ]))
 
 
-def _run_chunks(targets, weights, q_init, restart, frames, offsets, body, prior_w, params):
+def _run_chunks(targets, weights, q_init, restart, frames, offsets, body, prior_w, params, lower, upper):
     n = targets.shape[0]
     q_out = np.empty((n, NQ))
     iters = np.empty(n, dtype=np.int64)
     bounds = list(range(0, n, params.chunk_frames)) + [n]
     args = (np.ascontiguousarray(frames, dtype=np.int64), np.ascontiguousarray(offsets, dtype=np.float64),
-            joint_offsets(body), _AXIS_INDEX, _AXIS_SIGN, _IS_PRISMATIC, IK_LOWER, IK_UPPER, prior_w,
+            joint_offsets(body), _AXIS_INDEX, _AXIS_SIGN, _IS_PRISMATIC, lower, upper, prior_w,
             params.max_iterations, params.tolerance)
 
     def solve(a: int, b: int) -> None:
@@ -410,11 +410,24 @@ def _run_chunks(targets, weights, q_init, restart, frames, offsets, body, prior_
     return q_out, iters
 
 
+def held_bounds(held: np.ndarray | None, q_rest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The solver's bounds with the ``held`` joints (bool (15,)) pinned at their ``q_rest`` values."""
+    lower, upper = IK_LOWER.copy(), IK_UPPER.copy()
+    if held is not None:
+        lower[held] = upper[held] = np.asarray(q_rest, dtype=float)[held]
+    return lower, upper
+
+
 def solve_ik(targets: np.ndarray, weights: np.ndarray, body: Body, frames: np.ndarray, offsets: np.ndarray,
              q_init: np.ndarray | None = None, params: IKParams = IKParams(),
-             q_rest: np.ndarray = REST) -> IKResult:
+             q_rest: np.ndarray = REST, held: np.ndarray | None = None) -> IKResult:
     """Solve every frame: targets (n, M, 3) with NaN where missing, weights (n, M) or (M,), markers on
-    joint frames ``frames`` (M,) at local ``offsets`` (M, 3). ``q_init`` defaults to :func:`initial_guess`."""
+    joint frames ``frames`` (M,) at local ``offsets`` (M, 3). ``q_init`` defaults to :func:`initial_guess`.
+
+    ``held`` (bool (15,)) names joints no marker observes (the torso of a body without pelvis markers): the
+    posture prior holds them at ``q_rest`` rather than letting them drift along the directions the markers
+    leave free."""
+    lower, upper = held_bounds(held, q_rest)
     targets = np.asarray(targets, dtype=np.float64)
     n, m = targets.shape[:2]
     weights = np.broadcast_to(np.asarray(weights, dtype=np.float64), (n, m))
@@ -429,20 +442,22 @@ def solve_ik(targets: np.ndarray, weights: np.ndarray, body: Body, frames: np.nd
         q_init = np.zeros((n, NQ))
         cold = np.flatnonzero(restart)
         q_init[cold] = initial_guess(targets[cold], w[cold], body, frames, offsets, q_rest)
-    q_init = np.ascontiguousarray(np.broadcast_to(q_init, (n, NQ)), dtype=np.float64)
+    q_init = np.ascontiguousarray(np.clip(np.broadcast_to(q_init, (n, NQ)), lower, upper), dtype=np.float64)
     prior_w = np.full(NQ, params.prior_weight)
-    q, iters = _run_chunks(x, w, q_init, restart, frames, offsets, body, prior_w, params)
+    q, iters = _run_chunks(x, w, q_init, restart, frames, offsets, body, prior_w, params, lower, upper)
     rms = marker_rms(q, body, frames, offsets, x, w)
     bad = np.flatnonzero(rms > params.restart_rms)
     if bad.size:
         missing_guess = bad[~restart[bad]]
         q_init = q_init.copy()
-        q_init[missing_guess] = initial_guess(targets[missing_guess], w[missing_guess], body, frames, offsets, q_rest)
-        q, rms, iters = _restart(q, rms, iters, bad, x, w, q_init, frames, offsets, body, prior_w, params)
+        q_init[missing_guess] = np.clip(initial_guess(targets[missing_guess], w[missing_guess], body, frames, offsets,
+                                                      q_rest), lower, upper)
+        q, rms, iters = _restart(q, rms, iters, bad, x, w, q_init, frames, offsets, body, prior_w, params,
+                                 lower, upper)
     return IKResult(q=wrap_yaw(q), rms=rms, iterations=iters)
 
 
-def _restart(q, rms, iters, bad, x, w, q_init, frames, offsets, body, prior_w, params):
+def _restart(q, rms, iters, bad, x, w, q_init, frames, offsets, body, prior_w, params, lower, upper):
     """Solve the badly converged frames again from each arm seed (torso and pelvis from the initial guess)."""
     q, rms, iters = q.copy(), rms.copy(), iters.copy()
     single = replace(params, max_iterations=params.max_iterations * 2, warm_start=False)
@@ -450,12 +465,14 @@ def _restart(q, rms, iters, bad, x, w, q_init, frames, offsets, body, prior_w, p
         start = q_init[bad].copy()
         start[:, 9:13] = seed
         start[:, 13:] = 0.0
+        start = np.clip(start, lower, upper)
         q_try, it_try = _run_chunks(x[bad], w[bad], start, np.ones(bad.size, bool), frames, offsets, body,
-                                    prior_w, single)
+                                    prior_w, single, lower, upper)
         rms_try = marker_rms(q_try, body, frames, offsets, x[bad], w[bad])
         better = rms_try < rms[bad]
         q[bad[better]], rms[bad[better]], iters[bad[better]] = q_try[better], rms_try[better], it_try[better]
     return q, rms, iters
 
 
-__all__ = ["IKParams", "IKResult", "IK_LOWER", "IK_UPPER", "initial_guess", "marker_rms", "solve_ik", "wrap_yaw"]
+__all__ = ["IKParams", "IKResult", "IK_LOWER", "IK_UPPER", "held_bounds", "initial_guess", "marker_rms", "solve_ik",
+           "wrap_yaw"]

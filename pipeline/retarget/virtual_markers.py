@@ -5,7 +5,9 @@ a point, and its orientation through three virtual markers one ``AXIS_LENGTH`` a
 becomes four point targets, so segment poses and markers enter the same least-squares problem, and the
 orientation counts by ``orientation_weight`` in metres of marker error per ``AXIS_LENGTH`` of axis. Where a
 body's axes sit in the model segment is not known beforehand (Motive's bone frames are not the model's),
-so the axis points' offsets are ``measured``: the calibration sets them from the calibration posture.
+so the axis points' offsets are ``measured``: the calibration sets them from the calibration posture. So are a
+cluster's markers and any marker the set declares ``placed``. A set's joint centres (``pipeline.retarget.cast``)
+follow the markers, at their exact places on the model.
 """
 
 from __future__ import annotations
@@ -33,6 +35,11 @@ class PointModel:
     weights: np.ndarray
     measured: np.ndarray
     n_markers: int
+    exact: np.ndarray | None = None  # (P,) joint centres: their offsets are the model's, never moved
+
+    @property
+    def is_exact(self) -> np.ndarray:
+        return np.zeros(len(self.names), bool) if self.exact is None else self.exact
 
     def default_offsets(self, body: Body) -> np.ndarray:
         return self.offset_maps @ np.append(body.as_array(), 1.0)
@@ -53,7 +60,10 @@ def point_model(markerset: MarkerSet) -> PointModel:
         measured.append(is_measured)
 
     for spec in markerset.markers:
+        add(spec.name, spec.frame, spec.offset_map, spec.weight, spec.placed)
+    for spec in markerset.joint_centres:
         add(spec.name, spec.frame, spec.offset_map, spec.weight, False)
+    n_points = len(names)
     for spec in markerset.bodies:
         add(spec.name, spec.frame, spec.offset_map, spec.weight, False)
         for k, axis in enumerate(AXES):
@@ -61,7 +71,8 @@ def point_model(markerset: MarkerSet) -> PointModel:
             axis_map[k, -1] += AXIS_LENGTH  # a guess (body axes along the model's); calibration measures it
             add(f"{spec.name}/{axis}", spec.frame, axis_map, spec.weight * spec.orientation_weight, True)
     return PointModel(names=tuple(names), frames=np.array(frames, dtype=np.int64), offset_maps=np.array(maps),
-                      weights=np.array(weights, dtype=float), measured=np.array(measured), n_markers=len(markerset.markers))
+                      weights=np.array(weights, dtype=float), measured=np.array(measured, dtype=bool), n_markers=n_points,
+                      exact=np.isin(np.arange(len(names)), np.arange(len(markerset.markers), n_points)))
 
 
 def body_points(position: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
