@@ -20,8 +20,14 @@ UP_AXES = ("z", "y")
 ROLES = ("person", "object")
 POSE_TOPIC_SUFFIXES = ("/pose", "/poses", "/transform")
 
-_TOP_KEYS = {"take", "units", "up_axis", "subjects"}
-_SUBJECT_KEYS = {"name", "role", "markerset", "segments", "match"}
+_TOP_KEYS = {"take", "units", "up_axis", "subjects", "static"}
+_SUBJECT_KEYS = {"name", "role", "markerset", "segments", "match", "stature_m", "mass_kg", "segment_lengths"}
+#: the lengths a manifest may give (``schemas/manifest.md``): the body model's, and the left arm's
+LENGTH_FIELDS = ("lumbar", "trunk", "neck", "shoulder_width", "upper_arm", "forearm", "hand")
+LENGTH_KEYS = (*LENGTH_FIELDS, *(f"{f}_left" for f in ("upper_arm", "forearm", "hand")))
+STATURE_RANGE_M = (0.5, 2.6)
+MASS_RANGE_KG = (10.0, 400.0)
+SEGMENT_RANGE_M = (0.01, 1.5)
 _MATCH_KEYS = {"marker_prefix", "rigid_body_prefix", "rigid_bodies", "frame_prefix", "topics"}
 
 
@@ -43,14 +49,18 @@ class Subject:
     frame_prefixes: tuple[str, ...] = ()
     topics: dict[str, str | None] = field(default_factory=dict)
     topic_prefix: str | None = None  # only by convention: "/<name>/<body>/pose"
+    stature_m: float | None = None
+    mass_kg: float | None = None
+    segment_lengths: dict[str, float] = field(default_factory=dict)  # measured, metres
 
     @classmethod
     def by_convention(cls, name: str, role: str, markerset: str | None = None,
-                      segments: dict[str, str] | None = None) -> Subject:
-        """The names this project's writer and the common drivers use for ``name``."""
+                      segments: dict[str, str] | None = None, **body) -> Subject:
+        """The names this project's writer and the common drivers use for ``name``; ``body``: stature_m,
+        mass_kg, segment_lengths."""
         return cls(name, role, markerset, dict(segments or {}), marker_prefix=f"{name}:",
                    rigid_body_prefix=f"{name}:", rigid_bodies={name: name},
-                   frame_prefixes=(f"vicon/{name}/", f"{name}/"), topic_prefix=f"/{name}/")
+                   frame_prefixes=(f"vicon/{name}/", f"{name}/"), topic_prefix=f"/{name}/", **body)
 
     def marker(self, topic: str, name: str) -> str | None:
         """This subject's label for marker ``name`` seen on ``topic``, or None if it is not this subject's."""
@@ -93,6 +103,15 @@ class Manifest:
     up_axis: str = "z"
     source: str = "<manifest>"
     raw: dict = field(default_factory=dict, compare=False)
+    static: str | None = None  #: the take's static trial, as written (relative to the manifest or log)
+
+    def static_path(self, relative_to: str | os.PathLike) -> Path | None:
+        """The static trial's path, a relative one taken from the folder of ``relative_to`` (the manifest
+        file, or the log the manifest is embedded in)."""
+        if self.static is None:
+            return None
+        path = Path(self.static)
+        return path if path.is_absolute() else Path(relative_to).parent / path
 
     @property
     def metres_per_unit(self) -> float:
@@ -173,12 +192,40 @@ def _string_map(value, source: str, where: str, *, null_values: bool = False) ->
     return out
 
 
+def _number(value, source: str, where: str, bounds: tuple[float, float], unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _fail(source, where, f"expected a number ({unit}), got {value!r}")
+    if not bounds[0] <= value <= bounds[1]:
+        raise _fail(source, where, f"{value:g} {unit} is outside {bounds[0]:g}–{bounds[1]:g} {unit} "
+                    f"(a unit mistake?)")
+    return float(value)
+
+
+def _body_fields(raw: dict, source: str, where: str) -> dict:
+    body: dict = {}
+    if raw.get("stature_m") is not None:
+        body["stature_m"] = _number(raw["stature_m"], source, f"{where}.stature_m", STATURE_RANGE_M, "m")
+    if raw.get("mass_kg") is not None:
+        body["mass_kg"] = _number(raw["mass_kg"], source, f"{where}.mass_kg", MASS_RANGE_KG, "kg")
+    lengths = raw.get("segment_lengths")
+    if lengths is not None:
+        if not isinstance(lengths, dict):
+            raise _fail(source, f"{where}.segment_lengths", f"expected a mapping segment -> metres, got {lengths!r}")
+        unknown = sorted(set(lengths) - set(LENGTH_KEYS))
+        if unknown:
+            raise _fail(source, f"{where}.segment_lengths.{unknown[0]}",
+                        f"unknown segment (known: {', '.join(LENGTH_KEYS)})")
+        body["segment_lengths"] = {k: _number(v, source, f"{where}.segment_lengths.{k}", SEGMENT_RANGE_M, "m")
+                                   for k, v in lengths.items()}
+    return body
+
+
 def _subject(raw, source: str, where: str) -> Subject:
     if not isinstance(raw, dict):
         raise _fail(source, where, f"expected a mapping with name and role, got {raw!r}")
     unknown = set(raw) - _SUBJECT_KEYS
     if unknown:
-        raise _fail(source, f"{where}.{sorted(unknown)[0]}",
+        raise _fail(source, f"{where}.{min(unknown)}",
                     f"unknown field (known: {', '.join(sorted(_SUBJECT_KEYS))})")
     name = _string(raw.get("name"), source, f"{where}.name")
     role = raw.get("role")
@@ -186,14 +233,15 @@ def _subject(raw, source: str, where: str) -> Subject:
         raise _fail(source, f"{where}.role", f"expected one of {', '.join(ROLES)}, got {role!r}")
     markerset = _string(raw.get("markerset"), source, f"{where}.markerset", optional=True)
     segments = _string_map(raw.get("segments", {}), source, f"{where}.segments")
+    body = _body_fields(raw, source, where)
     if "match" not in raw:
-        return Subject.by_convention(name, role, markerset, segments)
+        return Subject.by_convention(name, role, markerset, segments, **body)
     match = raw["match"]
     if not isinstance(match, dict) or not match:
         raise _fail(source, f"{where}.match", f"expected a mapping with any of {', '.join(sorted(_MATCH_KEYS))}")
     unknown = set(match) - _MATCH_KEYS
     if unknown:
-        raise _fail(source, f"{where}.match.{sorted(unknown)[0]}",
+        raise _fail(source, f"{where}.match.{min(unknown)}",
                     f"unknown field (known: {', '.join(sorted(_MATCH_KEYS))})")
     frames = match.get("frame_prefix", [])
     frames = [frames] if isinstance(frames, str) else frames
@@ -208,6 +256,7 @@ def _subject(raw, source: str, where: str) -> Subject:
         frame_prefixes=tuple(_string(f, source, f"{where}.match.frame_prefix[{i}]").lstrip("/")
                              for i, f in enumerate(frames)),
         topics=_string_map(match.get("topics", {}), source, f"{where}.match.topics", null_values=True),
+        **body,
     )
 
 
@@ -217,7 +266,7 @@ def manifest_from_dict(raw, source: str) -> Manifest:
         raise InputError(f"{source}: expected a YAML mapping with take, units, up_axis, subjects")
     unknown = set(raw) - _TOP_KEYS
     if unknown:
-        raise _fail(source, sorted(unknown)[0], f"unknown field (known: {', '.join(sorted(_TOP_KEYS))})")
+        raise _fail(source, min(unknown), f"unknown field (known: {', '.join(sorted(_TOP_KEYS))})")
     take = raw.get("take")
     take = None if take is None else _string(str(take), source, "take")
     units = raw.get("units", "m")
@@ -229,12 +278,14 @@ def manifest_from_dict(raw, source: str) -> Manifest:
     subjects_raw = raw.get("subjects")
     if not isinstance(subjects_raw, list) or not subjects_raw:
         raise _fail(source, "subjects", f"expected a non-empty list of subjects, got {subjects_raw!r}")
+    static = _string(raw.get("static"), source, "static", optional=True)
     subjects = tuple(_subject(s, source, f"subjects[{i}]") for i, s in enumerate(subjects_raw))
     names = [s.name for s in subjects]
     for i, n in enumerate(names):
         if n in names[:i]:
             raise _fail(source, f"subjects[{i}].name", f"{n!r} appears twice")
-    return Manifest(subjects=subjects, take=take, units=units, up_axis=up_axis, source=source, raw=raw)
+    return Manifest(subjects=subjects, take=take, units=units, up_axis=up_axis, source=source, raw=raw,
+                    static=static)
 
 
 def load_manifest(path: str | os.PathLike) -> Manifest:

@@ -1,5 +1,13 @@
-"""Import: a lab file (C3D, TRC, or a folder of OptiTrack pose CSVs) → MCAP, so that every recording goes
-through the same ingest.
+"""Import: a lab file (C3D, TRC, Vicon Nexus CSV, or a folder of OptiTrack pose CSVs or of Nexus CSVs) → MCAP,
+so that every recording goes through the same ingest.
+
+Nexus CSV trials. A take's static (calibration) trial is the ``--static`` file, or else the ``*_static.csv``
+beside the trial whose people are the trial's (the one named like the trial's start when several are); it
+is imported too, to ``static/<its stem>.mcap`` beside the take's log, and the take manifest names it
+(``static:``, relative to the log). A folder of Nexus CSVs imports every trial (not the static ones, nor the
+lab's ``*angles.csv`` and other CSVs that are not Nexus exports, which are listed as left out) into the
+folder ``--output``, one ``<stem>.mcap`` each. ``--participants TABLE.csv`` adds each person's stature, mass
+and measured segment lengths to the manifest (:mod:`pipeline.io.participants`).
 
 The MCAP carries the take manifest (``schemas/manifest.md``) as metadata: one subject per marker-label
 prefix or pose-file subject, with its role, the marker set it matches, and how ingest recognises its data
@@ -35,21 +43,43 @@ from pipeline.human.markersets import available_markersets, load_markerset
 from pipeline.io.c3d import read_c3d
 from pipeline.io.manifest import UP_AXES, manifest_from_dict
 from pipeline.io.mcap_writer import MARKERS_SCHEMA, POSES_SCHEMA, write_recording
+from pipeline.io.nexus_csv import is_nexus_csv, read_nexus_csv
 from pipeline.io.optitrack_csv import read_optitrack_folder
+from pipeline.io.participants import parse_mapping, read_participants
 from pipeline.io.recording import MarkerStream, Recording
 from pipeline.io.trc import read_trc
 
 RIGID_TOLERANCE_M = 0.005
 MARKERSET_COVERAGE = 0.9
 UNPREFIXED_SUBJECT = "subject"
-OBJECT_NAMES = re.compile(r"^(boite|box|baton|cup|mug|bottle|table|tray|cube|ball|tool|object|obj)\d*$", re.I)
-UPPER_LANDMARKS = re.compile(r"^(head|neck|c7|t1|ster[lr]?|strn|clav\w*|[lr][fb]hd|ij|centijc7)$", re.I)
-LOWER_LANDMARKS = re.compile(r"^(hip|pelvis|ab|[lr]?asis?[lr]?|[lr]?psis?[lr]?|sacr|t8|t10|xiph|centpxt8)$", re.I)
+OBJECT_NAMES = re.compile(r"^(boite|box|baton|cup|mug|bottle|table|tray|cube|ball|tool|object|obj)\d*$", re.IGNORECASE)
+UPPER_LANDMARKS = re.compile(r"^(head|neck|c7|t1|ster[lr]?|strn|clav\w*|[lr][fb]hd|ij|centijc7)$", re.IGNORECASE)
+LOWER_LANDMARKS = re.compile(r"^(hip|pelvis|ab|[lr]?asis?[lr]?|[lr]?psis?[lr]?|sacr|t8|t10|xiph|centpxt8)$", re.IGNORECASE)
 AXES = "xyz"
 
 
+STATIC_SUFFIX = "_static"
+STATIC_FOLDER = "static"
+
+
+def _file_start(path: Path) -> str:
+    try:
+        with open(path, encoding="utf-8-sig", errors="replace") as f:
+            return f.read(200)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read ({exc.strerror})") from exc
+
+
+def nexus_csvs(folder: Path) -> tuple[list[Path], list[Path]]:
+    """The Nexus CSV exports of a folder, and its other CSV files."""
+    nexus, other = [], []
+    for file in sorted(folder.glob("*.csv")):
+        (nexus if is_nexus_csv(_file_start(file)) else other).append(file)
+    return nexus, other
+
+
 def read_recording(path: str | Path, units: str | None = None, rate_hz: float = 120.0) -> Recording:
-    """Read a lab file by its kind: ``.c3d``, ``.trc``, or a folder of ``*_pose_saved.csv``."""
+    """Read a lab file by its kind: ``.c3d``, ``.trc``, a Nexus ``.csv``, or a folder of ``*_pose_saved.csv``."""
     path = Path(path)
     if path.is_dir():
         return read_optitrack_folder(path, rate_hz=rate_hz, units=units or "m")
@@ -60,7 +90,14 @@ def read_recording(path: str | Path, units: str | None = None, rate_hz: float = 
         return read_c3d(path, units=units)
     if suffix == ".trc":
         return read_trc(path, units=units)
-    raise InputError(f"{path}: unknown kind of file (expected .c3d, .trc or a folder of OptiTrack pose CSVs)")
+    if suffix == ".csv":
+        if not is_nexus_csv(_file_start(path)):
+            raise InputError(f"{path}: line 1: not a Vicon Nexus CSV export (it starts with "
+                             f"{_file_start(path).splitlines()[0][:40] if _file_start(path) else ''!r}, "
+                             "not a section title such as 'Trajectories')")
+        return read_nexus_csv(path, units=units)
+    raise InputError(f"{path}: unknown kind of file (expected .c3d, .trc, a Nexus .csv, or a folder of "
+                     "OptiTrack pose CSVs or Nexus CSVs)")
 
 
 def name_unprefixed(recording: Recording, subject: str = UNPREFIXED_SUBJECT) -> None:
@@ -163,8 +200,10 @@ def _pose_match(subject: str, bodies: list[str], poses_as: str) -> dict:
     return {"topics": {f"/{subject}/{body}/{suffix}": body for body in bodies}}
 
 
-def take_manifest(recording: Recording, take: str, up_axis: str, roles: dict[str, str], poses_as: str) -> dict:
-    """The take manifest (``schemas/manifest.md``) of ``recording`` as written to MCAP by this import."""
+def take_manifest(recording: Recording, take: str, up_axis: str, roles: dict[str, str], poses_as: str,
+                  static: str | None = None, participants: dict[str, dict] | None = None) -> dict:
+    """The take manifest (``schemas/manifest.md``) of ``recording`` as written to MCAP by this import;
+    ``static`` is the static trial's path relative to the log, ``participants`` the persons' body fields."""
     markers: dict[str, list[str]] = {}
     for stream in recording.markers:
         markers.setdefault(stream.subject, []).extend(stream.names)
@@ -179,9 +218,14 @@ def take_manifest(recording: Recording, take: str, up_axis: str, roles: dict[str
         match = {"marker_prefix": f"{name}:"} if name in markers else {}
         if name in bodies:
             match |= _pose_match(name, bodies[name], poses_as)
+        if roles[name] == "person" and participants and name in participants:
+            entry |= participants[name]
         entry["match"] = match
         subjects.append(entry)
-    return {"take": take, "units": "m", "up_axis": up_axis, "subjects": subjects}
+    manifest = {"take": take, "units": "m", "up_axis": up_axis, "subjects": subjects}
+    if static is not None:
+        manifest["static"] = static
+    return manifest
 
 
 @dataclass
@@ -191,6 +235,52 @@ class ImportResult:
     recording: Recording
     manifest: dict
     output: Path
+    static: ImportResult | None = None
+
+
+def _prepare(recording: Recording, up_axis: str | None, subject: str) -> tuple[dict[str, str], str]:
+    """Name unprefixed markers, guess the roles and the up axis (warnings into the recording)."""
+    name_unprefixed(recording, subject)
+    roles = subject_roles(recording)
+    detected = detect_up_axis(recording, roles)
+    if up_axis is None:
+        if detected not in UP_AXES:
+            found = f"the trunks point along {detected}, which ingest cannot turn" if detected else "not detected"
+            recording.warnings.append(f"up axis {found}; assumed z (pass --up)")
+        up_axis = detected if detected in UP_AXES else "z"
+    elif detected is not None and detected != up_axis:
+        recording.warnings.append(f"up axis given as {up_axis}, but the people's trunks point along {detected}")
+    recording.metadata["up_axis"] = up_axis
+    recording.metadata["up_axis_detected"] = detected or "none"
+    return roles, up_axis
+
+
+def _people(recording: Recording, roles: dict[str, str]) -> set[str]:
+    return {s.subject for s in recording.markers if roles.get(s.subject) == "person"}
+
+
+def find_static(trial: Path, people: set[str]) -> Path | None:
+    """The ``*_static.csv`` beside ``trial`` recorded of the trial's ``people``: among those beside it, the
+    one whose stem starts the trial's name (``ADL001_static`` for ``ADL001FL1``), else the only one there."""
+    candidates = sorted(p for p in trial.parent.glob(f"*{STATIC_SUFFIX}.csv") if p != trial)
+    if not candidates:
+        return None
+    named = [p for p in candidates if trial.stem.startswith(p.stem[: -len(STATIC_SUFFIX)])]
+    if len(named) == 1:
+        return named[0]
+    named = [p for p in candidates if p.stem[: -len(STATIC_SUFFIX)] in people]
+    if len(named) == 1:
+        return named[0]
+    return candidates[0] if len(candidates) == 1 else None
+
+
+def _participants_of(recording: Recording, roles: dict[str, str], participants: dict[str, dict] | None,
+                     source: str | None) -> None:
+    if participants is None:
+        return
+    missing = sorted(_people(recording, roles) - set(participants))
+    if missing:
+        recording.warnings.append(f"{source}: no row for person(s) {', '.join(missing)}: no measured body parameters")
 
 
 def import_file(
@@ -204,30 +294,58 @@ def import_file(
     rate_hz: float = 120.0,
     take: str | None = None,
     subject: str = UNPREFIXED_SUBJECT,
+    static: str | Path | None = None,
+    find_static_beside: bool = True,
+    participants: dict[str, dict] | None = None,
+    participants_source: str | None = None,
 ) -> ImportResult:
-    """Read ``path``, guess roles and the up axis, and write ``output`` (MCAP with the manifest as metadata)."""
+    """Read ``path``, guess roles and the up axis, and write ``output`` (MCAP with the manifest as metadata).
+
+    A Nexus CSV trial's static trial (``static``, or found beside it) is imported to
+    ``<output folder>/static/<stem>.mcap`` and named in the manifest.
+    """
     path, output = Path(path), Path(output)
     recording = read_recording(path, units=units, rate_hz=rate_hz)
-    name_unprefixed(recording, subject)
-    roles = subject_roles(recording)
-    detected = detect_up_axis(recording, roles)
-    if up_axis is None:
-        if detected not in UP_AXES:
-            found = f"the trunks point along {detected}, which ingest cannot turn" if detected else "not detected"
-            recording.warnings.append(f"up axis {found}; assumed z (pass --up)")
-        up_axis = detected if detected in UP_AXES else "z"
-    elif detected is not None and detected != up_axis:
-        recording.warnings.append(f"up axis given as {up_axis}, but the people's trunks point along {detected}")
-    recording.metadata["up_axis"] = up_axis
-    recording.metadata["up_axis_detected"] = detected or "none"
-    manifest = take_manifest(recording, take or path.stem, up_axis, roles, poses_as)
+    roles, up_axis = _prepare(recording, up_axis, subject)
+    if not output.parent.is_dir():
+        raise InputError(f"{output}: the folder {output.parent} does not exist")
+    static_path = Path(static) if static is not None else None
+    if static_path is None and find_static_beside and recording.metadata.get("format") == "nexus_csv" \
+            and not path.stem.endswith(STATIC_SUFFIX):
+        static_path = find_static(path, _people(recording, roles))
+    static_result = None
+    if static_path is not None:
+        static_out = output.parent / STATIC_FOLDER / f"{static_path.stem}.mcap"
+        static_out.parent.mkdir(exist_ok=True)
+        static_result = import_file(static_path, static_out, units=units, up_axis=up_axis, markers_as=markers_as,
+                                    poses_as=poses_as, rate_hz=rate_hz, subject=subject, find_static_beside=False,
+                                    participants=participants, participants_source=participants_source)
+        static_people, trial_people = _people(static_result.recording, roles), _people(recording, roles)
+        if static_people != trial_people:
+            recording.warnings.append(f"static trial {static_path} is of {sorted(static_people)}, the trial of "
+                                      f"{sorted(trial_people)}")
+    _participants_of(recording, roles, participants, participants_source)
+    manifest = take_manifest(recording, take or path.stem, up_axis, roles, poses_as,
+                             static=f"{STATIC_FOLDER}/{static_path.stem}.mcap" if static_path else None,
+                             participants=participants)
     manifest_from_dict(manifest, f"{path}: manifest")  # what ingest will read back
     if recording.warnings:  # kept in the log's recording metadata, so a truncated source stays visible later
         recording.metadata["import_warnings"] = "\n".join(recording.warnings)
-    if not output.parent.is_dir():
-        raise InputError(f"{output}: the folder {output.parent} does not exist")
     write_recording(recording, output, markers_as=markers_as, poses_as=poses_as, manifest=manifest)
-    return ImportResult(recording, manifest, output)
+    return ImportResult(recording, manifest, output, static_result)
+
+
+def import_nexus_folder(folder: Path, output: Path, **options) -> tuple[list[ImportResult], list[Path]]:
+    """Every Nexus CSV trial of ``folder`` into ``output/<stem>.mcap`` (see the module docstring); returns
+    the results and the CSV files left out (not Nexus exports)."""
+    trials, other = nexus_csvs(folder)
+    trials = [t for t in trials if not t.stem.endswith(STATIC_SUFFIX)]
+    if not trials:
+        raise InputError(f"{folder}: no Vicon Nexus CSV trials in this folder")
+    if output.exists() and not output.is_dir():
+        raise InputError(f"{output}: not a folder (a folder of Nexus CSVs imports into a folder)")
+    output.mkdir(parents=True, exist_ok=True)
+    return [import_file(t, output / f"{t.stem}.mcap", **options) for t in trials], other
 
 
 def summary(result: ImportResult) -> str:
@@ -235,9 +353,9 @@ def summary(result: ImportResult) -> str:
     rec, manifest = result.recording, result.manifest
     lines = [
         f"{rec.source} -> {result.output}",
-        f"take {manifest['take']}: {rec.metadata.get('rate_hz', '?')} Hz, units m "
+        (f"take {manifest['take']}: {rec.metadata.get('rate_hz', '?')} Hz, units m "
         f"(file: {rec.metadata.get('file_units', '?')}), up {manifest['up_axis']} "
-        f"(detected: {rec.metadata['up_axis_detected']})",
+        f"(detected: {rec.metadata['up_axis_detected']})"),
     ]
     roles = {s["name"]: ", ".join([s["role"], *([s["markerset"]] if "markerset" in s else [])])
              for s in manifest["subjects"]}
@@ -252,13 +370,25 @@ def summary(result: ImportResult) -> str:
         bodies.setdefault(pose.subject, []).append(len(pose.time_ns))
     for subject_name, frames in bodies.items():
         lines.append(f"  {subject_name} ({roles[subject_name]}): {len(frames)} bodies, {max(frames)} frames")
+    if result.static is not None:
+        static = result.static.recording
+        frames = max((len(m.time_ns) for m in static.markers), default=0)
+        lines.append(f"  static trial: {static.source} -> {result.static.output} ({frames} frames)")
+        lines += [f"  warning: {w}" for w in static.warnings]
+    if "segment_lengths" in str(manifest):
+        for s in manifest["subjects"]:
+            body = {k: s[k] for k in ("stature_m", "mass_kg", "segment_lengths") if k in s}
+            if body:
+                lines.append(f"  {s['name']} measured: {body}")
     lines += [f"  warning: {w}" for w in rec.warnings]
     return "\n".join(lines)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", type=Path, help="a .c3d or .trc file, or a folder of OptiTrack *_pose_saved.csv")
-    parser.add_argument("-o", "--output", type=Path, required=True, help="the MCAP log to write")
+    parser.add_argument("file", type=Path, help="a .c3d, .trc or Vicon Nexus .csv file, or a folder of OptiTrack "
+                        "*_pose_saved.csv or of Nexus CSV trials")
+    parser.add_argument("-o", "--output", type=Path, required=True,
+                        help="the MCAP log to write (a folder, for a folder of Nexus CSV trials)")
     parser.add_argument("--units", choices=["m", "cm", "mm"], help="the file's length units, if it has them wrong")
     parser.add_argument("--up", choices=["z", "y"], help="the recording's vertical axis (default: detected)")
     parser.add_argument("--markers-as", choices=sorted(MARKERS_SCHEMA), default="mocap4r2", help="marker messages")
@@ -267,12 +397,40 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rate", type=float, default=120.0, help="frame rate of CSV folders, which have no time")
     parser.add_argument("--take", help="take name in the manifest (default: the file's stem)")
     parser.add_argument("--subject", default=UNPREFIXED_SUBJECT, help="name for markers without a subject prefix")
+    parser.add_argument("--static", type=Path, metavar="FILE",
+                        help="the take's static (calibration) trial (default for a Nexus CSV: the *_static.csv "
+                        "beside it of the same person)")
+    parser.add_argument("--no-static", action="store_true", help="do not look for a static trial beside the file")
+    parser.add_argument("--participants", type=Path, metavar="TABLE.csv",
+                        help="the lab's participants table: stature, mass, measured segment lengths per person")
+    parser.add_argument("--participants-map", default="", metavar="TARGET=COLUMN,...",
+                        help="columns of the participants table not recognised by name, e.g. stature_m=height_m,"
+                        "upper_arm=right_upper_arm_mm (targets: id, stature_m, mass_kg, <segment>[_left])")
 
 
 def run(args: argparse.Namespace) -> int:
-    result = import_file(
-        args.file, args.output, units=args.units, up_axis=args.up, markers_as=args.markers_as,
-        poses_as=args.poses_as, rate_hz=args.rate, take=args.take, subject=args.subject,
-    )
+    participants = None
+    if args.participants is not None:
+        mapping = parse_mapping(args.participants_map, "--participants-map")
+        participants, notes = read_participants(args.participants, mapping)
+        for note in notes:
+            print(f"mocap-ioc import: note: {note}")
+    elif args.participants_map:
+        raise InputError("--participants-map: needs --participants TABLE.csv")
+    options = {"units": args.units, "up_axis": args.up, "markers_as": args.markers_as, "poses_as": args.poses_as,
+                   "rate_hz": args.rate, "subject": args.subject, "static": args.static, "find_static_beside": not args.no_static,
+                   "participants": participants, "participants_source": str(args.participants)}
+    if args.file.is_dir() and nexus_csvs(args.file)[0]:
+        if args.take:
+            raise InputError("--take: a folder of trials names each take by its file")
+        results, other = import_nexus_folder(args.file, args.output, **options)
+        for result in results:
+            print(summary(result))
+        if other:
+            print(f"left out {len(other)} CSV files that are not Nexus exports: "
+                  + ", ".join(p.name for p in other[:6]) + (" …" if len(other) > 6 else ""))
+        print(f"{len(results)} takes -> {args.output}")
+        return 0
+    result = import_file(args.file, args.output, take=args.take, **options)
     print(summary(result))
     return 0
