@@ -12,13 +12,20 @@ A synthetic take of minimum-jerk reaches between random reaching postures (120 H
 Both are checked against the true configurations (RMS joint error) so the speed is not bought with accuracy.
 Targets: ≥ 20,000 frames/s and ≥ 5× the loop.
 
-    uv run python benchmarks/bench_retarget.py [--frames N] [--loop-frames N] [--threads T]
+Then, when the shared UE ADL recordings are there (``<repo>/../shared/data/real/ue_adl_reaching``, or
+``--ue-adl DIR``), retarget with clusters on its 60 reaches (the ``ue_adl`` set, calibrated on each person's static
+trial): ``retarget_take`` per reach, its time split into the static calibration (once per take, as the stage runs
+it), the CAST rebuild of the joint centres and the motion IK. The motion figure (rebuild + IK) is the one the
+20,000 frames/s target is for; it is also given as a ratio to the synthetic solve above, in the same process.
+
+    uv run python benchmarks/bench_retarget.py [--frames N] [--loop-frames N] [--threads T] [--ue-adl DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -76,11 +83,77 @@ def rms_deg(q, q_true) -> float:
     return float(np.rad2deg(np.sqrt(np.mean(d**2))))
 
 
+def _nexus_markers(path: Path, take: str):
+    import pandas as pd
+
+    from pipeline.io.nexus_csv import parse_trajectories
+
+    traj = parse_trajectories(path.read_text(encoding="utf-8-sig"), str(path))
+    t = np.round((traj.frames - traj.frames[0]) * 1e9 / traj.rate_hz).astype(np.int64)
+    n, m = traj.xyz.shape[:2]
+    subject, names = zip(*(label.split(":", 1) for label in traj.labels))
+    xyz = traj.xyz * {"mm": 1e-3, "m": 1.0}[traj.units]
+    return pd.DataFrame({"take": take, "time_ns": np.repeat(t, m), "frame": np.repeat(traj.frames, m),
+                         "subject": np.tile(subject, n), "marker": np.tile(names, n), "x": xyz[..., 0].ravel(),
+                         "y": xyz[..., 1].ravel(), "z": xyz[..., 2].ravel(),
+                         "occluded": ~np.isfinite(xyz).all(axis=-1).ravel()}), n
+
+
+def bench_clusters(root: Path, threads: int, synthetic_fps: float) -> None:
+    """Retarget with clusters on the 60 UE ADL reaches, timing calibration, CAST rebuild and motion IK apart."""
+    import pandas as pd
+
+    import pipeline.retarget.take as take_module
+    from pipeline.retarget.take import RetargetParams, SubjectSpec, retarget_take
+
+    spent = {"calibrate": 0.0, "joint_centre_tracks": 0.0, "solve_ik": 0.0}
+
+    def timed(name, fn):
+        def wrapper(*a, **k):
+            t0 = time.perf_counter()
+            try:
+                return fn(*a, **k)
+            finally:
+                spent[name] += time.perf_counter() - t0
+        return wrapper
+
+    originals = {name: getattr(take_module, name) for name in spent}
+    for name, fn in originals.items():
+        setattr(take_module, name, timed(name, fn))
+    no_bodies = pd.DataFrame(columns=["take", "time_ns", "subject", "body", "x", "y", "z", "qx", "qy", "qz", "qw"])
+    params = RetargetParams(ik=IKParams(threads=threads))
+    people = sorted(p.name for p in root.iterdir() if p.is_dir())
+    trials = [(p, f) for p in people for f in sorted((root / p).glob(f"{p}[FA][LR][0-9].csv"))]
+    frames = 0
+    total = 0.0
+    try:
+        for person, path in trials:
+            static, _ = _nexus_markers(root / person / f"{person}_static.csv", path.stem)
+            markers, n = _nexus_markers(path, path.stem)
+            t0 = time.perf_counter()
+            retarget_take(markers, no_bodies, {person: SubjectSpec(person, markerset="ue_adl")}, params, static=static)
+            total += time.perf_counter() - t0
+            frames += n
+    finally:
+        for name, fn in originals.items():
+            setattr(take_module, name, fn)
+    motion = spent["joint_centre_tracks"] + spent["solve_ik"]
+    print(f"retarget with clusters (ue_adl, CAST on the static trial), {len(trials)} reaches, {frames} frames, "
+          f"{threads} threads")
+    print(f"  motion (CAST rebuild + IK): {frames / motion:10,.0f} frames/s  "
+          f"({frames / spent['joint_centre_tracks']:,.0f} rebuild, {frames / spent['solve_ik']:,.0f} IK); "
+          f"{frames / motion / synthetic_fps:.2f}x the synthetic solve   (target: >= 20,000 frames/s)")
+    print(f"  whole retarget_take        : {frames / total:10,.0f} frames/s, of which the static calibration "
+          f"{spent['calibrate'] / len(trials) * 1e3:.0f} ms per take ({spent['calibrate'] / total:.0%})")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=60_000)
     parser.add_argument("--loop-frames", type=int, default=1_000)
     parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--ue-adl", type=Path,
+                        default=Path(__file__).resolve().parents[2] / "shared" / "data" / "real" / "ue_adl_reaching")
     args = parser.parse_args()
 
     rng = np.random.default_rng(0)
@@ -114,6 +187,10 @@ def main() -> None:
           f"{rms_deg(ours.q[:n], q_true[:n]):.2f} deg)")
     print(f"  ratio            : {ours_wall / loop_wall:10.1f}x wall   [{ours_cpu / loop_cpu:.1f}x CPU]   "
           "(targets: >= 20,000 frames/s and >= 5x)")
+    if args.ue_adl.is_dir():
+        bench_clusters(args.ue_adl, args.threads, ours_wall)
+    else:
+        print(f"retarget with clusters: skipped, no UE ADL recordings at {args.ue_adl} (give --ue-adl DIR)")
 
 
 if __name__ == "__main__":

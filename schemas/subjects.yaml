@@ -169,3 +169,7 @@ fields:
     type: string
     unit: null
     meaning: "JSON {cluster: metres}: each cluster's median rigidity residual over the take (pipeline/retarget/cast.py); {} for sets without clusters"
+  - name: calibration_posture
+    type: string
+    unit: null
+    meaning: "JSON {joint: rad (m for the pelvis translations)}: the posture fitted to the calibration window's mean markers (with a static trial: the static posture, which labs often take as their angles' zero)"

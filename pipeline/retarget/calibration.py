@@ -22,7 +22,10 @@
    error over them. The rest posture is the mean IK posture over the hanging-arm window.
 
 A measured segment length M_k (tape, from the manifest) replaces that segment's stature prior by
-λ² (L_k / M_k − 1)². Joints no marker observes (``held``) stay at the model's rest values in both fits.
+λ² (L_k / M_k − 1)². Joints no marker observes (``held``) stay at the model's rest values in both fits. With the
+torso held (no pelvis markers) and the thorax markers all placed by the calibration, nothing tells the thorax's
+pitch and roll in the scaling fit (the two shoulder centres give only its left-right axis): the calibration posture
+is then taken upright (pelvis pitch and roll 0), so the thorax frame is the static trial's upright one.
 """
 
 from __future__ import annotations
@@ -158,6 +161,9 @@ def fit_segment_lengths(x_mean: np.ndarray, weights: np.ndarray, model: PointMod
         r_posture = W * (q[6:] - q_seed[6:])
         return np.concatenate([r_markers, r_lengths, r_posture])
 
+    if held is not None and held[6:9].all():
+        held = held.copy()
+        held[[4, 5]] = True  # upright: see the module docstring
     q_lo, q_hi = held_bounds(held, REST)
     q_lo, q_hi = np.where(q_lo == q_hi, q_lo - 1e-9, q_lo), np.where(q_lo == q_hi, q_hi + 1e-9, q_hi)
     lo = np.concatenate([q_lo, 0.4 * _FRACTIONS * 1.0, [1.0]])

@@ -44,7 +44,7 @@ REST_COLUMNS = [f"rest_{name}" for name in JOINT_NAMES]
 SUBJECT_COLUMNS = ["take", "subject", *LENGTH_NAMES, "mass", *REST_COLUMNS, "calibration_rms_m", "scaling_rms_m",
                    "markerset", "side", "calibration_start_ns", "calibration_end_ns", "calibration_kind",
                    "marker_offsets", "marker_residuals_m", "valid_fraction", "stature_m", "motion_rms_m",
-                   "overfit", "unobserved_segments", "held_joints", "cluster_rigidity_m"]
+                   "overfit", "unobserved_segments", "held_joints", "cluster_rigidity_m", "calibration_posture"]
 OBSERVED_COLUMNS = [f"observed_{name}" for name in JOINT_NAMES]
 JOINTS_TABLE_COLUMNS = ["take", "time_ns", "frame", "subject", *JOINT_COLUMNS, "ik_rms_m", "valid", *OBSERVED_COLUMNS,
                         "cluster_rms_m"]
@@ -208,6 +208,19 @@ def _valid(x: np.ndarray, model: PointModel, present: np.ndarray, rms: np.ndarra
     return ok
 
 
+def arm_lengths(segment_lengths: dict[str, float], side: str) -> dict[str, float]:
+    """The measured lengths of the model's segments: ``upper_arm`` etc. are the right arm's, ``upper_arm_left`` etc.
+    the left's (the manifest's convention), and a left reach is modelled with the left arm."""
+    out = {k: float(v) for k, v in segment_lengths.items() if not k.endswith("_left")}
+    if side == "left":
+        out.update({k.removesuffix("_left"): float(v) for k, v in segment_lengths.items() if k.endswith("_left")})
+    unknown = set(out) - set(LENGTH_NAMES)
+    if unknown:
+        raise InputError(f"segment_lengths: unknown segment(s) {', '.join(sorted(unknown))}; known: "
+                         f"{', '.join(LENGTH_NAMES)} (and upper_arm_left, forearm_left, hand_left)")
+    return out
+
+
 def _point_segments(ms: MarkerSet, model: PointModel) -> list[str]:
     """The model segment of each followed point."""
     of = {spec.name: spec.segment for spec in (*ms.markers, *ms.joint_centres, *ms.bodies)}
@@ -321,8 +334,10 @@ def retarget_subject(markers: pd.DataFrame, bodies: pd.DataFrame, take: str, spe
     held = np.zeros(NQ, bool)
     if "pelvis" in unobserved:
         held[TORSO] = True
+    measured = arm_lengths(spec.segment_lengths, side)
+    spec = replace(spec, segment_lengths=measured)
     cal_params = replace(params.calibration, stature=spec.stature or params.calibration.stature, mass=spec.mass,
-                         measured_lengths=tuple(sorted(spec.segment_lengths.items())))
+                         measured_lengths=tuple(sorted(measured.items())))
     if static_data is not None:
         cal = calibrate(static_data.x, static_data.time_ns, model, cal_params, window=(0, static_data.x.shape[0]),
                         ik_params=params.ik, held=held)
@@ -377,7 +392,8 @@ def retarget_subject(markers: pd.DataFrame, bodies: pd.DataFrame, take: str, spe
            "unobserved_segments": ",".join(unobserved),
            "held_joints": ",".join(np.array(JOINT_NAMES)[held]),
            "cluster_rigidity_m": json.dumps({c: round(float(np.nanmedian(r)), 5) for c, r in rigidity.items()
-                                             if np.isfinite(r).any()})}
+                                             if np.isfinite(r).any()}),
+           "calibration_posture": json.dumps({n: round(float(v), 6) for n, v in zip(JOINT_NAMES, cal.q_calibration)})}
     return row, joints
 
 

@@ -1,8 +1,11 @@
 """Retarget: ``DIR/markers.parquet`` + ``DIR/bodies.parquet`` → ``DIR2/subjects.parquet`` + ``DIR2/joints.parquet``.
 
 Who is who comes from the take manifest: ``--manifest TAKE.yaml``, else the manifest ingest stored in the
-markers table's provenance; each person's marker set from it (or the set the names fit best). Per-subject
-overrides on the command line: ``--side``, ``--markerset``, ``--stature``, ``--calibration`` (seconds).
+markers table's provenance; each person's marker set, stature, mass and measured segment lengths from it (or the
+set the names fit best). Per-subject overrides on the command line: ``--side``, ``--markerset``, ``--stature``,
+``--calibration`` (seconds). ``DIR/static_markers.parquet`` (written by ingest) holds the static trials that
+cluster marker sets calibrate on. Prints one summary line per subject (calibration and motion RMS, valid
+fraction, segment lengths, segments without markers) and a warning for each over-fit calibration.
 Parameters: the ``retarget`` section of ``--params params.yaml``, with ``--set KEY=VALUE`` overrides.
 Both tables are staged and moved into place together; a failed run leaves earlier outputs as they were.
 """
@@ -33,6 +36,9 @@ _PARAMS = {
     "max_gap_s": ("", RetargetParams.max_gap_s),
     "min_seen_fraction": ("", RetargetParams.min_seen_fraction),
     "max_rms_m": ("", RetargetParams.max_rms_m),
+    "min_valid_fraction": ("", RetargetParams.min_valid_fraction),
+    "length_tolerance": ("", RetargetParams.length_tolerance),
+    "overfit_ratio": ("", RetargetParams.overfit_ratio),
     "window_s": ("calibration", CalibrationParams.window_s),
     "length_prior": ("calibration", CalibrationParams.length_prior),
     "lumbar_prior": ("calibration", CalibrationParams.lumbar_prior),
@@ -71,7 +77,10 @@ def subject_specs(manifest: Manifest | None, args: argparse.Namespace) -> dict[s
     if manifest is not None:
         for s in manifest.subjects:
             if s.role == "person":
-                specs[s.name] = SubjectSpec(s.name, markerset=s.markerset, segments=dict(s.segments))
+                body = {"stature": s.stature_m, "segment_lengths": dict(s.segment_lengths)}
+                if s.mass_kg is not None:
+                    body["mass"] = s.mass_kg
+                specs[s.name] = SubjectSpec(s.name, markerset=s.markerset, segments=dict(s.segments), **body)
     overrides = {
         "side": _pairs(args.side, "--side"), "markerset": _pairs(args.markerset, "--markerset"),
         "stature": _pairs(args.stature, "--stature"), "calibration_ns": _pairs(args.calibration, "--calibration"),
@@ -95,8 +104,8 @@ def _stored_manifest(markers_path: Path) -> Manifest | None:
 
 
 def _retarget_one(task):
-    markers, bodies, specs, params = task
-    return retarget_take(markers, bodies, specs, params)
+    markers, bodies, specs, params, static = task
+    return retarget_take(markers, bodies, specs, params, static=static)
 
 
 def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetParams,
@@ -105,6 +114,8 @@ def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetPa
     bodies_path = in_dir / "bodies.parquet"
     bodies = read_table(bodies_path, contract="bodies").to_pandas() if bodies_path.exists() else pd.DataFrame(
         columns=["take", "time_ns", "subject", "body", "x", "y", "z", "qx", "qy", "qz", "qw"])
+    static_path = in_dir / "static_markers.parquet"
+    static = read_table(static_path, contract="markers").to_pandas() if static_path.exists() else markers.iloc[:0]
     takes = sorted(set(markers["take"]) | set(bodies["take"]))
     subjects, joints = [], []
     bar = tqdm(total=len(takes), desc="retarget", unit="take", file=sys.stderr, disable=not progress)
@@ -112,7 +123,7 @@ def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetPa
     for take in takes:
         m, b = markers[markers["take"] == take], bodies[bodies["take"] == take]
         take_specs = {k: v for k, v in specs.items() if k in set(m["subject"]) | set(b["subject"])}
-        tasks.append((m, b, take_specs, params))
+        tasks.append((m, b, take_specs, params, static[static["take"] == take]))
     if workers > 1 and len(tasks) > 1:
         with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
             for s, j in pool.map(_retarget_one, tasks):  # in take order, whatever finishes first
@@ -120,9 +131,9 @@ def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetPa
                 joints.append(j)
                 bar.update()
     else:
-        for take, (m, b, take_specs, _) in zip(takes, tasks):
+        for take, (m, b, take_specs, _, st) in zip(takes, tasks):
             s, j = retarget_take(m, b, take_specs, params,
-                                 progress=lambda name, take=take: bar.set_postfix_str(f"{take}/{name}"))
+                                 progress=lambda name, take=take: bar.set_postfix_str(f"{take}/{name}"), static=st)
             subjects.append(s)
             joints.append(j)
             bar.update()
@@ -131,6 +142,23 @@ def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetPa
     joints_df = pd.concat(joints, ignore_index=True) if joints else pd.DataFrame(columns=JOINTS_TABLE_COLUMNS)
     return (subjects_df.sort_values(["take", "subject"], ignore_index=True),
             joints_df.sort_values(["take", "subject", "frame"], ignore_index=True))
+
+
+def summary_lines(subjects: pd.DataFrame) -> list[str]:
+    """One line per subject for the user, and a warning line for each over-fit calibration."""
+    lines = []
+    for row in subjects.itertuples(index=False):
+        missing = f"; no markers on {row.unobserved_segments.replace(',', ', ')}" if row.unobserved_segments else ""
+        held = f" (held at rest: {row.held_joints.replace(',', ', ')})" if row.held_joints else ""
+        lines.append(f"  {row.take}/{row.subject} [{row.markerset}, {row.side}, calibration {row.calibration_kind}]: "
+                     f"calibration RMS {row.calibration_rms_m * 1e3:.1f} mm, motion RMS {row.motion_rms_m * 1e3:.1f} mm, "
+                     f"{row.valid_fraction:.0%} valid; upper arm {row.upper_arm:.3f} m, forearm {row.forearm:.3f} m, "
+                     f"hand {row.hand:.3f} m, shoulder width {row.shoulder_width:.3f} m{missing}{held}")
+        if row.overfit:
+            lines.append(f"  WARNING {row.take}/{row.subject}: the calibration fits far better than the motion "
+                         f"({row.calibration_rms_m * 1e3:.1f} mm against {row.motion_rms_m * 1e3:.1f} mm): an over-fit "
+                         "calibration window, or markers that move on their segments; check the segment lengths")
+    return lines
 
 
 def write_outputs(subjects: pd.DataFrame, joints: pd.DataFrame, out_dir: Path, *, params: dict,
@@ -154,7 +182,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="take manifest; default: the one ingest stored with the markers table")
     parser.add_argument("--side", action="append", metavar="SUBJECT=right|left|auto", help="the reaching arm")
     parser.add_argument("--markerset", action="append", metavar="SUBJECT=NAME", help="marker set (schemas/markersets/)")
-    parser.add_argument("--stature", action="append", metavar="SUBJECT=METRES", help="stature prior")
+    parser.add_argument("--stature", action="append", metavar="SUBJECT=METRES",
+                        help="stature: the segment lengths' prior and the scale of their anthropometric bounds")
     parser.add_argument("--calibration", action="append", metavar="SUBJECT=START_S:END_S",
                         help="calibration window in seconds (default: found automatically)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -171,9 +200,12 @@ def run(args: argparse.Namespace) -> int:
     params = retarget_params(section)
     subjects, joints = retarget_dir(args.input, specs, params, progress=not args.quiet,
                                     workers=int(section["workers"]))
-    inputs = [p for p in (markers_path, args.input / "bodies.parquet", args.manifest) if p and Path(p).exists()]
+    inputs = [p for p in (markers_path, args.input / "bodies.parquet", args.input / "static_markers.parquet",
+                          args.manifest) if p and Path(p).exists()]
     record = {"params": params.as_dict(), "subjects": {k: repr(v) for k, v in specs.items()}}
     write_outputs(subjects, joints, args.output, params=record, inputs=inputs)
+    for line in summary_lines(subjects):
+        print(line, file=sys.stderr)
     print(f"mocap-ioc retarget: {len(subjects)} subjects, {len(joints)} joint rows "
           f"({joints['valid'].mean() if len(joints) else 0:.1%} valid) → {args.output}", file=sys.stderr)
     return 0
