@@ -13,6 +13,16 @@ reaching workspace:
 
 Limits (active range of motion of healthy adults) from the AAOS tables (Greene & Heckman 1994) and
 Soucie et al. 2011, rounded; the shoulder abduction bound stops short of the 90° singularity.
+
+Lab conventions, mapped by measurement on the UE ADL set's own processing (``tests/retarget/test_ue_adl_lab.py``;
+Vicon Nexus, angles zero at the static trial's posture):
+
+* lab ``elbow flexion-extension`` = ``elbow_flexion`` − its value in the static posture (flexion positive);
+* lab ``Shoulder flexion-extension`` = :func:`humerus_elevation` − its static value: the lab's shoulder triple
+  (``horiz abd-adduction``, ``flexion-extension``, ``internal-external rotation``) is a plane-of-elevation /
+  elevation / axial-rotation sequence (ISB's Y-X-Y kind), whose middle angle is the humerus's elevation from
+  the thorax's downward axis, not the model's y-x-z ``shoulder_flexion`` (which differs from it by 14° median
+  there, the elevation by 4°).
 """
 
 from __future__ import annotations
@@ -73,6 +83,17 @@ MOTION_RANGE[:3] = 0.5
 REST = np.zeros(NQ)
 REST[2] = 0.93
 REST[JOINT_INDEX["elbow_flexion"]] = _deg(15)
+
+
+def humerus_elevation(q: np.ndarray) -> np.ndarray:
+    """Angle θ between the humerus and the thorax's downward axis (rad), ``(..., 15)`` → ``(...)``.
+
+    With the y-x-z sequence the humerus's direction in the thorax frame is R_y(−f) R_x(−a) (0, 0, −1), whose
+    downward component is cos f cos a: θ = arccos(cos f · cos a), f = shoulder_flexion, a = shoulder_abduction.
+    """
+    q = np.asarray(q, dtype=float)
+    f, a = q[..., JOINT_INDEX["shoulder_flexion"]], q[..., JOINT_INDEX["shoulder_abduction"]]
+    return np.arccos(np.clip(np.cos(f) * np.cos(a), -1.0, 1.0))
 
 
 def clip_to_limits(q: np.ndarray) -> np.ndarray:

@@ -7,9 +7,10 @@ lag at which the lab's ``Finger Velocity`` column, peak-normalised, best matches
 while the raw one differs by a per-person constant of 15-45 deg, the static trial's own elbow flexion), so the
 model's angles are compared as departures from the calibration posture. Mapping of conventions:
 
-    lab `elbow flexion-extension`   <->  elbow_flexion − its static value (deg, flexion positive)
-    lab `Shoulder flexion-extension` <-> shoulder_flexion − its static value (deg; the lab's shoulder sequence and
-                                         thorax frame are not documented: see README for what is measured)
+    lab `elbow flexion-extension`    <->  elbow_flexion − its static value (deg, flexion positive)
+    lab `Shoulder flexion-extension` <->  humerus elevation − its static value (pipeline.human.joints: the lab's
+                                          middle angle of a plane-of-elevation / elevation / rotation sequence;
+                                          the model's y-x-z shoulder_flexion is reported beside it)
 
 Segment lengths are fitted without the tape-measured priors, so the comparison with the tape is not circular.
 Run with ``-s`` to see the per-figure table the README quotes.
@@ -24,6 +25,7 @@ import pandas as pd
 import pytest
 from scipy.signal import butter, filtfilt
 
+from pipeline.human.joints import JOINT_NAMES, humerus_elevation
 from pipeline.io.nexus_csv import parse_trajectories
 from pipeline.io.participants import read_participants
 from pipeline.retarget.take import RetargetParams, SubjectSpec, retarget_take
@@ -73,7 +75,7 @@ def cut_lag(speed: np.ndarray, lab_speed: np.ndarray) -> int:
 @pytest.fixture(scope="module")
 def measured():
     people, _ = read_participants(ADL / "participants.csv")
-    rows, diffs = [], {"elbow": [], "shoulder": [], "elbow_raw": []}
+    rows, diffs = [], {"elbow": [], "shoulder": [], "elbow_raw": [], "shoulder_flexion": []}
     for person in PEOPLE:
         static, _ = markers_of(ADL / person / f"{person}_static.csv", "static")
         body = people[person]
@@ -90,7 +92,10 @@ def measured():
             q = joints.iloc[lag:lag + len(lab)]
             q0 = json.loads(s["calibration_posture"])
             elbow = np.rad2deg(q["elbow_flexion"].to_numpy() - q0["elbow_flexion"])
-            shoulder = np.rad2deg(q["shoulder_flexion"].to_numpy() - q0["shoulder_flexion"])
+            q_static = np.array([q0[j] for j in JOINT_NAMES])
+            shoulder = np.rad2deg(humerus_elevation(q[list(JOINT_NAMES)].to_numpy()) - humerus_elevation(q_static))
+            diffs["shoulder_flexion"].append(np.rad2deg(q["shoulder_flexion"].to_numpy() - q0["shoulder_flexion"])
+                                             - lab["Shoulder flexion-extension"].to_numpy())
             diffs["elbow"].append(elbow - lab["elbow flexion-extension"].to_numpy())
             diffs["elbow_raw"].append(np.rad2deg(q["elbow_flexion"].to_numpy()) - lab["elbow flexion-extension"].to_numpy())
             diffs["shoulder"].append(shoulder - lab["Shoulder flexion-extension"].to_numpy())
@@ -107,7 +112,7 @@ def measured():
     pooled = {k: np.concatenate(v) for k, v in diffs.items()}
     print("\nUE ADL, 60 reaches, retargeted against the lab (deg: median |diff|, 95th percentile):")
     for k, d in pooled.items():
-        print(f"  {k:>10}: median |diff| {np.median(np.abs(d)):.1f}, p95 {np.percentile(np.abs(d), 95):.1f}, "
+        print(f"  {k:>16}: median |diff| {np.median(np.abs(d)):.1f}, p95 {np.percentile(np.abs(d), 95):.1f}, "
               f"median diff {np.median(d):+.1f}")
     print(table.groupby("person")[["elbow_median_abs", "shoulder_median_abs", "valid", "calibration_rms",
                                    "motion_rms"]].median().round(4).to_string())
@@ -137,10 +142,10 @@ def test_elbow_flexion_agrees_with_the_lab(measured):
 
 
 def test_shoulder_flexion_against_the_lab(measured):
-    # target 10 deg, not met (README: the lab's shoulder sequence and thorax are not documented); this guards
-    # the figure measured, so a regression shows
     _, pooled, _ = measured
-    assert np.median(np.abs(pooled["shoulder"])) <= 16.0
+    assert np.median(np.abs(pooled["shoulder"])) <= 10.0
+    # the model's own y-x-z flexion is not the lab's angle: the mapping matters
+    assert np.median(np.abs(pooled["shoulder_flexion"])) > np.median(np.abs(pooled["shoulder"]))
 
 
 def test_fitted_arm_lengths_against_the_tape(measured):
