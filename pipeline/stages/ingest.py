@@ -1,4 +1,11 @@
-"""Ingest: MCAP logs + take manifest → the ``markers`` and ``bodies`` tables (``schemas/markers.yaml``, ``bodies``).
+"""Ingest: MCAP logs + take manifest → the ``markers``, ``bodies`` and ``static_markers`` tables
+(``schemas/markers.yaml``, ``bodies.yaml``, ``static_markers.yaml``).
+
+A take's static (calibration) trial, named by its manifest (``static:``, relative to the manifest file or to
+the log that embeds it) or by ``--static``, is read like a log (an MCAP, or a Vicon Nexus CSV) into
+``static_markers``: the markers table's columns, ``take`` being the motion take it calibrates (a static
+trial named by several takes is repeated under each). A log given that is the static trial of another log
+given is not a take of its own.
 
 Per log (one take): samples are assigned to subjects by the manifest (or by naming conventions without one),
 timed in nanoseconds since the log's earliest sample, sorted, de-duplicated (the first sample of a marker or
@@ -15,7 +22,7 @@ import argparse
 import re
 import sys
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numba
@@ -24,9 +31,24 @@ import pyarrow as pa
 import yaml
 
 from pipeline.errors import InputError
-from pipeline.io.manifest import METRES_PER_UNIT, Manifest, guess_body, guess_marker, load_manifest, manifest_from_dict
-from pipeline.io.mcap_reader import POSE_KINDS, LogContent, MarkerSamples, PoseSamples, read_log
+from pipeline.io.manifest import (
+    METRES_PER_UNIT,
+    Manifest,
+    guess_body,
+    guess_marker,
+    load_manifest,
+    manifest_from_dict,
+)
+from pipeline.io.mcap_reader import (
+    POSE_KINDS,
+    LogContent,
+    MarkerSamples,
+    PoseSamples,
+    read_log,
+)
 from pipeline.io.mcap_writer import MANIFEST_METADATA
+from pipeline.io.nexus_csv import read_nexus_csv
+from pipeline.io.recording import Recording
 from pipeline.io.store import published_together, write_json_atomic, write_table
 from pipeline.stages.params import add_params_arguments, params_from_args
 
@@ -35,13 +57,16 @@ _Q_Y_UP_TO_Z_UP = np.array([np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5)])  # (x, y, z, 
 _UNIT_WORDS = {"m": "metres", "cm": "centimetres", "mm": "millimetres"}
 PERSON_SPAN_M = (0.05, 3.0)  # extent of a person's markers outside this range is not a person
 UPRIGHT_MARGIN_M = 0.03
-# Landmarks found by name, with their level on a standing person: each is clearly above any of a lower level.
+# Landmarks found by name, with their level on a standing or seated person: each is above any of a lower
+# level. The names are those of the marker sets in schemas/markersets/ and the common exports: Plug-in Gait
+# (C7, CLAV, STRN, T10, *SHO), the paper's set (Sternum = jugular notch, Chest = xiphoid, *Shoulder*), the
+# cluster sets (RSHO1..4), OptiTrack skeletons (head, neck, chest, ab, hip) and the pyomeca arm set.
 _LANDMARKS = {
-    "head": (3, re.compile(r"head|^[lr]?[fb]hd$", re.I)),
-    "shoulder": (2, re.compile(r"sho(?!e)|acro", re.I)),
-    "upper sternum": (2, re.compile(r"^ster$|clav|jugul|manub", re.I)),
-    "lower sternum": (1, re.compile(r"xiph|strn", re.I)),
-    "pelvis": (0, re.compile(r"pelvis|hip|sacr|^[lr]?[ap]sis?$", re.I)),
+    "head": (3, re.compile(r"head|^[lr]?[fb]hd$", re.IGNORECASE)),
+    "shoulder": (2, re.compile(r"sho(?!e)|acro", re.IGNORECASE)),
+    "upper sternum": (2, re.compile(r"^ster[lr]?$|^sternum$|clav|jugul|manub|^c7$|^t1$|^neck$|^ij$", re.IGNORECASE)),
+    "lower sternum": (1, re.compile(r"xiph|strn|^chest$|^t[0-9]$|^t1[0-2]$|^ab$", re.IGNORECASE)),
+    "pelvis": (0, re.compile(r"pelvis|hip|sacr|^[lr]?[ap]sis?[lr]?$", re.IGNORECASE)),
 }
 
 
@@ -50,6 +75,7 @@ class IngestResult:
     markers: pa.Table
     bodies: pa.Table
     report: dict
+    static_markers: pa.Table | None = None
 
 
 def y_up_to_z_up(xyz: np.ndarray) -> np.ndarray:
@@ -160,27 +186,39 @@ def _landmark_heights(names: list[str], points: np.ndarray) -> dict[str, np.ndar
 
 
 def _upright_along(heights: dict[str, np.ndarray], axis: np.ndarray) -> bool:
-    """Every landmark above every one of a lower level along ``axis``, by a clear margin and mostly vertically
-    (within 60°: a side-by-side pair such as acromion and xiphoid would otherwise pass on a lying person)."""
+    """Every landmark above every one two or more levels lower along ``axis``, by a clear margin and mostly
+    vertically (within 60°: a side-by-side pair such as acromion and xiphoid would otherwise pass on a lying
+    person); of adjacent levels, the upper one above the lower (a sternum marker high on the sternum sits
+    barely below the shoulder markers of a seated person: 2 cm in the UE ADL set)."""
     for upper, p_upper in heights.items():
         for lower, p_lower in heights.items():
-            if _LANDMARKS[upper][0] > _LANDMARKS[lower][0]:
-                rise = (p_upper - p_lower) @ axis
-                if rise < max(UPRIGHT_MARGIN_M, 0.5 * np.linalg.norm(p_upper - p_lower)):
-                    return False
+            gap = _LANDMARKS[upper][0] - _LANDMARKS[lower][0]
+            if gap <= 0:
+                continue
+            rise = (p_upper - p_lower) @ axis
+            needed = max(UPRIGHT_MARGIN_M, 0.5 * np.linalg.norm(p_upper - p_lower)) if gap >= 2 else 0.0
+            if rise < needed:
+                return False
     return True
 
 
-def check_person(where: str, name: str, labels: list[str], points: np.ndarray, units: str, up_axis: str) -> str | None:
+def check_person(where: str, name: str, labels: list[str] | list[list[str]], points: np.ndarray | list[np.ndarray],
+                 units: str, up_axis: str) -> str | None:
     """Raise InputError naming the likely mistake if a person's points (F, M, 3; metres, z up) are implausible.
 
-    Returns a note if the up axis could not be checked (too few landmarks recognised by name).
+    ``labels`` and ``points`` may be lists, one entry per source (markers, body origins): each is checked for
+    its size, and their landmarks together for the up axis. Returns a note if the up axis could not be
+    checked (too few landmarks recognised by name).
     """
-    span = _span(points)
-    if not np.isnan(span) and not PERSON_SPAN_M[0] <= span <= PERSON_SPAN_M[1]:
-        raise InputError(f"{where}: person {name!r} spans {span:.3g} m, not a person's size: "
-                         f"{_units_mistake(span, units)}")
-    heights = _landmark_heights(labels, points)
+    if isinstance(points, np.ndarray):
+        labels, points = [labels], [points]
+    heights = {}
+    for source_labels, source_points in zip(labels, points):
+        span = _span(source_points)
+        if not np.isnan(span) and not PERSON_SPAN_M[0] <= span <= PERSON_SPAN_M[1]:
+            raise InputError(f"{where}: person {name!r} spans {span:.3g} m, not a person's size: "
+                             f"{_units_mistake(span, units)}")
+        heights |= _landmark_heights(source_labels, source_points)
     if len({_LANDMARKS[g][0] for g in heights}) < 2:
         return (f"{where}: person {name!r}: fewer than two levels of head/shoulder/sternum/pelvis landmarks "
                 "recognised by name; up axis not checked")
@@ -338,12 +376,13 @@ def _check_persons(where: str, manifest: Manifest, markers: _Markers, bodies: _B
             notes.append(f"{where}: manifest subject {subject.name!r} matched nothing in the log")
         if subject.role != "person":
             continue
-        for data in (markers, bodies):
-            labels, points = data.of_subject(subject.name)
-            if labels:
-                note = check_person(where, subject.name, labels, points, manifest.units, manifest.up_axis)
-                if note:
-                    notes.append(note)
+        sources = [data.of_subject(subject.name) for data in (markers, bodies)]
+        sources = [(labels, points) for labels, points in sources if labels]
+        if sources:
+            note = check_person(where, subject.name, [lb for lb, _ in sources], [pt for _, pt in sources],
+                                manifest.units, manifest.up_axis)
+            if note:
+                notes.append(note)
     return notes
 
 
@@ -436,11 +475,49 @@ def _ingest_log(content: LogContent, manifest: Manifest | None, take: str, where
     return _markers_table(take, markers), _bodies_table(take, bodies), report, notes
 
 
-def ingest(logs: list[Path], manifest: Manifest | None, *, progress: bool = False) -> IngestResult:
-    """Read ``logs`` (one take each) into the markers and bodies tables, and a report of what happened."""
+def _content_of_recording(recording: Recording, path: Path) -> LogContent:
+    """A Nexus CSV read as if it were a log: one Markers message per frame, names ``Subject:Marker`` (the
+    file's subjects share its frames)."""
+    time_ns = recording.markers[0].time_ns
+    names = [f"{st.subject}:{n}" if st.subject else n for st in recording.markers for n in st.names]
+    xyz = np.concatenate([st.xyz for st in recording.markers], axis=1)  # (F, M, 3)
+    frames, columns = np.meshgrid(np.arange(len(time_ns)), np.arange(len(names)), indexing="ij")
+    markers = MarkerSamples(time_ns.astype(np.int64), frames.ravel().astype(np.int64),
+                            columns.ravel().astype(np.int64), xyz.reshape(-1, 3), names, ["/markers"] * len(names))
+    empty = np.zeros(0, np.int64)
+    poses = PoseSamples(empty, empty, empty, empty, np.zeros((0, 3)), np.zeros((0, 4)), [], [])
+    report = {"truncated": None, "unknown_schemas": [], "out_of_order_messages": {}, "warnings": recording.warnings}
+    return LogContent(path, markers, poses, {}, report)
+
+
+def read_static(path: Path, take: str, manifest: Manifest | None, where: str) -> tuple[pa.Table, dict, list[str]]:
+    """The static trial ``path`` (MCAP or Nexus CSV) as markers rows of ``take``, its report and notes.
+
+    An MCAP's embedded manifest says whose its markers are; otherwise the take's manifest does (a CSV is
+    read in metres, whatever units the take's log has)."""
+    if not path.is_file():
+        raise InputError(f"{where}: static trial {path}: no such file")
+    if path.suffix.lower() == ".csv":
+        content = _content_of_recording(read_nexus_csv(path), path)
+        static_manifest = replace(manifest, units="m") if manifest is not None else None
+    else:
+        content = read_log(path)
+        static_manifest, _ = _log_manifest(content, None)
+        static_manifest = static_manifest or manifest
+    markers, _, report, notes = _ingest_log(content, static_manifest, take, str(path))
+    return markers, {"path": str(path), "frames": report["frames"], "markers": report["markers"]}, [
+        *content.report["warnings"], *notes]
+
+
+def ingest(logs: list[Path], manifest: Manifest | None, *, progress: bool = False,
+           static: Path | None = None) -> IngestResult:
+    """Read ``logs`` (one take each) into the markers, bodies and static_markers tables, and a report.
+
+    ``static`` is the static trial of every log (overriding their manifests')."""
     if not logs:
         raise InputError("ingest: no logs given")
-    marker_tables, body_tables, log_reports, notes, takes = [], [], [], [], {}
+    takes_read = []  # (path, take, markers, bodies, report, notes, static path)
+    takes: dict[str, Path] = {}
     for path in map(Path, logs):
         content = read_log(path, progress=progress)
         log_manifest, origin = _log_manifest(content, manifest)
@@ -450,22 +527,46 @@ def ingest(logs: list[Path], manifest: Manifest | None, *, progress: bool = Fals
             raise InputError(f"{path}: take {take!r} is also the take of {takes[take]}; rename one of the logs")
         takes[take] = path
         markers, bodies, report, log_warnings = _ingest_log(content, log_manifest, take, str(path))
+        static_path = static
+        if static_path is None and log_manifest is not None:
+            static_path = log_manifest.static_path(Path(log_manifest.source) if origin == "given" else path)
+        takes_read.append((path, take, markers, bodies,
+                           {"log": str(path), "manifest": origin and log_manifest.source, **report, "read": content.report},
+                           content.report["warnings"] + log_warnings, static_path, log_manifest))
+    statics = {p.resolve() for *_, p, _ in takes_read if p is not None}
+    marker_tables, body_tables, static_tables, log_reports, notes = [], [], [], [], []
+    for path, take, markers, bodies, report, log_notes, static_path, log_manifest in takes_read:
+        if path.resolve() in statics:
+            notes.append(f"{path}: the static trial of another log given; not a take of its own")
+            continue
+        if static_path is not None:
+            table, report["static"], static_notes = read_static(static_path, take, log_manifest, str(path))
+            static_tables.append(table)
+            log_notes = log_notes + static_notes
+        else:
+            report["static"] = None
         marker_tables.append(markers)
         body_tables.append(bodies)
-        log_reports.append({"log": str(path), "manifest": origin and log_manifest.source, **report,
-                            "read": content.report})
-        notes += content.report["warnings"] + log_warnings
+        log_reports.append(report)
+        notes += log_notes
+    if not marker_tables:
+        raise InputError("ingest: every log given is the static trial of another; no takes left")
     return IngestResult(pa.concat_tables(marker_tables), pa.concat_tables(body_tables),
-                        {"logs": log_reports, "warnings": notes})
+                        {"logs": log_reports, "warnings": notes},
+                        pa.concat_tables(static_tables) if static_tables else _empty_markers())
 
 
 # -- command line ------------------------------------------------------------------------------------------
 
 
 def write_outputs(result: IngestResult, out_dir: Path, *, params: dict, inputs: list[Path]) -> list[Path]:
-    """Write markers.parquet, bodies.parquet and ingest_report.json into ``out_dir``, all or nothing."""
+    """Write markers.parquet, bodies.parquet, static_markers.parquet and ingest_report.json into ``out_dir``,
+    all or nothing."""
+    static = result.static_markers if result.static_markers is not None else _empty_markers()
     with published_together(out_dir, "ingest") as staging:
         staged = [
+            write_table(static, staging / "static_markers.parquet", contract="static_markers",
+                        version=CONTRACT_VERSION, params=params, inputs=inputs),
             write_table(result.markers, staging / "markers.parquet", contract="markers", version=CONTRACT_VERSION,
                         params=params, inputs=inputs),
             write_table(result.bodies, staging / "bodies.parquet", contract="bodies", version=CONTRACT_VERSION,
@@ -480,7 +581,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--manifest", type=Path, metavar="TAKE.yaml",
                         help="take manifest (schemas/manifest.md); default: the one embedded in each log, if any")
     parser.add_argument("-o", "--output", type=Path, required=True, metavar="DIR",
-                        help="writes DIR/markers.parquet, DIR/bodies.parquet, DIR/ingest_report.json")
+                        help="writes DIR/markers.parquet, DIR/bodies.parquet, DIR/static_markers.parquet, "
+                        "DIR/ingest_report.json")
+    parser.add_argument("--static", type=Path, metavar="FILE",
+                        help="the static (calibration) trial of every log given, an MCAP or a Nexus CSV "
+                        "(default: the one each manifest names, if any)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     add_params_arguments(parser)
 
@@ -488,13 +593,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     params_from_args(args, {}, "ingest")  # ingest has no parameters yet; refuse unknown ones
     manifest = load_manifest(args.manifest) if args.manifest else None
-    result = ingest(args.logs, manifest, progress=not args.quiet)
+    result = ingest(args.logs, manifest, progress=not args.quiet, static=args.static)
     for warning in result.report["warnings"]:
         print(f"mocap-ioc ingest: warning: {warning}", file=sys.stderr)
     params = {"manifest": manifest.raw if manifest else None}
-    inputs = [*args.logs, *([args.manifest] if args.manifest else [])]
+    statics = sorted({r["static"]["path"] for r in result.report["logs"] if r["static"]})
+    inputs = [*args.logs, *([args.manifest] if args.manifest else []), *statics]
     write_outputs(result, args.output, params=params, inputs=inputs)
     report = result.report["logs"]
     print(f"mocap-ioc ingest: {len(report)} takes, {result.markers.num_rows} marker rows, "
-          f"{result.bodies.num_rows} body rows -> {args.output}", file=sys.stderr)
+          f"{result.bodies.num_rows} body rows, {result.static_markers.num_rows} static marker rows "
+          f"({len(statics)} static trials) -> {args.output}", file=sys.stderr)
     return 0
