@@ -115,7 +115,7 @@ def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetPa
     bodies = read_table(bodies_path, contract="bodies").to_pandas() if bodies_path.exists() else pd.DataFrame(
         columns=["take", "time_ns", "subject", "body", "x", "y", "z", "qx", "qy", "qz", "qw"])
     static_path = in_dir / "static_markers.parquet"
-    static = read_table(static_path, contract="markers").to_pandas() if static_path.exists() else markers.iloc[:0]
+    static = read_table(static_path, contract="static_markers").to_pandas() if static_path.exists() else markers.iloc[:0]
     takes = sorted(set(markers["take"]) | set(bodies["take"]))
     subjects, joints = [], []
     bar = tqdm(total=len(takes), desc="retarget", unit="take", file=sys.stderr, disable=not progress)
