@@ -107,14 +107,16 @@ def bench_clusters(root: Path, threads: int, synthetic_fps: float) -> None:
     from pipeline.retarget.take import RetargetParams, SubjectSpec, retarget_take
 
     spent = {"calibrate": 0.0, "joint_centre_tracks": 0.0, "solve_ik": 0.0}
+    cpu = dict.fromkeys(spent, 0.0)
 
     def timed(name, fn):
         def wrapper(*a, **k):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             try:
                 return fn(*a, **k)
             finally:
                 spent[name] += time.perf_counter() - t0
+                cpu[name] += time.process_time() - c0
         return wrapper
 
     originals = {name: getattr(take_module, name) for name in spent}
@@ -138,9 +140,10 @@ def bench_clusters(root: Path, threads: int, synthetic_fps: float) -> None:
         for name, fn in originals.items():
             setattr(take_module, name, fn)
     motion = spent["joint_centre_tracks"] + spent["solve_ik"]
+    motion_cpu = cpu["joint_centre_tracks"] + cpu["solve_ik"]
     print(f"retarget with clusters (ue_adl, CAST on the static trial), {len(trials)} reaches, {frames} frames, "
           f"{threads} threads")
-    print(f"  motion (CAST rebuild + IK): {frames / motion:10,.0f} frames/s  "
+    print(f"  motion (CAST rebuild + IK): {frames / motion:10,.0f} frames/s  [{frames / motion_cpu:10,.0f} per CPU-second]  "
           f"({frames / spent['joint_centre_tracks']:,.0f} rebuild, {frames / spent['solve_ik']:,.0f} IK); "
           f"{frames / motion / synthetic_fps:.2f}x the synthetic solve   (target: >= 20,000 frames/s)")
     print(f"  whole retarget_take        : {frames / total:10,.0f} frames/s, of which the static calibration "

@@ -45,7 +45,7 @@ class Body:
     mass: float = 75.0
 
     @classmethod
-    def from_stature(cls, stature: float = 1.75, mass: float = 75.0, **overrides: float) -> "Body":
+    def from_stature(cls, stature: float = 1.75, mass: float = 75.0, **overrides: float) -> Body:
         """Scale every segment by stature H; any segment may be set directly by keyword."""
         if not 0.5 < stature < 2.6:
             raise ValueError(f"stature {stature} m is not a human height (metres expected)")
@@ -63,7 +63,7 @@ class Body:
             LENGTH_FRACTIONS["lumbar"] + LENGTH_FRACTIONS["trunk"] + LENGTH_FRACTIONS["neck"]
         )
 
-    def with_lengths(self, **lengths: float) -> "Body":
+    def with_lengths(self, **lengths: float) -> Body:
         return replace(self, **lengths)
 
     def as_dict(self) -> dict[str, float]:

@@ -88,12 +88,14 @@ REST[JOINT_INDEX["elbow_flexion"]] = _deg(15)
 def humerus_elevation(q: np.ndarray) -> np.ndarray:
     """Angle θ between the humerus and the thorax's downward axis (rad), ``(..., 15)`` → ``(...)``.
 
-    With the y-x-z sequence the humerus's direction in the thorax frame is R_y(−f) R_x(−a) (0, 0, −1), whose
-    downward component is cos f cos a: θ = arccos(cos f · cos a), f = shoulder_flexion, a = shoulder_abduction.
+    With the y-x-z sequence the humerus's direction in the thorax frame is R_y(−f) R_x(−a) (0, 0, −1) =
+    (sin f cos a, −sin a, −cos f cos a) up to the signs of its horizontal parts: θ = arccos(cos f · cos a),
+    f = shoulder_flexion, a = shoulder_abduction, taken as atan2 of the horizontal and downward parts (exact
+    near 0, where arccos is not).
     """
     q = np.asarray(q, dtype=float)
     f, a = q[..., JOINT_INDEX["shoulder_flexion"]], q[..., JOINT_INDEX["shoulder_abduction"]]
-    return np.arccos(np.clip(np.cos(f) * np.cos(a), -1.0, 1.0))
+    return np.arctan2(np.hypot(np.sin(f) * np.cos(a), np.sin(a)), np.cos(f) * np.cos(a))
 
 
 def clip_to_limits(q: np.ndarray) -> np.ndarray:

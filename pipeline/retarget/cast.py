@@ -13,7 +13,113 @@ against each other, and a mislabelled or swapped marker shows up there first.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
+
+
+@numba.njit(cache=True, nogil=True)
+def _inv_t(X, out):
+    """out = X⁻ᵀ for a 3 × 3 X; returns det X."""
+    c00 = X[1, 1] * X[2, 2] - X[1, 2] * X[2, 1]
+    c01 = X[1, 2] * X[2, 0] - X[1, 0] * X[2, 2]
+    c02 = X[1, 0] * X[2, 1] - X[1, 1] * X[2, 0]
+    det = X[0, 0] * c00 + X[0, 1] * c01 + X[0, 2] * c02
+    if det == 0.0:
+        return 0.0
+    out[0, 0] = c00 / det
+    out[0, 1] = c01 / det
+    out[0, 2] = c02 / det
+    out[1, 0] = (X[0, 2] * X[2, 1] - X[0, 1] * X[2, 2]) / det
+    out[1, 1] = (X[0, 0] * X[2, 2] - X[0, 2] * X[2, 0]) / det
+    out[1, 2] = (X[0, 1] * X[2, 0] - X[0, 0] * X[2, 1]) / det
+    out[2, 0] = (X[0, 1] * X[1, 2] - X[0, 2] * X[1, 1]) / det
+    out[2, 1] = (X[0, 2] * X[1, 0] - X[0, 0] * X[1, 2]) / det
+    out[2, 2] = (X[0, 0] * X[1, 1] - X[0, 1] * X[1, 0]) / det
+    return det
+
+
+@numba.njit(cache=True, nogil=True)
+def _rotation_of(cov, R, Y):
+    """The Kabsch rotation U Vᵀ of cov = U S Vᵀ (det fixed to +1): the polar factor by scaled Newton iteration
+    X ← (γX + (γX)⁻ᵀ)/2 when det cov > 0 (quadratic, a few 3 × 3 steps); an SVD otherwise. False if degenerate."""
+    X = R
+    X[:] = cov
+    if _inv_t(X, Y) > 0.0:
+        for _ in range(40):
+            ny = 0.0
+            nx = 0.0
+            for a in range(3):
+                for b in range(3):
+                    ny += Y[a, b] * Y[a, b]
+                    nx += X[a, b] * X[a, b]
+            g = np.sqrt(np.sqrt(ny / nx))
+            change = 0.0
+            for a in range(3):
+                for b in range(3):
+                    new = 0.5 * (g * X[a, b] + Y[a, b] / g)
+                    change = max(change, abs(new - X[a, b]))
+                    X[a, b] = new
+            if change < 1e-13:
+                break
+            if _inv_t(X, Y) == 0.0:
+                return False
+        return True
+    u, sv, vt = np.linalg.svd(cov)
+    if not sv[1] > 1e-12 * max(sv[0], 1e-300):  # collinear markers leave a rotation free
+        return False
+    if np.linalg.det(u @ vt) < 0:
+        u[:, 2] = -u[:, 2]
+    R[:] = u @ vt
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def _fit_kernel(ref, world, R_out, t_out, rms_out):
+    """Per frame: Kabsch on the markers seen in both the reference and the frame (NaN out with fewer than 3)."""
+    n, m = world.shape[0], world.shape[1]
+    cov = np.empty((3, 3))
+    R = np.empty((3, 3))
+    Y = np.empty((3, 3))
+    cs = np.empty(3)
+    cx = np.empty(3)
+    seen = np.empty(m, dtype=np.bool_)
+    for i in range(n):
+        count = 0
+        cs[:] = 0.0
+        cx[:] = 0.0
+        for k in range(m):
+            seen[k] = np.isfinite(world[i, k, 0] + world[i, k, 1] + world[i, k, 2] + ref[k, 0] + ref[k, 1] + ref[k, 2])
+            if seen[k]:
+                count += 1
+                for a in range(3):
+                    cs[a] += ref[k, a]
+                    cx[a] += world[i, k, a]
+        R_out[i] = np.nan
+        t_out[i] = np.nan
+        rms_out[i] = np.nan
+        if count < 3:
+            continue
+        for a in range(3):
+            cs[a] /= count
+            cx[a] /= count
+        cov[:] = 0.0
+        for k in range(m):
+            if seen[k]:
+                for a in range(3):
+                    for b in range(3):
+                        cov[a, b] += (world[i, k, a] - cx[a]) * (ref[k, b] - cs[b])
+        if not _rotation_of(cov, R, Y):
+            continue
+        err = 0.0
+        for a in range(3):
+            t_out[i, a] = cx[a] - (R[a, 0] * cs[0] + R[a, 1] * cs[1] + R[a, 2] * cs[2])
+        for k in range(m):
+            if seen[k]:
+                for a in range(3):
+                    d = R[a, 0] * ref[k, 0] + R[a, 1] * ref[k, 1] + R[a, 2] * ref[k, 2] + t_out[i, a] - world[i, k, a]
+                    err += d * d
+        R_out[i] = R
+        rms_out[i] = np.sqrt(err / count)
 
 
 def rigid_fit(reference: np.ndarray, world: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -22,32 +128,11 @@ def rigid_fit(reference: np.ndarray, world: np.ndarray) -> tuple[np.ndarray, np.
     ``reference`` s̄ (M, 3); ``world`` x (n, M, 3), NaN where a marker is not seen. Frames with fewer than three
     markers seen (or with the seen ones collinear) get NaN.
     """
-    reference = np.asarray(reference, dtype=float)
-    world = np.asarray(world, dtype=float)
-    seen = np.isfinite(world).all(axis=-1) & np.isfinite(reference).all(axis=-1)[None]
-    w = seen.astype(float)
-    count = w.sum(axis=1)
-    x = np.where(seen[..., None], world, 0.0)
-    s = np.where(np.isfinite(reference), reference, 0.0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cs = (w[..., None] * s[None]).sum(axis=1) / count[:, None]
-        cx = (w[..., None] * x).sum(axis=1) / count[:, None]
-    ok = count >= 3
-    cs, cx = np.where(ok[:, None], cs, 0.0), np.where(ok[:, None], cx, 0.0)
-    cov = np.einsum("nm,nmi,nmj->nij", w, x - cx[:, None], s[None] - cs[:, None])
-    u, sv, vt = np.linalg.svd(cov)
-    d = np.sign(np.linalg.det(u @ vt))
-    d = np.where(d == 0, 1.0, d)
-    u[:, :, -1] *= d[:, None]
-    R = u @ vt
-    t = cx - np.einsum("nij,nj->ni", R, cs)
-    ok &= sv[:, 1] > 1e-12 * np.maximum(sv[:, 0], 1e-300)  # collinear markers leave a rotation free
-    fitted = np.einsum("nij,mj->nmi", R, s) + t[:, None]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rms = np.sqrt((w * np.sum((fitted - x) ** 2, axis=-1)).sum(axis=1) / count)
-    R[~ok] = np.nan
-    t[~ok] = np.nan
-    rms[~ok] = np.nan
+    reference = np.ascontiguousarray(reference, dtype=np.float64)
+    world = np.ascontiguousarray(world, dtype=np.float64)
+    n = world.shape[0]
+    R, t, rms = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty(n)
+    _fit_kernel(reference, world, R, t, rms)
     return R, t, rms
 
 
@@ -86,7 +171,7 @@ def joint_centre_tracks(static: dict[str, np.ndarray], motion: dict[str, np.ndar
         ref = static_mean(np.stack([static[n] for n in names], axis=1)) if all(n in static for n in names) else None
         if ref is not None and np.isfinite(ref).all(axis=1).sum() >= 3:
             refs[cluster] = (names, ref)
-    on_static, on_motion, rigidity = {}, {}, {}
+    points: dict[str, list[tuple[str, np.ndarray]]] = {}
     for name, parts, shift, cluster in centres:
         if cluster not in refs:
             raise ValueError(f"joint centre {name}: fewer than 3 markers of cluster {cluster} seen in the static trial")
@@ -94,10 +179,13 @@ def joint_centre_tracks(static: dict[str, np.ndarray], motion: dict[str, np.ndar
         if missing:
             raise ValueError(f"joint centre {name}: {', '.join(missing)} never seen in the static trial")
         where = [np.nanmean(refs[p][1], axis=0) if p in refs else static_mean(static[p][:, None])[0] for p in parts]
-        point = np.mean(where, axis=0) + np.asarray(shift, float)
+        points.setdefault(cluster, []).append((name, np.mean(where, axis=0) + np.asarray(shift, float)))
+    on_static, on_motion, rigidity = {}, {}, {}
+    for cluster, carried in points.items():  # one rigid fit per cluster and frame, for all the points it carries
         names, ref = refs[cluster]
-        on_static[name] = rebuild(ref, point[None], np.stack([static[n] for n in names], axis=1))[0][:, 0]
-        track, rms = rebuild(ref, point[None], np.stack([motion[n] for n in names], axis=1))
-        on_motion[name] = track[:, 0]
-        rigidity[cluster] = rms
+        local = np.stack([p for _, p in carried])
+        tracks_static = rebuild(ref, local, np.stack([static[n] for n in names], axis=1))[0]
+        tracks, rigidity[cluster] = rebuild(ref, local, np.stack([motion[n] for n in names], axis=1))
+        for k, (name, _) in enumerate(carried):
+            on_static[name], on_motion[name] = tracks_static[:, k], tracks[:, k]
     return on_static, on_motion, rigidity

@@ -50,7 +50,9 @@ class IKParams:
     tolerance: float = 1e-5  # stop when no joint moves more than this (rad or m)
     prior_weight: float = 1e-4
     warm_start: bool = True  # False: every frame starts from its own initial guess
-    restart_rms: float = 0.015  # frames left with a larger RMS residual (m) are solved again from other seeds
+    restart_rms: float = 0.015  # frames left with a larger RMS residual (m) are solved again from other seeds …
+    restart_factor: float = 2.0  # … if it is also this many times the take's median residual (a model's floor is no
+    # sign of a bad convergence: on real clusters, with no pronation or scapula, every frame sits near 2 cm)
     chunk_frames: int = 4096
     threads: int = 2
 
@@ -446,7 +448,8 @@ def solve_ik(targets: np.ndarray, weights: np.ndarray, body: Body, frames: np.nd
     prior_w = np.full(NQ, params.prior_weight)
     q, iters = _run_chunks(x, w, q_init, restart, frames, offsets, body, prior_w, params, lower, upper)
     rms = marker_rms(q, body, frames, offsets, x, w)
-    bad = np.flatnonzero(rms > params.restart_rms)
+    floor = params.restart_factor * np.nanmedian(rms) if np.isfinite(rms).any() else 0.0
+    bad = np.flatnonzero(rms > max(params.restart_rms, floor))
     if bad.size:
         missing_guess = bad[~restart[bad]]
         q_init = q_init.copy()
@@ -474,5 +477,14 @@ def _restart(q, rms, iters, bad, x, w, q_init, frames, offsets, body, prior_w, p
     return q, rms, iters
 
 
-__all__ = ["IKParams", "IKResult", "IK_LOWER", "IK_UPPER", "held_bounds", "initial_guess", "marker_rms", "solve_ik",
-           "wrap_yaw"]
+__all__ = [
+    "IK_LOWER",
+    "IK_UPPER",
+    "IKParams",
+    "IKResult",
+    "held_bounds",
+    "initial_guess",
+    "marker_rms",
+    "solve_ik",
+    "wrap_yaw",
+]

@@ -45,6 +45,7 @@ _PARAMS = {
     "move_markers": ("calibration", CalibrationParams.move_markers),
     "prior_weight": ("ik", IKParams.prior_weight),
     "restart_rms": ("ik", IKParams.restart_rms),
+    "restart_factor": ("ik", IKParams.restart_factor),
     "threads": ("ik", IKParams.threads),
 }
 #: worker processes, one take each (per-take work is independent; IK threads run inside each)

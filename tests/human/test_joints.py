@@ -18,7 +18,7 @@ def test_humerus_elevation_is_the_angle_from_the_thorax_downward_axis(flexion, a
     R, _ = frame_poses(q)
     humerus = points[6] - points[4]  # elbow_r − shoulder_r, in the world
     down = -R[8][:, 2]  # the thorax's downward axis
-    expected = np.arccos(humerus @ down / np.linalg.norm(humerus))
+    expected = np.arctan2(np.linalg.norm(np.cross(humerus, down)), humerus @ down)
     assert_allclose(humerus_elevation(q), expected, atol=1e-9)
 
 
