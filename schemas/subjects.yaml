@@ -148,7 +148,7 @@ fields:
   - name: stature_m
     type: double
     unit: m
-    meaning: the stature the anthropometric bounds were checked against (the manifest's, else the calibration's fitted stature)
+    meaning: the stature the anthropometric bounds were checked against (the manifest's, else the median of the statures the fitted segments the markers measure imply, L / Drillis-Contini fraction)
   - name: motion_rms_m
     type: double
     unit: m

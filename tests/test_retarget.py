@@ -341,7 +341,11 @@ def test_real_tennis_serves_of_a_recording_and_its_shifted_copy_calibrate_alike(
     from pipeline.io.c3d import read_c3d
 
     markers, bodies = _recording_tables(read_c3d(path), "tennis")
-    subjects, joints = retarget_take(markers, bodies, {})
+    # serves leave the model's range (abduction past 85°, the head turning on the neck): a third of the frames
+    # exceed max_rms_m, which fails a subject by default; the user accepts them by lowering the threshold
+    with pytest.raises(InputError, match="min_valid_fraction"):
+        retarget_take(markers, bodies, {})
+    subjects, joints = retarget_take(markers, bodies, {}, RetargetParams(min_valid_fraction=0.5))
     assert sorted(subjects["subject"]) == ["Derrick", "Viktor"]
     assert (subjects["markerset"] == "plug_in_gait_upper").all() and (subjects["side"] == "right").all()
     lengths = subjects.set_index("subject")[["lumbar", "trunk", "shoulder_width", "upper_arm", "forearm"]]
@@ -351,8 +355,7 @@ def test_real_tennis_serves_of_a_recording_and_its_shifted_copy_calibrate_alike(
     # Viktor is Derrick's recording moved ~2.8 m and shifted in time (README): the same body comes out, though
     # calibrated in another still window (a still posture measures lumbar + trunk, not their split)
     assert np.abs(lengths.loc["Derrick"] - lengths.loc["Viktor"]).max() < 0.015
-    # serves leave the model's range (abduction past 85°, the head turning on the neck): residuals stay moderate
-    assert (joints.groupby("subject")["ik_rms_m"].median() < 0.05).all()
+    assert (joints.groupby("subject")["ik_rms_m"].median() < 0.05).all()  # moderate residuals all the same
 
 
 def test_takes_in_worker_processes_give_the_same_tables(tmp_path):

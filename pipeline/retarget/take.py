@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.errors import InputError
-from pipeline.human.body import implausible_segments, segment_bounds
+from pipeline.human.body import LENGTH_FRACTIONS, implausible_segments, segment_bounds
 from pipeline.human.joints import JOINT_NAMES, NQ, REST
 from pipeline.human.markersets import LENGTH_NAMES, SEGMENT_FRAMES, MarkerSet, available_markersets, load_markerset
 from pipeline.human.mirror import mirror_points
@@ -268,11 +268,14 @@ def _cast(ms: MarkerSet, model: PointModel, static: pd.DataFrame, spec: SubjectS
 
 def _check_body(cal, spec: SubjectSpec, take: str, params: RetargetParams, measured_segments: tuple[str, ...]) -> float:
     """The stature the bounds use; raises InputError naming each fitted segment outside its bounds."""
-    stature = spec.stature or cal.stature
+    # without a given stature, the median of the statures the measured segments imply: one wrong segment does
+    # not move it (the scaling fit's own H drifts where the markers leave it free)
+    implied = [getattr(cal.body, k) / LENGTH_FRACTIONS[k] for k in measured_segments]
+    stature = spec.stature or (float(np.median(implied)) if implied else cal.stature)
     bounds = segment_bounds(stature, spec.segment_lengths, params.length_tolerance)
     bad = implausible_segments(cal.body, bounds, measured_segments)
     if bad:
-        given = "given" if spec.stature else "fitted, none given"
+        given = "given" if spec.stature else "implied by the fitted segments, none given"
         raise InputError(f"take {take!r}, subject {spec.name!r}: implausible body (stature {stature:.2f} m {given}): "
                          f"{'; '.join(bad)}; check the marker labels, the marker set, the units and the stature")
     return stature
