@@ -295,6 +295,8 @@ def _measured_segments(model: PointModel, present: np.ndarray) -> tuple[str, ...
         out.add("upper_arm")
     if (frames == SEGMENT_FRAMES["forearm"]).any() and (frames == SEGMENT_FRAMES["hand"]).any():
         out.add("forearm")
+    if not (model.frames[present] == SEGMENT_FRAMES["pelvis"]).any():
+        out -= {"lumbar", "trunk"}  # the thorax frame's origin, where they end, is then seen by nothing
     return tuple(n for n in LENGTH_NAMES if n in out)
 
 
