@@ -19,6 +19,7 @@ a fitted segment lies outside its anthropometric bounds (``pipeline.human.body.s
 
 from __future__ import annotations
 
+import hashlib
 import json
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
@@ -266,6 +267,24 @@ def _cast(ms: MarkerSet, model: PointModel, static: pd.DataFrame, spec: SubjectS
     return SubjectData(st.time_ns, st.frame, xs, np.isfinite(xs).all(axis=-1).any(axis=0)), x, rigidity
 
 
+#: static calibrations by their inputs: ingest repeats a person's static trial for every take that names it, and
+#: the same inputs give the same calibration, so each is fitted once per process.
+_STATIC_CALIBRATIONS: dict[str, object] = {}
+
+
+def _static_calibration(static_data: SubjectData, model: PointModel, set_name: str, cal_params: CalibrationParams,
+                        ik_params, held: np.ndarray):
+    key = hashlib.sha256(b"".join([static_data.x.tobytes(), static_data.time_ns.tobytes(), held.tobytes(),
+                                   repr((set_name, model.names, cal_params, ik_params)).encode()])).hexdigest()
+    if key not in _STATIC_CALIBRATIONS:
+        if len(_STATIC_CALIBRATIONS) >= 64:
+            _STATIC_CALIBRATIONS.pop(next(iter(_STATIC_CALIBRATIONS)))
+        cal = calibrate(static_data.x, static_data.time_ns, model, cal_params, window=(0, static_data.x.shape[0]),
+                        ik_params=ik_params, held=held)
+        _STATIC_CALIBRATIONS[key] = replace(cal, window_kind="static")
+    return _STATIC_CALIBRATIONS[key]
+
+
 def _check_body(cal, spec: SubjectSpec, take: str, params: RetargetParams, measured_segments: tuple[str, ...]) -> float:
     """The stature the bounds use; raises InputError naming each fitted segment outside its bounds."""
     # without a given stature, the median of the statures the measured segments imply: one wrong segment does
@@ -344,9 +363,7 @@ def retarget_subject(markers: pd.DataFrame, bodies: pd.DataFrame, take: str, spe
     cal_params = replace(params.calibration, stature=spec.stature or params.calibration.stature, mass=spec.mass,
                          measured_lengths=tuple(sorted(measured.items())))
     if static_data is not None:
-        cal = calibrate(static_data.x, static_data.time_ns, model, cal_params, window=(0, static_data.x.shape[0]),
-                        ik_params=params.ik, held=held)
-        cal = replace(cal, window_kind="static")
+        cal = _static_calibration(static_data, model, set_name, cal_params, params.ik, held)
     else:
         window = None
         if spec.calibration_ns is not None:
