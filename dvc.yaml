@@ -30,6 +30,7 @@ stages:
     deps:
       - ${out}/ingest/markers.parquet
       - ${out}/ingest/bodies.parquet
+      - ${out}/ingest/static_markers.parquet
       - pipeline/human
       - pipeline/retarget
       - pipeline/stages/retarget.py

@@ -199,3 +199,40 @@ def test_a_calibration_far_better_than_the_motion_is_flagged():
     assert s_noisy.iloc[0]["overfit"] and not s_clean.iloc[0]["overfit"]
     assert any(line.startswith("  WARNING t1/alice") for line in summary_lines(s_noisy))
     assert JOINT_INDEX["elbow_flexion"] == 12
+
+
+def _stage_inputs(d, markers, static=None):
+    from pipeline.io.store import write_table
+
+    write_table(markers, d / "markers.parquet", contract="markers", version="1", params={}, inputs=[])
+    bodies = pd.DataFrame({c: pd.Series(dtype="str" if c in ("take", "subject", "body") else "float64")
+                           for c in NO_BODIES.columns}).astype({"time_ns": "int64"})
+    write_table(bodies, d / "bodies.parquet", contract="bodies", version="1", params={}, inputs=[])
+    if static is not None:
+        write_table(static, d / "static_markers.parquet", contract="static_markers", version="1", params={}, inputs=[])
+
+
+def test_the_stage_calibrates_on_static_markers_and_prints_the_summary(tmp_path, capsys):
+    from pipeline.cli import main
+
+    rng = np.random.default_rng(7)
+    motion = ue_trial(session(rng, 1, torso=False), noise=0.001, rng=rng)
+    _stage_inputs(tmp_path / "in", motion, ue_trial(static_posture(), static=True))
+    assert main(["retarget", str(tmp_path / "in"), "-o", str(tmp_path / "out"), "--quiet", "--markerset",
+                 "alice=ue_adl", "--stature", "alice=1.70"]) == 0
+    subjects = pd.read_parquet(tmp_path / "out" / "subjects.parquet")
+    assert subjects.iloc[0]["calibration_kind"] == "static" and abs(subjects.iloc[0]["upper_arm"] - 0.30) < 0.005
+    err = capsys.readouterr().err
+    assert "t1/alice [ue_adl, right, calibration static]" in err and "no markers on pelvis, head" in err
+
+
+def test_an_implausible_body_exits_2_naming_the_segment_and_writes_nothing(tmp_path, capsys):
+    from pipeline.cli import main
+
+    rng = np.random.default_rng(8)
+    _stage_inputs(tmp_path / "in", pig_take(session(rng), rng, rename={"RELB": "RWRA", "RWRA": "RELB"}))
+    assert main(["retarget", str(tmp_path / "in"), "-o", str(tmp_path / "out"), "--quiet",
+                 "--stature", "alice=1.70"]) == 2
+    err = capsys.readouterr().err
+    assert "implausible body" in err and "Traceback" not in err
+    assert ("upper_arm" in err or "forearm" in err) and not (tmp_path / "out").exists()
