@@ -1,7 +1,7 @@
 """Retarget: ``DIR/markers.parquet`` + ``DIR/bodies.parquet`` → ``DIR2/subjects.parquet`` + ``DIR2/joints.parquet``.
 
-Who is who comes from the take manifest: ``--manifest TAKE.yaml``, else the manifest ingest stored in the
-markers table's provenance; each person's marker set, stature, mass and measured segment lengths from it (or the
+Who is who comes from the take manifest: ``--manifest TAKE.yaml``, else the manifests ingest stored in the
+markers table's provenance (one for all takes, ``params.manifest``, or each log's own, ``params.manifests``); each person's marker set, stature, mass and measured segment lengths from it (or the
 set the names fit best). Per-subject overrides on the command line: ``--side``, ``--markerset``, ``--stature``,
 ``--calibration`` (seconds). ``DIR/static_markers.parquet`` (written by ingest) holds the static trials that
 cluster marker sets calibrate on. Prints one summary line per subject (calibration and motion RMS, valid
@@ -104,13 +104,22 @@ def _stored_manifest(markers_path: Path) -> Manifest | None:
     return manifest_from_dict(raw, f"{markers_path} (manifest stored by ingest)") if raw else None
 
 
+def _stored_take_manifests(markers_path: Path) -> dict[str, Manifest]:
+    """Per take, the manifest its log embedded, where ingest stored them (``params.manifests``: take → manifest)."""
+    raw = (table_metadata(markers_path).get("params") or {}).get("manifests") or {}
+    return {take: manifest_from_dict(m, f"{markers_path} (manifest of take {take!r} stored by ingest)")
+            for take, m in raw.items() if m}
+
+
 def _retarget_one(task):
     markers, bodies, specs, params, static = task
     return retarget_take(markers, bodies, specs, params, static=static)
 
 
 def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetParams,
-                 progress: bool = True, workers: int = 1) -> tuple[pd.DataFrame, pd.DataFrame]:
+                 progress: bool = True, workers: int = 1,
+                 take_specs: dict[str, dict[str, SubjectSpec]] | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Every take of ``in_dir``; ``take_specs`` (take → specs, from each log's own manifest) before ``specs``."""
     markers = read_table(in_dir / "markers.parquet", contract="markers").to_pandas()
     bodies_path = in_dir / "bodies.parquet"
     bodies = read_table(bodies_path, contract="bodies").to_pandas() if bodies_path.exists() else pd.DataFrame(
@@ -123,8 +132,9 @@ def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetPa
     tasks = []
     for take in takes:
         m, b = markers[markers["take"] == take], bodies[bodies["take"] == take]
-        take_specs = {k: v for k, v in specs.items() if k in set(m["subject"]) | set(b["subject"])}
-        tasks.append((m, b, take_specs, params, static[static["take"] == take]))
+        own = (take_specs or {}).get(take, specs)
+        here = {k: v for k, v in own.items() if k in set(m["subject"]) | set(b["subject"])}
+        tasks.append((m, b, here, params, static[static["take"] == take]))
     if workers > 1 and len(tasks) > 1:
         with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
             for s, j in pool.map(_retarget_one, tasks):  # in take order, whatever finishes first
@@ -132,8 +142,8 @@ def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetPa
                 joints.append(j)
                 bar.update()
     else:
-        for take, (m, b, take_specs, _, st) in zip(takes, tasks):
-            s, j = retarget_take(m, b, take_specs, params,
+        for take, (m, b, here, _, st) in zip(takes, tasks):
+            s, j = retarget_take(m, b, here, params,
                                  progress=lambda name, take=take: bar.set_postfix_str(f"{take}/{name}"), static=st)
             subjects.append(s)
             joints.append(j)
@@ -197,10 +207,12 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"{args.input}: no markers.parquet (run `mocap-ioc ingest` first)")
     manifest = load_manifest(args.manifest) if args.manifest else _stored_manifest(markers_path)
     specs = subject_specs(manifest, args)
+    per_take = {} if args.manifest else {take: subject_specs(m, args)
+                                         for take, m in _stored_take_manifests(markers_path).items()}
     section = params_from_args(args, DEFAULTS, "retarget")
     params = retarget_params(section)
     subjects, joints = retarget_dir(args.input, specs, params, progress=not args.quiet,
-                                    workers=int(section["workers"]))
+                                    workers=int(section["workers"]), take_specs=per_take)
     inputs = [p for p in (markers_path, args.input / "bodies.parquet", args.input / "static_markers.parquet",
                           args.manifest) if p and Path(p).exists()]
     record = {"params": params.as_dict(), "subjects": {k: repr(v) for k, v in specs.items()}}

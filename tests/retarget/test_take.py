@@ -201,10 +201,10 @@ def test_a_calibration_far_better_than_the_motion_is_flagged():
     assert JOINT_INDEX["elbow_flexion"] == 12
 
 
-def _stage_inputs(d, markers, static=None):
+def _stage_inputs(d, markers, static=None, params=None):
     from pipeline.io.store import write_table
 
-    write_table(markers, d / "markers.parquet", contract="markers", version="1", params={}, inputs=[])
+    write_table(markers, d / "markers.parquet", contract="markers", version="1", params=params or {}, inputs=[])
     bodies = pd.DataFrame({c: pd.Series(dtype="str" if c in ("take", "subject", "body") else "float64")
                            for c in NO_BODIES.columns}).astype({"time_ns": "int64"})
     write_table(bodies, d / "bodies.parquet", contract="bodies", version="1", params={}, inputs=[])
@@ -236,3 +236,18 @@ def test_an_implausible_body_exits_2_naming_the_segment_and_writes_nothing(tmp_p
     err = capsys.readouterr().err
     assert "implausible body" in err and "Traceback" not in err
     assert ("upper_arm" in err or "forearm" in err) and not (tmp_path / "out").exists()
+
+
+def test_each_take_s_own_manifest_brings_its_stature(tmp_path, capsys):
+    from pipeline.cli import main
+
+    rng = np.random.default_rng(9)
+    markers = pig_take(session(rng, 1), rng)
+    for stature, code in ((1.20, 2), (1.70, 0)):
+        manifests = {"t1": {"subjects": [{"name": "alice", "role": "person", "stature_m": stature, "mass_kg": 60.0}]}}
+        inp = tmp_path / f"in{stature}"
+        _stage_inputs(inp, markers, params={"manifest": None, "manifests": manifests})
+        assert main(["retarget", str(inp), "-o", str(tmp_path / f"out{stature}"), "--quiet"]) == code
+    assert "stature 1.20 m given" in capsys.readouterr().err
+    subjects = pd.read_parquet(tmp_path / "out1.7" / "subjects.parquet")
+    assert subjects.iloc[0]["stature_m"] == 1.70 and subjects.iloc[0]["mass"] == 60.0
