@@ -5,6 +5,7 @@ ingest: {}
 retarget:
   max_gap_s: 0.1       # marker gaps up to this long are bridged; longer ones make frames invalid
   max_rms_m: 0.05      # frames with a larger IK marker residual are invalid
+  min_valid_fraction: 0.8  # a subject with fewer valid frames fails the stage (lower it to accept the subject)
   window_s: 0.5        # calibration window length
   workers: 2           # takes retargeted in parallel worker processes
 segment:

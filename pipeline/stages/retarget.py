@@ -196,7 +196,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--stature", action="append", metavar="SUBJECT=METRES",
                         help="stature: the segment lengths' prior and the scale of their anthropometric bounds")
     parser.add_argument("--calibration", action="append", metavar="SUBJECT=START_S:END_S",
-                        help="calibration window in seconds (default: found automatically)")
+                        help="calibration window in seconds (default: found automatically; cluster marker sets "
+                             "calibrate on the static trial)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     add_params_arguments(parser, DEFAULTS)
 
