@@ -1,7 +1,18 @@
 """Segmentation: reaches from rest to grasp, receding-horizon demonstrations and their contexts."""
 
-from pipeline.segment.context import context_objects, context_passive, marker_centroids, object_tracks
-from pipeline.segment.detection import DetectionSettings, Movement, detect_movements, detect_reaches, hand_speed
+from pipeline.segment.context import (
+    context_objects,
+    context_passive,
+    marker_centroids,
+    object_tracks,
+)
+from pipeline.segment.detection import (
+    DetectionSettings,
+    Movement,
+    detect_movements,
+    detect_reaches,
+    hand_speed,
+)
 from pipeline.segment.receding import cut_offsets, resample
 from pipeline.segment.splits import validate_splits
 from pipeline.segment.tables import SegmentSettings, segment

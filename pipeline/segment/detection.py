@@ -16,8 +16,18 @@ The boundaries are then refined on the raw positions (:func:`refine_boundaries`)
 an abrupt start or stop over a few frames, and a demonstration that includes frames of rest or hold
 before or after the motion is not the motion the person planned.
 
+Relative boundaries (``relative_threshold`` > 0): a lab's convention of cutting a reach where the speed
+crosses a fraction of its peak (3 % in the UE ADL database): from the movement's peak speed ``v_max``, the
+onset is the first frame of the run of frames with ``v ≥ relative_threshold · v_max`` that holds the peak,
+the offset its last; the rest walk-out and the refinement on raw positions are not applied.
+
+Without targets (a person alone at a table, touching a spot no marker shows): the hand's *home* is where it
+rests at the start of the take (the raw position at the first movement's onset); a movement that starts
+within ``near_m`` of home and ends farther from it than it started is a reach, one that ends within
+``near_m`` of home, nearer than it started, a retreat. Such a reach has no target (index −1).
+
 The detector takes positions, not joint angles, so it runs on forward kinematics of the joints table
-and on raw point trajectories (segment poses, a wrist marker) alike.
+and on raw point trajectories (segment poses, a wrist marker, a fingertip) alike.
 """
 
 from __future__ import annotations
@@ -42,6 +52,7 @@ class DetectionSettings:
     near_m: float = 0.2  #: a hand this close to a target is at it (grasp, or still holding)
     still_m: float = 0.002  #: boundaries are refined to where the hand is within this of its rest / hold place
     cutoff_hz: float = 7.0  #: low-pass cut-off applied to positions before differentiation
+    relative_threshold: float = 0.0  #: > 0: boundaries at this fraction of each movement's peak speed
 
     def __post_init__(self) -> None:
         if not 0 < self.speed_off < self.speed_on:
@@ -50,6 +61,8 @@ class DetectionSettings:
             raise ValueError(f"need 0 <= speed_rest <= speed_off, got {self.speed_rest}, {self.speed_off}")
         if self.dwell_s < 0 or self.min_duration_s < 0 or self.near_m <= 0 or self.cutoff_hz <= 0 or self.still_m < 0:
             raise ValueError("dwell_s, min_duration_s, still_m must be >= 0; near_m, cutoff_hz > 0")
+        if not 0 <= self.relative_threshold < 1:
+            raise ValueError(f"need 0 <= relative_threshold < 1, got {self.relative_threshold}")
 
 
 @dataclass(frozen=True)
@@ -146,7 +159,7 @@ def refine_boundaries(x: np.ndarray, start: int, end: int, lo: int, hi: int, dt:
     neighbouring movements). Where the hand is nowhere that still, the boundary stays."""
     if settings.still_m == 0:
         return start, end
-    reach, window = int(round(REFINE_S / dt)), max(int(round(settings.dwell_s / dt)), 1)
+    reach, window = round(REFINE_S / dt), max(round(settings.dwell_s / dt), 1)
     before = x[max(lo, start - window) : start + 1]
     if len(before) >= 2:
         rest = np.median(before, axis=0)
@@ -162,6 +175,19 @@ def refine_boundaries(x: np.ndarray, start: int, end: int, lo: int, hi: int, dt:
         if len(still):  # and arrives where it holds at the first
             end = int(span[still[0]])
     return start, end
+
+
+def relative_boundaries(speed: np.ndarray, start: int, end: int, fraction: float) -> tuple[int, int]:
+    """The run of frames around the peak of ``speed[start..end]`` where ``v ≥ fraction · v_max`` (inclusive);
+    it may reach beyond ``start..end`` (a hysteresis interval starts below ``speed_off``, not at 3 %)."""
+    peak = start + int(np.argmax(speed[start : end + 1]))
+    threshold = fraction * speed[peak]
+    below = speed < threshold
+    before = np.flatnonzero(below[:peak])
+    after = np.flatnonzero(below[peak:])
+    onset = int(before[-1]) + 1 if before.size else 0
+    offset = peak + int(after[0]) - 1 if after.size else len(speed) - 1
+    return onset, offset
 
 
 def _nearest(x: np.ndarray, targets: np.ndarray) -> tuple[int, float]:
@@ -201,14 +227,24 @@ def detect_movements(
     grasp = fill_gaps(grasp)
     raw = fill_gaps(x)
     intervals = movement_intervals(speed, dt, settings)
+    if settings.relative_threshold > 0:
+        bounds = [relative_boundaries(speed, s, e, settings.relative_threshold) for s, e in intervals]
+    else:
+        bounds = [refine_boundaries(raw, s, e, intervals[k - 1][1] if k > 0 else 0,
+                                    intervals[k + 1][0] if k + 1 < len(intervals) else len(x) - 1, dt, settings)
+                  for k, (s, e) in enumerate(intervals)]
+    home = grasp[bounds[0][0]] if bounds and np.isnan(targets).all() else None
     movements = []
-    for k, (start, end) in enumerate(intervals):
-        lo = intervals[k - 1][1] if k > 0 else 0
-        hi = intervals[k + 1][0] if k + 1 < len(intervals) else len(x) - 1
-        start, end = refine_boundaries(raw, start, end, lo, hi, dt, settings)
-        k_start, d_start = _nearest(grasp[start], targets[start])
-        k_end, d_end = _nearest(grasp[end], targets[end])
-        at_start, at_end = d_start <= settings.near_m, d_end <= settings.near_m
+    for start, end in bounds:
+        if home is not None:  # no target seen in the take: moving away from home is reaching the unseen target
+            k_start, k_end = -1, -1
+            d_start, d_end = np.linalg.norm(grasp[start] - home), np.linalg.norm(grasp[end] - home)
+            at_start = bool(d_start > settings.near_m or d_start > d_end)
+            at_end = bool(d_end > settings.near_m or d_end > d_start)
+        else:
+            k_start, d_start = _nearest(grasp[start], targets[start])
+            k_end, d_end = _nearest(grasp[end], targets[end])
+            at_start, at_end = d_start <= settings.near_m, d_end <= settings.near_m
         if at_end and not at_start:
             kind, target = "reach", k_end
         elif at_start and not at_end:

@@ -21,7 +21,12 @@ from pipeline.human.body import Body
 from pipeline.human.joints import JOINT_NAMES
 from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
 from pipeline.human.mirror import mirror_configuration, mirror_points
-from pipeline.segment.context import BODY_FIELDS, body_from_lengths, context_row, object_tracks
+from pipeline.segment.context import (
+    BODY_FIELDS,
+    body_from_lengths,
+    context_row,
+    object_tracks,
+)
 from pipeline.segment.detection import DetectionSettings, detect_reaches
 from pipeline.segment.receding import cut_offsets, resample
 
