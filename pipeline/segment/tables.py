@@ -1,6 +1,7 @@
 """The segment stage's science: joints, subjects and bodies tables → reaches, demos and contexts.
 
-Per take and person, the wrist's path comes from forward kinematics of the joints table; reaches are
+Per take and person, the wrist's path comes from forward kinematics of the joints table (or a marker's,
+``speed_marker``, e.g. the fingertip a lab cuts its reaches by); reaches are
 found by speed (:mod:`pipeline.segment.detection`) or taken from a splits table, against the take's
 objects and the partner's hand. Each reach is cut into receding-horizon sub-demonstrations
 (:mod:`pipeline.segment.receding`), each with the context at its own start
@@ -48,6 +49,9 @@ class SegmentSettings:
     n_waypoints: int = 100  #: waypoints of each resampled demonstration
     speed_point: str = "wrist_r"  #: the point whose speed says when a reach starts and ends
     grasp_point: str = "hand_r"  #: the point that must be near the object at the grasp
+    #: a marker whose speed says it instead of ``speed_point`` (e.g. ``RFTP``, the fingertip a lab cuts by);
+    #: for a subject retargeted as left-armed, its name with a leading R/r turned L/l (``LFTP``)
+    speed_marker: str = ""
 
 
 @dataclass
@@ -128,18 +132,44 @@ def _frames_to_rows(person: Person, frames: np.ndarray, take: str) -> np.ndarray
     return rows
 
 
+def side_marker(name: str, left: bool) -> str:
+    """``name`` for a right-armed subject; for a left-armed one, with a leading R/r turned L/l."""
+    if left and name[:1] in ("R", "r"):
+        return ("L" if name[0] == "R" else "l") + name[1:]
+    return name
+
+
+def marker_track(markers: pd.DataFrame, take: str, person: Person, name: str) -> np.ndarray:
+    """The marker ``name`` of ``person`` in ``take`` at the person's frames ``(T, 3)``, NaN where occluded."""
+    rows = markers[(markers["take"] == take) & (markers["subject"] == person.name) & (markers["marker"] == name)]
+    if rows.empty:
+        raise InputError(f"markers: take {take!r}, subject {person.name!r} has no marker {name!r} "
+                         "(segment.speed_marker)")
+    xyz = rows[["x", "y", "z"]].to_numpy(dtype=float, copy=True)
+    if "occluded" in rows:
+        xyz[rows["occluded"].to_numpy(dtype=bool)] = np.nan
+    track = np.full((len(person.frame), 3), np.nan)
+    at = np.searchsorted(person.frame, rows["frame"].to_numpy(np.int64))
+    ok = (at < len(person.frame)) & (person.frame[np.minimum(at, len(person.frame) - 1)] == rows["frame"].to_numpy())
+    track[at[ok]] = xyz[ok]
+    return track
+
+
 def segment(
     joints: pd.DataFrame,
     subjects: pd.DataFrame,
     bodies: pd.DataFrame,
     splits: pd.DataFrame | None = None,
     settings: SegmentSettings = SegmentSettings(),
+    markers: pd.DataFrame | None = None,
 ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """Reaches, demos and contexts (the contracts of DESIGN.md) of every take in ``joints``.
 
     Takes (and subjects) named in ``splits`` use its boundaries (method ``"splits"``); the others are
-    detected by speed (method ``"speed"``).
+    detected by speed (method ``"speed"``), of ``settings.speed_marker`` in ``markers`` when it is set.
     """
+    if settings.speed_marker and markers is None:
+        raise InputError(f"segment.speed_marker={settings.speed_marker!r} needs the markers table")
     require_columns(joints, JOINT_COLUMNS, "joints")
     require_columns(subjects, SUBJECT_COLUMNS, "subjects")
     require_columns(bodies, BODY_COLUMNS, "bodies")
@@ -159,7 +189,9 @@ def segment(
                 partner_rows = None
                 partner_hand = np.full((len(person.time_ns), 1, 3), np.nan)
             targets = np.concatenate([objects, partner_hand], axis=1)
-            for start, end, target, method in _reach_bounds(person, targets, take, splits, settings):
+            speed_track = (marker_track(markers, take, person, side_marker(settings.speed_marker, person.left))
+                           if settings.speed_marker else None)
+            for start, end, target, method in _reach_bounds(person, targets, take, splits, settings, speed_track):
                 if person.valid[start : end + 1].all():
                     object_name = [*names, PARTNER_HAND][target] if target >= 0 else ""
                     found.append((int(person.time_ns[start]), person.name, partner, partner_rows, names, objects,
@@ -223,7 +255,7 @@ def _context_table(rows: list[dict]) -> pd.DataFrame:
 
 
 def _reach_bounds(person: Person, targets: np.ndarray, take: str, splits: pd.DataFrame | None,
-                  settings: SegmentSettings):
+                  settings: SegmentSettings, speed_track: np.ndarray | None = None):
     """``(start row, end row, target index, method)`` of each reach of one person."""
     grasp = person.points[:, POINT_INDEX[settings.grasp_point]]
     if splits is not None and take in set(splits["take"]):
@@ -234,6 +266,6 @@ def _reach_bounds(person: Person, targets: np.ndarray, take: str, splits: pd.Dat
             d = np.linalg.norm(targets[e] - grasp[e], axis=-1)
             yield int(s), int(e), int(np.nanargmin(d)) if np.isfinite(d).any() else -1, "splits"
         return
-    x = person.points[:, POINT_INDEX[settings.speed_point]]
+    x = person.points[:, POINT_INDEX[settings.speed_point]] if speed_track is None else speed_track
     for m in detect_reaches(x, targets, _dt(person, take), settings.detection, grasp=grasp):
         yield m.start, m.end, m.target, "speed"

@@ -90,11 +90,14 @@ def run(args: argparse.Namespace) -> int:
     objects = []
     if bodies_path.is_file():
         objects.append(_read(bodies_path))
-    if markers_path.is_file():
-        objects.append(marker_centroids(_read(markers_path), people, str(markers_path)))
+    marker_rows = _read(markers_path) if markers_path.is_file() else None
+    if marker_rows is not None:
+        objects.append(marker_centroids(marker_rows, people, str(markers_path)))
     bodies = pd.concat(objects, ignore_index=True)
+    if settings.speed_marker and marker_rows is None:
+        raise InputError(f"{markers_path}: no markers table, needed for segment.speed_marker (give --markers FILE)")
     try:
-        reaches, demos, contexts = segment(joints, subjects, bodies, splits, settings)
+        reaches, demos, contexts = segment(joints, subjects, bodies, splits, settings, marker_rows)
     except InputError as exc:
         raise InputError(f"{args.input}: {exc}") from exc
     inputs = [joints_path, subjects_path, *object_sources, *([args.splits] if args.splits else [])]
