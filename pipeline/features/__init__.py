@@ -39,6 +39,16 @@ def _family_slices() -> dict[str, slice]:
 
 
 FAMILIES: dict[str, slice] = _family_slices()
+#: the families that need a partner: not identifiable (0) for a context without one
+PARTNER_FAMILIES: tuple[str, ...] = ("distance", "visibility")
+PARTNER_FEATURES: tuple[str, ...] = tuple(n for f in PARTNER_FAMILIES for n in FEATURE_NAMES[FAMILIES[f]])
+
+
+def _without_partner(phi: np.ndarray, ctx: Context) -> np.ndarray:
+    if not ctx.has_partner:
+        for family in PARTNER_FAMILIES:
+            phi[..., FAMILIES[family]] = 0.0
+    return phi
 
 
 def _check(q: np.ndarray, dt: float) -> np.ndarray:
@@ -55,7 +65,7 @@ def reference_waypoint_features(q: np.ndarray, ctx: Context, dt: float) -> np.nd
     the fused kernel is tested against."""
     q = _check(q, dt)
     points, _ = forward_kinematics(q, ctx.active_body)
-    return np.concatenate(
+    return _without_partner(np.concatenate(
         [
             distance.distance_features(points, ctx.passive_points),
             visibility.visibility_features(points, ctx.passive_head, ctx.passive_gaze),
@@ -63,14 +73,15 @@ def reference_waypoint_features(q: np.ndarray, ctx: Context, dt: float) -> np.nd
             smoothness.smoothness_features(q, points[..., POINT_INDEX["wrist_r"], :], dt),
         ],
         axis=-1,
-    )
+    ), ctx)
 
 
 def waypoint_features(q: np.ndarray, ctx: Context, dt: float) -> np.ndarray:
     """Per-waypoint rates φ_i ``(T, N, 34)`` of configurations q ``(T, N, 15)`` sampled every dt
     seconds, in the order of FEATURE_NAMES; Φ = Σ_i φ_i δt. Computed by the fused kernel
-    (``kernel``), which equals ``reference_waypoint_features`` to rounding."""
-    return fused_waypoint_features(_check(q, dt), ctx, dt)
+    (``kernel``), which equals ``reference_waypoint_features`` to rounding. Without a partner, the
+    distance and visibility rates are 0 (not identifiable)."""
+    return _without_partner(fused_waypoint_features(_check(q, dt), ctx, dt), ctx)
 
 
 def trajectory_features(q: np.ndarray, ctx: Context, dt: float) -> np.ndarray:
@@ -90,5 +101,5 @@ def waypoint_cost(w: np.ndarray, ctx: Context, dt: float) -> Callable[[np.ndarra
     return cost
 
 
-__all__ = ["FAMILIES", "FEATURE_NAMES", "NF", "Context", "reference_waypoint_features",
+__all__ = ["FAMILIES", "FEATURE_NAMES", "NF", "PARTNER_FAMILIES", "PARTNER_FEATURES", "Context", "reference_waypoint_features",
            "trajectory_features", "waypoint_cost", "waypoint_features"]

@@ -20,12 +20,20 @@ from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
 @dataclass(frozen=True, eq=False)
 class Context:
     """Passive configuration ``passive_q`` (15,), object positions ``objects`` (M, 3) in metres,
-    and the two people's bodies."""
+    and the two people's bodies. ``has_partner`` False: a person alone (``without_partner``), whose
+    features that need a partner (distance, visibility) are not identifiable and read 0."""
 
     passive_q: np.ndarray
     objects: np.ndarray = field(default_factory=lambda: np.empty((0, 3)))
     active_body: Body = DEFAULT_BODY
     passive_body: Body = DEFAULT_BODY
+    has_partner: bool = True
+
+    @classmethod
+    def without_partner(cls, objects: np.ndarray | None = None, active_body: Body = DEFAULT_BODY) -> Context:
+        """The context of a reach made alone: no partner (its configuration a placeholder at rest)."""
+        return cls(np.zeros(NQ), np.empty((0, 3)) if objects is None else objects, active_body, DEFAULT_BODY,
+                   has_partner=False)
 
     def __post_init__(self) -> None:
         passive_q = np.array(self.passive_q, dtype=np.float64)

@@ -101,7 +101,7 @@ def context_row(
 
 def context_objects(row: pd.Series | dict) -> tuple[list[str], np.ndarray]:
     """The object names and positions ``(M, 3)`` of a contexts row; objects not seen (NaN) are left out."""
-    names = sorted({k[4:-2] for k in row if k.startswith("obj_") and k[-2:] in ("_x", "_y", "_z")})
+    names = sorted({k[4:-2] for k in row.keys() if k.startswith("obj_") and k[-2:] in ("_x", "_y", "_z")})  # noqa: SIM118 (a Series iterates values)
     xyz = np.array([[float(row[f"obj_{n}_{a}"]) for a in "xyz"] for n in names]).reshape(-1, 3)
     seen = ~np.isnan(xyz).any(axis=1)
     return [n for n, s in zip(names, seen) if s], xyz[seen]

@@ -24,9 +24,17 @@ from tqdm import tqdm
 
 import pipeline
 from pipeline.errors import InputError
-from pipeline.features import FEATURE_NAMES, Context
+from pipeline.features import FEATURE_NAMES, PARTNER_FEATURES, Context
 from pipeline.human.joints import JOINT_NAMES, MOTION_RANGE
-from pipeline.io.store import METADATA_KEY, _atomic_target, contract_check, file_sha256, params_sha256, read_table, write_table
+from pipeline.io.store import (
+    METADATA_KEY,
+    _atomic_target,
+    contract_check,
+    file_sha256,
+    params_sha256,
+    read_table,
+    write_table,
+)
 from pipeline.ioc.sampling import PerturbationNoise, perturbation_features
 from pipeline.segment.context import body_from_lengths, context_objects, context_passive
 from pipeline.stages.params import add_params_arguments, params_from_args
@@ -71,17 +79,18 @@ def demo_arrays(demos: pd.DataFrame, source: str) -> tuple[np.ndarray, np.ndarra
     return ids, reach, q, dt
 
 
-def contexts_by_demo(contexts: pd.DataFrame, source: str) -> dict[int, Context | None]:
-    """Context per demo id; None for a demo without a partner (it teaches nothing about the partner)."""
+def contexts_by_demo(contexts: pd.DataFrame, source: str) -> dict[int, Context]:
+    """Context per demo id; a demo without a partner gets :meth:`Context.without_partner` (its distance and
+    visibility features are not identifiable and read 0)."""
     if "demo_id" not in contexts.columns:
         raise InputError(f"{source}: missing column demo_id")
-    out: dict[int, Context | None] = {}
+    out: dict[int, Context] = {}
     for _, row in contexts.iterrows():
         passive_q, passive_body = context_passive(row)
-        if passive_body is None or not np.isfinite(passive_q).all():
-            out[int(row["demo_id"])] = None
-            continue
         _, objects = context_objects(row)
+        if passive_body is None or not np.isfinite(passive_q).all():
+            out[int(row["demo_id"])] = Context.without_partner(objects, body_from_lengths(row, "active_body_"))
+            continue
         out[int(row["demo_id"])] = Context(passive_q=passive_q, objects=objects,
                                            active_body=body_from_lengths(row, "active_body_"),
                                            passive_body=passive_body)
@@ -127,11 +136,7 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
         reaches = read_table(reaches_path).to_pandas()
         take_of_reach = dict(zip(reaches["reach_id"], reaches["take"].astype(str)))
     take = np.array([take_of_reach.get(r, "") for r in reach], dtype=object)
-    keep = np.array([ctx[int(i)] is not None for i in ids])
-    skipped = int((~keep).sum())
-    ids, reach, q, dt, take = ids[keep], reach[keep], q[keep], dt[keep], take[keep]
-    if len(ids) == 0:
-        raise InputError(f"{contexts_path}: no demonstration has a partner in its context")
+    alone = int(sum(not ctx[int(i)].has_partner for i in ids))
     order = np.lexsort((ids, take))  # take by take, as the partition of a larger run would be
     ids, reach, q, dt, take = ids[order], reach[order], q[order], dt[order], take[order]
 
@@ -184,7 +189,8 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
         bar.close()
     write_table(view_table(kept), out_dir / "samples_view.parquet", contract="samples_view", version="1",
                 params=params, inputs=[demos_path, contexts_path])
-    return {"demos": len(ids), "skipped_without_partner": skipped, "k": k, "rows": len(ids) * (k + 1)}
+    return {"demos": len(ids), "without_partner": alone, "k": k, "rows": len(ids) * (k + 1),
+            "not_identifiable": list(PARTNER_FEATURES) if alone == len(ids) else []}
 
 
 def view_table(kept: dict[int, np.ndarray], max_samples: int | None = None) -> pd.DataFrame:
@@ -216,5 +222,6 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"{p}: not found (run `mocap-ioc segment` first)")
     summary = sample(demos, contexts, args.input / "reaches.parquet", args.output, params)
     print(f"sample: {summary['demos']} demos × {summary['k'] + 1} samples → {args.output / 'features.parquet'}"
-          + (f" ({summary['skipped_without_partner']} demos without a partner skipped)" if summary["skipped_without_partner"] else ""))
+          + (f" ({summary['without_partner']} demos without a partner: their distance and visibility features "
+             "are not identifiable and read 0)" if summary["without_partner"] else ""))
     return 0
