@@ -150,7 +150,7 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
         noise = PerturbationNoise(q.shape[1], n_modes=params["n_modes"], held=params["held"])
     except InputError as exc:
         raise InputError(f"sample.{exc}") from exc
-    view = set(int(i) for i in ids[: int(params["view_demos"])])
+    view = {int(i) for i in ids[: int(params["view_demos"])]}
     starts = range(0, len(ids), chunk)
     tasks = [(ids[s:s + chunk], q[s:s + chunk], dt[s:s + chunk], [ctx[int(i)] for i in ids[s:s + chunk]],
               k, sigma, noise, int(params["seed"]), view) for s in starts]
