@@ -1,6 +1,4 @@
-# Contract of the `markers` table (written by `mocap-ioc ingest`), and of `static_markers`: the static
-# (calibration) trial of each take that names one, `take` being the motion take (repeated per take naming it),
-# time_ns and frame counted from the static trial's own start; empty when no take has a static trial.
+# Contract of the `markers` table (written by `mocap-ioc ingest`).
 name: markers
 version: "1"
 row: one labelled marker of one subject in one frame of one take (take × frame × marker)

@@ -276,7 +276,7 @@ def test_cli_writes_the_three_outputs(tmp_path, capsys):
     assert main(["ingest", str(log), "--manifest", manifest, "-o", str(out), "--quiet"]) == 0
     assert sorted(p.name for p in out.iterdir()) == ["bodies.parquet", "ingest_report.json", "markers.parquet",
                                                      "static_markers.parquet"]
-    assert read_table(out / "static_markers.parquet", contract="markers").num_rows == 0  # no static trial
+    assert read_table(out / "static_markers.parquet", contract="static_markers").num_rows == 0  # no static trial
     markers = read_table(out / "markers.parquet", contract="markers")
     assert markers.num_rows == FRAMES * len(PERSON)
     meta = table_metadata(out / "bodies.parquet")

@@ -1,5 +1,5 @@
 """Ingest: MCAP logs + take manifest → the ``markers``, ``bodies`` and ``static_markers`` tables
-(``schemas/markers.yaml`` for both marker tables, ``bodies.yaml``).
+(``schemas/markers.yaml``, ``bodies.yaml``, ``static_markers.yaml``).
 
 A take's static (calibration) trial, named by its manifest (``static:``, relative to the manifest file or to
 the log that embeds it) or by ``--static``, is read like a log (an MCAP, or a Vicon Nexus CSV) into
@@ -565,8 +565,7 @@ def write_outputs(result: IngestResult, out_dir: Path, *, params: dict, inputs: 
     static = result.static_markers if result.static_markers is not None else _empty_markers()
     with published_together(out_dir, "ingest") as staging:
         staged = [
-            # the markers contract: same columns, take = the motion take (schemas/markers.yaml)
-            write_table(static, staging / "static_markers.parquet", contract="markers",
+            write_table(static, staging / "static_markers.parquet", contract="static_markers",
                         version=CONTRACT_VERSION, params=params, inputs=inputs),
             write_table(result.markers, staging / "markers.parquet", contract="markers", version=CONTRACT_VERSION,
                         params=params, inputs=inputs),

@@ -39,7 +39,7 @@ def test_static_trial_of_each_take_goes_to_static_markers(imported, capsys):
     logs = imported / "logs"
     out = imported / "out"
     assert main(["ingest", *map(str, sorted(logs.glob("*.mcap"))), "-o", str(out), "--quiet"]) == 0
-    static = read_table(out / "static_markers.parquet", contract="markers").to_pandas()
+    static = read_table(out / "static_markers.parquet", contract="static_markers").to_pandas()
     assert sorted(static["take"].unique()) == ["P1FL1", "P1FR1"]
     assert len(static) == 2 * 12 * 4 and static["frame"].max() == 11 and not static["occluded"].any()
     np.testing.assert_allclose(static.loc[static["marker"] == "STRN", "z"], 0.356)
