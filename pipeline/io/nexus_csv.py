@@ -170,9 +170,9 @@ def parse_trajectories(text: str, source: str) -> Trajectories:
     data = np.full((end - top - 5, width), np.nan)
     warnings = []
     for r, i in enumerate(range(top + 5, end)):
-        cells = _cells(lines[i])
-        if len(cells) > width and any(cells[width:]):
-            col = width + next(k for k, c in enumerate(cells[width:]) if c)
+        cells = lines[i].rstrip("\r\n").split(",")  # float() ignores the spaces _cells would strip
+        if len(cells) > width and any(c.strip() for c in cells[width:]):
+            col = width + next(k for k, c in enumerate(cells[width:]) if c.strip())
             raise InputError(f"{source}: line {i + 1}, column {col + 1}: {cells[col - 1]!r} beyond the "
                              f"{width} columns of the header")
         if len(cells) < width:
@@ -185,7 +185,11 @@ def parse_trajectories(text: str, source: str) -> Trajectories:
         try:
             data[r, : len(cells)] = [float(c) if c else np.nan for c in cells[:width]]
         except ValueError:
-            raise _number_error(cells, i + 1, source) from None
+            cells = [c.strip() for c in cells]
+            try:  # cells of spaces only are empty
+                data[r, : len(cells)] = [float(c) if c else np.nan for c in cells[:width]]
+            except ValueError:
+                raise _number_error(cells, i + 1, source) from None
     if not len(data):
         raise InputError(f"{source}: line {top + 6}: no data rows in the Trajectories section")
     frame_col = data[:, 0]

@@ -34,6 +34,7 @@ from __future__ import annotations
 import argparse
 import re
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -175,13 +176,19 @@ def detect_up_axis(recording: Recording, roles: dict[str, str]) -> str | None:
     return AXES[axis]
 
 
+@lru_cache(maxsize=None)
+def _markerset_names(set_name: str) -> tuple[str, ...]:
+    # parsing the YAML is most of a small file's import time; a folder of trials asks for every set per trial
+    markerset = load_markerset(set_name)
+    return tuple(spec.name for spec in (*markerset.markers, *markerset.bodies))
+
+
 def guess_markerset(names: set[str]) -> str | None:
     """The marker set in ``schemas/markersets/`` whose markers and bodies are (nearly) all in ``names``;
     the largest such set when several are."""
     best, best_size = None, 0
     for set_name in available_markersets():
-        markerset = load_markerset(set_name)
-        wanted = [spec.name for spec in (*markerset.markers, *markerset.bodies)]
+        wanted = _markerset_names(set_name)
         found = sum(name in names for name in wanted)
         if found >= MARKERSET_COVERAGE * len(wanted) and len(wanted) > best_size:
             best, best_size = set_name, len(wanted)
@@ -298,11 +305,13 @@ def import_file(
     find_static_beside: bool = True,
     participants: dict[str, dict] | None = None,
     participants_source: str | None = None,
+    statics_done: dict[Path, ImportResult] | None = None,
 ) -> ImportResult:
     """Read ``path``, guess roles and the up axis, and write ``output`` (MCAP with the manifest as metadata).
 
     A Nexus CSV trial's static trial (``static``, or found beside it) is imported to
-    ``<output folder>/static/<stem>.mcap`` and named in the manifest.
+    ``<output folder>/static/<stem>.mcap`` and named in the manifest; ``statics_done`` (static path → its
+    import) spares importing one static trial again for every trial of a folder.
     """
     path, output = Path(path), Path(output)
     recording = read_recording(path, units=units, rate_hz=rate_hz)
@@ -316,10 +325,15 @@ def import_file(
     static_result = None
     if static_path is not None:
         static_out = output.parent / STATIC_FOLDER / f"{static_path.stem}.mcap"
-        static_out.parent.mkdir(exist_ok=True)
-        static_result = import_file(static_path, static_out, units=units, up_axis=up_axis, markers_as=markers_as,
-                                    poses_as=poses_as, rate_hz=rate_hz, subject=subject, find_static_beside=False,
-                                    participants=participants, participants_source=participants_source)
+        static_result = (statics_done or {}).get(static_path)
+        if static_result is None or static_result.output != static_out:
+            static_out.parent.mkdir(exist_ok=True)
+            static_result = import_file(static_path, static_out, units=units, up_axis=up_axis,
+                                        markers_as=markers_as, poses_as=poses_as, rate_hz=rate_hz, subject=subject,
+                                        find_static_beside=False, participants=participants,
+                                        participants_source=participants_source)
+            if statics_done is not None:
+                statics_done[static_path] = static_result
         static_people, trial_people = _people(static_result.recording, roles), _people(recording, roles)
         if static_people != trial_people:
             recording.warnings.append(f"static trial {static_path} is of {sorted(static_people)}, the trial of "
@@ -345,7 +359,8 @@ def import_nexus_folder(folder: Path, output: Path, **options) -> tuple[list[Imp
     if output.exists() and not output.is_dir():
         raise InputError(f"{output}: not a folder (a folder of Nexus CSVs imports into a folder)")
     output.mkdir(parents=True, exist_ok=True)
-    return [import_file(t, output / f"{t.stem}.mcap", **options) for t in trials], other
+    statics: dict[Path, ImportResult] = {}
+    return [import_file(t, output / f"{t.stem}.mcap", statics_done=statics, **options) for t in trials], other
 
 
 def summary(result: ImportResult) -> str:
