@@ -34,7 +34,7 @@ from __future__ import annotations
 import argparse
 import re
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -176,7 +176,7 @@ def detect_up_axis(recording: Recording, roles: dict[str, str]) -> str | None:
     return AXES[axis]
 
 
-@lru_cache(maxsize=None)
+@cache
 def _markerset_names(set_name: str) -> tuple[str, ...]:
     # parsing the YAML is most of a small file's import time; a folder of trials asks for every set per trial
     markerset = load_markerset(set_name)
