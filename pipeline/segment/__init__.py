@@ -12,12 +12,15 @@ from pipeline.segment.detection import (
     detect_movements,
     detect_reaches,
     hand_speed,
+    relative_boundaries,
 )
 from pipeline.segment.receding import cut_offsets, resample
+from pipeline.segment.reference import Alignment, align_reference, boundary_errors
 from pipeline.segment.splits import validate_splits
 from pipeline.segment.tables import SegmentSettings, segment
 
 __all__ = [
+    "Alignment", "align_reference", "boundary_errors", "relative_boundaries",
     "DetectionSettings", "Movement", "SegmentSettings", "context_objects", "context_passive", "cut_offsets",
     "detect_movements", "detect_reaches", "hand_speed", "marker_centroids", "object_tracks", "resample", "segment",
     "validate_splits",
