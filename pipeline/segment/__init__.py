@@ -20,8 +20,22 @@ from pipeline.segment.splits import validate_splits
 from pipeline.segment.tables import SegmentSettings, segment
 
 __all__ = [
-    "Alignment", "align_reference", "boundary_errors", "relative_boundaries",
-    "DetectionSettings", "Movement", "SegmentSettings", "context_objects", "context_passive", "cut_offsets",
-    "detect_movements", "detect_reaches", "hand_speed", "marker_centroids", "object_tracks", "resample", "segment",
+    "Alignment",
+    "DetectionSettings",
+    "Movement",
+    "SegmentSettings",
+    "align_reference",
+    "boundary_errors",
+    "context_objects",
+    "context_passive",
+    "cut_offsets",
+    "detect_movements",
+    "detect_reaches",
+    "hand_speed",
+    "marker_centroids",
+    "object_tracks",
+    "relative_boundaries",
+    "resample",
+    "segment",
     "validate_splits",
 ]
