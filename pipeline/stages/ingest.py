@@ -171,11 +171,21 @@ def _units_mistake(span: float, units: str) -> str:
     return f"{_UNIT_WORDS[min(fits)[1]]} read as {_UNIT_WORDS[units]}? (manifest units: {units})"
 
 
+def landmark_groups(names: list[str]) -> dict[str, list[int]]:
+    """Which of ``names`` (their indices) are landmarks of each level group (head, shoulder, …)."""
+    groups = {group: [i for i, n in enumerate(names) if pattern.search(n)] for group, (_, pattern) in _LANDMARKS.items()}
+    return {group: cols for group, cols in groups.items() if cols}
+
+
+def landmark_levels(names: list[str]) -> set[int]:
+    """The levels (0 pelvis … 3 head) found among ``names``; the up axis is checked with two or more."""
+    return {_LANDMARKS[group][0] for group in landmark_groups(names)}
+
+
 def _landmark_heights(names: list[str], points: np.ndarray) -> dict[str, np.ndarray]:
     """Median position (3,) of each landmark group found by name."""
     out = {}
-    for group, (_, pattern) in _LANDMARKS.items():
-        cols = [i for i, n in enumerate(names) if pattern.search(n)]
+    for group, cols in landmark_groups(names).items():
         if cols:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)

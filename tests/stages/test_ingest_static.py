@@ -5,9 +5,10 @@ import pytest
 
 from pipeline.cli import main
 from pipeline.errors import InputError
+from pipeline.human.markersets import available_markersets, load_markerset
 from pipeline.io.manifest import manifest_from_dict
 from pipeline.io.store import read_table
-from pipeline.stages.ingest import check_person, ingest
+from pipeline.stages.ingest import check_person, ingest, landmark_levels
 
 REPO = Path(__file__).resolve().parents[2]
 FIXTURES = REPO / "datasets" / "fixtures"
@@ -98,3 +99,10 @@ def test_manifest_body_fields_are_validated():
     raw["subjects"][0]["segment_lengths"] = {"femur": 0.4}
     with pytest.raises(InputError, match=r"segment_lengths.femur: unknown segment"):
         manifest_from_dict(raw, "m.yaml")
+
+
+@pytest.mark.parametrize("name", available_markersets())
+def test_every_marker_set_names_two_levels_of_landmarks(name):
+    markerset = load_markerset(name)
+    names = [*markerset.marker_names, *markerset.body_names]
+    assert len(landmark_levels(names)) >= 2, f"{name}: the up axis would not be checked"
