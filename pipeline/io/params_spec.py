@@ -116,12 +116,16 @@ class RetargetParamsSpec(_Section):
     max_gap_s: float = spec(0.1, float, lo=0, hi=60)
     min_seen_fraction: float = spec(0.5, float, lo=0, hi=1)
     max_rms_m: float = spec(0.05, float, lo=0, lo_open=True, hi=1)
+    min_valid_fraction: float = spec(0.8, float, lo=0, hi=1)
+    length_tolerance: float = spec(0.25, float, lo=0, lo_open=True, hi=1)
+    overfit_ratio: float = spec(10.0, float, lo=1)
     window_s: float = spec(0.5, float, lo=0, lo_open=True, hi=600)
     length_prior: float = spec(0.03, float, lo=0)
     lumbar_prior: float = spec(0.3, float, lo=0)
     move_markers: bool = spec(True, bool)
     prior_weight: float = spec(1e-4, float, lo=0)
     restart_rms: float = spec(0.015, float, lo=0, lo_open=True)
+    restart_factor: float = spec(2.0, float, lo=1)
     threads: int = spec(2, int, lo=1, hi=256)
     workers: int = spec(1, int, lo=1, hi=256)
 
@@ -144,6 +148,8 @@ class SegmentParams(_Section):
     n_waypoints: int = spec(100, int, lo=4, hi=10_000)
     speed_point: str = spec("wrist_r", str)
     grasp_point: str = spec("hand_r", str)
+    relative_threshold: float = spec(0.0, float, lo=0, hi=1)
+    speed_marker: str = spec("", str)
 
     def check(self) -> None:
         # imported here, not at the top: it compiles numba code (3 s)

@@ -20,7 +20,7 @@ import pyarrow as pa
 from tqdm import tqdm
 
 from pipeline.errors import InputError
-from pipeline.features import FEATURE_NAMES, Context
+from pipeline.features import FEATURE_NAMES, PARTNER_FEATURES, Context
 from pipeline.human.joints import JOINT_NAMES, MOTION_RANGE
 from pipeline.io.store import prepare_output_dir, publishing, read_table
 from pipeline.ioc.sampling import PerturbationNoise, perturbation_features
@@ -67,17 +67,18 @@ def demo_arrays(demos: pd.DataFrame, source: str) -> tuple[np.ndarray, np.ndarra
     return ids, reach, q, dt
 
 
-def contexts_by_demo(contexts: pd.DataFrame, source: str) -> dict[int, Context | None]:
-    """Context per demo id; None for a demo without a partner (it teaches nothing about the partner)."""
+def contexts_by_demo(contexts: pd.DataFrame, source: str) -> dict[int, Context]:
+    """Context per demo id; a demo without a partner gets :meth:`Context.without_partner` (its distance and
+    visibility features are not identifiable and read 0)."""
     if "demo_id" not in contexts.columns:
         raise InputError(f"{source}: missing column demo_id")
-    out: dict[int, Context | None] = {}
+    out: dict[int, Context] = {}
     for _, row in contexts.iterrows():
         passive_q, passive_body = context_passive(row)
-        if passive_body is None or not np.isfinite(passive_q).all():
-            out[int(row["demo_id"])] = None
-            continue
         _, objects = context_objects(row)
+        if passive_body is None or not np.isfinite(passive_q).all():
+            out[int(row["demo_id"])] = Context.without_partner(objects, body_from_lengths(row, "active_body_"))
+            continue
         out[int(row["demo_id"])] = Context(passive_q=passive_q, objects=objects,
                                            active_body=body_from_lengths(row, "active_body_"),
                                            passive_body=passive_body)
@@ -123,11 +124,7 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
         reaches = read_table(reaches_path).to_pandas()
         take_of_reach = dict(zip(reaches["reach_id"], reaches["take"].astype(str)))
     take = np.array([take_of_reach.get(r, "") for r in reach], dtype=object)
-    keep = np.array([ctx[int(i)] is not None for i in ids])
-    skipped = int((~keep).sum())
-    ids, reach, q, dt, take = ids[keep], reach[keep], q[keep], dt[keep], take[keep]
-    if len(ids) == 0:
-        raise InputError(f"{contexts_path}: no demonstration has a partner in its context")
+    alone = int(sum(not ctx[int(i)].has_partner for i in ids))
     order = np.lexsort((ids, take))  # take by take, as the partition of a larger run would be
     ids, reach, q, dt, take = ids[order], reach[order], q[order], dt[order], take[order]
 
@@ -165,7 +162,8 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
         if pool:  # a failed run stops its workers instead of leaving them to finish the queue
             pool.shutdown(cancel_futures=True)
         bar.close()
-    return {"demos": len(ids), "skipped_without_partner": skipped, "k": k, "rows": len(ids) * (k + 1)}
+    return {"demos": len(ids), "without_partner": alone, "k": k, "rows": len(ids) * (k + 1),
+            "not_identifiable": list(PARTNER_FEATURES) if alone == len(ids) else []}
 
 
 def view_table(kept: dict[int, np.ndarray], max_samples: int | None = None) -> pd.DataFrame:
@@ -198,5 +196,6 @@ def run(args: argparse.Namespace) -> int:
     prepare_output_dir(args.output)  # refuse an unusable -o before the work, not after it
     summary = sample(demos, contexts, args.input / "reaches.parquet", args.output, params)
     print(f"sample: {summary['demos']} demos × {summary['k'] + 1} samples → {args.output / 'features.parquet'}"
-          + (f" ({summary['skipped_without_partner']} demos without a partner skipped)" if summary["skipped_without_partner"] else ""))
+          + (f" ({summary['without_partner']} demos without a partner: their distance and visibility features "
+             "are not identifiable and read 0)" if summary["without_partner"] else ""))
     return 0
