@@ -1,5 +1,11 @@
-"""Trajectory planning: finite-difference matrices, smooth noise, STOMP."""
+"""Trajectory planning: finite-difference matrices, smooth noise, STOMP, and the classic baselines."""
 
+from pipeline.planning.baselines import (
+    min_jerk_hand,
+    min_jerk_joint,
+    min_jerk_profile,
+    weight_baselines,
+)
 from pipeline.planning.finite_difference import (
     difference_matrix,
     differences,
@@ -10,7 +16,13 @@ from pipeline.planning.finite_difference import (
     stencil,
 )
 from pipeline.planning.noise import SmoothNoise
-from pipeline.planning.stomp import StateCost, StompResult, StompSettings, smoothing_matrix, stomp
+from pipeline.planning.stomp import (
+    StateCost,
+    StompResult,
+    StompSettings,
+    smoothing_matrix,
+    stomp,
+)
 
 __all__ = [
     "SmoothNoise",
@@ -20,10 +32,14 @@ __all__ = [
     "difference_matrix",
     "differences",
     "free_waypoints",
+    "min_jerk_hand",
+    "min_jerk_joint",
+    "min_jerk_profile",
     "precision_matrix",
     "rest_to_rest",
     "row_waypoints",
     "smoothing_matrix",
     "stencil",
     "stomp",
+    "weight_baselines",
 ]

@@ -1,15 +1,22 @@
 """`mocap-ioc evaluate DIR3 DIR5 -o DIR6`: plan each held-out reach with the learned cost and baselines.
 
-For every held-out reach (``learn_metrics.json``) its full demonstration (cut 0) is replanned from the
-same start to the same grasp, in its own context, by STOMP followed by ``polish``, under:
+For every held-out reach (``learn_metrics.json``) its full demonstration (cut 0) is replanned between the
+same ends, on the same time grid, in its own context (``pipeline.evaluation.replan``), by:
 
-* ``learned``: the learned weights; ``uniform``: equal weights on every identifiable feature;
-  ``distance``: equal weights on the distance features only; ``zero``: no feature cost (the planner's
-  control cost alone); and ``straight``: the straight line in joint space, not planned.
+* ``learned``: STOMP + ``polish`` under the learned weights;
+* weight baselines, planned the same way: ``uniform`` (equal weights on every identifiable feature),
+  ``distance`` (the distance features only), ``smoothness_only`` (the learned weights restricted to the
+  smoothness family, renormalised) and ``zero`` (no feature cost: the planner's control cost alone, i.e.
+  minimum joint acceleration);
+* classic models, not planned: ``straight`` (the straight line in joint space), ``min_jerk_joint``
+  (minimum jerk in joint space) and ``min_jerk_hand`` (Flash & Hogan's straight minimum-jerk hand path,
+  through the IK with its posture prior).
 
 Per demo and method: DTW distance between joint-centre paths (pelvis, torso, shoulder, elbow, wrist),
 mean wrist error and goal error → ``evaluation.parquet``; the planned and human trajectories →
-``evaluation_paths.parquet``; medians per method → ``evaluate_metrics.json``.
+``evaluation_paths.parquet``; medians per method → ``evaluate_metrics.json`` and ``evaluate_plot.csv``;
+DTW per method and the wrist paths of three reaches (the learned cost's best, median, worst) →
+``evaluate.png``.
 """
 
 from __future__ import annotations
@@ -19,37 +26,36 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-import pandas as pd
-from tqdm import tqdm
-
 from pipeline.errors import InputError
-from pipeline.evaluation import reach_errors
-from pipeline.features import FAMILIES, FEATURE_NAMES
-from pipeline.human.joints import JOINT_NAMES
-from pipeline.io.store import read_table, write_json_atomic, write_table
-from pipeline.planning.reach import PLANNER_DEFAULTS, plan_reach, straight_line
 from pipeline.stages.params import add_params_arguments, params_from_args
-from pipeline.stages.sample import contexts_by_demo, demo_arrays
 
-DEFAULTS = {"seed": 0, **PLANNER_DEFAULTS, "max_demos": 50}
-METHODS = ("learned", "uniform", "distance", "zero", "straight")
-
-
-def baseline_weights(weights: pd.DataFrame) -> dict[str, np.ndarray]:
-    """Weight vectors on normalised features (Φ / normaliser) per method, each summing to 1 (0 for zero)."""
-    w = weights.set_index("feature").loc[list(FEATURE_NAMES)]
-    ok = w["identifiable"].to_numpy(dtype=bool)
-    uniform = ok / max(ok.sum(), 1)
-    distance = np.zeros(len(FEATURE_NAMES))
-    distance[FAMILIES["distance"]] = 1.0
-    distance *= ok
-    distance /= max(distance.sum(), 1e-300)
-    return {"learned": w["weight"].to_numpy(dtype=float), "uniform": uniform, "distance": distance,
-            "zero": np.zeros(len(FEATURE_NAMES))}
+# The planner's defaults are pipeline.planning.reach.PLANNER_DEFAULTS (a test holds them equal), written
+# out so that `mocap-ioc evaluate --help` does not import the planner.
+DEFAULTS = {"seed": 0, "stomp_iterations": 100, "stomp_rollouts": 15, "stomp_sigma": 0.05,
+            "control_weight": 1e-6, "polish_iterations": 200, "max_demos": 50}
 
 
 def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, progress: bool = True) -> dict:
+    import numpy as np
+    import pandas as pd
+    from tqdm import tqdm
+
+    from pipeline.evaluation.figure import (
+        evaluation_figure,
+        example_reaches,
+        wrist_paths,
+    )
+    from pipeline.evaluation.replan import METHODS, replan_reaches
+    from pipeline.features import FEATURE_NAMES
+    from pipeline.human.joints import JOINT_NAMES
+    from pipeline.io.store import (
+        published_together,
+        read_table,
+        write_json_atomic,
+        write_table,
+    )
+    from pipeline.stages.sample import contexts_by_demo, demo_arrays
+
     demos_path, contexts_path = segment_dir / "demos.parquet", segment_dir / "contexts.parquet"
     weights_path, metrics_path = learn_dir / "weights.parquet", learn_dir / "learn_metrics.json"
     for p in (demos_path, contexts_path, weights_path, metrics_path):
@@ -65,50 +71,46 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
     ids, reach, q, dt = demo_arrays(demos, str(demos_path))
     ctx = contexts_by_demo(read_table(contexts_path).to_pandas(), str(contexts_path))
     keep = [i for i, d in enumerate(ids) if ctx.get(int(d)) is not None][: int(params["max_demos"])]
-    weights = read_table(weights_path, contract="weights").to_pandas()
-    normaliser = weights.set_index("feature").loc[list(FEATURE_NAMES), "normaliser"].to_numpy(dtype=float)
-    methods = baseline_weights(weights)
+    weights = read_table(weights_path, contract="weights").to_pandas().set_index("feature").loc[list(FEATURE_NAMES)]
 
-    rows, paths = [], []
-    bar = tqdm(total=len(keep) * len(METHODS), desc="evaluate", unit="plan", file=sys.stderr, disable=not progress)
-    for i in keep:
-        demo_id, c = int(ids[i]), ctx[int(ids[i])]
-        plans = {}
-        for k, (method, w) in enumerate(methods.items()):
-            # a stream per method, so that a baseline's plan does not depend on what the learned one drew
-            rng = np.random.default_rng([int(params["seed"]), demo_id, k])
-            plans[method] = plan_reach(q[i], w, normaliser, c, float(dt[i]), params, rng)
-            bar.update(1)
-        plans["straight"] = straight_line(q[i])
-        bar.update(1)
+    bar = tqdm(total=len(keep), desc="evaluate", unit="reach", file=sys.stderr, disable=not progress)
+    result = replan_reaches(ids[keep], reach[keep], q[keep], dt[keep], [ctx[int(ids[i])] for i in keep],
+                            weights["weight"].to_numpy(dtype=float), weights["identifiable"].to_numpy(dtype=bool),
+                            weights["normaliser"].to_numpy(dtype=float), params, progress=bar.update)
+    bar.close()
+    table = pd.DataFrame(result.rows)
+    paths = []
+    for demo_id, plans in result.plans.items():
         for method, traj in plans.items():
-            rows.append({"demo_id": demo_id, "reach_id": int(reach[i]), "method": method,
-                         **reach_errors(traj, q[i], c.active_body)})
-        for method, traj in {"human": q[i], **plans}.items():
             frame = pd.DataFrame(traj, columns=list(JOINT_NAMES))
             frame.insert(0, "i", np.arange(len(traj)))
             frame.insert(0, "method", method)
             frame.insert(0, "demo_id", demo_id)
             paths.append(frame)
-    bar.close()
-    table = pd.DataFrame(rows)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    inputs = [demos_path, contexts_path, weights_path]
-    write_table(table, out_dir / "evaluation.parquet", contract="evaluation", version="1", params=params, inputs=inputs)
-    write_table(pd.concat(paths, ignore_index=True), out_dir / "evaluation_paths.parquet", contract="evaluation_paths",
-                version="1", params=params, inputs=inputs)
-    medians = table.groupby("method")[["dtw_m", "wrist_error_m", "goal_error_m"]].median()
+
+    medians = table.groupby("method")[["dtw_m", "wrist_error_m", "goal_error_m"]].median().loc[list(METHODS)]
     learned = medians.loc["learned", "dtw_m"]
     metrics = {
         "demos": len(keep),
         "median": {m: medians.loc[m].to_dict() for m in medians.index},
         "learned_beats_every_baseline": bool(all(learned < medians.loc[m, "dtw_m"] for m in medians.index if m != "learned")),
+        "min_jerk_hand_ik_residual_m": result.hand_ik_residual_m,
     }
-    write_json_atomic(metrics, out_dir / "evaluate_metrics.json")
-    plot = out_dir / "evaluate_plot.csv"
-    tmp = plot.with_name(f".{plot.name}.tmp")
-    medians.reset_index()[["method", "dtw_m", "wrist_error_m"]].to_csv(tmp, index=False)
-    tmp.replace(plot)
+    dtw = {m: g["dtw_m"].to_numpy() for m, g in table.groupby("method", sort=False)}
+    learned_dtw = dict(zip(table.loc[table["method"] == "learned", "demo_id"],
+                           table.loc[table["method"] == "learned", "dtw_m"]))
+    examples = [(label, wrist_paths(result.plans[d], ctx[d].active_body)) for d, label in example_reaches(learned_dtw)]
+    figure = evaluation_figure(dtw, examples, title=f"evaluate: {len(keep)} held-out reaches, best median first")
+
+    inputs = [demos_path, contexts_path, weights_path]
+    with published_together(out_dir, "evaluate") as staging:
+        write_table(table, staging / "evaluation.parquet", contract="evaluation", version="1", params=params,
+                    inputs=inputs)
+        write_table(pd.concat(paths, ignore_index=True), staging / "evaluation_paths.parquet",
+                    contract="evaluation_paths", version="1", params=params, inputs=inputs)
+        write_json_atomic(metrics, staging / "evaluate_metrics.json")
+        medians.reset_index()[["method", "dtw_m", "wrist_error_m"]].to_csv(staging / "evaluate_plot.csv", index=False)
+        figure.savefig(staging / "evaluate.png", dpi=110)
     return metrics
 
 

@@ -1,0 +1,77 @@
+"""Replanning demonstrated reaches with a learned cost and with every baseline, and their errors.
+
+Every method plans between the demonstration's ends on its time grid (same N waypoints, same δt):
+
+* cost-based, STOMP + ``polish`` from the straight line (``pipeline.planning.reach.plan_reach``) under the
+  weights ``learned`` and the weight baselines of ``pipeline.planning.baselines.weight_baselines``
+  (``uniform``, ``distance``, ``zero`` = minimum joint acceleration, ``smoothness_only``);
+* not planned: ``straight`` (the straight line in joint space at constant speed), ``min_jerk_joint`` and
+  ``min_jerk_hand`` (``pipeline.planning.baselines``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pipeline.evaluation.metrics import reach_errors
+from pipeline.planning.baselines import min_jerk_hand, min_jerk_joint, weight_baselines
+from pipeline.planning.reach import plan_reach, straight_line
+
+#: each cost-based method's random stream index (fixed, so that adding a method moves no other's plan)
+STREAMS = {"learned": 0, "uniform": 1, "distance": 2, "zero": 3, "smoothness_only": 4}
+METHODS: tuple[str, ...] = (*STREAMS, "straight", "min_jerk_joint", "min_jerk_hand")
+
+
+@dataclass
+class Replanned:
+    """``rows``: one dict per demo and method (demo_id, reach_id, method, dtw_m, wrist_error_m,
+    goal_error_m); ``plans``: demo_id → method → trajectory (N, 15), "human" included; ``hand_ik_residual_m``:
+    the largest IK residual of a ``min_jerk_hand`` waypoint."""
+
+    rows: list[dict] = field(default_factory=list)
+    plans: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
+    hand_ik_residual_m: float = 0.0
+
+
+def replan(demo: np.ndarray, dt: float, ctx, weights: dict[str, np.ndarray], normaliser: np.ndarray,
+           params: dict, seed: int, demo_id: int) -> tuple[dict[str, np.ndarray], float]:
+    """Every method's plan of one demonstration ``(N, 15)``, and the hand path's IK residual (m).
+    ``weights``: the cost-based methods' weights on the normalised features."""
+    plans = {}
+    for method, w in weights.items():
+        # a stream per method, so that a baseline's plan does not depend on what another one drew
+        rng = np.random.default_rng([int(seed), int(demo_id), STREAMS[method]])
+        plans[method] = plan_reach(demo, w, normaliser, ctx, float(dt), params, rng)
+    plans["straight"] = straight_line(demo)
+    plans["min_jerk_joint"] = min_jerk_joint(demo[0], demo[-1], len(demo))
+    plans["min_jerk_hand"], residual = min_jerk_hand(demo[0], demo[-1], len(demo), ctx.active_body)
+    return plans, residual
+
+
+def replan_reaches(ids: np.ndarray, reaches: np.ndarray, q: np.ndarray, dt: np.ndarray, contexts: list,
+                   learned: np.ndarray, identifiable: np.ndarray, normaliser: np.ndarray, params: dict,
+                   progress: Callable[[int], None] | None = None) -> Replanned:
+    """Replan demonstrations ``q`` (D, N, 15) with ids ``ids`` (D,), reach ids ``reaches`` (D,), time steps
+    ``dt`` (D,) and contexts (D,) by every method of METHODS; ``learned``, ``identifiable`` and ``normaliser``
+    (34,) from the weights table; ``params``: the planner's (``PLANNER_DEFAULTS``) and ``seed``.
+    ``progress`` is called with 1 after each demonstration."""
+    weights = {"learned": np.asarray(learned, dtype=float), **weight_baselines(learned, identifiable)}
+    weights = {m: weights[m] for m in STREAMS}
+    out = Replanned()
+    for demo_id, reach_id, demo, step, ctx in zip(ids, reaches, q, dt, contexts):
+        plans, residual = replan(demo, float(step), ctx, weights, normaliser, params, int(params["seed"]),
+                                 int(demo_id))
+        out.hand_ik_residual_m = max(out.hand_ik_residual_m, residual)
+        for method in METHODS:
+            out.rows.append({"demo_id": int(demo_id), "reach_id": int(reach_id), "method": method,
+                             **reach_errors(plans[method], demo, ctx.active_body)})
+        out.plans[int(demo_id)] = {"human": demo, **{m: plans[m] for m in METHODS}}
+        if progress is not None:
+            progress(1)
+    return out
+
+
+__all__ = ["METHODS", "Replanned", "replan", "replan_reaches"]
