@@ -56,21 +56,19 @@ def evaluation_figure(dtw_by_method: dict[str, np.ndarray], examples: list[tuple
     ax = fig.add_subplot(grid[0, :])
     order = sorted(methods, key=lambda m: np.median(dtw_by_method[m]))
     data = [np.asarray(dtw_by_method[m], dtype=float) * 100.0 for m in order]
-    box = ax.boxplot(data, vert=False, patch_artist=True, widths=0.6, showfliers=False,
+    box = ax.boxplot(data, patch_artist=True, widths=0.6, showfliers=False,
                      medianprops={"color": "black"})  # every reach is drawn as a dot
     for patch, m in zip(box["boxes"], order):
         patch.set_facecolor(colors[m])
         patch.set_alpha(0.6)
-    ax.set_yticks(range(1, len(order) + 1), order)
-    ax.invert_yaxis()
-    ax.set_xscale("log")
-    ax.set_xlabel("DTW between joint-centre paths, planned vs human (cm, log scale)")
-    for y, (m, d) in enumerate(zip(order, data), start=1):
-        ax.plot(d, np.full(len(d), y) + np.linspace(-0.15, 0.15, len(d)), ".", color="black", ms=3, zorder=4)
-        ax.annotate(f"median {np.median(d):.2f} cm", (1.0, y), xycoords=("axes fraction", "data"),
-                    xytext=(4, 0), textcoords="offset points", va="center", fontsize=8)
-    ax.set_title(title or f"{len(data[0]) if data else 0} held-out reaches, best median first")
-    ax.grid(axis="x", which="both", alpha=0.3)
+    ax.set_xticks(range(1, len(order) + 1), [f"{m}\n{np.median(d):.2f} cm" for m, d in zip(order, data)],
+                  fontsize=9)
+    ax.set_yscale("log")
+    ax.set_ylabel("DTW, planned vs human\njoint-centre paths (cm, log)")
+    for x, d in enumerate(data, start=1):
+        ax.plot(np.full(len(d), x) + np.linspace(-0.15, 0.15, len(d)), d, ".", color="black", ms=3, zorder=4)
+    ax.set_title(title or f"{len(data[0]) if data else 0} held-out reaches, best median first (median under each)")
+    ax.grid(axis="y", which="both", alpha=0.3)
 
     for k, (label, paths) in enumerate(examples):
         human = paths["human"]

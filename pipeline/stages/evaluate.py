@@ -100,7 +100,7 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
     learned_dtw = dict(zip(table.loc[table["method"] == "learned", "demo_id"],
                            table.loc[table["method"] == "learned", "dtw_m"]))
     examples = [(label, wrist_paths(result.plans[d], ctx[d].active_body)) for d, label in example_reaches(learned_dtw)]
-    figure = evaluation_figure(dtw, examples, title=f"evaluate: {len(keep)} held-out reaches, best median first")
+    figure = evaluation_figure(dtw, examples, title=f"evaluate: {len(keep)} held-out reaches, best median first (median under each)")
 
     inputs = [demos_path, contexts_path, weights_path]
     with published_together(out_dir, "evaluate") as staging:
