@@ -7,7 +7,8 @@ from hypothesis import strategies as st
 
 from pipeline.errors import InputError
 from pipeline.ioc.matching import MatchingRun
-from pipeline.stages.learn import DEFAULTS, compared_minima, learn
+from pipeline.ioc.trajectory_matching import compared_minima
+from pipeline.stages.learn import DEFAULTS, learn, summary
 
 
 def _run(name: str, loss: float, weights) -> MatchingRun:
@@ -53,3 +54,12 @@ def test_learn_refuses_an_unknown_method_and_matching_without_the_segment_output
     with pytest.raises(InputError, match=r"segment/demos.parquet: not found \(run `mocap-ioc segment`"):
         learn(features, tmp_path / "out", DEFAULTS, segment_dir=tmp_path / "segment")
     assert not (tmp_path / "out").exists()
+
+
+def test_the_summary_line_says_n_a_when_nothing_was_held_out():
+    metrics = {"method": "matching", "demos_train": 10, "iterations": 3, "loss": 1.25, "heldout_nll": None,
+               "uniform_nll": None}
+    line = summary(metrics, {"smoothness/joint-jerk": 0.7, "effort/potential": 0.3})
+    assert "held-out NLL n/a (uniform n/a)" in line
+    assert line.endswith("top weights: smoothness/joint-jerk 0.700, effort/potential 0.300")
+    assert "held-out NLL 0.5 (uniform 2)" in summary({**metrics, "heldout_nll": 0.5, "uniform_nll": 2.0}, {})

@@ -9,7 +9,7 @@ from numpy.testing import assert_allclose
 from pipeline.features import FEATURE_NAMES, Context
 from pipeline.human.body import Body
 from pipeline.human.joints import BODY_JOINTS, JOINT_NAMES, LOWER, MOTION_RANGE, REST, UPPER
-from pipeline.ioc.matching import build_demo, fit_matching, freeze_pelvis, matching_loss, noise_std
+from pipeline.ioc.matching import build_demo, search_starts, freeze_pelvis, matching_loss, noise_std
 from pipeline.ioc.normalise import difference_normaliser
 from pipeline.ioc.sampling import PerturbationNoise, perturbation_features
 
@@ -61,11 +61,11 @@ def test_loss_at_its_own_fitted_offsets_is_the_loss():
     assert matching_loss(v, demos, noise_var, 2, offsets=offsets + np.deg2rad(0.5))[0] > loss
 
 
-def test_fit_matching_in_worker_processes_gives_the_same_runs():
+def test_search_starts_in_worker_processes_gives_the_same_runs():
     demos, noise_var = _small_problem()
     starts = {"uniform": np.ones(3), "joint-acceleration": np.array([1.0, 0.01, 0.01])}
-    serial = fit_matching(demos, noise_var, 2, starts, max_iter=20)
-    parallel = fit_matching(demos, noise_var, 2, starts, max_iter=20, workers=2)
+    serial = search_starts(demos, noise_var, 2, starts, max_iter=20)
+    parallel = search_starts(demos, noise_var, 2, starts, max_iter=20, workers=2)
     assert [r.start for r in parallel] == list(starts)
     for a, b in zip(serial, parallel):
         assert_allclose(b.weights, a.weights, rtol=1e-12)
@@ -128,7 +128,7 @@ def test_learns_the_fixture_weights_from_its_exact_plans():
     demos = [build_demo(q, ctx, dt, features, scale[features], subjects.index(s), noise_var) for q, ctx, dt, s in plans]
     starts = {"uniform": np.ones(len(features)),
               "joint-velocity": np.eye(len(features))[list(features).index(FEATURE_NAMES.index("smoothness/joint-velocity"))] + 1e-2}
-    runs = fit_matching(demos, noise_var, len(subjects), starts)
+    runs = search_starts(demos, noise_var, len(subjects), starts)
     best = min(runs, key=lambda r: r.loss)
     truth = w_true[features] * scale[features]
     cosine = best.weights @ truth / np.linalg.norm(best.weights) / np.linalg.norm(truth)

@@ -12,13 +12,23 @@ from pipeline.ioc.pi_irl import (
     pi_irl_from_differences,
     select_lambda,
 )
+from pipeline.ioc.trajectory_matching import (
+    MatchingResult,
+    MatchingSettings,
+    Reaches,
+    fit_matching,
+)
 
 __all__ = [
     "DEFAULT_LAM",
     "IrlResult",
     "LambdaSelection",
+    "MatchingResult",
+    "MatchingSettings",
+    "Reaches",
     "difference_normaliser",
     "feature_differences",
+    "fit_matching",
     "loss_and_gradient",
     "negative_log_likelihood",
     "pi_irl",

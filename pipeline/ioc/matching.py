@@ -24,26 +24,32 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
 from scipy.optimize import minimize
+from threadpoolctl import threadpool_limits
 
 from pipeline.errors import InputError
 from pipeline.features.context import Context
 from pipeline.human.joints import BODY_JOINTS
-from pipeline.ioc.quadratic_model import BAND_WAYPOINTS, NB, joint_acceleration_model, quadratic_model
-
-BW = (BAND_WAYPOINTS + 1) * NB - 1  # sub-diagonals of a waypoint-major model Hessian
+from pipeline.ioc.quadratic_model import (
+    NB,
+    joint_acceleration_model,
+    quadratic_model_banded,
+)
 
 
 @dataclass(frozen=True)
 class MatchingDemo:
     """One demonstration's quadratic models over the features k: g (K, 9N), the free-free band of H
-    (K, BW+1, n_free) in LAPACK lower storage, the free-boundary block (K, n_free, n_b), the data
-    y = x − x₀ (9N,) and its subject's index."""
+    (K, BAND_ROWS, n_free) in LAPACK lower storage, H's free-boundary block on the free rows that
+    touch the boundary (K, len(coupling_rows), n_b) and those rows (indices into the free variables),
+    the data y = x − x₀ (9N,) and its subject's index."""
 
     g: np.ndarray
     band: np.ndarray
     coupling: np.ndarray
+    coupling_rows: np.ndarray
     y: np.ndarray
     subject: int
 
@@ -82,21 +88,21 @@ def _indices(n_waypoints: int, n_boundary: int) -> tuple[np.ndarray, np.ndarray]
     return boundary, np.arange(n_boundary * NB, (n_waypoints - n_boundary) * NB)
 
 
-def _to_band(h: np.ndarray) -> np.ndarray:
-    nf = h.shape[-1]
-    out = np.zeros(h.shape[:-2] + (BW + 1, nf))
-    for u in range(BW + 1):
-        out[..., u, : nf - u] = np.diagonal(h, offset=-u, axis1=-2, axis2=-1)
-    return out
-
-
-def _band_matvec(band: np.ndarray, x: np.ndarray) -> np.ndarray:
-    nf = band.shape[-1]
-    y = band[..., 0, :] * x
-    for u in range(1, BW + 1):
-        y[..., u:] += band[..., u, : nf - u] * x[: nf - u]
-        y[..., : nf - u] += band[..., u, : nf - u] * x[u:]
-    return y
+def _split_band(band: np.ndarray, boundary: np.ndarray, free: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The free-free band ``(..., BAND_ROWS, n_free)``, the free-boundary block on the free rows within
+    the band of a boundary variable ``(..., rows, n_b)`` and those rows, of full lower bands
+    ``(..., BAND_ROWS, 9N)`` (``free`` contiguous)."""
+    rows_in_band = band.shape[-2]
+    n_free = len(free)
+    ff = band[..., free[0]: free[-1] + 1].copy()
+    beyond = np.arange(n_free)[None, :] + np.arange(rows_in_band)[:, None] >= n_free  # rows past the free block
+    ff[..., beyond] = 0.0
+    near = np.abs(free[:, None] - boundary[None, :]).min(axis=1) < rows_in_band
+    rows = np.flatnonzero(near)
+    r, c = free[rows][:, None], boundary[None, :]
+    u = np.abs(r - c)
+    coupling = np.where(u < rows_in_band, band[..., np.minimum(u, rows_in_band - 1), np.minimum(r, c)], 0.0)
+    return ff, coupling, rows
 
 
 def _cholesky(band: np.ndarray) -> np.ndarray:
@@ -120,10 +126,18 @@ class _Plan:
     def __init__(self, band: np.ndarray, coupling: np.ndarray, g: np.ndarray, boundary: np.ndarray,
                  free: np.ndarray, s_b: np.ndarray, s_f: np.ndarray):
         self.factor = (_cholesky(band), True)
-        self.c = -cho_solve_banded(self.factor, g[free])
-        self.a = -cho_solve_banded(self.factor, coupling)
+        # c and A in one banded solve: their right-hand sides share the factor
+        solved = cho_solve_banded(self.factor, np.column_stack([g[free], coupling]))
+        self.c, self.a = -solved[:, 0], -solved[:, 1:]
         self.boundary, self.free, self.s_b, self.s_f = boundary, free, s_b, s_f
         self.normal = np.diag(1 / s_b) + self.a.T @ (self.a / s_f[:, None])
+
+    @classmethod
+    def of(cls, v: np.ndarray, demo: MatchingDemo, boundary: np.ndarray, free: np.ndarray, s: np.ndarray) -> _Plan:
+        """The plan of the cost vᵀΦ's quadratic model for ``demo``."""
+        coupling = np.zeros((len(free), len(boundary)))
+        coupling[demo.coupling_rows] = np.tensordot(v, demo.coupling, 1)
+        return cls(np.tensordot(v, demo.band, 1), coupling, v @ demo.g, boundary, free, s[boundary], s[free])
 
     def delta(self, y: np.ndarray, with_c: bool = True) -> np.ndarray:
         """The plan's δ whose boundary best fits data y ``(n,)`` or ``(n, m)`` column by column (with
@@ -149,48 +163,71 @@ def build_demo(q: np.ndarray, ctx: Context, dt: float, features: np.ndarray, sca
         raise InputError(f"a demonstration of {n} waypoints is too short for {n_boundary} boundary waypoints a side")
     boundary, free = _indices(n, n_boundary)
     s = np.tile(noise_var, n)
-    g_acc, h_acc = joint_acceleration_model(q, dt)
-    fit = _Plan(_to_band(h_acc[np.ix_(free, free)]), h_acc[np.ix_(free, boundary)], g_acc, boundary, free,
-                s[boundary], s[free]).delta(np.zeros(n * NB))
+    g_acc, band_acc = joint_acceleration_model(q, dt, banded=True)
+    ff, coupling, rows = _split_band(band_acc, boundary, free)
+    dense_coupling = np.zeros((len(free), len(boundary)))
+    dense_coupling[rows] = coupling
+    fit = _Plan(ff, dense_coupling, g_acc, boundary, free, s[boundary], s[free]).delta(np.zeros(n * NB))
     x0 = q.copy()
     x0[:, BODY_JOINTS] += fit.reshape(n, NB)
-    g, h = quadratic_model(x0, ctx, dt, kink_step=kink_step)
-    g, h = g[features] / scale[:, None], h[features] / scale[:, None, None]
-    return MatchingDemo(g=g, band=_to_band(h[:, free][:, :, free]), coupling=np.ascontiguousarray(h[:, free][:, :, boundary]),
+    g, band = quadratic_model_banded(x0, ctx, dt, kink_step=kink_step)
+    ff, coupling, rows = _split_band(band[features] / scale[:, None, None], boundary, free)
+    return MatchingDemo(g=g[features] / scale[:, None], band=ff, coupling=coupling, coupling_rows=rows,
                         y=(q - x0)[:, BODY_JOINTS].ravel(), subject=subject)
+
+
+def _band_contraction(a: np.ndarray, x: np.ndarray, rows_in_band: int) -> np.ndarray:
+    """P ``(rows_in_band, n)`` with Σ_{u,i} band[u, i] P[u, i] = aᵀ H x for the symmetric H whose lower
+    band is ``band``: P[0] = a ⊙ x, P[u, i] = a_{i+u} x_i + a_i x_{i+u}."""
+    n = len(a)
+    shifted_a = sliding_window_view(np.r_[a, np.zeros(rows_in_band - 1)], rows_in_band)  # [i, u] = a_{i+u}
+    shifted_x = sliding_window_view(np.r_[x, np.zeros(rows_in_band - 1)], rows_in_band)
+    p = shifted_a * x[:, None] + a[:, None] * shifted_x
+    p[:, 0] = a * x
+    return np.ascontiguousarray(p[:n].T)
 
 
 def matching_loss(v: np.ndarray, demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: int,
                   offset_std: float = np.deg2rad(5.0), n_boundary: int = 2,
                   offsets: np.ndarray | None = None) -> tuple[float, np.ndarray, np.ndarray]:
     """J(v), dJ/dv and the fitted offsets o ``(n_subjects, 9)`` (with ``offsets`` given, J at those: the
-    fit of new reaches of the same subjects; the gradient then ignores their dependence on v)."""
+    fit of new reaches of the same subjects; the gradient then ignores their dependence on v).
+
+    The residual is linear in o, r_d(o) = r_d(0) + R_d o_s with R_d = δ_lin(E) − E (E stacks the
+    identity per waypoint), so one plan per demonstration serves both the normal equations of o and
+    the gradient."""
     n = len(demos[0].y)
     n_waypoints = n // NB
     boundary, free = _indices(n_waypoints, n_boundary)
     s = np.tile(noise_var, n_waypoints)
     e = np.tile(np.eye(NB), (n_waypoints, 1))
-    plans = [_Plan(np.tensordot(v, d.band, 1), np.tensordot(v, d.coupling, 1), v @ d.g, boundary, free,
-                   s[boundary], s[free]) for d in demos]
+    plans, r0, dr = [], [], []
+    for d in demos:
+        p = _Plan.of(v, d, boundary, free, s)
+        lin = p.delta(np.column_stack([d.y, e]), with_c=False)
+        lin[:, 0] += p.delta(np.zeros(n))  # the plan of y: its linear part plus that of c
+        plans.append(p)
+        r0.append(d.y - lin[:, 0])
+        dr.append(lin[:, 1:] - e)
     if offsets is None:
-        # o enters the residual r = (y − E o) − δ(y − E o) linearly; its normal equations sum over demos.
         normal = np.tile(np.eye(NB) / offset_std**2, (n_subjects, 1, 1))
         rhs = np.zeros((n_subjects, NB))
-        for d, p in zip(demos, plans):
-            r0 = d.y - p.delta(d.y)
-            dr = p.delta(e, with_c=False) - e
-            normal[d.subject] += dr.T @ (dr / s[:, None])
-            rhs[d.subject] -= dr.T @ (r0 / s)
+        for d, r, m in zip(demos, r0, dr):
+            normal[d.subject] += m.T @ (m / s[:, None])
+            rhs[d.subject] -= m.T @ (r / s)
         offsets = np.linalg.solve(normal, rhs[..., None])[..., 0]
     loss = float(np.sum(offsets**2) / offset_std**2)
     grad = np.zeros(len(v))
-    for d, p in zip(demos, plans):
-        y = d.y - e @ offsets[d.subject]
-        delta = p.delta(y)
-        r = y - delta
+    for d, p, r, m in zip(demos, plans, r0, dr):
+        o = offsets[d.subject]
+        r = r + m @ o
+        delta = d.y - e @ o - r
         loss += float(r @ (r / s))
         a = cho_solve_banded(p.factor, r[free] / s[free])
-        grad += 2 * ((_band_matvec(d.band, delta[free]) + d.coupling @ delta[boundary]) @ a + d.g[:, free] @ a)
+        k = len(v)
+        grad += 2 * (d.band.reshape(k, -1) @ _band_contraction(a, delta[free], d.band.shape[1]).ravel()
+                     + d.coupling.reshape(k, -1) @ np.outer(a[d.coupling_rows], delta[boundary]).ravel()
+                     + d.g[:, free] @ a)
     return loss, grad, offsets
 
 
@@ -222,6 +259,7 @@ _WORKER: dict = {}
 
 
 def _init_worker(*args) -> None:
+    threadpool_limits(1)  # see trajectory_matching: small banded solves, slower with BLAS threads
     _WORKER["args"] = args
 
 
@@ -229,7 +267,7 @@ def _search_in_worker(name: str, v0: np.ndarray) -> MatchingRun:
     return _search(*_WORKER["args"], name, v0)
 
 
-def fit_matching(demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: int,
+def search_starts(demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: int,
                  starts: dict[str, np.ndarray], max_iter: int = 150, offset_std: float = np.deg2rad(5.0),
                  workers: int = 1, progress=None) -> list[MatchingRun]:
     """Minimise J over the simplex (J is scale-free) by L-BFGS on log v from each start, the starts in

@@ -15,7 +15,8 @@
   the demonstrations' error (~0.5°) is the model of the feature smoothed at that scale.
 
 Every H is banded: no stencil spans more than 4 waypoints, so H couples waypoints at most
-``BAND_WAYPOINTS`` = 3 apart.
+``BAND_WAYPOINTS`` = 3 apart, and ``quadratic_model_banded`` builds it in LAPACK's lower band storage,
+``band[u, c] = H[c + u, c]`` for u < ``BAND_ROWS``, without forming the dense (9N, 9N) matrix.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from pipeline.human.kinematics import POINT_INDEX, point_jacobians
 
 NB = len(BODY_JOINTS)
 BAND_WAYPOINTS = 3
+BAND_ROWS = (BAND_WAYPOINTS + 1) * NB  # diagonals of H in lower band storage, the main one included
 JOINT_ACCELERATION = FEATURE_NAMES.index("smoothness/joint-acceleration")
 _SMOOTH = FAMILIES["smoothness"].start
 KINKED = [FEATURE_NAMES.index("effort/displacement"), FEATURE_NAMES.index("effort/discomfort")]
@@ -47,19 +49,56 @@ def difference_operator(n: int, order: int) -> np.ndarray:
     return d
 
 
-def joint_acceleration_model(q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """g (9N,) and H (9N, 9N) of smoothness/joint-acceleration, Φ = δt⁻³ Σ‖D₂ (q ⊙ s)‖², exactly."""
+# (a, b) of the entries of a block w waypoints below the diagonal that the lower band stores
+_ROW, _COL = np.indices((NB, NB))
+_PAIRS = [(_ROW[NB * w + _ROW - _COL >= 0], _COL[NB * w + _ROW - _COL >= 0]) for w in range(BAND_WAYPOINTS + 1)]
+
+
+def _place_blocks(band: np.ndarray, blocks: np.ndarray, w: int) -> None:
+    """Add the blocks H[i + w, ·, i, ·] ``(..., N − w, 9, 9)`` (rows: body joint of waypoint i + w,
+    columns: of waypoint i) into the lower band ``(..., BAND_ROWS, 9N)``."""
+    n = blocks.shape[-3] + w
+    a, b = _PAIRS[w]
+    u = NB * w + a - b
+    cols = np.arange(n - w)[:, None] * NB + b[None, :]  # (N − w, entries)
+    band[..., u[None, :], cols] += blocks[..., a, b]
+
+
+def dense_hessian(band: np.ndarray) -> np.ndarray:
+    """The symmetric matrices ``(..., n, n)`` of lower bands ``(..., BAND_ROWS, n)``."""
+    n = band.shape[-1]
+    h = np.zeros(band.shape[:-2] + (n, n))
+    for u in range(band.shape[-2]):
+        i = np.arange(n - u)
+        h[..., i + u, i] = band[..., u, : n - u]
+        h[..., i, i + u] = band[..., u, : n - u]
+    return h
+
+
+def _joint_acceleration_banded(q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     n = q.shape[0]
     d = difference_operator(n, 2)
-    s2 = JOINT_SCALE[BODY_JOINTS] ** 2
     dtd = 2.0 / dt**3 * (d.T @ d)
     g = (dtd @ (q * JOINT_SCALE**2))[:, BODY_JOINTS].ravel()
-    return g, np.kron(dtd, np.diag(s2))
+    band = np.zeros((BAND_ROWS, n * NB))
+    s2 = np.diag(JOINT_SCALE[BODY_JOINTS] ** 2)
+    for w in range(3):
+        _place_blocks(band, np.diagonal(dtd, -w)[:, None, None] * s2, w)
+    return g, band
 
 
-def _task_blocks(q: np.ndarray, ctx: Context, dt: float, step: float) -> tuple[np.ndarray, np.ndarray]:
-    """g (F_task, N, 9) and per-waypoint H blocks (F_task, N, 9, 9) of the per-waypoint features."""
-    n_task = _SMOOTH
+def joint_acceleration_model(q: np.ndarray, dt: float, banded: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """g (9N,) and H (9N, 9N) of smoothness/joint-acceleration, Φ = δt⁻³ Σ‖D₂ (q ⊙ s)‖², exactly
+    (with ``banded``: H as its lower band ``(BAND_ROWS, 9N)``)."""
+    g, band = _joint_acceleration_banded(q, dt)
+    return (g, band) if banded else (g, dense_hessian(band))
+
+
+def _task_blocks(q: np.ndarray, ctx: Context, dt: float, step: float,
+                 features: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """g (F_task, N, 9) and per-waypoint H blocks (F_task, N, 9, 9) of the per-waypoint features (with
+    ``features``: of those task features only, in that order)."""
+    features = np.arange(_SMOOTH) if features is None else np.asarray(features)
     pairs = [(a, b) for a in range(NB) for b in range(a + 1, NB)]
     batch = [q]
     for a in range(NB):
@@ -73,10 +112,10 @@ def _task_blocks(q: np.ndarray, ctx: Context, dt: float, step: float) -> tuple[n
             x[:, BODY_JOINTS[a]] += sa * step
             x[:, BODY_JOINTS[b]] += sb * step
             batch.append(x)
-    phi = waypoint_features(np.stack(batch), ctx, dt)[..., :n_task] * dt  # (E, N, F_task)
+    phi = waypoint_features(np.stack(batch), ctx, dt)[..., features] * dt  # (E, N, F_task)
     n = q.shape[0]
-    g = np.zeros((n_task, n, NB))
-    blocks = np.zeros((n_task, n, NB, NB))
+    g = np.zeros((len(features), n, NB))
+    blocks = np.zeros((len(features), n, NB, NB))
     for a in range(NB):
         plus, minus = phi[1 + 2 * a], phi[2 + 2 * a]
         g[:, :, a] = ((plus - minus) / (2 * step)).T
@@ -88,49 +127,62 @@ def _task_blocks(q: np.ndarray, ctx: Context, dt: float, step: float) -> tuple[n
     # Kinks (|·| in displacement, limits in discomfort) make raw blocks indefinite; a model to be
     # minimised needs them PSD.
     ev, u = np.linalg.eigh(blocks)
-    return g, np.einsum("fiab,fib,ficb->fiac", u, np.maximum(ev, 0.0), u)
+    return g, (u * np.maximum(ev, 0.0)[..., None, :]) @ np.swapaxes(u, -1, -2)
 
 
 def _smoothness_terms(y: np.ndarray, jac: np.ndarray, dt: float) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(g (N, 9), H (N, 9, N, 9)) of length, velocity², acceleration², jerk² of path y (N, m) whose
-    Jacobians wrt the body joints are jac (N, m, 9) — Gauss–Newton when y is nonlinear in q."""
-    n = y.shape[0]
+    """(g (N, 9), H's lower band (BAND_ROWS, 9N)) of length, velocity², acceleration², jerk² of path
+    y (N, m) whose Jacobians wrt the body joints are jac (N, m, 9) — Gauss–Newton when y is nonlinear
+    in q. Each H is Σ_r D_ri D_rj Jᵢᵀ M_r Jⱼ over the difference rows r (M_r: the projection of the
+    length's Hessian, or 2c·I for a sum of squares), built per waypoint offset w = i − j ≤ 3."""
+    n, m = y.shape
     out = []
     d1 = difference_operator(n, 1)
     dy = d1 @ y
     length = np.linalg.norm(dy, axis=1)
     u = dy / np.where(length > 0, length, 1.0)[:, None]
-    proj = (np.eye(y.shape[1]) - u[:, :, None] * u[:, None, :]) / np.where(length > 0, length, np.inf)[:, None, None]
-    hy = np.einsum("ri,rmk,rj->imjk", d1, proj, d1, optimize=True)
-    out.append((np.einsum("ima,im->ia", jac, d1.T @ u), np.einsum("ima,imjk,jkb->iajb", jac, hy, jac, optimize=True)))
+    proj = (np.eye(m) - u[:, :, None] * u[:, None, :]) / np.where(length > 0, length, np.inf)[:, None, None]
+    terms = [(d1.T @ u, d1, proj)]
     for order, c in ((1, 1 / dt), (2, 1 / dt**3), (3, 1 / dt**5)):
         d = difference_operator(n, order)
-        dtd = 2 * c * (d.T @ d)
-        out.append((np.einsum("ima,im->ia", jac, dtd @ y), np.einsum("ij,ima,jmb->iajb", dtd, jac, jac, optimize=True)))
+        terms.append((2 * c * (d.T @ (d @ y)), d, np.broadcast_to(2 * c * np.eye(m), (d.shape[0], m, m))))
+    for grad_y, d, mr in terms:
+        band = np.zeros((BAND_ROWS, n * NB))
+        for w in range(min(BAND_WAYPOINTS + 1, n)):
+            coefficient = (d[:, w:] * d[:, : n - w]).T  # D_r,j+w D_r,j
+            hy = (coefficient @ mr.reshape(len(mr), m * m)).reshape(n - w, m, m)  # H_y[j + w, j]
+            _place_blocks(band, np.swapaxes(jac[w:], 1, 2) @ hy @ jac[: n - w], w)
+        out.append((np.einsum("ima,im->ia", jac, grad_y), band))
     return out
 
 
-def quadratic_model(q: np.ndarray, ctx: Context, dt: float, step: float = 1e-4,
-                    kink_step: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """g ``(F, 9N)`` and H ``(F, 9N, 9N)`` of every feature at trajectory q ``(N, 15)`` sampled every dt
-    seconds (``step``: radians, of the central differences of the per-waypoint features; ``kink_step``:
-    theirs for the kinked features, ``KINKED``, whose differences at ``step`` are spikes)."""
+def quadratic_model_banded(q: np.ndarray, ctx: Context, dt: float, step: float = 1e-4,
+                           kink_step: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """g ``(F, 9N)`` and the lower bands of H ``(F, BAND_ROWS, 9N)`` of every feature at trajectory q
+    ``(N, 15)`` sampled every dt seconds (``step``: radians, of the central differences of the
+    per-waypoint features; ``kink_step``: theirs for the kinked features, ``KINKED``, whose differences
+    at ``step`` are spikes)."""
     q = np.asarray(q, dtype=np.float64)
     n = q.shape[0]
     g = np.zeros((len(FEATURE_NAMES), n, NB))
-    h = np.zeros((len(FEATURE_NAMES), n, NB, n, NB))
+    band = np.zeros((len(FEATURE_NAMES), BAND_ROWS, n * NB))
     g_task, blocks = _task_blocks(q, ctx, dt, step)
     if kink_step is not None:
-        g_kink, blocks_kink = _task_blocks(q, ctx, dt, kink_step)
-        g_task[KINKED], blocks[KINKED] = g_kink[KINKED], blocks_kink[KINKED]
+        g_task[KINKED], blocks[KINKED] = _task_blocks(q, ctx, dt, kink_step, features=KINKED)
     g[:_SMOOTH] = g_task
-    wp = np.arange(n)
-    h[:_SMOOTH, wp, :, wp, :] = blocks.transpose(1, 0, 2, 3)
+    _place_blocks(band[:_SMOOTH], blocks, 0)
     points, jac = point_jacobians(q, ctx.active_body)
     joint_jac = np.broadcast_to(np.diag(JOINT_SCALE)[:, BODY_JOINTS], (n, len(JOINT_SCALE), NB))
     wrist = POINT_INDEX["wrist_r"]
     for space, (y, jy) in enumerate(((q * JOINT_SCALE, joint_jac), (points[:, wrist], jac[:, wrist][:, :, BODY_JOINTS]))):
-        for t, (gt, ht) in enumerate(_smoothness_terms(y, jy, dt)):
+        for t, (gt, bt) in enumerate(_smoothness_terms(y, jy, dt)):
             g[_SMOOTH + 4 * space + t] = gt
-            h[_SMOOTH + 4 * space + t] = ht
-    return g.reshape(len(FEATURE_NAMES), n * NB), h.reshape(len(FEATURE_NAMES), n * NB, n * NB)
+            band[_SMOOTH + 4 * space + t] = bt
+    return g.reshape(len(FEATURE_NAMES), n * NB), band
+
+
+def quadratic_model(q: np.ndarray, ctx: Context, dt: float, step: float = 1e-4,
+                    kink_step: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``quadratic_model_banded`` with each H dense ``(F, 9N, 9N)``."""
+    g, band = quadratic_model_banded(q, ctx, dt, step, kink_step)
+    return g, dense_hessian(band)

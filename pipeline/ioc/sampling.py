@@ -25,9 +25,10 @@ above (10 modes): 0.951 → 0.988 from the true configurations, 0.196 → 0.22 f
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
 from pipeline.errors import InputError
-from pipeline.features import Context, trajectory_features
+from pipeline.features import FEATURE_NAMES, Context, trajectory_features
 from pipeline.planning import SmoothNoise
 
 
@@ -65,3 +66,21 @@ def perturbation_features(demo: np.ndarray, ctx: Context, dt: float, k: int, sig
     samples[1:] = demo + noise.sample(rng, k, sigma)
     phi = trajectory_features(samples, ctx, dt)
     return phi, (samples if keep_samples else None)
+
+
+def features_array(features: pd.DataFrame, source: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """demo ids (D,), reach ids (D,), Φ (D, K+1, F) from the features table."""
+    missing = [c for c in ("demo_id", "reach_id", "sample", *FEATURE_NAMES) if c not in features.columns]
+    if missing:
+        raise InputError(f"{source}: missing column(s) {', '.join(missing[:5])}")
+    features = features.sort_values(["demo_id", "sample"])
+    ids, counts = np.unique(features["demo_id"].to_numpy(), return_counts=True)
+    if len(ids) == 0:
+        raise InputError(f"{source}: no demonstrations")
+    if np.any(counts != counts[0]):
+        raise InputError(f"{source}: demos have different sample counts ({counts.min()}..{counts.max()})")
+    if features["sample"].to_numpy().reshape(len(ids), -1)[:, 0].any():
+        raise InputError(f"{source}: every demo needs its sample 0 (the demonstration)")
+    phi = features[list(FEATURE_NAMES)].to_numpy(dtype=float).reshape(len(ids), counts[0], len(FEATURE_NAMES))
+    reach = features["reach_id"].to_numpy().reshape(len(ids), -1)[:, 0]
+    return ids, reach, phi

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.errors import InputError
+from pipeline.features.context import Context
 from pipeline.human.body import DEFAULT_BODY, Body
 from pipeline.human.joints import JOINT_NAMES
 
@@ -112,3 +113,20 @@ def context_passive(row: pd.Series | dict) -> tuple[np.ndarray, Body | None]:
     q = np.array([float(row[f"passive_{j}"]) for j in JOINT_NAMES])
     body = None if np.isnan(float(row["passive_body_trunk"])) else body_from_lengths(row, "passive_body_")
     return q, body
+
+
+def contexts_by_demo(contexts: pd.DataFrame, source: str) -> dict[int, Context | None]:
+    """Context per demo id; None for a demo without a partner (it teaches nothing about the partner)."""
+    if "demo_id" not in contexts.columns:
+        raise InputError(f"{source}: missing column demo_id")
+    out: dict[int, Context | None] = {}
+    for _, row in contexts.iterrows():
+        passive_q, passive_body = context_passive(row)
+        if passive_body is None or not np.isfinite(passive_q).all():
+            out[int(row["demo_id"])] = None
+            continue
+        _, objects = context_objects(row)
+        out[int(row["demo_id"])] = Context(passive_q=passive_q, objects=objects,
+                                           active_body=body_from_lengths(row, "active_body_"),
+                                           passive_body=passive_body)
+    return out

@@ -232,3 +232,28 @@ def _reach_bounds(person: Person, targets: np.ndarray, take: str, splits: pd.Dat
     x = person.points[:, POINT_INDEX[settings.speed_point]]
     for m in detect_reaches(x, targets, _dt(person, take), settings.detection, grasp=grasp):
         yield m.start, m.end, m.target, "speed"
+
+
+def demo_arrays(demos: pd.DataFrame, source: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """demo ids (D,), reach ids (D,), trajectories (D, N, 15) and time steps (D,) from the demos table."""
+    missing = [c for c in ("demo_id", "reach_id", "i", "time_ns", *JOINT_NAMES) if c not in demos.columns]
+    if missing:
+        raise InputError(f"{source}: missing column(s) {', '.join(missing)}")
+    demos = demos.sort_values(["demo_id", "i"])
+    ids, counts = np.unique(demos["demo_id"].to_numpy(), return_counts=True)
+    if len(ids) == 0:
+        raise InputError(f"{source}: no demonstrations")
+    if np.any(counts != counts[0]):
+        raise InputError(f"{source}: demo {ids[np.argmax(counts != counts[0])]} has {counts[counts != counts[0]][0]} "
+                         f"waypoints, others {counts[0]}")
+    n = int(counts[0])
+    q = demos[list(JOINT_NAMES)].to_numpy(dtype=float).reshape(len(ids), n, len(JOINT_NAMES))
+    if not np.isfinite(q).all():
+        bad = ids[~np.isfinite(q).all(axis=(1, 2))][0]
+        raise InputError(f"{source}: demo {bad} has non-finite joint values")
+    t = demos["time_ns"].to_numpy(dtype=np.int64).reshape(len(ids), n)
+    dt = (t[:, -1] - t[:, 0]) / (n - 1) * 1e-9
+    if np.any(dt <= 0):
+        raise InputError(f"{source}: demo {ids[np.argmax(dt <= 0)]} does not advance in time")
+    reach = demos["reach_id"].to_numpy().reshape(len(ids), n)[:, 0]
+    return ids, reach, q, dt

@@ -24,11 +24,12 @@ from tqdm import tqdm
 
 import pipeline
 from pipeline.errors import InputError
-from pipeline.features import FEATURE_NAMES, Context
+from pipeline.features import FEATURE_NAMES
 from pipeline.human.joints import JOINT_NAMES, MOTION_RANGE
 from pipeline.io.store import METADATA_KEY, _atomic_target, contract_check, file_sha256, params_sha256, read_table, write_table
 from pipeline.ioc.sampling import PerturbationNoise, perturbation_features
-from pipeline.segment.context import body_from_lengths, context_objects, context_passive
+from pipeline.segment.context import contexts_by_demo
+from pipeline.segment.tables import demo_arrays
 from pipeline.stages.params import add_params_arguments, params_from_args
 
 CONTRACT, VERSION = "features", "1"
@@ -44,48 +45,6 @@ DEFAULTS = {
     "view_demos": 3,  # demos whose sampled trajectories are kept for viewing
     "view_samples": 30,
 }
-
-
-def demo_arrays(demos: pd.DataFrame, source: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """demo ids (D,), reach ids (D,), trajectories (D, N, 15) and time steps (D,) from the demos table."""
-    missing = [c for c in ("demo_id", "reach_id", "i", "time_ns", *JOINT_NAMES) if c not in demos.columns]
-    if missing:
-        raise InputError(f"{source}: missing column(s) {', '.join(missing)}")
-    demos = demos.sort_values(["demo_id", "i"])
-    ids, counts = np.unique(demos["demo_id"].to_numpy(), return_counts=True)
-    if len(ids) == 0:
-        raise InputError(f"{source}: no demonstrations")
-    if np.any(counts != counts[0]):
-        raise InputError(f"{source}: demo {ids[np.argmax(counts != counts[0])]} has {counts[counts != counts[0]][0]} "
-                         f"waypoints, others {counts[0]}")
-    n = int(counts[0])
-    q = demos[list(JOINT_NAMES)].to_numpy(dtype=float).reshape(len(ids), n, len(JOINT_NAMES))
-    if not np.isfinite(q).all():
-        bad = ids[~np.isfinite(q).all(axis=(1, 2))][0]
-        raise InputError(f"{source}: demo {bad} has non-finite joint values")
-    t = demos["time_ns"].to_numpy(dtype=np.int64).reshape(len(ids), n)
-    dt = (t[:, -1] - t[:, 0]) / (n - 1) * 1e-9
-    if np.any(dt <= 0):
-        raise InputError(f"{source}: demo {ids[np.argmax(dt <= 0)]} does not advance in time")
-    reach = demos["reach_id"].to_numpy().reshape(len(ids), n)[:, 0]
-    return ids, reach, q, dt
-
-
-def contexts_by_demo(contexts: pd.DataFrame, source: str) -> dict[int, Context | None]:
-    """Context per demo id; None for a demo without a partner (it teaches nothing about the partner)."""
-    if "demo_id" not in contexts.columns:
-        raise InputError(f"{source}: missing column demo_id")
-    out: dict[int, Context | None] = {}
-    for _, row in contexts.iterrows():
-        passive_q, passive_body = context_passive(row)
-        if passive_body is None or not np.isfinite(passive_q).all():
-            out[int(row["demo_id"])] = None
-            continue
-        _, objects = context_objects(row)
-        out[int(row["demo_id"])] = Context(passive_q=passive_q, objects=objects,
-                                           active_body=body_from_lengths(row, "active_body_"),
-                                           passive_body=passive_body)
-    return out
 
 
 def _sample_chunk(task):

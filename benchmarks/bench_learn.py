@@ -1,0 +1,92 @@
+"""Trajectory matching at study scale: ``fit_matching`` on 14, 56 and 224 training reaches.
+
+The reaches are the fixtures' training reaches (run `uv run dvc repro sample` first), replicated: copy c
+of a reach gets 0.01° of white joint noise drawn from seed c, and its subject is renamed per copy, so
+the copies are distinct reaches of distinct people. The learn section's defaults are used, ``workers``
+included. Prints, per size, the wall time, the CPU time of this process and its workers, the peak
+memory traced in this process (numpy's arrays included) and the ratios against the 14-reach run made
+first in the same process. Target: time at most linear in the reaches, 224 reaches ≤ 5 min.
+
+    uv run python benchmarks/bench_learn.py [--sizes 14,56,224] [--segment runs/fixtures/segment]
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.io.store import read_table
+from pipeline.ioc.sampling import features_array
+from pipeline.ioc.trajectory_matching import (
+    MatchingSettings,
+    Reaches,
+    fit_matching,
+    whole_reaches,
+)
+from pipeline.stages.learn import DEFAULTS, PLANNER_KEYS, split_reaches
+
+
+def replicated(train: Reaches, n: int) -> Reaches:
+    """n reaches: copies of ``train`` (copy 0 exact, later ones with 0.01° of seeded white noise)."""
+    q, dt, ctx, subject = [], [], [], []
+    for k in range(n):
+        copy, i = divmod(k, len(train))
+        x = train.q[i].copy()
+        if copy:
+            x[:, 6:] += np.random.default_rng([copy, i]).normal(0.0, np.deg2rad(0.01), x[:, 6:].shape)
+        q.append(x)
+        dt.append(train.dt[i])
+        ctx.append(train.ctx[i])
+        take, active = train.subject[i]
+        subject.append((f"{take}#{copy}", active))
+    return Reaches(q=q, dt=dt, ctx=ctx, subject=subject)
+
+
+def cpu_seconds() -> float:
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", default="14,56,224")
+    parser.add_argument("--sample", type=Path, default=Path("runs/fixtures/sample"))
+    parser.add_argument("--segment", type=Path, default=Path("runs/fixtures/segment"))
+    args = parser.parse_args()
+    sizes = [int(s) for s in args.sizes.split(",")]
+
+    _, reach, phi = features_array(read_table(args.sample / "features.parquet").to_pandas(), "features")
+    held = split_reaches(reach, DEFAULTS["holdout"], DEFAULTS["seed"])
+    tables = [read_table(args.segment / f"{n}.parquet").to_pandas() for n in ("demos", "contexts", "reaches")]
+    train, _ = whole_reaches(*tables, held, ("demos", "contexts", "reaches"))
+    phi_train = phi[~np.isin(reach, held)]
+    settings = MatchingSettings(
+        trim=tuple(DEFAULTS["trim"]), offset_std_deg=DEFAULTS["offset_std_deg"],
+        noise_floor_deg=DEFAULTS["noise_floor_deg"], kink_step=DEFAULTS["kink_step"],
+        iterations=DEFAULTS["matching_iterations"], select_tolerance=DEFAULTS["select_tolerance"],
+        select_max_reaches=DEFAULTS["select_max_reaches"], workers=DEFAULTS["workers"], seed=DEFAULTS["seed"],
+        planner={k: DEFAULTS[k] for k in PLANNER_KEYS})
+    empty = Reaches(q=[], dt=[], ctx=[], subject=[])
+    print(f"{len(train)} training reaches of the fixtures, replicated; workers={settings.workers}")
+    base = None
+    tracemalloc.start()
+    for n in sizes:
+        tracemalloc.reset_peak()
+        wall, cpu = time.perf_counter(), cpu_seconds()
+        result = fit_matching(phi_train, replicated(train, n), empty, settings)
+        wall, cpu = time.perf_counter() - wall, cpu_seconds() - cpu
+        peak = tracemalloc.get_traced_memory()[1] / 1e6
+        base = base or (n, wall, cpu, peak)
+        print(f"{n:4d} reaches: {wall:7.1f} s wall ({wall / base[1]:5.2f}× the {base[0]}-reach run, "
+              f"{n / base[0]:.0f}× the reaches), {cpu:7.1f} s CPU ({cpu / base[2]:5.2f}×), peak {peak:6.0f} MB traced "
+              f"({peak / base[3]:.2f}×); chosen {result.chosen}, J {result.loss:.5f} per joint value")
+    print("target: time at most linear in the reaches; 224 reaches ≤ 300 s")
+
+
+if __name__ == "__main__":
+    main()

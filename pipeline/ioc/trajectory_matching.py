@@ -1,0 +1,258 @@
+"""Trajectory matching as a learner: multi-start search of J, choice among its minima, held-out NLL.
+
+``fit_matching`` is to ``pipeline.ioc.matching`` what ``pi_irl`` is to its loss: from the training
+reaches (and the held-out ones, for the NLL) to one set of weights on the simplex.
+
+* Models: each whole reach, trimmed by ``trim`` waypoints and with its pelvis frozen, gets the
+  quadratic models of the identifiable features (``matching.build_demo``) in the normaliser's units.
+  The error variance S is the demonstrations' white-error estimate, floored at ``noise_floor_deg``.
+* Starts: uniform weights and each smoothness feature (nearly) alone; L-BFGS on log v from each
+  (``matching.search_starts``).
+* Choice: J has local minima within ~0.3 % of each other, some far from the demonstrators' weights.
+  Of the minima within ``select_tolerance`` of the lowest J (``compared_minima``), the one whose plans
+  (``pipeline.planning.reach``, the planner ``evaluate`` uses) come closest to the *training* reaches
+  (mean DTW over at most ``select_max_reaches``) is kept. Nothing here sees a true weight.
+* NLL: the Gaussian error model's, per joint value, at the training offsets; None without reaches.
+
+BLAS runs single-threaded here and in the workers: the work is many small banded solves and
+products, which a multi-threaded BLAS slows down by several times on a loaded or 2-core machine.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+from threadpoolctl import threadpool_limits
+
+from pipeline.errors import InputError
+from pipeline.evaluation import reach_errors
+from pipeline.features import FEATURE_NAMES
+from pipeline.features.context import Context
+from pipeline.ioc.matching import (
+    MatchingDemo,
+    MatchingRun,
+    build_demo,
+    freeze_pelvis,
+    matching_loss,
+    noise_std,
+    search_starts,
+)
+from pipeline.ioc.normalise import difference_normaliser
+from pipeline.ioc.pi_irl import feature_differences
+from pipeline.planning.reach import PLANNER_DEFAULTS, plan_reach
+from pipeline.segment.context import contexts_by_demo
+from pipeline.segment.tables import demo_arrays
+
+#: the starts of the multi-start search: uniform weights and each smoothness feature (nearly) alone
+START_FEATURES = tuple(name for name in FEATURE_NAMES if name.startswith("smoothness/"))
+
+
+@dataclass(frozen=True)
+class Reaches:
+    """Whole reaches: trajectories q ``(N, 15)``, time steps, contexts and subjects (take, active)."""
+
+    q: list[np.ndarray]
+    dt: list[float]
+    ctx: list[Context]
+    subject: list[tuple[str, str]]
+
+    def __len__(self) -> int:
+        return len(self.q)
+
+
+@dataclass(frozen=True)
+class MatchingSettings:
+    """The learn section's matching parameters (see params.yaml); ``planner``: the selection's planner."""
+
+    trim: tuple[int, int] = (2, 6)
+    offset_std_deg: float = 5.0
+    noise_floor_deg: float = 0.01
+    kink_step: float = 0.01
+    iterations: int = 150
+    select_tolerance: float = 0.02
+    select_max_reaches: int = 20
+    workers: int = 1
+    seed: int = 0
+    planner: dict = field(default_factory=lambda: dict(PLANNER_DEFAULTS))
+
+
+@dataclass(frozen=True)
+class MatchingResult:
+    """weights ``(F,)`` on the simplex over FEATURE_NAMES in normalised units (0 where not identifiable),
+    normaliser and identifiable ``(F,)`` (``difference_normaliser`` of the sampled features); runs: every
+    start's search; chosen: the start kept; planned_dtw: mean training-plan DTW (m) of each compared
+    minimum; loss: J per joint value there; train/heldout/uniform NLL per joint value (None without
+    reaches to score); noise_std ``(9,)`` rad; subjects and their offsets ``(S, 9)`` rad; n_train and
+    n_heldout reaches, n_values training joint values (J / n_values is ``loss``)."""
+
+    weights: np.ndarray
+    normaliser: np.ndarray
+    identifiable: np.ndarray
+    runs: list[MatchingRun]
+    chosen: str
+    planned_dtw: dict[str, float]
+    loss: float
+    train_nll: float
+    heldout_nll: float | None
+    uniform_nll: float | None
+    noise_std: np.ndarray
+    subjects: list[tuple[str, str]]
+    offsets: np.ndarray
+    n_train: int
+    n_heldout: int
+    n_values: int
+
+    @property
+    def run(self) -> MatchingRun:
+        return next(r for r in self.runs if r.start == self.chosen)
+
+
+def whole_reaches(demos: pd.DataFrame, contexts: pd.DataFrame, reaches: pd.DataFrame, held: np.ndarray,
+                  sources: tuple[str, str, str]) -> tuple[Reaches, Reaches]:
+    """The whole reaches (cut 0) with a partner of the segment tables demos, contexts and reaches (their
+    file names in ``sources``, for errors), split into training and held out (reach ids ``held``)."""
+    demos_source, contexts_source, reaches_source = sources
+    demos = demos[demos["cut"] == 0]
+    if demos.empty:
+        raise InputError(f"{demos_source}: no whole reach (cut 0) to learn from")
+    by_demo = contexts_by_demo(contexts, contexts_source)
+    reaches = reaches.set_index("reach_id")
+    ids, reach, q, dt = demo_arrays(demos, demos_source)
+    ok = np.array([by_demo.get(int(i)) is not None for i in ids])
+    unknown = sorted(set(map(int, reach)) - set(reaches.index))
+    if unknown:
+        raise InputError(f"{reaches_source}: no row for reach_id {unknown[:5]} of {demos_source}")
+    subject = [(reaches.loc[int(r), "take"], reaches.loc[int(r), "active"]) for r in reach]
+    out = []
+    for mask in (ok & ~np.isin(reach, held), ok & np.isin(reach, held)):
+        idx = np.flatnonzero(mask)
+        out.append(Reaches(q=list(q[idx]), dt=[float(dt[i]) for i in idx], ctx=[by_demo[int(ids[i])] for i in idx],
+                           subject=[subject[i] for i in idx]))
+    if not len(out[0]):
+        raise InputError(f"{demos_source}: no whole training reach with a partner to learn from")
+    return out[0], out[1]
+
+
+def compared_minima(runs: list[MatchingRun], tolerance: float) -> list[MatchingRun]:
+    """The runs whose J is within ``tolerance`` (a fraction) of the lowest, lowest J first, one per
+    minimum: a run whose weights coincide with a lower one's (cosine > 0.999) reached the same minimum."""
+    lowest = min(r.loss for r in runs)
+    compared: list[MatchingRun] = []
+    for r in sorted(runs, key=lambda r: r.loss):
+        same = any(r.weights @ c.weights / np.linalg.norm(r.weights) / np.linalg.norm(c.weights) > 0.999
+                   for c in compared)
+        if r.loss <= lowest + tolerance * abs(lowest) and not same:
+            compared.append(r)
+    return compared
+
+
+def _single_threaded() -> None:
+    threadpool_limits(1)
+
+
+def _build(task) -> MatchingDemo:
+    return build_demo(*task[:-1], kink_step=task[-1])
+
+
+def _plan_dtw(q, w, normaliser, ctx, dt, planner, seed) -> float:
+    plan = plan_reach(q, w, normaliser, ctx, dt, planner, np.random.default_rng(seed))
+    return reach_errors(plan, q, ctx.active_body)["dtw_m"]
+
+
+def _pool_map(fn: Callable, tasks: list, workers: int, progress: Callable | None) -> list:
+    """fn over tasks, in ``workers`` processes when there are several tasks, in order."""
+    out = []
+    if workers > 1 and len(tasks) > 1:
+        with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), initializer=_single_threaded) as pool:
+            for value in pool.map(fn, *zip(*tasks)):
+                out.append(value)
+                if progress:
+                    progress(value)
+    else:
+        for task in tasks:
+            out.append(fn(*task))
+            if progress:
+                progress(out[-1])
+    return out
+
+
+def _planned_dtw(compared: list[MatchingRun], train: Reaches, normaliser: np.ndarray, features: np.ndarray,
+                 settings: MatchingSettings, progress: Callable | None) -> dict[str, float]:
+    """Mean DTW (m) between the training reaches and their plans, for each compared minimum."""
+    n = min(len(train), settings.select_max_reaches)
+    jobs, owners = [], []
+    for r in compared:
+        w = np.zeros(len(FEATURE_NAMES))
+        w[features] = r.weights
+        for i in range(n):
+            jobs.append((train.q[i], w, normaliser, train.ctx[i], float(train.dt[i]), settings.planner,
+                         [settings.seed, i]))
+            owners.append(r.start)
+    results: dict[str, list[float]] = {r.start: [] for r in compared}
+    for start, value in zip(owners, _pool_map(_plan_dtw, jobs, settings.workers, progress)):
+        results[start].append(value)
+    return {start: float(np.mean(v)) for start, v in results.items()}
+
+
+def fit_matching(phi_train: np.ndarray, train: Reaches, heldout: Reaches, settings: MatchingSettings,
+                 progress: Callable[[str, int], Callable | None] | None = None) -> MatchingResult:
+    """Weights by trajectory matching on the whole reaches ``train``, with the normaliser and identifiable
+    features of the sampled features ``phi_train`` ``(D, K+1, F)`` of the training demonstrations;
+    ``heldout`` (may be empty) is only scored. ``progress(stage, total)`` may return a per-item callback
+    for the stages "models", "starts" and "plans"."""
+    if not len(train):
+        raise InputError("trajectory matching needs at least one training reach with a partner")
+    with threadpool_limits(1):
+        return _fit(phi_train, train, heldout, settings, progress or (lambda stage, total: None))
+
+
+def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings, progress) -> MatchingResult:
+    normaliser, identifiable = difference_normaliser(
+        feature_differences(phi_train), magnitude=np.sqrt(np.mean(phi_train.reshape(-1, phi_train.shape[-1]) ** 2, axis=0)))
+    features = np.flatnonzero(identifiable)
+    first, last = settings.trim
+    windows = {name: [freeze_pelvis(x[first: x.shape[0] - last]) for x in part.q]
+               for name, part in (("train", train), ("heldout", heldout))}
+    # below the floor, the error is the model's (resampling, one Newton step), not the demonstrations'
+    noise_var = np.maximum(noise_std(windows["train"]), np.deg2rad(settings.noise_floor_deg)) ** 2
+    subjects = sorted(set(train.subject))
+    offset_std = np.deg2rad(settings.offset_std_deg)
+    tasks = [(x, c, float(dt), features, normaliser[features], subjects.index(s), noise_var, 2, settings.kink_step)
+             for name, part in (("train", train), ("heldout", heldout))
+             for x, c, dt, s in zip(windows[name], part.ctx, part.dt, part.subject) if s in subjects]
+    models = _pool_map(_build, [(t,) for t in tasks], settings.workers, progress("models", len(tasks)))
+    demos, held = models[: len(train)], models[len(train):]
+
+    starts = {"uniform": np.ones(len(features))}
+    starts |= {name: np.eye(len(features))[list(features).index(FEATURE_NAMES.index(name))] + 1e-2
+               for name in START_FEATURES if FEATURE_NAMES.index(name) in features}
+    runs = search_starts(demos, noise_var, len(subjects), starts, max_iter=settings.iterations,
+                         offset_std=offset_std, workers=settings.workers, progress=progress("starts", len(starts)))
+    compared = compared_minima(runs, settings.select_tolerance)
+    n_plans = len(compared) * min(len(train), settings.select_max_reaches)
+    dtw = _planned_dtw(compared, train, normaliser, features, settings, progress("plans", n_plans))
+    chosen = min(dtw, key=dtw.get)
+    run = next(r for r in runs if r.start == chosen)
+
+    n_train = sum(d.y.size for d in demos)
+    _, _, offsets = matching_loss(run.weights, demos, noise_var, len(subjects), offset_std)
+    const = 0.5 * float(np.mean(np.log(2 * np.pi * noise_var)))  # the Gaussian's normalising term per value
+
+    def nll(v, scored):  # per joint value, at the training offsets
+        if not scored:
+            return None
+        loss, _, _ = matching_loss(v, scored, noise_var, len(subjects), offset_std, offsets=offsets)
+        return 0.5 * (loss - float(np.sum(offsets**2)) / offset_std**2) / sum(d.y.size for d in scored) + const
+
+    weights = np.zeros(len(FEATURE_NAMES))
+    weights[features] = run.weights
+    return MatchingResult(
+        weights=weights, normaliser=normaliser, identifiable=identifiable, runs=runs, chosen=chosen,
+        planned_dtw=dtw, loss=run.loss / n_train, train_nll=nll(run.weights, demos),
+        heldout_nll=nll(run.weights, held), uniform_nll=nll(np.full(len(features), 1.0 / len(features)), held),
+        noise_std=np.sqrt(noise_var), subjects=subjects, offsets=offsets, n_train=len(demos), n_heldout=len(held),
+        n_values=n_train)

@@ -1,0 +1,85 @@
+"""fit_matching end to end on a small problem: the choice among minima, the NLLs, an empty held-out set."""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from pipeline.features import FEATURE_NAMES, Context
+from pipeline.human.joints import BODY_JOINTS, LOWER, MOTION_RANGE, REST, UPPER
+from pipeline.ioc.sampling import PerturbationNoise, perturbation_features
+from pipeline.ioc.trajectory_matching import MatchingSettings, Reaches, fit_matching
+from pipeline.planning.reach import PLANNER_DEFAULTS
+from pipeline.stages.learn import DEFAULTS, PLANNER_KEYS
+
+
+def _reach(seed: int, n: int = 24) -> tuple[np.ndarray, Context]:
+    rng = np.random.default_rng(seed)
+    goal = REST.copy()
+    goal[BODY_JOINTS] += rng.uniform(0.2, 0.5) * (0.5 * (LOWER + UPPER) - REST)[BODY_JOINTS]
+    s = 0.5 - 0.5 * np.cos(np.linspace(0, np.pi, n))[:, None]
+    q = REST + s * (goal - REST)
+    q[:, BODY_JOINTS] += rng.normal(0, 0.005, (n, len(BODY_JOINTS)))
+    passive = REST.copy()
+    passive[0], passive[3] = 1.0, np.pi
+    return q, Context(passive_q=passive)
+
+
+def _problem(n_train: int, n_heldout: int):
+    reaches = [_reach(k) for k in range(n_train + n_heldout)]
+    sigma = 1e-5 * MOTION_RANGE
+    sigma[:6] = 0.0
+    rng = np.random.default_rng(0)
+    phi = np.stack([perturbation_features(q, ctx, 0.05, 8, sigma, rng, PerturbationNoise(len(q), 5, 2))[0]
+                    for q, ctx in reaches[:n_train]])
+
+    def part(rs, offset):
+        return Reaches(q=[q for q, _ in rs], dt=[0.05] * len(rs), ctx=[c for _, c in rs],
+                       subject=[("take", "A" if (k + offset) % 2 else "B") for k in range(len(rs))])
+
+    return phi, part(reaches[:n_train], 0), part(reaches[n_train:], n_train)
+
+
+SETTINGS = MatchingSettings(trim=(1, 1), iterations=5, select_tolerance=1.0, select_max_reaches=2,
+                            planner={**PLANNER_DEFAULTS, "stomp_iterations": 5, "polish_iterations": 5})
+
+
+@pytest.fixture(scope="module")
+def fitted():
+    phi, train, heldout = _problem(3, 2)
+    return fit_matching(phi, train, heldout, SETTINGS)
+
+
+def test_the_chosen_minimum_is_the_compared_one_with_the_closest_plans(fitted):
+    r = fitted
+    assert r.chosen == min(r.planned_dtw, key=r.planned_dtw.get)
+    assert set(r.planned_dtw) <= {run.start for run in r.runs}
+    assert r.weights.shape == (len(FEATURE_NAMES),)
+    assert_allclose(r.weights.sum(), 1.0)
+    assert np.all(r.weights[~r.identifiable] == 0.0)
+    assert_allclose(r.weights[r.identifiable], r.run.weights)
+    assert r.loss == pytest.approx(r.run.loss / r.n_values)
+    assert r.n_train == 3 and r.n_heldout == 2
+    assert np.isfinite(r.train_nll) and np.isfinite(r.heldout_nll) and np.isfinite(r.uniform_nll)
+
+
+def test_an_empty_heldout_set_scores_none_and_learns_the_same(fitted):
+    phi, train, _ = _problem(3, 2)
+    empty = Reaches(q=[], dt=[], ctx=[], subject=[])
+    r = fit_matching(phi, train, empty, SETTINGS)
+    assert r.heldout_nll is None and r.uniform_nll is None and r.n_heldout == 0
+    assert r.chosen == fitted.chosen
+    assert_allclose(r.weights, fitted.weights, rtol=1e-12)
+    assert r.train_nll == pytest.approx(fitted.train_nll, rel=1e-12)
+
+
+def test_workers_give_the_same_fit(fitted):
+    phi, train, heldout = _problem(3, 2)
+    r = fit_matching(phi, train, heldout, MatchingSettings(**{**SETTINGS.__dict__, "workers": 2}))
+    assert r.chosen == fitted.chosen
+    # the models are built in the workers, whose arrays may round sums differently at the last bits
+    assert_allclose(r.weights, fitted.weights, rtol=1e-9)
+    assert r.planned_dtw == pytest.approx(fitted.planned_dtw, rel=1e-6)
+
+
+def test_the_learn_stage_planner_defaults_are_the_planners():
+    assert {k: DEFAULTS[k] for k in PLANNER_KEYS} == PLANNER_DEFAULTS
