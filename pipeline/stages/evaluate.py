@@ -54,7 +54,8 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
         write_json_atomic,
         write_table,
     )
-    from pipeline.stages.sample import contexts_by_demo, demo_arrays
+    from pipeline.segment.context import contexts_by_demo
+    from pipeline.segment.tables import demo_arrays
 
     demos_path, contexts_path = segment_dir / "demos.parquet", segment_dir / "contexts.parquet"
     weights_path, metrics_path = learn_dir / "weights.parquet", learn_dir / "learn_metrics.json"
