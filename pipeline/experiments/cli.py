@@ -1,7 +1,8 @@
-"""`mocap-ioc experiment recovery|acceptance --out DIR`.
+"""`mocap-ioc experiment recovery|acceptance|people`.
 
 recovery: Figures 2 and 3 of the paper, as CSV, PNG and a printed table. acceptance: the cosine of the
-learned to the true weights on the fixtures, input by input (``pipeline.experiments.acceptance``).
+learned to the true weights on the fixtures, input by input (``pipeline.experiments.acceptance``). people:
+leave-one-person-out against the classic models of reaching (``pipeline.experiments.people``).
 """
 
 from __future__ import annotations
@@ -42,6 +43,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
     a.add_argument("--methods", type=str, default="matching,pi_irl",
                    help="comma-separated learners (learn.method) to run on every rung (default matching,pi_irl)")
     a.set_defaults(_experiment=_run_acceptance)
+
+    pp = sub.add_parser("people", help="leave-one-person-out: learn on the others, replan each person's reaches")
+    pp.add_argument("segment_dir", type=Path, help="segment output (demos, contexts, reaches) with >= 3 people")
+    pp.add_argument("sample_dir", type=Path, help="sample output of the same segment output (features.parquet)")
+    pp.add_argument("--out", type=Path, required=True,
+                    help="output directory (people_evaluation.parquet, people_summary.csv, people.png)")
+    pp.add_argument("--params", type=Path, default=None, help="params.yaml (its learn and evaluate sections)")
+    pp.add_argument("--by", choices=("active", "subject"), default="active",
+                    help="a person is the reaching person's name (active, default) or take/name (subject)")
+    pp.set_defaults(_experiment=_run_people)
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -127,6 +138,61 @@ def _run_acceptance(args: argparse.Namespace) -> int:
     with pd.option_context("display.float_format", "{:.4g}".format, "display.width", 120):
         print(table.to_string(index=False))
     print(f"wrote {args.out / 'acceptance.csv'}")
+    return 0
+
+
+def _run_people(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from pipeline.evaluation import evaluation_figure, example_reaches, wrist_paths
+    from pipeline.experiments.acceptance import stage_params
+    from pipeline.experiments.people import leave_one_person_out
+    from pipeline.features import FEATURE_NAMES
+    from pipeline.io.store import published_together, read_table, write_table
+    from pipeline.ioc.sampling import features_array
+    from pipeline.segment.context import contexts_by_demo
+
+    paths = {n: args.segment_dir / f"{n}.parquet" for n in ("demos", "contexts", "reaches")}
+    paths["features"] = args.sample_dir / "features.parquet"
+    for path in paths.values():
+        if not path.is_file():
+            raise InputError(f"{path}: not found (run `mocap-ioc segment` and `mocap-ioc sample` first)")
+    tables = {n: read_table(p).to_pandas() for n, p in paths.items()}
+    params = stage_params(args.params)
+    features = features_array(tables.pop("features"), str(paths["features"]))
+    with tqdm(desc="people", unit="person", file=sys.stderr) as bar:
+        result = leave_one_person_out(tables["demos"], tables["contexts"], tables["reaches"], features,
+                                      params["learn"], params["evaluate"], by=args.by,
+                                      sources=tuple(str(paths[n]) for n in ("demos", "contexts", "reaches")),
+                                      progress=lambda person: bar.set_postfix_str(person) or bar.update(1))
+    table = result.per_reach
+    learned = table[table["method"] == "learned"]
+    ctx = contexts_by_demo(tables["contexts"], str(paths["contexts"]))
+    examples = [(label, wrist_paths(result.plans[d], ctx[d].active_body))
+                for d, label in example_reaches(dict(zip(learned["demo_id"], learned["dtw_m"])))]
+    figure = evaluation_figure({m: g["dtw_m"].to_numpy() for m, g in table.groupby("method", sort=False)}, examples,
+                               title=f"leave one person out: {table['person'].nunique()} people, "
+                                     f"{learned.shape[0]} held-out reaches, best median first")
+    weights = pd.DataFrame({"feature": list(FEATURE_NAMES), **{p: w for p, w in result.weights.items()}})
+    inputs = [paths["demos"], paths["contexts"], paths["reaches"]]
+    with published_together(args.out, "people") as staging:
+        write_table(table, staging / "people_evaluation.parquet", contract="evaluation", version="1",
+                    params={"learn": params["learn"], "evaluate": params["evaluate"], "by": args.by}, inputs=inputs)
+        result.summary.to_csv(staging / "people_summary.csv", index=False, float_format="%.6g")
+        weights.to_csv(staging / "people_weights.csv", index=False, float_format="%.6g")
+        figure.savefig(staging / "people.png", dpi=110)
+    pooled = table.groupby("method", sort=False)[["dtw_m", "wrist_error_m"]].median()
+    grid = result.summary.pivot(index="person", columns="method", values="dtw_m")[list(pooled.index)]
+    with pd.option_context("display.float_format", "{:.4f}".format, "display.width", 200):
+        print("median DTW (m) per held-out person and method:")
+        print(grid.to_string())
+        print("pooled over the held-out people:")
+        print(pooled.T.to_string())
+    best = pooled["dtw_m"].drop("learned").idxmin()
+    print(f"learned {pooled.loc['learned', 'dtw_m']:.4f} m against the best baseline {best} "
+          f"{pooled.loc[best, 'dtw_m']:.4f} m; learned beats every baseline: "
+          f"{bool(np.all(pooled.loc['learned', 'dtw_m'] < pooled['dtw_m'].drop('learned')))}")
+    print(f"wrote {args.out / 'people_evaluation.parquet'}, people_summary.csv, people_weights.csv, people.png")
     return 0
 
 
