@@ -15,6 +15,7 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
+from pipeline.evaluation import METHODS
 from pipeline.experiments.acceptance import cosine_to_truth, read_truth
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,7 +54,7 @@ def _env() -> dict[str, str]:
 
 
 def _repro(work: Path) -> tuple[set[str], str]:
-    out = subprocess.run([str(BIN / "dvc"), "repro"], cwd=work, env=_env(), capture_output=True, text=True)
+    out = subprocess.run([str(BIN / "dvc"), "repro"], check=False, cwd=work, env=_env(), capture_output=True, text=True)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     return set(re.findall(r"Running stage '(\w+)'", out.stdout)), out.stdout
 
@@ -72,7 +73,8 @@ def test_dvc_repro_runs_every_stage_caches_and_reruns_only_downstream(tmp_path):
     metrics = json.loads((run / "learn" / "learn_metrics.json").read_text())
     assert metrics["demos_train"] > 0 and metrics["heldout_reaches"]
     evaluation = json.loads((run / "evaluate" / "evaluate_metrics.json").read_text())
-    assert set(evaluation["median"]) == {"learned", "uniform", "distance", "zero", "straight"}
+    assert list(evaluation["median"]) == list(METHODS)
+    assert (run / "evaluate" / "evaluate.png").stat().st_size > 20_000
     # the default learner, trajectory matching, recovers the weights the fixture's planner used
     truth = read_truth(ROOT / "datasets" / "fixtures", ["session_a", "session_b"])
     cosine = cosine_to_truth(pq.read_table(run / "learn" / "weights.parquet").to_pandas(), truth.weights)
