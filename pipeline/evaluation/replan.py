@@ -74,4 +74,21 @@ def replan_reaches(ids: np.ndarray, reaches: np.ndarray, q: np.ndarray, dt: np.n
     return out
 
 
-__all__ = ["METHODS", "Replanned", "replan", "replan_reaches"]
+def paths_frame(plans: dict[int, dict[str, np.ndarray]]):
+    """The trajectories of ``Replanned.plans`` as an ``evaluation_paths`` table (demo_id, method, i, joints)."""
+    import pandas as pd
+
+    from pipeline.human.joints import JOINT_NAMES
+
+    frames = []
+    for demo_id, by_method in plans.items():
+        for method, traj in by_method.items():
+            frame = pd.DataFrame(traj, columns=list(JOINT_NAMES))
+            frame.insert(0, "i", np.arange(len(traj)))
+            frame.insert(0, "method", method)
+            frame.insert(0, "demo_id", demo_id)
+            frames.append(frame)
+    return pd.concat(frames, ignore_index=True)
+
+
+__all__ = ["METHODS", "Replanned", "paths_frame", "replan", "replan_reaches"]

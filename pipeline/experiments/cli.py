@@ -48,7 +48,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     pp.add_argument("segment_dir", type=Path, help="segment output (demos, contexts, reaches) with >= 3 people")
     pp.add_argument("sample_dir", type=Path, help="sample output of the same segment output (features.parquet)")
     pp.add_argument("--out", type=Path, required=True,
-                    help="output directory (people_evaluation.parquet, people_summary.csv, people.png)")
+                    help="output directory (people_evaluation.parquet, people_paths.parquet, people_summary.csv, "
+                         "people_weights.csv, people.png, people.rrd)")
     pp.add_argument("--params", type=Path, default=None, help="params.yaml (its learn and evaluate sections)")
     pp.add_argument("--by", choices=("active", "subject"), default="active",
                     help="a person is the reaching person's name (active, default) or take/name (subject)")
@@ -144,13 +145,14 @@ def _run_acceptance(args: argparse.Namespace) -> int:
 def _run_people(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from pipeline.evaluation import evaluation_figure, example_reaches, wrist_paths
+    from pipeline.evaluation import evaluation_figure, example_reaches, paths_frame, wrist_paths
     from pipeline.experiments.acceptance import stage_params
     from pipeline.experiments.people import leave_one_person_out
     from pipeline.features import FEATURE_NAMES
     from pipeline.io.store import published_together, read_table, write_table
     from pipeline.ioc.sampling import features_array
     from pipeline.segment.context import contexts_by_demo
+    from pipeline.viz.recording import save_stage_rrd
 
     paths = {n: args.segment_dir / f"{n}.parquet" for n in ("demos", "contexts", "reaches")}
     paths["features"] = args.sample_dir / "features.parquet"
@@ -180,7 +182,10 @@ def _run_people(args: argparse.Namespace) -> int:
                     params={"learn": params["learn"], "evaluate": params["evaluate"], "by": args.by}, inputs=inputs)
         result.summary.to_csv(staging / "people_summary.csv", index=False, float_format="%.6g")
         weights.to_csv(staging / "people_weights.csv", index=False, float_format="%.6g")
+        write_table(paths_frame(result.plans), staging / "people_paths.parquet", contract="evaluation_paths",
+                    version="1", params={"by": args.by}, inputs=inputs)
         figure.savefig(staging / "people.png", dpi=110)
+    save_stage_rrd(args.out, args.out / "people.rrd", context=[args.segment_dir])
     pooled = table.groupby("method", sort=False)[["dtw_m", "wrist_error_m"]].median()
     grid = result.summary.pivot(index="person", columns="method", values="dtw_m")[list(pooled.index)]
     with pd.option_context("display.float_format", "{:.4f}".format, "display.width", 200):
@@ -192,7 +197,8 @@ def _run_people(args: argparse.Namespace) -> int:
     print(f"learned {pooled.loc['learned', 'dtw_m']:.4f} m against the best baseline {best} "
           f"{pooled.loc[best, 'dtw_m']:.4f} m; learned beats every baseline: "
           f"{bool(np.all(pooled.loc['learned', 'dtw_m'] < pooled['dtw_m'].drop('learned')))}")
-    print(f"wrote {args.out / 'people_evaluation.parquet'}, people_summary.csv, people_weights.csv, people.png")
+    print(f"wrote {args.out / 'people_evaluation.parquet'}, people_paths.parquet, people_summary.csv, "
+          "people_weights.csv, people.png, people.rrd")
     return 0
 
 

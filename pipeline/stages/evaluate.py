@@ -36,7 +36,6 @@ DEFAULTS = {"seed": 0, "stomp_iterations": 100, "stomp_rollouts": 15, "stomp_sig
 
 
 def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, progress: bool = True) -> dict:
-    import numpy as np
     import pandas as pd
     from tqdm import tqdm
 
@@ -45,9 +44,8 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
         example_reaches,
         wrist_paths,
     )
-    from pipeline.evaluation.replan import METHODS, replan_reaches
+    from pipeline.evaluation.replan import METHODS, paths_frame, replan_reaches
     from pipeline.features import FEATURE_NAMES
-    from pipeline.human.joints import JOINT_NAMES
     from pipeline.io.store import (
         published_together,
         read_table,
@@ -80,15 +78,6 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
                             weights["normaliser"].to_numpy(dtype=float), params, progress=bar.update)
     bar.close()
     table = pd.DataFrame(result.rows)
-    paths = []
-    for demo_id, plans in result.plans.items():
-        for method, traj in plans.items():
-            frame = pd.DataFrame(traj, columns=list(JOINT_NAMES))
-            frame.insert(0, "i", np.arange(len(traj)))
-            frame.insert(0, "method", method)
-            frame.insert(0, "demo_id", demo_id)
-            paths.append(frame)
-
     medians = table.groupby("method")[["dtw_m", "wrist_error_m", "goal_error_m"]].median().loc[list(METHODS)]
     learned = medians.loc["learned", "dtw_m"]
     metrics = {
@@ -107,7 +96,7 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
     with published_together(out_dir, "evaluate") as staging:
         write_table(table, staging / "evaluation.parquet", contract="evaluation", version="1", params=params,
                     inputs=inputs)
-        write_table(pd.concat(paths, ignore_index=True), staging / "evaluation_paths.parquet",
+        write_table(paths_frame(result.plans), staging / "evaluation_paths.parquet",
                     contract="evaluation_paths", version="1", params=params, inputs=inputs)
         write_json_atomic(metrics, staging / "evaluate_metrics.json")
         medians.reset_index()[["method", "dtw_m", "wrist_error_m"]].to_csv(staging / "evaluate_plot.csv", index=False)
