@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.errors import InputError
+from pipeline.features.context import Context
 from pipeline.human.body import DEFAULT_BODY, Body
 from pipeline.human.joints import JOINT_NAMES
 
@@ -112,3 +113,21 @@ def context_passive(row: pd.Series | dict) -> tuple[np.ndarray, Body | None]:
     q = np.array([float(row[f"passive_{j}"]) for j in JOINT_NAMES])
     body = None if np.isnan(float(row["passive_body_trunk"])) else body_from_lengths(row, "passive_body_")
     return q, body
+
+
+def contexts_by_demo(contexts: pd.DataFrame, source: str) -> dict[int, Context]:
+    """Context per demo id; a demo without a partner gets :meth:`Context.without_partner` (its distance and
+    visibility features are not identifiable and read 0)."""
+    if "demo_id" not in contexts.columns:
+        raise InputError(f"{source}: missing column demo_id")
+    out: dict[int, Context] = {}
+    for _, row in contexts.iterrows():
+        passive_q, passive_body = context_passive(row)
+        _, objects = context_objects(row)
+        active_body = body_from_lengths(row, "active_body_")
+        if passive_body is None or not np.isfinite(passive_q).all():
+            out[int(row["demo_id"])] = Context.without_partner(objects, active_body)
+            continue
+        out[int(row["demo_id"])] = Context(passive_q=passive_q, objects=objects, active_body=active_body,
+                                           passive_body=passive_body)
+    return out
