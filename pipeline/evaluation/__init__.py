@@ -1,6 +1,5 @@
 """How close planned reaches come to what people did: DTW between joint-centre paths, wrist and goal errors."""
 
-from pipeline.evaluation.dtw import dtw_distance
-from pipeline.evaluation.metrics import JOINT_CENTRES, reach_errors
+import lazy_loader as lazy
 
-__all__ = ["dtw_distance", "reach_errors", "JOINT_CENTRES"]
+__getattr__, __dir__, __all__ = lazy.attach_stub(__name__, __file__)

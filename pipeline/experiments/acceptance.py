@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.errors import InputError
+from pipeline.evaluation.truth import weight_cosine
 from pipeline.features import FEATURE_NAMES
 from pipeline.human.joints import BODY_JOINTS, JOINT_NAMES
 from pipeline.io.store import read_table, write_table
@@ -79,12 +80,8 @@ def with_joint_noise(joints: pd.DataFrame, degrees: float, seed: int) -> pd.Data
 
 def cosine_to_truth(weights: pd.DataFrame, w_true: np.ndarray) -> float:
     """cos(learned, w_true ⊙ normaliser) over the identifiable features of a ``weights`` table."""
-    ok = weights["identifiable"].to_numpy(dtype=bool)
-    learned = weights["weight"].to_numpy(dtype=float)[ok]
-    truth = (w_true * weights["normaliser"].to_numpy(dtype=float))[ok]
-    if not np.any(learned) or not np.any(truth):
-        return 0.0
-    return float(learned @ truth / np.linalg.norm(learned) / np.linalg.norm(truth))
+    return weight_cosine(weights["weight"].to_numpy(), w_true, weights["normaliser"].to_numpy(),
+                         weights["identifiable"].to_numpy())
 
 
 def stage_params(path: Path | None) -> dict[str, dict]:

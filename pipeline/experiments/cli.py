@@ -11,11 +11,12 @@ import os
 import sys
 import tempfile
 from pathlib import Path
-
-import pandas as pd
-from tqdm import tqdm
+from typing import TYPE_CHECKING
 
 from pipeline.errors import InputError
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -108,6 +109,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_acceptance(args: argparse.Namespace) -> int:
+    import pandas as pd
+    from tqdm import tqdm
+
     from pipeline.experiments.acceptance import acceptance, stage_params
 
     try:
@@ -131,6 +135,9 @@ def _run_acceptance(args: argparse.Namespace) -> int:
 
 
 def _run_recovery(args: argparse.Namespace) -> int:
+    import pandas as pd
+    from tqdm import tqdm
+
     from pipeline.experiments import recovery
 
     try:

@@ -1,29 +1,5 @@
 """Trajectory planning: finite-difference matrices, smooth noise, STOMP."""
 
-from pipeline.planning.finite_difference import (
-    difference_matrix,
-    differences,
-    free_waypoints,
-    precision_matrix,
-    rest_to_rest,
-    row_waypoints,
-    stencil,
-)
-from pipeline.planning.noise import SmoothNoise
-from pipeline.planning.stomp import StateCost, StompResult, StompSettings, smoothing_matrix, stomp
+import lazy_loader as lazy
 
-__all__ = [
-    "SmoothNoise",
-    "StateCost",
-    "StompResult",
-    "StompSettings",
-    "difference_matrix",
-    "differences",
-    "free_waypoints",
-    "precision_matrix",
-    "rest_to_rest",
-    "row_waypoints",
-    "smoothing_matrix",
-    "stencil",
-    "stomp",
-]
+__getattr__, __dir__, __all__ = lazy.attach_stub(__name__, __file__)

@@ -12,16 +12,8 @@ import numpy as np
 from pipeline.features import waypoint_cost
 from pipeline.human.joints import LOWER, MOTION_RANGE, UPPER
 from pipeline.planning.polish import polish
+from pipeline.planning.settings import PLANNER_DEFAULTS  # noqa: F401 - learn imports it from here
 from pipeline.planning.stomp import StompSettings, stomp
-
-#: the planner's parameters, as the ``evaluate`` section names them
-PLANNER_DEFAULTS = {
-    "stomp_iterations": 100,
-    "stomp_rollouts": 15,
-    "stomp_sigma": 0.05,  # exploration noise as a fraction of each joint's range
-    "control_weight": 1e-6,  # ½ w ‖Aθ‖², so that "zero" weights still plan the smoothest reach
-    "polish_iterations": 200,
-}
 
 
 def straight_line(demo: np.ndarray) -> np.ndarray:

@@ -34,24 +34,14 @@ from pipeline.human.body import LENGTH_FRACTIONS, Body
 from pipeline.human.joints import NQ, REST
 from pipeline.human.markersets import LENGTH_NAMES
 from pipeline.retarget.frames import frame_points, frame_poses
-from pipeline.retarget.ik import IK_LOWER, IK_UPPER, YAW, IKParams, initial_guess, solve_ik, wrap_yaw
+from pipeline.retarget.ik import IK_LOWER, IK_UPPER, YAW, initial_guess, solve_ik, wrap_yaw
+from pipeline.retarget.settings import CalibrationParams, IKParams
 from pipeline.retarget.virtual_markers import PointModel
 
 _FRACTIONS = np.array([LENGTH_FRACTIONS[k] for k in LENGTH_NAMES])
 FOREARM_FRAME = 12
 THORAX_FRAME = 8
 _T_POSE_ARM = np.deg2rad([0.0, 85.0, 0.0, 0.0])  # shoulder flexion, abduction, rotation, elbow
-
-
-@dataclass(frozen=True)
-class CalibrationParams:
-    window_s: float = 0.5
-    stature: float | None = None  # m; a prior guess, else 1.75
-    mass: float = 75.0
-    length_prior: float = 0.03  # λ (m): a 10 % departure from body proportions costs as 3 mm of marker error
-    lumbar_prior: float = 0.3  # λ for the lumbar length, which only the thorax markers' heights tell from the trunk
-    move_markers: bool = True
-    min_visible: float = 0.5  # a marker counts in the window if seen in this fraction of its frames
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,7 @@ from pipeline.human.body import Body
 from pipeline.human.joints import JOINT_INDEX, LOWER, NQ, REST, UPPER
 from pipeline.human.kinematics import _AXIS_INDEX, _AXIS_SIGN, _IS_PRISMATIC, joint_offsets
 from pipeline.retarget.frames import chain_frames, frame_points, frame_poses
+from pipeline.retarget.settings import IKParams
 
 YAW = JOINT_INDEX["pelvis_yaw"]
 
@@ -40,19 +41,6 @@ IK_UPPER[[0, 1, 2, YAW]] = np.inf
 
 PELVIS_FRAME = 5
 THORAX_FRAME = 8
-
-
-@dataclass(frozen=True)
-class IKParams:
-    """``prior_weight`` is W's diagonal in m² per rad² (or per m² for the translations)."""
-
-    max_iterations: int = 30
-    tolerance: float = 1e-5  # stop when no joint moves more than this (rad or m)
-    prior_weight: float = 1e-4
-    warm_start: bool = True  # False: every frame starts from its own initial guess
-    restart_rms: float = 0.015  # frames left with a larger RMS residual (m) are solved again from other seeds
-    chunk_frames: int = 4096
-    threads: int = 2
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
@@ -22,10 +22,11 @@ from pipeline.errors import InputError
 from pipeline.human.joints import JOINT_NAMES
 from pipeline.human.markersets import LENGTH_NAMES, MarkerSet, available_markersets, load_markerset
 from pipeline.human.mirror import mirror_points
-from pipeline.retarget.calibration import FOREARM_FRAME, CalibrationParams, calibrate
+from pipeline.retarget.calibration import FOREARM_FRAME, calibrate
 from pipeline.retarget.frames import frame_points
 from pipeline.retarget.gaps import bridge_gaps
-from pipeline.retarget.ik import IKParams, solve_ik
+from pipeline.retarget.ik import solve_ik
+from pipeline.retarget.settings import RetargetParams
 from pipeline.retarget.virtual_markers import PointModel, body_points, point_model
 
 SIDES = ("right", "left", "auto")
@@ -50,18 +51,6 @@ class SubjectSpec:
     mass: float = 75.0
     calibration_ns: tuple[int, int] | None = None  # [start, end) time window; None: found automatically
     segments: dict[str, str] = field(default_factory=dict)  # model segment → the take's body name
-
-
-@dataclass(frozen=True)
-class RetargetParams:
-    max_gap_s: float = 0.1
-    min_seen_fraction: float = 0.5
-    max_rms_m: float = 0.05
-    calibration: CalibrationParams = CalibrationParams()
-    ik: IKParams = IKParams()
-
-    def as_dict(self) -> dict:
-        return asdict(self)
 
 
 @dataclass

@@ -1,13 +1,5 @@
 """Segmentation: reaches from rest to grasp, receding-horizon demonstrations and their contexts."""
 
-from pipeline.segment.context import context_objects, context_passive, marker_centroids, object_tracks
-from pipeline.segment.detection import DetectionSettings, Movement, detect_movements, detect_reaches, hand_speed
-from pipeline.segment.receding import cut_offsets, resample
-from pipeline.segment.splits import validate_splits
-from pipeline.segment.tables import SegmentSettings, segment
+import lazy_loader as lazy
 
-__all__ = [
-    "DetectionSettings", "Movement", "SegmentSettings", "context_objects", "context_passive", "cut_offsets",
-    "detect_movements", "detect_reaches", "hand_speed", "marker_centroids", "object_tracks", "resample", "segment",
-    "validate_splits",
-]
+__getattr__, __dir__, __all__ = lazy.attach_stub(__name__, __file__)

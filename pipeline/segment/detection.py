@@ -27,29 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import butter, filtfilt
 
+from pipeline.segment.settings import DetectionSettings
+
 KINDS = ("reach", "retreat", "transport", "other")
-
-
-@dataclass(frozen=True)
-class DetectionSettings:
-    """Thresholds of the speed detector (SI units)."""
-
-    speed_on: float = 0.2  #: m/s: a movement is under way once the speed exceeds this
-    speed_off: float = 0.05  #: m/s: a movement lasts until the speed falls below this
-    speed_rest: float = 0.02  #: m/s: below this the hand is at rest (boundaries are not sought further)
-    dwell_s: float = 0.2  #: rest between two movements; a shorter pause continues the movement
-    min_duration_s: float = 0.25  #: shorter movements are jitter, not reaches
-    near_m: float = 0.2  #: a hand this close to a target is at it (grasp, or still holding)
-    still_m: float = 0.002  #: boundaries are refined to where the hand is within this of its rest / hold place
-    cutoff_hz: float = 7.0  #: low-pass cut-off applied to positions before differentiation
-
-    def __post_init__(self) -> None:
-        if not 0 < self.speed_off < self.speed_on:
-            raise ValueError(f"need 0 < speed_off < speed_on, got {self.speed_off}, {self.speed_on}")
-        if not 0 <= self.speed_rest <= self.speed_off:
-            raise ValueError(f"need 0 <= speed_rest <= speed_off, got {self.speed_rest}, {self.speed_off}")
-        if self.dwell_s < 0 or self.min_duration_s < 0 or self.near_m <= 0 or self.cutoff_hz <= 0 or self.still_m < 0:
-            raise ValueError("dwell_s, min_duration_s, still_m must be >= 0; near_m, cutoff_hz > 0")
 
 
 @dataclass(frozen=True)

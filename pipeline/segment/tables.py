@@ -11,7 +11,7 @@ a reach that contains one is left out, since its demonstration would be made up.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -22,8 +22,9 @@ from pipeline.human.joints import JOINT_NAMES
 from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
 from pipeline.human.mirror import mirror_configuration, mirror_points
 from pipeline.segment.context import BODY_FIELDS, body_from_lengths, context_row, object_tracks
-from pipeline.segment.detection import DetectionSettings, detect_reaches
+from pipeline.segment.detection import detect_reaches
 from pipeline.segment.receding import cut_offsets, resample
+from pipeline.segment.settings import SegmentSettings
 
 PARTNER_HAND = "partner_hand"
 JOINT_COLUMNS = ("take", "time_ns", "frame", "subject", *JOINT_NAMES)
@@ -31,18 +32,6 @@ SUBJECT_COLUMNS = ("take", "subject", *(f for f in BODY_FIELDS if f != "mass"))
 BODY_COLUMNS = ("take", "time_ns", "body", "x", "y", "z")
 REACH_COLUMNS = ("reach_id", "take", "active", "passive", "object", "frame_start", "frame_end",
                  "t_start", "t_end", "method")
-
-
-@dataclass(frozen=True)
-class SegmentSettings:
-    """Parameters of the segment stage."""
-
-    detection: DetectionSettings = field(default_factory=DetectionSettings)
-    step: int = 10  #: frames between receding-horizon starts
-    min_remaining: int = 80  #: a later start needs at least this many frames left to the grasp
-    n_waypoints: int = 100  #: waypoints of each resampled demonstration
-    speed_point: str = "wrist_r"  #: the point whose speed says when a reach starts and ends
-    grasp_point: str = "hand_r"  #: the point that must be near the object at the grasp
 
 
 @dataclass

@@ -13,23 +13,20 @@ import argparse
 import json
 import os
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
-from tqdm import tqdm
 
 import pipeline
 from pipeline.errors import InputError
-from pipeline.features import FEATURE_NAMES, Context
-from pipeline.human.joints import JOINT_NAMES, MOTION_RANGE
-from pipeline.io.store import METADATA_KEY, _atomic_target, contract_check, file_sha256, params_sha256, read_table, write_table
-from pipeline.ioc.sampling import PerturbationNoise, perturbation_features
-from pipeline.segment.context import body_from_lengths, context_objects, context_passive
 from pipeline.stages.params import add_params_arguments, params_from_args
+
+if TYPE_CHECKING:
+    import pandas as pd
+    import pyarrow as pa
+
+    from pipeline.features import Context
 
 CONTRACT, VERSION = "features", "1"
 DEFAULTS = {
@@ -48,6 +45,8 @@ DEFAULTS = {
 
 def demo_arrays(demos: pd.DataFrame, source: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """demo ids (D,), reach ids (D,), trajectories (D, N, 15) and time steps (D,) from the demos table."""
+    from pipeline.human.joints import JOINT_NAMES
+
     missing = [c for c in ("demo_id", "reach_id", "i", "time_ns", *JOINT_NAMES) if c not in demos.columns]
     if missing:
         raise InputError(f"{source}: missing column(s) {', '.join(missing)}")
@@ -73,6 +72,9 @@ def demo_arrays(demos: pd.DataFrame, source: str) -> tuple[np.ndarray, np.ndarra
 
 def contexts_by_demo(contexts: pd.DataFrame, source: str) -> dict[int, Context | None]:
     """Context per demo id; None for a demo without a partner (it teaches nothing about the partner)."""
+    from pipeline.features import Context
+    from pipeline.segment.context import body_from_lengths, context_objects, context_passive
+
     if "demo_id" not in contexts.columns:
         raise InputError(f"{source}: missing column demo_id")
     out: dict[int, Context | None] = {}
@@ -89,6 +91,8 @@ def contexts_by_demo(contexts: pd.DataFrame, source: str) -> dict[int, Context |
 
 
 def _sample_chunk(task):
+    from pipeline.ioc.sampling import perturbation_features
+
     ids, q, dt, contexts, k, sigma, noise, seed, view = task
     phis, kept = [], {}
     for demo_id, demo, step, ctx in zip(ids, q, dt, contexts):
@@ -101,6 +105,10 @@ def _sample_chunk(task):
 
 
 def _features_batch(ids, reach, take, phi) -> pa.RecordBatch:
+    import pyarrow as pa
+
+    from pipeline.features import FEATURE_NAMES
+
     d, s, f = phi.shape
     columns = {
         "demo_id": pa.array(np.repeat(ids, s).astype(np.int64)),
@@ -115,6 +123,25 @@ def _features_batch(ids, reach, take, phi) -> pa.RecordBatch:
 
 def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out_dir: Path, params: dict,
            progress: bool = True) -> dict:
+    from concurrent.futures import ProcessPoolExecutor
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    from tqdm import tqdm
+
+    from pipeline.features import FEATURE_NAMES
+    from pipeline.human.joints import MOTION_RANGE
+    from pipeline.io.store import (
+        METADATA_KEY,
+        _atomic_target,
+        contract_check,
+        file_sha256,
+        params_sha256,
+        read_table,
+        write_table,
+    )
+    from pipeline.ioc.sampling import PerturbationNoise
+
     demos = read_table(demos_path).to_pandas()
     contexts = read_table(contexts_path).to_pandas()
     ids, reach, q, dt = demo_arrays(demos, str(demos_path))
@@ -188,6 +215,10 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
 
 
 def view_table(kept: dict[int, np.ndarray], max_samples: int | None = None) -> pd.DataFrame:
+    import pandas as pd
+
+    from pipeline.human.joints import JOINT_NAMES
+
     rows = []
     for demo_id, samples in sorted(kept.items()):
         s, n, _ = samples.shape

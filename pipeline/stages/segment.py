@@ -14,16 +14,14 @@ import argparse
 import sys
 from dataclasses import asdict, fields
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from pipeline.errors import InputError
-from pipeline.io.store import published_together, read_table, write_table
-from pipeline.segment.context import marker_centroids
-from pipeline.segment.detection import DetectionSettings
-from pipeline.segment.splits import validate_splits
-from pipeline.segment.tables import SegmentSettings, segment
+from pipeline.segment.settings import DetectionSettings, SegmentSettings
 from pipeline.stages.params import add_params_arguments, params_from_args
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 VERSION = "1"
 _DETECTION = tuple(f.name for f in fields(DetectionSettings))
@@ -39,12 +37,18 @@ def settings_from_params(params: dict) -> SegmentSettings:
 
 
 def _read(path: Path) -> pd.DataFrame:
+    from pipeline.io.store import read_table
+
     if not path.is_file():
         raise InputError(f"{path}: no such table")
     return read_table(path).to_pandas()
 
 
 def _read_splits(path: Path) -> pd.DataFrame:
+    import pandas as pd
+
+    from pipeline.segment.splits import validate_splits
+
     try:
         table = pd.read_csv(path)
     except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
@@ -55,6 +59,8 @@ def _read_splits(path: Path) -> pd.DataFrame:
 def write_outputs(reaches: pd.DataFrame, demos: pd.DataFrame, contexts: pd.DataFrame, out_dir: Path, *,
                   params: dict, inputs: list[Path]) -> None:
     """Write reaches.parquet, demos.parquet and contexts.parquet into ``out_dir``, all or nothing."""
+    from pipeline.io.store import published_together, write_table
+
     with published_together(out_dir, "segment") as staging:
         for name, table in (("reaches", reaches), ("demos", demos), ("contexts", contexts)):
             write_table(table, staging / f"{name}.parquet", contract=name, version=VERSION, params=params, inputs=inputs)
@@ -73,6 +79,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from pipeline.segment.context import marker_centroids
+    from pipeline.segment.tables import segment
+
     settings = settings_from_params(params_from_args(args, DEFAULTS, "segment"))
     joints_path, subjects_path = args.input / "joints.parquet", args.input / "subjects.parquet"
     bodies_path = args.bodies or args.input / "bodies.parquet"

@@ -17,12 +17,6 @@ import argparse
 import sys
 from pathlib import Path
 
-from pipeline.human.markersets import load_markerset
-from pipeline.io.mcap_writer import write_recording
-from pipeline.io.store import write_json_atomic, write_table
-from pipeline.synth.markers import model_point_markers
-from pipeline.synth.session import SessionSettings, generate_session
-
 DEFAULT_MARKERSET = "authors"
 
 
@@ -40,13 +34,21 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="marker set name in schemas/markersets/ or a YAML path; 'model' for skin markers "
                              f"near the model's points (default {DEFAULT_MARKERSET})")
     parser.add_argument("--rate", type=float, default=120.0, metavar="HZ", help="frame rate")
-    parser.add_argument("--polish", type=int, default=SessionSettings().polish_iterations, metavar="ITERATIONS",
+    parser.add_argument("--polish", type=int, default=None, metavar="ITERATIONS",
                         help="L-BFGS iterations that take each STOMP plan to a stationary point of its cost "
-                             "(the main cost of a session; 0 for STOMP only)")
+                             "(the main cost of a session; 0 for STOMP only; default SessionSettings')")
     parser.add_argument("--take", help="take name (default synth_<seed>)")
 
 
 def run(args: argparse.Namespace) -> int:
+    from pipeline.human.markersets import load_markerset
+    from pipeline.io.mcap_writer import write_recording
+    from pipeline.io.store import write_json_atomic, write_table
+    from pipeline.synth.markers import model_point_markers
+    from pipeline.synth.session import SessionSettings, generate_session
+
+    if args.polish is None:
+        args.polish = SessionSettings().polish_iterations
     markerset = model_point_markers() if args.markerset == "model" else load_markerset(args.markerset)
     if args.reaches < 1:
         raise ValueError(f"--reaches {args.reaches}: need at least one reach")

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import argparse
 
-from pipeline.viz.recording import save_stage_rrd, spawn_stage_viewer
-
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("directory", metavar="DIR", help="a stage's output folder (or a run folder holding several)")
@@ -18,6 +16,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from pipeline.viz.recording import save_stage_rrd, spawn_stage_viewer
+
     if args.save:
         path = save_stage_rrd(args.directory, args.save, args.context)
         print(f"wrote {path}")

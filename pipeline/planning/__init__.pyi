@@ -1,0 +1,29 @@
+# The names planning/__init__.py exports, for type checkers and for lazy_loader, which loads each
+# submodule on first use so that importing one does not import its siblings.
+from .finite_difference import (
+    difference_matrix,
+    differences,
+    free_waypoints,
+    precision_matrix,
+    rest_to_rest,
+    row_waypoints,
+    stencil,
+)
+from .noise import SmoothNoise
+from .stomp import StateCost, StompResult, StompSettings, smoothing_matrix, stomp
+
+__all__ = [
+    "SmoothNoise",
+    "StateCost",
+    "StompResult",
+    "StompSettings",
+    "difference_matrix",
+    "differences",
+    "free_waypoints",
+    "precision_matrix",
+    "rest_to_rest",
+    "row_waypoints",
+    "smoothing_matrix",
+    "stencil",
+    "stomp",
+]
