@@ -1,7 +1,5 @@
 """Rerun logging of every stage table, the viewer layout, and the `view` command."""
 
-from pipeline.viz.blueprint import Contents, stage_blueprint
-from pipeline.viz.recording import find_tables, log_stage_dir, new_recording, save_stage_rrd, table_kind
+import lazy_loader as lazy
 
-__all__ = ["Contents", "stage_blueprint", "find_tables", "log_stage_dir", "new_recording", "save_stage_rrd",
-           "table_kind"]
+__getattr__, __dir__, __all__ = lazy.attach_stub(__name__, __file__)
