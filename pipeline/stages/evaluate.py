@@ -18,19 +18,15 @@ import argparse
 import json
 import sys
 from pathlib import Path
-
-import numpy as np
-import pandas as pd
-from tqdm import tqdm
+from typing import TYPE_CHECKING
 
 from pipeline.errors import InputError
-from pipeline.evaluation import reach_errors
-from pipeline.features import FAMILIES, FEATURE_NAMES
-from pipeline.human.joints import JOINT_NAMES
-from pipeline.io.store import read_table, write_json_atomic, write_table
-from pipeline.planning.reach import PLANNER_DEFAULTS, plan_reach, straight_line
+from pipeline.planning.settings import PLANNER_DEFAULTS
 from pipeline.stages.params import add_params_arguments, params_from_args
-from pipeline.stages.sample import contexts_by_demo, demo_arrays
+
+if TYPE_CHECKING:
+    import numpy as np
+    import pandas as pd
 
 DEFAULTS = {"seed": 0, **PLANNER_DEFAULTS, "max_demos": 50}
 METHODS = ("learned", "uniform", "distance", "zero", "straight")
@@ -38,6 +34,10 @@ METHODS = ("learned", "uniform", "distance", "zero", "straight")
 
 def baseline_weights(weights: pd.DataFrame) -> dict[str, np.ndarray]:
     """Weight vectors on normalised features (Φ / normaliser) per method, each summing to 1 (0 for zero)."""
+    import numpy as np
+
+    from pipeline.features import FAMILIES, FEATURE_NAMES
+
     w = weights.set_index("feature").loc[list(FEATURE_NAMES)]
     ok = w["identifiable"].to_numpy(dtype=bool)
     uniform = ok / max(ok.sum(), 1)
@@ -50,6 +50,17 @@ def baseline_weights(weights: pd.DataFrame) -> dict[str, np.ndarray]:
 
 
 def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, progress: bool = True) -> dict:
+    import numpy as np
+    import pandas as pd
+    from tqdm import tqdm
+
+    from pipeline.evaluation import reach_errors
+    from pipeline.features import FEATURE_NAMES
+    from pipeline.human.joints import JOINT_NAMES
+    from pipeline.io.store import read_table, write_json_atomic, write_table
+    from pipeline.planning.reach import plan_reach, straight_line
+    from pipeline.stages.sample import contexts_by_demo, demo_arrays
+
     demos_path, contexts_path = segment_dir / "demos.parquet", segment_dir / "contexts.parquet"
     weights_path, metrics_path = learn_dir / "weights.parquet", learn_dir / "learn_metrics.json"
     for p in (demos_path, contexts_path, weights_path, metrics_path):

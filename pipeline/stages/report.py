@@ -103,24 +103,23 @@ def _round(x: float | None) -> float | None:
 
 
 def render(run_dir: Path, s: dict[str, Any], metrics_path: Path | None) -> str:
-    lines = [f"{run_dir}: {s['reaches']} held-out reaches replanned; learner {s['method']} "
-             f"on {s['demos_train']} training demos", "",
-             f"  {'method':<10} {'median DTW (m)':>15} {'median wrist error (m)':>23}"]
+    head = f"{run_dir}: {s['reaches']} held-out reaches replanned; learner {s['method']} on {s['demos_train']} demos"
+    lines = [head, "", f"  {'method':<10} {'median DTW (m)':>15} {'median wrist error (m)':>23}"]
     for method, v in s["medians"].items():
         lines.append(f"  {method:<10} {v['dtw_m']:>15.4f} {v['wrist_error_m']:>23.4f}")
     lines.append("")
     if s["learned_beats_baselines"] is not None:
         lines.append(f"learned plans closer to people than every baseline (median DTW): "
                      f"{'yes' if s['learned_beats_baselines'] else 'no, best is ' + s['best_baseline']}")
-    lines.append(f"cosine of the learned weights to the true ones: {s['cosine']:.4f} ({s['truth']})"
+    lines.append(f"cosine to the true weights: {s['cosine']:.4f} ({s['truth']})"
                  if s["cosine"] is not None else f"cosine to the true weights: not known, {s['truth']}")
     rrd = [f"{run_dir / st}.rrd" for st in STAGES if (run_dir / f"{st}.rrd").is_file()]
     pngs = sorted(str(p) for p in run_dir.glob("*/*.png"))
     lines += ["",
-              f"tables:     {run_dir}/<stage>/*.parquet   details: learn/learn_metrics.json, evaluate/evaluate_metrics.json",
+              f"tables:     {run_dir}/<stage>/*.parquet",
+              f"details:    {run_dir / 'learn' / 'learn_metrics.json'}, {run_dir / 'evaluate' / 'evaluate_metrics.json'}",
               f"plots:      `dvc plots show` (learn curve, DTW per method){'; ' + ', '.join(pngs) if pngs else ''}",
-              f"recordings: {run_dir}/<stage>.rrd ({len(rrd)} of {len(STAGES)}); "
-              f"open one with `mocap-ioc view {run_dir}/<stage>`"]
+              f"recordings: {run_dir}/<stage>.rrd ({len(rrd)} of {len(STAGES)}); open: mocap-ioc view {run_dir}/<stage>"]
     if metrics_path is not None:
         lines.append(f"metrics:    {metrics_path} (`dvc metrics show`)")
     return "\n".join(lines)

@@ -11,20 +11,19 @@ from __future__ import annotations
 
 import argparse
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
-
-import pandas as pd
-from tqdm import tqdm
+from typing import TYPE_CHECKING
 
 from pipeline.errors import InputError
 from pipeline.io.manifest import Manifest, load_manifest, manifest_from_dict
-from pipeline.io.store import published_together, read_table, table_metadata, write_table
-from pipeline.retarget.calibration import CalibrationParams
-from pipeline.retarget.ik import IKParams
-from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS, RetargetParams, SubjectSpec, retarget_take
+from pipeline.retarget.settings import CalibrationParams, IKParams, RetargetParams
 from pipeline.stages.params import add_params_arguments, params_from_args
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from pipeline.retarget.take import SubjectSpec
 
 CONTRACT_VERSION = "1"
 
@@ -67,6 +66,8 @@ def _pairs(values: list[str], option: str) -> dict[str, str]:
 
 def subject_specs(manifest: Manifest | None, args: argparse.Namespace) -> dict[str, SubjectSpec]:
     """Specs of the persons: the manifest's, with the command line's overrides."""
+    from pipeline.retarget.take import SubjectSpec
+
     specs = {}
     if manifest is not None:
         for s in manifest.subjects:
@@ -90,17 +91,29 @@ def subject_specs(manifest: Manifest | None, args: argparse.Namespace) -> dict[s
 
 
 def _stored_manifest(markers_path: Path) -> Manifest | None:
+    from pipeline.io.store import table_metadata
+
     raw = (table_metadata(markers_path).get("params") or {}).get("manifest")
     return manifest_from_dict(raw, f"{markers_path} (manifest stored by ingest)") if raw else None
 
 
 def _retarget_one(task):
+    from pipeline.retarget.take import retarget_take
+
     markers, bodies, specs, params = task
     return retarget_take(markers, bodies, specs, params)
 
 
 def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetParams,
                  progress: bool = True, workers: int = 1) -> tuple[pd.DataFrame, pd.DataFrame]:
+    from concurrent.futures import ProcessPoolExecutor
+
+    import pandas as pd
+    from tqdm import tqdm
+
+    from pipeline.io.store import read_table
+    from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS, retarget_take
+
     markers = read_table(in_dir / "markers.parquet", contract="markers").to_pandas()
     bodies_path = in_dir / "bodies.parquet"
     bodies = read_table(bodies_path, contract="bodies").to_pandas() if bodies_path.exists() else pd.DataFrame(
@@ -136,6 +149,8 @@ def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetPa
 def write_outputs(subjects: pd.DataFrame, joints: pd.DataFrame, out_dir: Path, *, params: dict,
                   inputs: list[Path]) -> list[Path]:
     """Write subjects.parquet and joints.parquet into ``out_dir``, both or neither."""
+    from pipeline.io.store import published_together, write_table
+
     with published_together(out_dir, "retarget") as staging:
         staged = [
             write_table(subjects, staging / "subjects.parquet", contract="subjects", version=CONTRACT_VERSION,
