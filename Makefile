@@ -7,16 +7,20 @@ endif
 
 .PHONY: setup run recovery acceptance test test-fast bench
 
-setup:
+setup: .venv/.synced
+
+# Installs again only when the lock changed (or on a fresh clone). --compile-bytecode: the libraries'
+# byte code is compiled once, here, not by every command that imports them (with PYTHONDONTWRITEBYTECODE
+# set, as on CI, it would never be cached, and each start of dvc or mocap-ioc would compile numba anew).
+.venv/.synced: uv.lock pyproject.toml
 	@command -v uv >/dev/null 2>&1 || python3 -m uv --version >/dev/null 2>&1 || python3 -m pip install --quiet "uv==0.13.14"
-	$(UV) sync --frozen
+	$(UV) sync --frozen --compile-bytecode
+	@touch $@
 
 run: setup
 	@git rev-parse --git-dir >/dev/null 2>&1 || git init -q
-	$(UV) run dvc repro
-	@echo "tables: runs/fixtures/<stage>/*.parquet   recordings: runs/fixtures/<stage>.rrd (mocap-ioc view DIR)"
-	@echo "metrics: runs/fixtures/learn/learn_metrics.json runs/fixtures/evaluate/evaluate_metrics.json"
-	$(UV) run dvc metrics show
+	$(UV) run --frozen dvc repro
+	@$(UV) run --frozen mocap-ioc report runs/fixtures
 
 recovery: setup
 	$(UV) run mocap-ioc experiment recovery --out out/recovery

@@ -1,37 +1,59 @@
-# The pipeline on the bundled fixtures: `dvc repro` (README's first quick-start command runs it).
-# Each stage is one `mocap-ioc` command reading its own section of params.yaml, and saves a Rerun
-# recording of its output beside it.
+# The pipeline on the bundled fixtures: `dvc repro` (`make run` runs it, then `mocap-ioc report`).
+# Each stage is one `mocap-ioc` command reading its own section of params.yaml; its Rerun recording is a
+# stage of its own, so that a change to the viewer redraws recordings without rerunning the science.
+# Code deps are the pipeline modules each command imports, even from inside a function
+# (tests/test_dvc_yaml.py checks that they cover them); `report` writes the one flat metrics file.
 vars:
   - out: runs/fixtures
   - logs: datasets/fixtures/session_a.mcap datasets/fixtures/session_b.mcap
 
 stages:
   ingest:
-    cmd:
-      - mocap-ioc ingest ${logs} -o ${out}/ingest --params params.yaml --quiet
-      - mocap-ioc view ${out}/ingest --save ${out}/ingest.rrd
+    cmd: mocap-ioc ingest ${logs} -o ${out}/ingest --params params.yaml --quiet
     deps:
       - datasets/fixtures/session_a.mcap
       - datasets/fixtures/session_b.mcap
-      - pipeline/io
+      - pipeline/__init__.py
+      - pipeline/cli.py
+      - pipeline/errors.py
+      - pipeline/io/__init__.py
+      - pipeline/io/manifest.py
+      - pipeline/io/markers_cdr.py
+      - pipeline/io/mcap_reader.py
+      - pipeline/io/mcap_writer.py
+      - pipeline/io/msgdefs.py
+      - pipeline/io/recording.py
+      - pipeline/io/store.py
+      - pipeline/stages/__init__.py
       - pipeline/stages/ingest.py
+      - pipeline/stages/params.py
     params:
       - ingest
     outs:
       - ${out}/ingest/markers.parquet
       - ${out}/ingest/bodies.parquet
       - ${out}/ingest/ingest_report.json
-      - ${out}/ingest.rrd
 
   retarget:
-    cmd:
-      - mocap-ioc retarget ${out}/ingest -o ${out}/retarget --params params.yaml --quiet
-      - mocap-ioc view ${out}/retarget --save ${out}/retarget.rrd
+    cmd: mocap-ioc retarget ${out}/ingest -o ${out}/retarget --params params.yaml --quiet
     deps:
       - ${out}/ingest/markers.parquet
       - ${out}/ingest/bodies.parquet
-      - pipeline/human
+      - pipeline/__init__.py
+      - pipeline/cli.py
+      - pipeline/errors.py
+      - pipeline/human/__init__.py
+      - pipeline/human/body.py
+      - pipeline/human/joints.py
+      - pipeline/human/kinematics.py
+      - pipeline/human/markersets.py
+      - pipeline/human/mirror.py
+      - pipeline/io/__init__.py
+      - pipeline/io/manifest.py
+      - pipeline/io/store.py
       - pipeline/retarget
+      - pipeline/stages/__init__.py
+      - pipeline/stages/params.py
       - pipeline/stages/retarget.py
       - schemas/markersets
     params:
@@ -39,17 +61,26 @@ stages:
     outs:
       - ${out}/retarget/subjects.parquet
       - ${out}/retarget/joints.parquet
-      - ${out}/retarget.rrd
 
   segment:
-    cmd:
-      - mocap-ioc segment ${out}/retarget --bodies ${out}/ingest/bodies.parquet -o ${out}/segment --params params.yaml
-      - mocap-ioc view ${out}/segment --with ${out}/retarget --save ${out}/segment.rrd
+    cmd: mocap-ioc segment ${out}/retarget --bodies ${out}/ingest/bodies.parquet -o ${out}/segment --params params.yaml
     deps:
       - ${out}/retarget/subjects.parquet
       - ${out}/retarget/joints.parquet
       - ${out}/ingest/bodies.parquet
+      - pipeline/__init__.py
+      - pipeline/cli.py
+      - pipeline/errors.py
+      - pipeline/human/__init__.py
+      - pipeline/human/body.py
+      - pipeline/human/joints.py
+      - pipeline/human/kinematics.py
+      - pipeline/human/mirror.py
+      - pipeline/io/__init__.py
+      - pipeline/io/store.py
       - pipeline/segment
+      - pipeline/stages/__init__.py
+      - pipeline/stages/params.py
       - pipeline/stages/segment.py
     params:
       - segment
@@ -57,48 +88,92 @@ stages:
       - ${out}/segment/reaches.parquet
       - ${out}/segment/demos.parquet
       - ${out}/segment/contexts.parquet
-      - ${out}/segment.rrd
 
   sample:
-    cmd:
-      - mocap-ioc sample ${out}/segment -o ${out}/sample --params params.yaml
-      - mocap-ioc view ${out}/sample --with ${out}/segment --save ${out}/sample.rrd
+    cmd: mocap-ioc sample ${out}/segment -o ${out}/sample --params params.yaml
     deps:
       - ${out}/segment/reaches.parquet
       - ${out}/segment/demos.parquet
       - ${out}/segment/contexts.parquet
-      - pipeline/features
-      - pipeline/planning/noise.py
+      - pipeline/__init__.py
+      - pipeline/cli.py
+      - pipeline/errors.py
+      - pipeline/features/__init__.py
+      - pipeline/features/context.py
+      - pipeline/features/distance.py
+      - pipeline/features/effort.py
+      - pipeline/features/kernel.py
+      - pipeline/features/smoothness.py
+      - pipeline/features/visibility.py
+      - pipeline/human/__init__.py
+      - pipeline/human/body.py
+      - pipeline/human/joints.py
+      - pipeline/human/kinematics.py
+      - pipeline/io/__init__.py
+      - pipeline/io/store.py
+      - pipeline/ioc/__init__.py
+      - pipeline/ioc/normalise.py
+      - pipeline/ioc/pi_irl.py
       - pipeline/ioc/sampling.py
+      - pipeline/planning/__init__.py
+      - pipeline/planning/finite_difference.py
+      - pipeline/planning/noise.py
+      - pipeline/segment/__init__.py
+      - pipeline/segment/context.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/params.py
       - pipeline/stages/sample.py
     params:
       - sample
     outs:
       - ${out}/sample/features.parquet
       - ${out}/sample/samples_view.parquet
-      - ${out}/sample.rrd
 
   learn:
-    cmd:
-      - mocap-ioc learn ${out}/sample --segment ${out}/segment -o ${out}/learn --params params.yaml
-      - mocap-ioc view ${out}/learn --save ${out}/learn.rrd
+    cmd: mocap-ioc learn ${out}/sample --segment ${out}/segment -o ${out}/learn --params params.yaml
     deps:
       - ${out}/sample/features.parquet
       - ${out}/segment/reaches.parquet
       - ${out}/segment/demos.parquet
       - ${out}/segment/contexts.parquet
-      - pipeline/ioc
+      - pipeline/__init__.py
+      - pipeline/cli.py
+      - pipeline/errors.py
+      - pipeline/evaluation/__init__.py
+      - pipeline/evaluation/dtw.py
+      - pipeline/evaluation/metrics.py
+      - pipeline/features/__init__.py
+      - pipeline/features/context.py
+      - pipeline/features/distance.py
+      - pipeline/features/effort.py
+      - pipeline/features/kernel.py
+      - pipeline/features/smoothness.py
+      - pipeline/features/visibility.py
+      - pipeline/human/__init__.py
+      - pipeline/human/body.py
+      - pipeline/human/joints.py
+      - pipeline/human/kinematics.py
+      - pipeline/io/__init__.py
+      - pipeline/io/store.py
+      - pipeline/ioc/__init__.py
+      - pipeline/ioc/matching.py
+      - pipeline/ioc/normalise.py
+      - pipeline/ioc/pi_irl.py
+      - pipeline/ioc/quadratic_model.py
+      - pipeline/ioc/sampling.py
       - pipeline/planning
+      - pipeline/segment/__init__.py
+      - pipeline/segment/context.py
+      - pipeline/stages/__init__.py
       - pipeline/stages/learn.py
+      - pipeline/stages/params.py
+      - pipeline/stages/sample.py
     params:
       - learn
     outs:
       - ${out}/learn/weights.parquet
       - ${out}/learn/learn_curve.parquet
-      - ${out}/learn.rrd
-    metrics:
-      - ${out}/learn/learn_metrics.json:
-          cache: false
+      - ${out}/learn/learn_metrics.json
     plots:
       - ${out}/learn/learn_curve.csv:
           cache: false
@@ -106,28 +181,192 @@ stages:
           y: loss
 
   evaluate:
-    cmd:
-      - mocap-ioc evaluate ${out}/segment ${out}/learn -o ${out}/evaluate --params params.yaml
-      - mocap-ioc view ${out}/evaluate --with ${out}/segment --save ${out}/evaluate.rrd
+    cmd: mocap-ioc evaluate ${out}/segment ${out}/learn -o ${out}/evaluate --params params.yaml
     deps:
       - ${out}/segment/demos.parquet
       - ${out}/segment/contexts.parquet
       - ${out}/learn/weights.parquet
       - ${out}/learn/learn_metrics.json
-      - pipeline/evaluation
+      - pipeline/__init__.py
+      - pipeline/cli.py
+      - pipeline/errors.py
+      - pipeline/evaluation/__init__.py
+      - pipeline/evaluation/dtw.py
+      - pipeline/evaluation/metrics.py
+      - pipeline/features/__init__.py
+      - pipeline/features/context.py
+      - pipeline/features/distance.py
+      - pipeline/features/effort.py
+      - pipeline/features/kernel.py
+      - pipeline/features/smoothness.py
+      - pipeline/features/visibility.py
+      - pipeline/human/__init__.py
+      - pipeline/human/body.py
+      - pipeline/human/joints.py
+      - pipeline/human/kinematics.py
+      - pipeline/io/__init__.py
+      - pipeline/io/store.py
+      - pipeline/ioc/__init__.py
+      - pipeline/ioc/normalise.py
+      - pipeline/ioc/pi_irl.py
+      - pipeline/ioc/sampling.py
       - pipeline/planning
+      - pipeline/segment/__init__.py
+      - pipeline/segment/context.py
+      - pipeline/stages/__init__.py
       - pipeline/stages/evaluate.py
+      - pipeline/stages/params.py
+      - pipeline/stages/sample.py
     params:
       - evaluate
     outs:
       - ${out}/evaluate/evaluation.parquet
       - ${out}/evaluate/evaluation_paths.parquet
-      - ${out}/evaluate.rrd
-    metrics:
-      - ${out}/evaluate/evaluate_metrics.json:
-          cache: false
+      - ${out}/evaluate/evaluate_metrics.json
     plots:
       - ${out}/evaluate/evaluate_plot.csv:
           cache: false
           x: method
           y: dtw_m
+
+  ingest_recording:
+    cmd: mocap-ioc view ${out}/ingest --save ${out}/ingest.rrd
+    deps:
+      - ${out}/ingest/markers.parquet
+      - ${out}/ingest/bodies.parquet
+      - ${out}/ingest/ingest_report.json
+      - pipeline/__init__.py
+      - pipeline/cli.py
+      - pipeline/errors.py
+      - pipeline/human/__init__.py
+      - pipeline/human/body.py
+      - pipeline/human/joints.py
+      - pipeline/human/kinematics.py
+      - pipeline/io/__init__.py
+      - pipeline/io/store.py
+      - pipeline/viz
+    outs:
+      - ${out}/ingest.rrd
+
+  retarget_recording:
+    cmd: mocap-ioc view ${out}/retarget --save ${out}/retarget.rrd
+    deps:
+      - ${out}/retarget/subjects.parquet
+      - ${out}/retarget/joints.parquet
+      - pipeline/__init__.py
+      - pipeline/cli.py
+      - pipeline/errors.py
+      - pipeline/human/__init__.py
+      - pipeline/human/body.py
+      - pipeline/human/joints.py
+      - pipeline/human/kinematics.py
+      - pipeline/io/__init__.py
+      - pipeline/io/store.py
+      - pipeline/viz
+    outs:
+      - ${out}/retarget.rrd
+
+  segment_recording:
+    cmd: mocap-ioc view ${out}/segment --with ${out}/retarget --save ${out}/segment.rrd
+    deps:
+      - ${out}/segment/reaches.parquet
+      - ${out}/segment/demos.parquet
+      - ${out}/segment/contexts.parquet
+      - ${out}/retarget/subjects.parquet
+      - ${out}/retarget/joints.parquet
+      - pipeline/__init__.py
+      - pipeline/cli.py
+      - pipeline/errors.py
+      - pipeline/human/__init__.py
+      - pipeline/human/body.py
+      - pipeline/human/joints.py
+      - pipeline/human/kinematics.py
+      - pipeline/io/__init__.py
+      - pipeline/io/store.py
+      - pipeline/viz
+    outs:
+      - ${out}/segment.rrd
+
+  sample_recording:
+    cmd: mocap-ioc view ${out}/sample --with ${out}/segment --save ${out}/sample.rrd
+    deps:
+      - ${out}/sample/features.parquet
+      - ${out}/sample/samples_view.parquet
+      - ${out}/segment/reaches.parquet
+      - ${out}/segment/demos.parquet
+      - ${out}/segment/contexts.parquet
+      - pipeline/__init__.py
+      - pipeline/cli.py
+      - pipeline/errors.py
+      - pipeline/human/__init__.py
+      - pipeline/human/body.py
+      - pipeline/human/joints.py
+      - pipeline/human/kinematics.py
+      - pipeline/io/__init__.py
+      - pipeline/io/store.py
+      - pipeline/viz
+    outs:
+      - ${out}/sample.rrd
+
+  learn_recording:
+    cmd: mocap-ioc view ${out}/learn --save ${out}/learn.rrd
+    deps:
+      - ${out}/learn/weights.parquet
+      - ${out}/learn/learn_curve.parquet
+      - ${out}/learn/learn_metrics.json
+      - pipeline/__init__.py
+      - pipeline/cli.py
+      - pipeline/errors.py
+      - pipeline/human/__init__.py
+      - pipeline/human/body.py
+      - pipeline/human/joints.py
+      - pipeline/human/kinematics.py
+      - pipeline/io/__init__.py
+      - pipeline/io/store.py
+      - pipeline/viz
+    outs:
+      - ${out}/learn.rrd
+
+  evaluate_recording:
+    cmd: mocap-ioc view ${out}/evaluate --with ${out}/segment --save ${out}/evaluate.rrd
+    deps:
+      - ${out}/evaluate/evaluation.parquet
+      - ${out}/evaluate/evaluation_paths.parquet
+      - ${out}/evaluate/evaluate_metrics.json
+      - ${out}/segment/reaches.parquet
+      - ${out}/segment/demos.parquet
+      - ${out}/segment/contexts.parquet
+      - pipeline/__init__.py
+      - pipeline/cli.py
+      - pipeline/errors.py
+      - pipeline/human/__init__.py
+      - pipeline/human/body.py
+      - pipeline/human/joints.py
+      - pipeline/human/kinematics.py
+      - pipeline/io/__init__.py
+      - pipeline/io/store.py
+      - pipeline/viz
+    outs:
+      - ${out}/evaluate.rrd
+
+  report:
+    cmd: mocap-ioc report ${out} --metrics ${out}/report/metrics.json
+    deps:
+      - ${out}/ingest/ingest_report.json
+      - ${out}/learn/weights.parquet
+      - ${out}/learn/learn_metrics.json
+      - ${out}/evaluate/evaluation.parquet
+      - datasets/fixtures/session_a.truth.json
+      - datasets/fixtures/session_b.truth.json
+      - pipeline/__init__.py
+      - pipeline/cli.py
+      - pipeline/errors.py
+      - pipeline/evaluation/__init__.py
+      - pipeline/evaluation/truth.py
+      - pipeline/io/__init__.py
+      - pipeline/io/store.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/report.py
+    metrics:
+      - ${out}/report/metrics.json:
+          cache: false

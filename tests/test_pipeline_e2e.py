@@ -62,7 +62,8 @@ def _repro(work: Path) -> tuple[set[str], str]:
 def test_dvc_repro_runs_every_stage_caches_and_reruns_only_downstream(tmp_path):
     work = _project_copy(tmp_path)
     ran, _ = _repro(work)
-    assert ran == {"ingest", "retarget", "segment", "sample", "learn", "evaluate"}
+    science = {"ingest", "retarget", "segment", "sample", "learn", "evaluate"}
+    assert ran == science | {f"{stage}_recording" for stage in science} | {"report"}
     run = work / "runs" / "fixtures"
     for table in ("ingest/markers.parquet", "retarget/joints.parquet", "segment/demos.parquet",
                   "sample/features.parquet", "learn/weights.parquet", "evaluate/evaluation.parquet"):
@@ -85,5 +86,5 @@ def test_dvc_repro_runs_every_stage_caches_and_reruns_only_downstream(tmp_path):
     params["learn"]["method"] = "pi_irl"
     (work / "params.yaml").write_text(yaml.safe_dump(params))
     ran, _ = _repro(work)
-    assert ran == {"learn", "evaluate"}
+    assert ran == {"learn", "evaluate", "learn_recording", "evaluate_recording", "report"}
     assert json.loads((run / "learn" / "learn_metrics.json").read_text())["method"] == "pi_irl"

@@ -90,12 +90,13 @@ def summary(run_dir: Path) -> dict[str, Any]:
 
 
 def flat_metrics(s: dict[str, Any]) -> dict[str, Any]:
-    """The headline figures as one flat object with short keys, so `dvc metrics show` stays narrow."""
+    """The headline figures as one flat object with few, short keys, so that `dvc metrics show` fits in 100
+    columns: held-out reaches, cosine to the truth, median DTW (m) of the learned plans and of the best
+    baseline, and whether the learned plans beat every baseline."""
     learned = s["medians"].get("learned", {})
     best = s["medians"].get(s["best_baseline"], {}) if s["best_baseline"] else {}
-    return {"reaches": s["reaches"], "cosine": None if s["cosine"] is None else round(s["cosine"], 5),
-            "dtw_learned": _round(learned.get("dtw_m")), "dtw_baseline": _round(best.get("dtw_m")),
-            "wrist_learned": _round(learned.get("wrist_error_m")), "learned_wins": s["learned_beats_baselines"]}
+    return {"reaches": s["reaches"], "cosine": _round(s["cosine"]), "dtw_learned": _round(learned.get("dtw_m")),
+            "dtw_baseline": _round(best.get("dtw_m")), "learned_wins": s["learned_beats_baselines"]}
 
 
 def _round(x: float | None) -> float | None:

@@ -53,8 +53,7 @@ def test_report_prints_medians_and_the_cosine_and_writes_flat_metrics(tmp_path, 
     assert main(["report", "run", "--metrics", str(metrics)]) == 0
     out = capsys.readouterr().out
     flat = json.loads(metrics.read_text())
-    assert flat == {"reaches": 3, "cosine": 1.0, "dtw_learned": 1.01, "dtw_baseline": 0.2, "wrist_learned": 1.02,
-                    "learned_wins": False}
+    assert flat == {"reaches": 3, "cosine": 1.0, "dtw_learned": 1.01, "dtw_baseline": 0.2, "learned_wins": False}
     assert all(not isinstance(v, (dict, list)) for v in flat.values())
     lines = {line.split()[0]: line.split()[1:] for line in out.splitlines() if line.startswith("  ")}
     assert lines["learned"] == ["1.0100", "1.0200"]
