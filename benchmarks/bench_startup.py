@@ -35,8 +35,9 @@ def best_of(n: int, argv: list[str]) -> float:
 def heavy_loaded(command: str) -> list[str]:
     """The heavy libraries in sys.modules after parsing ``mocap-ioc COMMAND --help``."""
     code = ("import sys\nfrom pipeline import cli\ntry:\n    cli.main([*sys.argv[1:], '--help'])\nexcept SystemExit:\n"
-            "    pass\nprint(' '.join(m for m in %r if m in sys.modules), file=sys.stderr)" % (HEAVY,))
-    out = subprocess.run([sys.executable, "-c", code, *([command] if command else [])], capture_output=True, text=True)
+            f"    pass\nprint(' '.join(m for m in {HEAVY!r} if m in sys.modules), file=sys.stderr)")
+    out = subprocess.run([sys.executable, "-c", code, *([command] if command else [])], capture_output=True, text=True,
+                         check=True)
     return out.stderr.split()
 
 

@@ -20,7 +20,7 @@ NOT_YET_LIGHT = {"import", "ingest", "learn"}
 
 def _loaded_after(code: str) -> list[str]:
     probe = f"import sys\n{code}\nprint(' '.join(m for m in {HEAVY!r} if m in sys.modules), file=sys.stderr)"
-    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=600)
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=600, check=False)
     assert out.returncode == 0, out.stderr
     return out.stderr.split()
 
