@@ -4,5 +4,5 @@ from . import log
 from .blueprint import Contents, stage_blueprint
 from .recording import find_tables, log_stage_dir, new_recording, save_stage_rrd, table_kind
 
-__all__ = ["Contents", "stage_blueprint", "find_tables", "log_stage_dir", "new_recording", "save_stage_rrd",
+__all__ = ["Contents", "log", "stage_blueprint", "find_tables", "log_stage_dir", "new_recording", "save_stage_rrd",
            "table_kind"]
