@@ -19,7 +19,6 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 
-from pipeline.features.context import Context
 from pipeline.human import DEFAULT_BODY, REST
 from pipeline.human.joints import JOINT_NAMES
 from pipeline.io.store import write_table

@@ -11,7 +11,9 @@ from numpy.testing import assert_allclose
 from pipeline.errors import InputError
 from pipeline.features import FEATURE_NAMES, trajectory_features
 from pipeline.io.store import read_table, table_metadata
-from pipeline.stages.sample import DEFAULTS, contexts_by_demo, demo_arrays, sample
+from pipeline.segment.context import contexts_by_demo
+from pipeline.segment.tables import demo_arrays
+from pipeline.stages.sample import DEFAULTS, sample
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from bench_sample import make_inputs  # noqa: E402  (the benchmark's small synthetic inputs)

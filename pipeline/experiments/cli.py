@@ -12,11 +12,12 @@ import os
 import sys
 import tempfile
 from pathlib import Path
-
-import pandas as pd
-from tqdm import tqdm
+from typing import TYPE_CHECKING
 
 from pipeline.errors import InputError
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -120,6 +121,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_acceptance(args: argparse.Namespace) -> int:
+    import pandas as pd
+    from tqdm import tqdm
+
     from pipeline.experiments.acceptance import acceptance, stage_params
 
     try:
@@ -144,6 +148,7 @@ def _run_acceptance(args: argparse.Namespace) -> int:
 
 def _run_people(args: argparse.Namespace) -> int:
     import numpy as np
+    from tqdm import tqdm
 
     from pipeline.evaluation import evaluation_figure, example_reaches, paths_frame, wrist_paths
     from pipeline.experiments.acceptance import stage_params
@@ -203,6 +208,9 @@ def _run_people(args: argparse.Namespace) -> int:
 
 
 def _run_recovery(args: argparse.Namespace) -> int:
+    import pandas as pd
+    from tqdm import tqdm
+
     from pipeline.experiments import recovery
 
     try:

@@ -22,7 +22,7 @@ from __future__ import annotations
 import hashlib
 import json
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
@@ -32,11 +32,12 @@ from pipeline.human.body import LENGTH_FRACTIONS, implausible_segments, segment_
 from pipeline.human.joints import JOINT_NAMES, NQ, REST
 from pipeline.human.markersets import LENGTH_NAMES, SEGMENT_FRAMES, MarkerSet, available_markersets, load_markerset
 from pipeline.human.mirror import mirror_points
-from pipeline.retarget.calibration import FOREARM_FRAME, CalibrationParams, calibrate, find_window
+from pipeline.retarget.calibration import FOREARM_FRAME, calibrate, find_window
 from pipeline.retarget.cast import joint_centre_tracks
 from pipeline.retarget.frames import frame_points
 from pipeline.retarget.gaps import bridge_gaps
-from pipeline.retarget.ik import IKParams, solve_ik
+from pipeline.retarget.ik import solve_ik
+from pipeline.retarget.settings import CalibrationParams, RetargetParams
 from pipeline.retarget.virtual_markers import PointModel, body_points, point_model
 
 SIDES = ("right", "left", "auto")
@@ -67,21 +68,6 @@ class SubjectSpec:
     calibration_ns: tuple[int, int] | None = None  # [start, end) time window; None: found automatically
     segments: dict[str, str] = field(default_factory=dict)  # model segment → the take's body name
     segment_lengths: dict[str, float] = field(default_factory=dict)  # measured lengths (m): priors and bounds
-
-
-@dataclass(frozen=True)
-class RetargetParams:
-    max_gap_s: float = 0.1
-    min_seen_fraction: float = 0.5
-    max_rms_m: float = 0.05
-    min_valid_fraction: float = 0.8  # a subject with fewer valid frames is an error
-    length_tolerance: float = 0.25  # fitted segments beyond expected × (1 ± this) are an error
-    overfit_ratio: float = 10.0  # motion RMS above this × the calibration RMS (and above 1 cm) is flagged
-    calibration: CalibrationParams = CalibrationParams()
-    ik: IKParams = IKParams()
-
-    def as_dict(self) -> dict:
-        return asdict(self)
 
 
 @dataclass

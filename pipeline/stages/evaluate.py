@@ -25,25 +25,18 @@ import argparse
 import io
 import sys
 from pathlib import Path
-
 from pipeline.errors import InputError
+from pipeline.planning.settings import PLANNER_DEFAULTS
 from pipeline.stages.params import add_params_arguments, params_from_args
 
-# The planner's defaults are pipeline.planning.reach.PLANNER_DEFAULTS (a test holds them equal), written
-# out so that `mocap-ioc evaluate --help` does not import the planner.
-DEFAULTS = {"seed": 0, "stomp_iterations": 100, "stomp_rollouts": 15, "stomp_sigma": 0.05,
-            "control_weight": 1e-6, "polish_iterations": 200, "max_demos": 50}
+DEFAULTS = {"seed": 0, **PLANNER_DEFAULTS, "max_demos": 50}
 
 
 def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, progress: bool = True) -> dict:
     import pandas as pd
     from tqdm import tqdm
 
-    from pipeline.evaluation.figure import (
-        evaluation_figure,
-        example_reaches,
-        wrist_paths,
-    )
+    from pipeline.evaluation.figure import evaluation_figure, example_reaches, wrist_paths
     from pipeline.evaluation.replan import METHODS, paths_frame, replan_reaches
     from pipeline.features import FEATURE_NAMES
     from pipeline.io.store import publish, read_json, read_table

@@ -14,21 +14,20 @@ from __future__ import annotations
 
 import argparse
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
-
-import pandas as pd
-from tqdm import tqdm
+from typing import TYPE_CHECKING
 
 from pipeline.errors import InputError
 from pipeline.io.manifest import Manifest, load_manifest, manifest_from_dict
 from pipeline.io.params_spec import check_subject_overrides
-from pipeline.io.store import publish, read_table, table_metadata
-from pipeline.retarget.calibration import CalibrationParams
-from pipeline.retarget.ik import IKParams
-from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS, RetargetParams, SubjectSpec, retarget_take
+from pipeline.retarget.settings import CalibrationParams, IKParams, RetargetParams
 from pipeline.stages.params import add_params_arguments, params_from_args
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from pipeline.retarget.take import SubjectSpec
 
 #: this stage's section of params.yaml: key → (the part of RetargetParams it sets, its default).
 _PARAMS = {
@@ -73,6 +72,8 @@ def _pairs(values: list[str], option: str) -> dict[str, str]:
 
 def subject_specs(manifest: Manifest | None, args: argparse.Namespace) -> dict[str, SubjectSpec]:
     """Specs of the persons: the manifest's, with the command line's overrides."""
+    from pipeline.retarget.take import SubjectSpec
+
     specs = {}
     if manifest is not None:
         for s in manifest.subjects:
@@ -100,18 +101,24 @@ def subject_specs(manifest: Manifest | None, args: argparse.Namespace) -> dict[s
 
 
 def _stored_manifest(markers_path: Path) -> Manifest | None:
+    from pipeline.io.store import table_metadata
+
     raw = (table_metadata(markers_path).get("params") or {}).get("manifest")
     return manifest_from_dict(raw, f"{markers_path} (manifest stored by ingest)") if raw else None
 
 
 def _stored_take_manifests(markers_path: Path) -> dict[str, Manifest]:
     """Per take, the manifest its log embedded, where ingest stored them (``params.manifests``: take → manifest)."""
+    from pipeline.io.store import table_metadata
+
     raw = (table_metadata(markers_path).get("params") or {}).get("manifests") or {}
     return {take: manifest_from_dict(m, f"{markers_path} (manifest of take {take!r} stored by ingest)")
             for take, m in raw.items() if m}
 
 
 def _retarget_one(task):
+    from pipeline.retarget.take import retarget_take
+
     markers, bodies, specs, params, static = task
     return retarget_take(markers, bodies, specs, params, static=static)
 
@@ -120,6 +127,14 @@ def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetPa
                  progress: bool = True, workers: int = 1,
                  take_specs: dict[str, dict[str, SubjectSpec]] | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Every take of ``in_dir``; ``take_specs`` (take → specs, from each log's own manifest) before ``specs``."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    import pandas as pd
+    from tqdm import tqdm
+
+    from pipeline.io.store import read_table
+    from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS, retarget_take
+
     markers = read_table(in_dir / "markers.parquet", contract="markers").to_pandas()
     bodies_path = in_dir / "bodies.parquet"
     bodies = read_table(bodies_path, contract="bodies").to_pandas() if bodies_path.exists() else pd.DataFrame(
@@ -175,6 +190,8 @@ def summary_lines(subjects: pd.DataFrame) -> list[str]:
 def write_outputs(subjects: pd.DataFrame, joints: pd.DataFrame, out_dir: Path, *, params: dict,
                   inputs: list[Path]) -> list[Path]:
     """Write subjects.parquet and joints.parquet into ``out_dir``, both or neither."""
+    from pipeline.io.store import publish
+
     return publish(out_dir, {"subjects": subjects, "joints": joints}, params=params, inputs=inputs)
 
 

@@ -11,22 +11,17 @@ from __future__ import annotations
 
 import argparse
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
-import pyarrow as pa
-from tqdm import tqdm
 
 from pipeline.errors import InputError
-from pipeline.features import FEATURE_NAMES, PARTNER_FEATURES
-from pipeline.human.joints import JOINT_NAMES, MOTION_RANGE
-from pipeline.io.store import prepare_output_dir, publishing, read_table
-from pipeline.ioc.sampling import PerturbationNoise, perturbation_features
-from pipeline.segment.context import contexts_by_demo
-from pipeline.segment.tables import demo_arrays
 from pipeline.stages.params import add_params_arguments, params_from_args
+
+if TYPE_CHECKING:
+    import pandas as pd
+    import pyarrow as pa
 
 CONTRACT = "features"
 DEFAULTS = {
@@ -44,6 +39,8 @@ DEFAULTS = {
 
 
 def _sample_chunk(task):
+    from pipeline.ioc.sampling import perturbation_features
+
     ids, q, dt, contexts, k, sigma, noise, seed, view = task
     phis, kept = [], {}
     for demo_id, demo, step, ctx in zip(ids, q, dt, contexts):
@@ -56,6 +53,10 @@ def _sample_chunk(task):
 
 
 def _features_batch(ids, reach, take, phi) -> pa.RecordBatch:
+    import pyarrow as pa
+
+    from pipeline.features import FEATURE_NAMES
+
     d, s, f = phi.shape
     columns = {
         "demo_id": pa.array(np.repeat(ids, s).astype(np.int64)),
@@ -70,6 +71,17 @@ def _features_batch(ids, reach, take, phi) -> pa.RecordBatch:
 
 def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out_dir: Path, params: dict,
            progress: bool = True) -> dict:
+    from concurrent.futures import ProcessPoolExecutor
+
+    from tqdm import tqdm
+
+    from pipeline.features import FEATURE_NAMES, PARTNER_FEATURES
+    from pipeline.human.joints import MOTION_RANGE
+    from pipeline.io.store import publishing, read_table
+    from pipeline.ioc.sampling import PerturbationNoise
+    from pipeline.segment.context import contexts_by_demo
+    from pipeline.segment.tables import demo_arrays
+
     demos = read_table(demos_path).to_pandas()
     contexts = read_table(contexts_path).to_pandas()
     ids, reach, q, dt = demo_arrays(demos, str(demos_path))
@@ -125,6 +137,10 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
 
 
 def view_table(kept: dict[int, np.ndarray], max_samples: int | None = None) -> pd.DataFrame:
+    import pandas as pd
+
+    from pipeline.human.joints import JOINT_NAMES
+
     rows = []
     for demo_id, samples in sorted(kept.items()):
         s, n, _ = samples.shape
@@ -151,6 +167,8 @@ def run(args: argparse.Namespace) -> int:
     for p in (demos, contexts):
         if not p.exists():
             raise InputError(f"{p}: not found (run `mocap-ioc segment` first)")
+    from pipeline.io.store import prepare_output_dir
+
     prepare_output_dir(args.output)  # refuse an unusable -o before the work, not after it
     summary = sample(demos, contexts, args.input / "reaches.parquet", args.output, params)
     print(f"sample: {summary['demos']} demos × {summary['k'] + 1} samples → {args.output / 'features.parquet'}"

@@ -14,16 +14,14 @@ import argparse
 import sys
 from dataclasses import asdict, fields
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from pipeline.errors import InputError
-from pipeline.io.store import publish, read_table
-from pipeline.segment.context import marker_centroids
-from pipeline.segment.detection import DetectionSettings
-from pipeline.segment.splits import validate_splits
-from pipeline.segment.tables import SegmentSettings, segment
+from pipeline.segment.settings import DetectionSettings, SegmentSettings
 from pipeline.stages.params import add_params_arguments, params_from_args
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 _DETECTION = tuple(f.name for f in fields(DetectionSettings))
 DEFAULTS = {**asdict(DetectionSettings()), **{k: v for k, v in asdict(SegmentSettings()).items() if k != "detection"}}
@@ -38,12 +36,18 @@ def settings_from_params(params: dict) -> SegmentSettings:
 
 
 def _read(path: Path) -> pd.DataFrame:
+    from pipeline.io.store import read_table
+
     if not path.is_file():
         raise InputError(f"{path}: no such table")
     return read_table(path).to_pandas()
 
 
 def _read_splits(path: Path) -> pd.DataFrame:
+    import pandas as pd
+
+    from pipeline.segment.splits import validate_splits
+
     try:
         table = pd.read_csv(path)
     except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
@@ -54,6 +58,8 @@ def _read_splits(path: Path) -> pd.DataFrame:
 def write_outputs(reaches: pd.DataFrame, demos: pd.DataFrame, contexts: pd.DataFrame, out_dir: Path, *,
                   params: dict, inputs: list[Path]) -> None:
     """Write reaches.parquet, demos.parquet and contexts.parquet into ``out_dir``, all or nothing."""
+    from pipeline.io.store import publish
+
     publish(out_dir, {"reaches": reaches, "demos": demos, "contexts": contexts}, params=params, inputs=inputs)
 
 
@@ -70,6 +76,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from pipeline.segment.context import marker_centroids
+    from pipeline.segment.tables import segment
+
     settings = settings_from_params(params_from_args(args, DEFAULTS, "segment"))
     joints_path, subjects_path = args.input / "joints.parquet", args.input / "subjects.parquet"
     bodies_path = args.bodies or args.input / "bodies.parquet"

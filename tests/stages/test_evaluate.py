@@ -85,6 +85,6 @@ def test_a_learn_output_without_held_out_reaches_is_refused_and_nothing_is_writt
 def test_defaults_are_the_planners_and_the_help_does_not_import_the_science():
     assert {k: DEFAULTS[k] for k in PLANNER_DEFAULTS} == PLANNER_DEFAULTS
     code = ("import sys, pipeline.stages.evaluate; "
-            "print(sorted(m for m in ('numpy', 'pandas', 'matplotlib', 'pipeline.planning') if m in sys.modules))")
+            "print(sorted(m for m in ('numpy', 'pandas', 'matplotlib', 'pipeline.planning.reach', 'pipeline.planning.stomp') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
