@@ -33,30 +33,36 @@ class PolishResult:
     message: str
 
 
-def _gradient_rollouts(theta: np.ndarray, free: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rollouts θ ± h·e for every (colour, joint): ``(2, COLOURS, D, N, D)`` and the perturbed mask ``(COLOURS, N)``."""
+def _gradient_rollouts(theta: np.ndarray, free: np.ndarray, h: np.ndarray,
+                       joints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rollouts θ ± h·e for every (colour, joint of ``joints``): ``(2, COLOURS, J, N, D)`` and the perturbed
+    mask ``(COLOURS, N)``."""
     n, d = theta.shape
     mask = np.zeros((COLOURS, n), dtype=bool)
     for c in range(COLOURS):
         mask[c, free[free % COLOURS == c]] = True
-    delta = mask[:, None, :, None] * (np.eye(d)[None, :, None, :] * h)  # (C, D, N, D)
+    step = np.zeros((len(joints), d))
+    step[np.arange(len(joints)), joints] = h[joints]
+    delta = mask[:, None, :, None] * step[None, :, None, :]  # (C, J, N, D)
     return np.stack([theta + delta, theta - delta]), mask
 
 
 def finite_difference_gradient(theta: np.ndarray, cost: Callable[[np.ndarray], np.ndarray], free: np.ndarray,
-                               h: np.ndarray) -> np.ndarray:
-    """∂(Σ_m c_m)/∂θ_{i,j} for the waypoints ``free``, zero elsewhere, ``(N, D)``."""
+                               h: np.ndarray, joints: np.ndarray | None = None) -> np.ndarray:
+    """∂(Σ_m c_m)/∂θ_{i,j} for the waypoints ``free`` and the joints ``joints`` (default all), zero
+    elsewhere, ``(N, D)``. Only the joints asked for are perturbed: a held joint costs no rollouts."""
     n, d = theta.shape
-    rollouts, mask = _gradient_rollouts(theta, free, h)
-    c = cost(rollouts.reshape(-1, n, d)).reshape(2, COLOURS, d, n)
-    dc = (c[0] - c[1]) / (2 * h[None, :, None])  # (C, D, N): change of c_m
+    joints = np.arange(d) if joints is None else np.asarray(joints)
+    rollouts, mask = _gradient_rollouts(theta, free, h, joints)
+    c = cost(rollouts.reshape(-1, n, d)).reshape(2, COLOURS, len(joints), n)
+    dc = (c[0] - c[1]) / (2 * h[joints][None, :, None])  # (C, J, N): change of c_m
     # waypoint i collects the change of c_{i−AHEAD} … c_{i+BACK}
     padded = np.pad(dc, ((0, 0), (0, 0), (AHEAD, BACK)))
     window = sum(padded[..., s : s + n] for s in range(COLOURS))
     grad = np.zeros((n, d))
     for col in range(COLOURS):
         idx = np.flatnonzero(mask[col])
-        grad[idx] = window[col][:, idx].T
+        grad[np.ix_(idx, joints)] = window[col][:, idx].T
     return grad
 
 
@@ -93,7 +99,7 @@ def polish(theta: np.ndarray, cost: Callable[[np.ndarray], np.ndarray], *, scale
 
     def fun(z: np.ndarray) -> tuple[float, np.ndarray]:
         t = unpack(z)
-        g = finite_difference_gradient(t, cost, free, h)[np.ix_(free, joints)]
+        g = finite_difference_gradient(t, cost, free, h, joints)[np.ix_(free, joints)]
         return float(cost(t[None]).sum()), ((L.T @ g) * scale[joints]).ravel()
 
     initial = float(cost(theta[None]).sum())

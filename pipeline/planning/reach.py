@@ -3,11 +3,17 @@
 Used by ``evaluate`` (the learned weights against baselines on held-out reaches) and by ``learn``
 (trajectory matching keeps, among the local minima of its loss, the weights whose plans reproduce the
 training reaches best).
+
+A plan runs with BLAS single-threaded: its products are small (100 × 100 smoothing, 15-joint
+kinematics), and on this project's 2-core machine OpenBLAS's threads made a plan ~4× more CPU.
 """
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
 from pipeline.features import waypoint_cost
 from pipeline.human.joints import LOWER, MOTION_RANGE, UPPER
@@ -29,10 +35,20 @@ def straight_line(demo: np.ndarray) -> np.ndarray:
     return np.linspace(0.0, 1.0, len(demo))[:, None] * (demo[-1] - demo[0]) + demo[0]
 
 
+@cache
+def _blas() -> ThreadpoolController:
+    return ThreadpoolController()  # found once: looking up the loaded libraries takes milliseconds
+
+
 def plan_reach(demo: np.ndarray, w: np.ndarray, normaliser: np.ndarray, ctx, dt: float, params: dict,
                rng: np.random.Generator) -> np.ndarray:
     """The plan ``(N, 15)`` from demo[0] to demo[-1] under the cost Σ_f (w_f / normaliser_f) Φ_f, the
     pelvis held (the person reaches without stepping, as in the demonstrations)."""
+    with _blas().limit(limits=1, user_api="blas"):
+        return _plan(demo, w, normaliser, ctx, dt, params, rng)
+
+
+def _plan(demo, w, normaliser, ctx, dt, params, rng) -> np.ndarray:
     cost = waypoint_cost(w / normaliser, ctx, dt)
     sigma = float(params["stomp_sigma"]) * MOTION_RANGE
     sigma[:6] = 0.0
