@@ -27,6 +27,7 @@ learn:
   trim: [2, 6]         # matching: waypoints dropped at a reach's start and end (speed boundaries run into the hold)
   offset_std_deg: 5.0  # matching: prior std of a subject's constant joint offset (retargeting calibration bias)
   select_tolerance: 0.02  # matching: local minima within 2 % of the lowest J are compared by their plans
+  start_reaches: 20    # matching: with more training reaches, the starts search a seeded 20 first (see README)
   workers: 2
 evaluate:
   seed: 0

@@ -69,7 +69,8 @@ def main() -> None:
         trim=tuple(DEFAULTS["trim"]), offset_std_deg=DEFAULTS["offset_std_deg"],
         noise_floor_deg=DEFAULTS["noise_floor_deg"], kink_step=DEFAULTS["kink_step"],
         iterations=DEFAULTS["matching_iterations"], select_tolerance=DEFAULTS["select_tolerance"],
-        select_max_reaches=DEFAULTS["select_max_reaches"], workers=DEFAULTS["workers"], seed=DEFAULTS["seed"],
+        select_max_reaches=DEFAULTS["select_max_reaches"], start_reaches=DEFAULTS["start_reaches"],
+        workers=DEFAULTS["workers"], seed=DEFAULTS["seed"],
         planner={k: DEFAULTS[k] for k in PLANNER_KEYS})
     empty = Reaches(q=[], dt=[], ctx=[], subject=[])
     print(f"{len(train)} training reaches of the fixtures, replicated; workers={settings.workers}")

@@ -7,7 +7,9 @@ reaches (and the held-out ones, for the NLL) to one set of weights on the simple
   quadratic models of the identifiable features (``matching.build_demo``) in the normaliser's units.
   The error variance S is the demonstrations' white-error estimate, floored at ``noise_floor_deg``.
 * Starts: uniform weights and each smoothness feature (nearly) alone; L-BFGS on log v from each
-  (``matching.search_starts``).
+  (``matching.search_starts``). With more than ``start_reaches`` training reaches the starts search J
+  of a seeded choice of that many, and only the minima within ``select_tolerance`` there go on, from
+  where they ended, to J of all the reaches: the starts' cost stops growing with the reaches.
 * Choice: J has local minima within ~0.3 % of each other, some far from the demonstrators' weights.
   Of the minima within ``select_tolerance`` of the lowest J (``compared_minima``), the one whose plans
   (``pipeline.planning.reach``, the planner ``evaluate`` uses) come closest to the *training* reaches
@@ -75,6 +77,7 @@ class MatchingSettings:
     iterations: int = 150
     select_tolerance: float = 0.02
     select_max_reaches: int = 20
+    start_reaches: int = 20
     workers: int = 1
     seed: int = 0
     planner: dict = field(default_factory=lambda: dict(PLANNER_DEFAULTS))
@@ -230,6 +233,13 @@ def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings
     starts = {"uniform": np.ones(len(features))}
     starts |= {name: np.eye(len(features))[list(features).index(FEATURE_NAMES.index(name))] + 1e-2
                for name in START_FEATURES if FEATURE_NAMES.index(name) in features}
+    if len(demos) > settings.start_reaches:
+        pick = np.sort(np.random.default_rng(settings.seed).choice(len(demos), settings.start_reaches, replace=False))
+        first = search_starts([demos[i] for i in pick], noise_var, len(subjects), starts, max_iter=settings.iterations,
+                              offset_std=offset_std, workers=settings.workers,
+                              progress=progress("starts on a subset", len(starts)))
+        # an L-BFGS end may underflow a weight to 0; a start must be positive
+        starts = {r.start: np.maximum(r.weights, 1e-300) for r in compared_minima(first, settings.select_tolerance)}
     runs = search_starts(demos, noise_var, len(subjects), starts, max_iter=settings.iterations,
                          offset_std=offset_std, workers=settings.workers, progress=progress("starts", len(starts)))
     compared = compared_minima(runs, settings.select_tolerance)

@@ -37,6 +37,7 @@ DEFAULTS = {
     "matching_iterations": 150,  # matching: L-BFGS iterations per start
     "select_tolerance": 0.02,  # matching: minima with J within this fraction of the lowest are compared by plans
     "select_max_reaches": 20,  # matching: training reaches planned per compared minimum
+    "start_reaches": 20,  # matching: beyond this many training reaches, the starts search a seeded subset first
     "workers": 2,  # matching: processes for the models, the starts and the plans
     # matching: the planner of the comparison, pipeline.planning.reach.PLANNER_DEFAULTS (a test keeps them equal)
     "stomp_iterations": 100,
@@ -118,7 +119,7 @@ def check_matching_params(params: dict) -> None:
         raise InputError(f"learn.trim: expected two waypoint counts ≥ 0, e.g. [2, 6], got {trim!r}")
     for key, low, strict in (("offset_std_deg", 0, True), ("noise_floor_deg", 0, True), ("kink_step", 0, True),
                              ("select_tolerance", 0, False), ("matching_iterations", 1, False),
-                             ("select_max_reaches", 1, False), ("workers", 1, False)):
+                             ("select_max_reaches", 1, False), ("start_reaches", 1, False), ("workers", 1, False)):
         value = params[key]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value < low or (strict and value == low):
             raise InputError(f"learn.{key}: expected a number {'>' if strict else '≥'} {low}, got {value!r}")
@@ -169,7 +170,8 @@ def _matching(phi_train: np.ndarray, held: np.ndarray, tables: dict, segment_dir
         trim=tuple(int(t) for t in params["trim"]), offset_std_deg=float(params["offset_std_deg"]),
         noise_floor_deg=float(params["noise_floor_deg"]), kink_step=float(params["kink_step"]),
         iterations=int(params["matching_iterations"]), select_tolerance=float(params["select_tolerance"]),
-        select_max_reaches=int(params["select_max_reaches"]), workers=int(params["workers"]),
+        select_max_reaches=int(params["select_max_reaches"]), start_reaches=int(params["start_reaches"]),
+        workers=int(params["workers"]),
         seed=int(params["seed"]), planner={k: params[k] for k in PLANNER_KEYS})
     bars = []
 

@@ -83,3 +83,14 @@ def test_workers_give_the_same_fit(fitted):
 
 def test_the_learn_stage_planner_defaults_are_the_planners():
     assert {k: DEFAULTS[k] for k in PLANNER_KEYS} == PLANNER_DEFAULTS
+
+
+def test_beyond_start_reaches_only_the_subsets_compared_minima_go_on_to_all_reaches(fitted):
+    phi, train, heldout = _problem(3, 2)
+    settings = MatchingSettings(**{**SETTINGS.__dict__, "start_reaches": 2, "select_tolerance": 0.0})
+    r = fit_matching(phi, train, heldout, settings)
+    # a zero tolerance compares one minimum of the subset's J: it alone is refined on the three reaches
+    assert len(r.runs) == 1 and r.chosen == r.runs[0].start
+    assert r.n_train == 3 and np.isfinite(r.loss)
+    assert r.run.loss / r.n_values == pytest.approx(r.loss)
+    assert_allclose(r.weights.sum(), 1.0)
