@@ -8,8 +8,21 @@ from numpy.testing import assert_allclose
 
 from pipeline.features import FEATURE_NAMES, Context
 from pipeline.human.body import Body
-from pipeline.human.joints import BODY_JOINTS, JOINT_NAMES, LOWER, MOTION_RANGE, REST, UPPER
-from pipeline.ioc.matching import build_demo, search_starts, freeze_pelvis, matching_loss, noise_std
+from pipeline.human.joints import (
+    BODY_JOINTS,
+    JOINT_NAMES,
+    LOWER,
+    MOTION_RANGE,
+    REST,
+    UPPER,
+)
+from pipeline.ioc.matching import (
+    build_demo,
+    freeze_pelvis,
+    matching_loss,
+    noise_std,
+    search_starts,
+)
 from pipeline.ioc.normalise import difference_normaliser
 from pipeline.ioc.sampling import PerturbationNoise, perturbation_features
 
