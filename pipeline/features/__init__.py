@@ -27,6 +27,10 @@ from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
 
 FEATURE_NAMES: tuple[str, ...] = distance.NAMES + visibility.NAMES + effort.NAMES + smoothness.NAMES
 NF = len(FEATURE_NAMES)
+#: the version of the feature definitions (names, order, formulas): an exported cost (pipeline.cost) names it,
+#: and a cost of another version is refused, since its weights multiply other functions. Bump it when a
+#: feature's definition changes.
+FEATURES_VERSION = "1"
 
 
 def _family_slices() -> dict[str, slice]:
@@ -101,5 +105,5 @@ def waypoint_cost(w: np.ndarray, ctx: Context, dt: float) -> Callable[[np.ndarra
     return cost
 
 
-__all__ = ["FAMILIES", "FEATURE_NAMES", "NF", "PARTNER_FAMILIES", "PARTNER_FEATURES", "Context", "reference_waypoint_features",
+__all__ = ["FAMILIES", "FEATURES_VERSION", "FEATURE_NAMES", "NF", "PARTNER_FAMILIES", "PARTNER_FEATURES", "Context", "reference_waypoint_features",
            "trajectory_features", "waypoint_cost", "waypoint_features"]
