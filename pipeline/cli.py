@@ -24,6 +24,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "sample": ("pipeline.stages.sample", "demos + contexts -> features of demos and their perturbations"),
     "learn": ("pipeline.stages.learn", "features -> weights (PI-IRL)"),
     "evaluate": ("pipeline.stages.evaluate", "plan held-out reaches with the learned cost, compare with people"),
+    "export": ("pipeline.stages.export", "learn output -> cost.yaml (and body.urdf) that pipeline.Cost loads"),
     "run": ("pipeline.stages.run", "run every stage in-process, without DVC"),
     "view": ("pipeline.viz.view", "open or save a Rerun recording of any stage output"),
 }

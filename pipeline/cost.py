@@ -127,7 +127,7 @@ class Cost:
         import yaml
 
         return "# The learned cost (schemas/cost.md); load it with pipeline.Cost.load.\n" + yaml.safe_dump(
-            self.to_dict(), sort_keys=False, allow_unicode=True)
+            self.to_dict(), sort_keys=False, allow_unicode=True, default_flow_style=None, width=120)
 
     def save(self, path: str | Path) -> None:
         """Write ``cost.yaml`` atomically (a stage publishes ``to_yaml`` through the store instead)."""
@@ -143,6 +143,18 @@ class Cost:
         from pipeline.io import yaml_safe
 
         return cls.from_dict(yaml_safe.load(path, "cost file"), str(path))
+
+    @classmethod
+    def from_weights(cls, weights: dict, body, source: dict | None = None, where: str = "weights") -> Cost:
+        """The cost of a `weights` table (columns feature, weight, normaliser, identifiable, as lists), checked
+        as a cost file is (``where`` names the table in errors)."""
+        from pipeline.features import FEATURES_VERSION
+
+        rows = [{k: weights[k][r] for k in _FEATURE_FIELDS[1:]} | {"name": weights["feature"][r]}
+                for r in range(len(weights["feature"]))]
+        doc = {"format": FORMAT, "format_version": FORMAT_VERSION, "features_version": FEATURES_VERSION,
+               "features": rows, "body": body.as_dict(), "source": source}
+        return cls.from_dict(doc, where)
 
     @classmethod
     def from_dict(cls, doc: object, source: str = "cost") -> Cost:
@@ -199,6 +211,23 @@ class Cost:
                        else _missing(source, f"body.{f}") for f in fields})
         extra = doc.get("source")
         return cls(w, s, ok, body, extra if isinstance(extra, dict) else None)
+
+
+def subject_body(subjects: dict, subject: str, take: str | None, where: str):
+    """The calibrated body of ``subject`` (in ``take``, needed when the subject was calibrated in several)
+    from a `subjects` table's columns (lists)."""
+    from pipeline.segment.context import body_from_lengths
+
+    rows = [r for r, name in enumerate(subjects["subject"]) if name == subject
+            and (take is None or subjects["take"][r] == take)]
+    if not rows:
+        known = sorted({f"{t}/{s}" for t, s in zip(subjects["take"], subjects["subject"])})
+        raise InputError(f"{where}: no subject {subject!r}{f' in take {take!r}' if take else ''}; "
+                         f"known (take/subject): {', '.join(known)}")
+    if len(rows) > 1:
+        takes = ", ".join(sorted(subjects["take"][r] for r in rows))
+        raise InputError(f"{where}: subject {subject!r} was calibrated in several takes ({takes}): choose one (--take)")
+    return body_from_lengths({k: v[rows[0]] for k, v in subjects.items()})
 
 
 def _missing(source: str, field: str):
