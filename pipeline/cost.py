@@ -15,18 +15,23 @@ The file is ``cost.yaml`` (``schemas/cost.md``), written by ``mocap-ioc export``
     >>> bool(cost(xi, context, dt=0.02) > 0), cost.gradient(xi, context, dt=0.02).shape
     (True, (50, 15))
 
-Only numpy is imported with this module (``import pipeline`` re-exports it and every command imports
-``pipeline``); the features are imported on first use.
+Nothing but the standard library is imported with this module (``import pipeline`` re-exports it, and every
+command imports ``pipeline`` before its ``--help``); numpy and the features are imported on first use.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from pipeline.errors import InputError
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from pipeline.human.body import Body
 
 FORMAT = "mocap-ioc cost"
 #: the version of the cost.yaml layout (schemas/cost.md); the features' own version is FEATURES_VERSION
@@ -45,12 +50,14 @@ class Cost:
     weights: np.ndarray
     normaliser: np.ndarray
     identifiable: np.ndarray
-    body: object  # pipeline.human.body.Body (imported lazily: see the module docstring)
+    body: Body
     source: dict | None = None
 
     @classmethod
     def uniform(cls, body=None) -> Cost:
         """Equal weights on every feature, normalisers 1: a cost to try the interface with."""
+        import numpy as np
+
         from pipeline.features import NF
         from pipeline.human.body import DEFAULT_BODY
 
@@ -66,6 +73,8 @@ class Cost:
     def context(self, passive_q: np.ndarray | None = None, objects: np.ndarray | None = None, passive_body=None):
         """A ``pipeline.features.Context`` with this cost's body as the active person: the partner at
         ``passive_q`` (15,), or, without one, a person alone; ``objects`` (M, 3) in metres."""
+        import numpy as np
+
         from pipeline.features import Context
         from pipeline.human.body import DEFAULT_BODY
 
@@ -84,6 +93,8 @@ class Cost:
         """dC/dξ ``(N, 15)``. The smoothness features exactly (their finite differences are linear in the
         joint path, the wrist's go through its Jacobian); the others depend on one waypoint each, so their
         part is a central difference of all waypoints at once, step ``GRADIENT_STEP``."""
+        import numpy as np
+
         from pipeline.features import FAMILIES, waypoint_features
         from pipeline.features.smoothness import JOINT_SCALE
         from pipeline.human.joints import NQ
@@ -158,6 +169,8 @@ class Cost:
 
     @classmethod
     def from_dict(cls, doc: object, source: str = "cost") -> Cost:
+        import numpy as np
+
         from pipeline.features import FEATURE_NAMES, FEATURES_VERSION
         from pipeline.human.body import Body
 
@@ -235,13 +248,15 @@ def _missing(source: str, field: str):
 
 
 def _number(value: object, where: str, low: float, strict: bool) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) \
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
             or value < low or (strict and value == low):
         raise InputError(f"{where}: expected a finite number {'>' if strict else '≥'} {low:g}, got {value!r}")
     return float(value)
 
 
 def _trajectory(xi: np.ndarray) -> np.ndarray:
+    import numpy as np
+
     xi = np.asarray(xi, dtype=np.float64)
     if xi.ndim != 2 or xi.shape[1] != 15:
         raise InputError(f"trajectory ξ must have shape (waypoints, 15), got {xi.shape}")
@@ -251,6 +266,8 @@ def _trajectory(xi: np.ndarray) -> np.ndarray:
 def _path_gradient(x: np.ndarray, v: np.ndarray, dt: float) -> np.ndarray:
     """d/dx of Σ_t v_t Σ_i φ_t,i δt for the four path terms of ``features.smoothness`` (length, velocity²,
     acceleration², jerk²) of a path x ``(N, D)``."""
+    import numpy as np
+
     from pipeline.ioc.quadratic_model import difference_operator
 
     n = x.shape[0]

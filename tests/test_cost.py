@@ -13,7 +13,7 @@ from pipeline import Cost
 from pipeline.errors import InputError
 from pipeline.features import FEATURE_NAMES, NF, trajectory_features, waypoint_cost
 from pipeline.human.body import Body
-from pipeline.human.joints import BODY_JOINTS, LOWER, NQ, REST, UPPER
+from pipeline.human.joints import JOINT_INDEX, LOWER, NQ, REST, UPPER
 
 PARTNER = REST + np.r_[0.8, 0.1, 0.0, np.pi, 0.0, 0.0, np.zeros(9)]
 
@@ -24,19 +24,23 @@ def _random_cost(seed: int) -> Cost:
                 Body.from_stature(rng.uniform(1.5, 1.95)))
 
 
+#: the largest offset of each coordinate from rest in _near_rest: 30 % of the way to its nearer limit
+SCALE = 0.3 * np.minimum(REST - LOWER, UPPER - REST).clip(max=1.0)
+SHOULDER = JOINT_INDEX["shoulder_flexion"]
+
+
 def _near_rest(coefficients: np.ndarray, n: int) -> np.ndarray:
-    """A smooth trajectory (n, 15) about the rest posture, its body joints kept a fifth of their range inside
-    the limits (the discomfort feature's 100th power makes a limit numerically stiff)."""
+    """A smooth trajectory (n, 15) about the rest posture, inside the joint limits, q = rest + a + b s +
+    c sin(π s) over s in [0, 1], with the shoulder always flexing: C has kinks where two waypoints (or their
+    wrists) coincide, as the length features' norm has at 0, and a finite difference there measures the kink."""
     s = np.linspace(0.0, 1.0, n)[:, None]
-    a, b, c = coefficients.reshape(3, NQ)
-    q = REST + a + b * s + c * np.sin(np.pi * s)
-    margin = 0.2 * (UPPER - LOWER)
-    q[:, BODY_JOINTS] = np.clip(q[:, BODY_JOINTS], (LOWER + margin)[BODY_JOINTS], (UPPER - margin)[BODY_JOINTS])
-    return q
+    a, b, c = coefficients.reshape(3, NQ) * SCALE
+    b[SHOULDER] = 0.2 + abs(b[SHOULDER])
+    return REST + a + b * s + c * np.sin(np.pi * s)
 
 
 @settings(max_examples=12, deadline=None)
-@given(coefficients=st.lists(st.floats(-0.3, 0.3), min_size=3 * NQ, max_size=3 * NQ),
+@given(coefficients=st.lists(st.floats(-1.0, 1.0), min_size=3 * NQ, max_size=3 * NQ),
        n=st.integers(2, 9), dt=st.floats(0.01, 0.1), partner=st.booleans(), seed=st.integers(0, 2**16))
 def test_gradient_matches_finite_differences_of_the_cost(coefficients, n, dt, partner, seed):
     cost = _random_cost(seed)
@@ -57,7 +61,7 @@ def test_gradient_matches_finite_differences_of_the_cost(coefficients, n, dt, pa
 
 def test_cost_is_the_weighted_sum_of_normalised_features_the_planner_minimises():
     cost = _random_cost(3)
-    xi = _near_rest(np.random.default_rng(4).uniform(-0.2, 0.2, 3 * NQ), 30)
+    xi = _near_rest(np.random.default_rng(4).uniform(-1, 1, 3 * NQ), 30)
     ctx = cost.context(passive_q=PARTNER)
     phi = trajectory_features(xi[None], ctx, 0.05)[0]
     expected = float(np.sum(cost.weights * phi / cost.normaliser))
@@ -85,7 +89,7 @@ def test_save_then_load_gives_the_same_cost(tmp_path):
 
 def test_the_body_is_the_active_persons_in_the_context():
     tall, short = Cost.uniform(Body.from_stature(1.95)), Cost.uniform(Body.from_stature(1.55))
-    xi = _near_rest(np.full(3 * NQ, 0.1), 10)
+    xi = _near_rest(np.full(3 * NQ, 0.5), 10)
     assert tall(xi, tall.context(PARTNER), 0.05) != pytest.approx(tall(xi, short.context(PARTNER), 0.05), rel=1e-6)
 
 

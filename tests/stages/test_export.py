@@ -126,8 +126,8 @@ def test_a_missing_or_broken_weights_table_exits_2_naming_it(learned, tmp_path, 
 
 
 def test_the_stage_module_imports_no_science():
-    # `mocap-ioc export --help` must start at once: the stage's own import pulls in no pandas or features
+    # `mocap-ioc export --help` must start at once: the stage's own import (and pipeline's) pulls in no science
     code = ("import sys, pipeline.stages.export; "
-            "print(sorted(m for m in ('pandas', 'pyarrow', 'pipeline.features', 'numba') if m in sys.modules))")
+            "print(sorted(m for m in ('numpy', 'pandas', 'pyarrow', 'pipeline.features', 'numba') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
