@@ -27,6 +27,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "learn": ("pipeline.stages.learn", "features -> weights (trajectory matching, or PI-IRL)"),
     "evaluate": ("pipeline.stages.evaluate", "plan held-out reaches with the learned cost, compare with people"),
     "report": ("pipeline.stages.report", "print a run's result: median errors per method, cosine to the truth"),
+    "export": ("pipeline.stages.export", "learn output -> cost.yaml (and body.urdf) that pipeline.Cost loads"),
     "run": ("pipeline.stages.run", "run every stage in-process, without DVC"),
     "view": ("pipeline.viz.view", "open or save a Rerun recording of any stage output"),
 }
