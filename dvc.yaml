@@ -16,14 +16,23 @@ stages:
       - pipeline/__init__.py
       - pipeline/cli.py
       - pipeline/errors.py
+      - pipeline/human/__init__.py
+      - pipeline/human/body.py
+      - pipeline/human/joints.py
+      - pipeline/human/kinematics.py
       - pipeline/io/__init__.py
+      - pipeline/io/c3d.py
+      - pipeline/io/inputs.py
       - pipeline/io/manifest.py
       - pipeline/io/markers_cdr.py
       - pipeline/io/mcap_reader.py
       - pipeline/io/mcap_writer.py
       - pipeline/io/msgdefs.py
+      - pipeline/io/nexus_csv.py
+      - pipeline/io/params_spec.py
       - pipeline/io/recording.py
       - pipeline/io/store.py
+      - pipeline/io/yaml_safe.py
       - pipeline/stages/__init__.py
       - pipeline/stages/ingest.py
       - pipeline/stages/params.py
@@ -39,6 +48,7 @@ stages:
     deps:
       - ${out}/ingest/markers.parquet
       - ${out}/ingest/bodies.parquet
+      - schemas/markersets
       - pipeline/__init__.py
       - pipeline/cli.py
       - pipeline/errors.py
@@ -49,13 +59,15 @@ stages:
       - pipeline/human/markersets.py
       - pipeline/human/mirror.py
       - pipeline/io/__init__.py
+      - pipeline/io/inputs.py
       - pipeline/io/manifest.py
+      - pipeline/io/params_spec.py
       - pipeline/io/store.py
+      - pipeline/io/yaml_safe.py
       - pipeline/retarget
       - pipeline/stages/__init__.py
       - pipeline/stages/params.py
       - pipeline/stages/retarget.py
-      - schemas/markersets
     params:
       - retarget
     outs:
@@ -71,14 +83,30 @@ stages:
       - pipeline/__init__.py
       - pipeline/cli.py
       - pipeline/errors.py
+      - pipeline/features/__init__.py
+      - pipeline/features/context.py
+      - pipeline/features/distance.py
+      - pipeline/features/effort.py
+      - pipeline/features/kernel.py
+      - pipeline/features/smoothness.py
+      - pipeline/features/visibility.py
       - pipeline/human/__init__.py
       - pipeline/human/body.py
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/human/mirror.py
       - pipeline/io/__init__.py
+      - pipeline/io/inputs.py
+      - pipeline/io/params_spec.py
       - pipeline/io/store.py
-      - pipeline/segment
+      - pipeline/io/yaml_safe.py
+      - pipeline/segment/__init__.py
+      - pipeline/segment/context.py
+      - pipeline/segment/detection.py
+      - pipeline/segment/receding.py
+      - pipeline/segment/settings.py
+      - pipeline/segment/splits.py
+      - pipeline/segment/tables.py
       - pipeline/stages/__init__.py
       - pipeline/stages/params.py
       - pipeline/stages/segment.py
@@ -98,6 +126,9 @@ stages:
       - pipeline/__init__.py
       - pipeline/cli.py
       - pipeline/errors.py
+      - pipeline/evaluation/__init__.py
+      - pipeline/evaluation/dtw.py
+      - pipeline/evaluation/metrics.py
       - pipeline/features/__init__.py
       - pipeline/features/context.py
       - pipeline/features/distance.py
@@ -109,17 +140,32 @@ stages:
       - pipeline/human/body.py
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
+      - pipeline/human/mirror.py
       - pipeline/io/__init__.py
+      - pipeline/io/inputs.py
+      - pipeline/io/params_spec.py
       - pipeline/io/store.py
+      - pipeline/io/yaml_safe.py
       - pipeline/ioc/__init__.py
+      - pipeline/ioc/matching.py
       - pipeline/ioc/normalise.py
       - pipeline/ioc/pi_irl.py
+      - pipeline/ioc/quadratic_model.py
       - pipeline/ioc/sampling.py
+      - pipeline/ioc/trajectory_matching.py
       - pipeline/planning/__init__.py
       - pipeline/planning/finite_difference.py
       - pipeline/planning/noise.py
+      - pipeline/planning/polish.py
+      - pipeline/planning/reach.py
+      - pipeline/planning/settings.py
+      - pipeline/planning/stomp.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context.py
+      - pipeline/segment/detection.py
+      - pipeline/segment/receding.py
+      - pipeline/segment/settings.py
+      - pipeline/segment/tables.py
       - pipeline/stages/__init__.py
       - pipeline/stages/params.py
       - pipeline/stages/sample.py
@@ -153,21 +199,35 @@ stages:
       - pipeline/human/body.py
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
+      - pipeline/human/mirror.py
       - pipeline/io/__init__.py
+      - pipeline/io/inputs.py
+      - pipeline/io/params_spec.py
       - pipeline/io/store.py
+      - pipeline/io/yaml_safe.py
       - pipeline/ioc/__init__.py
       - pipeline/ioc/matching.py
       - pipeline/ioc/normalise.py
       - pipeline/ioc/pi_irl.py
       - pipeline/ioc/quadratic_model.py
       - pipeline/ioc/sampling.py
-      - pipeline/planning
+      - pipeline/ioc/trajectory_matching.py
+      - pipeline/planning/__init__.py
+      - pipeline/planning/finite_difference.py
+      - pipeline/planning/noise.py
+      - pipeline/planning/polish.py
+      - pipeline/planning/reach.py
+      - pipeline/planning/settings.py
+      - pipeline/planning/stomp.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context.py
+      - pipeline/segment/detection.py
+      - pipeline/segment/receding.py
+      - pipeline/segment/settings.py
+      - pipeline/segment/tables.py
       - pipeline/stages/__init__.py
       - pipeline/stages/learn.py
       - pipeline/stages/params.py
-      - pipeline/stages/sample.py
     params:
       - learn
     outs:
@@ -192,7 +252,9 @@ stages:
       - pipeline/errors.py
       - pipeline/evaluation/__init__.py
       - pipeline/evaluation/dtw.py
+      - pipeline/evaluation/figure.py
       - pipeline/evaluation/metrics.py
+      - pipeline/evaluation/replan.py
       - pipeline/features/__init__.py
       - pipeline/features/context.py
       - pipeline/features/distance.py
@@ -202,21 +264,25 @@ stages:
       - pipeline/features/visibility.py
       - pipeline/human/__init__.py
       - pipeline/human/body.py
+      - pipeline/human/ik.py
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
+      - pipeline/human/mirror.py
       - pipeline/io/__init__.py
+      - pipeline/io/inputs.py
+      - pipeline/io/params_spec.py
       - pipeline/io/store.py
-      - pipeline/ioc/__init__.py
-      - pipeline/ioc/normalise.py
-      - pipeline/ioc/pi_irl.py
-      - pipeline/ioc/sampling.py
+      - pipeline/io/yaml_safe.py
       - pipeline/planning
       - pipeline/segment/__init__.py
       - pipeline/segment/context.py
+      - pipeline/segment/detection.py
+      - pipeline/segment/receding.py
+      - pipeline/segment/settings.py
+      - pipeline/segment/tables.py
       - pipeline/stages/__init__.py
       - pipeline/stages/evaluate.py
       - pipeline/stages/params.py
-      - pipeline/stages/sample.py
     params:
       - evaluate
     outs:
@@ -243,6 +309,7 @@ stages:
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/io/__init__.py
+      - pipeline/io/inputs.py
       - pipeline/io/store.py
       - pipeline/viz
     outs:
@@ -261,6 +328,7 @@ stages:
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/io/__init__.py
+      - pipeline/io/inputs.py
       - pipeline/io/store.py
       - pipeline/viz
     outs:
@@ -282,6 +350,7 @@ stages:
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/io/__init__.py
+      - pipeline/io/inputs.py
       - pipeline/io/store.py
       - pipeline/viz
     outs:
@@ -303,6 +372,7 @@ stages:
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/io/__init__.py
+      - pipeline/io/inputs.py
       - pipeline/io/store.py
       - pipeline/viz
     outs:
@@ -322,6 +392,7 @@ stages:
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/io/__init__.py
+      - pipeline/io/inputs.py
       - pipeline/io/store.py
       - pipeline/viz
     outs:
@@ -344,6 +415,7 @@ stages:
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/io/__init__.py
+      - pipeline/io/inputs.py
       - pipeline/io/store.py
       - pipeline/viz
     outs:
@@ -364,6 +436,7 @@ stages:
       - pipeline/evaluation/__init__.py
       - pipeline/evaluation/truth.py
       - pipeline/io/__init__.py
+      - pipeline/io/inputs.py
       - pipeline/io/store.py
       - pipeline/stages/__init__.py
       - pipeline/stages/report.py

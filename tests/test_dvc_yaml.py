@@ -98,19 +98,20 @@ def test_every_code_dep_exists():
 
 
 def test_a_module_imported_only_inside_a_function_counts():
-    # learn borrows sample's helpers, which import segment.context when they run
-    files = imported_files("pipeline.stages.learn")
-    assert {"pipeline/stages/sample.py", "pipeline/segment/context.py"} <= files
-    stage = copy.deepcopy(_stages()["learn"])
-    stage["deps"] = [d for d in stage["deps"] if d not in ("pipeline/stages/sample.py", "pipeline/segment/context.py")]
-    assert uncovered(stage) == {"pipeline/stages/sample.py", "pipeline/segment/context.py"}
+    # evaluate imports its replanning inside evaluate(), not at the top of the module
+    files = imported_files("pipeline.stages.evaluate")
+    assert "pipeline/evaluation/replan.py" in files
+    stage = copy.deepcopy(_stages()["evaluate"])
+    stage["deps"] = [d for d in stage["deps"] if not str(d).startswith("pipeline/evaluation")]
+    assert "pipeline/evaluation/replan.py" in uncovered(stage)
 
 
 def test_a_name_from_a_lazy_package_counts_its_submodule():
-    # sampling takes SmoothNoise from pipeline.planning, whose stub maps it to planning/noise.py
+    # trajectory matching takes reach_errors from pipeline.evaluation, whose stub maps it to metrics.py;
+    # the package's other submodules are not loaded by it
     files = imported_files("pipeline.ioc.sampling")
-    assert {"pipeline/planning/__init__.py", "pipeline/planning/noise.py"} <= files
-    assert "pipeline/planning/stomp.py" not in files
+    assert {"pipeline/evaluation/__init__.py", "pipeline/evaluation/metrics.py"} <= files
+    assert "pipeline/evaluation/replan.py" not in files
 
 
 def test_the_only_metrics_file_is_the_reports_flat_one():
