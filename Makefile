@@ -5,7 +5,7 @@ ifeq ($(UV),)
 UV := python3 -m uv
 endif
 
-.PHONY: setup run recovery acceptance test test-fast bench
+.PHONY: setup run recovery acceptance lint test test-fast bench
 
 setup: .venv/.synced
 
@@ -21,6 +21,9 @@ run: setup
 	@git rev-parse --git-dir >/dev/null 2>&1 || git init -q
 	$(UV) run --frozen dvc repro
 	@$(UV) run --frozen mocap-ioc report runs/fixtures
+
+lint: setup
+	$(UV) run --frozen ruff check pipeline tests benchmarks
 
 recovery: setup
 	$(UV) run mocap-ioc experiment recovery --out out/recovery

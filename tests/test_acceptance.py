@@ -11,8 +11,14 @@ from numpy.testing import assert_allclose
 
 from pipeline.cli import main
 from pipeline.errors import InputError
-from pipeline.experiments.acceptance import (cosine_to_truth, learned_from, read_truth, replanned, stage_params,
-                                             with_joint_noise)
+from pipeline.experiments.acceptance import (
+    cosine_to_truth,
+    learned_from,
+    read_truth,
+    replanned,
+    stage_params,
+    with_joint_noise,
+)
 from pipeline.features import FEATURE_NAMES
 from pipeline.human.joints import BODY_JOINTS, JOINT_NAMES
 from pipeline.io.store import read_table

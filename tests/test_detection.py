@@ -2,7 +2,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings as hsettings, strategies as st
+from hypothesis import given
+from hypothesis import settings as hsettings
+from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from pipeline.io.optitrack_csv import read_optitrack_folder

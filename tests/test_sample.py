@@ -116,10 +116,9 @@ def test_with_two_held_waypoints_r_is_the_joint_acceleration_hessian():
         for a in range(f):
             for b in range(f):
                 e = np.zeros((4, n, 1))
-                e[0, free[a]] += h; e[0, free[b]] += h
-                e[1, free[a]] += h; e[1, free[b]] -= h
-                e[2, free[a]] -= h; e[2, free[b]] += h
-                e[3, free[a]] -= h; e[3, free[b]] -= h
+                for row, (sa, sb) in enumerate(((h, h), (h, -h), (-h, h), (-h, -h))):
+                    e[row, free[a]] += sa
+                    e[row, free[b]] += sb
                 v = acceleration_feature(x0 + e)
                 out[a, b] = (v[0] - v[1] - v[2] + v[3]) / (4 * h * h)
         return out * dt**3 / 2  # Σ (Δ²x)² / δt³ has Hessian 2 DᵀD / δt³

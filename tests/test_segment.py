@@ -15,8 +15,8 @@ from pipeline.errors import InputError
 from pipeline.human.joints import JOINT_NAMES
 from pipeline.io.store import write_table
 from pipeline.planning import StompSettings
-from pipeline.segment.receding import cut_offsets
 from pipeline.segment.detection import DetectionSettings
+from pipeline.segment.receding import cut_offsets
 from pipeline.segment.tables import SegmentSettings, segment
 from pipeline.synth.markers import model_point_markers
 from pipeline.synth.session import SessionSettings, generate_session

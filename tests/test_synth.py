@@ -44,7 +44,7 @@ def test_reaches_alternate_run_from_rest_and_end_on_the_object(session):
 def test_markers_carry_2_mm_noise_and_some_occlusions(session):
     markerset = model_point_markers()
     frames = np.array([m.frame for m in markerset.markers])
-    for p, (names, xyz) in session.markers.items():
+    for p, (_names, xyz) in session.markers.items():
         offsets = np.array([m.offset(session.bodies[p]) for m in markerset.markers])
         clean = frame_points(session.q[p], session.bodies[p], frames, offsets)
         noise = (xyz - clean)[~np.isnan(xyz)]

@@ -11,8 +11,8 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
-from numpy.testing import assert_allclose, assert_array_equal
 import rerun as rr
+from numpy.testing import assert_allclose, assert_array_equal
 from rerun.chunk import RrdReader
 
 from pipeline.cli import main

@@ -36,12 +36,12 @@ from pipeline.evaluation.truth import weight_cosine
 from pipeline.features import FEATURE_NAMES
 from pipeline.human.joints import BODY_JOINTS, JOINT_NAMES
 from pipeline.io.store import read_table, write_table
+from pipeline.segment.tables import segment
 from pipeline.stages import evaluate as evaluate_stage
 from pipeline.stages import learn as learn_stage
 from pipeline.stages import sample as sample_stage
 from pipeline.stages import segment as segment_stage
 from pipeline.stages.params import resolve
-from pipeline.segment.tables import segment
 
 
 @dataclass(frozen=True)

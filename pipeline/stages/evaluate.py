@@ -25,6 +25,7 @@ import argparse
 import io
 import sys
 from pathlib import Path
+
 from pipeline.errors import InputError
 from pipeline.planning.settings import PLANNER_DEFAULTS
 from pipeline.stages.params import add_params_arguments, params_from_args

@@ -27,7 +27,7 @@ class Contents:
     weights: bool = False
     summary: bool = False
 
-    def merge(self, other: "Contents") -> "Contents":
+    def merge(self, other: Contents) -> Contents:
         return Contents(
             takes=list(dict.fromkeys(self.takes + other.takes)),
             reach_timelines=list(dict.fromkeys(self.reach_timelines + other.reach_timelines)),
