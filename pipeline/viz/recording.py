@@ -77,6 +77,9 @@ def find_tables(directory: str | os.PathLike) -> tuple[dict[str, Path], list[Pat
     unknown: list[Path] = []
     parquets, jsons = _walk(directory)
     for path in parquets:
+        if path.name == "static_markers.parquet":  # ingest's static trials: the markers' columns, not a second take
+            unknown.append(path)
+            continue
         try:
             kind = table_kind(pq.read_schema(path).names)
         except (OSError, pa.ArrowInvalid) as exc:
