@@ -41,6 +41,7 @@ stages:
     outs:
       - ${out}/ingest/markers.parquet
       - ${out}/ingest/bodies.parquet
+      - ${out}/ingest/static_markers.parquet
       - ${out}/ingest/ingest_report.json
 
   retarget:
@@ -48,6 +49,7 @@ stages:
     deps:
       - ${out}/ingest/markers.parquet
       - ${out}/ingest/bodies.parquet
+      - ${out}/ingest/static_markers.parquet
       - schemas/markersets
       - pipeline/__init__.py
       - pipeline/cli.py
