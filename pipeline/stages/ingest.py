@@ -22,7 +22,7 @@ import argparse
 import re
 import sys
 import warnings
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numba
@@ -75,6 +75,7 @@ class IngestResult:
     bodies: pa.Table
     report: dict
     static_markers: pa.Table | None = None
+    manifests: dict[str, dict] = field(default_factory=dict)  # take → the manifest its own log embedded
 
 
 def y_up_to_z_up(xyz: np.ndarray) -> np.ndarray:
@@ -548,10 +549,13 @@ def ingest(logs: list[Path], manifest: Manifest | None, *, progress: bool = Fals
                            content.report["warnings"] + log_warnings, static_path, log_manifest))
     statics = {p.resolve() for *_, p, _ in takes_read if p is not None}
     marker_tables, body_tables, static_tables, log_reports, notes = [], [], [], [], []
+    manifests: dict[str, dict] = {}
     for path, take, markers, bodies, report, log_notes, static_path, log_manifest in takes_read:
         if path.resolve() in statics:
             notes.append(f"{path}: the static trial of another log given; not a take of its own")
             continue
+        if log_manifest is not None and manifest is None:
+            manifests[take] = log_manifest.raw
         if static_path is not None:
             table, report["static"], static_notes = read_static(static_path, take, log_manifest, str(path))
             static_tables.append(table)
@@ -566,7 +570,7 @@ def ingest(logs: list[Path], manifest: Manifest | None, *, progress: bool = Fals
         raise InputError("ingest: every log given is the static trial of another; no takes left")
     return IngestResult(pa.concat_tables(marker_tables), pa.concat_tables(body_tables),
                         {"logs": log_reports, "warnings": notes},
-                        pa.concat_tables(static_tables) if static_tables else _empty_markers())
+                        pa.concat_tables(static_tables) if static_tables else _empty_markers(), manifests)
 
 
 # -- command line ------------------------------------------------------------------------------------------
@@ -600,7 +604,8 @@ def run(args: argparse.Namespace) -> int:
     result = ingest(args.logs, manifest, progress=not args.quiet, static=args.static)
     for warning in result.report["warnings"]:
         print(f"mocap-ioc ingest: warning: {warning}", file=sys.stderr)
-    params = {"manifest": manifest.raw if manifest else None}
+    # retarget reads each take's own manifest from here (stature, mass, measured lengths, marker set)
+    params = {"manifest": manifest.raw if manifest else None, "manifests": result.manifests}
     statics = sorted({r["static"]["path"] for r in result.report["logs"] if r["static"]})
     inputs = [*args.logs, *([args.manifest] if args.manifest else []), *statics]
     write_outputs(result, args.output, params=params, inputs=inputs)
