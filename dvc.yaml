@@ -50,7 +50,6 @@ stages:
       - ${out}/ingest/markers.parquet
       - ${out}/ingest/bodies.parquet
       - ${out}/ingest/static_markers.parquet
-      - schemas/markersets
       - pipeline/__init__.py
       - pipeline/cli.py
       - pipeline/errors.py

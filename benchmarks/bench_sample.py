@@ -44,10 +44,10 @@ def make_inputs(directory: Path, n_demos: int, n_waypoints: int = 100) -> None:
         passive = REST.copy()
         passive[0], passive[3] = 1.1 + rng.uniform(-0.1, 0.1), np.pi
         ctx_row = context_row(passive, np.array([[0.5, -0.2, 0.9]]), ["cup"], DEFAULT_BODY, DEFAULT_BODY)
-        contexts.append({"demo_id": d, "reach_id": d // 5, **ctx_row})
-    write_table(pd.concat(rows, ignore_index=True), directory / "demos.parquet", contract="demos_bench", version="1",
+        contexts.append({"demo_id": d, "reach_id": d // 5, "time_ns": 0, "mirrored": False, **ctx_row})
+    write_table(pd.concat(rows, ignore_index=True), directory / "demos.parquet", contract="demos",
                 params={}, inputs=[])
-    write_table(pd.DataFrame(contexts), directory / "contexts.parquet", contract="contexts_bench", version="1",
+    write_table(pd.DataFrame(contexts), directory / "contexts.parquet", contract="contexts",
                 params={}, inputs=[])
 
 

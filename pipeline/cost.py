@@ -2,7 +2,7 @@
 
 Φ_f(ξ) = Σ_i φ_f(ξ_i) δt are the features of ``pipeline.features`` (Mainprice et al. 2014, eq. 2), w_f
 the learned weights on the normalised features (the `weights` table's ``weight``), n_f their normalisers.
-The file is ``cost.yaml`` (``schemas/cost.md``), written by ``mocap-ioc export``. Example::
+The file is ``cost.yaml`` (``pipeline/schemas/cost.md``), written by ``mocap-ioc export``. Example::
 
     >>> import tempfile, numpy as np
     >>> from pipeline import Cost
@@ -34,7 +34,7 @@ if TYPE_CHECKING:
     from pipeline.human.body import Body
 
 FORMAT = "mocap-ioc cost"
-#: the version of the cost.yaml layout (schemas/cost.md); the features' own version is FEATURES_VERSION
+#: the version of the cost.yaml layout (pipeline/schemas/cost.md); the features' own version is FEATURES_VERSION
 FORMAT_VERSION = 1
 #: the central-difference step (rad, m) of the per-waypoint features' gradient
 GRADIENT_STEP = 1e-6
@@ -137,7 +137,7 @@ class Cost:
     def to_yaml(self) -> str:
         import yaml
 
-        return "# The learned cost (schemas/cost.md); load it with pipeline.Cost.load.\n" + yaml.safe_dump(
+        return "# The learned cost (pipeline/schemas/cost.md); load it with pipeline.Cost.load.\n" + yaml.safe_dump(
             self.to_dict(), sort_keys=False, allow_unicode=True, default_flow_style=None, width=120)
 
     def save(self, path: str | Path) -> None:

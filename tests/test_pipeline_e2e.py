@@ -32,7 +32,7 @@ def _project_copy(tmp_path: Path) -> Path:
     for name in ("dvc.yaml", "params.yaml", ".dvcignore"):
         if (ROOT / name).exists():
             shutil.copy(ROOT / name, work / name)
-    for name in ("pipeline", "schemas", "datasets"):
+    for name in ("pipeline", "datasets"):
         shutil.copytree(ROOT / name, work / name, ignore=shutil.ignore_patterns("__pycache__"))
     params = yaml.safe_load((work / "params.yaml").read_text())
     for stage, values in FAST.items():

@@ -7,13 +7,14 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
 from pipeline.cli import main
 from pipeline.errors import InputError
 from pipeline.human.joints import JOINT_NAMES
-from pipeline.io.store import write_table
 from pipeline.planning import StompSettings
 from pipeline.segment.detection import DetectionSettings
 from pipeline.segment.receding import cut_offsets
@@ -140,7 +141,8 @@ def test_missing_column_names_table_and_column(sessions):
 def test_cli_writes_the_three_tables(sessions, tmp_path):
     joints, subjects, bodies = _tables(sessions[2])
     for name, table in (("joints", joints), ("subjects", subjects), ("bodies", bodies)):
-        write_table(table, tmp_path / "in" / f"{name}.parquet", contract=f"test_{name}", version="1", params={}, inputs=[])
+        (tmp_path / "in").mkdir(exist_ok=True)
+        pq.write_table(pa.Table.from_pandas(table, preserve_index=False), tmp_path / "in" / f"{name}.parquet")
     assert main(["segment", str(tmp_path / "in"), "-o", str(tmp_path / "out")]) == 0
     reaches = pd.read_parquet(tmp_path / "out" / "reaches.parquet")
     assert len(reaches) == len(sessions[2].reaches)

@@ -1,6 +1,6 @@
 """Marker sets: which model segment each marker (or tracked rigid body) rides on, where, and how much it counts.
 
-A marker set is data, one YAML file per set in ``schemas/markersets/``. Each marker names a segment of the
+A marker set is data, one YAML file per set in ``pipeline/schemas/markersets/``. Each marker names a segment of the
 15-DoF model and its default local offset c in that segment's joint frame (x forward, y left, z up with the
 body at q = 0, arm hanging), written as a constant plus multiples of the segment lengths,
 ``c = c₀ + Σ_k L_k v_k``, so the default placement scales with the subject. ``bodies`` are tracked rigid
@@ -37,9 +37,9 @@ SEGMENT_FRAMES: dict[str, int] = {"pelvis": 5, "thorax": 8, "head": 8, "upper_ar
 #: the segment lengths of ``Body.as_array()``, in order.
 LENGTH_NAMES: tuple[str, ...] = ("lumbar", "trunk", "neck", "shoulder_width", "upper_arm", "forearm", "hand")
 
-MARKERSET_DIR = Path(__file__).resolve().parents[2] / "schemas" / "markersets"
+MARKERSET_DIR = Path(__file__).resolve().parents[1] / "schemas" / "markersets"
 
-#: other spellings in use (schemas/manifest.md writes ``plugin_gait_upper``).
+#: other spellings in use (pipeline/schemas/manifest.md writes ``plugin_gait_upper``).
 ALIASES = {"plugin_gait_upper": "plug_in_gait_upper"}
 
 
@@ -224,7 +224,7 @@ def available_markersets() -> list[str]:
 
 
 def load_markerset(name_or_path: str | Path) -> MarkerSet:
-    """Load a set by name (a file in ``schemas/markersets/``) or by path."""
+    """Load a set by name (a file in ``pipeline/schemas/markersets/``) or by path."""
     path = Path(ALIASES.get(str(name_or_path), name_or_path))
     if not path.suffix:
         path = MARKERSET_DIR / f"{path}.yaml"

@@ -1,4 +1,4 @@
-"""The take manifest: who is who in a log, and the log's units and up axis (format: ``schemas/manifest.md``).
+"""The take manifest: who is who in a log, and the log's units and up axis (format: ``pipeline/schemas/manifest.md``).
 
 It is YAML, read from a file (:func:`load_manifest`) or from a log's MCAP metadata record
 ``mocap-ioc/manifest`` (:func:`manifest_from_dict`). It maps what the log names (marker-name prefixes,
@@ -21,7 +21,7 @@ POSE_TOPIC_SUFFIXES = ("/pose", "/poses", "/transform")
 
 _TOP_KEYS = {"take", "units", "up_axis", "subjects", "static"}
 _SUBJECT_KEYS = {"name", "role", "markerset", "segments", "match", "stature_m", "mass_kg", "segment_lengths"}
-#: the lengths a manifest may give (``schemas/manifest.md``): the body model's, and the left arm's
+#: the lengths a manifest may give (``pipeline/schemas/manifest.md``): the body model's, and the left arm's
 LENGTH_FIELDS = ("lumbar", "trunk", "neck", "shoulder_width", "upper_arm", "forearm", "hand")
 LENGTH_KEYS = (*LENGTH_FIELDS, *(f"{f}_left" for f in ("upper_arm", "forearm", "hand")))
 STATURE_RANGE_M = (0.5, 2.6)

@@ -1,5 +1,5 @@
 """A lab's participants table (one row per person: id, height, weight, measured arm lengths) → per-subject
-manifest fields ``stature_m``, ``mass_kg`` and ``segment_lengths`` (``schemas/manifest.md``).
+manifest fields ``stature_m``, ``mass_kg`` and ``segment_lengths`` (``pipeline/schemas/manifest.md``).
 
 Columns are recognised by name (case-insensitive), or mapped explicitly (``--participants-map
 stature_m=height_m,…``). The unit is the name's suffix (``_m``, ``_cm``, ``_mm``; mass ``_kg``), so a

@@ -16,7 +16,7 @@ they read and keep the hash in a per-process registry; provenance records that h
 during a run is recorded as the bytes the stage used. An input never read through them is hashed when the
 output is written.
 
-Contracts: ``schemas/<contract>.yaml`` holds each contract's fields and its version (the one spelling of it:
+Contracts: ``pipeline/schemas/<contract>.yaml`` holds each contract's fields and its version (the one spelling of it:
 :func:`contract_version`); a table is checked against it when written and when read with ``contract=``; the
 check is :data:`contract_check`, a replaceable function ``(table, contract, where)``. Read tables through
 pyarrow: pandas' ``read_parquet`` drops field metadata.
@@ -61,7 +61,8 @@ __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages
 ]
 
 METADATA_KEY = b"mocap_ioc"
-SCHEMAS_DIR = Path(__file__).resolve().parents[2] / "schemas"
+#: the contracts ship inside the package (pipeline/schemas), so an installed wheel checks its tables too
+SCHEMAS_DIR = Path(__file__).resolve().parents[1] / "schemas"
 #: staging folders and temp files carry the writer's pid, so the next run can tell a dead writer's from a live one's
 _STAGING = re.compile(r"^\.publish\.pid(\d+)\.[0-9a-f]+$")
 _TEMP = re.compile(r"^\..+\.pid(\d+)\.[0-9a-f]+\.tmp$")
@@ -83,7 +84,7 @@ def params_sha256(params: dict) -> str:
 # -- contracts ----------------------------------------------------------------------------------------------
 
 def load_contract(contract: str) -> dict | None:
-    """The contract ``schemas/<contract>.yaml`` as a dict, or None if there is none."""
+    """The contract ``pipeline/schemas/<contract>.yaml`` as a dict, or None if there is none."""
     path = SCHEMAS_DIR / f"{contract}.yaml"
     if not path.exists():
         return None
@@ -91,7 +92,7 @@ def load_contract(contract: str) -> dict | None:
 
 
 def contract_version(contract: str) -> str:
-    """The version of ``contract``, as its ``schemas/<contract>.yaml`` states it."""
+    """The version of ``contract``, as its ``pipeline/schemas/<contract>.yaml`` states it."""
     spec = load_contract(contract)
     if spec is None or "version" not in spec:
         raise ContractError(f"{SCHEMAS_DIR / (contract + '.yaml')}: no contract {contract!r} with a version")
@@ -102,7 +103,7 @@ def check_columns(table: pa.Table, contract: str, where: str) -> None:
     """Every field of the contract is a column of ``table`` with the contract's Arrow type; extra columns pass."""
     spec = load_contract(contract)
     if spec is None:
-        return
+        raise ContractError(f"{where}: table {contract!r} has no contract ({SCHEMAS_DIR / (contract + '.yaml')} is missing)")
     for field in spec.get("fields", []):
         name, expected = field["name"], field["type"]
         if name not in table.schema.names:

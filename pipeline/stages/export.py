@@ -3,7 +3,7 @@
 Writes the weights, normalisers and identifiable flags of ``DIR5/weights.parquet``, the features' version and
 the active person's body (the default adult, or a subject calibrated by ``retarget``: ``--subjects``,
 ``--subject``, ``--take``); with ``--urdf``, that body as ``body.urdf`` beside the cost. The format is
-``schemas/cost.md``. Both files are published together or not at all.
+``pipeline/schemas/cost.md``. Both files are published together or not at all.
 
 The science is imported when the stage runs, so ``mocap-ioc export --help`` starts at once.
 """

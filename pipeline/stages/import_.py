@@ -9,7 +9,7 @@ lab's ``*angles.csv`` and other CSVs that are not Nexus exports, which are liste
 folder ``--output``, one ``<stem>.mcap`` each. ``--participants TABLE.csv`` adds each person's stature, mass
 and measured segment lengths to the manifest (:mod:`pipeline.io.participants`).
 
-The MCAP carries the take manifest (``schemas/manifest.md``) as metadata: one subject per marker-label
+The MCAP carries the take manifest (``pipeline/schemas/manifest.md``) as metadata: one subject per marker-label
 prefix or pose-file subject, with its role, the marker set it matches, and how ingest recognises its data
 (``match``: the marker prefix, and the rigid-body names, frame prefix or topics of the pose family
 written); units are always metres (the readers convert), and the up axis is the one given or detected.
@@ -19,7 +19,7 @@ Role guess: a subject is an ``object`` when its name says so (``boite``, ``baton
 single rigid body named like its subject (the KTH ``baton_pose_saved.csv``), or when it has at least three
 markers whose pairwise distances stay within ``RIGID_TOLERANCE_M`` over the take (a rigid object; the Vicon
 box's 8 markers vary by 0.4 mm, a person's by tens of centimetres); otherwise a ``person``. A person's
-marker set is the one in ``schemas/markersets/`` whose names are nearly all (``MARKERSET_COVERAGE``) present.
+marker set is the one in ``pipeline/schemas/markersets/`` whose names are nearly all (``MARKERSET_COVERAGE``) present.
 
 Up axis, when not given: the mean of the people's upper-trunk and head landmarks (head, neck, C7, T1,
 sternum, clavicle, ij, …) minus the mean of their pelvis and lower-trunk ones (hip, ASIS, PSIS, T10, xiphoid,
@@ -184,7 +184,7 @@ def _markerset_names(set_name: str) -> tuple[str, ...]:
 
 
 def guess_markerset(names: set[str]) -> str | None:
-    """The marker set in ``schemas/markersets/`` whose markers and bodies are (nearly) all in ``names``;
+    """The marker set in ``pipeline/schemas/markersets/`` whose markers and bodies are (nearly) all in ``names``;
     the largest such set when several are."""
     best, best_size = None, 0
     for set_name in available_markersets():
@@ -209,7 +209,7 @@ def _pose_match(subject: str, bodies: list[str], poses_as: str) -> dict:
 
 def take_manifest(recording: Recording, take: str, up_axis: str, roles: dict[str, str], poses_as: str,
                   static: str | None = None, participants: dict[str, dict] | None = None) -> dict:
-    """The take manifest (``schemas/manifest.md``) of ``recording`` as written to MCAP by this import;
+    """The take manifest (``pipeline/schemas/manifest.md``) of ``recording`` as written to MCAP by this import;
     ``static`` is the static trial's path relative to the log, ``participants`` the persons' body fields."""
     markers: dict[str, list[str]] = {}
     for stream in recording.markers:

@@ -1,5 +1,5 @@
 """Ingest: MCAP logs + take manifest → the ``markers``, ``bodies`` and ``static_markers`` tables
-(``schemas/markers.yaml``, ``bodies.yaml``, ``static_markers.yaml``).
+(``pipeline/schemas/markers.yaml``, ``bodies.yaml``, ``static_markers.yaml``).
 
 A take's static (calibration) trial, named by its manifest (``static:``, relative to the manifest file or to
 the log that embeds it) or by ``--static``, is read like a log (an MCAP, or a Vicon Nexus CSV) into
@@ -57,7 +57,7 @@ _UNIT_WORDS = {"m": "metres", "cm": "centimetres", "mm": "millimetres"}
 PERSON_SPAN_M = (0.05, 3.0)  # extent of a person's markers outside this range is not a person
 UPRIGHT_MARGIN_M = 0.03
 # Landmarks found by name, with their level on a standing or seated person: each is above any of a lower
-# level. The names are those of the marker sets in schemas/markersets/ and the common exports: Plug-in Gait
+# level. The names are those of the marker sets in pipeline/schemas/markersets/ and the common exports: Plug-in Gait
 # (C7, CLAV, STRN, T10, *SHO), the paper's set (Sternum = jugular notch, Chest = xiphoid, *Shoulder*), the
 # cluster sets (RSHO1..4), OptiTrack skeletons (head, neck, chest, ab, hip) and the pyomeca arm set.
 _LANDMARKS = {
@@ -587,7 +587,7 @@ def write_outputs(result: IngestResult, out_dir: Path, *, params: dict, inputs: 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("logs", nargs="+", type=Path, metavar="LOG.mcap", help="MCAP logs, one take each")
     parser.add_argument("--manifest", type=Path, metavar="TAKE.yaml",
-                        help="take manifest (schemas/manifest.md); default: the one embedded in each log, if any")
+                        help="take manifest (pipeline/schemas/manifest.md); default: the one embedded in each log, if any")
     parser.add_argument("-o", "--output", type=Path, required=True, metavar="DIR",
                         help="writes DIR/markers.parquet, DIR/bodies.parquet, DIR/static_markers.parquet, "
                         "DIR/ingest_report.json")

@@ -202,7 +202,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--manifest", type=Path, metavar="TAKE.yaml",
                         help="take manifest; default: the one ingest stored with the markers table")
     parser.add_argument("--side", action="append", metavar="SUBJECT=right|left|auto", help="the reaching arm")
-    parser.add_argument("--markerset", action="append", metavar="SUBJECT=NAME", help="marker set (schemas/markersets/)")
+    parser.add_argument("--markerset", action="append", metavar="SUBJECT=NAME", help="marker set (pipeline/schemas/markersets/)")
     parser.add_argument("--stature", action="append", metavar="SUBJECT=METRES",
                         help="stature: the segment lengths' prior and the scale of their anthropometric bounds")
     parser.add_argument("--calibration", action="append", metavar="SUBJECT=START_S:END_S",

@@ -31,7 +31,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="random seed: the session is a function of it")
     parser.add_argument("--reaches", type=int, default=12, metavar="N", help="number of reaches (alternating people)")
     parser.add_argument("--markerset", default=DEFAULT_MARKERSET,
-                        help="marker set name in schemas/markersets/ or a YAML path; 'model' for skin markers "
+                        help="marker set name in pipeline/schemas/markersets/ or a YAML path; 'model' for skin markers "
                              f"near the model's points (default {DEFAULT_MARKERSET})")
     parser.add_argument("--rate", type=float, default=120.0, metavar="HZ", help="frame rate")
     parser.add_argument("--polish", type=int, default=None, metavar="ITERATIONS",

@@ -1,6 +1,6 @@
 """The marker set synthetic sessions use when no named set is asked for: skin markers near the model's points.
 
-Written in the format of ``schemas/markersets/*.yaml`` (``pipeline.human.markersets``): each marker rides a
+Written in the format of ``pipeline/schemas/markersets/*.yaml`` (``pipeline.human.markersets``): each marker rides a
 model segment at an offset that scales with the segment lengths, a few centimetres off the joint centre
 as a skin marker sits. Three or more markers per moving segment keep the retargeting well posed.
 """

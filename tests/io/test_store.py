@@ -236,3 +236,13 @@ def test_a_file_without_read_permission_is_an_input_error(tmp_path, monkeypatch)
         monkeypatch.setattr(type(f), "read_bytes", refused)
     with pytest.raises(InputError, match="m.json: cannot read JSON file: Permission denied"):
         read_json(f)
+
+
+def test_a_table_without_a_contract_is_refused_and_the_contracts_ship_in_the_package():
+    import pyarrow as pa
+
+    from pipeline.io import store
+
+    assert store.SCHEMAS_DIR.parent.name == "pipeline" and (store.SCHEMAS_DIR / "markers.yaml").is_file()
+    with pytest.raises(store.ContractError, match="no_such_table"):
+        store.check_columns(pa.table({"x": [1]}), "no_such_table", "t.parquet")

@@ -116,7 +116,7 @@ fields:
   - name: markerset
     type: string
     unit: null
-    meaning: the marker set used (a file in schemas/markersets/)
+    meaning: the marker set used (a file in pipeline/schemas/markersets/)
   - name: side
     type: string
     unit: null
