@@ -5,7 +5,7 @@ ifeq ($(UV),)
 UV := python3 -m uv
 endif
 
-.PHONY: setup run recovery acceptance test test-fast bench
+.PHONY: setup run recovery acceptance test test-fast bench real
 
 setup:
 	@command -v uv >/dev/null 2>&1 || python3 -m uv --version >/dev/null 2>&1 || python3 -m pip install --quiet "uv==0.13.14"
@@ -32,3 +32,33 @@ test-fast: setup
 
 bench: setup
 	for b in benchmarks/bench_*.py; do $(UV) run python $$b || exit 1; done
+
+# Leave-one-person-out on the real UE ADL set (README "Real people: leave-one-person-out"). Each step's output
+# is a file target under out/real/, so a rerun after a change to learn or evaluate repeats only `people`.
+REAL_DATA ?= ../shared/data/real/ue_adl_reaching
+REAL := out/real
+REAL_PEOPLE := ADL001 ADL002 ADL003
+
+real: $(REAL)/people/people_summary.csv
+
+$(REAL)/logs/.done:
+	for p in $(REAL_PEOPLE); do \
+	  $(UV) run mocap-ioc import $(REAL_DATA)/$$p -o $(REAL)/logs --up z --participants $(REAL_DATA)/participants.csv \
+	    > $(REAL)/import_$$p.log || exit 1; done
+	touch $@
+
+$(REAL)/ingest/markers.parquet: $(REAL)/logs/.done
+	$(UV) run mocap-ioc ingest $(REAL)/logs/*.mcap -o $(REAL)/ingest --quiet
+
+$(REAL)/retarget/joints.parquet: $(REAL)/ingest/markers.parquet
+	$(UV) run mocap-ioc retarget $(REAL)/ingest -o $(REAL)/retarget --quiet
+
+$(REAL)/segment/demos.parquet: $(REAL)/retarget/joints.parquet
+	$(UV) run mocap-ioc segment $(REAL)/retarget --markers $(REAL)/ingest/markers.parquet -o $(REAL)/segment \
+	  --set speed_marker=RFTP --set relative_threshold=0.02 --set cutoff_hz=10
+
+$(REAL)/sample/features.parquet: $(REAL)/segment/demos.parquet
+	$(UV) run mocap-ioc sample $(REAL)/segment -o $(REAL)/sample
+
+$(REAL)/people/people_summary.csv: $(REAL)/sample/features.parquet $(wildcard pipeline/ioc/*.py pipeline/planning/*.py pipeline/evaluation/*.py)
+	$(UV) run mocap-ioc experiment people $(REAL)/segment $(REAL)/sample --out $(REAL)/people --params params.yaml

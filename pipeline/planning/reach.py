@@ -35,6 +35,16 @@ def straight_line(demo: np.ndarray) -> np.ndarray:
     return np.linspace(0.0, 1.0, len(demo))[:, None] * (demo[-1] - demo[0]) + demo[0]
 
 
+def held_joints(demo: np.ndarray) -> np.ndarray:
+    """The joints ``(15,)`` bool the planner holds: the pelvis (the person reaches without stepping) and every
+    joint the demonstration ``(N, 15)`` never moves: a partial-body retarget holds a segment without markers at
+    rest (the UE ADL set's torso: arm and sternum markers only), and that rest value is no measurement a
+    plan could be compared with; moving it would move the shoulder and be scored as the plan's error."""
+    held = np.ptp(np.asarray(demo), axis=0) == 0.0
+    held[:6] = True
+    return held
+
+
 @cache
 def _blas() -> ThreadpoolController:
     return ThreadpoolController()  # found once: looking up the loaded libraries takes milliseconds
@@ -43,7 +53,7 @@ def _blas() -> ThreadpoolController:
 def plan_reach(demo: np.ndarray, w: np.ndarray, normaliser: np.ndarray, ctx, dt: float, params: dict,
                rng: np.random.Generator) -> np.ndarray:
     """The plan ``(N, 15)`` from demo[0] to demo[-1] under the cost Σ_f (w_f / normaliser_f) Φ_f, the
-    pelvis held (the person reaches without stepping, as in the demonstrations)."""
+    pelvis and the joints the demonstration never moves held (``held_joints``)."""
     with _blas().limit(limits=1, user_api="blas"):
         return _plan(demo, w, normaliser, ctx, dt, params, rng)
 
@@ -51,7 +61,7 @@ def plan_reach(demo: np.ndarray, w: np.ndarray, normaliser: np.ndarray, ctx, dt:
 def _plan(demo, w, normaliser, ctx, dt, params, rng) -> np.ndarray:
     cost = waypoint_cost(w / normaliser, ctx, dt)
     sigma = float(params["stomp_sigma"]) * MOTION_RANGE
-    sigma[:6] = 0.0
+    sigma[held_joints(demo)] = 0.0
     settings = StompSettings(n_rollouts=int(params["stomp_rollouts"]), n_iterations=int(params["stomp_iterations"]),
                              sigma=sigma, control_weight=float(params["control_weight"]))
     lower, upper = LOWER.copy(), UPPER.copy()

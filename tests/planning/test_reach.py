@@ -1,0 +1,41 @@
+import numpy as np
+from numpy.testing import assert_allclose, assert_array_equal
+
+from pipeline.features import FEATURE_NAMES
+from pipeline.features.context import Context
+from pipeline.human.joints import JOINT_INDEX, REST
+from pipeline.planning.baselines import min_jerk_joint
+from pipeline.planning.reach import PLANNER_DEFAULTS, held_joints, plan_reach
+
+TORSO = [JOINT_INDEX[n] for n in ("torso_flexion", "torso_bend", "torso_rotation")]
+
+
+def _reach(torso_moves: bool) -> np.ndarray:
+    q0, q1 = REST.copy(), REST.copy()
+    q1[JOINT_INDEX["shoulder_flexion"]] = np.deg2rad(60)
+    q1[JOINT_INDEX["elbow_flexion"]] = np.deg2rad(70)
+    if torso_moves:
+        q1[JOINT_INDEX["torso_flexion"]] = np.deg2rad(10)
+    return min_jerk_joint(q0, q1, 30)
+
+
+def test_held_joints_are_the_pelvis_and_the_joints_the_demonstration_never_moves():
+    held = held_joints(_reach(torso_moves=False))
+    assert held[:6].all()
+    assert held[TORSO].all()  # at rest throughout, as a retarget without trunk markers leaves them
+    assert not held[[JOINT_INDEX["shoulder_flexion"], JOINT_INDEX["elbow_flexion"]]].any()
+    moving = held_joints(_reach(torso_moves=True))
+    assert not moving[JOINT_INDEX["torso_flexion"]]
+    assert moving[JOINT_INDEX["torso_bend"]]
+
+
+def test_a_plan_keeps_the_held_joints_and_moves_the_others():
+    demo = _reach(torso_moves=False)
+    w = np.zeros(len(FEATURE_NAMES))
+    w[FEATURE_NAMES.index("smoothness/wrist-acceleration")] = 1.0
+    params = {**PLANNER_DEFAULTS, "stomp_iterations": 10, "polish_iterations": 20}
+    plan = plan_reach(demo, w, np.ones(len(FEATURE_NAMES)), Context.without_partner(), 0.02, params,
+                      np.random.default_rng(0))
+    assert_array_equal(plan[:, TORSO], demo[:, TORSO])
+    assert_allclose(plan[[0, -1]], demo[[0, -1]], atol=1e-12)
+    assert np.abs(plan[:, JOINT_INDEX["elbow_flexion"]] - demo[:, JOINT_INDEX["elbow_flexion"]]).max() > 0
