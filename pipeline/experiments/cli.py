@@ -8,6 +8,7 @@ leave-one-person-out against the classic models of reaching (``pipeline.experime
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import tempfile
@@ -49,7 +50,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     pp.add_argument("sample_dir", type=Path, help="sample output of the same segment output (features.parquet)")
     pp.add_argument("--out", type=Path, required=True,
                     help="output directory (people_evaluation.parquet, people_paths.parquet, people_summary.csv, "
-                         "people_weights.csv, people.png, people.rrd)")
+                         "people_weights.csv, people_fits.json, people.png, people.rrd)")
     pp.add_argument("--params", type=Path, default=None, help="params.yaml (its learn and evaluate sections)")
     pp.add_argument("--by", choices=("active", "subject"), default="active",
                     help="a person is the reaching person's name (active, default) or take/name (subject)")
@@ -93,8 +94,8 @@ def _plots(table: pd.DataFrame, paths: dict, scene, out: Path) -> None:
 
     fig = plt.figure(figsize=(6, 5))
     ax = fig.add_subplot(projection="3d")
-    style = {"user": dict(color="tab:blue", lw=4, alpha=0.5), "recovered": dict(color="tab:green", lw=1.5, ls="--"),
-             "random": dict(color="tab:red", lw=1.5)}
+    style = {"user": {"color": "tab:blue", "lw": 4, "alpha": 0.5}, "recovered": {"color": "tab:green", "lw": 1.5, "ls": "--"},
+             "random": {"color": "tab:red", "lw": 1.5}}
     for name, path in paths.items():
         ax.plot(*path.T, **style[name], label=f"{name} weights")
     from pipeline.human.kinematics import POINT_INDEX
@@ -145,7 +146,12 @@ def _run_acceptance(args: argparse.Namespace) -> int:
 def _run_people(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from pipeline.evaluation import evaluation_figure, example_reaches, paths_frame, wrist_paths
+    from pipeline.evaluation import (
+        evaluation_figure,
+        example_reaches,
+        paths_frame,
+        wrist_paths,
+    )
     from pipeline.experiments.acceptance import stage_params
     from pipeline.experiments.people import leave_one_person_out
     from pipeline.features import FEATURE_NAMES
@@ -185,6 +191,7 @@ def _run_people(args: argparse.Namespace) -> int:
         write_table(paths_frame(result.plans), staging / "people_paths.parquet", contract="evaluation_paths",
                     version="1", params={"by": args.by}, inputs=inputs)
         figure.savefig(staging / "people.png", dpi=110)
+        (staging / "people_fits.json").write_text(json.dumps(result.fits, indent=1))
     save_stage_rrd(args.out, args.out / "people.rrd", context=[args.segment_dir])
     pooled = table.groupby("method", sort=False)[["dtw_m", "wrist_error_m"]].median()
     grid = result.summary.pivot(index="person", columns="method", values="dtw_m")[list(pooled.index)]
@@ -198,7 +205,7 @@ def _run_people(args: argparse.Namespace) -> int:
           f"{pooled.loc[best, 'dtw_m']:.4f} m; learned beats every baseline: "
           f"{bool(np.all(pooled.loc['learned', 'dtw_m'] < pooled['dtw_m'].drop('learned')))}")
     print(f"wrote {args.out / 'people_evaluation.parquet'}, people_paths.parquet, people_summary.csv, "
-          "people_weights.csv, people.png, people.rrd")
+          "people_weights.csv, people_fits.json, people.png, people.rrd")
     return 0
 
 

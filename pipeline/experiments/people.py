@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -24,6 +24,7 @@ import pandas as pd
 from pipeline.errors import InputError
 from pipeline.evaluation.replan import METHODS, replan_reaches
 from pipeline.ioc.trajectory_matching import (
+    MatchingResult,
     MatchingSettings,
     fit_matching,
     whole_reaches,
@@ -38,12 +39,26 @@ MIN_PEOPLE = 3
 @dataclass
 class PeopleResult:
     """per_reach: one row per held-out reach and method; summary: one row per person and method; weights:
-    person → the weights learned without them (34,); plans: demo id → method → trajectory (N, 15)."""
+    person → the weights learned without them (34,); plans: demo id → method → trajectory (N, 15); fits:
+    person → ``fit_diagnostics`` of their fold."""
 
     per_reach: pd.DataFrame
     summary: pd.DataFrame
     weights: dict[str, np.ndarray]
     plans: dict[int, dict[str, np.ndarray]]
+    fits: dict[str, dict] = field(default_factory=dict)
+
+
+def fit_diagnostics(result: MatchingResult) -> dict:
+    """What a fold's learner saw, to tell a bad fit from a bad cost: the start chosen, the mean DTW (m) of the
+    compared minima's plans of the training reaches, J per joint value, the white-error std per body joint
+    (deg; the floor where the data are smoother) and each training subject's fitted offset (deg)."""
+    return {"chosen": result.chosen, "planned_dtw_train_m": dict(result.planned_dtw), "loss_per_value": result.loss,
+            "train_nll": result.train_nll, "heldout_nll": result.heldout_nll,
+            "noise_std_deg": [float(x) for x in np.rad2deg(result.noise_std)],
+            "offsets_deg": {f"{take}/{active}": [round(float(x), 3) for x in np.rad2deg(o)]
+                            for (take, active), o in zip(result.subjects, result.offsets)},
+            "n_train": result.n_train}
 
 
 def person_of_reach(reaches: pd.DataFrame, by: str = "active") -> pd.Series:
@@ -63,7 +78,8 @@ def matching_settings(learn: dict, planner: dict) -> MatchingSettings:
         trim=tuple(int(t) for t in learn["trim"]), offset_std_deg=float(learn["offset_std_deg"]),
         noise_floor_deg=float(learn["noise_floor_deg"]), kink_step=float(learn["kink_step"]),
         iterations=int(learn["matching_iterations"]), select_tolerance=float(learn["select_tolerance"]),
-        select_max_reaches=int(learn["select_max_reaches"]), workers=int(learn["workers"]),
+        select_max_reaches=int(learn["select_max_reaches"]), start_reaches=int(learn.get("start_reaches", 20)),
+        workers=int(learn["workers"]),
         seed=int(learn["seed"]), planner={k: planner[k] for k in PLANNER_DEFAULTS})
 
 
@@ -95,7 +111,7 @@ def leave_one_person_out(demos: pd.DataFrame, contexts: pd.DataFrame, reaches: p
                          f"{len(people)} ({', '.join(people)}); with people named per take, try --by subject")
     _, feature_reach, phi = features
     whole = demos[demos["cut"] == 0]
-    rows, weights, plans, seconds = [], {}, {}, {}
+    rows, weights, plans, seconds, fits = [], {}, {}, {}, {}
     for p in people:
         if progress is not None:
             progress(p)
@@ -118,10 +134,12 @@ def leave_one_person_out(demos: pd.DataFrame, contexts: pd.DataFrame, reaches: p
         rows += [{**r, "person": p} for r in replanned.rows]
         plans |= replanned.plans
         weights[p] = result.weights
+        fits[p] = fit_diagnostics(result)
         seconds[p] = {"learn": t1 - t0, "replan": t2 - t1}
     per_reach = pd.DataFrame(rows)
-    return PeopleResult(per_reach=per_reach, summary=summarise(per_reach, seconds), weights=weights, plans=plans)
+    return PeopleResult(per_reach=per_reach, summary=summarise(per_reach, seconds), weights=weights, plans=plans,
+                        fits=fits)
 
 
-__all__ = ["MIN_PEOPLE", "PeopleResult", "leave_one_person_out", "matching_settings", "person_of_reach",
+__all__ = ["MIN_PEOPLE", "PeopleResult", "fit_diagnostics", "leave_one_person_out", "matching_settings", "person_of_reach",
            "summarise"]

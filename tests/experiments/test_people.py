@@ -47,3 +47,21 @@ def test_the_command_names_a_missing_input(tmp_path, capsys):
     assert code == 2
     assert "segment/demos.parquet: not found" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_fit_diagnostics_report_the_fold_in_degrees_per_subject():
+    from pipeline.experiments.people import fit_diagnostics
+    from pipeline.ioc.trajectory_matching import MatchingResult
+
+    offsets = np.deg2rad(np.arange(18, dtype=float).reshape(2, 9))
+    result = MatchingResult(
+        weights=np.zeros(34), normaliser=np.ones(34), identifiable=np.ones(34, bool), runs=[], chosen="uniform",
+        planned_dtw={"uniform": 0.02, "smoothness/joint-jerk": 0.03}, loss=1.5, train_nll=-2.0, heldout_nll=None,
+        uniform_nll=None, noise_std=np.deg2rad(np.full(9, 0.5)), subjects=[("t1", "a"), ("t2", "b")],
+        offsets=offsets, n_train=2, n_heldout=0, n_values=1800)
+    fits = fit_diagnostics(result)
+    assert fits["chosen"] == "uniform"
+    assert fits["planned_dtw_train_m"] == {"uniform": 0.02, "smoothness/joint-jerk": 0.03}
+    np.testing.assert_allclose(fits["noise_std_deg"], 0.5)
+    np.testing.assert_allclose(fits["offsets_deg"]["t2/b"], np.arange(9, 18), atol=1e-3)
+    assert fits["heldout_nll"] is None and fits["n_train"] == 2
