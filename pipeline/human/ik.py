@@ -31,12 +31,15 @@ def reach_configuration(
     reaches without stepping).
     """
     target = np.asarray(target, dtype=float)
-    q = np.clip(np.asarray(q_ref, dtype=float).copy(), LOWER, UPPER)
-    q_ref = q.copy()
     if active is None:
         active = np.zeros(NQ, dtype=bool)
         active[6:] = True
     idx = np.flatnonzero(active)
+    # only the joints it moves are clipped: a held pelvis stays where it was measured (a lab's origin on the
+    # table top puts it below the model's standing-height bound)
+    q = np.asarray(q_ref, dtype=float).copy()
+    q[idx] = np.clip(q[idx], LOWER[idx], UPPER[idx])
+    q_ref = q.copy()
     scale = MOTION_RANGE[idx]
     p = POINT_INDEX[point]
     err = np.inf

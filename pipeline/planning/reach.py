@@ -60,12 +60,16 @@ def plan_reach(demo: np.ndarray, w: np.ndarray, normaliser: np.ndarray, ctx, dt:
 
 def _plan(demo, w, normaliser, ctx, dt, params, rng) -> np.ndarray:
     cost = waypoint_cost(w / normaliser, ctx, dt)
+    held = held_joints(demo)
     sigma = float(params["stomp_sigma"]) * MOTION_RANGE
-    sigma[held_joints(demo)] = 0.0
+    sigma[held] = 0.0
     settings = StompSettings(n_rollouts=int(params["stomp_rollouts"]), n_iterations=int(params["stomp_iterations"]),
                              sigma=sigma, control_weight=float(params["control_weight"]))
     lower, upper = LOWER.copy(), UPPER.copy()
-    lower[3], upper[3] = demo[0, 3] - np.pi, demo[0, 3] + np.pi  # a partner facing −x sits at yaw π
+    # a held joint follows the demonstration's ends, within limits or not: the limits bound what the planner
+    # chooses, and clipping a pelvis height measured from a lab's table top (UE ADL: −0.16 m, below the
+    # model's 0.3 m bound) lifted the whole person 0.45 m
+    lower[held], upper[held] = -np.inf, np.inf
     explored = stomp(straight_line(demo), cost, settings, rng, lower=lower, upper=upper).trajectory
     if not np.any(w):
         return explored

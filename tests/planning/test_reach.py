@@ -4,7 +4,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 from pipeline.features import FEATURE_NAMES
 from pipeline.features.context import Context
 from pipeline.human.joints import JOINT_INDEX, REST
-from pipeline.planning.baselines import min_jerk_joint
+from pipeline.planning.baselines import min_jerk_hand, min_jerk_joint
 from pipeline.planning.reach import PLANNER_DEFAULTS, held_joints, plan_reach
 
 TORSO = [JOINT_INDEX[n] for n in ("torso_flexion", "torso_bend", "torso_rotation")]
@@ -39,3 +39,16 @@ def test_a_plan_keeps_the_held_joints_and_moves_the_others():
     assert_array_equal(plan[:, TORSO], demo[:, TORSO])
     assert_allclose(plan[[0, -1]], demo[[0, -1]], atol=1e-12)
     assert np.abs(plan[:, JOINT_INDEX["elbow_flexion"]] - demo[:, JOINT_INDEX["elbow_flexion"]]).max() > 0
+
+
+def test_a_pelvis_measured_outside_the_model_s_bounds_is_kept_by_the_planner_and_the_hand_path():
+    # a lab's origin on the table top: the pelvis 0.16 m below it, under the model's 0.3 m standing bound
+    demo = _reach(torso_moves=False)
+    demo[:, JOINT_INDEX["pelvis_tz"]] = -0.16
+    params = {**PLANNER_DEFAULTS, "stomp_iterations": 5, "polish_iterations": 5}
+    plan = plan_reach(demo, np.zeros(len(FEATURE_NAMES)), np.ones(len(FEATURE_NAMES)), Context.without_partner(),
+                      0.02, params, np.random.default_rng(0))
+    assert_array_equal(plan[:, :6], demo[:, :6])
+    hand, residual = min_jerk_hand(demo[0], demo[-1], len(demo))
+    assert_allclose(hand[:, JOINT_INDEX["pelvis_tz"]], -0.16, atol=1e-12)
+    assert residual < 1e-3
