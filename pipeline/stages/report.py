@@ -105,9 +105,10 @@ def _round(x: float | None) -> float | None:
 
 def render(run_dir: Path, s: dict[str, Any], metrics_path: Path | None) -> str:
     head = f"{run_dir}: {s['reaches']} held-out reaches replanned; learner {s['method']} on {s['demos_train']} demos"
-    lines = [head, "", f"  {'method':<10} {'median DTW (m)':>15} {'median wrist error (m)':>23}"]
+    width = max([len("method"), *map(len, s["medians"])])  # the longest method name sets the column
+    lines = [head, "", f"  {'method':<{width}} {'median DTW (m)':>15} {'median wrist error (m)':>23}"]
     for method, v in s["medians"].items():
-        lines.append(f"  {method:<10} {v['dtw_m']:>15.4f} {v['wrist_error_m']:>23.4f}")
+        lines.append(f"  {method:<{width}} {v['dtw_m']:>15.4f} {v['wrist_error_m']:>23.4f}")
     lines.append("")
     if s["learned_beats_baselines"] is not None:
         lines.append(f"learned plans closer to people than every baseline (median DTW): "
