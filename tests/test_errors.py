@@ -97,3 +97,17 @@ def test_file_and_disk_errors_are_input_errors_naming_the_file(exc, message):
                                  OSError("no errno")])
 def test_other_errors_stay_internal(exc):
     assert as_input_error(exc) is None
+
+
+def test_binary_splits_and_pose_csv_are_input_errors(tmp_path):
+    from pathlib import Path
+
+    from pipeline.io.optitrack_csv import _read_pose_csv
+    from pipeline.stages.segment import _read_splits
+
+    bad = Path(tmp_path / "splits.csv")
+    bad.write_bytes(b"\x00\xe4\xff\xfe binary")
+    with pytest.raises(InputError, match="splits.csv: not a readable CSV"):
+        _read_splits(bad)
+    with pytest.raises(InputError, match="splits.csv: not a readable CSV"):
+        _read_pose_csv(bad, 1.0)

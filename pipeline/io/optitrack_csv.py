@@ -45,7 +45,7 @@ def split_pose_filename(name: str) -> tuple[str, str]:
 def _read_pose_csv(path: Path, scale: float) -> tuple[np.ndarray, np.ndarray, int]:
     try:
         table = pd.read_csv(path)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+    except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
         raise InputError(f"{path}: not a readable CSV ({exc})") from exc
     if list(table.columns) != COLUMNS:
         raise InputError(f"{path}: line 1: expected header {','.join(COLUMNS)}, found {','.join(table.columns)}")

@@ -50,7 +50,7 @@ def _read_splits(path: Path) -> pd.DataFrame:
 
     try:
         table = pd.read_csv(path)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+    except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
         raise InputError(f"{path}: not a readable CSV ({exc})") from exc
     return validate_splits(table, str(path))
 
