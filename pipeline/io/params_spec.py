@@ -110,7 +110,7 @@ class IngestParams(_Section):
 
 @dataclass(frozen=True)
 class RetargetParamsSpec(_Section):
-    """``retarget`` (see pipeline.retarget.take.RetargetParams, CalibrationParams, IKParams)."""
+    """``retarget`` (see pipeline.retarget.settings: RetargetParams, CalibrationParams, IKParams)."""
 
     section = "retarget"
     max_gap_s: float = spec(0.1, float, lo=0, hi=60)
@@ -132,7 +132,7 @@ class RetargetParamsSpec(_Section):
 
 @dataclass(frozen=True)
 class SegmentParams(_Section):
-    """``segment`` (see pipeline.segment.detection.DetectionSettings and pipeline.segment.tables.SegmentSettings)."""
+    """``segment`` (see pipeline.segment.settings: DetectionSettings, SegmentSettings)."""
 
     section = "segment"
     speed_on: float = spec(0.2, float, lo=0, lo_open=True, hi=10)
