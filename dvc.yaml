@@ -30,7 +30,7 @@ stages:
       - pipeline/io/msgdefs.py
       - pipeline/io/nexus_csv.py
       - pipeline/io/params_spec.py
-      - pipeline/io/recording.py
+      - pipeline/io/lab_recording.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
       - pipeline/stages/__init__.py
@@ -102,7 +102,7 @@ stages:
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
       - pipeline/segment/__init__.py
-      - pipeline/segment/context.py
+      - pipeline/segment/context_table.py
       - pipeline/segment/detection.py
       - pipeline/segment/receding.py
       - pipeline/segment/settings.py
@@ -149,7 +149,7 @@ stages:
       - pipeline/io/yaml_safe.py
       - pipeline/ioc/__init__.py
       - pipeline/ioc/matching.py
-      - pipeline/ioc/normalise.py
+      - pipeline/ioc/difference_scale.py
       - pipeline/ioc/pi_irl.py
       - pipeline/ioc/quadratic_model.py
       - pipeline/ioc/sampling.py
@@ -162,7 +162,7 @@ stages:
       - pipeline/planning/settings.py
       - pipeline/planning/stomp.py
       - pipeline/segment/__init__.py
-      - pipeline/segment/context.py
+      - pipeline/segment/context_table.py
       - pipeline/segment/detection.py
       - pipeline/segment/receding.py
       - pipeline/segment/settings.py
@@ -208,7 +208,7 @@ stages:
       - pipeline/io/yaml_safe.py
       - pipeline/ioc/__init__.py
       - pipeline/ioc/matching.py
-      - pipeline/ioc/normalise.py
+      - pipeline/ioc/difference_scale.py
       - pipeline/ioc/pi_irl.py
       - pipeline/ioc/quadratic_model.py
       - pipeline/ioc/sampling.py
@@ -221,7 +221,7 @@ stages:
       - pipeline/planning/settings.py
       - pipeline/planning/stomp.py
       - pipeline/segment/__init__.py
-      - pipeline/segment/context.py
+      - pipeline/segment/context_table.py
       - pipeline/segment/detection.py
       - pipeline/segment/receding.py
       - pipeline/segment/settings.py
@@ -265,7 +265,7 @@ stages:
       - pipeline/features/visibility.py
       - pipeline/human/__init__.py
       - pipeline/human/body.py
-      - pipeline/human/ik.py
+      - pipeline/human/reach_goal.py
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/human/mirror.py
@@ -276,7 +276,7 @@ stages:
       - pipeline/io/yaml_safe.py
       - pipeline/planning
       - pipeline/segment/__init__.py
-      - pipeline/segment/context.py
+      - pipeline/segment/context_table.py
       - pipeline/segment/detection.py
       - pipeline/segment/receding.py
       - pipeline/segment/settings.py

@@ -37,8 +37,13 @@ def perturbed_reaches(rng: np.random.Generator, k: int, n: int) -> np.ndarray:
     """K copies of a minimum-jerk reach from rest to a forward reach, with smooth noise that
     vanishes at both ends (the sampling stage's shape of input)."""
     goal = REST.copy()
-    for name, value in (("shoulder_flexion", 1.2), ("shoulder_abduction", 0.3), ("elbow_flexion", 0.6),
-                        ("torso_flexion", 0.2), ("torso_rotation", 0.3)):
+    for name, value in (
+        ("shoulder_flexion", 1.2),
+        ("shoulder_abduction", 0.3),
+        ("elbow_flexion", 0.6),
+        ("torso_flexion", 0.2),
+        ("torso_rotation", 0.3),
+    ):
         goal[JOINT_INDEX[name]] = value
     s = np.linspace(0.0, 1.0, n)[:, None]
     reach = REST + (goal - REST) * (10 * s**3 - 15 * s**4 + 6 * s**5)
@@ -55,8 +60,10 @@ class PinocchioLoop:
         self.model = build_model(ctx.active_body)
         self.data = self.model.createData()
         fid = self.model.getFrameId
-        self.ids = {name: fid(name) for name in ("pelvis", "shoulder_r", "shoulder_l", "elbow_r", "elbow_l",
-                                                 "wrist_r", "wrist_l")}
+        self.ids = {
+            name: fid(name)
+            for name in ("pelvis", "shoulder_r", "shoulder_l", "elbow_r", "elbow_l", "wrist_r", "wrist_l")
+        }
         self.ctx = ctx
         self.passive = ctx.passive_points[distance.POINT_IDS]
         self.mg2 = effort.segment_weights(ctx.active_body) ** 2
@@ -99,7 +106,7 @@ class PinocchioLoop:
             for i in range(n):
                 if i + 1 < n:
                     speed = np.linalg.norm(path[i + 1] - path[i]) / DT
-                    phi[i, col:col + 2] = speed, speed**2
+                    phi[i, col : col + 2] = speed, speed**2
                 if 1 <= i < n - 1:
                     phi[i, col + 2] = np.sum(((path[i + 1] - 2 * path[i] + path[i - 1]) / DT**2) ** 2)
                 if 1 <= i < n - 2:
@@ -149,8 +156,11 @@ def main() -> None:
     reference = waypoint_features(sub, ctx, DT)  # also compiles / loads the kernel
     looped = np.stack([loop.trajectory(t) for t in sub])
     scale = np.abs(reference).reshape(-1, 34).max(axis=0)
-    bad = [name for k, name in enumerate(FEATURE_NAMES)
-           if not np.allclose(looped[..., k], reference[..., k], rtol=1e-8, atol=1e-9 * scale[k])]
+    bad = [
+        name
+        for k, name in enumerate(FEATURE_NAMES)
+        if not np.allclose(looped[..., k], reference[..., k], rtol=1e-8, atol=1e-9 * scale[k])
+    ]
     if bad:
         raise SystemExit(f"the pinocchio loop and the batch path disagree on {bad}")
 
@@ -159,8 +169,10 @@ def main() -> None:
     n_loop = sub.shape[0] * sub.shape[1]
 
     rate = {"batch": (n_batch / batch_wall, n_batch / batch_cpu), "loop": (n_loop / loop_wall, n_loop / loop_cpu)}
-    print(f"FK + 34 features, one core, {args.trajectories} x {args.waypoints} configurations "
-          f"(loop on {args.loop_trajectories} x {args.waypoints}); the loop agrees with the batch path")
+    print(
+        f"FK + 34 features, one core, {args.trajectories} x {args.waypoints} configurations "
+        f"(loop on {args.loop_trajectories} x {args.waypoints}); the loop agrees with the batch path"
+    )
     print(f"{'path':<8}{'configs/s (wall)':>20}{'configs/s (CPU)':>20}")
     for name, (wall, cpu) in rate.items():
         print(f"{name:<8}{wall:>20,.0f}{cpu:>20,.0f}")
@@ -169,8 +181,10 @@ def main() -> None:
     print(f"ratio batch/loop: {ratio_wall:,.0f}x wall, {ratio_cpu:,.0f}x CPU  (target >= {TARGET_RATIO:.0f}x)")
     best = max(rate["batch"])
     verdict = "met" if best >= TARGET_RATE else "MISSED"
-    print(f"batch rate: {rate['batch'][0] / 1e6:.2f} M/s wall, {rate['batch'][1] / 1e6:.2f} M/s CPU "
-          f"(target >= {TARGET_RATE / 1e6:.0f} M/s: {verdict})")
+    print(
+        f"batch rate: {rate['batch'][0] / 1e6:.2f} M/s wall, {rate['batch'][1] / 1e6:.2f} M/s CPU "
+        f"(target >= {TARGET_RATE / 1e6:.0f} M/s: {verdict})"
+    )
     print(f"cpu: {cpu_description()}; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 
 

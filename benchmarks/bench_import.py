@@ -36,11 +36,15 @@ def _timed(fn, repeat: int) -> tuple[float, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--shared", type=Path, default=Path(os.environ.get("MOCAP_IOC_SHARED", HERE.parents[1] / "shared")))
+    parser.add_argument(
+        "--shared", type=Path, default=Path(os.environ.get("MOCAP_IOC_SHARED", HERE.parents[1] / "shared"))
+    )
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
     folder = args.shared / "data" / "real" / "ue_adl_reaching"
-    trials = sorted(p for p in folder.glob("ADL*/ADL*.csv") if not p.stem.endswith("angles") and "_static" not in p.stem)
+    trials = sorted(
+        p for p in folder.glob("ADL*/ADL*.csv") if not p.stem.endswith("angles") and "_static" not in p.stem
+    )
     if len(trials) != 60:
         raise SystemExit(f"{folder}: expected 60 reach trials, found {len(trials)}")
     frames = sum(len(read_nexus_csv(t).markers[0].time_ns) for t in trials)
@@ -54,18 +58,23 @@ def main() -> None:
             read_nexus_csv(t)
 
     with tempfile.TemporaryDirectory() as tmp:
+
         def whole():
             for person in sorted({t.parent for t in trials}):
                 import_nexus_folder(person, Path(tmp), up_axis="z")
 
-        rows = [("pandas.read_csv (baseline)", *_timed(baseline, args.repeat)),
-                ("read_nexus_csv", *_timed(parse, args.repeat)),
-                ("import of the 3 folders (+ static, MCAP)", *_timed(whole, args.repeat))]
+        rows = [
+            ("pandas.read_csv (baseline)", *_timed(baseline, args.repeat)),
+            ("read_nexus_csv", *_timed(parse, args.repeat)),
+            ("import of the 3 folders (+ static, MCAP)", *_timed(whole, args.repeat)),
+        ]
     base_wall, base_cpu = rows[0][1], rows[0][2]
     print(f"{len(trials)} trials, {frames} frames, 49 markers each")
     for name, wall, cpu in rows:
-        print(f"  {name:38s} {frames / wall:9.0f} frames/s wall ({wall:6.2f} s), {frames / cpu:9.0f} frames/s CPU; "
-              f"{wall / base_wall:5.2f}x the baseline's wall time, {cpu / base_cpu:5.2f}x its CPU time")
+        print(
+            f"  {name:38s} {frames / wall:9.0f} frames/s wall ({wall:6.2f} s), {frames / cpu:9.0f} frames/s CPU; "
+            f"{wall / base_wall:5.2f}x the baseline's wall time, {cpu / base_cpu:5.2f}x its CPU time"
+        )
 
 
 if __name__ == "__main__":

@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 from mcap.reader import make_reader
 
+from pipeline.io.lab_recording import MarkerStream, Recording
 from pipeline.io.manifest import manifest_from_dict
 from pipeline.io.mcap_reader import read_log
 from pipeline.io.mcap_writer import write_recording
-from pipeline.io.recording import MarkerStream, Recording
 from pipeline.stages.ingest import ingest
 
 
@@ -58,8 +58,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=20_000)
     args = parser.parse_args()
-    manifest = manifest_from_dict({"subjects": [{"name": "p0", "role": "object"}, {"name": "p1", "role": "object"}]},
-                                  "bench")
+    manifest = manifest_from_dict(
+        {"subjects": [{"name": "p0", "role": "object"}, {"name": "p1", "role": "object"}]}, "bench"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench.mcap"
         t0 = time.perf_counter()
@@ -67,17 +68,24 @@ def main() -> None:
         made = time.perf_counter() - t0
         result = ingest([path], manifest)
         occluded = int(np.asarray(result.markers["occluded"]).sum())
-        print(f"log: {args.frames} frames, {slots} marker slots ({occluded} occluded), "
-              f"{path.stat().st_size / 1e6:.1f} MB, written in {made:.2f} s")
+        print(
+            f"log: {args.frames} frames, {slots} marker slots ({occluded} occluded), "
+            f"{path.stat().st_size / 1e6:.1f} MB, written in {made:.2f} s"
+        )
         t_bare = best_of(3, lambda: bare_pass(path))
         t_read = best_of(3, lambda: read_log(path))
         t_ingest = best_of(3, lambda: ingest([path], manifest))
     print(f"{'':26s} {'wall s':>7s} {'M markers/s':>12s} {'cpu s':>7s} {'M markers/s':>12s}")
-    for label, (wall, cpu) in (("bare iter_messages pass", t_bare), ("read_log", t_read),
-                               ("ingest (tables)", t_ingest)):
+    for label, (wall, cpu) in (
+        ("bare iter_messages pass", t_bare),
+        ("read_log", t_read),
+        ("ingest (tables)", t_ingest),
+    ):
         print(f"{label:26s} {wall:7.3f} {slots / wall / 1e6:12.2f} {cpu:7.3f} {slots / cpu / 1e6:12.2f}")
-    print(f"ingest speed / bare pass speed: {t_bare[0] / t_ingest[0]:.2f}× wall, {t_bare[1] / t_ingest[1]:.2f}× cpu"
-          "  (target: ingest >= 1 M markers/s)")
+    print(
+        f"ingest speed / bare pass speed: {t_bare[0] / t_ingest[0]:.2f}× wall, {t_bare[1] / t_ingest[1]:.2f}× cpu"
+        "  (target: ingest >= 1 M markers/s)"
+    )
 
 
 if __name__ == "__main__":

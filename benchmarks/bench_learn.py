@@ -66,12 +66,18 @@ def main() -> None:
     train, _ = whole_reaches(*tables, held, ("demos", "contexts", "reaches"))
     phi_train = phi[~np.isin(reach, held)]
     settings = MatchingSettings(
-        trim=tuple(DEFAULTS["trim"]), offset_std_deg=DEFAULTS["offset_std_deg"],
-        noise_floor_deg=DEFAULTS["noise_floor_deg"], kink_step=DEFAULTS["kink_step"],
-        iterations=DEFAULTS["matching_iterations"], select_tolerance=DEFAULTS["select_tolerance"],
-        select_max_reaches=DEFAULTS["select_max_reaches"], start_reaches=DEFAULTS["start_reaches"],
-        workers=DEFAULTS["workers"], seed=DEFAULTS["seed"],
-        planner={k: DEFAULTS[k] for k in PLANNER_KEYS})
+        trim=tuple(DEFAULTS["trim"]),
+        offset_std_deg=DEFAULTS["offset_std_deg"],
+        noise_floor_deg=DEFAULTS["noise_floor_deg"],
+        kink_step=DEFAULTS["kink_step"],
+        iterations=DEFAULTS["matching_iterations"],
+        select_tolerance=DEFAULTS["select_tolerance"],
+        select_max_reaches=DEFAULTS["select_max_reaches"],
+        start_reaches=DEFAULTS["start_reaches"],
+        workers=DEFAULTS["workers"],
+        seed=DEFAULTS["seed"],
+        planner={k: DEFAULTS[k] for k in PLANNER_KEYS},
+    )
     empty = Reaches(q=[], dt=[], ctx=[], subject=[])
     print(f"{len(train)} training reaches of the fixtures, replicated; workers={settings.workers}")
     base = None
@@ -83,9 +89,11 @@ def main() -> None:
         wall, cpu = time.perf_counter() - wall, cpu_seconds() - cpu
         peak = tracemalloc.get_traced_memory()[1] / 1e6
         base = base or (n, wall, cpu, peak)
-        print(f"{n:4d} reaches: {wall:7.1f} s wall ({wall / base[1]:5.2f}× the {base[0]}-reach run, "
-              f"{n / base[0]:.0f}× the reaches), {cpu:7.1f} s CPU ({cpu / base[2]:5.2f}×), peak {peak:6.0f} MB traced "
-              f"({peak / base[3]:.2f}×); chosen {result.chosen}, J {result.loss:.5f} per joint value")
+        print(
+            f"{n:4d} reaches: {wall:7.1f} s wall ({wall / base[1]:5.2f}× the {base[0]}-reach run, "
+            f"{n / base[0]:.0f}× the reaches), {cpu:7.1f} s CPU ({cpu / base[2]:5.2f}×), peak {peak:6.0f} MB traced "
+            f"({peak / base[3]:.2f}×); chosen {result.chosen}, J {result.loss:.5f} per joint value"
+        )
     print("target: time at most linear in the reaches; 224 reaches ≤ 300 s")
 
 

@@ -42,8 +42,14 @@ def seconds_per_call(fn, repeats: int) -> float:
 
 def main() -> None:
     problem = locally_optimal_problem(
-        np.random.default_rng(0), n_demos=N_DEMOS, n_samples=N_SAMPLES, n_features=N_FEATURES,
-        n_perturbation=12, n_constant=4, sigma=0.05, suboptimality=0.03,
+        np.random.default_rng(0),
+        n_demos=N_DEMOS,
+        n_samples=N_SAMPLES,
+        n_features=N_FEATURES,
+        n_perturbation=12,
+        n_constant=4,
+        sigma=0.05,
+        suboptimality=0.03,
     )
     phi = np.concatenate([np.zeros((N_DEMOS, 1, N_FEATURES)), problem.delta_phi], axis=1)
     delta_phi = problem.delta_phi
@@ -70,8 +76,11 @@ def main() -> None:
 
     start = time.perf_counter()
     baseline = minimize(
-        loss_per_demo, ok / ok.sum(), method="L-BFGS-B",
-        bounds=[(0.0, None) if f else (0.0, 0.0) for f in ok], options={"maxiter": 1000, "gtol": 1e-8},
+        loss_per_demo,
+        ok / ok.sum(),
+        method="L-BFGS-B",
+        bounds=[(0.0, None) if f else (0.0, 0.0) for f in ok],
+        options={"maxiter": 1000, "gtol": 1e-8},
     )
     baseline_seconds = time.perf_counter() - start
     direction = baseline.x / baseline.x.sum()

@@ -3,7 +3,7 @@
 A synthetic take of minimum-jerk reaches between random reaching postures (120 Hz, Plug-in-Gait upper body,
 20 markers, 5 mm noise). Timed in the same process:
 
-* the project's solver, ``pipeline.retarget.ik.solve_ik`` (numba, frames warm-started in sequence, the take
+* the project's solver, ``pipeline.retarget.marker_ik.solve_ik`` (numba, frames warm-started in sequence, the take
   split in chunks over the threads);
 * a plain per-frame Gauss–Newton loop in Python on the pinocchio model with one operational frame per
   marker: per iteration ``framesForwardKinematics`` and ``computeFrameJacobian`` for each marker, the same
@@ -34,7 +34,7 @@ from pipeline.human import DEFAULT_BODY, LOWER, NQ, UPPER
 from pipeline.human.markersets import load_markerset
 from pipeline.human.model import build_model
 from pipeline.retarget.frames import frame_points
-from pipeline.retarget.ik import IK_LOWER, IK_UPPER, IKParams, solve_ik
+from pipeline.retarget.marker_ik import IK_LOWER, IK_UPPER, IKParams, solve_ik
 from pipeline.retarget.virtual_markers import point_model
 
 
@@ -54,8 +54,10 @@ def reaching_take(frames: int, rng: np.random.Generator) -> np.ndarray:
 def pinocchio_loop(x, weights, frames, offsets, q0, params: IKParams) -> np.ndarray:
     """Per-frame Gauss–Newton in Python on pinocchio (the baseline)."""
     model = build_model(DEFAULT_BODY)
-    ids = [model.addFrame(pin.Frame(f"m{i}", int(f) + 1, pin.SE3(np.eye(3), o), pin.FrameType.OP_FRAME))
-           for i, (f, o) in enumerate(zip(frames, offsets))]
+    ids = [
+        model.addFrame(pin.Frame(f"m{i}", int(f) + 1, pin.SE3(np.eye(3), o), pin.FrameType.OP_FRAME))
+        for i, (f, o) in enumerate(zip(frames, offsets))
+    ]
     data = model.createData()
     W = np.repeat(weights, 3)
     prior = np.full(NQ, params.prior_weight)
@@ -93,10 +95,19 @@ def _nexus_markers(path: Path, take: str):
     n, m = traj.xyz.shape[:2]
     subject, names = zip(*(label.split(":", 1) for label in traj.labels))
     xyz = traj.xyz * {"mm": 1e-3, "m": 1.0}[traj.units]
-    return pd.DataFrame({"take": take, "time_ns": np.repeat(t, m), "frame": np.repeat(traj.frames, m),
-                         "subject": np.tile(subject, n), "marker": np.tile(names, n), "x": xyz[..., 0].ravel(),
-                         "y": xyz[..., 1].ravel(), "z": xyz[..., 2].ravel(),
-                         "occluded": ~np.isfinite(xyz).all(axis=-1).ravel()}), n
+    return pd.DataFrame(
+        {
+            "take": take,
+            "time_ns": np.repeat(t, m),
+            "frame": np.repeat(traj.frames, m),
+            "subject": np.tile(subject, n),
+            "marker": np.tile(names, n),
+            "x": xyz[..., 0].ravel(),
+            "y": xyz[..., 1].ravel(),
+            "z": xyz[..., 2].ravel(),
+            "occluded": ~np.isfinite(xyz).all(axis=-1).ravel(),
+        }
+    ), n
 
 
 def bench_clusters(root: Path, threads: int, synthetic_fps: float) -> None:
@@ -117,6 +128,7 @@ def bench_clusters(root: Path, threads: int, synthetic_fps: float) -> None:
             finally:
                 spent[name] += time.perf_counter() - t0
                 cpu[name] += time.process_time() - c0
+
         return wrapper
 
     originals = {name: getattr(take_module, name) for name in spent}
@@ -141,13 +153,19 @@ def bench_clusters(root: Path, threads: int, synthetic_fps: float) -> None:
             setattr(take_module, name, fn)
     motion = spent["joint_centre_tracks"] + spent["solve_ik"]
     motion_cpu = cpu["joint_centre_tracks"] + cpu["solve_ik"]
-    print(f"retarget with clusters (ue_adl, CAST on the static trial), {len(trials)} reaches, {frames} frames, "
-          f"{threads} threads")
-    print(f"  motion (CAST rebuild + IK): {frames / motion:10,.0f} frames/s  [{frames / motion_cpu:10,.0f} per CPU-second]  "
-          f"({frames / spent['joint_centre_tracks']:,.0f} rebuild, {frames / spent['solve_ik']:,.0f} IK); "
-          f"{frames / motion / synthetic_fps:.2f}x the synthetic solve   (target: >= 20,000 frames/s)")
-    print(f"  whole retarget_take        : {frames / total:10,.0f} frames/s, of which the static calibration "
-          f"{spent['calibrate'] / len(trials) * 1e3:.0f} ms per take ({spent['calibrate'] / total:.0%})")
+    print(
+        f"retarget with clusters (ue_adl, CAST on the static trial), {len(trials)} reaches, {frames} frames, "
+        f"{threads} threads"
+    )
+    print(
+        f"  motion (CAST rebuild + IK): {frames / motion:10,.0f} frames/s  [{frames / motion_cpu:10,.0f} per CPU-second]  "
+        f"({frames / spent['joint_centre_tracks']:,.0f} rebuild, {frames / spent['solve_ik']:,.0f} IK); "
+        f"{frames / motion / synthetic_fps:.2f}x the synthetic solve   (target: >= 20,000 frames/s)"
+    )
+    print(
+        f"  whole retarget_take        : {frames / total:10,.0f} frames/s, of which the static calibration "
+        f"{spent['calibrate'] / len(trials) * 1e3:.0f} ms per take ({spent['calibrate'] / total:.0%})"
+    )
 
 
 def main() -> None:
@@ -155,8 +173,11 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=60_000)
     parser.add_argument("--loop-frames", type=int, default=1_000)
     parser.add_argument("--threads", type=int, default=2)
-    parser.add_argument("--ue-adl", type=Path,
-                        default=Path(__file__).resolve().parents[2] / "shared" / "data" / "real" / "ue_adl_reaching")
+    parser.add_argument(
+        "--ue-adl",
+        type=Path,
+        default=Path(__file__).resolve().parents[2] / "shared" / "data" / "real" / "ue_adl_reaching",
+    )
     args = parser.parse_args()
 
     rng = np.random.default_rng(0)
@@ -181,15 +202,23 @@ def main() -> None:
     loop_q = pinocchio_loop(x[:n], pm.weights, pm.frames, offsets, q0, params)
     loop_wall, loop_cpu = n / (time.perf_counter() - w0), n / (time.process_time() - c0)
 
-    print(f"retarget IK, one subject, {len(pm.names)} markers, 5 mm noise, {args.threads} threads "
-          "(frames/s by wall clock; by CPU time, the fairer figure on a shared machine, in brackets)")
-    print(f"  project solver   : {ours_wall:10,.0f} frames/s  [{ours_cpu:10,.0f} per CPU-second]  over {args.frames} "
-          f"frames, mean {ours.iterations.mean():.1f} iterations, RMS joint error {rms_deg(ours.q, q_true):.2f} deg")
-    print(f"  pinocchio GN loop: {loop_wall:10,.0f} frames/s  [{loop_cpu:10,.0f} per CPU-second]  over {n} frames, "
-          f"RMS joint error {rms_deg(loop_q, q_true[:n]):.2f} deg (project on the same frames "
-          f"{rms_deg(ours.q[:n], q_true[:n]):.2f} deg)")
-    print(f"  ratio            : {ours_wall / loop_wall:10.1f}x wall   [{ours_cpu / loop_cpu:.1f}x CPU]   "
-          "(targets: >= 20,000 frames/s and >= 5x)")
+    print(
+        f"retarget IK, one subject, {len(pm.names)} markers, 5 mm noise, {args.threads} threads "
+        "(frames/s by wall clock; by CPU time, the fairer figure on a shared machine, in brackets)"
+    )
+    print(
+        f"  project solver   : {ours_wall:10,.0f} frames/s  [{ours_cpu:10,.0f} per CPU-second]  over {args.frames} "
+        f"frames, mean {ours.iterations.mean():.1f} iterations, RMS joint error {rms_deg(ours.q, q_true):.2f} deg"
+    )
+    print(
+        f"  pinocchio GN loop: {loop_wall:10,.0f} frames/s  [{loop_cpu:10,.0f} per CPU-second]  over {n} frames, "
+        f"RMS joint error {rms_deg(loop_q, q_true[:n]):.2f} deg (project on the same frames "
+        f"{rms_deg(ours.q[:n], q_true[:n]):.2f} deg)"
+    )
+    print(
+        f"  ratio            : {ours_wall / loop_wall:10.1f}x wall   [{ours_cpu / loop_cpu:.1f}x CPU]   "
+        "(targets: >= 20,000 frames/s and >= 5x)"
+    )
     if args.ue_adl.is_dir():
         bench_clusters(args.ue_adl, args.threads, ours_wall)
     else:

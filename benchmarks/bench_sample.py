@@ -22,7 +22,7 @@ import pyarrow.parquet as pq
 from pipeline.human import DEFAULT_BODY, REST
 from pipeline.human.joints import JOINT_NAMES
 from pipeline.io.store import write_table
-from pipeline.segment.context import context_row
+from pipeline.segment.context_table import context_row
 from pipeline.stages.sample import DEFAULTS, sample
 
 
@@ -45,10 +45,8 @@ def make_inputs(directory: Path, n_demos: int, n_waypoints: int = 100) -> None:
         passive[0], passive[3] = 1.1 + rng.uniform(-0.1, 0.1), np.pi
         ctx_row = context_row(passive, np.array([[0.5, -0.2, 0.9]]), ["cup"], DEFAULT_BODY, DEFAULT_BODY)
         contexts.append({"demo_id": d, "reach_id": d // 5, "time_ns": 0, "mirrored": False, **ctx_row})
-    write_table(pd.concat(rows, ignore_index=True), directory / "demos.parquet", contract="demos",
-                params={}, inputs=[])
-    write_table(pd.DataFrame(contexts), directory / "contexts.parquet", contract="contexts",
-                params={}, inputs=[])
+    write_table(pd.concat(rows, ignore_index=True), directory / "demos.parquet", contract="demos", params={}, inputs=[])
+    write_table(pd.DataFrame(contexts), directory / "contexts.parquet", contract="contexts", params={}, inputs=[])
 
 
 def run(n_demos: int, k: int) -> None:
@@ -60,26 +58,37 @@ def run(n_demos: int, k: int) -> None:
         make_inputs(small.mkdir() or small, max(n_demos // 10, 1))
         warm = {**base, "k": 2}  # compile the numba kernels outside the timings
         sample(small / "demos.parquet", small / "contexts.parquet", None, tmp / "warm", warm, progress=False)
-        sample(small / "demos.parquet", small / "contexts.parquet", None, tmp / "warm", {**warm, "workers": 2},
-               progress=False)
+        sample(
+            small / "demos.parquet",
+            small / "contexts.parquet",
+            None,
+            tmp / "warm",
+            {**warm, "workers": 2},
+            progress=False,
+        )
         t0 = time.perf_counter()
         sample(small / "demos.parquet", small / "contexts.parquet", None, tmp / "out_small", base, progress=False)
         t_base = time.perf_counter() - t0
         rate_base = max(n_demos // 10, 1) / t_base
 
         t0 = time.perf_counter()
-        summary = sample(tmp / "demos.parquet", tmp / "contexts.parquet", None, tmp / "out", {**base, "workers": 2},
-                         progress=False)
+        summary = sample(
+            tmp / "demos.parquet", tmp / "contexts.parquet", None, tmp / "out", {**base, "workers": 2}, progress=False
+        )
         elapsed = time.perf_counter() - t0
         rows = pq.ParquetFile(tmp / "out" / "features.parquet").metadata
         peak_self = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
         peak_child = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
         configs = n_demos * (k + 1) * 100
         print(f"sample: {n_demos} demos × K={k} × 100 waypoints = {configs / 1e6:.1f} M configurations")
-        print(f"  2 workers: {elapsed:.1f} s ({n_demos / elapsed:.1f} demos/s, {configs / elapsed / 1e6:.2f} M configs/s), "
-              f"{rows.num_rows} rows in {rows.num_row_groups} row groups (target ≤ 60 s)")
-        print(f"  baseline 1 worker on {max(n_demos // 10, 1)} demos: {rate_base:.1f} demos/s; "
-              f"parallel speed-up {n_demos / elapsed / rate_base:.2f}×")
+        print(
+            f"  2 workers: {elapsed:.1f} s ({n_demos / elapsed:.1f} demos/s, {configs / elapsed / 1e6:.2f} M configs/s), "
+            f"{rows.num_rows} rows in {rows.num_row_groups} row groups (target ≤ 60 s)"
+        )
+        print(
+            f"  baseline 1 worker on {max(n_demos // 10, 1)} demos: {rate_base:.1f} demos/s; "
+            f"parallel speed-up {n_demos / elapsed / rate_base:.2f}×"
+        )
         print(f"  peak resident memory: main {peak_self:.0f} MB, largest worker {peak_child:.0f} MB (target ≤ 2048 MB)")
         assert summary["demos"] == n_demos
 

@@ -34,10 +34,13 @@ def best_of(n: int, argv: list[str]) -> float:
 
 def heavy_loaded(command: str) -> list[str]:
     """The heavy libraries in sys.modules after parsing ``mocap-ioc COMMAND --help``."""
-    code = ("import sys\nfrom pipeline import cli\ntry:\n    cli.main([*sys.argv[1:], '--help'])\nexcept SystemExit:\n"
-            f"    pass\nprint(' '.join(m for m in {HEAVY!r} if m in sys.modules), file=sys.stderr)")
-    out = subprocess.run([sys.executable, "-c", code, *([command] if command else [])], capture_output=True, text=True,
-                         check=True)
+    code = (
+        "import sys\nfrom pipeline import cli\ntry:\n    cli.main([*sys.argv[1:], '--help'])\nexcept SystemExit:\n"
+        f"    pass\nprint(' '.join(m for m in {HEAVY!r} if m in sys.modules), file=sys.stderr)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code, *([command] if command else [])], capture_output=True, text=True, check=True
+    )
     return out.stderr.split()
 
 
@@ -55,8 +58,10 @@ def main() -> None:
         target = TARGET_S.get(command, 1.0)
         worst = max(worst, t / target)
         label = f"mocap-ioc {command} --help".replace("  ", " ")
-        print(f"{label:<28} {t:>7.3f} {t / python:>9.1f} {t / dvc:>7.2f} {target:>6.1f}{'' if t <= target else '!'}"
-              f"  {' '.join(heavy_loaded(command)) or '-'}")
+        print(
+            f"{label:<28} {t:>7.3f} {t / python:>9.1f} {t / dvc:>7.2f} {target:>6.1f}{'' if t <= target else '!'}"
+            f"  {' '.join(heavy_loaded(command)) or '-'}"
+        )
     print(f"slowest against its target: {worst:.2f} of it (above 1: over target; timings on a loaded machine vary)")
 
 

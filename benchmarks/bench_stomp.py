@@ -98,8 +98,15 @@ def run(
         result = stomp(theta0, timed_cost, settings, np.random.default_rng(seed))
         wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
         rows.append(
-            (wall, cpu, inside["wall"], inside["cpu"], inside["configurations"], result.n_iterations,
-             1.0 - result.cost / result.initial_cost)
+            (
+                wall,
+                cpu,
+                inside["wall"],
+                inside["cpu"],
+                inside["configurations"],
+                result.n_iterations,
+                1.0 - result.cost / result.initial_cost,
+            )
         )
     wall, cpu, cost_wall, cost_cpu, n_configurations, iterations, reduction = np.median(np.array(rows), axis=0)
     reference = _reference_cpu_s()
@@ -120,16 +127,26 @@ def run(
     print(f"STOMP plan, N={theta0.shape[0]} waypoints, D={theta0.shape[1]} joints, {settings}")
     print(f"                          wall (ms)   CPU (ms)   medians over {repeats} seeds")
     print(f"  plan                   {wall * 1e3:9.1f} {cpu * 1e3:10.1f}")
-    print(f"  inside the cost        {cost_wall * 1e3:9.1f} {cost_cpu * 1e3:10.1f}"
-          f"   {n_configurations / cost_wall / 1e6:.2f} M configurations/s (wall)")
-    print(f"  STOMP's own overhead   {overhead_wall * 1e3:9.1f} {overhead_cpu * 1e3:10.1f}"
-          f"   {overhead_wall / wall:.0%} of the plan, {overhead_wall / cost_wall:.2f} × the cost (target ≤ 15 ms)")
-    print(f"  machine reference: 10⁶ standard normals take {reference * 1e3:.1f} ms CPU here; "
-          f"STOMP's overhead = {overhead_cpu / reference:.1f} × that")
-    print(f"  iterations {iterations:.0f}, configurations evaluated {n_configurations:.0f}, "
-          f"cost reduced by {reduction:.1%}")
-    print(f"  projected with the real cost at {REAL_COST_THROUGHPUT / 1e6:.0f} M configurations/s: "
-          f"{figures['projected_real_plan_s'] * 1e3:.1f} ms (CPU overhead + evaluations; target ≤ 100 ms)")
+    print(
+        f"  inside the cost        {cost_wall * 1e3:9.1f} {cost_cpu * 1e3:10.1f}"
+        f"   {n_configurations / cost_wall / 1e6:.2f} M configurations/s (wall)"
+    )
+    print(
+        f"  STOMP's own overhead   {overhead_wall * 1e3:9.1f} {overhead_cpu * 1e3:10.1f}"
+        f"   {overhead_wall / wall:.0%} of the plan, {overhead_wall / cost_wall:.2f} × the cost (target ≤ 15 ms)"
+    )
+    print(
+        f"  machine reference: 10⁶ standard normals take {reference * 1e3:.1f} ms CPU here; "
+        f"STOMP's overhead = {overhead_cpu / reference:.1f} × that"
+    )
+    print(
+        f"  iterations {iterations:.0f}, configurations evaluated {n_configurations:.0f}, "
+        f"cost reduced by {reduction:.1%}"
+    )
+    print(
+        f"  projected with the real cost at {REAL_COST_THROUGHPUT / 1e6:.0f} M configurations/s: "
+        f"{figures['projected_real_plan_s'] * 1e3:.1f} ms (CPU overhead + evaluations; target ≤ 100 ms)"
+    )
     return figures
 
 

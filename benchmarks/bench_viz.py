@@ -31,28 +31,53 @@ def make_tables(frames: int, markers: int = 25) -> tuple[pd.DataFrame, pd.DataFr
         xyz = rng.normal(scale=0.3, size=(frames, markers, 3)) + [k, 0.0, 1.0]
         occluded = rng.random((frames, markers)) < 0.05
         xyz[occluded] = np.nan
-        mk.append(pd.DataFrame(dict(take="bench", time_ns=np.repeat(t, markers), frame=np.repeat(np.arange(frames), markers),
-                                    subject=subject, marker=np.tile([f"M{i:02d}" for i in range(markers)], frames),
-                                    x=xyz[..., 0].ravel(), y=xyz[..., 1].ravel(), z=xyz[..., 2].ravel(),
-                                    occluded=occluded.ravel())))
+        mk.append(
+            pd.DataFrame(
+                dict(
+                    take="bench",
+                    time_ns=np.repeat(t, markers),
+                    frame=np.repeat(np.arange(frames), markers),
+                    subject=subject,
+                    marker=np.tile([f"M{i:02d}" for i in range(markers)], frames),
+                    x=xyz[..., 0].ravel(),
+                    y=xyz[..., 1].ravel(),
+                    z=xyz[..., 2].ravel(),
+                    occluded=occluded.ravel(),
+                )
+            )
+        )
         q = REST + rng.normal(scale=0.1, size=(frames, len(REST)))
-        jt.append(pd.DataFrame(dict(take="bench", time_ns=t, frame=np.arange(frames), subject=subject,
-                                    **{n: q[:, j] for j, n in enumerate(JOINT_NAMES)}, ik_rms_m=0.01, valid=True)))
+        jt.append(
+            pd.DataFrame(
+                dict(
+                    take="bench",
+                    time_ns=t,
+                    frame=np.arange(frames),
+                    subject=subject,
+                    **{n: q[:, j] for j, n in enumerate(JOINT_NAMES)},
+                    ik_rms_m=0.01,
+                    valid=True,
+                )
+            )
+        )
     return pd.concat(mk, ignore_index=True), pd.concat(jt, ignore_index=True)
 
 
 def per_frame_baseline(rec: rr.RecordingStream, markers: pd.DataFrame, joints: pd.DataFrame, frames: int) -> None:
     """What logging looks like without columns: one set_time + log per entity and frame."""
-    for (subject, g), (_, j) in zip(markers[markers.frame < frames].groupby("subject"),
-                                    joints[joints.frame < frames].groupby("subject")):
+    for (subject, g), (_, j) in zip(
+        markers[markers.frame < frames].groupby("subject"), joints[joints.frame < frames].groupby("subject")
+    ):
         points, _ = forward_kinematics(j[list(JOINT_NAMES)].to_numpy())
         for f, frame in g.groupby("frame"):
             rec.set_time("time", duration=np.timedelta64(int(frame.time_ns.iloc[0]), "ns"))
             seen = frame[~frame.occluded]
             rec.log(f"/world/bench/{subject}/markers", rr.Points3D(seen[["x", "y", "z"]].to_numpy()))
             p = points[f]
-            rec.log(f"/world/bench/{subject}/skeleton",
-                    rr.LineStrips3D([p[[log.POINT_INDEX[n] for n in strip]] for strip in log.SKELETON]))
+            rec.log(
+                f"/world/bench/{subject}/skeleton",
+                rr.LineStrips3D([p[[log.POINT_INDEX[n] for n in strip]] for strip in log.SKELETON]),
+            )
         rec.reset_time()
 
 

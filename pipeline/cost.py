@@ -80,8 +80,9 @@ class Cost:
 
         if passive_q is None:
             return Context.without_partner(objects, active_body=self.body)
-        return Context(passive_q, np.empty((0, 3)) if objects is None else objects, self.body,
-                       passive_body or DEFAULT_BODY)
+        return Context(
+            passive_q, np.empty((0, 3)) if objects is None else objects, self.body, passive_body or DEFAULT_BODY
+        )
 
     def __call__(self, xi: np.ndarray, context, dt: float) -> float:
         """C(ξ) = Σ_f w_f Φ_f(ξ) / n_f of trajectory ξ ``(N, 15)`` sampled every ``dt`` seconds."""
@@ -125,11 +126,16 @@ class Cost:
     def to_dict(self) -> dict:
         from pipeline.features import FEATURE_NAMES, FEATURES_VERSION
 
-        doc = {"format": FORMAT, "format_version": FORMAT_VERSION, "features_version": FEATURES_VERSION,
-               "body": {k: float(x) for k, x in self.body.as_dict().items()},
-               "features": [{"name": name, "weight": float(w), "normaliser": float(s), "identifiable": bool(ok)}
-                            for name, w, s, ok in zip(FEATURE_NAMES, self.weights, self.normaliser,
-                                                      self.identifiable)]}
+        doc = {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "features_version": FEATURES_VERSION,
+            "body": {k: float(x) for k, x in self.body.as_dict().items()},
+            "features": [
+                {"name": name, "weight": float(w), "normaliser": float(s), "identifiable": bool(ok)}
+                for name, w, s, ok in zip(FEATURE_NAMES, self.weights, self.normaliser, self.identifiable)
+            ],
+        }
         if self.source:
             doc["source"] = self.source
         return doc
@@ -138,7 +144,8 @@ class Cost:
         import yaml
 
         return "# The learned cost (pipeline/schemas/cost.md); load it with pipeline.Cost.load.\n" + yaml.safe_dump(
-            self.to_dict(), sort_keys=False, allow_unicode=True, default_flow_style=None, width=120)
+            self.to_dict(), sort_keys=False, allow_unicode=True, default_flow_style=None, width=120
+        )
 
     def save(self, path: str | Path) -> None:
         """Write ``cost.yaml`` atomically (a stage publishes ``to_yaml`` through the store instead)."""
@@ -161,10 +168,18 @@ class Cost:
         as a cost file is (``where`` names the table in errors)."""
         from pipeline.features import FEATURES_VERSION
 
-        rows = [{k: weights[k][r] for k in _FEATURE_FIELDS[1:]} | {"name": weights["feature"][r]}
-                for r in range(len(weights["feature"]))]
-        doc = {"format": FORMAT, "format_version": FORMAT_VERSION, "features_version": FEATURES_VERSION,
-               "features": rows, "body": body.as_dict(), "source": source}
+        rows = [
+            {k: weights[k][r] for k in _FEATURE_FIELDS[1:]} | {"name": weights["feature"][r]}
+            for r in range(len(weights["feature"]))
+        ]
+        doc = {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "features_version": FEATURES_VERSION,
+            "features": rows,
+            "body": body.as_dict(),
+            "source": source,
+        }
         return cls.from_dict(doc, where)
 
     @classmethod
@@ -180,11 +195,15 @@ class Cost:
             if key not in doc:
                 raise InputError(f"{source}: missing field {key!r}")
         if doc["format"] != FORMAT or doc["format_version"] != FORMAT_VERSION:
-            raise InputError(f"{source}: format/format_version: expected {FORMAT!r} {FORMAT_VERSION}, "
-                             f"got {doc['format']!r} {doc['format_version']!r}")
+            raise InputError(
+                f"{source}: format/format_version: expected {FORMAT!r} {FORMAT_VERSION}, "
+                f"got {doc['format']!r} {doc['format_version']!r}"
+            )
         if str(doc["features_version"]) != FEATURES_VERSION:
-            raise InputError(f"{source}: features_version {doc['features_version']!r}: this version of mocap-ioc "
-                             f"defines the features of version {FEATURES_VERSION!r}")
+            raise InputError(
+                f"{source}: features_version {doc['features_version']!r}: this version of mocap-ioc "
+                f"defines the features of version {FEATURES_VERSION!r}"
+            )
         rows = doc["features"]
         if not isinstance(rows, list):
             raise InputError(f"{source}: features: expected a list of {{name, weight, normaliser, identifiable}}")
@@ -220,8 +239,14 @@ class Cost:
         unknown = sorted(set(body_doc) - set(fields))
         if unknown:
             raise InputError(f"{source}: body: unknown field(s) {', '.join(map(str, unknown))}")
-        body = Body(**{f: _number(body_doc[f], f"{source}: body.{f}", low=0.0, strict=True) if f in body_doc
-                       else _missing(source, f"body.{f}") for f in fields})
+        body = Body(
+            **{
+                f: _number(body_doc[f], f"{source}: body.{f}", low=0.0, strict=True)
+                if f in body_doc
+                else _missing(source, f"body.{f}")
+                for f in fields
+            }
+        )
         extra = doc.get("source")
         return cls(w, s, ok, body, extra if isinstance(extra, dict) else None)
 
@@ -229,14 +254,19 @@ class Cost:
 def subject_body(subjects: dict, subject: str, take: str | None, where: str):
     """The calibrated body of ``subject`` (in ``take``, needed when the subject was calibrated in several)
     from a `subjects` table's columns (lists)."""
-    from pipeline.segment.context import body_from_lengths
+    from pipeline.segment.context_table import body_from_lengths
 
-    rows = [r for r, name in enumerate(subjects["subject"]) if name == subject
-            and (take is None or subjects["take"][r] == take)]
+    rows = [
+        r
+        for r, name in enumerate(subjects["subject"])
+        if name == subject and (take is None or subjects["take"][r] == take)
+    ]
     if not rows:
         known = sorted({f"{t}/{s}" for t, s in zip(subjects["take"], subjects["subject"])})
-        raise InputError(f"{where}: no subject {subject!r}{f' in take {take!r}' if take else ''}; "
-                         f"known (take/subject): {', '.join(known)}")
+        raise InputError(
+            f"{where}: no subject {subject!r}{f' in take {take!r}' if take else ''}; "
+            f"known (take/subject): {', '.join(known)}"
+        )
     if len(rows) > 1:
         takes = ", ".join(sorted(subjects["take"][r] for r in rows))
         raise InputError(f"{where}: subject {subject!r} was calibrated in several takes ({takes}): choose one (--take)")
@@ -248,8 +278,13 @@ def _missing(source: str, field: str):
 
 
 def _number(value: object, where: str, low: float, strict: bool) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or value < low or (strict and value == low):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not math.isfinite(value)
+        or value < low
+        or (strict and value == low)
+    ):
         raise InputError(f"{where}: expected a finite number {'>' if strict else '≥'} {low:g}, got {value!r}")
     return float(value)
 

@@ -29,8 +29,9 @@ FIXTURES = ROOT / "datasets" / "fixtures"
 
 def test_cosine_to_truth_uses_the_normaliser_and_the_identifiable_features():
     w_true = np.array([2.0, 0.0, 1.0])
-    weights = pd.DataFrame({"weight": [0.5, 0.5, 0.0], "normaliser": [0.25, 1.0, 3.0],
-                            "identifiable": [True, False, False]})
+    weights = pd.DataFrame(
+        {"weight": [0.5, 0.5, 0.0], "normaliser": [0.25, 1.0, 3.0], "identifiable": [True, False, False]}
+    )
     assert cosine_to_truth(weights, w_true) == pytest.approx(1.0)  # only feature 0 counts
     weights["identifiable"] = True
     expected = np.array([0.5, 0.5, 0.0]) @ np.array([0.5, 0.0, 3.0]) / np.sqrt(0.5) / np.sqrt(9.25)
@@ -77,13 +78,32 @@ def test_learned_weights_match_the_truth_from_true_configurations(tmp_path):
     dtw = replanned(tmp_path / "True", truth.weights, {**params["evaluate"], "max_demos": 3})
     assert dtw["dtw_true_m"] < dtw["dtw_best_baseline_m"]
     assert dtw["dtw_learned_m"] < dtw["dtw_best_baseline_m"]
-    assert cosine_to_truth(pd.DataFrame({"weight": np.ones(len(FEATURE_NAMES)), "normaliser": weights["normaliser"],
-                                         "identifiable": weights["identifiable"]}), truth.weights) < 0.8
+    assert (
+        cosine_to_truth(
+            pd.DataFrame(
+                {
+                    "weight": np.ones(len(FEATURE_NAMES)),
+                    "normaliser": weights["normaliser"],
+                    "identifiable": weights["identifiable"],
+                }
+            ),
+            truth.weights,
+        )
+        < 0.8
+    )
 
 
 def test_the_command_refuses_bad_noise_and_missing_pipeline_outputs(tmp_path, capsys):
-    base = ["experiment", "acceptance", "--out", str(tmp_path / "out"), "--ingest", str(tmp_path / "none"),
-            "--retarget", str(tmp_path / "none")]
+    base = [
+        "experiment",
+        "acceptance",
+        "--out",
+        str(tmp_path / "out"),
+        "--ingest",
+        str(tmp_path / "none"),
+        "--retarget",
+        str(tmp_path / "none"),
+    ]
     assert main([*base, "--noise", "0.1,lots"]) == 2
     assert "--noise" in capsys.readouterr().err
     assert main(base) == 2

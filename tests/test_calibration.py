@@ -51,7 +51,7 @@ def test_recovers_segment_lengths_within_a_centimetre(setname):
         for name, frame in (("Pelvis", 5), ("Head", 8)):
             i = pm.names.index(name)
             quat = np.array([_quat(r) for r in R[:, frame]])
-            x[:, i:i + 4] = body_points(x[:, i], quat)
+            x[:, i : i + 4] = body_points(x[:, i], quat)
     cal = calibrate(x, times(len(q)), pm)
     err = cal.body.as_array() - TRUE.as_array()
     print(f"{setname}: length errors (cm) {np.round(err * 100, 2)}, calibration RMS {cal.rms * 1e3:.1f} mm")

@@ -33,9 +33,15 @@ def test_top_level_help_loads_no_heavy_library():
     assert _loaded_after("from pipeline import cli\ntry:\n    cli.main(['--help'])\nexcept SystemExit:\n    pass") == []
 
 
-@pytest.mark.parametrize("command", [
-    pytest.param(c, marks=pytest.mark.xfail(strict=True, reason="imports heavy science at module level"))
-    if c in NOT_YET_LIGHT else c for c in COMMANDS])
+@pytest.mark.parametrize(
+    "command",
+    [
+        pytest.param(c, marks=pytest.mark.xfail(strict=True, reason="imports heavy science at module level"))
+        if c in NOT_YET_LIGHT
+        else c
+        for c in COMMANDS
+    ],
+)
 def test_a_commands_help_loads_no_heavy_library(command):
     code = f"from pipeline import cli\ntry:\n    cli.main([{command!r}, '--help'])\nexcept SystemExit:\n    pass"
     assert _loaded_after(code) == []

@@ -20,8 +20,12 @@ PARTNER = REST + np.r_[0.8, 0.1, 0.0, np.pi, 0.0, 0.0, np.zeros(9)]
 
 def _random_cost(seed: int) -> Cost:
     rng = np.random.default_rng(seed)
-    return Cost(rng.dirichlet(np.ones(NF)), rng.uniform(0.2, 5.0, NF), np.ones(NF, dtype=bool),
-                Body.from_stature(rng.uniform(1.5, 1.95)))
+    return Cost(
+        rng.dirichlet(np.ones(NF)),
+        rng.uniform(0.2, 5.0, NF),
+        np.ones(NF, dtype=bool),
+        Body.from_stature(rng.uniform(1.5, 1.95)),
+    )
 
 
 #: the largest offset of each coordinate from rest in _near_rest: 30 % of the way to its nearer limit
@@ -40,8 +44,13 @@ def _near_rest(coefficients: np.ndarray, n: int) -> np.ndarray:
 
 
 @settings(max_examples=12, deadline=None)
-@given(coefficients=st.lists(st.floats(-1.0, 1.0), min_size=3 * NQ, max_size=3 * NQ),
-       n=st.integers(2, 9), dt=st.floats(0.01, 0.1), partner=st.booleans(), seed=st.integers(0, 2**16))
+@given(
+    coefficients=st.lists(st.floats(-1.0, 1.0), min_size=3 * NQ, max_size=3 * NQ),
+    n=st.integers(2, 9),
+    dt=st.floats(0.01, 0.1),
+    partner=st.booleans(),
+    seed=st.integers(0, 2**16),
+)
 def test_gradient_matches_finite_differences_of_the_cost(coefficients, n, dt, partner, seed):
     cost = _random_cost(seed)
     xi = _near_rest(np.array(coefficients), n)
@@ -67,8 +76,9 @@ def test_cost_is_the_weighted_sum_of_normalised_features_the_planner_minimises()
     expected = float(np.sum(cost.weights * phi / cost.normaliser))
     assert cost(xi, ctx, 0.05) == pytest.approx(expected, rel=1e-12)
     # pipeline.planning.reach plans under waypoint_cost(w / normaliser): the same number, summed over waypoints
-    assert cost(xi, ctx, 0.05) == pytest.approx(waypoint_cost(cost.weights / cost.normaliser, ctx, 0.05)(xi[None]).sum(),
-                                                rel=1e-12)
+    assert cost(xi, ctx, 0.05) == pytest.approx(
+        waypoint_cost(cost.weights / cost.normaliser, ctx, 0.05)(xi[None]).sum(), rel=1e-12
+    )
     assert expected > 0
 
 
@@ -103,20 +113,29 @@ def _broken(change) -> str:
     return yaml.safe_dump(doc)
 
 
-@pytest.mark.parametrize(("change", "message"), [
-    (lambda d: d.pop("body"), "missing field 'body'"),
-    (lambda d: d.pop("features_version"), "missing field 'features_version'"),
-    (lambda d: d["features"][3].pop("normaliser"), "features[3]: missing field 'normaliser'"),
-    (lambda d: d["features"].pop(), f"missing feature(s) {FEATURE_NAMES[-1]}"),
-    (lambda d: d["body"].pop("forearm"), "missing field 'body.forearm'"),
-    (lambda d: d["features"][0].update(name="distance/nose-nose"), "'distance/nose-nose' is unknown to features version"),
-    (lambda d: d["features"][5].update(weight=-0.1), f"({FEATURE_NAMES[5]}).weight: expected a finite number ≥ 0"),
-    (lambda d: d["features"][5].update(normaliser=0.0), f"({FEATURE_NAMES[5]}).normaliser: expected a finite number > 0"),
-    (lambda d: d["features"][2].update(identifiable="yes"), f"({FEATURE_NAMES[2]}).identifiable"),
-    (lambda d: d["features"].append(dict(d["features"][0])), f"feature {FEATURE_NAMES[0]!r} given twice"),
-    (lambda d: d.update(features_version="0"), "features_version '0'"),
-    (lambda d: d.update(format="something else"), "format/format_version"),
-])
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda d: d.pop("body"), "missing field 'body'"),
+        (lambda d: d.pop("features_version"), "missing field 'features_version'"),
+        (lambda d: d["features"][3].pop("normaliser"), "features[3]: missing field 'normaliser'"),
+        (lambda d: d["features"].pop(), f"missing feature(s) {FEATURE_NAMES[-1]}"),
+        (lambda d: d["body"].pop("forearm"), "missing field 'body.forearm'"),
+        (
+            lambda d: d["features"][0].update(name="distance/nose-nose"),
+            "'distance/nose-nose' is unknown to features version",
+        ),
+        (lambda d: d["features"][5].update(weight=-0.1), f"({FEATURE_NAMES[5]}).weight: expected a finite number ≥ 0"),
+        (
+            lambda d: d["features"][5].update(normaliser=0.0),
+            f"({FEATURE_NAMES[5]}).normaliser: expected a finite number > 0",
+        ),
+        (lambda d: d["features"][2].update(identifiable="yes"), f"({FEATURE_NAMES[2]}).identifiable"),
+        (lambda d: d["features"].append(dict(d["features"][0])), f"feature {FEATURE_NAMES[0]!r} given twice"),
+        (lambda d: d.update(features_version="0"), "features_version '0'"),
+        (lambda d: d.update(format="something else"), "format/format_version"),
+    ],
+)
 def test_a_bad_cost_file_is_refused_naming_the_field(tmp_path, change, message):
     path = tmp_path / "cost.yaml"
     path.write_text(_broken(change))

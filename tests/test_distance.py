@@ -57,7 +57,9 @@ def test_wrist_on_the_partner_pelvis_gives_five_and_pelvis_pairs_follow_the_form
     assert_allclose(phi[distance.NAMES.index("distance/wrist-pelvis")], 5.0, rtol=1e-15)
     d = np.linalg.norm(points[POINT_INDEX["pelvis"]] - wrist)
     floor = 6.0**-5
-    assert_allclose(phi[distance.NAMES.index("distance/pelvis-pelvis")], 5.0 * (6.0 ** (-d / 0.16) - floor) / (1 - floor))
+    assert_allclose(
+        phi[distance.NAMES.index("distance/pelvis-pelvis")], 5.0 * (6.0 ** (-d / 0.16) - floor) / (1 - floor)
+    )
 
 
 def test_batch_shape_is_kept():

@@ -30,8 +30,13 @@ def _module_file(name: str) -> Path | None:
 
 def _imports(path: Path):
     tree = ast.parse(path.read_text())
-    typing_only = {id(n) for node in ast.walk(tree) if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
-                   for stmt in node.body for n in ast.walk(stmt)}
+    typing_only = {
+        id(n)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+        for stmt in node.body
+        for n in ast.walk(stmt)
+    }
     for node in ast.walk(tree):
         if id(node) in typing_only:
             continue
@@ -115,12 +120,18 @@ def test_a_name_from_a_lazy_package_counts_its_submodule():
 
 
 def test_the_only_metrics_file_is_the_reports_flat_one():
-    declared = {name: [next(iter(m)) if isinstance(m, dict) else m for m in stage["metrics"]]
-                for name, stage in _stages().items() if "metrics" in stage}
+    declared = {
+        name: [next(iter(m)) if isinstance(m, dict) else m for m in stage["metrics"]]
+        for name, stage in _stages().items()
+        if "metrics" in stage
+    }
     assert declared == {"report": ["${out}/report/metrics.json"]}
 
 
 def test_dvcignore_keeps_byte_code_and_the_environment_out():
-    patterns = {line.strip() for line in (ROOT / ".dvcignore").read_text().splitlines()
-                if line.strip() and not line.startswith("#")}
+    patterns = {
+        line.strip()
+        for line in (ROOT / ".dvcignore").read_text().splitlines()
+        if line.strip() and not line.startswith("#")
+    }
     assert {"__pycache__/", ".venv/"} <= patterns

@@ -30,14 +30,16 @@ def _exit_and_err(capsys, argv):
 def test_binary_params_file(tmp_path, capsys):
     params = tmp_path / "params.yaml"
     params.write_bytes(b"\x00\x01\xffPNG")
-    code, err = _exit_and_err(capsys, ["sample", str(_segment_dir(tmp_path)), "-o", str(tmp_path / "o"),
-                                       "--params", str(params)])
+    code, err = _exit_and_err(
+        capsys, ["sample", str(_segment_dir(tmp_path)), "-o", str(tmp_path / "o"), "--params", str(params)]
+    )
     assert code == 2 and f"{params}: not a text parameters file (byte 2 is not UTF-8)" in err
 
 
 def test_params_given_a_folder(tmp_path, capsys):
-    code, err = _exit_and_err(capsys, ["sample", str(_segment_dir(tmp_path)), "-o", str(tmp_path / "o"),
-                                       "--params", str(tmp_path)])
+    code, err = _exit_and_err(
+        capsys, ["sample", str(_segment_dir(tmp_path)), "-o", str(tmp_path / "o"), "--params", str(tmp_path)]
+    )
     assert code == 2 and f"{tmp_path}: is a folder, expected a parameters file" in err
 
 
@@ -52,9 +54,11 @@ def test_params_without_read_permission(tmp_path, capsys, monkeypatch):
             if self == params:
                 raise PermissionError(errno.EACCES, "Permission denied", str(self))
             return real(self)
+
         monkeypatch.setattr(type(params), "read_bytes", refused)
-    code, err = _exit_and_err(capsys, ["sample", str(_segment_dir(tmp_path)), "-o", str(tmp_path / "o"),
-                                       "--params", str(params)])
+    code, err = _exit_and_err(
+        capsys, ["sample", str(_segment_dir(tmp_path)), "-o", str(tmp_path / "o"), "--params", str(params)]
+    )
     assert code == 2 and f"{params}: cannot read parameters file: Permission denied" in err
 
 
@@ -65,7 +69,7 @@ def test_garbage_parquet_input(tmp_path, capsys):
     assert code == 2 and f"{d / 'demos.parquet'}: cannot read Parquet table" in err
 
 
-@pytest.mark.parametrize("content", [b"{\"heldout_reaches\": [1,", b"[1, 2]", b"\xff\xfe"])
+@pytest.mark.parametrize("content", [b'{"heldout_reaches": [1,', b"[1, 2]", b"\xff\xfe"])
 def test_garbage_learn_metrics(tmp_path, capsys, content):
     seg, learn = _segment_dir(tmp_path), tmp_path / "learn"
     learn.mkdir()
@@ -82,19 +86,23 @@ def test_output_that_is_a_file(tmp_path, capsys):
     assert code == 2 and f"{target}: output folder is an existing file" in err
 
 
-@pytest.mark.parametrize("exc, message", [
-    (OSError(errno.ENOSPC, "No space left on device"), "output: No space left on device"),
-    (PermissionError(errno.EACCES, "Permission denied", "/x/y.parquet"), "/x/y.parquet: Permission denied"),
-    (IsADirectoryError(errno.EISDIR, "Is a directory", "/x"), "/x: Is a directory"),
-    (OSError(errno.EROFS, "Read-only file system", "/mnt/o", None, "/mnt/o/b"), "/mnt/o -> /mnt/o/b: Read-only"),
-])
+@pytest.mark.parametrize(
+    "exc, message",
+    [
+        (OSError(errno.ENOSPC, "No space left on device"), "output: No space left on device"),
+        (PermissionError(errno.EACCES, "Permission denied", "/x/y.parquet"), "/x/y.parquet: Permission denied"),
+        (IsADirectoryError(errno.EISDIR, "Is a directory", "/x"), "/x: Is a directory"),
+        (OSError(errno.EROFS, "Read-only file system", "/mnt/o", None, "/mnt/o/b"), "/mnt/o -> /mnt/o/b: Read-only"),
+    ],
+)
 def test_file_and_disk_errors_are_input_errors_naming_the_file(exc, message):
     error = as_input_error(exc)
     assert isinstance(error, InputError) and str(error).startswith(message)
 
 
-@pytest.mark.parametrize("exc", [OSError(errno.EIO, "I/O error"), KeyError("x"), RuntimeError("bug"),
-                                 OSError("no errno")])
+@pytest.mark.parametrize(
+    "exc", [OSError(errno.EIO, "I/O error"), KeyError("x"), RuntimeError("bug"), OSError("no errno")]
+)
 def test_other_errors_stay_internal(exc):
     assert as_input_error(exc) is None
 

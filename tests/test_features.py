@@ -37,12 +37,23 @@ def reaches() -> np.ndarray:
 def test_names_and_families():
     assert len(FEATURE_NAMES) == 34 == len(set(FEATURE_NAMES))
     assert {f: s.stop - s.start for f, s in FAMILIES.items()} == {
-        "distance": 16, "visibility": 7, "effort": 3, "smoothness": 8}
+        "distance": 16,
+        "visibility": 7,
+        "effort": 3,
+        "smoothness": 8,
+    }
     for family, s in FAMILIES.items():
         assert all(name.startswith(family + "/") for name in FEATURE_NAMES[s])
-    for name in ("distance/wrist-pelvis", "visibility/wrist_r", "effort/displacement", "effort/potential",
-                 "effort/discomfort", "smoothness/joint-length", "smoothness/joint-velocity",
-                 "smoothness/wrist-jerk"):
+    for name in (
+        "distance/wrist-pelvis",
+        "visibility/wrist_r",
+        "effort/displacement",
+        "effort/potential",
+        "effort/discomfort",
+        "smoothness/joint-length",
+        "smoothness/joint-velocity",
+        "smoothness/wrist-jerk",
+    ):
         assert name in FEATURE_NAMES
 
 

@@ -38,7 +38,9 @@ def test_jerk_matrix_shape_and_stencil():
 
 
 @settings(max_examples=60, deadline=None)
-@given(n=st.integers(3, 30), order=st.integers(1, 4), k=st.integers(1, 3), d=st.integers(1, 4), seed=st.integers(0, 2**31))
+@given(
+    n=st.integers(3, 30), order=st.integers(1, 4), k=st.integers(1, 3), d=st.integers(1, 4), seed=st.integers(0, 2**31)
+)
 def test_differences_equal_the_matrix_product(n, order, k, d, seed):
     theta = np.random.default_rng(seed).standard_normal((k, n, d))
     assert_allclose(differences(theta, order), difference_matrix(n, order) @ theta, atol=1e-12)

@@ -9,7 +9,7 @@ from pipeline.human.kinematics import _POINT_FRAME, point_offsets
 from pipeline.human.markersets import load_markerset
 from pipeline.human.model import build_model
 from pipeline.retarget.frames import frame_point_jacobians, frame_points, frame_poses
-from pipeline.retarget.ik import IK_LOWER, IK_UPPER, IKParams, initial_guess, solve_ik
+from pipeline.retarget.marker_ik import IK_LOWER, IK_UPPER, IKParams, initial_guess, solve_ik
 from pipeline.retarget.virtual_markers import point_model
 
 ROTATIONAL = slice(3, NQ)
@@ -55,7 +55,10 @@ def test_points_and_jacobians_match_the_model_and_finite_differences(q):
     for j in range(NQ):
         dq = np.zeros(NQ)
         dq[j] = eps
-        fd = (frame_points(q + dq, DEFAULT_BODY, PIG.frames, offsets) - frame_points(q - dq, DEFAULT_BODY, PIG.frames, offsets)) / (2 * eps)
+        fd = (
+            frame_points(q + dq, DEFAULT_BODY, PIG.frames, offsets)
+            - frame_points(q - dq, DEFAULT_BODY, PIG.frames, offsets)
+        ) / (2 * eps)
         assert_allclose(J[:, :, j], fd, atol=1e-7)
 
 
@@ -76,8 +79,10 @@ def test_marker_jacobians_equal_pinocchio_frame_jacobians():
     body = Body.from_stature(1.8)
     model = build_model(body)
     offsets = PIG.default_offsets(body)
-    ids = [model.addFrame(pin.Frame(f"m{i}", int(f) + 1, pin.SE3(np.eye(3), o), pin.FrameType.OP_FRAME))
-           for i, (f, o) in enumerate(zip(PIG.frames, offsets))]
+    ids = [
+        model.addFrame(pin.Frame(f"m{i}", int(f) + 1, pin.SE3(np.eye(3), o), pin.FrameType.OP_FRAME))
+        for i, (f, o) in enumerate(zip(PIG.frames, offsets))
+    ]
     data = model.createData()
     for q in np.random.default_rng(5).uniform(LOWER, UPPER, (5, NQ)):
         x, J = frame_point_jacobians(q, body, PIG.frames, offsets)
@@ -106,7 +111,9 @@ def test_five_millimetre_noise_within_three_degrees_on_a_take():
     x = frame_points(q_true, DEFAULT_BODY, PIG.frames, offsets) + rng.normal(0, 0.005, (len(q_true), len(PIG.names), 3))
     res = solve_ik(x, PIG.weights, DEFAULT_BODY, PIG.frames, offsets)
     err = angle_rms_deg(res.q, q_true)
-    print(f"5 mm noise, {len(q_true)} frames warm-started: RMS joint error {err:.2f} deg, residual {np.median(res.rms) * 1e3:.1f} mm")
+    print(
+        f"5 mm noise, {len(q_true)} frames warm-started: RMS joint error {err:.2f} deg, residual {np.median(res.rms) * 1e3:.1f} mm"
+    )
     assert err <= 3.0
     assert 0.004 < np.median(res.rms) < 0.010  # the noise, not a misfit: E‖n‖ = 5 mm·√3 less the fitted DoF
 

@@ -11,12 +11,14 @@ from numpy.testing import assert_array_equal
 
 from pipeline.cli import main
 from pipeline.io.c3d import read_c3d
+from pipeline.io.lab_recording import MarkerStream, PoseStream, Recording
 from pipeline.io.manifest import manifest_from_dict
-from pipeline.io.recording import MarkerStream, PoseStream, Recording
 from pipeline.stages.import_ import detect_up_axis, import_file, subject_roles
 
 REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
-SEGMENTS = {"hip", "ab", "chest", "neck", "head"} | {f"{s}{p}" for s in "LR" for p in ("Shoulder", "UArm", "FArm", "Hand")}
+SEGMENTS = {"hip", "ab", "chest", "neck", "head"} | {
+    f"{s}{p}" for s in "LR" for p in ("Shoulder", "UArm", "FArm", "Hand")
+}
 needs_real = pytest.mark.skipif(not REAL.is_dir(), reason=f"real recordings not found at {REAL}")
 
 
@@ -44,13 +46,34 @@ def _subjects(manifest):
 @pytest.mark.parametrize(
     ("name", "frames", "markers", "seen", "subjects", "markersets", "up"),
     [
-        ("pyomeca_markers_analogs.c3d", 580, 51, 580 * 51 - 305, {"boite": "object", "Daphnee": "person"},
-         {"Daphnee": "vicon_arm"}, "z"),
-        ("ktk_kinematics_tennis_serve_2players.c3d", 599, 78, 599 * 78, {"Derrick": "person", "Viktor": "person"},
-         {"Derrick": "plug_in_gait_upper", "Viktor": "plug_in_gait_upper"}, "z"),
+        (
+            "pyomeca_markers_analogs.c3d",
+            580,
+            51,
+            580 * 51 - 305,
+            {"boite": "object", "Daphnee": "person"},
+            {"Daphnee": "vicon_arm"},
+            "z",
+        ),
+        (
+            "ktk_kinematics_tennis_serve_2players.c3d",
+            599,
+            78,
+            599 * 78,
+            {"Derrick": "person", "Viktor": "person"},
+            {"Derrick": "plug_in_gait_upper", "Viktor": "plug_in_gait_upper"},
+            "z",
+        ),
         ("rmr_thoracoscapular_FLX01.trc", 794, 9, 794 * 9, {"subject": "person"}, {}, "y"),
-        ("pyomeca_markers_truncated.trc", 93, 51, 93 * 51, {"subject": "person", "boite": "object"},
-         {"subject": "vicon_arm"}, "z"),
+        (
+            "pyomeca_markers_truncated.trc",
+            93,
+            51,
+            93 * 51,
+            {"subject": "person", "boite": "object"},
+            {"subject": "vicon_arm"},
+            "z",
+        ),
     ],
 )
 def test_marker_files_to_mcap(tmp_path, name, frames, markers, seen, subjects, markersets, up):
@@ -128,7 +151,8 @@ def test_kth_every_pose_family_is_recognised_by_the_manifest(tmp_path, poses_as,
         counts = summary.statistics.channel_message_counts
         assert len(summary.channels) == topics and set(counts.values()) == {per_topic}
         manifest = manifest_from_dict(
-            yaml.safe_load(next(m for m in reader.iter_metadata()).metadata["yaml"]), "embedded")
+            yaml.safe_load(next(m for m in reader.iter_metadata()).metadata["yaml"]), "embedded"
+        )
         cdr = DecoderFactory()
         first_frame = []  # every body appears in the messages of the first frame time
         for schema, channel, message in reader.iter_messages():
@@ -146,7 +170,10 @@ def test_kth_every_pose_family_is_recognised_by_the_manifest(tmp_path, poses_as,
     expected = {("baton", "baton")} | {(p, b) for p in ("giver", "taker") for b in SEGMENTS}
     assert assigned == expected
     assert {s.name: s.markerset for s in manifest.subjects} == {
-        "baton": None, "giver": "optitrack_skeleton", "taker": "optitrack_skeleton"}
+        "baton": None,
+        "giver": "optitrack_skeleton",
+        "taker": "optitrack_skeleton",
+    }
 
 
 def _person(subject="p", up=2, n=200, seed=0):
@@ -181,8 +208,13 @@ def test_roles_from_names_rigidity_and_own_body():
     q = np.tile([0.0, 0.0, 0.0, 1.0], (100, 1))
     poses = [PoseStream("stick", "stick", t, drift[:, 0], q), PoseStream("anna", "head", t, drift[:, 0], q)]
     recording = Recording("synthetic", markers=[_person(), crate, box], poses=poses)
-    assert subject_roles(recording) == {"p": "person", "thing7": "object", "box": "object",
-                                        "stick": "object", "anna": "person"}
+    assert subject_roles(recording) == {
+        "p": "person",
+        "thing7": "object",
+        "box": "object",
+        "stick": "object",
+        "anna": "person",
+    }
 
 
 @needs_real

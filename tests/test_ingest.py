@@ -15,10 +15,10 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from pipeline.cli import main
 from pipeline.errors import InputError
+from pipeline.io.lab_recording import MarkerStream, PoseStream, Recording
 from pipeline.io.manifest import manifest_from_dict
 from pipeline.io.mcap_writer import POSES_SCHEMA, write_recording
 from pipeline.io.msgdefs import ros2_msgdef
-from pipeline.io.recording import MarkerStream, PoseStream, Recording
 from pipeline.io.store import read_table, table_metadata
 from pipeline.stages.ingest import ingest, quaternion_multiply
 
@@ -26,10 +26,19 @@ START = 1_650_000_000 * 10**9
 FRAMES = 30
 # An upper-body Plug-in-Gait-like person standing at the origin, z up, metres.
 PERSON = {
-    "LFHD": (0.06, 0.07, 1.72), "RFHD": (0.06, -0.07, 1.72), "LBHD": (-0.08, 0.07, 1.70),
-    "RBHD": (-0.08, -0.07, 1.70), "C7": (-0.07, 0.0, 1.50), "LSHO": (0.0, 0.19, 1.46),
-    "RSHO": (0.0, -0.19, 1.46), "RELB": (0.02, -0.24, 1.17), "RWRA": (0.2, -0.24, 1.02),
-    "LASI": (0.1, 0.12, 1.0), "RASI": (0.1, -0.12, 1.0), "LPSI": (-0.08, 0.05, 1.03), "RPSI": (-0.08, -0.05, 1.03),
+    "LFHD": (0.06, 0.07, 1.72),
+    "RFHD": (0.06, -0.07, 1.72),
+    "LBHD": (-0.08, 0.07, 1.70),
+    "RBHD": (-0.08, -0.07, 1.70),
+    "C7": (-0.07, 0.0, 1.50),
+    "LSHO": (0.0, 0.19, 1.46),
+    "RSHO": (0.0, -0.19, 1.46),
+    "RELB": (0.02, -0.24, 1.17),
+    "RWRA": (0.2, -0.24, 1.02),
+    "LASI": (0.1, 0.12, 1.0),
+    "RASI": (0.1, -0.12, 1.0),
+    "LPSI": (-0.08, 0.05, 1.03),
+    "RPSI": (-0.08, -0.05, 1.03),
 }
 BODIES = {"Head": (0.0, 0.0, 1.65), "LShoulder": (0.0, 0.05, 1.45), "Hip": (0.0, 0.0, 1.0)}
 Q_X90 = np.array([np.sqrt(0.5), 0, 0, np.sqrt(0.5)])  # y-up -> z-up
@@ -67,24 +76,39 @@ def _recording(units="m", up_axis="z", *, person_bodies: bool = False) -> Record
     t, xyz, q, box = _truth()
     poses = [PoseStream("box", "box", t, _to_log(box, units, up_axis), _log_q(q, up_axis))]
     if person_bodies:
-        poses += [PoseStream("alice", name, t, _to_log(np.tile(p, (FRAMES, 1)), units, up_axis),
-                             _log_q(np.tile([0.0, 0, 0, 1], (FRAMES, 1)), up_axis)) for name, p in BODIES.items()]
-    return Recording("unit", markers=[MarkerStream("alice", list(PERSON), t, _to_log(xyz, units, up_axis))],
-                     poses=poses)
+        poses += [
+            PoseStream(
+                "alice",
+                name,
+                t,
+                _to_log(np.tile(p, (FRAMES, 1)), units, up_axis),
+                _log_q(np.tile([0.0, 0, 0, 1], (FRAMES, 1)), up_axis),
+            )
+            for name, p in BODIES.items()
+        ]
+    return Recording(
+        "unit", markers=[MarkerStream("alice", list(PERSON), t, _to_log(xyz, units, up_axis))], poses=poses
+    )
 
 
 def _manifest(units="m", up_axis="z", take=None) -> dict:
-    raw = {"units": units, "up_axis": up_axis,
-           "subjects": [{"name": "alice", "role": "person", "markerset": "plugin_gait_upper"},
-                        {"name": "box", "role": "object"}]}
+    raw = {
+        "units": units,
+        "up_axis": up_axis,
+        "subjects": [
+            {"name": "alice", "role": "person", "markerset": "plugin_gait_upper"},
+            {"name": "box", "role": "object"},
+        ],
+    }
     if take:
         raw["take"] = take
     return raw
 
 
 def _log(tmp_path, name="take1.mcap", units="m", up_axis="z", poses_as="mocap4r2_rigidbodies", embed=None, **kw):
-    return write_recording(_recording(units, up_axis, **kw), tmp_path / name, poses_as=poses_as, start_ns=START,
-                           manifest=embed)
+    return write_recording(
+        _recording(units, up_axis, **kw), tmp_path / name, poses_as=poses_as, start_ns=START, manifest=embed
+    )
 
 
 def _marker_grid(markers: pa.Table, subject: str) -> tuple[list[str], np.ndarray, np.ndarray]:
@@ -132,12 +156,15 @@ def test_units_and_up_axis_are_normalised(tmp_path, units, up_axis):
     assert result.report["logs"][0]["metres_per_unit"] == {"m": 1, "cm": 0.01, "mm": 0.001}[units]
 
 
-@pytest.mark.parametrize("log_units, said, mistake", [
-    ("mm", "m", "millimetres read as metres?"),
-    ("cm", "m", "centimetres read as metres?"),
-    ("m", "mm", "metres read as millimetres?"),
-    ("m", "cm", "metres read as centimetres?"),
-])
+@pytest.mark.parametrize(
+    "log_units, said, mistake",
+    [
+        ("mm", "m", "millimetres read as metres?"),
+        ("cm", "m", "centimetres read as metres?"),
+        ("m", "mm", "metres read as millimetres?"),
+        ("m", "cm", "metres read as centimetres?"),
+    ],
+)
 def test_implausible_sizes_name_the_units_mistake(tmp_path, log_units, said, mistake):
     with pytest.raises(InputError, match=rf"take1.mcap: person 'alice' spans .* m, not a person's size: {mistake}"):
         ingest([_log(tmp_path, units=log_units)], manifest_from_dict(_manifest(said), "m"))
@@ -156,8 +183,9 @@ def test_a_person_lying_down_names_the_axis_mistake(tmp_path, log_up, said, mist
 
 
 def test_a_consistent_person_passes_with_bodies_too(tmp_path):
-    result = ingest([_log(tmp_path, units="mm", up_axis="y", person_bodies=True)],
-                    manifest_from_dict(_manifest("mm", "y"), "m"))
+    result = ingest(
+        [_log(tmp_path, units="mm", up_axis="y", person_bodies=True)], manifest_from_dict(_manifest("mm", "y"), "m")
+    )
     b = result.bodies.to_pandas()
     head = b[(b.subject == "alice") & (b.body == "Head")]
     assert_allclose(head[["x", "y", "z"]].to_numpy(), np.tile(BODIES["Head"], (FRAMES, 1)), atol=1e-12)
@@ -173,11 +201,22 @@ def _raw_markers_log(path, stamps, values, names=("alice:LSHO", "alice:RSHO")):
         w.start("ros2")
         cid = w.register_channel("/markers", "cdr", w.register_schema(schema, "ros2msg", ros2_msgdef(schema).encode()))
         for k, (stamp, value) in enumerate(zip(stamps, values)):
-            markers = [{"marker_name": n, "translation": {"x": value if i == 0 else 0.5, "y": float(i), "z": 1.0}}
-                       for i, n in enumerate(names)]
-            w.add_message(cid, log_time=START + k, publish_time=START + k, data=encode(
-                {"header": {"stamp": {"sec": stamp // 10**9, "nanosec": stamp % 10**9}, "frame_id": "world"},
-                 "frame_number": k, "markers": markers}))
+            markers = [
+                {"marker_name": n, "translation": {"x": value if i == 0 else 0.5, "y": float(i), "z": 1.0}}
+                for i, n in enumerate(names)
+            ]
+            w.add_message(
+                cid,
+                log_time=START + k,
+                publish_time=START + k,
+                data=encode(
+                    {
+                        "header": {"stamp": {"sec": stamp // 10**9, "nanosec": stamp % 10**9}, "frame_id": "world"},
+                        "frame_number": k,
+                        "markers": markers,
+                    }
+                ),
+            )
         w.finish()
     return path
 
@@ -225,8 +264,9 @@ def test_several_logs_are_several_takes(tmp_path):
 
 
 def test_data_no_subject_claims_is_listed(tmp_path):
-    manifest = manifest_from_dict({"subjects": [{"name": "box", "role": "object"},
-                                                {"name": "carol", "role": "person"}]}, "m.yaml")
+    manifest = manifest_from_dict(
+        {"subjects": [{"name": "box", "role": "object"}, {"name": "carol", "role": "person"}]}, "m.yaml"
+    )
     result = ingest([_log(tmp_path)], manifest)
     log = result.report["logs"][0]
     assert len(log["unassigned"]["markers"]) == len(PERSON)
@@ -252,8 +292,9 @@ def test_a_truncated_log_is_ingested_up_to_the_cut(tmp_path):
     frames = result.report["logs"][0]["frames"]
     assert 0 < frames < FRAMES
     # The manifest travels at the head of the log, so a cut log still knows its take.
-    embedded = write_recording(_recording(), tmp_path / "e.mcap", start_ns=START, chunk_size=2048,
-                               manifest=_manifest(take="kept"))
+    embedded = write_recording(
+        _recording(), tmp_path / "e.mcap", start_ns=START, chunk_size=2048, manifest=_manifest(take="kept")
+    )
     embedded.write_bytes(embedded.read_bytes()[: len(data) // 2])
     assert set(ingest([embedded], None).markers["take"].to_pylist()) == {"kept"}
     path.write_bytes(data[:200])
@@ -274,8 +315,12 @@ def test_cli_writes_the_three_outputs(tmp_path, capsys):
     log, manifest = _log(tmp_path), _write_manifest(tmp_path, _manifest())
     out = tmp_path / "out"
     assert main(["ingest", str(log), "--manifest", manifest, "-o", str(out), "--quiet"]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["bodies.parquet", "ingest_report.json", "markers.parquet",
-                                                     "static_markers.parquet"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "bodies.parquet",
+        "ingest_report.json",
+        "markers.parquet",
+        "static_markers.parquet",
+    ]
     assert read_table(out / "static_markers.parquet", contract="static_markers").num_rows == 0  # no static trial
     markers = read_table(out / "markers.parquet", contract="markers")
     assert markers.num_rows == FRAMES * len(PERSON)
@@ -298,10 +343,12 @@ def test_cli_bad_input_exits_2_and_leaves_earlier_outputs_untouched(tmp_path, ca
     good_log, good_manifest = _log(tmp_path), _write_manifest(tmp_path, _manifest())
     assert main(["ingest", str(good_log), "--manifest", good_manifest, "-o", str(out), "--quiet"]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    args = {"bad manifest": [str(good_log), "--manifest", _write_manifest(tmp_path, {"subjects": "alice"})],
-            "not mcap": [str(tmp_path / "take.yaml"), "--manifest", good_manifest],
-            "implausible": [str(_log(tmp_path, "mm.mcap", units="mm")), "--manifest", good_manifest],
-            "missing log": [str(tmp_path / "nope.mcap")]}[case]
+    args = {
+        "bad manifest": [str(good_log), "--manifest", _write_manifest(tmp_path, {"subjects": "alice"})],
+        "not mcap": [str(tmp_path / "take.yaml"), "--manifest", good_manifest],
+        "implausible": [str(_log(tmp_path, "mm.mcap", units="mm")), "--manifest", good_manifest],
+        "missing log": [str(tmp_path / "nope.mcap")],
+    }[case]
     assert main(["ingest", *args, "-o", str(out), "--quiet"]) == 2
     assert "mocap-ioc ingest: error:" in capsys.readouterr().err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
@@ -326,11 +373,14 @@ REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
 
 
 @pytest.mark.skipif(not REAL.is_dir(), reason=f"real recordings not found at {REAL}")
-@pytest.mark.parametrize("name, roles", [
-    ("pyomeca_markers_analogs.c3d", {"Daphnee": "person", "boite": "object"}),  # Vicon arm set, no head
-    ("ktk_kinematics_tennis_serve_2players.c3d", {"Derrick": "person", "Viktor": "person"}),
-    ("kth_handover_sample", {"giver": "person", "taker": "person", "baton": "object"}),  # segment poses only
-])
+@pytest.mark.parametrize(
+    "name, roles",
+    [
+        ("pyomeca_markers_analogs.c3d", {"Daphnee": "person", "boite": "object"}),  # Vicon arm set, no head
+        ("ktk_kinematics_tennis_serve_2players.c3d", {"Derrick": "person", "Viktor": "person"}),
+        ("kth_handover_sample", {"giver": "person", "taker": "person", "baton": "object"}),  # segment poses only
+    ],
+)
 def test_real_recordings_pass_and_a_wrong_axis_or_unit_is_named(tmp_path, name, roles):
     from pipeline.io.c3d import read_c3d
     from pipeline.io.optitrack_csv import read_optitrack_folder

@@ -40,7 +40,13 @@ def test_batch_fk_scaled_bodies_and_batch_shapes(stature, seed):
 
 def test_rest_posture_is_upright_with_arm_hanging():
     p, gaze = forward_kinematics(REST)
-    for a, b in [("pelvis", "torso"), ("torso", "neck"), ("neck", "head"), ("elbow_r", "shoulder_r"), ("wrist_r", "elbow_r")]:
+    for a, b in [
+        ("pelvis", "torso"),
+        ("torso", "neck"),
+        ("neck", "head"),
+        ("elbow_r", "shoulder_r"),
+        ("wrist_r", "elbow_r"),
+    ]:
         assert p[POINT_INDEX[a], 2] < p[POINT_INDEX[b], 2]
     assert p[POINT_INDEX["shoulder_r"], 1] < 0 < p[POINT_INDEX["shoulder_l"], 1]
     assert_allclose(gaze, [1, 0, 0], atol=1e-12)
@@ -77,7 +83,7 @@ def test_body_scaling():
 
 
 def test_reach_configuration_puts_the_hand_on_reachable_targets():
-    from pipeline.human.ik import reach_configuration
+    from pipeline.human.reach_goal import reach_configuration
 
     rng = np.random.default_rng(5)
     for _ in range(10):

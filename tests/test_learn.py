@@ -13,21 +13,30 @@ from pipeline.stages.learn import DEFAULTS, learn, summary
 
 def _run(name: str, loss: float, weights) -> MatchingRun:
     w = np.asarray(weights, dtype=float)
-    return MatchingRun(start=name, weights=w / w.sum(), loss=loss, history=np.array([loss]), grad_norm=0.0,
-                       converged=True)
+    return MatchingRun(
+        start=name, weights=w / w.sum(), loss=loss, history=np.array([loss]), grad_norm=0.0, converged=True
+    )
 
 
 def test_compared_minima_keep_one_run_per_minimum_within_the_tolerance():
-    runs = [_run("far", 110.0, [1, 0, 0]), _run("a", 100.5, [0.5, 0.5, 0.0]), _run("a-again", 100.6, [0.5, 0.5, 1e-4]),
-            _run("b", 100.0, [0.0, 0.1, 0.9])]
+    runs = [
+        _run("far", 110.0, [1, 0, 0]),
+        _run("a", 100.5, [0.5, 0.5, 0.0]),
+        _run("a-again", 100.6, [0.5, 0.5, 1e-4]),
+        _run("b", 100.0, [0.0, 0.1, 0.9]),
+    ]
     assert [r.start for r in compared_minima(runs, 0.02)] == ["b", "a"]
     assert [r.start for r in compared_minima(runs, 0.2)] == ["b", "a", "far"]
     assert [r.start for r in compared_minima(runs, 0.0)] == ["b"]
 
 
 @settings(max_examples=50, deadline=None)
-@given(st.lists(st.tuples(st.floats(1.0, 1e4), st.lists(st.floats(0.01, 1.0), min_size=3, max_size=3)),
-                min_size=1, max_size=8), st.floats(0.0, 0.5))
+@given(
+    st.lists(
+        st.tuples(st.floats(1.0, 1e4), st.lists(st.floats(0.01, 1.0), min_size=3, max_size=3)), min_size=1, max_size=8
+    ),
+    st.floats(0.0, 0.5),
+)
 def test_compared_minima_always_keep_the_lowest_and_never_one_beyond_the_tolerance(rows, tolerance):
     runs = [_run(str(k), loss, w) for k, (loss, w) in enumerate(rows)]
     kept = compared_minima(runs, tolerance)
@@ -45,8 +54,14 @@ def test_learn_refuses_an_unknown_method_and_matching_without_the_segment_output
         learn(features, tmp_path / "out", DEFAULTS)
     with pytest.raises(InputError, match="features.parquet: not found"):
         learn(features, tmp_path / "out", DEFAULTS, segment_dir=tmp_path / "segment")
-    for key, value in (("trim", 3), ("trim", [2, -1]), ("kink_step", 0.0), ("noise_floor_deg", -1),
-                       ("select_tolerance", -0.1), ("workers", 0)):
+    for key, value in (
+        ("trim", 3),
+        ("trim", [2, -1]),
+        ("kink_step", 0.0),
+        ("noise_floor_deg", -1),
+        ("select_tolerance", -0.1),
+        ("workers", 0),
+    ):
         with pytest.raises(InputError, match=f"learn.{key}"):
             learn(features, tmp_path / "out", {**DEFAULTS, key: value}, segment_dir=tmp_path / "segment")
     features.parent.mkdir()
@@ -57,8 +72,14 @@ def test_learn_refuses_an_unknown_method_and_matching_without_the_segment_output
 
 
 def test_the_summary_line_says_n_a_when_nothing_was_held_out():
-    metrics = {"method": "matching", "demos_train": 10, "iterations": 3, "loss": 1.25, "heldout_nll": None,
-               "uniform_nll": None}
+    metrics = {
+        "method": "matching",
+        "demos_train": 10,
+        "iterations": 3,
+        "loss": 1.25,
+        "heldout_nll": None,
+        "uniform_nll": None,
+    }
     line = summary(metrics, {"smoothness/joint-jerk": 0.7, "effort/potential": 0.3})
     assert "held-out NLL n/a (uniform n/a)" in line
     assert line.endswith("top weights: smoothness/joint-jerk 0.700, effort/potential 0.300")

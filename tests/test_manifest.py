@@ -70,10 +70,15 @@ def test_subjects_by_explicit_match(manifest):
 
 
 def test_the_longest_prefix_wins():
-    m = manifest_from_dict({"subjects": [
-        {"name": "al", "role": "person", "match": {"marker_prefix": "al"}},
-        {"name": "alice", "role": "person", "match": {"marker_prefix": "alice_"}},
-    ]}, "t.yaml")
+    m = manifest_from_dict(
+        {
+            "subjects": [
+                {"name": "al", "role": "person", "match": {"marker_prefix": "al"}},
+                {"name": "alice", "role": "person", "match": {"marker_prefix": "alice_"}},
+            ]
+        },
+        "t.yaml",
+    )
     assert m.assign_marker("/m", "alice_LSHO") == ("alice", "LSHO")
     assert m.assign_marker("/m", "alLSHO") == ("al", "LSHO")
 
@@ -83,26 +88,40 @@ def test_defaults():
     assert (m.take, m.units, m.up_axis) == (None, "m", "z")
 
 
-@pytest.mark.parametrize("text, message", [
-    ("units: inch\nsubjects: [{name: a, role: person}]", r"t.yaml: units: expected one of m, cm, mm, got 'inch'"),
-    ("up_axis: x\nsubjects: [{name: a, role: person}]", r"t.yaml: up_axis: expected one of z, y, got 'x'"),
-    ("subjects: [{name: a, role: person}, {name: b, role: human}]",
-     r"t.yaml: subjects\[1\].role: expected one of person, object, got 'human'"),
-    ("subjects: [{name: a, role: person}, {name: a, role: object}]", r"t.yaml: subjects\[1\].name: 'a' appears twice"),
-    ("subjects: [{role: person}]", r"t.yaml: subjects\[0\].name: expected a non-empty string"),
-    ("subjects: []", r"t.yaml: subjects: expected a non-empty list"),
-    ("take: t\n", r"t.yaml: subjects: expected a non-empty list"),
-    ("subject: [{name: a, role: person}]", r"t.yaml: subject: unknown field"),
-    ("subjects: [{name: a, role: person, colour: red}]", r"t.yaml: subjects\[0\].colour: unknown field"),
-    ("subjects: [{name: a, role: person, match: {marker_prefixes: x}}]",
-     r"t.yaml: subjects\[0\].match.marker_prefixes: unknown field"),
-    ("subjects: [{name: a, role: person, match: {rigid_bodies: 3}}]",
-     r"t.yaml: subjects\[0\].match.rigid_bodies: expected a mapping"),
-    ("subjects: [{name: a, role: person, segments: {pelvis: 1}}]",
-     r"t.yaml: subjects\[0\].segments\['pelvis'\]: expected a non-empty string"),
-    ("- just a list", r"t.yaml: expected a YAML mapping"),
-    ("subjects: [unclosed", r"t.yaml: not valid YAML"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("units: inch\nsubjects: [{name: a, role: person}]", r"t.yaml: units: expected one of m, cm, mm, got 'inch'"),
+        ("up_axis: x\nsubjects: [{name: a, role: person}]", r"t.yaml: up_axis: expected one of z, y, got 'x'"),
+        (
+            "subjects: [{name: a, role: person}, {name: b, role: human}]",
+            r"t.yaml: subjects\[1\].role: expected one of person, object, got 'human'",
+        ),
+        (
+            "subjects: [{name: a, role: person}, {name: a, role: object}]",
+            r"t.yaml: subjects\[1\].name: 'a' appears twice",
+        ),
+        ("subjects: [{role: person}]", r"t.yaml: subjects\[0\].name: expected a non-empty string"),
+        ("subjects: []", r"t.yaml: subjects: expected a non-empty list"),
+        ("take: t\n", r"t.yaml: subjects: expected a non-empty list"),
+        ("subject: [{name: a, role: person}]", r"t.yaml: subject: unknown field"),
+        ("subjects: [{name: a, role: person, colour: red}]", r"t.yaml: subjects\[0\].colour: unknown field"),
+        (
+            "subjects: [{name: a, role: person, match: {marker_prefixes: x}}]",
+            r"t.yaml: subjects\[0\].match.marker_prefixes: unknown field",
+        ),
+        (
+            "subjects: [{name: a, role: person, match: {rigid_bodies: 3}}]",
+            r"t.yaml: subjects\[0\].match.rigid_bodies: expected a mapping",
+        ),
+        (
+            "subjects: [{name: a, role: person, segments: {pelvis: 1}}]",
+            r"t.yaml: subjects\[0\].segments\['pelvis'\]: expected a non-empty string",
+        ),
+        ("- just a list", r"t.yaml: expected a YAML mapping"),
+        ("subjects: [unclosed", r"t.yaml: not valid YAML"),
+    ],
+)
 def test_errors_name_the_file_and_the_field(tmp_path, text, message):
     path = tmp_path / "t.yaml"
     path.write_text(text)

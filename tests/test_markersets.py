@@ -55,12 +55,15 @@ def test_vicon_arm_names_are_the_c3d_labels():
     assert person == set(load_markerset("vicon_arm").marker_names)
 
 
-@pytest.mark.parametrize("entry, words", [
-    ({"segment": "femur"}, ["M1", "segment 'femur'"]),
-    ({"segment": "thorax", "at": {"spine": [0, 0, 1]}}, ["M1", "spine"]),
-    ({"segment": "thorax", "offset": [0, 1]}, ["M1", "offset"]),
-    ({"segment": "thorax", "weight": -1}, ["M1", "weight"]),
-])
+@pytest.mark.parametrize(
+    "entry, words",
+    [
+        ({"segment": "femur"}, ["M1", "segment 'femur'"]),
+        ({"segment": "thorax", "at": {"spine": [0, 0, 1]}}, ["M1", "spine"]),
+        ({"segment": "thorax", "offset": [0, 1]}, ["M1", "offset"]),
+        ({"segment": "thorax", "weight": -1}, ["M1", "weight"]),
+    ],
+)
 def test_bad_entries_are_named(entry, words):
     with pytest.raises(InputError) as info:
         parse_markerset({"name": "x", "markers": {"M1": entry}}, "x.yaml")

@@ -16,6 +16,7 @@ from pipeline.human.joints import (
     REST,
     UPPER,
 )
+from pipeline.ioc.difference_scale import difference_normaliser
 from pipeline.ioc.matching import (
     build_demo,
     freeze_pelvis,
@@ -23,7 +24,6 @@ from pipeline.ioc.matching import (
     noise_std,
     search_starts,
 )
-from pipeline.ioc.normalise import difference_normaliser
 from pipeline.ioc.sampling import PerturbationNoise, perturbation_features
 
 FIXTURES = Path(__file__).resolve().parents[1] / "datasets" / "fixtures"
@@ -42,8 +42,17 @@ def _small_demo(seed: int, n: int = 16, jitter: float = 0.01) -> tuple[np.ndarra
 
 
 def test_loss_gradient_matches_finite_differences():
-    features = np.array([FEATURE_NAMES.index(n) for n in ("smoothness/joint-acceleration", "smoothness/wrist-acceleration",
-                                                          "smoothness/joint-jerk", "effort/potential")])
+    features = np.array(
+        [
+            FEATURE_NAMES.index(n)
+            for n in (
+                "smoothness/joint-acceleration",
+                "smoothness/wrist-acceleration",
+                "smoothness/joint-jerk",
+                "effort/potential",
+            )
+        ]
+    )
     noise_var = np.full(len(BODY_JOINTS), np.deg2rad(0.5) ** 2)
     demos = [build_demo(*_small_demo(k), 0.05, features, np.ones(len(features)), k % 2, noise_var) for k in range(3)]
     v = np.array([1.0, 0.7, 0.05, 0.3])
@@ -52,17 +61,25 @@ def test_loss_gradient_matches_finite_differences():
     for k in range(len(v)):
         e = np.zeros(len(v))
         e[k] = 1e-6 * v[k]
-        numeric = (matching_loss(v + e, demos, noise_var, 2)[0] - matching_loss(v - e, demos, noise_var, 2)[0]) / (2 * e[k])
+        numeric = (matching_loss(v + e, demos, noise_var, 2)[0] - matching_loss(v - e, demos, noise_var, 2)[0]) / (
+            2 * e[k]
+        )
         assert_allclose(grad[k], numeric, rtol=1e-4, atol=1e-8 * abs(loss) / v[k])
     # J is scale-free in v: the plans of v and 3v are the same.
     assert_allclose(matching_loss(3 * v, demos, noise_var, 2)[0], loss, rtol=1e-8)
 
 
 def _small_problem():
-    features = np.array([FEATURE_NAMES.index(n) for n in ("smoothness/joint-acceleration", "smoothness/wrist-acceleration",
-                                                          "effort/potential")])
+    features = np.array(
+        [
+            FEATURE_NAMES.index(n)
+            for n in ("smoothness/joint-acceleration", "smoothness/wrist-acceleration", "effort/potential")
+        ]
+    )
     noise_var = np.full(len(BODY_JOINTS), np.deg2rad(0.5) ** 2)
-    return [build_demo(*_small_demo(k), 0.05, features, np.ones(len(features)), k % 2, noise_var) for k in range(4)], noise_var
+    return [
+        build_demo(*_small_demo(k), 0.05, features, np.ones(len(features)), k % 2, noise_var) for k in range(4)
+    ], noise_var
 
 
 def test_loss_at_its_own_fitted_offsets_is_the_loss():
@@ -115,8 +132,12 @@ def _fixture_plans(take: str):
     for r, reach in enumerate(meta["reaches"]):
         q = plans[plans["reach"] == r].sort_values("i")[list(JOINT_NAMES)].to_numpy()
         partner = truth[(truth["subject"] == reach["passive"]) & (truth["frame"] == reach["frame_start"])]
-        ctx = Context(passive_q=partner[list(JOINT_NAMES)].to_numpy()[0], objects=objects,
-                      active_body=bodies[reach["active"]], passive_body=bodies[reach["passive"]])
+        ctx = Context(
+            passive_q=partner[list(JOINT_NAMES)].to_numpy()[0],
+            objects=objects,
+            active_body=bodies[reach["active"]],
+            passive_body=bodies[reach["passive"]],
+        )
         dt = (reach["frame_end"] - reach["frame_start"]) / meta["rate_hz"] / (len(q) - 1)
         yield q, ctx, dt, reach["active"]
 
@@ -132,15 +153,22 @@ def test_learns_the_fixture_weights_from_its_exact_plans():
     sigma = 1e-5 * MOTION_RANGE
     sigma[:6] = 0.0
     rng = np.random.default_rng(0)
-    phi = np.stack([perturbation_features(q, ctx, dt, 50, sigma, rng, PerturbationNoise(len(q), 10, 2))[0]
-                    for q, ctx, dt, _ in plans])
+    phi = np.stack(
+        [
+            perturbation_features(q, ctx, dt, 50, sigma, rng, PerturbationNoise(len(q), 10, 2))[0]
+            for q, ctx, dt, _ in plans
+        ]
+    )
     scale, identifiable = difference_normaliser(phi[:, 1:] - phi[:, :1], magnitude=np.sqrt((phi**2).mean(axis=(0, 1))))
     features = np.flatnonzero(identifiable)
     subjects = sorted(meta["subjects"])
     noise_var = np.full(len(BODY_JOINTS), np.deg2rad(0.01) ** 2)
     demos = [build_demo(q, ctx, dt, features, scale[features], subjects.index(s), noise_var) for q, ctx, dt, s in plans]
-    starts = {"uniform": np.ones(len(features)),
-              "joint-velocity": np.eye(len(features))[list(features).index(FEATURE_NAMES.index("smoothness/joint-velocity"))] + 1e-2}
+    starts = {
+        "uniform": np.ones(len(features)),
+        "joint-velocity": np.eye(len(features))[list(features).index(FEATURE_NAMES.index("smoothness/joint-velocity"))]
+        + 1e-2,
+    }
     runs = search_starts(demos, noise_var, len(subjects), starts)
     best = min(runs, key=lambda r: r.loss)
     truth = w_true[features] * scale[features]

@@ -17,11 +17,11 @@ from mcap_ros2.decoder import DecoderFactory
 from numpy.testing import assert_allclose, assert_array_equal
 
 from pipeline.errors import InputError
+from pipeline.io.lab_recording import MarkerStream, PoseStream, Recording
 from pipeline.io.markers_cdr import decode_markers
 from pipeline.io.mcap_reader import POSE_KINDS, JsonDecoderFactory, read_log
 from pipeline.io.mcap_writer import POSES_SCHEMA, write_recording
 from pipeline.io.msgdefs import json_schema, ros2_msgdef
-from pipeline.io.recording import MarkerStream, PoseStream, Recording
 
 START = 1_700_000_000 * 10**9
 
@@ -36,10 +36,14 @@ def _recording(frames: int = 40, markers: int = 4) -> Recording:
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     return Recording(
         source="unit",
-        markers=[MarkerStream("alice", [f"M{i}" for i in range(markers)], t, xyz),
-                 MarkerStream("box", ["corner"], t, rng.normal(size=(frames, 1, 3)))],
-        poses=[PoseStream("alice", "pelvis", t, rng.normal(size=(frames, 3)), q),
-               PoseStream("box", "box", t, rng.normal(size=(frames, 3)), q[::-1].copy())],
+        markers=[
+            MarkerStream("alice", [f"M{i}" for i in range(markers)], t, xyz),
+            MarkerStream("box", ["corner"], t, rng.normal(size=(frames, 1, 3))),
+        ],
+        poses=[
+            PoseStream("alice", "pelvis", t, rng.normal(size=(frames, 3)), q),
+            PoseStream("box", "box", t, rng.normal(size=(frames, 3)), q[::-1].copy()),
+        ],
     )
 
 
@@ -80,10 +84,17 @@ def test_every_pose_family_round_trips(tmp_path, poses_as):
     for stream in rec.poses:
         # The body shows up under its family's name: rigid body name, child frame, or topic.
         key = {"rigid_body": stream.body if stream.subject == stream.body else f"{stream.subject}:{stream.body}"}
-        sel = np.array([any(part in (p.names[p.name[i]] + p.topics[p.topic[i]]) for part in
-                            (f"{stream.subject}/{stream.body}", key["rigid_body"]))
-                        if POSE_KINDS[p.kind[i]] != "rigid_body" else p.names[p.name[i]] == key["rigid_body"]
-                        for i in range(p.time_ns.size)])
+        sel = np.array(
+            [
+                any(
+                    part in (p.names[p.name[i]] + p.topics[p.topic[i]])
+                    for part in (f"{stream.subject}/{stream.body}", key["rigid_body"])
+                )
+                if POSE_KINDS[p.kind[i]] != "rigid_body"
+                else p.names[p.name[i]] == key["rigid_body"]
+                for i in range(p.time_ns.size)
+            ]
+        )
         assert sel.sum() == 40
         assert_array_equal(p.time_ns[sel], START + stream.time_ns)
         assert_allclose(p.position[sel], stream.position)
@@ -95,10 +106,17 @@ def test_every_pose_family_round_trips(tmp_path, poses_as):
     frames=st.lists(
         st.tuples(
             st.text(alphabet="ab/", max_size=5),
-            st.lists(st.tuples(st.text(alphabet="xyZ:é_", max_size=9), st.integers(-2**31, 2**31 - 1),
-                               st.floats(allow_nan=True, width=64)), max_size=5),
+            st.lists(
+                st.tuples(
+                    st.text(alphabet="xyZ:é_", max_size=9),
+                    st.integers(-(2**31), 2**31 - 1),
+                    st.floats(allow_nan=True, width=64),
+                ),
+                max_size=5,
+            ),
         ),
-        min_size=1, max_size=4,
+        min_size=1,
+        max_size=4,
     )
 )
 def test_fast_decoder_agrees_with_mcap_ros2(frames):
@@ -106,10 +124,24 @@ def test_fast_decoder_agrees_with_mcap_ros2(frames):
     encode = serialize_dynamic(schema, ros2_msgdef(schema))[schema]
     reference = Schema(id=1, name=schema, encoding="ros2msg", data=ros2_msgdef(schema).encode())
     decode = DecoderFactory().decoder_for("cdr", reference)
-    payloads = [encode({"header": {"stamp": {"sec": k, "nanosec": 7}, "frame_id": fid}, "frame_number": k,
-                        "markers": [{"id_type": 1, "marker_index": idx, "marker_name": name,
-                                     "translation": {"x": v, "y": -1.5, "z": 2.0}} for name, idx, v in markers]})
-                for k, (fid, markers) in enumerate(frames)]
+    payloads = [
+        encode(
+            {
+                "header": {"stamp": {"sec": k, "nanosec": 7}, "frame_id": fid},
+                "frame_number": k,
+                "markers": [
+                    {
+                        "id_type": 1,
+                        "marker_index": idx,
+                        "marker_name": name,
+                        "translation": {"x": v, "y": -1.5, "z": 2.0},
+                    }
+                    for name, idx, v in markers
+                ],
+            }
+        )
+        for k, (fid, markers) in enumerate(frames)
+    ]
     buf = np.frombuffer(b"".join(payloads), np.uint8)
     lengths = np.array([len(p) for p in payloads])
     batch = decode_markers(buf, np.concatenate([[0], np.cumsum(lengths)[:-1]]), lengths)
@@ -128,12 +160,16 @@ def test_fast_decoder_agrees_with_mcap_ros2(frames):
 def test_fast_decoder_flags_cut_messages_and_keeps_the_others():
     schema = "mocap4r2_msgs/msg/Markers"
     encode = serialize_dynamic(schema, ros2_msgdef(schema))[schema]
-    msg = {"header": {"stamp": {"sec": 1, "nanosec": 0}, "frame_id": "w"}, "frame_number": 0,
-           "markers": [{"marker_name": f"m{i}", "translation": {"x": 1.0, "y": 2.0, "z": 3.0}} for i in range(3)]}
+    msg = {
+        "header": {"stamp": {"sec": 1, "nanosec": 0}, "frame_id": "w"},
+        "frame_number": 0,
+        "markers": [{"marker_name": f"m{i}", "translation": {"x": 1.0, "y": 2.0, "z": 3.0}} for i in range(3)],
+    }
     good = encode(msg)
     buf = np.frombuffer(good + good[:-30] + good, np.uint8)
-    batch = decode_markers(buf, np.array([0, len(good), 2 * len(good) - 30]), np.array([len(good), len(good) - 30,
-                                                                                           len(good)]))
+    batch = decode_markers(
+        buf, np.array([0, len(good), 2 * len(good) - 30]), np.array([len(good), len(good) - 30, len(good)])
+    )
     assert batch.ok.tolist() == [True, False, True]
     assert batch.message.tolist() == [0, 0, 0, 2, 2, 2]
 
@@ -142,11 +178,13 @@ def test_other_markers_layouts_fall_back_to_mcap_ros2(tmp_path):
     """The oldest mocap_msgs Marker carried only an index: names come from it, with a warning."""
     schema = "mocap_msgs/msg/Markers"
     sep = "=" * 80
-    text = (f"std_msgs/Header header\nuint32 frame_number\nmocap_msgs/Marker[] markers\n{sep}\n"
-            f"MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n{sep}\n"
-            f"MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n{sep}\n"
-            f"MSG: mocap_msgs/Marker\nint64 index\ngeometry_msgs/Point translation\n{sep}\n"
-            f"MSG: geometry_msgs/Point\nfloat64 x\nfloat64 y\nfloat64 z\n")
+    text = (
+        f"std_msgs/Header header\nuint32 frame_number\nmocap_msgs/Marker[] markers\n{sep}\n"
+        f"MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n{sep}\n"
+        f"MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n{sep}\n"
+        f"MSG: mocap_msgs/Marker\nint64 index\ngeometry_msgs/Point translation\n{sep}\n"
+        f"MSG: geometry_msgs/Point\nfloat64 x\nfloat64 y\nfloat64 z\n"
+    )
     encode = serialize_dynamic(schema, text)[schema]
     path = tmp_path / "old.mcap"
     with open(path, "wb") as f:
@@ -155,8 +193,13 @@ def test_other_markers_layouts_fall_back_to_mcap_ros2(tmp_path):
         sid = w.register_schema(schema, "ros2msg", text.encode())
         cid = w.register_channel("/markers", "cdr", sid)
         for k in range(5):
-            data = encode({"header": {"stamp": {"sec": 1, "nanosec": k}, "frame_id": ""}, "frame_number": k,
-                           "markers": [{"index": 7, "translation": {"x": float(k), "y": 0.0, "z": 1.0}}]})
+            data = encode(
+                {
+                    "header": {"stamp": {"sec": 1, "nanosec": k}, "frame_id": ""},
+                    "frame_number": k,
+                    "markers": [{"index": 7, "translation": {"x": float(k), "y": 0.0, "z": 1.0}}],
+                }
+            )
             w.add_message(cid, log_time=k + 1, publish_time=k + 1, data=data)
         w.finish()
     content = read_log(path)
@@ -192,8 +235,9 @@ def _messages_mcap_reads(data: bytes, topic: str) -> int:
 @pytest.mark.parametrize("fraction", [0.2, 0.5, 0.77, 0.999])
 def test_truncated_log_keeps_every_message_before_the_cut(tmp_path, fraction, compression):
     rec = _recording(frames=400, markers=6)
-    full = write_recording(rec, tmp_path / "full.mcap", chunk_size=4096, start_ns=START,
-                           compression=compression).read_bytes()
+    full = write_recording(
+        rec, tmp_path / "full.mcap", chunk_size=4096, start_ns=START, compression=compression
+    ).read_bytes()
     data_end = next(off for off, op, _ in _top_level_records(full) if op == 0x0F)
     cut = int(data_end * fraction)
     path = tmp_path / "cut.mcap"
@@ -214,8 +258,10 @@ def test_truncated_log_keeps_every_message_before_the_cut(tmp_path, fraction, co
         assert t["chunk_messages_lost_estimate"] >= 1
         if compression == "none":
             assert t["chunk_messages_recovered"] > 0
-            assert kept.size + np.unique(content.poses.time_ns).size > 2 * _messages_mcap_reads(
-                full[:cut_chunk], "/markers") - 2
+            assert (
+                kept.size + np.unique(content.poses.time_ns).size
+                > 2 * _messages_mcap_reads(full[:cut_chunk], "/markers") - 2
+            )
 
 
 def test_unchunked_log_cut_inside_a_message(tmp_path):
@@ -229,9 +275,17 @@ def test_unchunked_log_cut_inside_a_message(tmp_path):
     encode = serialize_dynamic(schema, ros2_msgdef(schema))[schema]
     ends = []
     for k in range(10):
-        w.add_message(cid, log_time=k + 1, publish_time=k + 1, data=encode(
-            {"header": {"stamp": {"sec": 0, "nanosec": k + 1}, "frame_id": "world"},
-             "pose": {"position": {"x": float(k), "y": 0.0, "z": 0.0}, "orientation": {"w": 1.0}}}))
+        w.add_message(
+            cid,
+            log_time=k + 1,
+            publish_time=k + 1,
+            data=encode(
+                {
+                    "header": {"stamp": {"sec": 0, "nanosec": k + 1}, "frame_id": "world"},
+                    "pose": {"position": {"x": float(k), "y": 0.0, "z": 0.0}, "orientation": {"w": 1.0}},
+                }
+            ),
+        )
         ends.append(buf.tell())
     w.finish()
     path.write_bytes(buf.getvalue()[: ends[6] - 5])  # inside the 7th message
@@ -266,14 +320,23 @@ def test_unknown_message_types_are_listed_and_skipped(tmp_path):
         thing = w.register_schema("my_msgs/msg/Thing", "ros2msg", b"float64 a\n")
         proto = w.register_schema("foxglove.FrameTransform", "protobuf", b"\x00\x01")
         fox = w.register_schema("foxglove.FrameTransform", "jsonschema", json_schema("foxglove.FrameTransform"))
-        channels = [w.register_channel("/thing", "cdr", thing), w.register_channel("/tf_pb", "protobuf", proto),
-                    w.register_channel("/tf_json", "json", fox)]
+        channels = [
+            w.register_channel("/thing", "cdr", thing),
+            w.register_channel("/tf_pb", "protobuf", proto),
+            w.register_channel("/tf_json", "json", fox),
+        ]
         for k in range(3):
             w.add_message(channels[0], log_time=k + 1, publish_time=k + 1, data=b"\x00\x01\x00\x00" + bytes(8))
             w.add_message(channels[1], log_time=k + 1, publish_time=k + 1, data=b"\x0a\x00")
-            w.add_message(channels[2], log_time=k + 1, publish_time=k + 1, data=(
-                b'{"timestamp": {"sec": 1, "nsec": %d}, "parent_frame_id": "world", "child_frame_id": "box/box",'
-                b' "translation": {"x": 1, "y": 2, "z": 3}, "rotation": {"x": 0, "y": 0, "z": 0, "w": 1}}' % k))
+            w.add_message(
+                channels[2],
+                log_time=k + 1,
+                publish_time=k + 1,
+                data=(
+                    b'{"timestamp": {"sec": 1, "nsec": %d}, "parent_frame_id": "world", "child_frame_id": "box/box",'
+                    b' "translation": {"x": 1, "y": 2, "z": 3}, "rotation": {"x": 0, "y": 0, "z": 0, "w": 1}}' % k
+                ),
+            )
         w.finish()
     content = read_log(path)
     unknown = {(u["topic"], u["schema"], u["encoding"], u["messages"]) for u in content.report["unknown_schemas"]}
@@ -293,9 +356,17 @@ def test_out_of_order_messages_are_counted_and_unset_stamps_fall_back_to_log_tim
         sid = w.register_schema(schema, "ros2msg", ros2_msgdef(schema).encode())
         cid = w.register_channel("/box/box/pose", "cdr", sid)
         for log_time in (10, 30, 20, 40):
-            w.add_message(cid, log_time=log_time, publish_time=log_time, data=encode(
-                {"header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": "world"},
-                 "pose": {"position": {"x": float(log_time)}, "orientation": {"w": 1.0}}}))
+            w.add_message(
+                cid,
+                log_time=log_time,
+                publish_time=log_time,
+                data=encode(
+                    {
+                        "header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": "world"},
+                        "pose": {"position": {"x": float(log_time)}, "orientation": {"w": 1.0}},
+                    }
+                ),
+            )
         w.finish()
     content = read_log(path)
     assert content.report["time_source"]["/box/box/pose"] == "log_time"

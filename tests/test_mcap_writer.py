@@ -15,10 +15,10 @@ from mcap_ros2.decoder import DecoderFactory
 from numpy.testing import assert_allclose, assert_array_equal
 
 from pipeline.errors import InputError
+from pipeline.io.lab_recording import MarkerStream, PoseStream, Recording
 from pipeline.io.markers_cdr import MarkersEncoder
 from pipeline.io.mcap_writer import MANIFEST_METADATA, POSES_SCHEMA, write_recording
 from pipeline.io.msgdefs import ros2_msgdef
-from pipeline.io.recording import MarkerStream, PoseStream, Recording
 
 
 def _recording(frames: int = 30) -> Recording:
@@ -31,8 +31,10 @@ def _recording(frames: int = 30) -> Recording:
     return Recording(
         source="unit",
         markers=[MarkerStream("alice", ["LSHO", "RSHO", "C7"], t, xyz)],
-        poses=[PoseStream("alice", "pelvis", t, rng.normal(size=(frames, 3)), q),
-               PoseStream("box", "box", t[::2], rng.normal(size=(frames // 2, 3)), q[::2])],
+        poses=[
+            PoseStream("alice", "pelvis", t, rng.normal(size=(frames, 3)), q),
+            PoseStream("box", "box", t[::2], rng.normal(size=(frames // 2, 3)), q[::2]),
+        ],
     )
 
 
@@ -89,8 +91,10 @@ def test_every_pose_family_decodes_to_the_written_poses(tmp_path, poses_as):
         else:
             got.setdefault(topic, []).extend(msg["poses"])
     expected_names = {
-        "mocap4r2_rigidbodies": ["alice:pelvis", "box"], "mocap_msgs_rigidbodies": ["alice:pelvis", "box"],
-        "tf": ["vicon/alice/pelvis", "vicon/box/box"], "transform_stamped": ["vicon/alice/pelvis", "vicon/box/box"],
+        "mocap4r2_rigidbodies": ["alice:pelvis", "box"],
+        "mocap_msgs_rigidbodies": ["alice:pelvis", "box"],
+        "tf": ["vicon/alice/pelvis", "vicon/box/box"],
+        "transform_stamped": ["vicon/alice/pelvis", "vicon/box/box"],
         "pose_stamped": ["/alice/pelvis/pose", "/box/box/pose"],
         "foxglove_frame_transform": ["alice/pelvis", "box/box"],
         "foxglove_poses_in_frame": ["/alice/pelvis/poses", "/box/box/poses"],
@@ -155,8 +159,10 @@ def test_fast_markers_encoder_matches_mcap_ros2_bytes(names, frame_id, stamp, fr
     msg = {
         "header": {"stamp": {"sec": stamp // 10**9, "nanosec": stamp % 10**9}, "frame_id": frame_id},
         "frame_number": frame,
-        "markers": [{"id_type": 2, "marker_index": i, "marker_name": n,
-                     "translation": dict(zip("xyz", map(float, xyz[i])))}
-                    for i, n in enumerate(names) if present[i]],
+        "markers": [
+            {"id_type": 2, "marker_index": i, "marker_name": n, "translation": dict(zip("xyz", map(float, xyz[i])))}
+            for i, n in enumerate(names)
+            if present[i]
+        ],
     }
     assert MarkersEncoder(names, frame_id).encode(stamp, frame, xyz) == reference(msg)

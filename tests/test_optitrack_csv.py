@@ -75,8 +75,12 @@ def _write_pose(path, rows):
 
 
 def test_folder_layout_rate_and_lost_frames(tmp_path):
-    _write_pose(tmp_path / "anna_head_pose_saved.csv", [[0, 0, 1, 0, 0, 0, 1], [0, 0, 1, 0, 0, 0, 0], [1, 2, 3, 0, 0, 0, 1]])
-    _write_pose(tmp_path / "cup_pose_saved.csv", [[1, 0, 0, 0, 0, 0, 1], ["", "", "", "", "", "", ""], [1, 0, 0, 0, 0, 0, 1]])
+    _write_pose(
+        tmp_path / "anna_head_pose_saved.csv", [[0, 0, 1, 0, 0, 0, 1], [0, 0, 1, 0, 0, 0, 0], [1, 2, 3, 0, 0, 0, 1]]
+    )
+    _write_pose(
+        tmp_path / "cup_pose_saved.csv", [[1, 0, 0, 0, 0, 0, 1], ["", "", "", "", "", "", ""], [1, 0, 0, 0, 0, 0, 1]]
+    )
     (tmp_path / "Wrench_anna_saved.csv").write_text("Fx,Fy,Fz,Tx,Ty,Tz\n0,0,0,0,0,0\n")
     recording = read_optitrack_folder(tmp_path, rate_hz=100.0, units="mm")
     head, cup = recording.poses  # sorted by file name

@@ -153,7 +153,11 @@ def test_same_input_gives_the_same_output(problem):
 @pytest.mark.parametrize("suboptimality", [0.0, 0.03])
 def test_recovers_the_direction_of_a_known_cost_from_locally_optimal_demos(seed, suboptimality):
     problem = locally_optimal_problem(
-        np.random.default_rng(seed), n_demos=20, n_samples=300, n_features=8, sigma=0.05,
+        np.random.default_rng(seed),
+        n_demos=20,
+        n_samples=300,
+        n_features=8,
+        sigma=0.05,
         suboptimality=suboptimality,
     )
     result = pi_irl_from_differences(problem.delta_phi)

@@ -66,8 +66,14 @@ def test_dvc_repro_runs_every_stage_caches_and_reruns_only_downstream(tmp_path):
     science = {"ingest", "retarget", "segment", "sample", "learn", "evaluate"}
     assert ran == science | {f"{stage}_recording" for stage in science} | {"report"}
     run = work / "runs" / "fixtures"
-    for table in ("ingest/markers.parquet", "retarget/joints.parquet", "segment/demos.parquet",
-                  "sample/features.parquet", "learn/weights.parquet", "evaluate/evaluation.parquet"):
+    for table in (
+        "ingest/markers.parquet",
+        "retarget/joints.parquet",
+        "segment/demos.parquet",
+        "sample/features.parquet",
+        "learn/weights.parquet",
+        "evaluate/evaluation.parquet",
+    ):
         assert pq.ParquetFile(run / table).metadata.num_rows > 0, table
     for stage in ("ingest", "retarget", "segment", "sample", "learn", "evaluate"):
         assert (run / f"{stage}.rrd").stat().st_size > 0

@@ -45,7 +45,9 @@ def _direction(seed: int) -> np.ndarray:
 def test_gradient_is_the_features_first_order_change(model):
     q, ctx, g, _ = model
     d, eps = _direction(0), 1e-6
-    change = (trajectory_features((q + eps * d)[None], ctx, DT)[0] - trajectory_features((q - eps * d)[None], ctx, DT)[0]) / (2 * eps)
+    change = (
+        trajectory_features((q + eps * d)[None], ctx, DT)[0] - trajectory_features((q - eps * d)[None], ctx, DT)[0]
+    ) / (2 * eps)
     predicted = g @ d[:, BODY_JOINTS].ravel()
     scale = np.abs(g).sum(axis=1) * np.abs(d).max() + 1e-300
     assert_allclose(predicted / scale, change / scale, atol=1e-6)

@@ -54,14 +54,26 @@ def marker_table(q, markerset=PIG, subject="alice", take="t1", noise=0.0, rng=No
     if mirrored:  # the same person, reaching with the left arm: the world reflected, names swapped
         x = mirror_points(x)
         swap = markerset.mirror_names()
-        names = [next(k for k, v in swap.items() if v == n and k != n) if any(v == n and k != n for k, v in swap.items())
-                 else n for n in names]
+        names = [
+            next(k for k, v in swap.items() if v == n and k != n)
+            if any(v == n and k != n for k, v in swap.items())
+            else n
+            for n in names
+        ]
     n, m = x.shape[:2]
-    return pd.DataFrame({
-        "take": take, "time_ns": np.repeat(times(n), m), "frame": np.repeat(np.arange(n), m), "subject": subject,
-        "marker": np.tile(names, n), "x": x[..., 0].ravel(), "y": x[..., 1].ravel(), "z": x[..., 2].ravel(),
-        "occluded": False,
-    })
+    return pd.DataFrame(
+        {
+            "take": take,
+            "time_ns": np.repeat(times(n), m),
+            "frame": np.repeat(np.arange(n), m),
+            "subject": subject,
+            "marker": np.tile(names, n),
+            "x": x[..., 0].ravel(),
+            "y": x[..., 1].ravel(),
+            "z": x[..., 2].ravel(),
+            "occluded": False,
+        }
+    )
 
 
 def occlude(df: pd.DataFrame, marker: str, frames: range) -> pd.DataFrame:
@@ -73,8 +85,9 @@ def occlude(df: pd.DataFrame, marker: str, frames: range) -> pd.DataFrame:
 
 
 def no_bodies() -> pd.DataFrame:
-    return pd.DataFrame({c: pd.Series(dtype="str" if c in ("take", "subject", "body") else "float64")
-                         for c in BODY_COLUMNS}).astype({"time_ns": "int64"})
+    return pd.DataFrame(
+        {c: pd.Series(dtype="str" if c in ("take", "subject", "body") else "float64") for c in BODY_COLUMNS}
+    ).astype({"time_ns": "int64"})
 
 
 def angle_rms_deg(a, b) -> float:
@@ -106,7 +119,7 @@ def test_bridging_fills_exactly_the_gaps_short_enough(seen, max_gap_s):
     expect = np.zeros(30, bool)
     for a, b in zip(idx[:-1], idx[1:]):
         if b - a > 1 and (t[b] - t[a]) * 1e-9 - 1 / RATE <= max_gap_s + 1e-9:
-            expect[a + 1:b] = True
+            expect[a + 1 : b] = True
     assert_array_equal(mask[:, 0], expect)
     assert_allclose(filled[mask[:, 0] | np.array(seen), 0], truth[mask[:, 0] | np.array(seen), 0], atol=1e-12)
     assert np.isnan(filled[~(mask[:, 0] | np.array(seen)), 0]).all()
@@ -115,8 +128,9 @@ def test_bridging_fills_exactly_the_gaps_short_enough(seen, max_gap_s):
 def test_body_points_are_the_origin_and_its_axes():
     quat = np.array([[0, 0, np.sin(np.pi / 4), np.cos(np.pi / 4)], [np.nan] * 4])  # 90° about z; lost
     pts = body_points(np.array([[1.0, 2.0, 3.0], [0, 0, 0]]), quat)
-    assert_allclose(pts[0], [[1, 2, 3], [1, 2 + AXIS_LENGTH, 3], [1 - AXIS_LENGTH, 2, 3], [1, 2, 3 + AXIS_LENGTH]],
-                    atol=1e-12)
+    assert_allclose(
+        pts[0], [[1, 2, 3], [1, 2 + AXIS_LENGTH, 3], [1 - AXIS_LENGTH, 2, 3], [1, 2, 3 + AXIS_LENGTH]], atol=1e-12
+    )
     assert np.isnan(pts[1]).all()
 
 
@@ -134,11 +148,22 @@ def test_retarget_take_recovers_the_motion_bridges_short_gaps_and_flags_long_one
     assert not valid[500:620].any() and valid[300:306].all()
     assert valid.mean() > 0.85
     err = angle_rms_deg(joints[JOINT_COLUMNS].to_numpy()[valid], q[valid])
-    print(f"synthetic take, 2 mm noise: RMS joint error {err:.2f} deg over valid frames, "
-          f"median residual {joints['ik_rms_m'].median() * 1e3:.1f} mm")
+    print(
+        f"synthetic take, 2 mm noise: RMS joint error {err:.2f} deg over valid frames, "
+        f"median residual {joints['ik_rms_m'].median() * 1e3:.1f} mm"
+    )
     assert err < 2.0
-    assert list(joints.columns) == ["take", "time_ns", "frame", "subject", *JOINT_COLUMNS, "ik_rms_m", "valid",
-                                    *[f"observed_{j}" for j in JOINT_COLUMNS], "cluster_rms_m"]
+    assert list(joints.columns) == [
+        "take",
+        "time_ns",
+        "frame",
+        "subject",
+        *JOINT_COLUMNS,
+        "ik_rms_m",
+        "valid",
+        *[f"observed_{j}" for j in JOINT_COLUMNS],
+        "cluster_rms_m",
+    ]
     assert joints[[f"observed_{j}" for j in JOINT_COLUMNS]].to_numpy()[valid].all()  # pelvis markers: all observed
     _, bridged = retarget_take(df, no_bodies(), {"alice": SubjectSpec("alice")}, RetargetParams(max_gap_s=1.5))
     assert bridged["valid"].to_numpy()[500:620].all()
@@ -173,9 +198,18 @@ def pose_table(q, markerset, subject="carol", take="t1", shift_ns=0, seed=0) -> 
         f = spec.frame
         pos = p[:, f] + np.einsum("nij,j->ni", R[:, f], spec.offset(TRUE))
         quat = Rotation.from_matrix(R[:, f] @ T).as_quat()
-        rows.append(pd.DataFrame({"take": take, "time_ns": times(len(q)) + shift_ns, "subject": subject,
-                                  "body": spec.name, **dict(zip("xyz", pos.T)),
-                                  **dict(zip(["qx", "qy", "qz", "qw"], quat.T))}))
+        rows.append(
+            pd.DataFrame(
+                {
+                    "take": take,
+                    "time_ns": times(len(q)) + shift_ns,
+                    "subject": subject,
+                    "body": spec.name,
+                    **dict(zip("xyz", pos.T)),
+                    **dict(zip(["qx", "qy", "qz", "qw"], quat.T)),
+                }
+            )
+        )
     return pd.concat(rows, ignore_index=True)
 
 
@@ -210,8 +244,19 @@ def test_markers_with_rigid_bodies_sampled_off_the_marker_frames():
 def test_subjects_without_a_matching_marker_set_are_skipped_or_refused():
     rng = np.random.default_rng(2)
     q = reach_session(rng, n_reaches=1)
-    box = pd.DataFrame({"take": "t1", "time_ns": times(len(q)), "frame": np.arange(len(q)), "subject": "box",
-                        "marker": "corner", "x": 0.0, "y": 0.0, "z": 0.7, "occluded": False})
+    box = pd.DataFrame(
+        {
+            "take": "t1",
+            "time_ns": times(len(q)),
+            "frame": np.arange(len(q)),
+            "subject": "box",
+            "marker": "corner",
+            "x": 0.0,
+            "y": 0.0,
+            "z": 0.7,
+            "occluded": False,
+        }
+    )
     both = pd.concat([marker_table(q), box], ignore_index=True)
     subjects, _ = retarget_take(both, no_bodies(), {})
     assert list(subjects["subject"]) == ["alice"]
@@ -230,11 +275,29 @@ def test_stage_takes_people_and_marker_sets_from_the_manifest_ingest_stored(tmp_
     q = reach_session(rng, n_reaches=1)
     # two copies of one person; the manifest says only alice is a person, and names her set
     both = pd.concat([marker_table(q), marker_table(q, subject="statue")], ignore_index=True)
-    manifest = {"subjects": [{"name": "alice", "role": "person", "markerset": "plugin_gait_upper"},
-                             {"name": "statue", "role": "object"}]}
+    manifest = {
+        "subjects": [
+            {"name": "alice", "role": "person", "markerset": "plugin_gait_upper"},
+            {"name": "statue", "role": "object"},
+        ]
+    }
     _write_inputs(tmp_path / "in", both, manifest)
-    assert main(["retarget", str(tmp_path / "in"), "-o", str(tmp_path / "out"), "--quiet", "--side", "alice=right",
-                 "--calibration", "alice=0.1:0.6"]) == 0
+    assert (
+        main(
+            [
+                "retarget",
+                str(tmp_path / "in"),
+                "-o",
+                str(tmp_path / "out"),
+                "--quiet",
+                "--side",
+                "alice=right",
+                "--calibration",
+                "alice=0.1:0.6",
+            ]
+        )
+        == 0
+    )
     subjects = read_table(tmp_path / "out" / "subjects.parquet", contract="subjects").to_pandas()
     assert list(subjects["subject"]) == ["alice"] and subjects.iloc[0]["markerset"] == "plug_in_gait_upper"
     assert subjects.iloc[0]["calibration_kind"] == "given"
@@ -265,8 +328,22 @@ def test_stage_reads_its_params_section_and_refuses_unknown_keys(tmp_path):
     out = tmp_path / "out"
     assert main(["retarget", str(tmp_path / "in"), "-o", str(out), "--quiet", "--params", str(params)]) == 0
     assert not read_table(out / "joints.parquet").to_pandas()["valid"].iloc[30:100].any()
-    assert main(["retarget", str(tmp_path / "in"), "-o", str(out), "--quiet", "--params", str(params),
-                 "--set", "max_gap_s=0.7"]) == 0
+    assert (
+        main(
+            [
+                "retarget",
+                str(tmp_path / "in"),
+                "-o",
+                str(out),
+                "--quiet",
+                "--params",
+                str(params),
+                "--set",
+                "max_gap_s=0.7",
+            ]
+        )
+        == 0
+    )
     assert read_table(out / "joints.parquet").to_pandas()["valid"].iloc[30:100].all()
     assert main(["retarget", str(tmp_path / "in"), "-o", str(out), "--quiet", "--set", "max_gap=1"]) == 2
 
@@ -275,15 +352,35 @@ def _recording_tables(recording, take: str) -> tuple[pd.DataFrame, pd.DataFrame]
     markers, bodies = [], []
     for s in recording.markers:
         n, m = s.xyz.shape[:2]
-        markers.append(pd.DataFrame({
-            "take": take, "time_ns": np.repeat(s.time_ns, m), "frame": np.repeat(np.arange(n), m), "subject": s.subject,
-            "marker": np.tile(s.names, n), "x": s.xyz[..., 0].ravel(), "y": s.xyz[..., 1].ravel(),
-            "z": s.xyz[..., 2].ravel(), "occluded": np.isnan(s.xyz).any(axis=-1).ravel()}))
+        markers.append(
+            pd.DataFrame(
+                {
+                    "take": take,
+                    "time_ns": np.repeat(s.time_ns, m),
+                    "frame": np.repeat(np.arange(n), m),
+                    "subject": s.subject,
+                    "marker": np.tile(s.names, n),
+                    "x": s.xyz[..., 0].ravel(),
+                    "y": s.xyz[..., 1].ravel(),
+                    "z": s.xyz[..., 2].ravel(),
+                    "occluded": np.isnan(s.xyz).any(axis=-1).ravel(),
+                }
+            )
+        )
     for p in recording.poses:
         ok = np.isfinite(p.position).all(axis=1)
-        bodies.append(pd.DataFrame({"take": take, "time_ns": p.time_ns[ok], "subject": p.subject, "body": p.body,
-                                    **dict(zip("xyz", p.position[ok].T)),
-                                    **dict(zip(["qx", "qy", "qz", "qw"], p.quaternion[ok].T))}))
+        bodies.append(
+            pd.DataFrame(
+                {
+                    "take": take,
+                    "time_ns": p.time_ns[ok],
+                    "subject": p.subject,
+                    "body": p.body,
+                    **dict(zip("xyz", p.position[ok].T)),
+                    **dict(zip(["qx", "qy", "qz", "qw"], p.quaternion[ok].T)),
+                }
+            )
+        )
     m = pd.concat(markers, ignore_index=True) if markers else marker_table(np.zeros((0, NQ)))
     b = pd.concat(bodies, ignore_index=True) if bodies else no_bodies()
     return m, b
@@ -299,16 +396,20 @@ def test_real_vicon_reach_to_box():
     subjects, joints = retarget_take(markers, bodies, {})
     assert list(subjects["subject"]) == ["Daphnee"]  # the box ("boite") matches no marker set
     row = subjects.iloc[0]
-    print(f"pyomeca C3D: lengths {[round(row[k], 3) for k in ('trunk', 'shoulder_width', 'upper_arm', 'forearm')]}, "
-          f"calibration {row['calibration_kind']} RMS {row['calibration_rms_m'] * 1e3:.1f} mm, IK residual median "
-          f"{joints['ik_rms_m'].median() * 1e3:.1f} mm, max {joints['ik_rms_m'].max() * 1e3:.1f} mm, "
-          f"valid {joints['valid'].mean():.0%}, peak shoulder flexion {np.rad2deg(joints['shoulder_flexion'].max()):.0f} deg")
+    print(
+        f"pyomeca C3D: lengths {[round(row[k], 3) for k in ('trunk', 'shoulder_width', 'upper_arm', 'forearm')]}, "
+        f"calibration {row['calibration_kind']} RMS {row['calibration_rms_m'] * 1e3:.1f} mm, IK residual median "
+        f"{joints['ik_rms_m'].median() * 1e3:.1f} mm, max {joints['ik_rms_m'].max() * 1e3:.1f} mm, "
+        f"valid {joints['valid'].mean():.0%}, peak shoulder flexion {np.rad2deg(joints['shoulder_flexion'].max()):.0f} deg"
+    )
     assert row["markerset"] == "vicon_arm"
     assert 0.24 < row["upper_arm"] < 0.36 and 0.20 < row["forearm"] < 0.30
     assert joints["ik_rms_m"].median() < 0.03 and joints["valid"].mean() > 0.9
     assert np.rad2deg(joints["shoulder_flexion"].max()) > 80  # the shelf is above the shoulder
     first, last = joints.iloc[:50], joints.iloc[-50:]  # rest at both ends
-    assert np.rad2deg(first["shoulder_flexion"]).abs().max() < 30 and np.rad2deg(last["shoulder_flexion"]).abs().max() < 30
+    assert (
+        np.rad2deg(first["shoulder_flexion"]).abs().max() < 30 and np.rad2deg(last["shoulder_flexion"]).abs().max() < 30
+    )
 
 
 def test_real_kth_handover_segment_poses():
@@ -323,9 +424,11 @@ def test_real_kth_handover_segment_poses():
     assert (subjects["markerset"] == "optitrack_skeleton").all() and (subjects["side"] == "right").all()
     for _, row in subjects.iterrows():
         j = joints[joints["subject"] == row["subject"]]
-        print(f"KTH {row['subject']}: upper arm {row['upper_arm']:.3f} m, forearm {row['forearm']:.3f} m, shoulder width "
-              f"{row['shoulder_width']:.3f} m, IK residual median {j['ik_rms_m'].median() * 1e3:.1f} mm, "
-              f"valid {j['valid'].mean():.0%}")
+        print(
+            f"KTH {row['subject']}: upper arm {row['upper_arm']:.3f} m, forearm {row['forearm']:.3f} m, shoulder width "
+            f"{row['shoulder_width']:.3f} m, IK residual median {j['ik_rms_m'].median() * 1e3:.1f} mm, "
+            f"valid {j['valid'].mean():.0%}"
+        )
         assert 0.2 < row["upper_arm"] < 0.33 and 0.2 < row["forearm"] < 0.3
         assert j["ik_rms_m"].median() < 0.03 and j["valid"].mean() > 0.95
     taker = joints[joints["subject"] == "taker"].set_index("frame")
@@ -350,8 +453,10 @@ def test_real_tennis_serves_of_a_recording_and_its_shifted_copy_calibrate_alike(
     assert (subjects["markerset"] == "plug_in_gait_upper").all() and (subjects["side"] == "right").all()
     lengths = subjects.set_index("subject")[["lumbar", "trunk", "shoulder_width", "upper_arm", "forearm"]]
     lengths = lengths.assign(spine=lengths["lumbar"] + lengths["trunk"]).drop(columns=["lumbar", "trunk"])
-    print(f"tennis C3D: lengths\n{lengths.round(3)}\nIK residual median "
-          f"{joints.groupby('subject')['ik_rms_m'].median().round(4).to_dict()} m")
+    print(
+        f"tennis C3D: lengths\n{lengths.round(3)}\nIK residual median "
+        f"{joints.groupby('subject')['ik_rms_m'].median().round(4).to_dict()} m"
+    )
     # Viktor is Derrick's recording moved ~2.8 m and shifted in time (README): the same body comes out, though
     # calibrated in another still window (a still posture measures lumbar + trunk, not their split)
     assert np.abs(lengths.loc["Derrick"] - lengths.loc["Viktor"]).max() < 0.015

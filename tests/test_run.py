@@ -9,17 +9,34 @@ from pipeline.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 LOG = ROOT / "datasets" / "fixtures" / "session_a.mcap"
-QUICK = ["--set", "sample.k=20", "--set", "evaluate.max_demos=1", "--set", "evaluate.stomp_iterations=10",
-         "--set", "evaluate.polish_iterations=10", "--set", "learn.matching_iterations=5",
-         "--set", "learn.select_max_reaches=1"]
+QUICK = [
+    "--set",
+    "sample.k=20",
+    "--set",
+    "evaluate.max_demos=1",
+    "--set",
+    "evaluate.stomp_iterations=10",
+    "--set",
+    "evaluate.polish_iterations=10",
+    "--set",
+    "learn.matching_iterations=5",
+    "--set",
+    "learn.select_max_reaches=1",
+]
 
 
 @pytest.mark.slow
 def test_run_chains_every_stage_and_saves_a_recording_per_stage(tmp_path):
     out = tmp_path / "run"
     assert main(["run", str(LOG), "-o", str(out), "--params", str(ROOT / "params.yaml"), *QUICK]) == 0
-    for table in ("ingest/markers.parquet", "retarget/joints.parquet", "segment/demos.parquet",
-                  "sample/features.parquet", "learn/weights.parquet", "evaluate/evaluation.parquet"):
+    for table in (
+        "ingest/markers.parquet",
+        "retarget/joints.parquet",
+        "segment/demos.parquet",
+        "sample/features.parquet",
+        "learn/weights.parquet",
+        "evaluate/evaluation.parquet",
+    ):
         assert pq.ParquetFile(out / table).metadata.num_rows > 0, table
     features = pq.read_table(out / "sample" / "features.parquet", columns=["sample"])
     assert max(features.column("sample").to_pylist()) == 20  # the --set override reached the stage

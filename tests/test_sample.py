@@ -11,7 +11,7 @@ from numpy.testing import assert_allclose
 from pipeline.errors import InputError
 from pipeline.features import FEATURE_NAMES, trajectory_features
 from pipeline.io.store import read_table, table_metadata
-from pipeline.segment.context import contexts_by_demo
+from pipeline.segment.context_table import contexts_by_demo
 from pipeline.segment.tables import demo_arrays
 from pipeline.stages.sample import DEFAULTS, sample
 
@@ -27,8 +27,14 @@ def inputs(tmp_path_factory):
 
 
 def _run(inputs, out, **params):
-    return sample(inputs / "demos.parquet", inputs / "contexts.parquet", None, out,
-                  {**DEFAULTS, "k": 8, "chunk": 4, **params}, progress=False)
+    return sample(
+        inputs / "demos.parquet",
+        inputs / "contexts.parquet",
+        None,
+        out,
+        {**DEFAULTS, "k": 8, "chunk": 4, **params},
+        progress=False,
+    )
 
 
 def test_sample_zero_is_the_demonstration_and_every_demo_has_k_samples(inputs, tmp_path):

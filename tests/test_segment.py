@@ -44,14 +44,18 @@ def _score(reaches: pd.DataFrame, truth: list[dict], rate: float) -> tuple[int, 
     """(reaches found within ±50 ms with the right object and partner, false reaches, boundary errors in ms)."""
     found, matched, errors_ms = 0, set(), []
     for t in truth:
-        mine = reaches[(reaches["active"] == t["active"])
-                       & (np.abs(reaches["frame_start"] - t["frame_start"]) <= 0.05 * rate)
-                       & (np.abs(reaches["frame_end"] - t["frame_end"]) <= 0.05 * rate)]
+        mine = reaches[
+            (reaches["active"] == t["active"])
+            & (np.abs(reaches["frame_start"] - t["frame_start"]) <= 0.05 * rate)
+            & (np.abs(reaches["frame_end"] - t["frame_end"]) <= 0.05 * rate)
+        ]
         if len(mine) == 1 and mine["object"].iloc[0] == t["object"] and mine["passive"].iloc[0] == t["passive"]:
             found += 1
             matched.add(int(mine["reach_id"].iloc[0]))
-            errors_ms += [(mine["frame_start"].iloc[0] - t["frame_start"]) / rate * 1e3,
-                          (mine["frame_end"].iloc[0] - t["frame_end"]) / rate * 1e3]
+            errors_ms += [
+                (mine["frame_start"].iloc[0] - t["frame_start"]) / rate * 1e3,
+                (mine["frame_end"].iloc[0] - t["frame_end"]) / rate * 1e3,
+            ]
     return found, len(set(reaches["reach_id"]) - matched), errors_ms
 
 
@@ -67,8 +71,22 @@ def _fixture_tables(log: Path):
     joints = pd.read_parquet(log.with_name(log.stem + ".truth.parquet"))
     subjects = pd.DataFrame([{"take": truth["take"], "subject": p, **b} for p, b in truth["subjects"].items()])
     times = np.unique(joints["time_ns"])
-    bodies = pd.concat([pd.DataFrame({"take": truth["take"], "time_ns": times, "subject": o, "body": o,
-                                      "x": xyz[0], "y": xyz[1], "z": xyz[2]}) for o, xyz in truth["objects"].items()])
+    bodies = pd.concat(
+        [
+            pd.DataFrame(
+                {
+                    "take": truth["take"],
+                    "time_ns": times,
+                    "subject": o,
+                    "body": o,
+                    "x": xyz[0],
+                    "y": xyz[1],
+                    "z": xyz[2],
+                }
+            )
+            for o, xyz in truth["objects"].items()
+        ]
+    )
     return truth, joints, subjects, bodies
 
 
@@ -121,8 +139,12 @@ def test_demos_are_receding_cuts_resampled_with_their_context(sessions):
 
 def test_splits_replace_detection_for_their_take(sessions):
     session = sessions[1]
-    splits = pd.DataFrame([{"take": session.take, "subject": r.active, "start_frame": r.frame_start,
-                            "end_frame": r.frame_end} for r in session.reaches])
+    splits = pd.DataFrame(
+        [
+            {"take": session.take, "subject": r.active, "start_frame": r.frame_start, "end_frame": r.frame_end}
+            for r in session.reaches
+        ]
+    )
     reaches, _, _ = segment(*_tables(session), splits=splits)
     reaches = reaches.sort_values("frame_start")
     assert (reaches["method"] == "splits").all()
@@ -153,13 +175,17 @@ def test_cli_writes_the_three_tables(sessions, tmp_path):
 
 
 def test_objects_tracked_by_markers_count_as_their_centroid(sessions):
-    from pipeline.segment.context import marker_centroids
+    from pipeline.segment.context_table import marker_centroids
 
     session = sessions[3]
     joints, subjects, bodies = _tables(session)
     # each object seen as two markers 4 cm either side of its centre, one of them occluded now and then
-    markers = pd.concat([bodies.assign(marker=f"m{k}", x=bodies["x"] + d, occluded=(k == 1) & (bodies["time_ns"] % 7 == 0))
-                         for k, d in enumerate((-0.04, 0.04))])
+    markers = pd.concat(
+        [
+            bodies.assign(marker=f"m{k}", x=bodies["x"] + d, occluded=(k == 1) & (bodies["time_ns"] % 7 == 0))
+            for k, d in enumerate((-0.04, 0.04))
+        ]
+    )
     markers.loc[markers["occluded"], "x"] = np.nan
     centroids = marker_centroids(markers, set(session.q), "markers")
     reaches_b, _, contexts_b = segment(joints, subjects, bodies)

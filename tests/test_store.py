@@ -17,17 +17,29 @@ from pipeline.io.store import ContractError, read_table, table_metadata, write_j
 
 
 def _bodies(n: int = 4) -> pa.Table:
-    return pa.table({
-        "take": ["t"] * n, "time_ns": np.arange(n, dtype=np.int64), "subject": ["box"] * n, "body": ["box"] * n,
-        **{k: np.linspace(0, 1, n) for k in ("x", "y", "z", "qx", "qy", "qz")}, "qw": np.ones(n),
-    })
+    return pa.table(
+        {
+            "take": ["t"] * n,
+            "time_ns": np.arange(n, dtype=np.int64),
+            "subject": ["box"] * n,
+            "body": ["box"] * n,
+            **{k: np.linspace(0, 1, n) for k in ("x", "y", "z", "qx", "qy", "qz")},
+            "qw": np.ones(n),
+        }
+    )
 
 
 def test_metadata_carries_contract_params_input_hashes_and_version(tmp_path):
     source = tmp_path / "log.mcap"
     source.write_bytes(b"some bytes")
-    path = write_table(_bodies(), tmp_path / "bodies.parquet", contract="bodies", version="1",
-                       params={"units": "mm", "b": [1, 2]}, inputs=[source])
+    path = write_table(
+        _bodies(),
+        tmp_path / "bodies.parquet",
+        contract="bodies",
+        version="1",
+        params={"units": "mm", "b": [1, 2]},
+        inputs=[source],
+    )
     meta = table_metadata(path)
     assert meta["contract"] == "bodies" and meta["version"] == "1"
     assert meta["params"] == {"units": "mm", "b": [1, 2]}
@@ -47,8 +59,9 @@ def test_pandas_frames_are_stored_without_their_index(tmp_path):
 
 def test_contract_violations_name_the_field(tmp_path):
     with pytest.raises(ContractError, match="lacks field 'qw'"):
-        write_table(_bodies().drop_columns(["qw"]), tmp_path / "b.parquet", contract="bodies", version="1",
-                    params={}, inputs=[])
+        write_table(
+            _bodies().drop_columns(["qw"]), tmp_path / "b.parquet", contract="bodies", version="1", params={}, inputs=[]
+        )
     wrong = _bodies().set_column(1, "time_ns", pa.array(np.arange(4, dtype=np.float64)))
     with pytest.raises(ContractError, match="'time_ns': type double, contract says int64"):
         write_table(wrong, tmp_path / "b.parquet", contract="bodies", version="1", params={}, inputs=[])
@@ -64,8 +77,9 @@ def test_reading_with_the_wrong_contract_is_refused(tmp_path):
 def test_contract_check_is_pluggable(tmp_path, monkeypatch):
     seen = []
     monkeypatch.setattr(store, "contract_check", lambda table, contract, where: seen.append((contract, where)))
-    path = write_table(pd.DataFrame({"a": [1]}), tmp_path / "x.parquet", contract="other", version="0",
-                       params={}, inputs=[])
+    path = write_table(
+        pd.DataFrame({"a": [1]}), tmp_path / "x.parquet", contract="other", version="0", params={}, inputs=[]
+    )
     assert seen == [("other", str(path))]
 
 

@@ -20,7 +20,9 @@ def _trc_text(names, xyz, sep="\t", units="mm", rate=100.0, num_frames=None):
     lines = [
         sep.join(["PathFileType", "4", "(X/Y/Z)", "t.trc"]),
         sep.join(["DataRate", "CameraRate", "NumFrames", "NumMarkers", "Units", "OrigDataRate"]),
-        sep.join([f"{rate:g}", f"{rate:g}", str(f if num_frames is None else num_frames), str(len(names)), units, "100"]),
+        sep.join(
+            [f"{rate:g}", f"{rate:g}", str(f if num_frames is None else num_frames), str(len(names)), units, "100"]
+        ),
         sep.join(["Frame#", "Time"] + [c for n in names for c in (n, "", "")]),
         sep.join(["", ""] + [f"{a}{i + 1}" for i in range(len(names)) for a in "XYZ"]),
         "",
@@ -106,7 +108,10 @@ def test_no_data_rows_names_file_and_line(tmp_path):
         (lambda ls: ls.__setitem__(2, ls[2].replace("100\t", "\t", 1)), r"line 3: header field DataRate"),
         (lambda ls: ls.__setitem__(2, ls[2].replace("\tmm", "\tfurlong")), r"line 3: Units.*furlong"),
         (lambda ls: ls.__setitem__(2, "abc\t100\t2\t1\tmm\t100"), r"line 3: header field DataRate='abc'"),
-        (lambda ls: ls.__setitem__(3, "Frame#\tTime\ta\t\t\tb\t\t"), r"line 4: 2 marker names, header NumMarkers says 1"),
+        (
+            lambda ls: ls.__setitem__(3, "Frame#\tTime\ta\t\t\tb\t\t"),
+            r"line 4: 2 marker names, header NumMarkers says 1",
+        ),
         (lambda ls: ls.__setitem__(0, "hello"), r"line 1: expected 'PathFileType'"),
         (lambda ls: ls.__setitem__(7, ls[7].replace("1.0", "x", 1)), r"line 8, column 3: 'x'"),
         (lambda ls: ls.__delitem__(slice(2, None)), r"line 3: file ends inside"),

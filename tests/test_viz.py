@@ -73,6 +73,7 @@ def joint_columns(q: np.ndarray, prefix: str = "") -> dict[str, np.ndarray]:
 
 # ------------------------------------------------------------------------------------------- fixtures
 
+
 @pytest.fixture
 def markers() -> pd.DataFrame:
     rng = np.random.default_rng(0)
@@ -82,9 +83,19 @@ def markers() -> pd.DataFrame:
             for m in names:
                 x, y, z = rng.normal(size=3)
                 occluded = subject == "alice" and m == "RSHO" and f == 2
-                rows.append(dict(take="take 1", time_ns=f * DT_NS, frame=f, subject=subject, marker=m,
-                                 x=np.nan if occluded else x, y=np.nan if occluded else y,
-                                 z=np.nan if occluded else z, occluded=occluded))
+                rows.append(
+                    dict(
+                        take="take 1",
+                        time_ns=f * DT_NS,
+                        frame=f,
+                        subject=subject,
+                        marker=m,
+                        x=np.nan if occluded else x,
+                        y=np.nan if occluded else y,
+                        z=np.nan if occluded else z,
+                        occluded=occluded,
+                    )
+                )
     return pd.DataFrame(rows)
 
 
@@ -96,38 +107,82 @@ def joints() -> pd.DataFrame:
     bob[:, 3] = np.pi
     parts = []
     for subject, q in (("alice", alice), ("bob", bob)):
-        parts.append(pd.DataFrame(dict(take="take 1", time_ns=np.arange(N_FRAMES) * DT_NS, frame=np.arange(N_FRAMES),
-                                       subject=subject, **joint_columns(q), ik_rms_m=0.01 + 0.001 * np.arange(N_FRAMES),
-                                       valid=np.arange(N_FRAMES) != 3)))
+        parts.append(
+            pd.DataFrame(
+                dict(
+                    take="take 1",
+                    time_ns=np.arange(N_FRAMES) * DT_NS,
+                    frame=np.arange(N_FRAMES),
+                    subject=subject,
+                    **joint_columns(q),
+                    ik_rms_m=0.01 + 0.001 * np.arange(N_FRAMES),
+                    valid=np.arange(N_FRAMES) != 3,
+                )
+            )
+        )
     return pd.concat(parts, ignore_index=True)
 
 
 @pytest.fixture
 def subjects() -> pd.DataFrame:
-    return pd.DataFrame([dict(take="take 1", subject=s, **{k: getattr(b, k) for k in log.SEGMENTS}, mass=b.mass)
-                         for s, b in (("alice", DEFAULT_BODY), ("bob", BOB))])
+    return pd.DataFrame(
+        [
+            dict(take="take 1", subject=s, **{k: getattr(b, k) for k in log.SEGMENTS}, mass=b.mass)
+            for s, b in (("alice", DEFAULT_BODY), ("bob", BOB))
+        ]
+    )
 
 
 @pytest.fixture
 def segment_tables() -> dict[str, pd.DataFrame]:
-    reaches = pd.DataFrame(dict(reach_id=[0, 1], take="take 1", active=["alice", "bob"], passive=["bob", "alice"],
-                                object=["cup", "plate"], frame_start=[10, 200], frame_end=[110, 320],
-                                t_start=[83_333_330, 1_666_666_600], t_end=[916_666_630, 2_666_666_560],
-                                method="speed"))
+    reaches = pd.DataFrame(
+        dict(
+            reach_id=[0, 1],
+            take="take 1",
+            active=["alice", "bob"],
+            passive=["bob", "alice"],
+            object=["cup", "plate"],
+            frame_start=[10, 200],
+            frame_end=[110, 320],
+            t_start=[83_333_330, 1_666_666_600],
+            t_end=[916_666_630, 2_666_666_560],
+            method="speed",
+        )
+    )
     demos, contexts = [], []
     for demo_id, (reach_id, cut) in enumerate(((0, 0), (0, 10), (1, 0))):
         q = walk(REST, N_WAYPOINTS, 0.02 * (reach_id + 1))
-        demos.append(pd.DataFrame(dict(demo_id=demo_id, reach_id=reach_id, cut=cut, i=np.arange(N_WAYPOINTS),
-                                       time_ns=(cut + np.arange(N_WAYPOINTS)) * DT_NS, **joint_columns(q))))
+        demos.append(
+            pd.DataFrame(
+                dict(
+                    demo_id=demo_id,
+                    reach_id=reach_id,
+                    cut=cut,
+                    i=np.arange(N_WAYPOINTS),
+                    time_ns=(cut + np.arange(N_WAYPOINTS)) * DT_NS,
+                    **joint_columns(q),
+                )
+            )
+        )
         passive = REST.copy()
         passive[0] = 1.5 + demo_id
         active, partner = (DEFAULT_BODY, BOB) if reach_id == 0 else (BOB, DEFAULT_BODY)
-        contexts.append(dict(demo_id=demo_id, reach_id=reach_id, time_ns=cut * DT_NS,
-                             **{k: v[0] for k, v in joint_columns(passive[None], "passive_").items()},
-                             **{f"active_body_{f}": v for f, v in active.as_dict().items()},
-                             **{f"passive_body_{f}": v for f, v in partner.as_dict().items()},
-                             obj_cup_x=0.5, obj_cup_y=0.1 * demo_id, obj_cup_z=0.8,
-                             obj_plate_x=np.nan, obj_plate_y=np.nan, obj_plate_z=np.nan))
+        contexts.append(
+            dict(
+                demo_id=demo_id,
+                reach_id=reach_id,
+                time_ns=cut * DT_NS,
+                **{k: v[0] for k, v in joint_columns(passive[None], "passive_").items()},
+                **{f"active_body_{f}": v for f, v in active.as_dict().items()},
+                **{f"passive_body_{f}": v for f, v in partner.as_dict().items()},
+                obj_cup_x=0.5,
+                obj_cup_y=0.1 * demo_id,
+                obj_cup_z=0.8,
+                obj_plate_x=np.nan,
+                obj_plate_y=np.nan,
+                obj_plate_z=np.nan,
+            )
+        )
     return dict(reaches=reaches, demos=pd.concat(demos, ignore_index=True), contexts=pd.DataFrame(contexts))
 
 
@@ -139,15 +194,21 @@ def samples() -> pd.DataFrame:
         demo = walk(REST, N_WAYPOINTS, 0.02)
         for k, cost in enumerate((1.0, 3.0, 2.0, 5.0)):
             q = demo + (k > 0) * rng.normal(scale=0.05, size=demo.shape)
-            parts.append(pd.DataFrame(dict(demo_id=demo_id, sample=k, i=np.arange(N_WAYPOINTS), **joint_columns(q),
-                                           cost=cost)))
+            parts.append(
+                pd.DataFrame(dict(demo_id=demo_id, sample=k, i=np.arange(N_WAYPOINTS), **joint_columns(q), cost=cost))
+            )
     return pd.concat(parts, ignore_index=True)
 
 
 @pytest.fixture
 def weights() -> pd.DataFrame:
-    return pd.DataFrame(dict(feature=["distance/wrist-pelvis", "visibility/wrist", "smoothness/jerk"],
-                             weight=[0.5, 0.2, 0.3], normaliser=[1.0, 2.0, 3.0]))
+    return pd.DataFrame(
+        dict(
+            feature=["distance/wrist-pelvis", "visibility/wrist", "smoothness/jerk"],
+            weight=[0.5, 0.2, 0.3],
+            normaliser=[1.0, 2.0, 3.0],
+        )
+    )
 
 
 def write(path: Path, df: pd.DataFrame) -> None:
@@ -156,6 +217,7 @@ def write(path: Path, df: pd.DataFrame) -> None:
 
 
 # ------------------------------------------------------------------------------------------- per table
+
 
 def test_markers_keep_positions_and_drop_occluded(tmp_path, markers):
     got = read_back(record(tmp_path, lambda rec: log.log_markers(rec, pa.Table.from_pandas(markers))))
@@ -181,15 +243,22 @@ def test_skeleton_is_forward_kinematics_with_each_subjects_lengths(tmp_path, joi
         assert_allclose(strip, points[[POINT_INDEX[n] for n in names]], atol=1e-6)
     # a subject's colour is the same wherever it is drawn
     assert column(got["/world/take\\ 1/bob/skeleton"], "LineStrips3D:colors", "frame")[0][0] == log_rgba(
-        log.subject_color("bob"))
+        log.subject_color("bob")
+    )
     ik = column(got["/plots/ik_rms_m/take\\ 1/alice"], "Scalars:scalars", "frame")
     assert_allclose(np.ravel(ik), 0.01 + 0.001 * np.arange(N_FRAMES))
 
 
 def test_segment_chains_skip_unseen_segments(tmp_path):
-    rows = [dict(take="t", time_ns=t, subject="p", body=b, x=float(k), y=float(t), z=1.0, qx=0.0, qy=0.0, qz=0.0, qw=1.0)
-            for t in (0, 10) for k, b in enumerate(("Hip", "Ab", "Chest", "Neck", "Head")) if not (t == 10 and b == "Ab")]
-    rows.append(dict(take="t", time_ns=20, subject="p", body="Head", x=0.0, y=0.0, z=0.0, qx=0.0, qy=0.0, qz=0.0, qw=1.0))
+    rows = [
+        dict(take="t", time_ns=t, subject="p", body=b, x=float(k), y=float(t), z=1.0, qx=0.0, qy=0.0, qz=0.0, qw=1.0)
+        for t in (0, 10)
+        for k, b in enumerate(("Hip", "Ab", "Chest", "Neck", "Head"))
+        if not (t == 10 and b == "Ab")
+    ]
+    rows.append(
+        dict(take="t", time_ns=20, subject="p", body="Head", x=0.0, y=0.0, z=0.0, qx=0.0, qy=0.0, qz=0.0, qw=1.0)
+    )
     got = read_back(record(tmp_path, lambda rec: log.log_bodies(rec, pd.DataFrame(rows))))
     chains = column(got["/world/t/p/segments"], "LineStrips3D:strips", "time")
     assert [len(c) for c in chains] == [1, 1, 0]  # the spine; at 20 ns only the head is seen
@@ -197,14 +266,28 @@ def test_segment_chains_skip_unseen_segments(tmp_path):
 
 
 def test_bodies_are_transforms_over_time(tmp_path):
-    bodies = pd.DataFrame(dict(take="t", time_ns=[0, 10, 20], subject="cup", body="cup", x=[0.1, 0.2, 0.3], y=0.0,
-                               z=0.8, qx=0.0, qy=0.0, qz=np.sin(0.25), qw=np.cos(0.25)))
+    bodies = pd.DataFrame(
+        dict(
+            take="t",
+            time_ns=[0, 10, 20],
+            subject="cup",
+            body="cup",
+            x=[0.1, 0.2, 0.3],
+            y=0.0,
+            z=0.8,
+            qx=0.0,
+            qy=0.0,
+            qz=np.sin(0.25),
+            qw=np.cos(0.25),
+        )
+    )
     got = read_back(record(tmp_path, lambda rec: log.log_bodies(rec, bodies)))
     chunks = got["/world/t/cup/bodies/cup"]
     translations = column(chunks, "Transform3D:translation", "time")
     assert_allclose(np.array(translations).reshape(3, 3), bodies[["x", "y", "z"]].to_numpy(), atol=1e-6)
-    assert_allclose(np.ravel(column(chunks, "Transform3D:quaternion", "time")[1]), [0, 0, np.sin(0.25), np.cos(0.25)],
-                    atol=1e-6)
+    assert_allclose(
+        np.ravel(column(chunks, "Transform3D:quaternion", "time")[1]), [0, 0, np.sin(0.25), np.cos(0.25)], atol=1e-6
+    )
     assert column(chunks, "Boxes3D:half_sizes")  # the static box drawn at the body
 
 
@@ -295,10 +378,20 @@ def test_weights_bar_chart_and_learning_curve(tmp_path, weights):
 
 def test_evaluation_overlays_and_metrics(tmp_path, segment_tables):
     demos = segment_tables["demos"]
-    paths = pd.concat([demos.query("demo_id in (0, 2)").assign(method="human"),
-                       demos.query("demo_id in (0, 2)").assign(method="learned", pelvis_tx=lambda d: d.pelvis_tx + 0.1)])
-    per_demo = pd.DataFrame(dict(demo_id=[0, 2, 0, 2], method=["learned", "learned", "zero", "zero"],
-                                 dtw=[0.1, 0.2, 0.5, 0.6], goal_error=[0.01, 0.02, 0.1, 0.2]))
+    paths = pd.concat(
+        [
+            demos.query("demo_id in (0, 2)").assign(method="human"),
+            demos.query("demo_id in (0, 2)").assign(method="learned", pelvis_tx=lambda d: d.pelvis_tx + 0.1),
+        ]
+    )
+    per_demo = pd.DataFrame(
+        dict(
+            demo_id=[0, 2, 0, 2],
+            method=["learned", "learned", "zero", "zero"],
+            dtw=[0.1, 0.2, 0.5, 0.6],
+            goal_error=[0.01, 0.02, 0.1, 0.2],
+        )
+    )
 
     def fn(rec):
         log.log_evaluation_paths(rec, paths[["demo_id", "method", "i", *JOINT_NAMES]], segment_tables["contexts"])
@@ -311,8 +404,10 @@ def test_evaluation_overlays_and_metrics(tmp_path, segment_tables):
     assert_allclose(np.array(learned[0][0])[:, 0] - np.array(human[0][0])[:, 0], 0.1, atol=1e-6)
     assert_allclose(np.ravel(column(got["/plots/evaluation/dtw/zero"], "Scalars:scalars", "demo")), [0.5, 0.6])
     # one colour per method in the overlay and the plot
-    assert (column(got["/evaluation/learned"], "LineStrips3D:colors", "demo")[0]
-            == column(got["/plots/evaluation/dtw/learned"], "SeriesPoints:colors")[0])
+    assert (
+        column(got["/evaluation/learned"], "LineStrips3D:colors", "demo")[0]
+        == column(got["/plots/evaluation/dtw/learned"], "SeriesPoints:colors")[0]
+    )
     objects = column(got["/evaluation/context/objects"], "Points3D:positions", "demo")
     assert_allclose(np.array(objects)[:, 0], [[0.5, 0.0, 0.8], [0.5, 0.2, 0.8]], atol=1e-6)  # demos 0 and 2
     # demo 2 is bob's reach: his wrist path uses his lengths, from the contexts
@@ -327,12 +422,16 @@ def test_bad_table_names_the_missing_column(markers):
 
 # ------------------------------------------------------------------------------------------- directories
 
+
 def test_table_kinds_are_told_by_their_columns(markers, joints, subjects, segment_tables, samples, weights):
     assert table_kind(list(markers.columns)) == "markers"
     assert table_kind(list(joints.columns)) == "joints"
     assert table_kind(list(subjects.columns)) == "subjects"
     assert {k: table_kind(list(v.columns)) for k, v in segment_tables.items()} == {
-        "reaches": "reaches", "demos": "demos", "contexts": "contexts"}
+        "reaches": "reaches",
+        "demos": "demos",
+        "contexts": "contexts",
+    }
     assert table_kind(list(samples.columns)) == "samples"
     assert table_kind(list(weights.columns)) == "weights"
     assert table_kind(["demo_id", "sample", "distance/wrist-pelvis"]) == "features"
@@ -345,7 +444,8 @@ def features_of(samples: pd.DataFrame, weights: pd.DataFrame) -> pd.DataFrame:
     rows = samples.groupby(["demo_id", "sample"], as_index=False)["cost"].first()
     per_unit = (weights.weight / weights.normaliser).sum()
     return rows.assign(reach_id=0, take="take 1", **{f: rows.cost / per_unit for f in weights.feature}).drop(
-        columns="cost")
+        columns="cost"
+    )
 
 
 @pytest.fixture
@@ -367,8 +467,15 @@ def run_dir(tmp_path, markers, joints, subjects, segment_tables, samples, weight
 def test_stage_dir_recording_holds_every_table_and_a_blueprint(tmp_path, run_dir):
     path = save_stage_rrd(run_dir, tmp_path / "out" / "run.rrd")
     got = read_back(path)
-    for entity in ("/world/take\\ 1/alice/markers", "/world/take\\ 1/bob/skeleton", "/reach/active",
-                   "/samples/paths", "/weights", "/plots/learning/loss", "/summary"):
+    for entity in (
+        "/world/take\\ 1/alice/markers",
+        "/world/take\\ 1/bob/skeleton",
+        "/reach/active",
+        "/samples/paths",
+        "/weights",
+        "/plots/learning/loss",
+        "/summary",
+    ):
         assert entity in got, entity
     summary = column(got["/summary"], "TextDocument:text")[0][0]
     assert "samples_view.parquet" in summary and "learn_metrics.json" in summary and "**iterations**: 3" in summary
@@ -402,8 +509,21 @@ def test_other_stages_lend_lookups_but_are_not_drawn(tmp_path, run_dir):
     grey = column(plain["/samples/paths"], "LineStrips3D:colors", "demo")[0]
     assert len(set(grey)) == 1  # no weights at hand: no cost to colour by
     out = tmp_path / "sample.rrd"
-    assert main(["view", str(run_dir / "sample"), "--with", str(run_dir / "segment"), "--with", str(run_dir / "learn"),
-                 "--save", str(out)]) == 0
+    assert (
+        main(
+            [
+                "view",
+                str(run_dir / "sample"),
+                "--with",
+                str(run_dir / "segment"),
+                "--with",
+                str(run_dir / "learn"),
+                "--save",
+                str(out),
+            ]
+        )
+        == 0
+    )
     got = read_back(out)
     colors = column(got["/samples/paths"], "LineStrips3D:colors", "demo")[0]
     cheap, dear = (log_rgba(c) for c in log.cost_colors(np.array([0.0, 1.0])))
@@ -436,9 +556,17 @@ def blueprint_views(path: Path) -> set[tuple[str, str]]:
 
 def test_blueprint_lays_out_the_views_of_what_was_logged(tmp_path, run_dir):
     views = blueprint_views(save_stage_rrd(run_dir, tmp_path / "run.rrd"))
-    assert {("3D", "/world/take\\ 1"), ("3D", "/reach"), ("3D", "/samples"), ("TimeSeries", "/plots/ik_rms_m"),
-            ("TimeSeries", "/plots/learning"), ("BarChart", "/weights"), ("TextDocument", "/reach/label"),
-            ("TextDocument", "/summary"), ("timeline", "time")} <= views
+    assert {
+        ("3D", "/world/take\\ 1"),
+        ("3D", "/reach"),
+        ("3D", "/samples"),
+        ("TimeSeries", "/plots/ik_rms_m"),
+        ("TimeSeries", "/plots/learning"),
+        ("BarChart", "/weights"),
+        ("TextDocument", "/reach/label"),
+        ("TextDocument", "/summary"),
+        ("timeline", "time"),
+    } <= views
     assert ("3D", "/evaluation") not in views  # no evaluation output in this run
     learn_only = blueprint_views(save_stage_rrd(run_dir / "learn", tmp_path / "learn.rrd"))
     assert not any(kind == "3D" for kind, _ in learn_only)
@@ -462,7 +590,7 @@ def test_strip_array_cuts_vertices_by_lengths():
     strips = log.strip_array(vertices, lengths).to_pylist()
     starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
     for strip, s0, n in zip(strips, starts, lengths):
-        assert_allclose(np.array(strip).reshape(-1, 3), vertices[s0:s0 + n], atol=1e-6)
+        assert_allclose(np.array(strip).reshape(-1, 3), vertices[s0 : s0 + n], atol=1e-6)
 
 
 def test_empty_stage_outputs_make_a_recording(tmp_path, segment_tables):
@@ -484,12 +612,15 @@ def test_view_command_saves_and_reports_bad_input(tmp_path, run_dir, capsys):
 
 # ------------------------------------------------------------------------------------------- real recordings
 
+
 @pytest.mark.skipif(not REAL.is_dir(), reason=f"real recordings not found at {REAL}")
 def test_real_two_person_recordings_through_import_and_ingest(tmp_path):
     """The KTH handover (OptiTrack segment poses) and the two-subject tennis C3D, imported to MCAP and ingested as
     the pipeline does, then logged and read back: a hand pose and a marker frame survive the trip."""
-    logs = [import_file(REAL / "kth_handover_sample", tmp_path / "kth.mcap", take="kth").output,
-            import_file(REAL / "ktk_kinematics_tennis_serve_2players.c3d", tmp_path / "tennis.mcap", take="tennis").output]
+    logs = [
+        import_file(REAL / "kth_handover_sample", tmp_path / "kth.mcap", take="kth").output,
+        import_file(REAL / "ktk_kinematics_tennis_serve_2players.c3d", tmp_path / "tennis.mcap", take="tennis").output,
+    ]
     tables = ingest(logs, None)
     bodies, markers = tables.bodies.to_pandas(), tables.markers.to_pandas()
 
@@ -498,7 +629,9 @@ def test_real_two_person_recordings_through_import_and_ingest(tmp_path):
         log.log_markers(rec, tables.markers)
 
     got = read_back(record(tmp_path, fn))
-    hand = bodies[(bodies["take"] == "kth") & (bodies.subject == "taker") & (bodies.body == "RHand")].sort_values("time_ns")
+    hand = bodies[(bodies["take"] == "kth") & (bodies.subject == "taker") & (bodies.body == "RHand")].sort_values(
+        "time_ns"
+    )
     translations = column(got["/world/kth/taker/bodies/RHand"], "Transform3D:translation", "time")
     assert len(translations) == len(hand) > 700
     assert_allclose(np.ravel(translations[400]), hand[["x", "y", "z"]].to_numpy()[400], atol=1e-6)

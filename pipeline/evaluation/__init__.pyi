@@ -6,5 +6,17 @@ from .metrics import JOINT_CENTRES, reach_errors
 from .replan import METHODS, Replanned, paths_frame, replan, replan_reaches
 from .truth import weight_cosine
 
-__all__ = ["JOINT_CENTRES", "METHODS", "Replanned", "dtw_distance", "evaluation_figure", "example_reaches",
-           "paths_frame", "reach_errors", "replan", "replan_reaches", "weight_cosine", "wrist_paths"]
+__all__ = [
+    "JOINT_CENTRES",
+    "METHODS",
+    "Replanned",
+    "dtw_distance",
+    "evaluation_figure",
+    "example_reaches",
+    "paths_frame",
+    "reach_errors",
+    "replan",
+    "replan_reaches",
+    "weight_cosine",
+    "wrist_paths",
+]

@@ -21,8 +21,9 @@ def example_reaches(dtw: dict[int, float], n: int = 3) -> list[tuple[int, str]]:
         return [(d, f"demo {d}") for d in order]
     picks = np.unique(np.round(np.linspace(0, len(order) - 1, n)).astype(int))
     names = {0: "best", len(order) - 1: "worst"}
-    return [(order[i], f"demo {order[i]} ({names.get(int(i), 'median' if n == 3 else f'rank {i + 1}')})")
-            for i in picks]
+    return [
+        (order[i], f"demo {order[i]} ({names.get(int(i), 'median' if n == 3 else f'rank {i + 1}')})") for i in picks
+    ]
 
 
 def wrist_paths(plans: dict[str, np.ndarray], body) -> dict[str, np.ndarray]:
@@ -39,8 +40,9 @@ def _reach_axes(human: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return along, np.array([0.0, 0.0, 1.0])
 
 
-def evaluation_figure(dtw_by_method: dict[str, np.ndarray], examples: list[tuple[str, dict[str, np.ndarray]]],
-                      title: str = ""):
+def evaluation_figure(
+    dtw_by_method: dict[str, np.ndarray], examples: list[tuple[str, dict[str, np.ndarray]]], title: str = ""
+):
     """A matplotlib Figure: DTW (m) per method as box plots over reaches (medians written beside them), and
     for each example (label, method → wrist path (N, 3), "human" included) the paths seen from above and from
     the side."""
@@ -56,13 +58,13 @@ def evaluation_figure(dtw_by_method: dict[str, np.ndarray], examples: list[tuple
     ax = fig.add_subplot(grid[0, :])
     order = sorted(methods, key=lambda m: np.median(dtw_by_method[m]))
     data = [np.asarray(dtw_by_method[m], dtype=float) * 100.0 for m in order]
-    box = ax.boxplot(data, patch_artist=True, widths=0.6, showfliers=False,
-                     medianprops={"color": "black"})  # every reach is drawn as a dot
+    box = ax.boxplot(
+        data, patch_artist=True, widths=0.6, showfliers=False, medianprops={"color": "black"}
+    )  # every reach is drawn as a dot
     for patch, m in zip(box["boxes"], order):
         patch.set_facecolor(colors[m])
         patch.set_alpha(0.6)
-    ax.set_xticks(range(1, len(order) + 1), [f"{m}\n{np.median(d):.2f} cm" for m, d in zip(order, data)],
-                  fontsize=9)
+    ax.set_xticks(range(1, len(order) + 1), [f"{m}\n{np.median(d):.2f} cm" for m, d in zip(order, data)], fontsize=9)
     ax.set_yscale("log")
     ax.set_ylabel("DTW, planned vs human\njoint-centre paths (cm, log)")
     for x, d in enumerate(data, start=1):
@@ -76,9 +78,15 @@ def evaluation_figure(dtw_by_method: dict[str, np.ndarray], examples: list[tuple
         top = fig.add_subplot(grid[1, k])
         side = fig.add_subplot(grid[2, k])
         for m, x in paths.items():
-            style = ({"color": "black", "lw": 3.0, "zorder": 5} if m == "human"
-                     else {"color": colors.get(m, "grey"), "lw": 2.2 if m == "learned" else 1.2,
-                           "zorder": 4 if m == "learned" else 3})
+            style = (
+                {"color": "black", "lw": 3.0, "zorder": 5}
+                if m == "human"
+                else {
+                    "color": colors.get(m, "grey"),
+                    "lw": 2.2 if m == "learned" else 1.2,
+                    "zorder": 4 if m == "learned" else 3,
+                }
+            )
             top.plot(x[:, 0] * 100, x[:, 1] * 100, label=m, **style)
             side.plot((x - human[0]) @ along * 100, x @ up * 100, label=m, **style)
         top.plot(*(human[[0, -1], :2].T * 100), "ko", ms=5)
@@ -94,8 +102,14 @@ def evaluation_figure(dtw_by_method: dict[str, np.ndarray], examples: list[tuple
             a.grid(alpha=0.3)
     if examples:
         handles, labels = fig.axes[1].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 5), fontsize=9,
-                   title="wrist paths (human in black; the views frame the human reach, plans leaving it are cut)")
+        fig.legend(
+            handles,
+            labels,
+            loc="outside lower center",
+            ncol=min(len(labels), 5),
+            fontsize=9,
+            title="wrist paths (human in black; the views frame the human reach, plans leaving it are cut)",
+        )
     return fig
 
 

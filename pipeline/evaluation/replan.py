@@ -36,8 +36,16 @@ class Replanned:
     hand_ik_residual_m: float = 0.0
 
 
-def replan(demo: np.ndarray, dt: float, ctx, weights: dict[str, np.ndarray], normaliser: np.ndarray,
-           params: dict, seed: int, demo_id: int) -> tuple[dict[str, np.ndarray], float]:
+def replan(
+    demo: np.ndarray,
+    dt: float,
+    ctx,
+    weights: dict[str, np.ndarray],
+    normaliser: np.ndarray,
+    params: dict,
+    seed: int,
+    demo_id: int,
+) -> tuple[dict[str, np.ndarray], float]:
     """Every method's plan of one demonstration ``(N, 15)``, and the hand path's IK residual (m).
     ``weights``: the cost-based methods' weights on the normalised features."""
     plans = {}
@@ -51,9 +59,18 @@ def replan(demo: np.ndarray, dt: float, ctx, weights: dict[str, np.ndarray], nor
     return plans, residual
 
 
-def replan_reaches(ids: np.ndarray, reaches: np.ndarray, q: np.ndarray, dt: np.ndarray, contexts: list,
-                   learned: np.ndarray, identifiable: np.ndarray, normaliser: np.ndarray, params: dict,
-                   progress: Callable[[int], None] | None = None) -> Replanned:
+def replan_reaches(
+    ids: np.ndarray,
+    reaches: np.ndarray,
+    q: np.ndarray,
+    dt: np.ndarray,
+    contexts: list,
+    learned: np.ndarray,
+    identifiable: np.ndarray,
+    normaliser: np.ndarray,
+    params: dict,
+    progress: Callable[[int], None] | None = None,
+) -> Replanned:
     """Replan demonstrations ``q`` (D, N, 15) with ids ``ids`` (D,), reach ids ``reaches`` (D,), time steps
     ``dt`` (D,) and contexts (D,) by every method of METHODS; ``learned``, ``identifiable`` and ``normaliser``
     (34,) from the weights table; ``params``: the planner's (``PLANNER_DEFAULTS``) and ``seed``.
@@ -62,12 +79,17 @@ def replan_reaches(ids: np.ndarray, reaches: np.ndarray, q: np.ndarray, dt: np.n
     weights = {m: weights[m] for m in STREAMS}
     out = Replanned()
     for demo_id, reach_id, demo, step, ctx in zip(ids, reaches, q, dt, contexts):
-        plans, residual = replan(demo, float(step), ctx, weights, normaliser, params, int(params["seed"]),
-                                 int(demo_id))
+        plans, residual = replan(demo, float(step), ctx, weights, normaliser, params, int(params["seed"]), int(demo_id))
         out.hand_ik_residual_m = max(out.hand_ik_residual_m, residual)
         for method in METHODS:
-            out.rows.append({"demo_id": int(demo_id), "reach_id": int(reach_id), "method": method,
-                             **reach_errors(plans[method], demo, ctx.active_body)})
+            out.rows.append(
+                {
+                    "demo_id": int(demo_id),
+                    "reach_id": int(reach_id),
+                    "method": method,
+                    **reach_errors(plans[method], demo, ctx.active_body),
+                }
+            )
         out.plans[int(demo_id)] = {"human": demo, **{m: plans[m] for m in METHODS}}
         if progress is not None:
             progress(1)

@@ -64,8 +64,10 @@ def read_truth(fixtures: Path, takes: list[str]) -> Truth:
             raise InputError(f"{meta_path}: weights differ from the other takes'")
         weights = w
         joints.append(read_table(fixtures / f"{take}.truth.parquet").to_pandas())
-        splits += [{"take": take, "subject": r["active"], "start_frame": r["frame_start"], "end_frame": r["frame_end"]}
-                   for r in meta["reaches"]]
+        splits += [
+            {"take": take, "subject": r["active"], "start_frame": r["frame_start"], "end_frame": r["frame_end"]}
+            for r in meta["reaches"]
+        ]
     return Truth(weights, pd.concat(joints, ignore_index=True), pd.DataFrame(splits))
 
 
@@ -80,27 +82,49 @@ def with_joint_noise(joints: pd.DataFrame, degrees: float, seed: int) -> pd.Data
 
 def cosine_to_truth(weights: pd.DataFrame, w_true: np.ndarray) -> float:
     """cos(learned, w_true ⊙ normaliser) over the identifiable features of a ``weights`` table."""
-    return weight_cosine(weights["weight"].to_numpy(), w_true, weights["normaliser"].to_numpy(),
-                         weights["identifiable"].to_numpy())
+    return weight_cosine(
+        weights["weight"].to_numpy(), w_true, weights["normaliser"].to_numpy(), weights["identifiable"].to_numpy()
+    )
 
 
 def stage_params(path: Path | None) -> dict[str, dict]:
     """The segment, sample, learn and evaluate sections of a params file, the stages' defaults filled in."""
-    return {name: resolve(stage.DEFAULTS, path, name, [])
-            for name, stage in (("segment", segment_stage), ("sample", sample_stage), ("learn", learn_stage),
-                                ("evaluate", evaluate_stage))}
+    return {
+        name: resolve(stage.DEFAULTS, path, name, [])
+        for name, stage in (
+            ("segment", segment_stage),
+            ("sample", sample_stage),
+            ("learn", learn_stage),
+            ("evaluate", evaluate_stage),
+        )
+    }
 
 
-def learned_from(joints: pd.DataFrame, subjects: pd.DataFrame, bodies: pd.DataFrame, splits: pd.DataFrame | None,
-                 params: dict[str, dict], work: Path) -> tuple[pd.DataFrame, dict]:
+def learned_from(
+    joints: pd.DataFrame,
+    subjects: pd.DataFrame,
+    bodies: pd.DataFrame,
+    splits: pd.DataFrame | None,
+    params: dict[str, dict],
+    work: Path,
+) -> tuple[pd.DataFrame, dict]:
     """segment → sample → learn in ``work``; the weights table and learn's metrics."""
-    reaches, demos, contexts = segment(joints, subjects, bodies, splits, segment_stage.settings_from_params(params["segment"]))
+    reaches, demos, contexts = segment(
+        joints, subjects, bodies, splits, segment_stage.settings_from_params(params["segment"])
+    )
     seg = work / "segment"
     segment_stage.write_outputs(reaches, demos, contexts, seg, params=params["segment"], inputs=[])
-    sample_stage.sample(seg / "demos.parquet", seg / "contexts.parquet", seg / "reaches.parquet", work / "sample",
-                        params["sample"], progress=False)
-    metrics = learn_stage.learn(work / "sample" / "features.parquet", work / "learn", params["learn"],
-                                segment_dir=work / "segment")
+    sample_stage.sample(
+        seg / "demos.parquet",
+        seg / "contexts.parquet",
+        seg / "reaches.parquet",
+        work / "sample",
+        params["sample"],
+        progress=False,
+    )
+    metrics = learn_stage.learn(
+        work / "sample" / "features.parquet", work / "learn", params["learn"], segment_dir=work / "segment"
+    )
     return read_table(work / "learn" / "weights.parquet").to_pandas(), metrics
 
 
@@ -115,16 +139,27 @@ def replanned(work: Path, w_true: np.ndarray, params: dict) -> dict[str, float]:
     truth_dir = work / "learn_true_weights"
     write_table(weights, truth_dir / "weights.parquet", contract="weights", version="1", params={}, inputs=[])
     shutil.copy(work / "learn" / "learn_metrics.json", truth_dir / "learn_metrics.json")
-    with_truth = evaluate_stage.evaluate(work / "segment", truth_dir, work / "evaluate_true_weights", params,
-                                         progress=False)
+    with_truth = evaluate_stage.evaluate(
+        work / "segment", truth_dir, work / "evaluate_true_weights", params, progress=False
+    )
     median = {m: v["dtw_m"] for m, v in learned["median"].items()}
-    return {"dtw_learned_m": median.pop("learned"), "dtw_true_m": with_truth["median"]["learned"]["dtw_m"],
-            "dtw_best_baseline_m": min(median.values())}
+    return {
+        "dtw_learned_m": median.pop("learned"),
+        "dtw_true_m": with_truth["median"]["learned"]["dtw_m"],
+        "dtw_best_baseline_m": min(median.values()),
+    }
 
 
-def acceptance(fixtures: Path, ingest: Path, retarget: Path, params: dict[str, dict],
-               noise_degrees: tuple[float, ...] = (0.001, 0.01, 0.1, 1.0), seed: int = 0,
-               methods: tuple[str, ...] = learn_stage.METHODS, progress=None) -> pd.DataFrame:
+def acceptance(
+    fixtures: Path,
+    ingest: Path,
+    retarget: Path,
+    params: dict[str, dict],
+    noise_degrees: tuple[float, ...] = (0.001, 0.01, 0.1, 1.0),
+    seed: int = 0,
+    methods: tuple[str, ...] = learn_stage.METHODS,
+    progress=None,
+) -> pd.DataFrame:
     """One row per rung and learner (``learn.method``): joints, boundaries, noise_deg, method, held-out
     reaches, training demos, cosine, NLLs, and for detected boundaries the replanned median DTWs.
 
@@ -148,11 +183,20 @@ def acceptance(fixtures: Path, ingest: Path, retarget: Path, params: dict[str, d
                 work = Path(tmp) / str(i) / method
                 with_method = {**params, "learn": {**params["learn"], "method": method}}
                 weights, metrics = learned_from(joints, subjects, bodies, splits, with_method, work)
-                rows.append({"joints": name, "boundaries": boundaries, "noise_deg": noise, "method": method,
-                             "heldout_reaches": len(metrics["heldout_reaches"]), "demos_train": metrics["demos_train"],
-                             "cosine": cosine_to_truth(weights, truth.weights), "heldout_nll": metrics["heldout_nll"],
-                             "uniform_nll": metrics["uniform_nll"],
-                             **(replanned(work, truth.weights, params["evaluate"]) if boundaries == "detected" else {})})
+                rows.append(
+                    {
+                        "joints": name,
+                        "boundaries": boundaries,
+                        "noise_deg": noise,
+                        "method": method,
+                        "heldout_reaches": len(metrics["heldout_reaches"]),
+                        "demos_train": metrics["demos_train"],
+                        "cosine": cosine_to_truth(weights, truth.weights),
+                        "heldout_nll": metrics["heldout_nll"],
+                        "uniform_nll": metrics["uniform_nll"],
+                        **(replanned(work, truth.weights, params["evaluate"]) if boundaries == "detected" else {}),
+                    }
+                )
                 if progress:
                     progress(rows[-1])
     return pd.DataFrame(rows)

@@ -33,28 +33,51 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
     a = sub.add_parser("acceptance", help="cosine of learned to true weights on the fixtures, input by input")
     a.add_argument("--out", type=Path, required=True, help="output directory (acceptance.csv)")
-    a.add_argument("--fixtures", type=Path, default=Path("datasets/fixtures"),
-                   help="folder with TAKE.truth.json and TAKE.truth.parquet (default datasets/fixtures)")
+    a.add_argument(
+        "--fixtures",
+        type=Path,
+        default=Path("datasets/fixtures"),
+        help="folder with TAKE.truth.json and TAKE.truth.parquet (default datasets/fixtures)",
+    )
     a.add_argument("--ingest", type=Path, default=Path("runs/fixtures/ingest"), help="ingest output (bodies.parquet)")
-    a.add_argument("--retarget", type=Path, default=Path("runs/fixtures/retarget"),
-                   help="retarget output (joints.parquet, subjects.parquet)")
-    a.add_argument("--params", type=Path, default=None,
-                   help="params.yaml (its segment, sample, learn and evaluate sections)")
-    a.add_argument("--noise", type=str, default="0.001,0.01,0.1,1", help="comma-separated joint noise levels in degrees")
+    a.add_argument(
+        "--retarget",
+        type=Path,
+        default=Path("runs/fixtures/retarget"),
+        help="retarget output (joints.parquet, subjects.parquet)",
+    )
+    a.add_argument(
+        "--params", type=Path, default=None, help="params.yaml (its segment, sample, learn and evaluate sections)"
+    )
+    a.add_argument(
+        "--noise", type=str, default="0.001,0.01,0.1,1", help="comma-separated joint noise levels in degrees"
+    )
     a.add_argument("--seed", type=int, default=0, help="of the added noise")
-    a.add_argument("--methods", type=str, default="matching,pi_irl",
-                   help="comma-separated learners (learn.method) to run on every rung (default matching,pi_irl)")
+    a.add_argument(
+        "--methods",
+        type=str,
+        default="matching,pi_irl",
+        help="comma-separated learners (learn.method) to run on every rung (default matching,pi_irl)",
+    )
     a.set_defaults(_experiment=_run_acceptance)
 
     pp = sub.add_parser("people", help="leave-one-person-out: learn on the others, replan each person's reaches")
     pp.add_argument("segment_dir", type=Path, help="segment output (demos, contexts, reaches) with >= 3 people")
     pp.add_argument("sample_dir", type=Path, help="sample output of the same segment output (features.parquet)")
-    pp.add_argument("--out", type=Path, required=True,
-                    help="output directory (people_evaluation.parquet, people_paths.parquet, people_summary.csv, "
-                         "people_weights.csv, people_fits.json, people.png, people.rrd)")
+    pp.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        help="output directory (people_evaluation.parquet, people_paths.parquet, people_summary.csv, "
+        "people_weights.csv, people_fits.json, people.png, people.rrd)",
+    )
     pp.add_argument("--params", type=Path, default=None, help="params.yaml (its learn and evaluate sections)")
-    pp.add_argument("--by", choices=("active", "subject"), default="active",
-                    help="a person is the reaching person's name (active, default) or take/name (subject)")
+    pp.add_argument(
+        "--by",
+        choices=("active", "subject"),
+        default="active",
+        help="a person is the reaching person's name (active, default) or take/name (subject)",
+    )
     pp.set_defaults(_experiment=_run_people)
 
 
@@ -78,8 +101,11 @@ def _plots(table: pd.DataFrame, paths: dict, scene, out: Path) -> None:
     from pipeline.human import forward_kinematics
 
     stats = table.groupby("k").agg(
-        rec_mean=("gap_recovered", "mean"), rec_std=("gap_recovered", "std"),
-        rand_mean=("gap_random", "mean"), floor_mean=("gap_floor", "mean"))
+        rec_mean=("gap_recovered", "mean"),
+        rec_std=("gap_recovered", "std"),
+        rand_mean=("gap_random", "mean"),
+        floor_mean=("gap_floor", "mean"),
+    )
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.errorbar(stats.index, stats.rec_mean, yerr=stats.rec_std, marker="o", capsize=3, label="recovered weights")
     ax.axhline(stats.rand_mean.iloc[0], color="tab:red", ls="--", label="random weights (mean)")
@@ -95,8 +121,11 @@ def _plots(table: pd.DataFrame, paths: dict, scene, out: Path) -> None:
 
     fig = plt.figure(figsize=(6, 5))
     ax = fig.add_subplot(projection="3d")
-    style = {"user": {"color": "tab:blue", "lw": 4, "alpha": 0.5}, "recovered": {"color": "tab:green", "lw": 1.5, "ls": "--"},
-             "random": {"color": "tab:red", "lw": 1.5}}
+    style = {
+        "user": {"color": "tab:blue", "lw": 4, "alpha": 0.5},
+        "recovered": {"color": "tab:green", "lw": 1.5, "ls": "--"},
+        "random": {"color": "tab:red", "lw": 1.5},
+    }
     for name, path in paths.items():
         ax.plot(*path.T, **style[name], label=f"{name} weights")
     from pipeline.human.kinematics import POINT_INDEX
@@ -131,15 +160,27 @@ def _run_acceptance(args: argparse.Namespace) -> int:
         noise = tuple(float(d) for d in args.noise.split(",")) if args.noise else ()
     except ValueError as exc:
         raise InputError(f"--noise: expected comma-separated degrees, got {args.noise!r}") from exc
-    for needed in (args.ingest / "bodies.parquet", args.retarget / "joints.parquet", args.retarget / "subjects.parquet"):
+    for needed in (
+        args.ingest / "bodies.parquet",
+        args.retarget / "joints.parquet",
+        args.retarget / "subjects.parquet",
+    ):
         if not needed.is_file():
             raise InputError(f"{needed}: not found (run the pipeline first: `dvc repro` or `mocap-ioc run`)")
     methods = tuple(m for m in args.methods.split(",") if m)
     params = stage_params(args.params)
     args.out.mkdir(parents=True, exist_ok=True)
     with tqdm(total=(4 + len(noise)) * len(methods), desc="acceptance", unit="learner", file=sys.stderr) as bar:
-        table = acceptance(args.fixtures, args.ingest, args.retarget, params, noise, args.seed, methods,
-                           progress=lambda row: bar.update(1))
+        table = acceptance(
+            args.fixtures,
+            args.ingest,
+            args.retarget,
+            params,
+            noise,
+            args.seed,
+            methods,
+            progress=lambda row: bar.update(1),
+        )
     _atomic_write(args.out / "acceptance.csv", lambda p: table.to_csv(p, index=False, float_format="%.6g"))
     with pd.option_context("display.float_format", "{:.4g}".format, "display.width", 120):
         print(table.to_string(index=False))
@@ -162,8 +203,8 @@ def _run_people(args: argparse.Namespace) -> int:
     from pipeline.features import FEATURE_NAMES
     from pipeline.io.store import published_together, read_table, write_table
     from pipeline.ioc.sampling import features_array
-    from pipeline.segment.context import contexts_by_demo
-    from pipeline.viz.recording import save_stage_rrd
+    from pipeline.segment.context_table import contexts_by_demo
+    from pipeline.viz.stage_outputs import save_stage_rrd
 
     paths = {n: args.segment_dir / f"{n}.parquet" for n in ("demos", "contexts", "reaches")}
     paths["features"] = args.sample_dir / "features.parquet"
@@ -174,27 +215,51 @@ def _run_people(args: argparse.Namespace) -> int:
     params = stage_params(args.params)
     features = features_array(tables.pop("features"), str(paths["features"]))
     with tqdm(desc="people", unit="person", file=sys.stderr) as bar:
-        result = leave_one_person_out(tables["demos"], tables["contexts"], tables["reaches"], features,
-                                      params["learn"], params["evaluate"], by=args.by,
-                                      sources=tuple(str(paths[n]) for n in ("demos", "contexts", "reaches")),
-                                      progress=lambda person: bar.set_postfix_str(person) or bar.update(1))
+        result = leave_one_person_out(
+            tables["demos"],
+            tables["contexts"],
+            tables["reaches"],
+            features,
+            params["learn"],
+            params["evaluate"],
+            by=args.by,
+            sources=tuple(str(paths[n]) for n in ("demos", "contexts", "reaches")),
+            progress=lambda person: bar.set_postfix_str(person) or bar.update(1),
+        )
     table = result.per_reach
     learned = table[table["method"] == "learned"]
     ctx = contexts_by_demo(tables["contexts"], str(paths["contexts"]))
-    examples = [(label, wrist_paths(result.plans[d], ctx[d].active_body))
-                for d, label in example_reaches(dict(zip(learned["demo_id"], learned["dtw_m"])))]
-    figure = evaluation_figure({m: g["dtw_m"].to_numpy() for m, g in table.groupby("method", sort=False)}, examples,
-                               title=f"leave one person out: {table['person'].nunique()} people, "
-                                     f"{learned.shape[0]} held-out reaches, best median first")
+    examples = [
+        (label, wrist_paths(result.plans[d], ctx[d].active_body))
+        for d, label in example_reaches(dict(zip(learned["demo_id"], learned["dtw_m"])))
+    ]
+    figure = evaluation_figure(
+        {m: g["dtw_m"].to_numpy() for m, g in table.groupby("method", sort=False)},
+        examples,
+        title=f"leave one person out: {table['person'].nunique()} people, "
+        f"{learned.shape[0]} held-out reaches, best median first",
+    )
     weights = pd.DataFrame({"feature": list(FEATURE_NAMES), **{p: w for p, w in result.weights.items()}})
     inputs = [paths["demos"], paths["contexts"], paths["reaches"]]
     with published_together(args.out, "people") as staging:
-        write_table(table, staging / "people_evaluation.parquet", contract="evaluation", version="1",
-                    params={"learn": params["learn"], "evaluate": params["evaluate"], "by": args.by}, inputs=inputs)
+        write_table(
+            table,
+            staging / "people_evaluation.parquet",
+            contract="evaluation",
+            version="1",
+            params={"learn": params["learn"], "evaluate": params["evaluate"], "by": args.by},
+            inputs=inputs,
+        )
         result.summary.to_csv(staging / "people_summary.csv", index=False, float_format="%.6g")
         weights.to_csv(staging / "people_weights.csv", index=False, float_format="%.6g")
-        write_table(paths_frame(result.plans), staging / "people_paths.parquet", contract="evaluation_paths",
-                    version="1", params={"by": args.by}, inputs=inputs)
+        write_table(
+            paths_frame(result.plans),
+            staging / "people_paths.parquet",
+            contract="evaluation_paths",
+            version="1",
+            params={"by": args.by},
+            inputs=inputs,
+        )
         figure.savefig(staging / "people.png", dpi=110)
         (staging / "people_fits.json").write_text(json.dumps(result.fits, indent=1))
     save_stage_rrd(args.out, args.out / "people.rrd", context=[args.segment_dir])
@@ -206,11 +271,15 @@ def _run_people(args: argparse.Namespace) -> int:
         print("pooled over the held-out people:")
         print(pooled.T.to_string())
     best = pooled["dtw_m"].drop("learned").idxmin()
-    print(f"learned {pooled.loc['learned', 'dtw_m']:.4f} m against the best baseline {best} "
-          f"{pooled.loc[best, 'dtw_m']:.4f} m; learned beats every baseline: "
-          f"{bool(np.all(pooled.loc['learned', 'dtw_m'] < pooled['dtw_m'].drop('learned')))}")
-    print(f"wrote {args.out / 'people_evaluation.parquet'}, people_paths.parquet, people_summary.csv, "
-          "people_weights.csv, people_fits.json, people.png, people.rrd")
+    print(
+        f"learned {pooled.loc['learned', 'dtw_m']:.4f} m against the best baseline {best} "
+        f"{pooled.loc[best, 'dtw_m']:.4f} m; learned beats every baseline: "
+        f"{bool(np.all(pooled.loc['learned', 'dtw_m'] < pooled['dtw_m'].drop('learned')))}"
+    )
+    print(
+        f"wrote {args.out / 'people_evaluation.parquet'}, people_paths.parquet, people_summary.csv, "
+        "people_weights.csv, people_fits.json, people.png, people.rrd"
+    )
     return 0
 
 
@@ -236,8 +305,12 @@ def _run_recovery(args: argparse.Namespace) -> int:
     _atomic_write(args.out / "recovery.csv", lambda p: table.to_csv(p, index=False, float_format="%.6g"))
     _plots(table, paths, scene, args.out)
     summary = table.groupby("k").agg(
-        gap_recovered_mean=("gap_recovered", "mean"), gap_recovered_std=("gap_recovered", "std"),
-        gap_random_mean=("gap_random", "mean"), gap_floor_mean=("gap_floor", "mean"), cosine_mean=("cosine", "mean"))
+        gap_recovered_mean=("gap_recovered", "mean"),
+        gap_recovered_std=("gap_recovered", "std"),
+        gap_random_mean=("gap_random", "mean"),
+        gap_floor_mean=("gap_floor", "mean"),
+        cosine_mean=("cosine", "mean"),
+    )
     with pd.option_context("display.float_format", "{:.4g}".format, "display.width", 120):
         print(summary.to_string())
     ratio = summary.gap_recovered_mean.iloc[-1] / summary.gap_random_mean.iloc[-1]

@@ -30,7 +30,7 @@ from pipeline.ioc.trajectory_matching import (
     whole_reaches,
 )
 from pipeline.planning.reach import PLANNER_DEFAULTS
-from pipeline.segment.context import contexts_by_demo
+from pipeline.segment.context_table import contexts_by_demo
 from pipeline.segment.tables import demo_arrays
 
 MIN_PEOPLE = 3
@@ -53,12 +53,19 @@ def fit_diagnostics(result: MatchingResult) -> dict:
     """What a fold's learner saw, to tell a bad fit from a bad cost: the start chosen, the mean DTW (m) of the
     compared minima's plans of the training reaches, J per joint value, the white-error std per body joint
     (deg; the floor where the data are smoother) and each training subject's fitted offset (deg)."""
-    return {"chosen": result.chosen, "planned_dtw_train_m": dict(result.planned_dtw), "loss_per_value": result.loss,
-            "train_nll": result.train_nll, "heldout_nll": result.heldout_nll,
-            "noise_std_deg": [float(x) for x in np.rad2deg(result.noise_std)],
-            "offsets_deg": {f"{take}/{active}": [round(float(x), 3) for x in np.rad2deg(o)]
-                            for (take, active), o in zip(result.subjects, result.offsets)},
-            "n_train": result.n_train}
+    return {
+        "chosen": result.chosen,
+        "planned_dtw_train_m": dict(result.planned_dtw),
+        "loss_per_value": result.loss,
+        "train_nll": result.train_nll,
+        "heldout_nll": result.heldout_nll,
+        "noise_std_deg": [float(x) for x in np.rad2deg(result.noise_std)],
+        "offsets_deg": {
+            f"{take}/{active}": [round(float(x), 3) for x in np.rad2deg(o)]
+            for (take, active), o in zip(result.subjects, result.offsets)
+        },
+        "n_train": result.n_train,
+    }
 
 
 def person_of_reach(reaches: pd.DataFrame, by: str = "active") -> pd.Series:
@@ -75,40 +82,62 @@ def person_of_reach(reaches: pd.DataFrame, by: str = "active") -> pd.Series:
 def matching_settings(learn: dict, planner: dict) -> MatchingSettings:
     """The learner's settings from the learn section of params.yaml and the evaluate section's planner."""
     return MatchingSettings(
-        trim=tuple(int(t) for t in learn["trim"]), offset_std_deg=float(learn["offset_std_deg"]),
-        noise_floor_deg=float(learn["noise_floor_deg"]), kink_step=float(learn["kink_step"]),
-        iterations=int(learn["matching_iterations"]), select_tolerance=float(learn["select_tolerance"]),
-        select_max_reaches=int(learn["select_max_reaches"]), start_reaches=int(learn.get("start_reaches", 20)),
+        trim=tuple(int(t) for t in learn["trim"]),
+        offset_std_deg=float(learn["offset_std_deg"]),
+        noise_floor_deg=float(learn["noise_floor_deg"]),
+        kink_step=float(learn["kink_step"]),
+        iterations=int(learn["matching_iterations"]),
+        select_tolerance=float(learn["select_tolerance"]),
+        select_max_reaches=int(learn["select_max_reaches"]),
+        start_reaches=int(learn.get("start_reaches", 20)),
         workers=int(learn["workers"]),
-        seed=int(learn["seed"]), planner={k: planner[k] for k in PLANNER_DEFAULTS})
+        seed=int(learn["seed"]),
+        planner={k: planner[k] for k in PLANNER_DEFAULTS},
+    )
 
 
 def summarise(per_reach: pd.DataFrame, seconds: dict[str, dict[str, float]]) -> pd.DataFrame:
     """Per person and method: reaches, median DTW, wrist and goal error (m), and the fold's learn and replan
     seconds; methods in METHODS order."""
-    summary = (per_reach.groupby(["person", "method"], sort=False)
-               .agg(reaches=("demo_id", "size"), dtw_m=("dtw_m", "median"), wrist_error_m=("wrist_error_m", "median"),
-                    goal_error_m=("goal_error_m", "median"))
-               .reset_index())
+    summary = (
+        per_reach.groupby(["person", "method"], sort=False)
+        .agg(
+            reaches=("demo_id", "size"),
+            dtw_m=("dtw_m", "median"),
+            wrist_error_m=("wrist_error_m", "median"),
+            goal_error_m=("goal_error_m", "median"),
+        )
+        .reset_index()
+    )
     summary["learn_s"] = summary["person"].map(lambda p: seconds[p]["learn"])
     summary["replan_s"] = summary["person"].map(lambda p: seconds[p]["replan"])
     order = {m: k for k, m in enumerate(METHODS)}
-    return summary.sort_values(["person", "method"], key=lambda c: c.map(order) if c.name == "method" else c,
-                               kind="stable").reset_index(drop=True)
+    return summary.sort_values(
+        ["person", "method"], key=lambda c: c.map(order) if c.name == "method" else c, kind="stable"
+    ).reset_index(drop=True)
 
 
-def leave_one_person_out(demos: pd.DataFrame, contexts: pd.DataFrame, reaches: pd.DataFrame,
-                         features: tuple[np.ndarray, np.ndarray, np.ndarray], learn: dict, planner: dict,
-                         by: str = "active", sources: tuple[str, str, str] = ("demos", "contexts", "reaches"),
-                         progress: Callable[[str], None] | None = None) -> PeopleResult:
+def leave_one_person_out(
+    demos: pd.DataFrame,
+    contexts: pd.DataFrame,
+    reaches: pd.DataFrame,
+    features: tuple[np.ndarray, np.ndarray, np.ndarray],
+    learn: dict,
+    planner: dict,
+    by: str = "active",
+    sources: tuple[str, str, str] = ("demos", "contexts", "reaches"),
+    progress: Callable[[str], None] | None = None,
+) -> PeopleResult:
     """Every fold of the experiment. ``features``: demo ids (D,), reach ids (D,) and Φ (D, K+1, 34) of the
     sampled features (``pipeline.ioc.sampling.features_array``); ``learn`` and ``planner``: the learn and
     evaluate sections; ``sources``: the tables' file names, for errors."""
     person = person_of_reach(reaches, by)
     people = sorted(person.unique())
     if len(people) < MIN_PEOPLE:
-        raise InputError(f"{sources[2]}: leave-one-person-out needs at least {MIN_PEOPLE} people, found "
-                         f"{len(people)} ({', '.join(people)}); with people named per take, try --by subject")
+        raise InputError(
+            f"{sources[2]}: leave-one-person-out needs at least {MIN_PEOPLE} people, found "
+            f"{len(people)} ({', '.join(people)}); with people named per take, try --by subject"
+        )
     _, feature_reach, phi = features
     whole = demos[demos["cut"] == 0]
     rows, weights, plans, seconds, fits = [], {}, {}, {}, {}
@@ -127,9 +156,17 @@ def leave_one_person_out(demos: pd.DataFrame, contexts: pd.DataFrame, reaches: p
         ids, reach, q, dt = demo_arrays(mine, sources[0])
         ctx = contexts_by_demo(contexts[contexts["demo_id"].isin(ids)], sources[1])
         keep = [i for i, d in enumerate(ids) if ctx.get(int(d)) is not None]
-        replanned = replan_reaches(ids[keep], reach[keep], q[keep], dt[keep], [ctx[int(ids[i])] for i in keep],
-                                   result.weights, result.identifiable, result.normaliser,
-                                   {**planner, "seed": int(planner.get("seed", 0))})
+        replanned = replan_reaches(
+            ids[keep],
+            reach[keep],
+            q[keep],
+            dt[keep],
+            [ctx[int(ids[i])] for i in keep],
+            result.weights,
+            result.identifiable,
+            result.normaliser,
+            {**planner, "seed": int(planner.get("seed", 0))},
+        )
         t2 = time.perf_counter()
         rows += [{**r, "person": p} for r in replanned.rows]
         plans |= replanned.plans
@@ -137,9 +174,17 @@ def leave_one_person_out(demos: pd.DataFrame, contexts: pd.DataFrame, reaches: p
         fits[p] = fit_diagnostics(result)
         seconds[p] = {"learn": t1 - t0, "replan": t2 - t1}
     per_reach = pd.DataFrame(rows)
-    return PeopleResult(per_reach=per_reach, summary=summarise(per_reach, seconds), weights=weights, plans=plans,
-                        fits=fits)
+    return PeopleResult(
+        per_reach=per_reach, summary=summarise(per_reach, seconds), weights=weights, plans=plans, fits=fits
+    )
 
 
-__all__ = ["MIN_PEOPLE", "PeopleResult", "fit_diagnostics", "leave_one_person_out", "matching_settings", "person_of_reach",
-           "summarise"]
+__all__ = [
+    "MIN_PEOPLE",
+    "PeopleResult",
+    "fit_diagnostics",
+    "leave_one_person_out",
+    "matching_settings",
+    "person_of_reach",
+    "summarise",
+]

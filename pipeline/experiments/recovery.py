@@ -17,9 +17,9 @@ import numpy as np
 from pipeline.features import FEATURE_NAMES, Context, trajectory_features, waypoint_cost
 from pipeline.features.normaliser import random_configuration_normaliser
 from pipeline.human import MOTION_RANGE, REST, forward_kinematics
-from pipeline.human.ik import reach_configuration
 from pipeline.human.joints import LOWER, UPPER
 from pipeline.human.kinematics import POINT_INDEX
+from pipeline.human.reach_goal import reach_configuration
 from pipeline.ioc import pi_irl
 from pipeline.planning import SmoothNoise, StompSettings, stomp
 from pipeline.planning.polish import polish
@@ -39,9 +39,13 @@ def default_user_weights() -> np.ndarray:
     """w_u on the simplex of the experiment features: keep the wrist and elbow away from the partner, move smoothly."""
     w = np.zeros(len(FEATURE_NAMES))
     prefer = {
-        "distance/wrist-wrist": 2.0, "distance/wrist-elbow": 2.0, "distance/wrist-shoulder": 1.0,
-        "distance/elbow-wrist": 1.0, "distance/wrist-pelvis": 1.0,
-        "smoothness/joint-acceleration": 1.0, "smoothness/wrist-velocity": 1.0,
+        "distance/wrist-wrist": 2.0,
+        "distance/wrist-elbow": 2.0,
+        "distance/wrist-shoulder": 1.0,
+        "distance/elbow-wrist": 1.0,
+        "distance/wrist-pelvis": 1.0,
+        "smoothness/joint-acceleration": 1.0,
+        "smoothness/wrist-velocity": 1.0,
     }
     for name, value in prefer.items():
         w[FEATURE_NAMES.index(name)] = value
@@ -104,16 +108,18 @@ def user_cost(traj: np.ndarray, w: np.ndarray, scene: Scene, normaliser: np.ndar
     return (phi @ w).reshape(traj.shape[:-2])
 
 
-def plan(w: np.ndarray, scene: Scene, normaliser: np.ndarray, settings: RecoverySettings,
-         rng: np.random.Generator) -> np.ndarray:
+def plan(
+    w: np.ndarray, scene: Scene, normaliser: np.ndarray, settings: RecoverySettings, rng: np.random.Generator
+) -> np.ndarray:
     theta0 = straight_line(scene.start, scene.goal, settings.n_waypoints)
     cost = waypoint_cost(w / normaliser, scene.context, scene.dt)
     explored = stomp(theta0, cost, settings.stomp, rng, lower=LOWER, upper=UPPER).trajectory
     return polish(explored, cost, scale=MOTION_RANGE, max_iter=settings.polish_iterations).trajectory
 
 
-def recover(demo: np.ndarray, k: int, scene: Scene, normaliser: np.ndarray, settings: RecoverySettings,
-            rng: np.random.Generator) -> np.ndarray:
+def recover(
+    demo: np.ndarray, k: int, scene: Scene, normaliser: np.ndarray, settings: RecoverySettings, rng: np.random.Generator
+) -> np.ndarray:
     """ŵ in the user's normalised units from K perturbations ε ~ N(0, σ²R⁻¹) of one demonstration."""
     idx = experiment_features()
     eps = SmoothNoise(len(demo)).sample(rng, k, settings.sigma * MOTION_RANGE)
@@ -150,10 +156,22 @@ def run(settings: RecoverySettings, progress=None):
             w_hat = recover(demo, k, scene, normaliser, settings, rng)
             replanned = plan(w_hat, scene, normaliser, settings, rng)
             gap = float(user_cost(replanned, w_user, scene, normaliser)) - c_demo
-            rows.append({"k": k, "run": run_i, "gap_recovered": gap, "gap_random": gap_random, "gap_floor": floor,
-                         "cosine": float(w_hat @ w_user / np.linalg.norm(w_hat) / np.linalg.norm(w_user))})
+            rows.append(
+                {
+                    "k": k,
+                    "run": run_i,
+                    "gap_recovered": gap,
+                    "gap_random": gap_random,
+                    "gap_floor": floor,
+                    "cosine": float(w_hat @ w_user / np.linalg.norm(w_hat) / np.linalg.norm(w_user)),
+                }
+            )
             if run_i == 0 and k == max(settings.ks):
-                paths = {"user": wrist_path(demo), "recovered": wrist_path(replanned), "random": wrist_path(random_traj)}
+                paths = {
+                    "user": wrist_path(demo),
+                    "recovered": wrist_path(replanned),
+                    "random": wrist_path(random_traj),
+                }
             if progress is not None:
                 progress.update(1)
     return rows, paths, scene

@@ -35,8 +35,12 @@ FEATURES_VERSION = "1"
 
 def _family_slices() -> dict[str, slice]:
     slices, start = {}, 0
-    for family, names in (("distance", distance.NAMES), ("visibility", visibility.NAMES),
-                          ("effort", effort.NAMES), ("smoothness", smoothness.NAMES)):
+    for family, names in (
+        ("distance", distance.NAMES),
+        ("visibility", visibility.NAMES),
+        ("effort", effort.NAMES),
+        ("smoothness", smoothness.NAMES),
+    ):
         slices[family] = slice(start, start + len(names))
         start += len(names)
     return slices
@@ -69,15 +73,18 @@ def reference_waypoint_features(q: np.ndarray, ctx: Context, dt: float) -> np.nd
     the fused kernel is tested against."""
     q = _check(q, dt)
     points, _ = forward_kinematics(q, ctx.active_body)
-    return _without_partner(np.concatenate(
-        [
-            distance.distance_features(points, ctx.passive_points),
-            visibility.visibility_features(points, ctx.passive_head, ctx.passive_gaze),
-            effort.effort_features(q, points, ctx.active_body),
-            smoothness.smoothness_features(q, points[..., POINT_INDEX["wrist_r"], :], dt),
-        ],
-        axis=-1,
-    ), ctx)
+    return _without_partner(
+        np.concatenate(
+            [
+                distance.distance_features(points, ctx.passive_points),
+                visibility.visibility_features(points, ctx.passive_head, ctx.passive_gaze),
+                effort.effort_features(q, points, ctx.active_body),
+                smoothness.smoothness_features(q, points[..., POINT_INDEX["wrist_r"], :], dt),
+            ],
+            axis=-1,
+        ),
+        ctx,
+    )
 
 
 def waypoint_features(q: np.ndarray, ctx: Context, dt: float) -> np.ndarray:
@@ -105,5 +112,16 @@ def waypoint_cost(w: np.ndarray, ctx: Context, dt: float) -> Callable[[np.ndarra
     return cost
 
 
-__all__ = ["FAMILIES", "FEATURES_VERSION", "FEATURE_NAMES", "NF", "PARTNER_FAMILIES", "PARTNER_FEATURES", "Context", "reference_waypoint_features",
-           "trajectory_features", "waypoint_cost", "waypoint_features"]
+__all__ = [
+    "FAMILIES",
+    "FEATURES_VERSION",
+    "FEATURE_NAMES",
+    "NF",
+    "PARTNER_FAMILIES",
+    "PARTNER_FEATURES",
+    "Context",
+    "reference_waypoint_features",
+    "trajectory_features",
+    "waypoint_cost",
+    "waypoint_features",
+]

@@ -32,8 +32,9 @@ class Context:
     @classmethod
     def without_partner(cls, objects: np.ndarray | None = None, active_body: Body = DEFAULT_BODY) -> Context:
         """The context of a reach made alone: no partner (its configuration a placeholder at rest)."""
-        return cls(np.zeros(NQ), np.empty((0, 3)) if objects is None else objects, active_body, DEFAULT_BODY,
-                   has_partner=False)
+        return cls(
+            np.zeros(NQ), np.empty((0, 3)) if objects is None else objects, active_body, DEFAULT_BODY, has_partner=False
+        )
 
     def __post_init__(self) -> None:
         passive_q = np.array(self.passive_q, dtype=np.float64)

@@ -22,7 +22,10 @@ from pipeline.human.kinematics import POINT_INDEX
 
 #: (short name, point name) of the four points compared, in feature order.
 POINTS: tuple[tuple[str, str], ...] = (
-    ("pelvis", "pelvis"), ("wrist", "wrist_r"), ("elbow", "elbow_r"), ("shoulder", "shoulder_r"),
+    ("pelvis", "pelvis"),
+    ("wrist", "wrist_r"),
+    ("elbow", "elbow_r"),
+    ("shoulder", "shoulder_r"),
 )
 POINT_IDS = np.array([POINT_INDEX[p] for _, p in POINTS])
 

@@ -82,16 +82,20 @@ _SIN_B, _COS_B = np.sin(_DISCOMFORT_B), np.cos(_DISCOMFORT_B)
 @intrinsic
 def _float_bits(typingctx, x):
     """The IEEE-754 bits of a float64 as an int64."""
+
     def codegen(context, builder, signature, args):
         return builder.bitcast(args[0], context.get_value_type(types.int64))
+
     return types.int64(types.float64), codegen
 
 
 @intrinsic
 def _bits_float(typingctx, bits):
     """The float64 whose IEEE-754 bits are the int64 ``bits``."""
+
     def codegen(context, builder, signature, args):
         return builder.bitcast(args[0], context.get_value_type(types.float64))
+
     return types.float64(types.int64), codegen
 
 
@@ -146,30 +150,55 @@ def _acos(x):
     return _PIO2_HI - (asin - _PIO2_LO)
 
 
-
 @numba.njit(fastmath=_FAST, error_model="numpy", cache=True, inline="always")
 def _rotate(R, k, s, c):
     """R · Rot(e_k, θ) for a row-major 3×3 rotation R held as a 9-tuple, s = sin θ, c = cos θ."""
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
     if k == 0:
-        return (r00, c * r01 + s * r02, c * r02 - s * r01,
-                r10, c * r11 + s * r12, c * r12 - s * r11,
-                r20, c * r21 + s * r22, c * r22 - s * r21)
+        return (
+            r00,
+            c * r01 + s * r02,
+            c * r02 - s * r01,
+            r10,
+            c * r11 + s * r12,
+            c * r12 - s * r11,
+            r20,
+            c * r21 + s * r22,
+            c * r22 - s * r21,
+        )
     if k == 1:
-        return (c * r00 - s * r02, r01, c * r02 + s * r00,
-                c * r10 - s * r12, r11, c * r12 + s * r10,
-                c * r20 - s * r22, r21, c * r22 + s * r20)
-    return (c * r00 + s * r01, c * r01 - s * r00, r02,
-            c * r10 + s * r11, c * r11 - s * r10, r12,
-            c * r20 + s * r21, c * r21 - s * r20, r22)
+        return (
+            c * r00 - s * r02,
+            r01,
+            c * r02 + s * r00,
+            c * r10 - s * r12,
+            r11,
+            c * r12 + s * r10,
+            c * r20 - s * r22,
+            r21,
+            c * r22 + s * r20,
+        )
+    return (
+        c * r00 + s * r01,
+        c * r01 - s * r00,
+        r02,
+        c * r10 + s * r11,
+        c * r11 - s * r10,
+        r12,
+        c * r20 + s * r21,
+        c * r21 - s * r20,
+        r22,
+    )
 
 
 @numba.njit(fastmath=_FAST, error_model="numpy", cache=True, inline="always")
 def _apply(R, o, v0, v1, v2):
     """o + R v."""
-    return (o[0] + R[0] * v0 + R[1] * v1 + R[2] * v2,
-            o[1] + R[3] * v0 + R[4] * v1 + R[5] * v2,
-            o[2] + R[6] * v0 + R[7] * v1 + R[8] * v2)
+    return (
+        o[0] + R[0] * v0 + R[1] * v1 + R[2] * v2,
+        o[1] + R[3] * v0 + R[4] * v1 + R[5] * v2,
+        o[2] + R[6] * v0 + R[7] * v1 + R[8] * v2,
+    )
 
 
 @numba.njit(fastmath=_FAST, error_model="numpy", cache=True, inline="always")
@@ -241,10 +270,24 @@ def _kinematics(ws, nb, chain, rest_com):
         P = _rotate(P, _K[4], _S[4] * ws[sn + 4 * B + b], ws[cs + 4 * B + b])
         P = _rotate(P, _K[5], _S[5] * ws[sn + 5 * B + b], ws[cs + 5 * B + b])
         p = (_S[0] * ws[q + b], _S[1] * ws[q + B + b], _S[2] * ws[q + 2 * B + b])
-        s = (ws[sn + 6 * B + b], ws[sn + 7 * B + b], ws[sn + 8 * B + b], ws[sn + 9 * B + b],
-             ws[sn + 10 * B + b], ws[sn + 11 * B + b], ws[sn + 12 * B + b])
-        c = (ws[cs + 6 * B + b], ws[cs + 7 * B + b], ws[cs + 8 * B + b], ws[cs + 9 * B + b],
-             ws[cs + 10 * B + b], ws[cs + 11 * B + b], ws[cs + 12 * B + b])
+        s = (
+            ws[sn + 6 * B + b],
+            ws[sn + 7 * B + b],
+            ws[sn + 8 * B + b],
+            ws[sn + 9 * B + b],
+            ws[sn + 10 * B + b],
+            ws[sn + 11 * B + b],
+            ws[sn + 12 * B + b],
+        )
+        c = (
+            ws[cs + 6 * B + b],
+            ws[cs + 7 * B + b],
+            ws[cs + 8 * B + b],
+            ws[cs + 9 * B + b],
+            ws[cs + 10 * B + b],
+            ws[cs + 11 * B + b],
+            ws[cs + 12 * B + b],
+        )
         sr, sl, er, el, wr, wl, cu, cf = _body_chain(s, c, chain)
         ws[x + b], ws[x + B + b], ws[x + 2 * B + b] = p
         # written out: a loop over the tuple of points would not vectorise
@@ -260,7 +303,7 @@ def _kinematics(ws, nb, chain, rest_com):
 
 @numba.njit(fastmath=_FAST, error_model="numpy", nogil=True, cache=True, inline="always")
 def _row(ws, r):
-    return ws[r * BLOCK:(r + 1) * BLOCK]
+    return ws[r * BLOCK : (r + 1) * BLOCK]
 
 
 @numba.njit(fastmath=_FAST, error_model="numpy", nogil=True, cache=True)
@@ -352,8 +395,16 @@ def _configuration_features(q, chain, rest_com, passive, sight, seg_w2, disp_w, 
         for a in range(4):
             r = _X + _DISTANCE_ROWS[a]
             for p in range(4):
-                _proximity_row(_row(ws, r), _row(ws, r + 1), _row(ws, r + 2),
-                               passive[3 * p], passive[3 * p + 1], passive[3 * p + 2], _row(ws, _PHI + 4 * a + p), nb)
+                _proximity_row(
+                    _row(ws, r),
+                    _row(ws, r + 1),
+                    _row(ws, r + 2),
+                    passive[3 * p],
+                    passive[3 * p + 1],
+                    passive[3 * p + 2],
+                    _row(ws, _PHI + 4 * a + p),
+                    nb,
+                )
         for k in range(7):
             r = _X + _VISIBILITY_ROWS[k]
             _off_gaze_row(_row(ws, r), _row(ws, r + 1), _row(ws, r + 2), sight, _row(ws, _PHI + 16 + k), nb)
@@ -361,8 +412,16 @@ def _configuration_features(q, chain, rest_com, passive, sight, seg_w2, disp_w, 
         displacement[:] = 0.0
         discomfort[:] = 0.0
         for m in range(_N_BODY_JOINTS):
-            _joint_effort_row(_row(ws, _Q + _FIRST_BODY_JOINT + m), disp_w[m], rest_q[m], hi[m],
-                              1.0 / (hi[m] - lo[m]), displacement, discomfort, nb)
+            _joint_effort_row(
+                _row(ws, _Q + _FIRST_BODY_JOINT + m),
+                disp_w[m],
+                rest_q[m],
+                hi[m],
+                1.0 / (hi[m] - lo[m]),
+                displacement,
+                discomfort,
+                nb,
+            )
         dhu, dhf = _row(ws, _DH), _row(ws, _DH + 1)
         for b in range(nb):
             potential[b] = seg_w2[0] * dhu[b] * dhu[b] + seg_w2[1] * dhf[b] * dhf[b]
@@ -454,9 +513,18 @@ def fused_waypoint_features(q: np.ndarray, ctx: Context, dt: float) -> np.ndarra
     out = np.empty((t, n, NF))
     wrist = np.empty((t, n, 3))
     _configuration_features(
-        q.reshape(t * n, NQ), chain, _rest_com_in_pelvis(chain), passive,
-        np.concatenate([ctx.passive_head, ctx.passive_gaze]), effort.segment_weights(body) ** 2,
-        effort.DISPLACEMENT_WEIGHTS / MOTION_RANGE[bj], LOWER[bj], UPPER[bj], REST[bj],
-        out.reshape(t * n, NF), wrist.reshape(t * n, 3))
+        q.reshape(t * n, NQ),
+        chain,
+        _rest_com_in_pelvis(chain),
+        passive,
+        np.concatenate([ctx.passive_head, ctx.passive_gaze]),
+        effort.segment_weights(body) ** 2,
+        effort.DISPLACEMENT_WEIGHTS / MOTION_RANGE[bj],
+        LOWER[bj],
+        UPPER[bj],
+        REST[bj],
+        out.reshape(t * n, NF),
+        wrist.reshape(t * n, 3),
+    )
     _smoothness(q, wrist, smoothness.JOINT_SCALE, float(dt), out)
     return out

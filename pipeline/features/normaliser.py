@@ -24,8 +24,9 @@ def random_configurations(rng: np.random.Generator, n: int, base_q: np.ndarray =
     return q
 
 
-def random_smooth_trajectories(rng: np.random.Generator, n: int, n_waypoints: int,
-                               base_q: np.ndarray = REST) -> np.ndarray:
+def random_smooth_trajectories(
+    rng: np.random.Generator, n: int, n_waypoints: int, base_q: np.ndarray = REST
+) -> np.ndarray:
     """n reaches ``(n, N, 15)``: a minimum-jerk blend between two random configurations plus a
     half-sine detour of up to a quarter of each joint's range, clipped to the limits."""
     start = random_configurations(rng, n, base_q)
@@ -44,9 +45,16 @@ def _spread(phi: np.ndarray) -> np.ndarray:
     return np.where(constant, 1.0, phi.std(axis=0))
 
 
-def random_configuration_normaliser(ctx: Context, rng: np.random.Generator, n: int = 20_000, *,
-                                    base_q: np.ndarray = REST, dt: float = 0.01, n_waypoints: int = 100,
-                                    n_trajectories: int = 200) -> np.ndarray:
+def random_configuration_normaliser(
+    ctx: Context,
+    rng: np.random.Generator,
+    n: int = 20_000,
+    *,
+    base_q: np.ndarray = REST,
+    dt: float = 0.01,
+    n_waypoints: int = 100,
+    n_trajectories: int = 200,
+) -> np.ndarray:
     """Spread of each feature's rate φ_k, ``(34,)`` in the order of FEATURE_NAMES (zero spread → 1).
 
     ``n`` random configurations give the distance, visibility and effort spreads;

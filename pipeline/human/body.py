@@ -85,8 +85,9 @@ DEFAULT_BODY = Body.from_stature()
 LENGTH_TOLERANCE = 0.25
 
 
-def segment_bounds(stature: float, measured: dict[str, float] | None = None,
-                   tolerance: float = LENGTH_TOLERANCE) -> dict[str, tuple[float, float, float, str]]:
+def segment_bounds(
+    stature: float, measured: dict[str, float] | None = None, tolerance: float = LENGTH_TOLERANCE
+) -> dict[str, tuple[float, float, float, str]]:
     """Per segment: (lowest, highest, expected length, where the expectation comes from).
 
     The expectation is a measured length where one is given (e.g. tape-measured), else the stature fraction
@@ -106,14 +107,16 @@ def segment_bounds(stature: float, measured: dict[str, float] | None = None,
     return out
 
 
-def implausible_segments(body: Body, bounds: dict[str, tuple[float, float, float, str]],
-                         segments: tuple[str, ...] | None = None) -> list[str]:
+def implausible_segments(
+    body: Body, bounds: dict[str, tuple[float, float, float, str]], segments: tuple[str, ...] | None = None
+) -> list[str]:
     """One line per segment of ``body`` (those in ``segments``, default all) outside its bounds."""
     lines = []
     for name in segments or tuple(bounds):
         lo, hi, expected, source = bounds[name]
         length = getattr(body, name)
         if not lo <= length <= hi:
-            lines.append(f"{name} {length:.3f} m against {expected:.3f} m expected ({source}; allowed "
-                         f"{lo:.3f}-{hi:.3f} m)")
+            lines.append(
+                f"{name} {length:.3f} m against {expected:.3f} m expected ({source}; allowed {lo:.3f}-{hi:.3f} m)"
+            )
     return lines

@@ -61,16 +61,42 @@ BODY_JOINTS = np.arange(6, NQ)
 
 _deg = np.deg2rad
 LOWER = np.array(
-    [-5.0, -5.0, 0.3, -np.pi, _deg(-30), _deg(-30),
-     _deg(-30), _deg(-35), _deg(-45),
-     _deg(-60), _deg(-40), _deg(-90),
-     _deg(0), _deg(-70), _deg(-30)]
+    [
+        -5.0,
+        -5.0,
+        0.3,
+        -np.pi,
+        _deg(-30),
+        _deg(-30),
+        _deg(-30),
+        _deg(-35),
+        _deg(-45),
+        _deg(-60),
+        _deg(-40),
+        _deg(-90),
+        _deg(0),
+        _deg(-70),
+        _deg(-30),
+    ]
 )
 UPPER = np.array(
-    [5.0, 5.0, 1.3, np.pi, _deg(60), _deg(30),
-     _deg(90), _deg(35), _deg(45),
-     _deg(180), _deg(85), _deg(70),
-     _deg(145), _deg(80), _deg(20)]
+    [
+        5.0,
+        5.0,
+        1.3,
+        np.pi,
+        _deg(60),
+        _deg(30),
+        _deg(90),
+        _deg(35),
+        _deg(45),
+        _deg(180),
+        _deg(85),
+        _deg(70),
+        _deg(145),
+        _deg(80),
+        _deg(20),
+    ]
 )
 
 #: a typical excursion of each joint during a reach: the joint range, except the pelvis

@@ -18,8 +18,17 @@ from pipeline.human.joints import AXES, NQ, PRISMATIC
 
 #: the points the features, retargeting and evaluation use; index with POINT_INDEX.
 POINT_NAMES: tuple[str, ...] = (
-    "pelvis", "torso", "neck", "head",
-    "shoulder_r", "shoulder_l", "elbow_r", "elbow_l", "wrist_r", "wrist_l", "hand_r",
+    "pelvis",
+    "torso",
+    "neck",
+    "head",
+    "shoulder_r",
+    "shoulder_l",
+    "elbow_r",
+    "elbow_l",
+    "wrist_r",
+    "wrist_l",
+    "hand_r",
 )
 POINT_INDEX: dict[str, int] = {name: i for i, name in enumerate(POINT_NAMES)}
 NP = len(POINT_NAMES)
@@ -85,9 +94,15 @@ def chain_frames(q, joint_off, axis_index, axis_sign, is_prismatic, Rs, ps):
     A revolute joint's pivot is ps[j]; a joint's world axis is ``axis_sign[j] * Rs[j][:, axis_index[j]]``
     (rotating about an axis leaves that column unchanged).
     """
-    r00 = 1.0; r01 = 0.0; r02 = 0.0  # noqa: E702 - the running rotation, unrolled for speed
-    r10 = 0.0; r11 = 1.0; r12 = 0.0  # noqa: E702
-    r20 = 0.0; r21 = 0.0; r22 = 1.0  # noqa: E702
+    r00 = 1.0
+    r01 = 0.0
+    r02 = 0.0  # noqa: E702 - the running rotation, unrolled for speed
+    r10 = 0.0
+    r11 = 1.0
+    r12 = 0.0  # noqa: E702
+    r20 = 0.0
+    r21 = 0.0
+    r22 = 1.0  # noqa: E702
     p0 = 0.0
     p1 = 0.0
     p2 = 0.0
@@ -99,9 +114,15 @@ def chain_frames(q, joint_off, axis_index, axis_sign, is_prismatic, Rs, ps):
         p0 += r00 * o0 + r01 * o1 + r02 * o2
         p1 += r10 * o0 + r11 * o1 + r12 * o2
         p2 += r20 * o0 + r21 * o1 + r22 * o2
-        R[0, 0] = r00; R[0, 1] = r01; R[0, 2] = r02  # noqa: E702
-        R[1, 0] = r10; R[1, 1] = r11; R[1, 2] = r12  # noqa: E702
-        R[2, 0] = r20; R[2, 1] = r21; R[2, 2] = r22  # noqa: E702
+        R[0, 0] = r00
+        R[0, 1] = r01
+        R[0, 2] = r02  # noqa: E702
+        R[1, 0] = r10
+        R[1, 1] = r11
+        R[1, 2] = r12  # noqa: E702
+        R[2, 0] = r20
+        R[2, 1] = r21
+        R[2, 2] = r22  # noqa: E702
         k = axis_index[j]
         sg = axis_sign[j]
         if is_prismatic[j]:
@@ -119,9 +140,15 @@ def chain_frames(q, joint_off, axis_index, axis_sign, is_prismatic, Rs, ps):
                 rb = R[r, b]
                 R[r, a] = c * ra + s * rb
                 R[r, b] = c * rb - s * ra
-        r00 = R[0, 0]; r01 = R[0, 1]; r02 = R[0, 2]  # noqa: E702
-        r10 = R[1, 0]; r11 = R[1, 1]; r12 = R[1, 2]  # noqa: E702
-        r20 = R[2, 0]; r21 = R[2, 1]; r22 = R[2, 2]  # noqa: E702
+        r00 = R[0, 0]
+        r01 = R[0, 1]
+        r02 = R[0, 2]  # noqa: E702
+        r10 = R[1, 0]
+        r11 = R[1, 1]
+        r12 = R[1, 2]  # noqa: E702
+        r20 = R[2, 0]
+        r21 = R[2, 1]
+        r22 = R[2, 2]  # noqa: E702
         for r in range(3):
             for cc in range(3):
                 Rs[j, r, cc] = R[r, cc]
@@ -131,8 +158,20 @@ def chain_frames(q, joint_off, axis_index, axis_sign, is_prismatic, Rs, ps):
 
 
 @numba.njit(cache=True, nogil=True)
-def _fk_kernel(q, joint_off, point_frame, point_off, axis_index, axis_sign, is_prismatic,
-               points, gaze, joint_axes, joint_origins, with_joints):
+def _fk_kernel(
+    q,
+    joint_off,
+    point_frame,
+    point_off,
+    axis_index,
+    axis_sign,
+    is_prismatic,
+    points,
+    gaze,
+    joint_axes,
+    joint_origins,
+    with_joints,
+):
     n = q.shape[0]
     Rs = np.empty((NQ, 3, 3))
     ps = np.empty((NQ, 3))
@@ -146,8 +185,12 @@ def _fk_kernel(q, joint_off, point_frame, point_off, axis_index, axis_sign, is_p
         for m in range(point_frame.shape[0]):
             f = point_frame[m]
             for r in range(3):
-                points[i, m, r] = (ps[f, r] + Rs[f, r, 0] * point_off[m, 0]
-                                   + Rs[f, r, 1] * point_off[m, 1] + Rs[f, r, 2] * point_off[m, 2])
+                points[i, m, r] = (
+                    ps[f, r]
+                    + Rs[f, r, 0] * point_off[m, 0]
+                    + Rs[f, r, 1] * point_off[m, 1]
+                    + Rs[f, r, 2] * point_off[m, 2]
+                )
         gaze[i, 0] = Rs[GAZE_FRAME, 0, 0]
         gaze[i, 1] = Rs[GAZE_FRAME, 1, 0]
         gaze[i, 2] = Rs[GAZE_FRAME, 2, 0]
@@ -165,8 +208,20 @@ def _run(q: np.ndarray, body: Body, with_joints: bool):
     shape_j = (n, NQ, 3) if with_joints else (1, NQ, 3)
     axes = np.empty(shape_j)
     origins = np.empty(shape_j)
-    _fk_kernel(flat, joint_offsets(body), _POINT_FRAME, point_offsets(body), _AXIS_INDEX, _AXIS_SIGN,
-               _IS_PRISMATIC, points, gaze, axes, origins, with_joints)
+    _fk_kernel(
+        flat,
+        joint_offsets(body),
+        _POINT_FRAME,
+        point_offsets(body),
+        _AXIS_INDEX,
+        _AXIS_SIGN,
+        _IS_PRISMATIC,
+        points,
+        gaze,
+        axes,
+        origins,
+        with_joints,
+    )
     return batch, points, gaze, axes, origins
 
 

@@ -102,8 +102,9 @@ class MarkerSet:
     @property
     def segments_observed(self) -> tuple[str, ...]:
         """The model segments any marker, body or joint centre of the set rides on."""
-        return tuple(s for s in SEGMENT_FRAMES if any(p.segment == s for p in (*self.markers, *self.bodies,
-                                                                                  *self.joint_centres)))
+        return tuple(
+            s for s in SEGMENT_FRAMES if any(p.segment == s for p in (*self.markers, *self.bodies, *self.joint_centres))
+        )
 
     @property
     def marker_names(self) -> tuple[str, ...]:
@@ -152,14 +153,25 @@ def _spec(cls, name: str, entry: dict, where: str, **extra):
         raise InputError(f"{where}: weight {weight} must be ≥ 0")
     cluster = entry.get("cluster")
     if cls is PointSpec:
-        extra = {"cluster": None if cluster is None else str(cluster),
-                 "placed": bool(entry.get("placed", False)) or cluster is not None, **extra}
-    return cls(name=str(name), segment=segment, frame=SEGMENT_FRAMES[segment], offset_map=_offset_map(entry, where),
-               weight=weight, mirror=str(entry.get("mirror", name)), **extra)
+        extra = {
+            "cluster": None if cluster is None else str(cluster),
+            "placed": bool(entry.get("placed", False)) or cluster is not None,
+            **extra,
+        }
+    return cls(
+        name=str(name),
+        segment=segment,
+        frame=SEGMENT_FRAMES[segment],
+        offset_map=_offset_map(entry, where),
+        weight=weight,
+        mirror=str(entry.get("mirror", name)),
+        **extra,
+    )
 
 
-def _joint_centres(doc: dict, source: str, clusters: dict[str, tuple[str, ...]],
-                   landmarks: dict[str, str]) -> tuple[JointCentreSpec, ...]:
+def _joint_centres(
+    doc: dict, source: str, clusters: dict[str, tuple[str, ...]], landmarks: dict[str, str]
+) -> tuple[JointCentreSpec, ...]:
     out = []
     markers = {m for ms in clusters.values() for m in ms}
     for name, entry in (doc.get("joint_centres") or {}).items():
@@ -171,18 +183,29 @@ def _joint_centres(doc: dict, source: str, clusters: dict[str, tuple[str, ...]],
             raise InputError(f"{where}: 'from' must list the landmarks or cluster markers it is the mean of")
         unknown = [p for p in parts if p not in landmarks and p not in markers and p not in clusters]
         if unknown:
-            raise InputError(f"{where}: 'from' names {', '.join(map(str, unknown))}, neither a landmark, a cluster "
-                             "nor a cluster marker of the set")
+            raise InputError(
+                f"{where}: 'from' names {', '.join(map(str, unknown))}, neither a landmark, a cluster "
+                "nor a cluster marker of the set"
+            )
         cluster = entry.get("cluster")
         if cluster not in clusters:
-            raise InputError(f"{where}: cluster {cluster!r} is not one of the set's clusters "
-                             f"({', '.join(clusters) or 'none'})")
+            raise InputError(
+                f"{where}: cluster {cluster!r} is not one of the set's clusters ({', '.join(clusters) or 'none'})"
+            )
         shift = entry.get("shift", [0.0, 0.0, 0.0])
         if not isinstance(shift, list) or len(shift) != 3:
             raise InputError(f"{where}: shift must be [x, y, z] in metres, got {shift!r}")
-        out.append(_spec(JointCentreSpec, name, {k: v for k, v in entry.items() if k != "cluster"},
-                         f"{source}: joint_centres", parts=tuple(map(str, parts)),
-                         shift=tuple(float(v) for v in shift), cluster=str(cluster)))
+        out.append(
+            _spec(
+                JointCentreSpec,
+                name,
+                {k: v for k, v in entry.items() if k != "cluster"},
+                f"{source}: joint_centres",
+                parts=tuple(map(str, parts)),
+                shift=tuple(float(v) for v in shift),
+                cluster=str(cluster),
+            )
+        )
     return tuple(out)
 
 
@@ -203,20 +226,31 @@ def parse_markerset(doc: dict, source: str) -> MarkerSet:
             clusters.setdefault(m.cluster, []).append(m.name)
     for cluster, names in clusters.items():
         if len(names) < 3:
-            raise InputError(f"{source}: cluster {cluster!r} has {len(names)} markers ({', '.join(names)}); "
-                             "a rigid fit needs at least 3")
+            raise InputError(
+                f"{source}: cluster {cluster!r} has {len(names)} markers ({', '.join(names)}); "
+                "a rigid fit needs at least 3"
+            )
     landmarks, landmark_mirrors = {}, {}
     for name, entry in (doc.get("landmarks") or {}).items():
         cluster = entry.get("cluster") if isinstance(entry, dict) else None
         if cluster not in clusters:
-            raise InputError(f"{source}: landmarks: {name}: cluster {cluster!r} is not one of the set's clusters "
-                             f"({', '.join(clusters) or 'none'})")
+            raise InputError(
+                f"{source}: landmarks: {name}: cluster {cluster!r} is not one of the set's clusters "
+                f"({', '.join(clusters) or 'none'})"
+            )
         landmarks[str(name)] = str(cluster)
         landmark_mirrors[str(name)] = str(entry.get("mirror", name))
     frozen = {k: tuple(v) for k, v in clusters.items()}
-    return MarkerSet(name=str(doc["name"]), description=str(doc.get("description", "")).strip(),
-                     markers=markers, bodies=bodies, source=source, landmarks=landmarks,
-                     joint_centres=_joint_centres(doc, source, frozen, landmarks), landmark_mirrors=landmark_mirrors)
+    return MarkerSet(
+        name=str(doc["name"]),
+        description=str(doc.get("description", "")).strip(),
+        markers=markers,
+        bodies=bodies,
+        source=source,
+        landmarks=landmarks,
+        joint_centres=_joint_centres(doc, source, frozen, landmarks),
+        landmark_mirrors=landmark_mirrors,
+    )
 
 
 def available_markersets() -> list[str]:
@@ -229,7 +263,9 @@ def load_markerset(name_or_path: str | Path) -> MarkerSet:
     if not path.suffix:
         path = MARKERSET_DIR / f"{path}.yaml"
     if not path.is_file():
-        raise InputError(f"marker set {name_or_path!r}: no file {path} (known sets: {', '.join(available_markersets())})")
+        raise InputError(
+            f"marker set {name_or_path!r}: no file {path} (known sets: {', '.join(available_markersets())})"
+        )
     try:
         doc = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:

@@ -18,8 +18,11 @@ def _joint_model(kind: str, axis: tuple[float, float, float]) -> pin.JointModel:
     k = int(np.argmax(np.abs(axis)))
     positive = axis[k] > 0
     if kind == "P":
-        return [pin.JointModelPX, pin.JointModelPY, pin.JointModelPZ][k]() if positive else (
-            pin.JointModelPrismaticUnaligned(np.array(axis, dtype=float)))
+        return (
+            [pin.JointModelPX, pin.JointModelPY, pin.JointModelPZ][k]()
+            if positive
+            else (pin.JointModelPrismaticUnaligned(np.array(axis, dtype=float)))
+        )
     if positive:
         return [pin.JointModelRX, pin.JointModelRY, pin.JointModelRZ][k]()
     return pin.JointModelRevoluteUnaligned(np.array(axis, dtype=float))
@@ -34,8 +37,9 @@ def build_model(body: Body = DEFAULT_BODY) -> pin.Model:
     for j, (name, kind, axis) in enumerate(JOINTS):
         placement = pin.SE3(np.eye(3), offsets[j])
         big = np.array([1e3])
-        parent = model.addJoint(parent, _joint_model(kind, axis), placement, name,
-                                big, big, np.array([LOWER[j]]), np.array([UPPER[j]]))
+        parent = model.addJoint(
+            parent, _joint_model(kind, axis), placement, name, big, big, np.array([LOWER[j]]), np.array([UPPER[j]])
+        )
     for name, frame, offset in zip(POINT_NAMES, _POINT_FRAME, point_offsets(body)):
         joint_id = int(frame) + 1  # pinocchio's joint 0 is the universe
         model.addFrame(pin.Frame(name, joint_id, pin.SE3(np.eye(3), offset), pin.FrameType.OP_FRAME))

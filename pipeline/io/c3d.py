@@ -16,7 +16,7 @@ import ezc3d
 import numpy as np
 
 from pipeline.errors import InputError
-from pipeline.io.recording import MarkerStream, Recording
+from pipeline.io.lab_recording import MarkerStream, Recording
 
 METRES_PER_UNIT: dict[str, float] = {"m": 1.0, "cm": 1e-2, "mm": 1e-3}
 

@@ -77,8 +77,9 @@ def read_json(path: str | os.PathLike, what: str = "JSON file", *, expect: type 
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from exc
     if not isinstance(value, expect):
-        raise InputError(f"{path}: expected a JSON {'object' if expect is dict else expect.__name__}, "
-                         f"got {type(value).__name__}")
+        raise InputError(
+            f"{path}: expected a JSON {'object' if expect is dict else expect.__name__}, got {type(value).__name__}"
+        )
     return value
 
 

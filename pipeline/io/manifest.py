@@ -31,7 +31,7 @@ _MATCH_KEYS = {"marker_prefix", "rigid_body_prefix", "rigid_bodies", "frame_pref
 
 
 def _strip(name: str, prefix: str) -> str | None:
-    return name[len(prefix):] if prefix and name.startswith(prefix) else None
+    return name[len(prefix) :] if prefix and name.startswith(prefix) else None
 
 
 @dataclass(frozen=True)
@@ -53,13 +53,23 @@ class Subject:
     segment_lengths: dict[str, float] = field(default_factory=dict)  # measured, metres
 
     @classmethod
-    def by_convention(cls, name: str, role: str, markerset: str | None = None,
-                      segments: dict[str, str] | None = None, **body) -> Subject:
+    def by_convention(
+        cls, name: str, role: str, markerset: str | None = None, segments: dict[str, str] | None = None, **body
+    ) -> Subject:
         """The names this project's writer and the common drivers use for ``name``; ``body``: stature_m,
         mass_kg, segment_lengths."""
-        return cls(name, role, markerset, dict(segments or {}), marker_prefix=f"{name}:",
-                   rigid_body_prefix=f"{name}:", rigid_bodies={name: name},
-                   frame_prefixes=(f"vicon/{name}/", f"{name}/"), topic_prefix=f"/{name}/", **body)
+        return cls(
+            name,
+            role,
+            markerset,
+            dict(segments or {}),
+            marker_prefix=f"{name}:",
+            rigid_body_prefix=f"{name}:",
+            rigid_bodies={name: name},
+            frame_prefixes=(f"vicon/{name}/", f"{name}/"),
+            topic_prefix=f"/{name}/",
+            **body,
+        )
 
     def marker(self, topic: str, name: str) -> str | None:
         """This subject's label for marker ``name`` seen on ``topic``, or None if it is not this subject's."""
@@ -88,7 +98,7 @@ class Subject:
             for suffix in POSE_TOPIC_SUFFIXES:
                 topic = topic.removesuffix(suffix)
             if (topic + "/").startswith(self.topic_prefix):
-                return (topic + "/")[len(self.topic_prefix):].strip("/") or self.name
+                return (topic + "/")[len(self.topic_prefix) :].strip("/") or self.name
         return None
 
 
@@ -195,8 +205,7 @@ def _number(value, source: str, where: str, bounds: tuple[float, float], unit: s
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise _fail(source, where, f"expected a number ({unit}), got {value!r}")
     if not bounds[0] <= value <= bounds[1]:
-        raise _fail(source, where, f"{value:g} {unit} is outside {bounds[0]:g}–{bounds[1]:g} {unit} "
-                    f"(a unit mistake?)")
+        raise _fail(source, where, f"{value:g} {unit} is outside {bounds[0]:g}–{bounds[1]:g} {unit} (a unit mistake?)")
     return float(value)
 
 
@@ -212,10 +221,12 @@ def _body_fields(raw: dict, source: str, where: str) -> dict:
             raise _fail(source, f"{where}.segment_lengths", f"expected a mapping segment -> metres, got {lengths!r}")
         unknown = sorted(set(lengths) - set(LENGTH_KEYS))
         if unknown:
-            raise _fail(source, f"{where}.segment_lengths.{unknown[0]}",
-                        f"unknown segment (known: {', '.join(LENGTH_KEYS)})")
-        body["segment_lengths"] = {k: _number(v, source, f"{where}.segment_lengths.{k}", SEGMENT_RANGE_M, "m")
-                                   for k, v in lengths.items()}
+            raise _fail(
+                source, f"{where}.segment_lengths.{unknown[0]}", f"unknown segment (known: {', '.join(LENGTH_KEYS)})"
+            )
+        body["segment_lengths"] = {
+            k: _number(v, source, f"{where}.segment_lengths.{k}", SEGMENT_RANGE_M, "m") for k, v in lengths.items()
+        }
     return body
 
 
@@ -224,8 +235,7 @@ def _subject(raw, source: str, where: str) -> Subject:
         raise _fail(source, where, f"expected a mapping with name and role, got {raw!r}")
     unknown = set(raw) - _SUBJECT_KEYS
     if unknown:
-        raise _fail(source, f"{where}.{min(unknown)}",
-                    f"unknown field (known: {', '.join(sorted(_SUBJECT_KEYS))})")
+        raise _fail(source, f"{where}.{min(unknown)}", f"unknown field (known: {', '.join(sorted(_SUBJECT_KEYS))})")
     name = _string(raw.get("name"), source, f"{where}.name")
     role = raw.get("role")
     if role not in ROLES:
@@ -240,20 +250,24 @@ def _subject(raw, source: str, where: str) -> Subject:
         raise _fail(source, f"{where}.match", f"expected a mapping with any of {', '.join(sorted(_MATCH_KEYS))}")
     unknown = set(match) - _MATCH_KEYS
     if unknown:
-        raise _fail(source, f"{where}.match.{min(unknown)}",
-                    f"unknown field (known: {', '.join(sorted(_MATCH_KEYS))})")
+        raise _fail(source, f"{where}.match.{min(unknown)}", f"unknown field (known: {', '.join(sorted(_MATCH_KEYS))})")
     frames = match.get("frame_prefix", [])
     frames = [frames] if isinstance(frames, str) else frames
     if not isinstance(frames, list):
         raise _fail(source, f"{where}.match.frame_prefix", f"expected a string or a list, got {frames!r}")
     return Subject(
-        name=name, role=role, markerset=markerset, segments=segments,
+        name=name,
+        role=role,
+        markerset=markerset,
+        segments=segments,
         marker_prefix=_string(match.get("marker_prefix"), source, f"{where}.match.marker_prefix", optional=True),
-        rigid_body_prefix=_string(match.get("rigid_body_prefix"), source, f"{where}.match.rigid_body_prefix",
-                                  optional=True),
+        rigid_body_prefix=_string(
+            match.get("rigid_body_prefix"), source, f"{where}.match.rigid_body_prefix", optional=True
+        ),
         rigid_bodies=_string_map(match.get("rigid_bodies", {}), source, f"{where}.match.rigid_bodies"),
-        frame_prefixes=tuple(_string(f, source, f"{where}.match.frame_prefix[{i}]").lstrip("/")
-                             for i, f in enumerate(frames)),
+        frame_prefixes=tuple(
+            _string(f, source, f"{where}.match.frame_prefix[{i}]").lstrip("/") for i, f in enumerate(frames)
+        ),
         topics=_string_map(match.get("topics", {}), source, f"{where}.match.topics", null_values=True),
         **body,
     )
@@ -283,8 +297,7 @@ def manifest_from_dict(raw, source: str) -> Manifest:
     for i, n in enumerate(names):
         if n in names[:i]:
             raise _fail(source, f"subjects[{i}].name", f"{n!r} appears twice")
-    return Manifest(subjects=subjects, take=take, units=units, up_axis=up_axis, source=source, raw=raw,
-                    static=static)
+    return Manifest(subjects=subjects, take=take, units=units, up_axis=up_axis, source=source, raw=raw, static=static)
 
 
 def load_manifest(path: str | os.PathLike) -> Manifest:

@@ -51,15 +51,19 @@ class MarkersEncoder:
         xyz = np.ascontiguousarray(xyz, dtype="<f8")
         present = np.flatnonzero(~np.isnan(xyz).any(axis=1))
         sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
-        parts = [_CDR_LE, struct.pack("<iI", sec, nanosec), self._frame_id,
-                 struct.pack("<II", frame_number, len(present))]
+        parts = [
+            _CDR_LE,
+            struct.pack("<iI", sec, nanosec),
+            self._frame_id,
+            struct.pack("<II", frame_number, len(present)),
+        ]
         if len(present):
             raw = xyz.tobytes()
             first, *rest = present.tolist()
-            parts += [self._prefix[self._first_phase][first], raw[24 * first: 24 * first + 24]]
+            parts += [self._prefix[self._first_phase][first], raw[24 * first : 24 * first + 24]]
             prefix = self._prefix[0]
             for k in rest:
-                parts += (prefix[k], raw[24 * k: 24 * k + 24])
+                parts += (prefix[k], raw[24 * k : 24 * k + 24])
         return b"".join(parts)
 
 
@@ -79,8 +83,7 @@ class MarkersBatch:
 
 @numba.njit(cache=True, inline="always")
 def _u32(buf: np.ndarray, p: int) -> int:
-    return (np.int64(buf[p]) | (np.int64(buf[p + 1]) << 8) | (np.int64(buf[p + 2]) << 16)
-            | (np.int64(buf[p + 3]) << 24))
+    return np.int64(buf[p]) | (np.int64(buf[p + 1]) << 8) | (np.int64(buf[p + 2]) << 16) | (np.int64(buf[p + 3]) << 24)
 
 
 @numba.njit(cache=True, inline="always")
@@ -134,9 +137,12 @@ def _grow(table, name_start, name_len, name_hash, n_names):
             slot = (slot + 1) & (size - 1)
         table[slot] = q
     extra = size - name_start.size
-    return (table, np.concatenate((name_start, np.empty(extra, np.int64))),
-            np.concatenate((name_len, np.empty(extra, np.int64))),
-            np.concatenate((name_hash, np.empty(extra, np.uint64))))
+    return (
+        table,
+        np.concatenate((name_start, np.empty(extra, np.int64))),
+        np.concatenate((name_len, np.empty(extra, np.int64))),
+        np.concatenate((name_hash, np.empty(extra, np.uint64))),
+    )
 
 
 @numba.njit(cache=True)
@@ -199,8 +205,7 @@ def _walk(buf, start, length):
                 if j == n_names:
                     n_names += 1
                     if 2 * n_names > table.size:  # keep the table at most half full
-                        table, name_start, name_len, name_hash = _grow(table, name_start, name_len, name_hash,
-                                                                       n_names)
+                        table, name_start, name_len, name_hash = _grow(table, name_start, name_len, name_hash, n_names)
             if slot_of < prev_len.size:
                 prev_start[slot_of], prev_len[slot_of], prev_id[slot_of] = ns, n, j
             slot_of += 1
@@ -225,11 +230,22 @@ def _walk(buf, start, length):
 def decode_markers(buf: np.ndarray, start: np.ndarray, length: np.ndarray) -> MarkersBatch:
     """Decode the messages at ``buf[start[i] : start[i] + length[i]]`` (``buf`` a uint8 array)."""
     stamp, frame, ok, message, name, index, xyz, name_start, name_len = _walk(
-        buf, np.asarray(start, np.int64), np.asarray(length, np.int64))
+        buf, np.asarray(start, np.int64), np.asarray(length, np.int64)
+    )
     # Names met only in messages later found malformed are not kept.
     used = np.bincount(name, minlength=name_start.size) > 0
     remap = np.cumsum(used) - 1
-    names = [bytes(buf[a: a + n]).decode("utf-8", errors="replace")
-             for a, n in zip(name_start[used].tolist(), name_len[used].tolist())]
-    return MarkersBatch(stamp_ns=stamp, frame_number=frame, ok=ok, message=message, name_id=remap[name],
-                        names=names, marker_index=index, xyz=np.ascontiguousarray(xyz).view("<f8"))
+    names = [
+        bytes(buf[a : a + n]).decode("utf-8", errors="replace")
+        for a, n in zip(name_start[used].tolist(), name_len[used].tolist())
+    ]
+    return MarkersBatch(
+        stamp_ns=stamp,
+        frame_number=frame,
+        ok=ok,
+        message=message,
+        name_id=remap[name],
+        names=names,
+        marker_index=index,
+        xyz=np.ascontiguousarray(xyz).view("<f8"),
+    )

@@ -40,9 +40,23 @@ from pipeline.io.inputs import record_read
 from pipeline.io.markers_cdr import decode_markers
 
 MAGIC = b"\x89MCAP0\r\n"
-OPCODES = {0x01: "Header", 0x02: "Footer", 0x03: "Schema", 0x04: "Channel", 0x05: "Message", 0x06: "Chunk",
-           0x07: "MessageIndex", 0x08: "ChunkIndex", 0x09: "Attachment", 0x0A: "AttachmentIndex",
-           0x0B: "Statistics", 0x0C: "Metadata", 0x0D: "MetadataIndex", 0x0E: "SummaryOffset", 0x0F: "DataEnd"}
+OPCODES = {
+    0x01: "Header",
+    0x02: "Footer",
+    0x03: "Schema",
+    0x04: "Channel",
+    0x05: "Message",
+    0x06: "Chunk",
+    0x07: "MessageIndex",
+    0x08: "ChunkIndex",
+    0x09: "Attachment",
+    0x0A: "AttachmentIndex",
+    0x0B: "Statistics",
+    0x0C: "Metadata",
+    0x0D: "MetadataIndex",
+    0x0E: "SummaryOffset",
+    0x0F: "DataEnd",
+}
 _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _METADATA, _DATA_END, _FOOTER = 0x03, 0x04, 0x05, 0x06, 0x0C, 0x0F, 0x02
 MARKERS_SCHEMAS = ("mocap4r2_msgs/Markers", "mocap_msgs/Markers")
 POSE_KINDS = ("rigid_body", "frame", "topic")  # how a pose names its body: rigid_body_name, child frame, topic
@@ -92,7 +106,7 @@ def _uint(unpack, size: int, buf, pos: int, end: int, field: str) -> int:
 def _string(buf, pos: int, end: int, field: str) -> tuple[str, int]:
     n = _uint(_u32, 4, buf, pos, end, field)
     _need(end, pos + 4, n, field)
-    return bytes(buf[pos + 4: pos + 4 + n]).decode("utf-8", errors="replace"), pos + 4 + n
+    return bytes(buf[pos + 4 : pos + 4 + n]).decode("utf-8", errors="replace"), pos + 4 + n
 
 
 def _string_map(buf, pos: int, end: int, field: str) -> dict[str, str]:
@@ -214,8 +228,12 @@ def _poses_of(family: str, topic: str, msg) -> Iterator[tuple[int, str, str, tup
             t = tr.transform
             yield _stamp_ns(tr.header.stamp), "frame", tr.child_frame_id, _pose_values(t.translation, t.rotation)
     elif family == "foxglove.FrameTransform":
-        yield (_stamp_ns(msg.get("timestamp", {})), "frame", msg["child_frame_id"],
-               _pose_values(msg["translation"], msg["rotation"]))
+        yield (
+            _stamp_ns(msg.get("timestamp", {})),
+            "frame",
+            msg["child_frame_id"],
+            _pose_values(msg["translation"], msg["rotation"]),
+        )
     elif family == "foxglove.FrameTransforms":
         for tr in msg.get("transforms", []):
             yield from _poses_of("foxglove.FrameTransform", topic, tr)
@@ -225,14 +243,24 @@ def _poses_of(family: str, topic: str, msg) -> Iterator[tuple[int, str, str, tup
     elif family == "foxglove.PosesInFrame":
         poses = msg.get("poses", [])
         if poses:  # a body per topic: its pose is the first (multi-pose messages are paths, not bodies)
-            yield (_stamp_ns(msg.get("timestamp", {})), "topic", topic,
-                   _pose_values(poses[0]["position"], poses[0]["orientation"]))
+            yield (
+                _stamp_ns(msg.get("timestamp", {})),
+                "topic",
+                topic,
+                _pose_values(poses[0]["position"], poses[0]["orientation"]),
+            )
 
 
 POSE_FAMILIES = (
-    "mocap4r2_msgs/RigidBodies", "mocap_msgs/RigidBodies", "geometry_msgs/PoseStamped",
-    "geometry_msgs/TransformStamped", "tf2_msgs/TFMessage", "foxglove.FrameTransform", "foxglove.FrameTransforms",
-    "foxglove.PoseInFrame", "foxglove.PosesInFrame",
+    "mocap4r2_msgs/RigidBodies",
+    "mocap_msgs/RigidBodies",
+    "geometry_msgs/PoseStamped",
+    "geometry_msgs/TransformStamped",
+    "tf2_msgs/TFMessage",
+    "foxglove.FrameTransform",
+    "foxglove.FrameTransforms",
+    "foxglove.PoseInFrame",
+    "foxglove.PosesInFrame",
 )
 
 
@@ -274,7 +302,7 @@ class _LogReader:
         encoding, p = _string(buf, p, e, "encoding")
         n = _uint(_u32, 4, buf, p, e, "data length")
         _need(e, p + 4, n, "data")
-        self.schemas[sid] = Schema(id=sid, name=name, encoding=encoding, data=bytes(buf[p + 4: p + 4 + n]))
+        self.schemas[sid] = Schema(id=sid, name=name, encoding=encoding, data=bytes(buf[p + 4 : p + 4 + n]))
 
     def _channel(self, buf, s: int, e: int) -> None:
         _need(e, s, 4, "id")
@@ -309,10 +337,10 @@ class _LogReader:
         if ch.family is None:
             return
         if ch.fast:
-            base = self._add_pending(bytes(buf[s + 22: e]))
+            base = self._add_pending(bytes(buf[s + 22 : e]))
             ch.pending.append((np.array([base]), np.array([e - s - 22]), np.array([log_time], np.int64)))
         else:
-            self._decode_generic(ch, bytes(buf[s + 22: e]), log_time)
+            self._decode_generic(ch, bytes(buf[s + 22 : e]), log_time)
 
     def _messages(self, raw: bytes, array: np.ndarray, body: np.ndarray, stop: np.ndarray, base: int) -> None:
         """The Message records of a chunk, whose bytes ``raw`` sit at ``base`` in the pending batch."""
@@ -380,14 +408,18 @@ class _LogReader:
                 elif ops[i] == _CHANNEL:
                     self._channel(raw, int(body[i]), int(stop[i]))
             except _Short as short:
-                raise InputError(f"{self.path}: chunk at byte {pos}: {OPCODES[int(ops[i])]} record at byte "
-                                 f"{int(body[i]) - 9} of its records is shorter than its {short.field}") from None
+                raise InputError(
+                    f"{self.path}: chunk at byte {pos}: {OPCODES[int(ops[i])]} record at byte "
+                    f"{int(body[i]) - 9} of its records is shorter than its {short.field}"
+                ) from None
         short = np.flatnonzero(stop[is_message] - body[is_message] < 22)
         if short.size:
             b = int(body[is_message][short[0]])
             cid = f" (channel {int(array[b]) | int(array[b + 1]) << 8})" if stop[is_message][short[0]] - b >= 2 else ""
-            raise InputError(f"{self.path}: chunk at byte {pos}: Message record at byte {b - 9} of its records"
-                             f"{cid} is shorter than its 22-byte header ({short.size} such)")
+            raise InputError(
+                f"{self.path}: chunk at byte {pos}: Message record at byte {b - 9} of its records"
+                f"{cid} is shorter than its 22-byte header ({short.size} such)"
+            )
         self.record_bytes += int(stop[-1] - body[0] + 9) if ops.size else 0
         self.record_count += int(ops.size)
         if base is not None and is_message.any():
@@ -399,8 +431,9 @@ class _LogReader:
         if compression == "zstd":
             pieces, n = [], 0
             try:
-                for piece in zstandard.ZstdDecompressor().read_to_iter(records, read_size=_INFLATE_STEP,
-                                                                       write_size=_INFLATE_STEP):
+                for piece in zstandard.ZstdDecompressor().read_to_iter(
+                    records, read_size=_INFLATE_STEP, write_size=_INFLATE_STEP
+                ):
                     pieces.append(piece)
                     n += len(piece)
                     if n > limit:
@@ -430,9 +463,11 @@ class _LogReader:
                 return
             raise InputError(f"{self.path}: Chunk record at byte {pos} is shorter than its {short.field}") from None
         if compression and uncompressed_size > MAX_CHUNK_BYTES:
-            raise InputError(f"{self.path}: chunk at byte {pos} states {uncompressed_size} bytes uncompressed, more "
-                             f"than this reader's limit of {MAX_CHUNK_BYTES} (a damaged or hostile file)")
-        records = data[p + 8: min(p + 8 + records_length, available)]
+            raise InputError(
+                f"{self.path}: chunk at byte {pos} states {uncompressed_size} bytes uncompressed, more "
+                f"than this reader's limit of {MAX_CHUNK_BYTES} (a damaged or hostile file)"
+            )
+        records = data[p + 8 : min(p + 8 + records_length, available)]
         try:
             if compression == "":
                 raw = bytes(records)
@@ -443,28 +478,41 @@ class _LogReader:
                 return
         except (zstandard.ZstdError, RuntimeError) as exc:
             if not cut:
-                self.crc_errors.append({"offset": pos, "record": "Chunk", "error": f"cannot decompress: {exc}",
-                                        "messages_dropped": None})
+                self.crc_errors.append(
+                    {"offset": pos, "record": "Chunk", "error": f"cannot decompress: {exc}", "messages_dropped": None}
+                )
                 return
             raw = b""
         if compression and len(raw) > uncompressed_size:
-            raise InputError(f"{self.path}: chunk at byte {pos} decompresses to more than the {uncompressed_size} "
-                             "bytes it states (a damaged file or a decompression bomb)")
+            raise InputError(
+                f"{self.path}: chunk at byte {pos} decompresses to more than the {uncompressed_size} "
+                "bytes it states (a damaged file or a decompression bomb)"
+            )
         if not cut and crc != 0 and (computed := zlib.crc32(raw)) != crc:
             _, dropped = self._records(raw, base=None, pos=pos)
-            self.crc_errors.append({"offset": pos, "record": "Chunk", "stored_crc": crc, "computed_crc": computed,
-                                    "messages_dropped": dropped})
+            self.crc_errors.append(
+                {
+                    "offset": pos,
+                    "record": "Chunk",
+                    "stored_crc": crc,
+                    "computed_crc": computed,
+                    "messages_dropped": dropped,
+                }
+            )
             return
         parsed, seen = self._records(raw, base=self._add_pending(raw), pos=pos)
         if cut:
             # Records in the lost part are assumed as large as those read so far.
             mean = self.record_bytes / self.record_count if self.record_count else None
-            self.truncated.update({
-                "cut_record": "Chunk", "chunk_messages_recovered": seen,
-                "chunk_uncompressed_bytes_missing": uncompressed_size - parsed,
-                "chunk_messages_lost_estimate": round((uncompressed_size - parsed) / mean) if mean else None,
-                "chunk_message_end_time": end_time,
-            })
+            self.truncated.update(
+                {
+                    "cut_record": "Chunk",
+                    "chunk_messages_recovered": seen,
+                    "chunk_uncompressed_bytes_missing": uncompressed_size - parsed,
+                    "chunk_messages_lost_estimate": round((uncompressed_size - parsed) / mean) if mean else None,
+                    "chunk_message_end_time": end_time,
+                }
+            )
 
     def _metadata(self, buf, s: int, e: int) -> None:
         name, p = _string(buf, s, e, "name")
@@ -490,8 +538,15 @@ class _LogReader:
     def _walk(self, data: memoryview) -> None:
         n = len(data)
         pos, complete = 8, False
-        with tqdm(total=n, unit="B", unit_scale=True, desc=self.path.name, file=sys.stderr, leave=False,
-                  disable=not self.progress or n < _PROGRESS_MIN_BYTES) as bar:
+        with tqdm(
+            total=n,
+            unit="B",
+            unit_scale=True,
+            desc=self.path.name,
+            file=sys.stderr,
+            leave=False,
+            disable=not self.progress or n < _PROGRESS_MIN_BYTES,
+        ) as bar:
             while True:
                 if pos + 9 > n:
                     self.truncated = {"offset": pos, "cut_record": "record header", "bytes_in_cut_record": n - pos}
@@ -500,9 +555,13 @@ class _LogReader:
                 (length,) = _u64(data, pos + 1)
                 s, e = pos + 9, pos + 9 + length
                 if e > n:
-                    self.truncated = {"offset": pos, "cut_record": OPCODES.get(op, f"opcode {op:#x}"),
-                                      "record_bytes": 9 + length, "bytes_in_cut_record": n - pos,
-                                      "bytes_missing": e - n}
+                    self.truncated = {
+                        "offset": pos,
+                        "cut_record": OPCODES.get(op, f"opcode {op:#x}"),
+                        "record_bytes": 9 + length,
+                        "bytes_in_cut_record": n - pos,
+                        "bytes_missing": e - n,
+                    }
                     if op == _MESSAGE:
                         self.truncated["messages_lost_in_cut_record"] = 1
                     elif op == _CHUNK and n - s >= 40:
@@ -520,8 +579,9 @@ class _LogReader:
                     elif op == _METADATA:
                         self._metadata(data, s, e)
                 except _Short as short:
-                    raise InputError(f"{self.path}: {OPCODES[op]} record at byte {pos} is shorter than its "
-                                     f"{short.field}") from None
+                    raise InputError(
+                        f"{self.path}: {OPCODES[op]} record at byte {pos} is shorter than its {short.field}"
+                    ) from None
                 if op in (_DATA_END, _FOOTER):
                     complete = True
                     break
@@ -536,20 +596,29 @@ class _LogReader:
         elif not complete:
             self.warnings.append(f"{self.path}: ends without a DataEnd record")
         for err in self.crc_errors:
-            self.warnings.append(f"{self.path}: chunk at byte offset {err['offset']}: "
-                                 + (f"CRC mismatch (stored {err['stored_crc']:#010x}, computed "
-                                    f"{err['computed_crc']:#010x}); its {err['messages_dropped']} messages dropped"
-                                    if "stored_crc" in err else err["error"]))
+            self.warnings.append(
+                f"{self.path}: chunk at byte offset {err['offset']}: "
+                + (
+                    f"CRC mismatch (stored {err['stored_crc']:#010x}, computed "
+                    f"{err['computed_crc']:#010x}); its {err['messages_dropped']} messages dropped"
+                    if "stored_crc" in err
+                    else err["error"]
+                )
+            )
 
     def _truncation_warning(self) -> str:
         t = self.truncated
-        text = (f"{self.path}: truncated at byte {t['file_bytes']} inside a {t['cut_record']} record starting at "
-                f"byte {t['offset']}")
+        text = (
+            f"{self.path}: truncated at byte {t['file_bytes']} inside a {t['cut_record']} record starting at "
+            f"byte {t['offset']}"
+        )
         if t.get("bytes_missing"):
             text += f" ({t['bytes_missing']} bytes of it missing)"
         if "chunk_messages_recovered" in t:
-            text += (f"; {t['chunk_messages_recovered']} complete messages recovered from it, about "
-                     f"{t['chunk_messages_lost_estimate']} lost with it")
+            text += (
+                f"; {t['chunk_messages_recovered']} complete messages recovered from it, about "
+                f"{t['chunk_messages_lost_estimate']} lost with it"
+            )
         if t.get("messages_lost_in_cut_record"):
             text += "; the message in it is lost"
         return text + "; anything recorded after the cut is gone"
@@ -569,7 +638,7 @@ class _LogReader:
                 ch.fast = self._fast_agrees(ch, buf, int(offsets[0]), int(lengths[0]))
             if not ch.fast:
                 for o, n, t in zip(offsets.tolist(), lengths.tolist(), log_times.tolist()):
-                    self._decode_generic(ch, bytes(buf[o: o + n]), t)
+                    self._decode_generic(ch, bytes(buf[o : o + n]), t)
                 continue
             batch = decode_markers(buf, offsets, lengths)
             good = np.flatnonzero(batch.ok)
@@ -583,29 +652,37 @@ class _LogReader:
             ch.obs_name.append(name_map[batch.name_id] if name_map.size else batch.name_id)
             ch.obs_xyz.append(batch.xyz)
             for i in np.flatnonzero(~batch.ok).tolist():
-                self._decode_generic(ch, bytes(buf[offsets[i]: offsets[i] + lengths[i]]), int(log_times[i]))
+                self._decode_generic(ch, bytes(buf[offsets[i] : offsets[i] + lengths[i]]), int(log_times[i]))
         self.pending, self.pending_bytes = [], 0
 
     def _fast_agrees(self, ch: _Channel, buf: np.ndarray, offset: int, length: int) -> bool:
         """Does the fast decoder read this channel's first message as mcap_ros2 does?"""
         try:
-            stamp, names, xyz = _generic_markers(ch.decoder(bytes(buf[offset: offset + length])))
+            stamp, names, xyz = _generic_markers(ch.decoder(bytes(buf[offset : offset + length])))
         except Exception:  # noqa: BLE001 - undecodable either way: leave it to the per-message path
             return False
         batch = decode_markers(buf, np.array([offset]), np.array([length]))
-        agrees = (bool(batch.ok[0]) and int(batch.stamp_ns[0]) == stamp
-                  and [batch.names[i] for i in batch.name_id] == names
-                  and np.array_equal(batch.xyz, xyz, equal_nan=True))
+        agrees = (
+            bool(batch.ok[0])
+            and int(batch.stamp_ns[0]) == stamp
+            and [batch.names[i] for i in batch.name_id] == names
+            and np.array_equal(batch.xyz, xyz, equal_nan=True)
+        )
         if not agrees:
-            self.warnings.append(f"{self.path}: topic {ch.topic}: Markers layout differs from mocap4r2's; "
-                                 "read with the generic (slow) decoder")
+            self.warnings.append(
+                f"{self.path}: topic {ch.topic}: Markers layout differs from mocap4r2's; "
+                "read with the generic (slow) decoder"
+            )
         return agrees
 
     # -- results --------------------------------------------------------------------------------------------
 
     def _times(self, ch: _Channel) -> tuple[np.ndarray, str]:
-        stamp = np.concatenate([np.atleast_1d(np.asarray(x, np.int64)) for x in ch.stamp]) if ch.stamp else \
-            np.zeros(0, np.int64)
+        stamp = (
+            np.concatenate([np.atleast_1d(np.asarray(x, np.int64)) for x in ch.stamp])
+            if ch.stamp
+            else np.zeros(0, np.int64)
+        )
         log_time = np.concatenate([np.atleast_1d(np.asarray(x, np.int64)) for x in ch.log_time])
         if stamp.size and (stamp > 0).all():
             return stamp, "header"
@@ -618,8 +695,10 @@ class _LogReader:
             values = values.copy()
             values[bad] = np.nan
             self.infinite[ch.topic] = int(bad.sum())
-            self.warnings.append(f"{self.path}: topic {ch.topic}: {int(bad.sum())} {what} hold ±inf (the first at "
-                                 f"row {int(np.argmax(bad))} of the topic); read as not seen")
+            self.warnings.append(
+                f"{self.path}: topic {ch.topic}: {int(bad.sum())} {what} hold ±inf (the first at "
+                f"row {int(np.argmax(bad))} of the topic); read as not seen"
+            )
         return values
 
     def result(self) -> LogContent:
@@ -660,21 +739,35 @@ class _LogReader:
                 p_parts["time"].append(t)
                 p_parts["kind"].append(np.array([POSE_KINDS.index(r[2]) for r in rows], np.int64))
                 p_parts["topic"].append(np.full(len(rows), len(pose_topics), np.int64))
-                p_parts["name"].append(np.array(
-                    [index.setdefault(r[3], len(pose_names) + len(index)) for r in rows], np.int64))
+                p_parts["name"].append(
+                    np.array([index.setdefault(r[3], len(pose_names) + len(index)) for r in rows], np.int64)
+                )
                 p_parts["values"].append(self._finite(ch, np.array([r[4:] for r in rows], dtype=float), "poses"))
                 pose_names += list(index)
                 pose_topics.append(ch.topic)
+
         def cat(parts: list[np.ndarray], dtype, shape=(0,)) -> np.ndarray:
             return np.concatenate(parts) if parts else np.zeros(shape, dtype)
 
-        markers = MarkerSamples(cat(m_parts["time"], np.int64), cat(m_parts["message"], np.int64),
-                                cat(m_parts["name"], np.int64), cat(m_parts["xyz"], float, (0, 3)),
-                                marker_names, name_topic)
+        markers = MarkerSamples(
+            cat(m_parts["time"], np.int64),
+            cat(m_parts["message"], np.int64),
+            cat(m_parts["name"], np.int64),
+            cat(m_parts["xyz"], float, (0, 3)),
+            marker_names,
+            name_topic,
+        )
         values = cat(p_parts["values"], float, (0, 7))
-        poses = PoseSamples(cat(p_parts["time"], np.int64), cat(p_parts["kind"], np.int64),
-                            cat(p_parts["topic"], np.int64), cat(p_parts["name"], np.int64),
-                            values[:, :3], values[:, 3:], pose_topics, pose_names)
+        poses = PoseSamples(
+            cat(p_parts["time"], np.int64),
+            cat(p_parts["kind"], np.int64),
+            cat(p_parts["topic"], np.int64),
+            cat(p_parts["name"], np.int64),
+            values[:, :3],
+            values[:, 3:],
+            pose_topics,
+            pose_names,
+        )
         unknown: dict[tuple, int] = {}
         for ch in self.channels.values():
             if ch.family is None:
@@ -687,8 +780,9 @@ class _LogReader:
             "messages": messages,
             "truncated": self.truncated,
             "crc_errors": self.crc_errors,
-            "unknown_schemas": [{"topic": t, "schema": s, "encoding": e, "messages": n}
-                                for (t, s, e), n in unknown.items()],
+            "unknown_schemas": [
+                {"topic": t, "schema": s, "encoding": e, "messages": n} for (t, s, e), n in unknown.items()
+            ],
             "undecodable_messages": self.undecodable,
             "infinite_samples": self.infinite,
             "messages_without_channel": self.orphans,
@@ -697,8 +791,10 @@ class _LogReader:
             "warnings": self.warnings,
         }
         for item in report["unknown_schemas"]:
-            self.warnings.append(f"{self.path}: topic {item['topic']}: unknown message type {item['schema']!r} "
-                                 f"({item['encoding']}), {item['messages']} messages skipped")
+            self.warnings.append(
+                f"{self.path}: topic {item['topic']}: unknown message type {item['schema']!r} "
+                f"({item['encoding']}), {item['messages']} messages skipped"
+            )
         for topic, count in self.undecodable.items():
             self.warnings.append(f"{self.path}: topic {topic}: {count} messages could not be decoded, skipped")
         if self.orphans:

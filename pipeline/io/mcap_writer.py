@@ -1,4 +1,4 @@
-"""Write a :class:`~pipeline.io.recording.Recording` to MCAP in the message families mocap setups record.
+"""Write a :class:`~pipeline.io.lab_recording.Recording` to MCAP in the message families mocap setups record.
 
 Markers of every stream go out together, one ``Markers`` message per frame time on ``/markers``, each
 marker named ``<subject>:<name>``; an occluded (NaN) marker is left out of its frame, as a live driver would.
@@ -35,9 +35,9 @@ from mcap.writer import CompressionType, Writer
 from mcap_ros2._dynamic import serialize_dynamic
 
 from pipeline.errors import InputError
+from pipeline.io.lab_recording import PoseStream, Recording
 from pipeline.io.markers_cdr import MarkersEncoder
 from pipeline.io.msgdefs import json_schema, ros2_msgdef
-from pipeline.io.recording import PoseStream, Recording
 
 MANIFEST_METADATA = "mocap-ioc/manifest"
 RECORDING_METADATA = "mocap-ioc/recording"
@@ -45,8 +45,13 @@ WORLD_FRAME = "world"
 
 MarkersAs = Literal["mocap4r2", "mocap_msgs"]
 PosesAs = Literal[
-    "mocap4r2_rigidbodies", "mocap_msgs_rigidbodies", "tf", "pose_stamped", "transform_stamped",
-    "foxglove_frame_transform", "foxglove_poses_in_frame",
+    "mocap4r2_rigidbodies",
+    "mocap_msgs_rigidbodies",
+    "tf",
+    "pose_stamped",
+    "transform_stamped",
+    "foxglove_frame_transform",
+    "foxglove_poses_in_frame",
 ]
 MARKERS_SCHEMA = {"mocap4r2": "mocap4r2_msgs/msg/Markers", "mocap_msgs": "mocap_msgs/msg/Markers"}
 POSES_SCHEMA = {
@@ -84,8 +89,10 @@ def _header(t: int) -> dict:
 
 def _pose(stream: PoseStream, i: int) -> tuple[dict, dict]:
     p, q = stream.position[i], stream.quaternion[i]
-    return ({"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
-            {"x": float(q[0]), "y": float(q[1]), "z": float(q[2]), "w": float(q[3])})
+    return (
+        {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
+        {"x": float(q[0]), "y": float(q[1]), "z": float(q[2]), "w": float(q[3])},
+    )
 
 
 def _valid(stream: PoseStream) -> np.ndarray:
@@ -103,7 +110,7 @@ def _marker_events(recording: Recording, schema: str, start_ns: int) -> Iterator
     col = 0
     for s in streams:
         rows = np.searchsorted(times, np.asarray(s.time_ns, np.int64))
-        xyz[rows, col: col + len(s.names)] = s.xyz
+        xyz[rows, col : col + len(s.names)] = s.xyz
         col += len(s.names)
     encoder = MarkersEncoder(names, WORLD_FRAME)
     for frame, t in enumerate(times):
@@ -111,8 +118,7 @@ def _marker_events(recording: Recording, schema: str, start_ns: int) -> Iterator
         yield stamp, 0, "/markers", schema, encoder.encode(stamp, frame, xyz[frame])
 
 
-def _per_frame_pose_messages(recording: Recording, poses_as: str, start_ns: int,
-                             encode) -> Iterator[_Event]:
+def _per_frame_pose_messages(recording: Recording, poses_as: str, start_ns: int, encode) -> Iterator[_Event]:
     """Families that carry every body of one frame time in one message."""
     streams = recording.poses
     if not streams:
@@ -128,23 +134,37 @@ def _per_frame_pose_messages(recording: Recording, poses_as: str, start_ns: int,
             bodies = []
             for s, i in present:
                 position, orientation = _pose(s, i)
-                bodies.append({"rigid_body_name": body_name(s), "markers": [],
-                               "pose": {"position": position, "orientation": orientation}})
+                bodies.append(
+                    {
+                        "rigid_body_name": body_name(s),
+                        "markers": [],
+                        "pose": {"position": position, "orientation": orientation},
+                    }
+                )
             msg = {"header": _header(stamp), "frame_number": frame, "rigidbodies": bodies}
             yield stamp, 1, "/rigid_bodies", schema, encode(schema, msg)
         elif poses_as == "tf":
             transforms = []
             for s, i in present:
                 translation, rotation = _pose(s, i)
-                transforms.append({"header": _header(stamp), "child_frame_id": tf_frame(s),
-                                   "transform": {"translation": translation, "rotation": rotation}})
+                transforms.append(
+                    {
+                        "header": _header(stamp),
+                        "child_frame_id": tf_frame(s),
+                        "transform": {"translation": translation, "rotation": rotation},
+                    }
+                )
             yield stamp, 1, "/tf", schema, encode(schema, {"transforms": transforms})
         elif poses_as == "foxglove_frame_transform":
             for s, i in present:
                 translation, rotation = _pose(s, i)
-                msg = {"timestamp": {"sec": stamp // 1_000_000_000, "nsec": stamp % 1_000_000_000},
-                       "parent_frame_id": WORLD_FRAME, "child_frame_id": f"{s.subject}/{s.body}",
-                       "translation": translation, "rotation": rotation}
+                msg = {
+                    "timestamp": {"sec": stamp // 1_000_000_000, "nsec": stamp % 1_000_000_000},
+                    "parent_frame_id": WORLD_FRAME,
+                    "child_frame_id": f"{s.subject}/{s.body}",
+                    "translation": translation,
+                    "rotation": rotation,
+                }
                 yield stamp, 1, "/frame_transforms", schema, json.dumps(msg).encode()
 
 
@@ -159,17 +179,28 @@ def _per_body_pose_messages(stream: PoseStream, poses_as: str, start_ns: int, en
         position, orientation = _pose(stream, i)
         if poses_as == "pose_stamped":
             topic = f"/{stream.subject}/{stream.body}/pose"
-            data = encode(schema, {"header": _header(stamp),
-                                   "pose": {"position": position, "orientation": orientation}})
+            data = encode(
+                schema, {"header": _header(stamp), "pose": {"position": position, "orientation": orientation}}
+            )
         elif poses_as == "transform_stamped":
             topic = f"/{tf_frame(stream)}"
-            data = encode(schema, {"header": _header(stamp), "child_frame_id": tf_frame(stream),
-                                   "transform": {"translation": position, "rotation": orientation}})
+            data = encode(
+                schema,
+                {
+                    "header": _header(stamp),
+                    "child_frame_id": tf_frame(stream),
+                    "transform": {"translation": position, "rotation": orientation},
+                },
+            )
         else:  # foxglove_poses_in_frame
             topic = f"/{stream.subject}/{stream.body}/poses"
-            data = json.dumps({"timestamp": {"sec": stamp // 1_000_000_000, "nsec": stamp % 1_000_000_000},
-                               "frame_id": WORLD_FRAME,
-                               "poses": [{"position": position, "orientation": orientation}]}).encode()
+            data = json.dumps(
+                {
+                    "timestamp": {"sec": stamp // 1_000_000_000, "nsec": stamp % 1_000_000_000},
+                    "frame_id": WORLD_FRAME,
+                    "poses": [{"position": position, "orientation": orientation}],
+                }
+            ).encode()
         yield stamp, 1, topic, schema, data
 
 
@@ -188,13 +219,17 @@ def _check_shapes(recording: Recording) -> None:
     for s in recording.markers:
         f = len(s.time_ns)
         if np.shape(s.xyz) != (f, len(s.names), 3):
-            raise InputError(f"{recording.source}: markers of {s.subject!r}: xyz has shape {np.shape(s.xyz)}, "
-                             f"expected (frames, markers, 3) = ({f}, {len(s.names)}, 3)")
+            raise InputError(
+                f"{recording.source}: markers of {s.subject!r}: xyz has shape {np.shape(s.xyz)}, "
+                f"expected (frames, markers, 3) = ({f}, {len(s.names)}, 3)"
+            )
     for s in recording.poses:
         f = len(s.time_ns)
         if np.shape(s.position) != (f, 3) or np.shape(s.quaternion) != (f, 4):
-            raise InputError(f"{recording.source}: pose of {s.subject!r}/{s.body!r}: position {np.shape(s.position)} "
-                             f"and quaternion {np.shape(s.quaternion)}, expected ({f}, 3) and ({f}, 4)")
+            raise InputError(
+                f"{recording.source}: pose of {s.subject!r}/{s.body!r}: position {np.shape(s.position)} "
+                f"and quaternion {np.shape(s.quaternion)}, expected ({f}, 3) and ({f}, 4)"
+            )
 
 
 def write_recording(
@@ -230,8 +265,9 @@ def write_recording(
             # Metadata first, so that a log cut short still says what it is.
             if manifest is not None:
                 writer.add_metadata(MANIFEST_METADATA, {"yaml": yaml.safe_dump(manifest, sort_keys=False)})
-            writer.add_metadata(RECORDING_METADATA,
-                                {"source": recording.source, **{k: str(v) for k, v in recording.metadata.items()}})
+            writer.add_metadata(
+                RECORDING_METADATA, {"source": recording.source, **{k: str(v) for k, v in recording.metadata.items()}}
+            )
             schema_ids: dict[str, int] = {}
             channel_ids: dict[str, int] = {}
             for t, _, topic, schema, data in heapq.merge(*sources, key=lambda e: (e[0], e[1])):
@@ -239,10 +275,12 @@ def write_recording(
                     if schema not in schema_ids:
                         if schema.startswith("foxglove."):
                             schema_ids[schema] = writer.register_schema(
-                                schema, SchemaEncoding.JSONSchema, json_schema(schema))
+                                schema, SchemaEncoding.JSONSchema, json_schema(schema)
+                            )
                         else:
                             schema_ids[schema] = writer.register_schema(
-                                schema, SchemaEncoding.ROS2, ros2_msgdef(schema).encode())
+                                schema, SchemaEncoding.ROS2, ros2_msgdef(schema).encode()
+                            )
                     encoding = MessageEncoding.JSON if schema.startswith("foxglove.") else MessageEncoding.CDR
                     channel_ids[topic] = writer.register_channel(topic, encoding, schema_ids[schema])
                 writer.add_message(channel_ids[topic], log_time=t, data=data, publish_time=t)

@@ -25,7 +25,7 @@ import numpy as np
 
 from pipeline.errors import InputError
 from pipeline.io.c3d import marker_streams, metres_per_unit
-from pipeline.io.recording import Recording
+from pipeline.io.lab_recording import Recording
 
 TRAJECTORIES = "Trajectories"
 KNOWN_SECTIONS = ("Devices", "Trajectories", "Model Outputs", "Joints", "Segments")
@@ -68,8 +68,10 @@ def _sections(lines: list[str], source: str) -> list[tuple[str, int, int]]:
             continue
         title = lines[i].strip().rstrip(",").strip()
         if not title or title[0].isdigit() or title.startswith(","):
-            raise InputError(f"{source}: line {i + 1}, column 1: expected a section title "
-                             f"({', '.join(KNOWN_SECTIONS)}), found {lines[i][:40]!r}")
+            raise InputError(
+                f"{source}: line {i + 1}, column 1: expected a section title "
+                f"({', '.join(KNOWN_SECTIONS)}), found {lines[i][:40]!r}"
+            )
         j = i + 1
         while j < n and not _blank(lines[j]):
             j += 1
@@ -94,8 +96,9 @@ def _rate(lines: list[str], i: int, source: str) -> float:
 def _labels(cells: list[str], line: int, source: str) -> list[str]:
     """Marker labels from a names row: one in the first of every three columns after ``Frame, Sub Frame``."""
     if any(cells[:2]):
-        raise InputError(f"{source}: line {line}, column 1: the names row starts with two empty cells, "
-                         f"found {cells[:2]}")
+        raise InputError(
+            f"{source}: line {line}, column 1: the names row starts with two empty cells, found {cells[:2]}"
+        )
     while cells and not cells[-1]:
         cells = cells[:-1]
     labels = []
@@ -104,8 +107,10 @@ def _labels(cells: list[str], line: int, source: str) -> list[str]:
             raise InputError(f"{source}: line {line}, column {col + 1}: marker name missing")
         for extra in (col + 1, col + 2):
             if extra < len(cells) and cells[extra]:
-                raise InputError(f"{source}: line {line}, column {extra + 1}: {cells[extra]!r} where the names row "
-                                 f"has the empty Y/Z cells of {cells[col]!r}")
+                raise InputError(
+                    f"{source}: line {line}, column {extra + 1}: {cells[extra]!r} where the names row "
+                    f"has the empty Y/Z cells of {cells[col]!r}"
+                )
         if cells[col] in labels:
             raise InputError(f"{source}: line {line}, column {col + 1}: marker {cells[col]!r} named twice")
         labels.append(cells[col])
@@ -173,14 +178,17 @@ def parse_trajectories(text: str, source: str) -> Trajectories:
         cells = lines[i].rstrip("\r\n").split(",")  # float() ignores the spaces _cells would strip
         if len(cells) > width and any(c.strip() for c in cells[width:]):
             col = width + next(k for k, c in enumerate(cells[width:]) if c.strip())
-            raise InputError(f"{source}: line {i + 1}, column {col + 1}: {cells[col - 1]!r} beyond the "
-                             f"{width} columns of the header")
+            raise InputError(
+                f"{source}: line {i + 1}, column {col + 1}: {cells[col - 1]!r} beyond the {width} columns of the header"
+            )
         if len(cells) < width:
             complete = max(0, (len(cells) - 2) // 3)  # markers whose three cells are all there
             lost = labels[complete:]
-            warnings.append(f"{source}: line {i + 1}: row has {len(cells)} of {width} cells (file cut?); "
-                            f"{len(lost)} markers read as occluded there ({', '.join(lost[:3])}"
-                            f"{' …' if len(lost) > 3 else ''})")
+            warnings.append(
+                f"{source}: line {i + 1}: row has {len(cells)} of {width} cells (file cut?); "
+                f"{len(lost)} markers read as occluded there ({', '.join(lost[:3])}"
+                f"{' …' if len(lost) > 3 else ''})"
+            )
             cells = cells[: 2 + 3 * complete] if complete else cells[:2]
         try:
             data[r, : len(cells)] = [float(c) if c else np.nan for c in cells[:width]]
@@ -199,14 +207,18 @@ def parse_trajectories(text: str, source: str) -> Trajectories:
     steps = np.diff(frame_col)
     if (steps <= 0).any():
         k = int(np.argmax(steps <= 0)) + 1
-        raise InputError(f"{source}: line {top + 6 + k}, column 1: frame {frame_col[k]:g} does not follow "
-                         f"frame {frame_col[k - 1]:g}")
+        raise InputError(
+            f"{source}: line {top + 6 + k}, column 1: frame {frame_col[k]:g} does not follow frame {frame_col[k - 1]:g}"
+        )
     gaps = int((steps > 1).sum())
     if gaps:
-        warnings.append(f"{source}: {int((steps - 1).sum())} frame numbers missing in {gaps} gaps (kept as gaps in time)")
+        warnings.append(
+            f"{source}: {int((steps - 1).sum())} frame numbers missing in {gaps} gaps (kept as gaps in time)"
+        )
     skipped = [(title, first + 1) for title, first, _ in sections if title != TRAJECTORIES]
-    return Trajectories(rate, labels, frame_col.astype(np.int64), data[:, 2:].reshape(len(data), n_markers, 3),
-                        units, skipped, warnings)
+    return Trajectories(
+        rate, labels, frame_col.astype(np.int64), data[:, 2:].reshape(len(data), n_markers, 3), units, skipped, warnings
+    )
 
 
 def read_nexus_csv(path: str | Path, units: str | None = None) -> Recording:
@@ -224,17 +236,25 @@ def read_nexus_csv(path: str | Path, units: str | None = None) -> Recording:
     recording = Recording(
         source=str(path),
         markers=marker_streams(traj.labels, time_ns, traj.xyz * scale),
-        metadata={"format": "nexus_csv", "rate_hz": f"{traj.rate_hz:g}", "file_units": traj.units,
-                  "first_frame": str(int(traj.frames[0]))},
+        metadata={
+            "format": "nexus_csv",
+            "rate_hz": f"{traj.rate_hz:g}",
+            "file_units": traj.units,
+            "first_frame": str(int(traj.frames[0])),
+        },
         warnings=list(traj.warnings),
     )
     empty = [label for k, label in enumerate(traj.labels) if np.isnan(traj.xyz[:, k]).all()]
     if empty:
-        recording.warnings.append(f"{path}: {len(empty)} markers empty in every frame (landmarks of a static "
-                                  f"trial?): {', '.join(empty[:6])}{' …' if len(empty) > 6 else ''}")
+        recording.warnings.append(
+            f"{path}: {len(empty)} markers empty in every frame (landmarks of a static "
+            f"trial?): {', '.join(empty[:6])}{' …' if len(empty) > 6 else ''}"
+        )
     if traj.skipped:
-        recording.warnings.append(f"{path}: sections skipped (not marker trajectories): "
-                                  + ", ".join(f"{t} (line {line})" for t, line in traj.skipped))
+        recording.warnings.append(
+            f"{path}: sections skipped (not marker trajectories): "
+            + ", ".join(f"{t} (line {line})" for t, line in traj.skipped)
+        )
     if units is not None and units.strip().lower() != traj.units.lower():
         recording.warnings.append(f"{path}: units row says {traj.units!r}, read as {units!r} as asked")
     return recording

@@ -29,7 +29,7 @@ import pandas as pd
 
 from pipeline.errors import InputError
 from pipeline.io.c3d import metres_per_unit
-from pipeline.io.recording import PoseStream, Recording
+from pipeline.io.lab_recording import PoseStream, Recording
 
 POSE_SUFFIX = "_pose_saved.csv"
 COLUMNS = ["x", "y", "z", "q0", "q1", "q2", "q3"]

@@ -19,12 +19,22 @@ from typing import Any
 from pipeline.errors import InputError
 
 
-def spec(default: Any, kind: type, *, lo: float | None = None, hi: float | None = None, lo_open: bool = False,
-         choices: tuple | None = None, nullable: bool = False):
+def spec(
+    default: Any,
+    kind: type,
+    *,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    choices: tuple | None = None,
+    nullable: bool = False,
+):
     """A dataclass field holding a ``kind`` (int, float, str, bool) in [lo, hi] (``lo_open``: (lo, hi]), one of
     ``choices``, or None if ``nullable``."""
-    return field(default=default, metadata={"kind": kind, "lo": lo, "hi": hi, "lo_open": lo_open,
-                                            "choices": choices, "nullable": nullable})
+    return field(
+        default=default,
+        metadata={"kind": kind, "lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "nullable": nullable},
+    )
 
 
 def _number(value: Any) -> float | None:
@@ -161,8 +171,9 @@ class SegmentParams(_Section):
         if not self.speed_off < self.speed_on:
             raise InputError(f"segment.speed_off: must be below segment.speed_on ({self.speed_off} >= {self.speed_on})")
         if not self.speed_rest <= self.speed_off:
-            raise InputError(f"segment.speed_rest: must not exceed segment.speed_off "
-                             f"({self.speed_rest} > {self.speed_off})")
+            raise InputError(
+                f"segment.speed_rest: must not exceed segment.speed_off ({self.speed_rest} > {self.speed_off})"
+            )
 
 
 #: most sampled trajectories one task (a chunk of demos) may hold
@@ -187,8 +198,10 @@ class SampleParams(_Section):
 
     def check(self) -> None:
         if self.k * self.chunk > MAX_CHUNK_SAMPLES:
-            raise InputError(f"sample.chunk: {self.chunk} demos × k = {self.k} samples make one task hold "
-                             f"{self.k * self.chunk} trajectories, more than {MAX_CHUNK_SAMPLES}; lower chunk")
+            raise InputError(
+                f"sample.chunk: {self.chunk} demos × k = {self.k} samples make one task hold "
+                f"{self.k * self.chunk} trajectories, more than {MAX_CHUNK_SAMPLES}; lower chunk"
+            )
 
 
 @dataclass(frozen=True)
@@ -205,8 +218,9 @@ class EvaluateParams(_Section):
     max_demos: int = spec(50, int, lo=1)
 
 
-SPECS: dict[str, type[_Section]] = {c.section: c for c in (IngestParams, RetargetParamsSpec, SegmentParams,
-                                                            SampleParams, EvaluateParams)}
+SPECS: dict[str, type[_Section]] = {
+    c.section: c for c in (IngestParams, RetargetParamsSpec, SegmentParams, SampleParams, EvaluateParams)
+}
 
 
 def _meta(section: str, key: str) -> dict | None:
@@ -248,8 +262,12 @@ def defaults(section: str) -> dict[str, Any]:
 
 
 #: retarget's per-subject options: the SubjectSpec field each sets → its command-line option
-SUBJECT_OPTIONS = {"side": "--side", "markerset": "--markerset", "stature": "--stature",
-                   "calibration_ns": "--calibration"}
+SUBJECT_OPTIONS = {
+    "side": "--side",
+    "markerset": "--markerset",
+    "stature": "--stature",
+    "calibration_ns": "--calibration",
+}
 SIDES = ("right", "left", "auto")
 STATURE_M = (0.5, 2.5)
 
@@ -262,8 +280,9 @@ def check_subject_overrides(overrides: dict[str, dict[str, str]], persons: set[s
         for subject, value in per_subject.items():
             where = f"{option} {subject}={value}"
             if persons is not None and subject not in persons:
-                raise InputError(f"{where}: no person {subject!r} in the manifest "
-                                 f"(persons: {', '.join(sorted(persons)) or 'none'})")
+                raise InputError(
+                    f"{where}: no person {subject!r} in the manifest (persons: {', '.join(sorted(persons)) or 'none'})"
+                )
             if key == "side" and value not in SIDES:
                 raise InputError(f"{where}: expected one of {', '.join(SIDES)}")
             if key == "stature":

@@ -91,8 +91,10 @@ def recognise_columns(columns: list[str], mapping: dict[str, str] | None, source
             found.id_column = column
             continue
         if target not in ("stature_m", "mass_kg") and base not in SEGMENTS:
-            raise InputError(f"{source}: mapping {target}={column}: unknown target (known: id, stature_m, mass_kg, "
-                             f"{', '.join(SEGMENTS)}, and <segment>_left)")
+            raise InputError(
+                f"{source}: mapping {target}={column}: unknown target (known: id, stature_m, mass_kg, "
+                f"{', '.join(SEGMENTS)}, and <segment>_left)"
+            )
         unit = _target_of(column)
         scale = unit[1] if unit else 1.0  # a column without a unit suffix is taken in metres / kg
         found.targets[target] = (column, scale)
@@ -101,8 +103,9 @@ def recognise_columns(columns: list[str], mapping: dict[str, str] | None, source
     return found
 
 
-def participants_from_table(table: pd.DataFrame, source: str,
-                            mapping: dict[str, str] | None = None) -> tuple[dict[str, dict], list[str]]:
+def participants_from_table(
+    table: pd.DataFrame, source: str, mapping: dict[str, str] | None = None
+) -> tuple[dict[str, dict], list[str]]:
     """Per person id, the manifest fields (``stature_m``, ``mass_kg``, ``segment_lengths``); and notes."""
     if table.empty:
         raise InputError(f"{source}: line 2: no participants rows")

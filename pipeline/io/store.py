@@ -54,10 +54,30 @@ from pipeline.io.inputs import (
 from pipeline.io.inputs import forget as _forget
 
 __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages read their inputs here
-    "METADATA_KEY", "ContractError", "Publication", "check_columns", "clean_stale", "contract_check",
-    "contract_version", "file_sha256", "input_hashes", "load_contract", "params_sha256", "prepare_output_dir",
-    "publish", "published_together", "publishing", "read_bytes", "read_json", "read_sha256", "read_table",
-    "read_text", "record_read", "table_metadata", "write_json_atomic", "write_table",
+    "METADATA_KEY",
+    "ContractError",
+    "Publication",
+    "check_columns",
+    "clean_stale",
+    "contract_check",
+    "contract_version",
+    "file_sha256",
+    "input_hashes",
+    "load_contract",
+    "params_sha256",
+    "prepare_output_dir",
+    "publish",
+    "published_together",
+    "publishing",
+    "read_bytes",
+    "read_json",
+    "read_sha256",
+    "read_table",
+    "read_text",
+    "record_read",
+    "table_metadata",
+    "write_json_atomic",
+    "write_table",
 ]
 
 METADATA_KEY = b"mocap_ioc"
@@ -83,6 +103,7 @@ def params_sha256(params: dict) -> str:
 
 # -- contracts ----------------------------------------------------------------------------------------------
 
+
 def load_contract(contract: str) -> dict | None:
     """The contract ``pipeline/schemas/<contract>.yaml`` as a dict, or None if there is none."""
     path = SCHEMAS_DIR / f"{contract}.yaml"
@@ -103,7 +124,9 @@ def check_columns(table: pa.Table, contract: str, where: str) -> None:
     """Every field of the contract is a column of ``table`` with the contract's Arrow type; extra columns pass."""
     spec = load_contract(contract)
     if spec is None:
-        raise ContractError(f"{where}: table {contract!r} has no contract ({SCHEMAS_DIR / (contract + '.yaml')} is missing)")
+        raise ContractError(
+            f"{where}: table {contract!r} has no contract ({SCHEMAS_DIR / (contract + '.yaml')} is missing)"
+        )
     for field in spec.get("fields", []):
         name, expected = field["name"], field["type"]
         if name not in table.schema.names:
@@ -122,22 +145,29 @@ def _provenance(contract: str, version: str | None, params: dict, inputs: Iterab
         raise ContractError(f"table {contract!r}: written as version {version}, its contract is version {stated}")
     if version is None and stated is None:
         raise ContractError(f"table {contract!r}: no contract in {SCHEMAS_DIR} and no version given")
-    return json.dumps({
-        "contract": contract,
-        "version": str(version if version is not None else stated),
-        "params": params,
-        "params_sha256": params_sha256(params),
-        "inputs": input_hashes(inputs),
-        "package_version": pipeline.__version__,
-    }, default=str).encode()
+    return json.dumps(
+        {
+            "contract": contract,
+            "version": str(version if version is not None else stated),
+            "params": params,
+            "params_sha256": params_sha256(params),
+            "inputs": input_hashes(inputs),
+            "package_version": pipeline.__version__,
+        },
+        default=str,
+    ).encode()
 
 
 def _arrow(table: pa.Table | pd.DataFrame) -> pa.Table:
     if isinstance(table, pd.DataFrame):
         table = pa.Table.from_pandas(table, preserve_index=False)
     # pandas 3 strings arrive as large_string; one string type keeps contracts and readers simple.
-    return table.cast(pa.schema([f.with_type(pa.string()) if f.type == pa.large_string() else f
-                                 for f in table.schema], metadata=table.schema.metadata))
+    return table.cast(
+        pa.schema(
+            [f.with_type(pa.string()) if f.type == pa.large_string() else f for f in table.schema],
+            metadata=table.schema.metadata,
+        )
+    )
 
 
 def _with_provenance(schema: pa.Schema, provenance: bytes) -> pa.Schema:
@@ -148,6 +178,7 @@ def _with_provenance(schema: pa.Schema, provenance: bytes) -> pa.Schema:
 
 
 # -- writing ------------------------------------------------------------------------------------------------
+
 
 def _umask() -> int:
     mask = os.umask(0o022)
@@ -255,8 +286,9 @@ def write_table(
     path = Path(path)
     table = _arrow(table)
     contract_check(table, contract, str(path))
-    table = table.replace_schema_metadata(_with_provenance(table.schema, _provenance(contract, version, params,
-                                                                                      inputs)).metadata)
+    table = table.replace_schema_metadata(
+        _with_provenance(table.schema, _provenance(contract, version, params, inputs)).metadata
+    )
     with _atomic(path) as tmp:
         pq.write_table(table, tmp)
     return path
@@ -291,8 +323,14 @@ class Publication:
 
     def table(self, contract: str, table: pa.Table | pd.DataFrame, *, version: str | None = None) -> Path:
         """Stage ``table`` as ``<contract>.parquet``."""
-        return write_table(table, self.staging / f"{contract}.parquet", contract=contract, version=version,
-                           params=self.params, inputs=self.inputs)
+        return write_table(
+            table,
+            self.staging / f"{contract}.parquet",
+            contract=contract,
+            version=version,
+            params=self.params,
+            inputs=self.inputs,
+        )
 
     def file(self, name: str, obj: object) -> Path:
         """Stage a file: bytes or str as they are, a DataFrame as CSV, anything else as indented JSON."""
@@ -308,9 +346,11 @@ class Publication:
         schema = _with_provenance(schema, _provenance(contract, None, self.params, self.inputs))
         contract_check(schema.empty_table(), contract, str(self.out_dir / path.name))
         with pq.ParquetWriter(path, schema) as writer:
+
             def write(batch: pa.Table | pa.RecordBatch) -> None:
                 table = pa.Table.from_batches([batch]) if isinstance(batch, pa.RecordBatch) else batch
                 writer.write_table(table.cast(schema))
+
             yield write
 
 
@@ -340,9 +380,14 @@ def publishing(out_dir: str | os.PathLike, params: dict, inputs: Iterable[str | 
         shutil.rmtree(staging, ignore_errors=True)
 
 
-def publish(out_dir: str | os.PathLike, tables: Mapping[str, pa.Table | pd.DataFrame],
-            files: Mapping[str, object] | None = None, *, params: dict,
-            inputs: Iterable[str | os.PathLike]) -> list[Path]:
+def publish(
+    out_dir: str | os.PathLike,
+    tables: Mapping[str, pa.Table | pd.DataFrame],
+    files: Mapping[str, object] | None = None,
+    *,
+    params: dict,
+    inputs: Iterable[str | os.PathLike],
+) -> list[Path]:
     """Write ``tables`` (contract → table, as ``<contract>.parquet``) and ``files`` (name → content, see
     :meth:`Publication.file`) into ``out_dir``, all or nothing; return the published paths."""
     with publishing(out_dir, params, inputs) as pub:
@@ -361,6 +406,7 @@ def published_together(out_dir: str | os.PathLike, prefix: str) -> Iterator[Path
 
 
 # -- reading ------------------------------------------------------------------------------------------------
+
 
 def _parquet(path: str | os.PathLike) -> pa.Table:
     """The table in ``path``, parsed from the very bytes that are hashed (mapped, not copied: tables are large)."""
@@ -412,4 +458,3 @@ def read_table(path: str | os.PathLike, contract: str | None = None) -> pa.Table
             raise ContractError(f"{path}: holds table {stored!r}, expected {contract!r}")
         contract_check(table, contract, str(path))
     return table
-

@@ -20,7 +20,7 @@ import numpy as np
 
 from pipeline.errors import InputError
 from pipeline.io.c3d import marker_streams, metres_per_unit
-from pipeline.io.recording import Recording
+from pipeline.io.lab_recording import Recording
 
 _REQUIRED = ("DataRate", "NumFrames", "NumMarkers", "Units")
 

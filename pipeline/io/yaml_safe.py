@@ -62,8 +62,10 @@ def loads(text: str, source: str) -> object:
         if node is None:
             return None
         if _expanded_size(node, source) > MAX_NODES:
-            raise InputError(f"{source}: YAML aliases expand to more than {MAX_NODES} values "
-                             "(refused: a document of nested aliases can exhaust memory)")
+            raise InputError(
+                f"{source}: YAML aliases expand to more than {MAX_NODES} values "
+                "(refused: a document of nested aliases can exhaust memory)"
+            )
         return loader.construct_document(node)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)

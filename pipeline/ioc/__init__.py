@@ -1,6 +1,6 @@
 """Inverse optimal control: learn linear cost weights from demonstrations and their perturbations."""
 
-from pipeline.ioc.normalise import difference_normaliser
+from pipeline.ioc.difference_scale import difference_normaliser
 from pipeline.ioc.pi_irl import (
     DEFAULT_LAM,
     IrlResult,

@@ -94,7 +94,7 @@ def _split_band(band: np.ndarray, boundary: np.ndarray, free: np.ndarray) -> tup
     ``(..., BAND_ROWS, 9N)`` (``free`` contiguous)."""
     rows_in_band = band.shape[-2]
     n_free = len(free)
-    ff = band[..., free[0]: free[-1] + 1].copy()
+    ff = band[..., free[0] : free[-1] + 1].copy()
     beyond = np.arange(n_free)[None, :] + np.arange(rows_in_band)[:, None] >= n_free  # rows past the free block
     ff[..., beyond] = 0.0
     near = np.abs(free[:, None] - boundary[None, :]).min(axis=1) < rows_in_band
@@ -123,8 +123,16 @@ def _cholesky(band: np.ndarray) -> np.ndarray:
 class _Plan:
     """x*(v, ·) − x₀ for one demonstration: δ_f = c + A δ_b, and the data fit of δ_b."""
 
-    def __init__(self, band: np.ndarray, coupling: np.ndarray, g: np.ndarray, boundary: np.ndarray,
-                 free: np.ndarray, s_b: np.ndarray, s_f: np.ndarray):
+    def __init__(
+        self,
+        band: np.ndarray,
+        coupling: np.ndarray,
+        g: np.ndarray,
+        boundary: np.ndarray,
+        free: np.ndarray,
+        s_b: np.ndarray,
+        s_f: np.ndarray,
+    ):
         self.factor = (_cholesky(band), True)
         # c and A in one banded solve: their right-hand sides share the factor
         solved = cho_solve_banded(self.factor, np.column_stack([g[free], coupling]))
@@ -144,16 +152,26 @@ class _Plan:
         ``with_c`` False: the linear part only)."""
         y2 = y.reshape(len(y), -1)
         c = self.c[:, None] if with_c else 0.0
-        db = np.linalg.solve(self.normal, y2[self.boundary] / self.s_b[:, None]
-                             + self.a.T @ ((y2[self.free] - c) / self.s_f[:, None]))
+        db = np.linalg.solve(
+            self.normal, y2[self.boundary] / self.s_b[:, None] + self.a.T @ ((y2[self.free] - c) / self.s_f[:, None])
+        )
         out = np.empty_like(y2)
         out[self.boundary] = db
         out[self.free] = c + self.a @ db
         return out.reshape(y.shape)
 
 
-def build_demo(q: np.ndarray, ctx: Context, dt: float, features: np.ndarray, scale: np.ndarray, subject: int,
-               noise_var: np.ndarray, n_boundary: int = 2, kink_step: float | None = 0.01) -> MatchingDemo:
+def build_demo(
+    q: np.ndarray,
+    ctx: Context,
+    dt: float,
+    features: np.ndarray,
+    scale: np.ndarray,
+    subject: int,
+    noise_var: np.ndarray,
+    n_boundary: int = 2,
+    kink_step: float | None = 0.01,
+) -> MatchingDemo:
     """The quadratic models of ``features`` (indices into FEATURE_NAMES), divided by ``scale`` (the
     normaliser: v is in normalised units), at the smooth fit of demonstration q ``(N, 15)``; the kinked
     features' from differences ``kink_step`` radians wide (``quadratic_model``)."""
@@ -172,8 +190,14 @@ def build_demo(q: np.ndarray, ctx: Context, dt: float, features: np.ndarray, sca
     x0[:, BODY_JOINTS] += fit.reshape(n, NB)
     g, band = quadratic_model_banded(x0, ctx, dt, kink_step=kink_step)
     ff, coupling, rows = _split_band(band[features] / scale[:, None, None], boundary, free)
-    return MatchingDemo(g=g[features] / scale[:, None], band=ff, coupling=coupling, coupling_rows=rows,
-                        y=(q - x0)[:, BODY_JOINTS].ravel(), subject=subject)
+    return MatchingDemo(
+        g=g[features] / scale[:, None],
+        band=ff,
+        coupling=coupling,
+        coupling_rows=rows,
+        y=(q - x0)[:, BODY_JOINTS].ravel(),
+        subject=subject,
+    )
 
 
 def _band_contraction(a: np.ndarray, x: np.ndarray, rows_in_band: int) -> np.ndarray:
@@ -187,9 +211,15 @@ def _band_contraction(a: np.ndarray, x: np.ndarray, rows_in_band: int) -> np.nda
     return np.ascontiguousarray(p[:n].T)
 
 
-def matching_loss(v: np.ndarray, demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: int,
-                  offset_std: float = np.deg2rad(5.0), n_boundary: int = 2,
-                  offsets: np.ndarray | None = None) -> tuple[float, np.ndarray, np.ndarray]:
+def matching_loss(
+    v: np.ndarray,
+    demos: list[MatchingDemo],
+    noise_var: np.ndarray,
+    n_subjects: int,
+    offset_std: float = np.deg2rad(5.0),
+    n_boundary: int = 2,
+    offsets: np.ndarray | None = None,
+) -> tuple[float, np.ndarray, np.ndarray]:
     """J(v), dJ/dv and the fitted offsets o ``(n_subjects, 9)`` (with ``offsets`` given, J at those: the
     fit of new reaches of the same subjects; the gradient then ignores their dependence on v).
 
@@ -225,14 +255,23 @@ def matching_loss(v: np.ndarray, demos: list[MatchingDemo], noise_var: np.ndarra
         loss += float(r @ (r / s))
         a = cho_solve_banded(p.factor, r[free] / s[free])
         k = len(v)
-        grad += 2 * (d.band.reshape(k, -1) @ _band_contraction(a, delta[free], d.band.shape[1]).ravel()
-                     + d.coupling.reshape(k, -1) @ np.outer(a[d.coupling_rows], delta[boundary]).ravel()
-                     + d.g[:, free] @ a)
+        grad += 2 * (
+            d.band.reshape(k, -1) @ _band_contraction(a, delta[free], d.band.shape[1]).ravel()
+            + d.coupling.reshape(k, -1) @ np.outer(a[d.coupling_rows], delta[boundary]).ravel()
+            + d.g[:, free] @ a
+        )
     return loss, grad, offsets
 
 
-def _search(demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: int, offset_std: float, max_iter: int,
-            name: str, v0: np.ndarray) -> MatchingRun:
+def _search(
+    demos: list[MatchingDemo],
+    noise_var: np.ndarray,
+    n_subjects: int,
+    offset_std: float,
+    max_iter: int,
+    name: str,
+    v0: np.ndarray,
+) -> MatchingRun:
     history: list[float] = []
 
     def objective(theta):
@@ -248,11 +287,23 @@ def _search(demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: int, o
             return 1e300, np.zeros_like(theta)
         return loss, grad * v
 
-    res = minimize(objective, np.log(v0 / v0.sum()), jac=True, method="L-BFGS-B", options={"maxiter": max_iter},
-                   callback=lambda intermediate_result: history.append(float(intermediate_result.fun)))
+    res = minimize(
+        objective,
+        np.log(v0 / v0.sum()),
+        jac=True,
+        method="L-BFGS-B",
+        options={"maxiter": max_iter},
+        callback=lambda intermediate_result: history.append(float(intermediate_result.fun)),
+    )
     w = np.exp(res.x - res.x.max())
-    return MatchingRun(start=name, weights=w / w.sum(), loss=float(res.fun), history=np.asarray(history),
-                       grad_norm=float(np.linalg.norm(res.jac)), converged=bool(res.success))
+    return MatchingRun(
+        start=name,
+        weights=w / w.sum(),
+        loss=float(res.fun),
+        history=np.asarray(history),
+        grad_norm=float(np.linalg.norm(res.jac)),
+        converged=bool(res.success),
+    )
 
 
 _WORKER: dict = {}
@@ -267,9 +318,16 @@ def _search_in_worker(name: str, v0: np.ndarray) -> MatchingRun:
     return _search(*_WORKER["args"], name, v0)
 
 
-def search_starts(demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: int,
-                 starts: dict[str, np.ndarray], max_iter: int = 150, offset_std: float = np.deg2rad(5.0),
-                 workers: int = 1, progress=None) -> list[MatchingRun]:
+def search_starts(
+    demos: list[MatchingDemo],
+    noise_var: np.ndarray,
+    n_subjects: int,
+    starts: dict[str, np.ndarray],
+    max_iter: int = 150,
+    offset_std: float = np.deg2rad(5.0),
+    workers: int = 1,
+    progress=None,
+) -> list[MatchingRun]:
     """Minimise J over the simplex (J is scale-free) by L-BFGS on log v from each start, the starts in
     ``workers`` processes. J has several local minima of nearly the same value (the data fix the joint-
     against wrist-smoothness ratio only loosely): the caller chooses among the runs."""
@@ -282,7 +340,9 @@ def search_starts(demos: list[MatchingDemo], noise_var: np.ndarray, n_subjects: 
     args = (demos, noise_var, n_subjects, offset_std, max_iter)
     runs = []
     if workers > 1 and len(starts) > 1:
-        with ProcessPoolExecutor(max_workers=min(workers, len(starts)), initializer=_init_worker, initargs=args) as pool:
+        with ProcessPoolExecutor(
+            max_workers=min(workers, len(starts)), initializer=_init_worker, initargs=args
+        ) as pool:
             futures = [pool.submit(_search_in_worker, name, np.asarray(v0, dtype=float)) for name, v0 in starts.items()]
             for future in futures:
                 runs.append(future.result())

@@ -28,7 +28,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from pipeline.errors import InputError
-from pipeline.ioc.normalise import difference_normaliser
+from pipeline.ioc.difference_scale import difference_normaliser
 
 DEFAULT_LAM = 1e-4
 """Default λ as a fraction of λ_max, the smallest λ at which w = 0 is optimal.
@@ -144,8 +144,14 @@ def pi_irl(
     """
     phi = _check_phi(phi)
     return pi_irl_from_differences(
-        feature_differences(phi), lam=lam, scale=scale, normalise=normalise,
-        max_iter=max_iter, tol=tol, holdout=holdout, seed=seed,
+        feature_differences(phi),
+        lam=lam,
+        scale=scale,
+        normalise=normalise,
+        max_iter=max_iter,
+        tol=tol,
+        holdout=holdout,
+        seed=seed,
         magnitude=np.sqrt(np.mean(phi.reshape(-1, phi.shape[-1]) ** 2, axis=0)),
     )
 
@@ -173,8 +179,14 @@ def pi_irl_from_differences(
     heldout_nll = None
     if holdout is not None or len(lams) > 1:
         selection = _select_lambda(
-            delta_phi, lams, normaliser, identifiable,
-            holdout=DEFAULT_HOLDOUT if holdout is None else holdout, seed=seed, max_iter=max_iter, tol=tol,
+            delta_phi,
+            lams,
+            normaliser,
+            identifiable,
+            holdout=DEFAULT_HOLDOUT if holdout is None else holdout,
+            seed=seed,
+            max_iter=max_iter,
+            tol=tol,
         )
         chosen = selection.lam
         heldout_nll = float(selection.heldout_nll.min())
@@ -220,8 +232,14 @@ def select_lambda(
     delta_phi = _check_delta_phi(feature_differences(phi))
     normaliser, identifiable = _normaliser(delta_phi, normalise)
     return _select_lambda(
-        delta_phi, _check_lams(lams), normaliser, identifiable, holdout=holdout, seed=seed,
-        max_iter=max_iter, tol=tol,
+        delta_phi,
+        _check_lams(lams),
+        normaliser,
+        identifiable,
+        holdout=holdout,
+        seed=seed,
+        max_iter=max_iter,
+        tol=tol,
     )
 
 
@@ -237,8 +255,9 @@ class _Fit:
     loss_history: np.ndarray
 
 
-def _normaliser(delta_phi: np.ndarray, normalise: bool,
-                magnitude: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def _normaliser(
+    delta_phi: np.ndarray, normalise: bool, magnitude: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     normaliser, identifiable = difference_normaliser(delta_phi, magnitude=magnitude)
     return (normaliser if normalise else np.ones_like(normaliser)), identifiable
 
@@ -281,8 +300,13 @@ def _fit(
         history.append(float(intermediate_result.fun) * n_demos)
 
     result = minimize(
-        objective, np.where(identifiable, u0, 0.0), jac=True, method="L-BFGS-B", bounds=bounds,
-        options={"maxiter": max_iter, "gtol": tol, "ftol": 1e-15}, callback=record,
+        objective,
+        np.where(identifiable, u0, 0.0),
+        jac=True,
+        method="L-BFGS-B",
+        bounds=bounds,
+        options={"maxiter": max_iter, "gtol": tol, "ftol": 1e-15},
+        callback=record,
     )
     u = np.where(identifiable, np.maximum(result.x, 0.0), 0.0)
     value, gradient = objective(u)
@@ -315,9 +339,7 @@ def _select_lambda(
         raise InputError(f"holdout: expected a fraction in (0, 1), got {holdout}")
     n_heldout = int(round(holdout * n_demos))
     if n_heldout < 1 or n_heldout >= n_demos:
-        raise InputError(
-            f"holdout: {holdout} of {n_demos} demonstrations leaves an empty training or held-out split"
-        )
+        raise InputError(f"holdout: {holdout} of {n_demos} demonstrations leaves an empty training or held-out split")
     order = np.random.default_rng(seed).permutation(n_demos)
     heldout, training = np.sort(order[:n_heldout]), np.sort(order[n_heldout:])
     train_phi, heldout_phi = delta_phi[training], delta_phi[heldout]
@@ -371,8 +393,7 @@ def _check_phi(phi: np.ndarray) -> np.ndarray:
     phi = np.asarray(phi, dtype=np.float64)
     if phi.ndim != 3 or phi.shape[0] < 1 or phi.shape[1] < 2 or phi.shape[2] < 1:
         raise InputError(
-            f"phi: expected shape (D, K+1, F) with D ≥ 1 demonstrations, K ≥ 1 samples, F ≥ 1 features, "
-            f"got {phi.shape}"
+            f"phi: expected shape (D, K+1, F) with D ≥ 1 demonstrations, K ≥ 1 samples, F ≥ 1 features, got {phi.shape}"
         )
     _check_finite(phi, "phi")
     return phi

@@ -40,9 +40,11 @@ KINKED = [FEATURE_NAMES.index("effort/displacement"), FEATURE_NAMES.index("effor
 def difference_operator(n: int, order: int) -> np.ndarray:
     """The one-sided differences of ``features.smoothness`` as a matrix (rows, n): order 1 on waypoints
     0 … n−2, 2 on 1 … n−2, 3 (stencil i−1 … i+2) on 1 … n−3."""
-    offsets, coefficients, rows = {1: ((0, 1), (-1, 1), range(n - 1)),
-                                   2: ((-1, 0, 1), (1, -2, 1), range(1, n - 1)),
-                                   3: ((-1, 0, 1, 2), (-1, 3, -3, 1), range(1, n - 2))}[order]
+    offsets, coefficients, rows = {
+        1: ((0, 1), (-1, 1), range(n - 1)),
+        2: ((-1, 0, 1), (1, -2, 1), range(1, n - 1)),
+        3: ((-1, 0, 1, 2), (-1, 3, -3, 1), range(1, n - 2)),
+    }[order]
     d = np.zeros((len(rows), n))
     for r, i in enumerate(rows):
         d[r, [i + o for o in offsets]] = coefficients
@@ -94,8 +96,9 @@ def joint_acceleration_model(q: np.ndarray, dt: float, banded: bool = False) -> 
     return (g, band) if banded else (g, dense_hessian(band))
 
 
-def _task_blocks(q: np.ndarray, ctx: Context, dt: float, step: float,
-                 features: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def _task_blocks(
+    q: np.ndarray, ctx: Context, dt: float, step: float, features: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """g (F_task, N, 9) and per-waypoint H blocks (F_task, N, 9, 9) of the per-waypoint features (with
     ``features``: of those task features only, in that order)."""
     features = np.arange(_SMOOTH) if features is None else np.asarray(features)
@@ -156,8 +159,9 @@ def _smoothness_terms(y: np.ndarray, jac: np.ndarray, dt: float) -> list[tuple[n
     return out
 
 
-def quadratic_model_banded(q: np.ndarray, ctx: Context, dt: float, step: float = 1e-4,
-                           kink_step: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+def quadratic_model_banded(
+    q: np.ndarray, ctx: Context, dt: float, step: float = 1e-4, kink_step: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """g ``(F, 9N)`` and the lower bands of H ``(F, BAND_ROWS, 9N)`` of every feature at trajectory q
     ``(N, 15)`` sampled every dt seconds (``step``: radians, of the central differences of the
     per-waypoint features; ``kink_step``: theirs for the kinked features, ``KINKED``, whose differences
@@ -174,15 +178,18 @@ def quadratic_model_banded(q: np.ndarray, ctx: Context, dt: float, step: float =
     points, jac = point_jacobians(q, ctx.active_body)
     joint_jac = np.broadcast_to(np.diag(JOINT_SCALE)[:, BODY_JOINTS], (n, len(JOINT_SCALE), NB))
     wrist = POINT_INDEX["wrist_r"]
-    for space, (y, jy) in enumerate(((q * JOINT_SCALE, joint_jac), (points[:, wrist], jac[:, wrist][:, :, BODY_JOINTS]))):
+    for space, (y, jy) in enumerate(
+        ((q * JOINT_SCALE, joint_jac), (points[:, wrist], jac[:, wrist][:, :, BODY_JOINTS]))
+    ):
         for t, (gt, bt) in enumerate(_smoothness_terms(y, jy, dt)):
             g[_SMOOTH + 4 * space + t] = gt
             band[_SMOOTH + 4 * space + t] = bt
     return g.reshape(len(FEATURE_NAMES), n * NB), band
 
 
-def quadratic_model(q: np.ndarray, ctx: Context, dt: float, step: float = 1e-4,
-                    kink_step: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+def quadratic_model(
+    q: np.ndarray, ctx: Context, dt: float, step: float = 1e-4, kink_step: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """``quadratic_model_banded`` with each H dense ``(F, 9N, 9N)``."""
     g, band = quadratic_model_banded(q, ctx, dt, step, kink_step)
     return g, dense_hessian(band)

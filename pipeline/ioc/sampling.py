@@ -56,9 +56,16 @@ class PerturbationNoise:
         return out
 
 
-def perturbation_features(demo: np.ndarray, ctx: Context, dt: float, k: int, sigma: np.ndarray,
-                          rng: np.random.Generator, noise: SmoothNoise | PerturbationNoise | None = None,
-                          keep_samples: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+def perturbation_features(
+    demo: np.ndarray,
+    ctx: Context,
+    dt: float,
+    k: int,
+    sigma: np.ndarray,
+    rng: np.random.Generator,
+    noise: SmoothNoise | PerturbationNoise | None = None,
+    keep_samples: bool = False,
+) -> tuple[np.ndarray, np.ndarray | None]:
     """Φ of the demonstration and its K perturbations, ``(K + 1, F)``; the perturbed trajectories too if asked."""
     noise = noise or SmoothNoise(len(demo))
     samples = np.empty((k + 1, *demo.shape))

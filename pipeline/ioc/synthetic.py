@@ -72,6 +72,4 @@ def locally_optimal_problem(
         "dkp,dfpq,dkq->dkf", eps, hessians, eps
     )
     units = 10.0 ** rng.uniform(-unit_spread, unit_spread, n_features)
-    return LocallyOptimalProblem(
-        delta_phi=delta * units, true_weights=true_unit / units, feature_units=units
-    )
+    return LocallyOptimalProblem(delta_phi=delta * units, true_weights=true_unit / units, feature_units=units)

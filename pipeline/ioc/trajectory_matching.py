@@ -34,6 +34,7 @@ from pipeline.errors import InputError
 from pipeline.evaluation import reach_errors
 from pipeline.features import FEATURE_NAMES
 from pipeline.features.context import Context
+from pipeline.ioc.difference_scale import difference_normaliser
 from pipeline.ioc.matching import (
     MatchingDemo,
     MatchingRun,
@@ -43,10 +44,9 @@ from pipeline.ioc.matching import (
     noise_std,
     search_starts,
 )
-from pipeline.ioc.normalise import difference_normaliser
 from pipeline.ioc.pi_irl import feature_differences
 from pipeline.planning.reach import PLANNER_DEFAULTS, plan_reach
-from pipeline.segment.context import contexts_by_demo
+from pipeline.segment.context_table import contexts_by_demo
 from pipeline.segment.tables import demo_arrays
 
 #: the starts of the multi-start search: uniform weights and each smoothness feature (nearly) alone
@@ -114,8 +114,9 @@ class MatchingResult:
         return next(r for r in self.runs if r.start == self.chosen)
 
 
-def whole_reaches(demos: pd.DataFrame, contexts: pd.DataFrame, reaches: pd.DataFrame, held: np.ndarray,
-                  sources: tuple[str, str, str]) -> tuple[Reaches, Reaches]:
+def whole_reaches(
+    demos: pd.DataFrame, contexts: pd.DataFrame, reaches: pd.DataFrame, held: np.ndarray, sources: tuple[str, str, str]
+) -> tuple[Reaches, Reaches]:
     """The whole reaches (cut 0) with a partner of the segment tables demos, contexts and reaches (their
     file names in ``sources``, for errors), split into training and held out (reach ids ``held``)."""
     demos_source, contexts_source, reaches_source = sources
@@ -133,8 +134,14 @@ def whole_reaches(demos: pd.DataFrame, contexts: pd.DataFrame, reaches: pd.DataF
     out = []
     for mask in (ok & ~np.isin(reach, held), ok & np.isin(reach, held)):
         idx = np.flatnonzero(mask)
-        out.append(Reaches(q=list(q[idx]), dt=[float(dt[i]) for i in idx], ctx=[by_demo[int(ids[i])] for i in idx],
-                           subject=[subject[i] for i in idx]))
+        out.append(
+            Reaches(
+                q=list(q[idx]),
+                dt=[float(dt[i]) for i in idx],
+                ctx=[by_demo[int(ids[i])] for i in idx],
+                subject=[subject[i] for i in idx],
+            )
+        )
     if not len(out[0]):
         raise InputError(f"{demos_source}: no whole training reach with a partner to learn from")
     return out[0], out[1]
@@ -146,8 +153,9 @@ def compared_minima(runs: list[MatchingRun], tolerance: float) -> list[MatchingR
     lowest = min(r.loss for r in runs)
     compared: list[MatchingRun] = []
     for r in sorted(runs, key=lambda r: r.loss):
-        same = any(r.weights @ c.weights / np.linalg.norm(r.weights) / np.linalg.norm(c.weights) > 0.999
-                   for c in compared)
+        same = any(
+            r.weights @ c.weights / np.linalg.norm(r.weights) / np.linalg.norm(c.weights) > 0.999 for c in compared
+        )
         if r.loss <= lowest + tolerance * abs(lowest) and not same:
             compared.append(r)
     return compared
@@ -183,8 +191,14 @@ def _pool_map(fn: Callable, tasks: list, workers: int, progress: Callable | None
     return out
 
 
-def _planned_dtw(compared: list[MatchingRun], train: Reaches, normaliser: np.ndarray, features: np.ndarray,
-                 settings: MatchingSettings, progress: Callable | None) -> dict[str, float]:
+def _planned_dtw(
+    compared: list[MatchingRun],
+    train: Reaches,
+    normaliser: np.ndarray,
+    features: np.ndarray,
+    settings: MatchingSettings,
+    progress: Callable | None,
+) -> dict[str, float]:
     """Mean DTW (m) between the training reaches and their plans, for each compared minimum."""
     n = min(len(train), settings.select_max_reaches)
     jobs, owners = [], []
@@ -192,8 +206,9 @@ def _planned_dtw(compared: list[MatchingRun], train: Reaches, normaliser: np.nda
         w = np.zeros(len(FEATURE_NAMES))
         w[features] = r.weights
         for i in range(n):
-            jobs.append((train.q[i], w, normaliser, train.ctx[i], float(train.dt[i]), settings.planner,
-                         [settings.seed, i]))
+            jobs.append(
+                (train.q[i], w, normaliser, train.ctx[i], float(train.dt[i]), settings.planner, [settings.seed, i])
+            )
             owners.append(r.start)
     results: dict[str, list[float]] = {r.start: [] for r in compared}
     for start, value in zip(owners, _pool_map(_plan_dtw, jobs, settings.workers, progress)):
@@ -201,8 +216,13 @@ def _planned_dtw(compared: list[MatchingRun], train: Reaches, normaliser: np.nda
     return {start: float(np.mean(v)) for start, v in results.items()}
 
 
-def fit_matching(phi_train: np.ndarray, train: Reaches, heldout: Reaches, settings: MatchingSettings,
-                 progress: Callable[[str, int], Callable | None] | None = None) -> MatchingResult:
+def fit_matching(
+    phi_train: np.ndarray,
+    train: Reaches,
+    heldout: Reaches,
+    settings: MatchingSettings,
+    progress: Callable[[str, int], Callable | None] | None = None,
+) -> MatchingResult:
     """Weights by trajectory matching on the whole reaches ``train``, with the normaliser and identifiable
     features of the sampled features ``phi_train`` ``(D, K+1, F)`` of the training demonstrations;
     ``heldout`` (may be empty) is only scored. ``progress(stage, total)`` may return a per-item callback
@@ -215,33 +235,58 @@ def fit_matching(phi_train: np.ndarray, train: Reaches, heldout: Reaches, settin
 
 def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings, progress) -> MatchingResult:
     normaliser, identifiable = difference_normaliser(
-        feature_differences(phi_train), magnitude=np.sqrt(np.mean(phi_train.reshape(-1, phi_train.shape[-1]) ** 2, axis=0)))
+        feature_differences(phi_train),
+        magnitude=np.sqrt(np.mean(phi_train.reshape(-1, phi_train.shape[-1]) ** 2, axis=0)),
+    )
     features = np.flatnonzero(identifiable)
     first, last = settings.trim
-    windows = {name: [freeze_pelvis(x[first: x.shape[0] - last]) for x in part.q]
-               for name, part in (("train", train), ("heldout", heldout))}
+    windows = {
+        name: [freeze_pelvis(x[first : x.shape[0] - last]) for x in part.q]
+        for name, part in (("train", train), ("heldout", heldout))
+    }
     # below the floor, the error is the model's (resampling, one Newton step), not the demonstrations'
     noise_var = np.maximum(noise_std(windows["train"]), np.deg2rad(settings.noise_floor_deg)) ** 2
     subjects = sorted(set(train.subject))
     offset_std = np.deg2rad(settings.offset_std_deg)
-    tasks = [(x, c, float(dt), features, normaliser[features], subjects.index(s), noise_var, 2, settings.kink_step)
-             for name, part in (("train", train), ("heldout", heldout))
-             for x, c, dt, s in zip(windows[name], part.ctx, part.dt, part.subject) if s in subjects]
+    tasks = [
+        (x, c, float(dt), features, normaliser[features], subjects.index(s), noise_var, 2, settings.kink_step)
+        for name, part in (("train", train), ("heldout", heldout))
+        for x, c, dt, s in zip(windows[name], part.ctx, part.dt, part.subject)
+        if s in subjects
+    ]
     models = _pool_map(_build, [(t,) for t in tasks], settings.workers, progress("models", len(tasks)))
-    demos, held = models[: len(train)], models[len(train):]
+    demos, held = models[: len(train)], models[len(train) :]
 
     starts = {"uniform": np.ones(len(features))}
-    starts |= {name: np.eye(len(features))[list(features).index(FEATURE_NAMES.index(name))] + 1e-2
-               for name in START_FEATURES if FEATURE_NAMES.index(name) in features}
+    starts |= {
+        name: np.eye(len(features))[list(features).index(FEATURE_NAMES.index(name))] + 1e-2
+        for name in START_FEATURES
+        if FEATURE_NAMES.index(name) in features
+    }
     if len(demos) > settings.start_reaches:
         pick = np.sort(np.random.default_rng(settings.seed).choice(len(demos), settings.start_reaches, replace=False))
-        first = search_starts([demos[i] for i in pick], noise_var, len(subjects), starts, max_iter=settings.iterations,
-                              offset_std=offset_std, workers=settings.workers,
-                              progress=progress("starts on a subset", len(starts)))
+        first = search_starts(
+            [demos[i] for i in pick],
+            noise_var,
+            len(subjects),
+            starts,
+            max_iter=settings.iterations,
+            offset_std=offset_std,
+            workers=settings.workers,
+            progress=progress("starts on a subset", len(starts)),
+        )
         # an L-BFGS end may underflow a weight to 0; a start must be positive
         starts = {r.start: np.maximum(r.weights, 1e-300) for r in compared_minima(first, settings.select_tolerance)}
-    runs = search_starts(demos, noise_var, len(subjects), starts, max_iter=settings.iterations,
-                         offset_std=offset_std, workers=settings.workers, progress=progress("starts", len(starts)))
+    runs = search_starts(
+        demos,
+        noise_var,
+        len(subjects),
+        starts,
+        max_iter=settings.iterations,
+        offset_std=offset_std,
+        workers=settings.workers,
+        progress=progress("starts", len(starts)),
+    )
     compared = compared_minima(runs, settings.select_tolerance)
     n_plans = len(compared) * min(len(train), settings.select_max_reaches)
     dtw = _planned_dtw(compared, train, normaliser, features, settings, progress("plans", n_plans))
@@ -261,8 +306,20 @@ def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings
     weights = np.zeros(len(FEATURE_NAMES))
     weights[features] = run.weights
     return MatchingResult(
-        weights=weights, normaliser=normaliser, identifiable=identifiable, runs=runs, chosen=chosen,
-        planned_dtw=dtw, loss=run.loss / n_train, train_nll=nll(run.weights, demos),
-        heldout_nll=nll(run.weights, held), uniform_nll=nll(np.full(len(features), 1.0 / len(features)), held),
-        noise_std=np.sqrt(noise_var), subjects=subjects, offsets=offsets, n_train=len(demos), n_heldout=len(held),
-        n_values=n_train)
+        weights=weights,
+        normaliser=normaliser,
+        identifiable=identifiable,
+        runs=runs,
+        chosen=chosen,
+        planned_dtw=dtw,
+        loss=run.loss / n_train,
+        train_nll=nll(run.weights, demos),
+        heldout_nll=nll(run.weights, held),
+        uniform_nll=nll(np.full(len(features), 1.0 / len(features)), held),
+        noise_std=np.sqrt(noise_var),
+        subjects=subjects,
+        offsets=offsets,
+        n_train=len(demos),
+        n_heldout=len(held),
+        n_values=n_train,
+    )

@@ -9,7 +9,7 @@ Each is planned between the demonstration's ends, on its time grid: N waypoints 
 
 * **Minimum-jerk hand path** (Flash & Hogan 1985): the wrist x on the straight line from its start to its
   goal with the same profile, x(τ) = x₀ + (x₁ − x₀) s(τ), turned into joints waypoint by waypoint by the
-  damped least-squares IK with its posture prior (``pipeline.human.ik.reach_configuration``). The prior's
+  damped least-squares IK with its posture prior (``pipeline.human.reach_goal.reach_configuration``). The prior's
   reference posture at τ is the joint-space minimum-jerk posture q(τ): it resolves the arm's redundancy
   continuously along the reach and makes the last waypoint the demonstration's own end configuration.
   The pelvis is not moved by the IK (the person reaches without stepping); it follows q(τ).
@@ -26,8 +26,8 @@ import numpy as np
 
 from pipeline.features import FAMILIES
 from pipeline.human.body import DEFAULT_BODY, Body
-from pipeline.human.ik import reach_configuration
 from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
+from pipeline.human.reach_goal import reach_configuration
 
 #: the point the hand path is straight for (the one ``evaluate`` measures the wrist error on)
 HAND_POINT = "wrist_r"
@@ -52,8 +52,15 @@ def min_jerk_joint(q0: np.ndarray, q1: np.ndarray, n: int) -> np.ndarray:
     return q0 + np.outer(min_jerk_profile(_tau(n)), q1 - q0)
 
 
-def min_jerk_hand(q0: np.ndarray, q1: np.ndarray, n: int, body: Body = DEFAULT_BODY, *,
-                  anchor_weight: float = 1e-2, posture_weight: float = 1e-6) -> tuple[np.ndarray, float]:
+def min_jerk_hand(
+    q0: np.ndarray,
+    q1: np.ndarray,
+    n: int,
+    body: Body = DEFAULT_BODY,
+    *,
+    anchor_weight: float = 1e-2,
+    posture_weight: float = 1e-6,
+) -> tuple[np.ndarray, float]:
     """The minimum-jerk hand path as configurations ``(n, 15)``, and the largest distance (m) between the
     planned wrist and its straight-line target (the IK residual; 0 when every waypoint is reachable)."""
     reference = min_jerk_joint(q0, q1, n)
@@ -65,17 +72,20 @@ def min_jerk_hand(q0: np.ndarray, q1: np.ndarray, n: int, body: Body = DEFAULT_B
     for i in range(n):
         # a firm prior first (a unique solution near q(τ), so that neighbouring waypoints land on the same
         # branch of the arm's redundancy), then the prior re-anchored there to put the wrist on the line
-        near, _ = reach_configuration(targets[i], reference[i], body, point=HAND_POINT,
-                                      posture_weight=anchor_weight, tol=_IK_TOL)
-        q[i], err = reach_configuration(targets[i], near, body, point=HAND_POINT,
-                                        posture_weight=posture_weight, tol=_IK_TOL)
+        near, _ = reach_configuration(
+            targets[i], reference[i], body, point=HAND_POINT, posture_weight=anchor_weight, tol=_IK_TOL
+        )
+        q[i], err = reach_configuration(
+            targets[i], near, body, point=HAND_POINT, posture_weight=posture_weight, tol=_IK_TOL
+        )
         if err > _IK_TOL and i > 0:
             # the clipped steps can stall with the torso at a limit on a reachable target; continuing from
             # the previous waypoint's solution follows the reachable branch instead
             start = reference[i].copy()
             start[6:] = q[i - 1, 6:]
-            q_cont, err_cont = reach_configuration(targets[i], start, body, point=HAND_POINT,
-                                                   posture_weight=posture_weight, tol=_IK_TOL)
+            q_cont, err_cont = reach_configuration(
+                targets[i], start, body, point=HAND_POINT, posture_weight=posture_weight, tol=_IK_TOL
+            )
             if err_cont < err:
                 q[i], err = q_cont, err_cont
         worst = max(worst, err)

@@ -33,8 +33,9 @@ class PolishResult:
     message: str
 
 
-def _gradient_rollouts(theta: np.ndarray, free: np.ndarray, h: np.ndarray,
-                       joints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _gradient_rollouts(
+    theta: np.ndarray, free: np.ndarray, h: np.ndarray, joints: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Rollouts θ ± h·e for every (colour, joint of ``joints``): ``(2, COLOURS, J, N, D)`` and the perturbed
     mask ``(COLOURS, N)``."""
     n, d = theta.shape
@@ -47,8 +48,13 @@ def _gradient_rollouts(theta: np.ndarray, free: np.ndarray, h: np.ndarray,
     return np.stack([theta + delta, theta - delta]), mask
 
 
-def finite_difference_gradient(theta: np.ndarray, cost: Callable[[np.ndarray], np.ndarray], free: np.ndarray,
-                               h: np.ndarray, joints: np.ndarray | None = None) -> np.ndarray:
+def finite_difference_gradient(
+    theta: np.ndarray,
+    cost: Callable[[np.ndarray], np.ndarray],
+    free: np.ndarray,
+    h: np.ndarray,
+    joints: np.ndarray | None = None,
+) -> np.ndarray:
     """∂(Σ_m c_m)/∂θ_{i,j} for the waypoints ``free`` and the joints ``joints`` (default all), zero
     elsewhere, ``(N, D)``. Only the joints asked for are perturbed: a held joint costs no rollouts."""
     n, d = theta.shape
@@ -66,9 +72,18 @@ def finite_difference_gradient(theta: np.ndarray, cost: Callable[[np.ndarray], n
     return grad
 
 
-def polish(theta: np.ndarray, cost: Callable[[np.ndarray], np.ndarray], *, scale: np.ndarray | None = None,
-           active: np.ndarray | None = None, order: int = 2, free_end: bool = False, max_iter: int = 500,
-           gtol: float = 1e-9, rel_step: float = 1e-6) -> PolishResult:
+def polish(
+    theta: np.ndarray,
+    cost: Callable[[np.ndarray], np.ndarray],
+    *,
+    scale: np.ndarray | None = None,
+    active: np.ndarray | None = None,
+    order: int = 2,
+    free_end: bool = False,
+    max_iter: int = 500,
+    gtol: float = 1e-9,
+    rel_step: float = 1e-6,
+) -> PolishResult:
     """Minimise Σ_m c_m(θ) over the interior waypoints (and the last one if ``free_end``) from ``theta``.
 
     The search runs in whitened coordinates z with θ = θ₀ + diag(scale)·L z, L Lᵀ = R⁻¹ (the
@@ -103,7 +118,13 @@ def polish(theta: np.ndarray, cost: Callable[[np.ndarray], np.ndarray], *, scale
         return float(cost(t[None]).sum()), ((L.T @ g) * scale[joints]).ravel()
 
     initial = float(cost(theta[None]).sum())
-    res = minimize(fun, np.zeros(len(free) * m), jac=True, method="L-BFGS-B",
-                   options={"maxiter": max_iter, "ftol": 0.0, "gtol": gtol, "maxcor": 30})
-    return PolishResult(unpack(res.x), float(res.fun), initial, int(res.nit), float(np.abs(res.jac).max()),
-                        str(res.message))
+    res = minimize(
+        fun,
+        np.zeros(len(free) * m),
+        jac=True,
+        method="L-BFGS-B",
+        options={"maxiter": max_iter, "ftol": 0.0, "gtol": gtol, "maxcor": 30},
+    )
+    return PolishResult(
+        unpack(res.x), float(res.fun), initial, int(res.nit), float(np.abs(res.jac).max()), str(res.message)
+    )

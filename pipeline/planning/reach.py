@@ -42,8 +42,9 @@ def _blas() -> ThreadpoolController:
     return ThreadpoolController()  # found once: looking up the loaded libraries takes milliseconds
 
 
-def plan_reach(demo: np.ndarray, w: np.ndarray, normaliser: np.ndarray, ctx, dt: float, params: dict,
-               rng: np.random.Generator) -> np.ndarray:
+def plan_reach(
+    demo: np.ndarray, w: np.ndarray, normaliser: np.ndarray, ctx, dt: float, params: dict, rng: np.random.Generator
+) -> np.ndarray:
     """The plan ``(N, 15)`` from demo[0] to demo[-1] under the cost Σ_f (w_f / normaliser_f) Φ_f, the
     pelvis and the joints the demonstration never moves held (``held_joints``)."""
     with _blas().limit(limits=1, user_api="blas"):
@@ -55,8 +56,12 @@ def _plan(demo, w, normaliser, ctx, dt, params, rng) -> np.ndarray:
     held = held_joints(demo)
     sigma = float(params["stomp_sigma"]) * MOTION_RANGE
     sigma[held] = 0.0
-    settings = StompSettings(n_rollouts=int(params["stomp_rollouts"]), n_iterations=int(params["stomp_iterations"]),
-                             sigma=sigma, control_weight=float(params["control_weight"]))
+    settings = StompSettings(
+        n_rollouts=int(params["stomp_rollouts"]),
+        n_iterations=int(params["stomp_iterations"]),
+        sigma=sigma,
+        control_weight=float(params["control_weight"]),
+    )
     lower, upper = LOWER.copy(), UPPER.copy()
     # a held joint follows the demonstration's ends, within limits or not: the limits bound what the planner
     # chooses, and clipping a pelvis height measured from a lab's table top (UE ADL: −0.16 m, below the
@@ -65,5 +70,6 @@ def _plan(demo, w, normaliser, ctx, dt, params, rng) -> np.ndarray:
     explored = stomp(straight_line(demo), cost, settings, rng, lower=lower, upper=upper).trajectory
     if not np.any(w):
         return explored
-    return polish(explored, cost, scale=MOTION_RANGE, active=sigma > 0,
-                  max_iter=int(params["polish_iterations"])).trajectory
+    return polish(
+        explored, cost, scale=MOTION_RANGE, active=sigma > 0, max_iter=int(params["polish_iterations"])
+    ).trajectory

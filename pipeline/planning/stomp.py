@@ -90,7 +90,9 @@ class StompSettings:
         if self.n_rollouts < 2:
             raise InputError(f"n_rollouts: need at least 2 rollouts, got {self.n_rollouts}")
         if not 0 <= self.n_reuse < self.n_rollouts:
-            raise InputError(f"n_reuse: must be in [0, n_rollouts), got {self.n_reuse} with n_rollouts={self.n_rollouts}")
+            raise InputError(
+                f"n_reuse: must be in [0, n_rollouts), got {self.n_reuse} with n_rollouts={self.n_rollouts}"
+            )
         if self.n_iterations < 1:
             raise InputError(f"n_iterations: need at least 1, got {self.n_iterations}")
         if self.h <= 0 or not 0 < self.noise_decay <= 1 or self.control_weight < 0:
@@ -204,7 +206,9 @@ def stomp(
     lower = None if lower is None else _per_joint(lower, d, "lower")
     upper = None if upper is None else _per_joint(upper, d, "upper")
     if lower is not None and upper is not None and np.any(lower > upper):
-        raise InputError(f"lower, upper: a lower limit exceeds its upper limit at joints {np.flatnonzero(lower > upper)}")
+        raise InputError(
+            f"lower, upper: a lower limit exceeds its upper limit at joints {np.flatnonzero(lower > upper)}"
+        )
     half_w = 0.5 * settings.control_weight
     k_total, k_reuse = settings.n_rollouts, settings.n_reuse
 

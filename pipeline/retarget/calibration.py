@@ -40,7 +40,7 @@ from pipeline.human.body import LENGTH_FRACTIONS, Body
 from pipeline.human.joints import NQ, REST
 from pipeline.human.markersets import LENGTH_NAMES
 from pipeline.retarget.frames import frame_points, frame_poses
-from pipeline.retarget.ik import YAW, held_bounds, initial_guess, solve_ik, wrap_yaw
+from pipeline.retarget.marker_ik import YAW, held_bounds, initial_guess, solve_ik, wrap_yaw
 from pipeline.retarget.settings import CalibrationParams, IKParams
 from pipeline.retarget.virtual_markers import PointModel
 
@@ -77,12 +77,20 @@ def _mean_of(x: np.ndarray, cols: np.ndarray) -> np.ndarray:
     sub = x[:, cols]
     with np.errstate(invalid="ignore"):
         count = np.isfinite(sub).all(axis=-1).sum(axis=1)
-        return np.where(count[:, None] > 0, np.nansum(np.where(np.isfinite(sub), sub, 0.0), axis=1)
-                        / np.maximum(count, 1)[:, None], np.nan)
+        return np.where(
+            count[:, None] > 0,
+            np.nansum(np.where(np.isfinite(sub), sub, 0.0), axis=1) / np.maximum(count, 1)[:, None],
+            np.nan,
+        )
 
 
-def find_window(x: np.ndarray, time_ns: np.ndarray, model: PointModel, window_s: float,
-                kinds: tuple[str, ...] = ("rest", "t-pose", "still")) -> tuple[int, int, str]:
+def find_window(
+    x: np.ndarray,
+    time_ns: np.ndarray,
+    model: PointModel,
+    window_s: float,
+    kinds: tuple[str, ...] = ("rest", "t-pose", "still"),
+) -> tuple[int, int, str]:
     """The stillest window of ``window_s`` of the kinds asked for, in that order of preference."""
     n = x.shape[0]
     period = float(np.median(np.diff(time_ns))) * 1e-9 if n > 1 else 1.0
@@ -91,8 +99,10 @@ def find_window(x: np.ndarray, time_ns: np.ndarray, model: PointModel, window_s:
     distal = np.flatnonzero(origins & (model.frames >= FOREARM_FRAME))
     chest = np.flatnonzero(origins & (model.frames == THORAX_FRAME))
     if distal.size == 0 or chest.size == 0:
-        raise InputError(f"the marker set has no {'forearm/hand' if distal.size == 0 else 'thorax'} points "
-                         "to find a calibration window from; give the window")
+        raise InputError(
+            f"the marker set has no {'forearm/hand' if distal.size == 0 else 'thorax'} points "
+            "to find a calibration window from; give the window"
+        )
     d = _mean_of(x, distal)
     c = _mean_of(x, chest)
     speed = np.full(n, np.nan)
@@ -107,24 +117,32 @@ def find_window(x: np.ndarray, time_ns: np.ndarray, model: PointModel, window_s:
         if np.isfinite(score).any():
             a = int(np.nanargmin(score))
             return a, a + k, kind
-    raise InputError("no calibration window: the arm and chest markers are never seen together for "
-                     f"{window_s} s; give the window")
+    raise InputError(
+        f"no calibration window: the arm and chest markers are never seen together for {window_s} s; give the window"
+    )
 
 
 def _lengths_body(L: np.ndarray, mass: float) -> Body:
     return Body(**dict(zip(LENGTH_NAMES, map(float, L))), mass=mass)
 
 
-def fit_segment_lengths(x_mean: np.ndarray, weights: np.ndarray, model: PointModel, params: CalibrationParams,
-                        q_seeds: list[np.ndarray], held: np.ndarray | None = None
-                        ) -> tuple[Body, np.ndarray, float, float]:
+def fit_segment_lengths(
+    x_mean: np.ndarray,
+    weights: np.ndarray,
+    model: PointModel,
+    params: CalibrationParams,
+    q_seeds: list[np.ndarray],
+    held: np.ndarray | None = None,
+) -> tuple[Body, np.ndarray, float, float]:
     """The scaling step: (body, posture, RMS marker error, stature H) fitted to one still frame ``x_mean`` (P, 3)."""
     use = (weights > 0) & np.isfinite(x_mean).all(axis=1) & ~model.measured
     # a cluster set has few points at known places (its joint centres); its placed markers pin the rest
     needed = min(6, int((~model.measured).sum()))
     if use.sum() < max(needed, 3):
-        raise InputError(f"calibration window: only {use.sum()} points at known places on the model seen, "
-                         f"at least {max(needed, 3)} are needed")
+        raise InputError(
+            f"calibration window: only {use.sum()} points at known places on the model seen, "
+            f"at least {max(needed, 3)} are needed"
+        )
     frames, maps, sw, target = model.frames[use], model.offset_maps[use], np.sqrt(weights[use]), x_mean[use]
     H0 = params.stature or 1.75
     W = np.sqrt(IKParams().prior_weight)
@@ -132,14 +150,16 @@ def fit_segment_lengths(x_mean: np.ndarray, weights: np.ndarray, model: PointMod
     measured = dict(params.measured_lengths)
     unknown = set(measured) - set(LENGTH_NAMES)
     if unknown:
-        raise InputError(f"measured segment lengths: unknown segment(s) {', '.join(sorted(unknown))}; known: "
-                         f"{', '.join(LENGTH_NAMES)}")
+        raise InputError(
+            f"measured segment lengths: unknown segment(s) {', '.join(sorted(unknown))}; known: "
+            f"{', '.join(LENGTH_NAMES)}"
+        )
     is_measured = np.array([k in measured for k in LENGTH_NAMES])
     measured_L = np.array([measured.get(k, 1.0) for k in LENGTH_NAMES])
     prior = np.where(is_measured, params.length_prior, prior)
 
     def unpack(z):
-        return z[:NQ], z[NQ:NQ + 7], z[-1]
+        return z[:NQ], z[NQ : NQ + 7], z[-1]
 
     def residual(z, q_seed):
         q, L, H = unpack(z)
@@ -184,9 +204,15 @@ def place_markers(x_mean: np.ndarray, q: np.ndarray, body: Body, model: PointMod
     return offsets
 
 
-def calibrate(x: np.ndarray, time_ns: np.ndarray, model: PointModel, params: CalibrationParams = CalibrationParams(),
-              window: tuple[int, int] | None = None, ik_params: IKParams = IKParams(),
-              held: np.ndarray | None = None) -> Calibration:
+def calibrate(
+    x: np.ndarray,
+    time_ns: np.ndarray,
+    model: PointModel,
+    params: CalibrationParams = CalibrationParams(),
+    window: tuple[int, int] | None = None,
+    ik_params: IKParams = IKParams(),
+    held: np.ndarray | None = None,
+) -> Calibration:
     """Calibrate one subject from its followed points ``x`` (n, P, 3), NaN where missing; ``held`` joints
     (bool (15,)) stay at the rest posture."""
     if window is None:
@@ -203,8 +229,13 @@ def calibrate(x: np.ndarray, time_ns: np.ndarray, model: PointModel, params: Cal
         raise InputError(f"calibration window frames [{a}, {b}): no marker is seen")
     guess_body = Body.from_stature(params.stature or 1.75, params.mass)
     w = np.where(visible, model.weights, 0.0)
-    seed = initial_guess(x_mean[None], np.where(model.measured, 0.0, w)[None], guess_body, model.frames,
-                         model.default_offsets(guess_body))[0]
+    seed = initial_guess(
+        x_mean[None],
+        np.where(model.measured, 0.0, w)[None],
+        guess_body,
+        model.frames,
+        model.default_offsets(guess_body),
+    )[0]
     if held is not None:
         seed = np.where(held, REST, seed)
     t_pose = seed.copy()
@@ -213,11 +244,30 @@ def calibrate(x: np.ndarray, time_ns: np.ndarray, model: PointModel, params: Cal
     offsets = place_markers(x_mean, q_cal, body, model, params.move_markers)
 
     window_ik = solve_ik(xw, model.weights, body, model.frames, offsets, params=ik_params, held=held)
-    rms = float(np.sqrt(np.nanmean(window_ik.rms ** 2)))
-    rest = _rest_posture(x, time_ns, model, body, offsets, params, q_cal, ik_params,
-                         window_ik.q if kind in ("rest", "given") else None, held)
-    return Calibration(body=body, offsets=offsets, q_calibration=wrap_yaw(q_cal), rest=rest, window=(a, b),
-                       window_kind=kind, rms=rms, scaling_rms=scaling_rms, stature=stature)
+    rms = float(np.sqrt(np.nanmean(window_ik.rms**2)))
+    rest = _rest_posture(
+        x,
+        time_ns,
+        model,
+        body,
+        offsets,
+        params,
+        q_cal,
+        ik_params,
+        window_ik.q if kind in ("rest", "given") else None,
+        held,
+    )
+    return Calibration(
+        body=body,
+        offsets=offsets,
+        q_calibration=wrap_yaw(q_cal),
+        rest=rest,
+        window=(a, b),
+        window_kind=kind,
+        rms=rms,
+        scaling_rms=scaling_rms,
+        stature=stature,
+    )
 
 
 def _rest_posture(x, time_ns, model, body, offsets, params, q_cal, ik_params, window_q, held=None) -> np.ndarray:

@@ -156,10 +156,12 @@ def rebuild(reference: np.ndarray, landmarks: np.ndarray, cluster: np.ndarray) -
     return np.einsum("nij,kj->nki", R, np.asarray(landmarks, dtype=float)) + t[:, None], rms
 
 
-def joint_centre_tracks(static: dict[str, np.ndarray], motion: dict[str, np.ndarray],
-                        clusters: dict[str, tuple[str, ...]],
-                        centres: list[tuple[str, tuple[str, ...], np.ndarray, str]],
-                        ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray]]:
+def joint_centre_tracks(
+    static: dict[str, np.ndarray],
+    motion: dict[str, np.ndarray],
+    clusters: dict[str, tuple[str, ...]],
+    centres: list[tuple[str, tuple[str, ...], np.ndarray, str]],
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Joint centres in the static and the motion frames, and each cluster's rigidity residual in the motion.
 
     ``static`` / ``motion``: point name → (n_s, 3) / (n, 3), NaN where not seen; ``clusters``: cluster → its
@@ -175,7 +177,9 @@ def joint_centre_tracks(static: dict[str, np.ndarray], motion: dict[str, np.ndar
     for name, parts, shift, cluster in centres:
         if cluster not in refs:
             raise ValueError(f"joint centre {name}: fewer than 3 markers of cluster {cluster} seen in the static trial")
-        missing = [p for p in parts if p not in refs and (p not in static or not np.isfinite(static[p]).all(axis=-1).any())]
+        missing = [
+            p for p in parts if p not in refs and (p not in static or not np.isfinite(static[p]).all(axis=-1).any())
+        ]
         if missing:
             raise ValueError(f"joint centre {name}: {', '.join(missing)} never seen in the static trial")
         where = [np.nanmean(refs[p][1], axis=0) if p in refs else static_mean(static[p][:, None])[0] for p in parts]

@@ -18,8 +18,9 @@ from pipeline.human.kinematics import _AXIS_INDEX, _AXIS_SIGN, _IS_PRISMATIC, ch
 
 
 @numba.njit(cache=True, nogil=True)
-def _points_kernel(q, joint_off, frame, off, axis_index, axis_sign, is_prismatic, with_jac, with_frames,
-                   points, jac, frame_R, frame_p):
+def _points_kernel(
+    q, joint_off, frame, off, axis_index, axis_sign, is_prismatic, with_jac, with_frames, points, jac, frame_R, frame_p
+):
     n = q.shape[0]
     Rs = np.empty((NQ, 3, 3))
     ps = np.empty((NQ, 3))
@@ -72,8 +73,21 @@ def _run(q, body, frame_idx, local_offsets, with_jac, with_frames=False):
     jac = np.empty((n, m, 3, NQ) if with_jac else (1, 1, 3, NQ))
     frame_R = np.empty((n if with_frames else 1, NQ, 3, 3))
     frame_p = np.empty((n if with_frames else 1, NQ, 3))
-    _points_kernel(flat, joint_offsets(body), frame_idx, off, _AXIS_INDEX, _AXIS_SIGN, _IS_PRISMATIC,
-                   with_jac, with_frames, points, jac, frame_R, frame_p)
+    _points_kernel(
+        flat,
+        joint_offsets(body),
+        frame_idx,
+        off,
+        _AXIS_INDEX,
+        _AXIS_SIGN,
+        _IS_PRISMATIC,
+        with_jac,
+        with_frames,
+        points,
+        jac,
+        frame_R,
+        frame_p,
+    )
     return batch, points, jac, frame_R, frame_p
 
 
@@ -83,8 +97,9 @@ def frame_points(q: np.ndarray, body: Body, frame_idx: np.ndarray, local_offsets
     return points.reshape(*batch, points.shape[1], 3)
 
 
-def frame_point_jacobians(q: np.ndarray, body: Body, frame_idx: np.ndarray,
-                          local_offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def frame_point_jacobians(
+    q: np.ndarray, body: Body, frame_idx: np.ndarray, local_offsets: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Points ``(..., M, 3)`` and their translational Jacobians ``(..., M, 3, 15)``."""
     batch, points, jac, _, _ = _run(q, body, frame_idx, local_offsets, with_jac=True)
     m = points.shape[1]
@@ -93,6 +108,7 @@ def frame_point_jacobians(q: np.ndarray, body: Body, frame_idx: np.ndarray,
 
 def frame_poses(q: np.ndarray, body: Body = DEFAULT_BODY) -> tuple[np.ndarray, np.ndarray]:
     """Every joint frame's rotation ``(..., 15, 3, 3)`` and origin ``(..., 15, 3)`` in the world."""
-    batch, _, _, frame_R, frame_p = _run(q, body, np.zeros(0, np.int64), np.zeros((0, 3)), with_jac=False,
-                                         with_frames=True)
+    batch, _, _, frame_R, frame_p = _run(
+        q, body, np.zeros(0, np.int64), np.zeros((0, 3)), with_jac=False, with_frames=True
+    )
     return frame_R.reshape(*batch, NQ, 3, 3), frame_p.reshape(*batch, NQ, 3)

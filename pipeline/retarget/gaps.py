@@ -31,7 +31,7 @@ def bridge_gaps(x: np.ndarray, time_ns: np.ndarray, max_gap_s: float) -> tuple[n
         before, after = before[gap], after[gap]
         span = (t[after] - t[before] - period) * 1e-9
         for a, b in zip(before[span <= max_gap_s + 1e-9], after[span <= max_gap_s + 1e-9]):
-            u = ((t[a + 1:b] - t[a]) / (t[b] - t[a]))[:, None]
-            x[a + 1:b, m] = (1 - u) * x[a, m] + u * x[b, m]
-            filled[a + 1:b, m] = True
+            u = ((t[a + 1 : b] - t[a]) / (t[b] - t[a]))[:, None]
+            x[a + 1 : b, m] = (1 - u) * x[a, m] + u * x[b, m]
+            filled[a + 1 : b, m] = True
     return x, filled

@@ -36,20 +36,49 @@ from pipeline.retarget.calibration import FOREARM_FRAME, calibrate, find_window
 from pipeline.retarget.cast import joint_centre_tracks
 from pipeline.retarget.frames import frame_points
 from pipeline.retarget.gaps import bridge_gaps
-from pipeline.retarget.ik import solve_ik
+from pipeline.retarget.marker_ik import solve_ik
 from pipeline.retarget.settings import CalibrationParams, RetargetParams
 from pipeline.retarget.virtual_markers import PointModel, body_points, point_model
 
 SIDES = ("right", "left", "auto")
 JOINT_COLUMNS = list(JOINT_NAMES)
 REST_COLUMNS = [f"rest_{name}" for name in JOINT_NAMES]
-SUBJECT_COLUMNS = ["take", "subject", *LENGTH_NAMES, "mass", *REST_COLUMNS, "calibration_rms_m", "scaling_rms_m",
-                   "markerset", "side", "calibration_start_ns", "calibration_end_ns", "calibration_kind",
-                   "marker_offsets", "marker_residuals_m", "valid_fraction", "stature_m", "motion_rms_m",
-                   "overfit", "unobserved_segments", "held_joints", "cluster_rigidity_m", "calibration_posture"]
+SUBJECT_COLUMNS = [
+    "take",
+    "subject",
+    *LENGTH_NAMES,
+    "mass",
+    *REST_COLUMNS,
+    "calibration_rms_m",
+    "scaling_rms_m",
+    "markerset",
+    "side",
+    "calibration_start_ns",
+    "calibration_end_ns",
+    "calibration_kind",
+    "marker_offsets",
+    "marker_residuals_m",
+    "valid_fraction",
+    "stature_m",
+    "motion_rms_m",
+    "overfit",
+    "unobserved_segments",
+    "held_joints",
+    "cluster_rigidity_m",
+    "calibration_posture",
+]
 OBSERVED_COLUMNS = [f"observed_{name}" for name in JOINT_NAMES]
-JOINTS_TABLE_COLUMNS = ["take", "time_ns", "frame", "subject", *JOINT_COLUMNS, "ik_rms_m", "valid", *OBSERVED_COLUMNS,
-                        "cluster_rms_m"]
+JOINTS_TABLE_COLUMNS = [
+    "take",
+    "time_ns",
+    "frame",
+    "subject",
+    *JOINT_COLUMNS,
+    "ik_rms_m",
+    "valid",
+    *OBSERVED_COLUMNS,
+    "cluster_rms_m",
+]
 #: the torso joints, held at rest when no pelvis marker tells them from the pelvis pose.
 TORSO = np.array([JOINT_NAMES.index(n) for n in ("torso_flexion", "torso_bend", "torso_rotation")])
 #: a subject is retargeted with a guessed marker set if at least this fraction of the set's names appear.
@@ -95,7 +124,7 @@ def best_markerset(names: set[str]) -> str | None:
 def _strip_subject(name: str, subject: str) -> str:
     for sep in ("_", "/", ":"):
         if name.startswith(subject + sep):
-            return name[len(subject) + 1:]
+            return name[len(subject) + 1 :]
     return name
 
 
@@ -113,13 +142,18 @@ def _rename_map(ms: MarkerSet, spec: SubjectSpec, mirrored: bool) -> dict[str, s
             rename[take_name] = on_segment[0]
     if mirrored:
         swap = ms.mirror_names()
-        rename = {k: swap.get(v, v) for k, v in rename.items()} | {
-            k: v for k, v in swap.items() if k not in rename}
+        rename = {k: swap.get(v, v) for k, v in rename.items()} | {k: v for k, v in swap.items() if k not in rename}
     return rename
 
 
-def gather_points(markers: pd.DataFrame, bodies: pd.DataFrame, subject: str, names: tuple[str, ...],
-                  rename: dict[str, str], mirrored: bool) -> SubjectData:
+def gather_points(
+    markers: pd.DataFrame,
+    bodies: pd.DataFrame,
+    subject: str,
+    names: tuple[str, ...],
+    rename: dict[str, str],
+    mirrored: bool,
+) -> SubjectData:
     """Points (n, P, 3) of ``names`` on the subject's time line: its marker frames, or its body pose times."""
     m = markers[markers["subject"] == subject]
     b = bodies[bodies["subject"] == subject]
@@ -184,7 +218,9 @@ def reaching_side(markers: pd.DataFrame, bodies: pd.DataFrame, subject: str, ms:
     return "left" if travel(left) > travel(right) else "right"
 
 
-def _valid(x: np.ndarray, model: PointModel, present: np.ndarray, rms: np.ndarray, params: RetargetParams) -> np.ndarray:
+def _valid(
+    x: np.ndarray, model: PointModel, present: np.ndarray, rms: np.ndarray, params: RetargetParams
+) -> np.ndarray:
     seen = np.isfinite(x).all(axis=-1) & present & (model.weights > 0)
     w = np.where(present, model.weights, 0.0)
     fraction = (seen * w).sum(axis=1) / max(w.sum(), 1e-12)
@@ -203,8 +239,10 @@ def arm_lengths(segment_lengths: dict[str, float], side: str) -> dict[str, float
         out.update({k.removesuffix("_left"): float(v) for k, v in segment_lengths.items() if k.endswith("_left")})
     unknown = set(out) - set(LENGTH_NAMES)
     if unknown:
-        raise InputError(f"segment_lengths: unknown segment(s) {', '.join(sorted(unknown))}; known: "
-                         f"{', '.join(LENGTH_NAMES)} (and upper_arm_left, forearm_left, hand_left)")
+        raise InputError(
+            f"segment_lengths: unknown segment(s) {', '.join(sorted(unknown))}; known: "
+            f"{', '.join(LENGTH_NAMES)} (and upper_arm_left, forearm_left, hand_left)"
+        )
     return out
 
 
@@ -226,26 +264,41 @@ def observed_joints(seen_on: dict[int, np.ndarray], held: np.ndarray) -> np.ndar
     return np.stack(per_joint, axis=1) & ~held[None]
 
 
-def _cast(ms: MarkerSet, model: PointModel, static: pd.DataFrame, spec: SubjectSpec, take: str,
-          rename: dict[str, str], mirrored: bool, x: np.ndarray) -> tuple[SubjectData, np.ndarray, dict]:
+def _cast(
+    ms: MarkerSet,
+    model: PointModel,
+    static: pd.DataFrame,
+    spec: SubjectSpec,
+    take: str,
+    rename: dict[str, str],
+    mirrored: bool,
+    x: np.ndarray,
+) -> tuple[SubjectData, np.ndarray, dict]:
     """The static trial's points with the joint centres built, and the motion's (x with them filled in)."""
     if static is None or not (static["subject"] == spec.name).any():
-        raise InputError(f"take {take!r}, subject {spec.name!r}: marker set {ms.name!r} builds its joint centres "
-                         "from landmarks of a static trial, and the take has none; name it in the manifest "
-                         "(static: PATH) or on the ingest command line (--static PATH)")
+        raise InputError(
+            f"take {take!r}, subject {spec.name!r}: marker set {ms.name!r} builds its joint centres "
+            "from landmarks of a static trial, and the take has none; name it in the manifest "
+            "(static: PATH) or on the ingest command line (--static PATH)"
+        )
     names = tuple(dict.fromkeys([*model.names, *ms.landmarks]))
     no_bodies = pd.DataFrame(columns=["take", "time_ns", "subject", "body", "x", "y", "z", "qx", "qy", "qz", "qw"])
     st = gather_points(static, no_bodies, spec.name, names, rename, mirrored)
     index = {n: i for i, n in enumerate(names)}
-    centres = [(c.name, c.parts, np.array(c.shift) * (np.array([1.0, -1.0, 1.0]) if mirrored else 1.0), c.cluster)
-               for c in ms.joint_centres]
+    centres = [
+        (c.name, c.parts, np.array(c.shift) * (np.array([1.0, -1.0, 1.0]) if mirrored else 1.0), c.cluster)
+        for c in ms.joint_centres
+    ]
     try:
         on_static, on_motion, rigidity = joint_centre_tracks(
-            {n: st.x[:, i] for n, i in index.items()}, {n: x[:, i] for i, n in enumerate(model.names)},
-            ms.clusters, centres)
+            {n: st.x[:, i] for n, i in index.items()},
+            {n: x[:, i] for i, n in enumerate(model.names)},
+            ms.clusters,
+            centres,
+        )
     except ValueError as exc:
         raise InputError(f"take {take!r}, subject {spec.name!r}, static trial: {exc}") from exc
-    xs = st.x[:, :len(model.names)].copy()
+    xs = st.x[:, : len(model.names)].copy()
     x = x.copy()
     for name in on_static:
         xs[:, index[name]] = on_static[name]
@@ -258,15 +311,36 @@ def _cast(ms: MarkerSet, model: PointModel, static: pd.DataFrame, spec: SubjectS
 _STATIC_CALIBRATIONS: dict[str, object] = {}
 
 
-def _static_calibration(static_data: SubjectData, model: PointModel, set_name: str, cal_params: CalibrationParams,
-                        ik_params, held: np.ndarray):
-    key = hashlib.sha256(b"".join([static_data.x.tobytes(), static_data.time_ns.tobytes(), held.tobytes(),
-                                   repr((set_name, model.names, cal_params, ik_params)).encode()])).hexdigest()
+def _static_calibration(
+    static_data: SubjectData,
+    model: PointModel,
+    set_name: str,
+    cal_params: CalibrationParams,
+    ik_params,
+    held: np.ndarray,
+):
+    key = hashlib.sha256(
+        b"".join(
+            [
+                static_data.x.tobytes(),
+                static_data.time_ns.tobytes(),
+                held.tobytes(),
+                repr((set_name, model.names, cal_params, ik_params)).encode(),
+            ]
+        )
+    ).hexdigest()
     if key not in _STATIC_CALIBRATIONS:
         if len(_STATIC_CALIBRATIONS) >= 64:
             _STATIC_CALIBRATIONS.pop(next(iter(_STATIC_CALIBRATIONS)))
-        cal = calibrate(static_data.x, static_data.time_ns, model, cal_params, window=(0, static_data.x.shape[0]),
-                        ik_params=ik_params, held=held)
+        cal = calibrate(
+            static_data.x,
+            static_data.time_ns,
+            model,
+            cal_params,
+            window=(0, static_data.x.shape[0]),
+            ik_params=ik_params,
+            held=held,
+        )
         _STATIC_CALIBRATIONS[key] = replace(cal, window_kind="static")
     return _STATIC_CALIBRATIONS[key]
 
@@ -281,8 +355,10 @@ def _check_body(cal, spec: SubjectSpec, take: str, params: RetargetParams, measu
     bad = implausible_segments(cal.body, bounds, measured_segments)
     if bad:
         given = "given" if spec.stature else "implied by the fitted segments, none given"
-        raise InputError(f"take {take!r}, subject {spec.name!r}: implausible body (stature {stature:.2f} m {given}): "
-                         f"{'; '.join(bad)}; check the marker labels, the marker set, the units and the stature")
+        raise InputError(
+            f"take {take!r}, subject {spec.name!r}: implausible body (stature {stature:.2f} m {given}): "
+            f"{'; '.join(bad)}; check the marker labels, the marker set, the units and the stature"
+        )
     return stature
 
 
@@ -314,14 +390,22 @@ def _worst(rigidity: dict[str, np.ndarray], n: int) -> np.ndarray:
     return np.where(np.isfinite(worst), worst, np.nan)
 
 
-def retarget_subject(markers: pd.DataFrame, bodies: pd.DataFrame, take: str, spec: SubjectSpec,
-                     params: RetargetParams, static: pd.DataFrame | None = None) -> tuple[dict, pd.DataFrame]:
+def retarget_subject(
+    markers: pd.DataFrame,
+    bodies: pd.DataFrame,
+    take: str,
+    spec: SubjectSpec,
+    params: RetargetParams,
+    static: pd.DataFrame | None = None,
+) -> tuple[dict, pd.DataFrame]:
     """One subject's subjects row (a dict) and joints rows; ``static`` holds the take's static-trial markers."""
     names = _subject_names(markers, bodies, spec.name)
     set_name = spec.markerset or best_markerset(names)
     if set_name is None:
-        raise InputError(f"take {take!r}, subject {spec.name!r}: no marker set matches its names "
-                         f"({', '.join(sorted(names)[:8])}…); name one in the manifest")
+        raise InputError(
+            f"take {take!r}, subject {spec.name!r}: no marker set matches its names "
+            f"({', '.join(sorted(names)[:8])}…); name one in the manifest"
+        )
     if spec.side not in SIDES:
         raise InputError(f"take {take!r}, subject {spec.name!r}: side {spec.side!r} is not one of {', '.join(SIDES)}")
     ms = load_markerset(set_name)
@@ -337,8 +421,10 @@ def retarget_subject(markers: pd.DataFrame, bodies: pd.DataFrame, take: str, spe
         static_data, x, rigidity = _cast(ms, model, static, spec, take, rename, side == "left", x)
     present = np.isfinite(x).all(axis=-1).any(axis=0)
     if present.sum() < 6:
-        raise InputError(f"take {take!r}, subject {spec.name!r}: only {int(present.sum())} points of marker set "
-                         f"{set_name!r} appear in the take ({', '.join(sorted(names)[:8])}…)")
+        raise InputError(
+            f"take {take!r}, subject {spec.name!r}: only {int(present.sum())} points of marker set "
+            f"{set_name!r} appear in the take ({', '.join(sorted(names)[:8])}…)"
+        )
     segment_of = _point_segments(ms, model)
     unobserved = [seg for seg in SEGMENT_FRAMES if not any(p and s == seg for p, s in zip(present, segment_of))]
     held = np.zeros(NQ, bool)
@@ -346,8 +432,12 @@ def retarget_subject(markers: pd.DataFrame, bodies: pd.DataFrame, take: str, spe
         held[TORSO] = True
     measured = arm_lengths(spec.segment_lengths, side)
     spec = replace(spec, segment_lengths=measured)
-    cal_params = replace(params.calibration, stature=spec.stature or params.calibration.stature, mass=spec.mass,
-                         measured_lengths=tuple(sorted(measured.items())))
+    cal_params = replace(
+        params.calibration,
+        stature=spec.stature or params.calibration.stature,
+        mass=spec.mass,
+        measured_lengths=tuple(sorted(measured.items())),
+    )
     if static_data is not None:
         cal = _static_calibration(static_data, model, set_name, cal_params, params.ik, held)
     else:
@@ -357,8 +447,9 @@ def retarget_subject(markers: pd.DataFrame, bodies: pd.DataFrame, take: str, spe
             window = (int(a), int(b))
         cal = calibrate(x, data.time_ns, model, cal_params, window=window, ik_params=params.ik, held=held)
     stature = _check_body(cal, spec, take, params, _measured_segments(model, present))
-    result = solve_ik(x, model.weights, cal.body, model.frames, cal.offsets, params=params.ik, q_rest=cal.rest,
-                      held=held)
+    result = solve_ik(
+        x, model.weights, cal.body, model.frames, cal.offsets, params=params.ik, q_rest=cal.rest, held=held
+    )
     rest = cal.rest
     if static_data is not None:  # the static posture is not a rest: the take's stillest stretch is
         try:
@@ -372,13 +463,15 @@ def retarget_subject(markers: pd.DataFrame, bodies: pd.DataFrame, take: str, spe
     per_point[present] = np.nanmedian(residual[:, present], axis=0)
     seen = np.isfinite(x).all(axis=-1) & (model.weights > 0)
     observed = observed_joints({int(f): seen[:, model.frames == f].any(axis=1) for f in np.unique(model.frames)}, held)
-    motion_rms = float(np.sqrt(np.nanmean(result.rms ** 2))) if np.isfinite(result.rms).any() else float("nan")
+    motion_rms = float(np.sqrt(np.nanmean(result.rms**2))) if np.isfinite(result.rms).any() else float("nan")
     valid_fraction = float(valid.mean()) if valid.size else 0.0
     if valid_fraction < params.min_valid_fraction:
-        raise InputError(f"take {take!r}, subject {spec.name!r}: only {valid_fraction:.0%} of {valid.size} frames valid "
-                         f"(median IK residual {np.nanmedian(result.rms) * 100:.1f} cm, limit max_rms_m "
-                         f"{params.max_rms_m}); below retarget.min_valid_fraction {params.min_valid_fraction} "
-                         "(lower it to accept the subject)")
+        raise InputError(
+            f"take {take!r}, subject {spec.name!r}: only {valid_fraction:.0%} of {valid.size} frames valid "
+            f"(median IK residual {np.nanmedian(result.rms) * 100:.1f} cm, limit max_rms_m "
+            f"{params.max_rms_m}); below retarget.min_valid_fraction {params.min_valid_fraction} "
+            "(lower it to accept the subject)"
+        )
 
     joints = pd.DataFrame({"take": take, "time_ns": data.time_ns, "frame": data.frame, "subject": spec.name})
     joints[JOINT_COLUMNS] = result.q
@@ -386,22 +479,34 @@ def retarget_subject(markers: pd.DataFrame, bodies: pd.DataFrame, take: str, spe
     joints["valid"] = valid
     joints[OBSERVED_COLUMNS] = observed
     joints["cluster_rms_m"] = _worst(rigidity, len(joints))
-    row = {"take": take, "subject": spec.name, **{k: getattr(cal.body, k) for k in LENGTH_NAMES}, "mass": cal.body.mass,
-           **dict(zip(REST_COLUMNS, map(float, rest))),
-           "calibration_rms_m": cal.rms, "scaling_rms_m": cal.scaling_rms, "markerset": set_name, "side": side,
-           "calibration_start_ns": int((static_data or data).time_ns[cal.window[0]]),
-           "calibration_end_ns": int((static_data or data).time_ns[cal.window[1] - 1]),
-           "calibration_kind": cal.window_kind,
-           "marker_offsets": json.dumps({n: [round(float(v), 6) for v in o] for n, o in zip(model.names, cal.offsets)}),
-           "marker_residuals_m": json.dumps({n: round(float(r), 4) for n, r in zip(model.names, per_point)
-                                             if np.isfinite(r)}),
-           "valid_fraction": valid_fraction, "stature_m": float(stature), "motion_rms_m": motion_rms,
-           "overfit": bool(motion_rms > params.overfit_ratio * cal.rms and motion_rms > 0.01),
-           "unobserved_segments": ",".join(unobserved),
-           "held_joints": ",".join(np.array(JOINT_NAMES)[held]),
-           "cluster_rigidity_m": json.dumps({c: round(float(np.nanmedian(r)), 5) for c, r in rigidity.items()
-                                             if np.isfinite(r).any()}),
-           "calibration_posture": json.dumps({n: round(float(v), 6) for n, v in zip(JOINT_NAMES, cal.q_calibration)})}
+    row = {
+        "take": take,
+        "subject": spec.name,
+        **{k: getattr(cal.body, k) for k in LENGTH_NAMES},
+        "mass": cal.body.mass,
+        **dict(zip(REST_COLUMNS, map(float, rest))),
+        "calibration_rms_m": cal.rms,
+        "scaling_rms_m": cal.scaling_rms,
+        "markerset": set_name,
+        "side": side,
+        "calibration_start_ns": int((static_data or data).time_ns[cal.window[0]]),
+        "calibration_end_ns": int((static_data or data).time_ns[cal.window[1] - 1]),
+        "calibration_kind": cal.window_kind,
+        "marker_offsets": json.dumps({n: [round(float(v), 6) for v in o] for n, o in zip(model.names, cal.offsets)}),
+        "marker_residuals_m": json.dumps(
+            {n: round(float(r), 4) for n, r in zip(model.names, per_point) if np.isfinite(r)}
+        ),
+        "valid_fraction": valid_fraction,
+        "stature_m": float(stature),
+        "motion_rms_m": motion_rms,
+        "overfit": bool(motion_rms > params.overfit_ratio * cal.rms and motion_rms > 0.01),
+        "unobserved_segments": ",".join(unobserved),
+        "held_joints": ",".join(np.array(JOINT_NAMES)[held]),
+        "cluster_rigidity_m": json.dumps(
+            {c: round(float(np.nanmedian(r)), 5) for c, r in rigidity.items() if np.isfinite(r).any()}
+        ),
+        "calibration_posture": json.dumps({n: round(float(v), 6) for n, v in zip(JOINT_NAMES, cal.q_calibration)}),
+    }
     return row, joints
 
 
@@ -413,10 +518,14 @@ def people(markers: pd.DataFrame, bodies: pd.DataFrame, specs: dict[str, Subject
     return [SubjectSpec(s) for s in found if best_markerset(_subject_names(markers, bodies, s))]
 
 
-def retarget_take(markers: pd.DataFrame, bodies: pd.DataFrame, subject_specs: dict[str, SubjectSpec],
-                  params: RetargetParams = RetargetParams(),
-                  progress: Callable[[str], None] | None = None,
-                  static: pd.DataFrame | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+def retarget_take(
+    markers: pd.DataFrame,
+    bodies: pd.DataFrame,
+    subject_specs: dict[str, SubjectSpec],
+    params: RetargetParams = RetargetParams(),
+    progress: Callable[[str], None] | None = None,
+    static: pd.DataFrame | None = None,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
     """The subjects and joints tables of one take (``markers``, ``bodies`` and ``static``, its static trial's
     markers, hold only that take's rows)."""
     takes = set(markers["take"].unique()) | set(bodies["take"].unique())

@@ -46,7 +46,7 @@ class PointModel:
 
     @property
     def body_names(self) -> tuple[str, ...]:
-        return tuple(n for n in self.names[self.n_markers::4])
+        return tuple(n for n in self.names[self.n_markers :: 4])
 
 
 def point_model(markerset: MarkerSet) -> PointModel:
@@ -70,9 +70,15 @@ def point_model(markerset: MarkerSet) -> PointModel:
             axis_map = spec.offset_map.copy()
             axis_map[k, -1] += AXIS_LENGTH  # a guess (body axes along the model's); calibration measures it
             add(f"{spec.name}/{axis}", spec.frame, axis_map, spec.weight * spec.orientation_weight, True)
-    return PointModel(names=tuple(names), frames=np.array(frames, dtype=np.int64), offset_maps=np.array(maps),
-                      weights=np.array(weights, dtype=float), measured=np.array(measured, dtype=bool), n_markers=n_points,
-                      exact=np.isin(np.arange(len(names)), np.arange(len(markerset.markers), n_points)))
+    return PointModel(
+        names=tuple(names),
+        frames=np.array(frames, dtype=np.int64),
+        offset_maps=np.array(maps),
+        weights=np.array(weights, dtype=float),
+        measured=np.array(measured, dtype=bool),
+        n_markers=n_points,
+        exact=np.isin(np.arange(len(names)), np.arange(len(markerset.markers), n_points)),
+    )
 
 
 def body_points(position: np.ndarray, quaternion: np.ndarray) -> np.ndarray:

@@ -1,6 +1,6 @@
 # The names segment/__init__.py exports, for type checkers and for lazy_loader, which loads each
 # submodule on first use so that importing one does not import its siblings.
-from .context import context_objects, context_passive, contexts_by_demo, marker_centroids, object_tracks
+from .context_table import context_objects, context_passive, contexts_by_demo, marker_centroids, object_tracks
 from .detection import Movement, detect_movements, detect_reaches, hand_speed, relative_boundaries
 from .receding import cut_offsets, resample
 from .reference import Alignment, align_reference, boundary_errors
@@ -9,8 +9,24 @@ from .splits import validate_splits
 from .tables import demo_arrays, segment
 
 __all__ = [
-    "Alignment", "DetectionSettings", "Movement", "SegmentSettings", "align_reference", "boundary_errors",
-    "context_objects", "context_passive", "contexts_by_demo", "cut_offsets", "demo_arrays", "detect_movements",
-    "detect_reaches", "hand_speed", "marker_centroids", "object_tracks", "relative_boundaries", "resample", "segment",
+    "Alignment",
+    "DetectionSettings",
+    "Movement",
+    "SegmentSettings",
+    "align_reference",
+    "boundary_errors",
+    "context_objects",
+    "context_passive",
+    "contexts_by_demo",
+    "cut_offsets",
+    "demo_arrays",
+    "detect_movements",
+    "detect_reaches",
+    "hand_speed",
+    "marker_centroids",
+    "object_tracks",
+    "relative_boundaries",
+    "resample",
+    "segment",
     "validate_splits",
 ]

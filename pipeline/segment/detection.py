@@ -109,11 +109,13 @@ def movement_intervals(speed: np.ndarray, dt: float, settings: DetectionSettings
             while start > floor and not slow[start]:
                 start -= 1
         # walk out to the onset through the slow tail (wiggles smaller than speed_rest do not stop it)
-        while start > 0 and settings.speed_rest < speed[start - 1] < min(speed[start] + settings.speed_rest,
-                                                                         settings.speed_off):
+        while start > 0 and settings.speed_rest < speed[start - 1] < min(
+            speed[start] + settings.speed_rest, settings.speed_off
+        ):
             start -= 1
-        while end < n - 1 and settings.speed_rest < speed[end + 1] < min(speed[end] + settings.speed_rest,
-                                                                         settings.speed_off):
+        while end < n - 1 and settings.speed_rest < speed[end + 1] < min(
+            speed[end] + settings.speed_rest, settings.speed_off
+        ):
             end += 1
         if intervals and (start - intervals[-1][1]) * dt < settings.dwell_s:
             intervals[-1] = (intervals[-1][0], end)
@@ -127,8 +129,9 @@ def movement_intervals(speed: np.ndarray, dt: float, settings: DetectionSettings
 REFINE_S = 0.1
 
 
-def refine_boundaries(x: np.ndarray, start: int, end: int, lo: int, hi: int, dt: float,
-                      settings: DetectionSettings) -> tuple[int, int]:
+def refine_boundaries(
+    x: np.ndarray, start: int, end: int, lo: int, hi: int, dt: float, settings: DetectionSettings
+) -> tuple[int, int]:
     """Move a movement's boundaries onto the raw positions ``x (T, 3)``: the start to the last frame still
     within ``still_m`` of where the hand rested before it, the end to the first frame within ``still_m`` of
     where it holds after it, each within :data:`REFINE_S` of the estimate from the low-passed speed (which
@@ -207,9 +210,18 @@ def detect_movements(
     if settings.relative_threshold > 0:
         bounds = [relative_boundaries(speed, s, e, settings.relative_threshold) for s, e in intervals]
     else:
-        bounds = [refine_boundaries(raw, s, e, intervals[k - 1][1] if k > 0 else 0,
-                                    intervals[k + 1][0] if k + 1 < len(intervals) else len(x) - 1, dt, settings)
-                  for k, (s, e) in enumerate(intervals)]
+        bounds = [
+            refine_boundaries(
+                raw,
+                s,
+                e,
+                intervals[k - 1][1] if k > 0 else 0,
+                intervals[k + 1][0] if k + 1 < len(intervals) else len(x) - 1,
+                dt,
+                settings,
+            )
+            for k, (s, e) in enumerate(intervals)
+        ]
     home = grasp[bounds[0][0]] if bounds and np.isnan(targets).all() else None
     movements = []
     for start, end in bounds:

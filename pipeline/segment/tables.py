@@ -5,7 +5,7 @@ Per take and person, the wrist's path comes from forward kinematics of the joint
 found by speed (:mod:`pipeline.segment.detection`) or taken from a splits table, against the take's
 objects and the partner's hand. Each reach is cut into receding-horizon sub-demonstrations
 (:mod:`pipeline.segment.receding`), each with the context at its own start
-(:mod:`pipeline.segment.context`), expressed like the demo in the active person's model world (mirrored
+(:mod:`pipeline.segment.context_table`), expressed like the demo in the active person's model world (mirrored
 y → −y for a subject whose ``side`` is left, as retargeting left it). Frames marked invalid by retargeting are bridged for detection;
 a reach that contains one is left out, since its demonstration would be made up.
 """
@@ -22,7 +22,7 @@ from pipeline.human.body import Body
 from pipeline.human.joints import JOINT_NAMES
 from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
 from pipeline.human.mirror import mirror_configuration, mirror_points
-from pipeline.segment.context import BODY_FIELDS, body_from_lengths, context_row, object_tracks
+from pipeline.segment.context_table import BODY_FIELDS, body_from_lengths, context_row, object_tracks
 from pipeline.segment.detection import detect_reaches
 from pipeline.segment.receding import cut_offsets, resample
 from pipeline.segment.settings import SegmentSettings
@@ -31,8 +31,18 @@ PARTNER_HAND = "partner_hand"
 JOINT_COLUMNS = ("take", "time_ns", "frame", "subject", *JOINT_NAMES)
 SUBJECT_COLUMNS = ("take", "subject", *(f for f in BODY_FIELDS if f != "mass"))
 BODY_COLUMNS = ("take", "time_ns", "body", "x", "y", "z")
-REACH_COLUMNS = ("reach_id", "take", "active", "passive", "object", "frame_start", "frame_end",
-                 "t_start", "t_end", "method")
+REACH_COLUMNS = (
+    "reach_id",
+    "take",
+    "active",
+    "passive",
+    "object",
+    "frame_start",
+    "frame_end",
+    "t_start",
+    "t_end",
+    "method",
+)
 
 
 @dataclass
@@ -72,8 +82,9 @@ def _people(joints: pd.DataFrame, subjects: pd.DataFrame, take: str) -> dict[str
         points, _ = forward_kinematics(np.where(valid[:, None], q, 0.0), body)
         points = mirror_points(points) if left else points
         points[~valid] = np.nan
-        people[name] = Person(name, rows["frame"].to_numpy(np.int64), rows["time_ns"].to_numpy(np.int64),
-                              q, valid, body, points, left)
+        people[name] = Person(
+            name, rows["frame"].to_numpy(np.int64), rows["time_ns"].to_numpy(np.int64), q, valid, body, points, left
+        )
     return people
 
 
@@ -109,7 +120,9 @@ def _frames_to_rows(person: Person, frames: np.ndarray, take: str) -> np.ndarray
     rows = np.searchsorted(person.frame, frames)
     ok = (rows < len(person.frame)) & (person.frame[np.minimum(rows, len(person.frame) - 1)] == frames)
     if not ok.all():
-        raise InputError(f"splits: take {take!r}, subject {person.name!r}: frame {frames[~ok][0]} is not in the joints table")
+        raise InputError(
+            f"splits: take {take!r}, subject {person.name!r}: frame {frames[~ok][0]} is not in the joints table"
+        )
     return rows
 
 
@@ -124,8 +137,9 @@ def marker_track(markers: pd.DataFrame, take: str, person: Person, name: str) ->
     """The marker ``name`` of ``person`` in ``take`` at the person's frames ``(T, 3)``, NaN where occluded."""
     rows = markers[(markers["take"] == take) & (markers["subject"] == person.name) & (markers["marker"] == name)]
     if rows.empty:
-        raise InputError(f"markers: take {take!r}, subject {person.name!r} has no marker {name!r} "
-                         "(segment.speed_marker)")
+        raise InputError(
+            f"markers: take {take!r}, subject {person.name!r} has no marker {name!r} (segment.speed_marker)"
+        )
     xyz = rows[["x", "y", "z"]].to_numpy(dtype=float, copy=True)
     if "occluded" in rows:
         xyz[rows["occluded"].to_numpy(dtype=bool)] = np.nan
@@ -170,24 +184,47 @@ def segment(
                 partner_rows = None
                 partner_hand = np.full((len(person.time_ns), 1, 3), np.nan)
             targets = np.concatenate([objects, partner_hand], axis=1)
-            speed_track = (marker_track(markers, take, person, side_marker(settings.speed_marker, person.left))
-                           if settings.speed_marker else None)
+            speed_track = (
+                marker_track(markers, take, person, side_marker(settings.speed_marker, person.left))
+                if settings.speed_marker
+                else None
+            )
             for start, end, target, method in _reach_bounds(person, targets, take, splits, settings, speed_track):
                 if person.valid[start : end + 1].all():
                     object_name = [*names, PARTNER_HAND][target] if target >= 0 else ""
-                    found.append((int(person.time_ns[start]), person.name, partner, partner_rows, names, objects,
-                                  start, end, object_name, method))
+                    found.append(
+                        (
+                            int(person.time_ns[start]),
+                            person.name,
+                            partner,
+                            partner_rows,
+                            names,
+                            objects,
+                            start,
+                            end,
+                            object_name,
+                            method,
+                        )
+                    )
         for t_start, name, partner, partner_rows, names, objects, start, end, object_name, method in sorted(
             found, key=lambda f: (f[0], f[1])
         ):
             person = people[name]
             reach_id = len(reach_rows)
-            reach_rows.append({
-                "reach_id": reach_id, "take": take, "active": person.name,
-                "passive": partner.name if partner else "", "object": object_name,
-                "frame_start": int(person.frame[start]), "frame_end": int(person.frame[end]),
-                "t_start": t_start, "t_end": int(person.time_ns[end]), "method": method,
-            })
+            reach_rows.append(
+                {
+                    "reach_id": reach_id,
+                    "take": take,
+                    "active": person.name,
+                    "passive": partner.name if partner else "",
+                    "object": object_name,
+                    "frame_start": int(person.frame[start]),
+                    "frame_end": int(person.frame[end]),
+                    "t_start": t_start,
+                    "t_end": int(person.time_ns[end]),
+                    "method": method,
+                }
+            )
             for cut in cut_offsets(end - start + 1, settings.step, settings.min_remaining):
                 demo_id = len(context_rows)
                 first = start + int(cut)
@@ -204,16 +241,30 @@ def segment(
                 if partner is not None and partner.left != person.left:
                     passive_q = mirror_configuration(passive_q)
                 here = mirror_points(objects[first]) if person.left else objects[first]
-                row = {"demo_id": demo_id, "reach_id": reach_id, "time_ns": int(person.time_ns[first]),
-                       "mirrored": person.left}
+                row = {
+                    "demo_id": demo_id,
+                    "reach_id": reach_id,
+                    "time_ns": int(person.time_ns[first]),
+                    "mirrored": person.left,
+                }
                 row.update(context_row(passive_q, here, names, person.body, partner.body if partner else None))
                 context_rows.append(row)
     return _reach_table(reach_rows), _demo_table(demo_blocks, settings.n_waypoints), _context_table(context_rows)
 
 
 _INT = "int64"
-_REACH_TYPES = {"reach_id": _INT, "take": "str", "active": "str", "passive": "str", "object": "str",
-                "frame_start": _INT, "frame_end": _INT, "t_start": _INT, "t_end": _INT, "method": "str"}
+_REACH_TYPES = {
+    "reach_id": _INT,
+    "take": "str",
+    "active": "str",
+    "passive": "str",
+    "object": "str",
+    "frame_start": _INT,
+    "frame_end": _INT,
+    "t_start": _INT,
+    "t_end": _INT,
+    "method": "str",
+}
 
 
 def _reach_table(rows: list[dict]) -> pd.DataFrame:
@@ -231,12 +282,23 @@ def _context_table(rows: list[dict]) -> pd.DataFrame:
     if rows:
         return pd.DataFrame(rows)
     empty = context_row(None, np.empty((0, 3)), [], Body.from_stature(), None)
-    return pd.DataFrame({**{c: pd.Series(dtype=_INT) for c in ("demo_id", "reach_id", "time_ns")},
-                         "mirrored": pd.Series(dtype=bool), **{c: pd.Series(dtype=float) for c in empty}})
+    return pd.DataFrame(
+        {
+            **{c: pd.Series(dtype=_INT) for c in ("demo_id", "reach_id", "time_ns")},
+            "mirrored": pd.Series(dtype=bool),
+            **{c: pd.Series(dtype=float) for c in empty},
+        }
+    )
 
 
-def _reach_bounds(person: Person, targets: np.ndarray, take: str, splits: pd.DataFrame | None,
-                  settings: SegmentSettings, speed_track: np.ndarray | None = None):
+def _reach_bounds(
+    person: Person,
+    targets: np.ndarray,
+    take: str,
+    splits: pd.DataFrame | None,
+    settings: SegmentSettings,
+    speed_track: np.ndarray | None = None,
+):
     """``(start row, end row, target index, method)`` of each reach of one person."""
     grasp = person.points[:, POINT_INDEX[settings.grasp_point]]
     if splits is not None and take in set(splits["take"]):
@@ -262,8 +324,10 @@ def demo_arrays(demos: pd.DataFrame, source: str) -> tuple[np.ndarray, np.ndarra
     if len(ids) == 0:
         raise InputError(f"{source}: no demonstrations")
     if np.any(counts != counts[0]):
-        raise InputError(f"{source}: demo {ids[np.argmax(counts != counts[0])]} has {counts[counts != counts[0]][0]} "
-                         f"waypoints, others {counts[0]}")
+        raise InputError(
+            f"{source}: demo {ids[np.argmax(counts != counts[0])]} has {counts[counts != counts[0]][0]} "
+            f"waypoints, others {counts[0]}"
+        )
     n = int(counts[0])
     q = demos[list(JOINT_NAMES)].to_numpy(dtype=float).reshape(len(ids), n, len(JOINT_NAMES))
     if not np.isfinite(q).all():

@@ -41,7 +41,7 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
     from pipeline.evaluation.replan import METHODS, paths_frame, replan_reaches
     from pipeline.features import FEATURE_NAMES
     from pipeline.io.store import publish, read_json, read_table
-    from pipeline.segment.context import contexts_by_demo
+    from pipeline.segment.context_table import contexts_by_demo
     from pipeline.segment.tables import demo_arrays
 
     demos_path, contexts_path = segment_dir / "demos.parquet", segment_dir / "contexts.parquet"
@@ -62,9 +62,18 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
     weights = read_table(weights_path, contract="weights").to_pandas().set_index("feature").loc[list(FEATURE_NAMES)]
 
     bar = tqdm(total=len(keep), desc="evaluate", unit="reach", file=sys.stderr, disable=not progress)
-    result = replan_reaches(ids[keep], reach[keep], q[keep], dt[keep], [ctx[int(ids[i])] for i in keep],
-                            weights["weight"].to_numpy(dtype=float), weights["identifiable"].to_numpy(dtype=bool),
-                            weights["normaliser"].to_numpy(dtype=float), params, progress=bar.update)
+    result = replan_reaches(
+        ids[keep],
+        reach[keep],
+        q[keep],
+        dt[keep],
+        [ctx[int(ids[i])] for i in keep],
+        weights["weight"].to_numpy(dtype=float),
+        weights["identifiable"].to_numpy(dtype=bool),
+        weights["normaliser"].to_numpy(dtype=float),
+        params,
+        progress=bar.update,
+    )
     bar.close()
     table = pd.DataFrame(result.rows)
     medians = table.groupby("method")[["dtw_m", "wrist_error_m", "goal_error_m"]].median().loc[list(METHODS)]
@@ -72,22 +81,33 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
     metrics = {
         "demos": len(keep),
         "median": {m: medians.loc[m].to_dict() for m in medians.index},
-        "learned_beats_every_baseline": bool(all(learned < medians.loc[m, "dtw_m"] for m in medians.index if m != "learned")),
+        "learned_beats_every_baseline": bool(
+            all(learned < medians.loc[m, "dtw_m"] for m in medians.index if m != "learned")
+        ),
         "min_jerk_hand_ik_residual_m": result.hand_ik_residual_m,
     }
     dtw = {m: g["dtw_m"].to_numpy() for m, g in table.groupby("method", sort=False)}
-    learned_dtw = dict(zip(table.loc[table["method"] == "learned", "demo_id"],
-                           table.loc[table["method"] == "learned", "dtw_m"]))
+    learned_dtw = dict(
+        zip(table.loc[table["method"] == "learned", "demo_id"], table.loc[table["method"] == "learned", "dtw_m"])
+    )
     examples = [(label, wrist_paths(result.plans[d], ctx[d].active_body)) for d, label in example_reaches(learned_dtw)]
-    figure = evaluation_figure(dtw, examples, title=f"evaluate: {len(keep)} held-out reaches, best median first (median under each)")
+    figure = evaluation_figure(
+        dtw, examples, title=f"evaluate: {len(keep)} held-out reaches, best median first (median under each)"
+    )
 
     png = io.BytesIO()
     figure.savefig(png, format="png", dpi=110)
-    publish(out_dir, {"evaluation": table, "evaluation_paths": paths_frame(result.plans)},
-            {"evaluate_metrics.json": metrics,
-             "evaluate_plot.csv": medians.reset_index()[["method", "dtw_m", "wrist_error_m"]],
-             "evaluate.png": png.getvalue()},
-            params=params, inputs=[demos_path, contexts_path, weights_path, metrics_path])
+    publish(
+        out_dir,
+        {"evaluation": table, "evaluation_paths": paths_frame(result.plans)},
+        {
+            "evaluate_metrics.json": metrics,
+            "evaluate_plot.csv": medians.reset_index()[["method", "dtw_m", "wrist_error_m"]],
+            "evaluate.png": png.getvalue(),
+        },
+        params=params,
+        inputs=[demos_path, contexts_path, weights_path, metrics_path],
+    )
     return metrics
 
 
@@ -101,7 +121,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     params = params_from_args(args, DEFAULTS, "evaluate")
     m = evaluate(args.segment_dir, args.learn_dir, args.output, params)
-    print(f"evaluate: {m['demos']} held-out reaches; median DTW (m): "
-          + ", ".join(f"{k} {v['dtw_m']:.4f}" for k, v in m["median"].items())
-          + f"; learned beats every baseline: {m['learned_beats_every_baseline']}")
+    print(
+        f"evaluate: {m['demos']} held-out reaches; median DTW (m): "
+        + ", ".join(f"{k} {v['dtw_m']:.4f}" for k, v in m["median"].items())
+        + f"; learned beats every baseline: {m['learned_beats_every_baseline']}"
+    )
     return 0

@@ -14,8 +14,14 @@ import argparse
 from pathlib import Path
 
 
-def export(learn_dir: Path, output: Path, subjects: Path | None = None, subject: str | None = None,
-           take: str | None = None, urdf: bool = False) -> list[Path]:
+def export(
+    learn_dir: Path,
+    output: Path,
+    subjects: Path | None = None,
+    subject: str | None = None,
+    take: str | None = None,
+    urdf: bool = False,
+) -> list[Path]:
     """Read the weights (and the subject's body), build the cost, publish cost.yaml (and body.urdf)."""
     from pipeline.cost import Cost, subject_body
     from pipeline.errors import InputError
@@ -58,8 +64,12 @@ def export(learn_dir: Path, output: Path, subjects: Path | None = None, subject:
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", type=Path, help="learn output directory (weights.parquet)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="the cost file to write (e.g. cost.yaml)")
-    parser.add_argument("--subjects", type=Path, default=None,
-                        help="retarget output directory (or its subjects.parquet): take the body of --subject")
+    parser.add_argument(
+        "--subjects",
+        type=Path,
+        default=None,
+        help="retarget output directory (or its subjects.parquet): take the body of --subject",
+    )
     parser.add_argument("--subject", default=None, help="the person whose calibrated body the cost carries")
     parser.add_argument("--take", default=None, help="the take of --subject's calibration, if there are several")
     parser.add_argument("--urdf", action="store_true", help="also write the body as body.urdf beside the cost file")

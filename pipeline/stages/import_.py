@@ -42,12 +42,12 @@ import numpy as np
 from pipeline.errors import InputError
 from pipeline.human.markersets import available_markersets, load_markerset
 from pipeline.io.c3d import read_c3d
+from pipeline.io.lab_recording import MarkerStream, Recording
 from pipeline.io.manifest import UP_AXES, manifest_from_dict
 from pipeline.io.mcap_writer import MARKERS_SCHEMA, POSES_SCHEMA, write_recording
 from pipeline.io.nexus_csv import is_nexus_csv, read_nexus_csv
 from pipeline.io.optitrack_csv import read_optitrack_folder
 from pipeline.io.participants import parse_mapping, read_participants
-from pipeline.io.recording import MarkerStream, Recording
 from pipeline.io.trc import read_trc
 
 RIGID_TOLERANCE_M = 0.005
@@ -55,7 +55,9 @@ MARKERSET_COVERAGE = 0.9
 UNPREFIXED_SUBJECT = "subject"
 OBJECT_NAMES = re.compile(r"^(boite|box|baton|cup|mug|bottle|table|tray|cube|ball|tool|object|obj)\d*$", re.IGNORECASE)
 UPPER_LANDMARKS = re.compile(r"^(head|neck|c7|t1|ster[lr]?|strn|clav\w*|[lr][fb]hd|ij|centijc7)$", re.IGNORECASE)
-LOWER_LANDMARKS = re.compile(r"^(hip|pelvis|ab|[lr]?asis?[lr]?|[lr]?psis?[lr]?|sacr|t8|t10|xiph|centpxt8)$", re.IGNORECASE)
+LOWER_LANDMARKS = re.compile(
+    r"^(hip|pelvis|ab|[lr]?asis?[lr]?|[lr]?psis?[lr]?|sacr|t8|t10|xiph|centpxt8)$", re.IGNORECASE
+)
 AXES = "xyz"
 
 
@@ -93,12 +95,16 @@ def read_recording(path: str | Path, units: str | None = None, rate_hz: float = 
         return read_trc(path, units=units)
     if suffix == ".csv":
         if not is_nexus_csv(_file_start(path)):
-            raise InputError(f"{path}: line 1: not a Vicon Nexus CSV export (it starts with "
-                             f"{_file_start(path).splitlines()[0][:40] if _file_start(path) else ''!r}, "
-                             "not a section title such as 'Trajectories')")
+            raise InputError(
+                f"{path}: line 1: not a Vicon Nexus CSV export (it starts with "
+                f"{_file_start(path).splitlines()[0][:40] if _file_start(path) else ''!r}, "
+                "not a section title such as 'Trajectories')"
+            )
         return read_nexus_csv(path, units=units)
-    raise InputError(f"{path}: unknown kind of file (expected .c3d, .trc, a Nexus .csv, or a folder of "
-                     "OptiTrack pose CSVs or Nexus CSVs)")
+    raise InputError(
+        f"{path}: unknown kind of file (expected .c3d, .trc, a Nexus .csv, or a folder of "
+        "OptiTrack pose CSVs or Nexus CSVs)"
+    )
 
 
 def name_unprefixed(recording: Recording, subject: str = UNPREFIXED_SUBJECT) -> None:
@@ -207,8 +213,15 @@ def _pose_match(subject: str, bodies: list[str], poses_as: str) -> dict:
     return {"topics": {f"/{subject}/{body}/{suffix}": body for body in bodies}}
 
 
-def take_manifest(recording: Recording, take: str, up_axis: str, roles: dict[str, str], poses_as: str,
-                  static: str | None = None, participants: dict[str, dict] | None = None) -> dict:
+def take_manifest(
+    recording: Recording,
+    take: str,
+    up_axis: str,
+    roles: dict[str, str],
+    poses_as: str,
+    static: str | None = None,
+    participants: dict[str, dict] | None = None,
+) -> dict:
     """The take manifest (``pipeline/schemas/manifest.md``) of ``recording`` as written to MCAP by this import;
     ``static`` is the static trial's path relative to the log, ``participants`` the persons' body fields."""
     markers: dict[str, list[str]] = {}
@@ -281,8 +294,9 @@ def find_static(trial: Path, people: set[str]) -> Path | None:
     return candidates[0] if len(candidates) == 1 else None
 
 
-def _participants_of(recording: Recording, roles: dict[str, str], participants: dict[str, dict] | None,
-                     source: str | None) -> None:
+def _participants_of(
+    recording: Recording, roles: dict[str, str], participants: dict[str, dict] | None, source: str | None
+) -> None:
     if participants is None:
         return
     missing = sorted(_people(recording, roles) - set(participants))
@@ -319,8 +333,12 @@ def import_file(
     if not output.parent.is_dir():
         raise InputError(f"{output}: the folder {output.parent} does not exist")
     static_path = Path(static) if static is not None else None
-    if static_path is None and find_static_beside and recording.metadata.get("format") == "nexus_csv" \
-            and not path.stem.endswith(STATIC_SUFFIX):
+    if (
+        static_path is None
+        and find_static_beside
+        and recording.metadata.get("format") == "nexus_csv"
+        and not path.stem.endswith(STATIC_SUFFIX)
+    ):
         static_path = find_static(path, _people(recording, roles))
     static_result = None
     if static_path is not None:
@@ -328,20 +346,36 @@ def import_file(
         static_result = (statics_done or {}).get(static_path)
         if static_result is None or static_result.output != static_out:
             static_out.parent.mkdir(exist_ok=True)
-            static_result = import_file(static_path, static_out, units=units, up_axis=up_axis,
-                                        markers_as=markers_as, poses_as=poses_as, rate_hz=rate_hz, subject=subject,
-                                        find_static_beside=False, participants=participants,
-                                        participants_source=participants_source)
+            static_result = import_file(
+                static_path,
+                static_out,
+                units=units,
+                up_axis=up_axis,
+                markers_as=markers_as,
+                poses_as=poses_as,
+                rate_hz=rate_hz,
+                subject=subject,
+                find_static_beside=False,
+                participants=participants,
+                participants_source=participants_source,
+            )
             if statics_done is not None:
                 statics_done[static_path] = static_result
         static_people, trial_people = _people(static_result.recording, roles), _people(recording, roles)
         if static_people != trial_people:
-            recording.warnings.append(f"static trial {static_path} is of {sorted(static_people)}, the trial of "
-                                      f"{sorted(trial_people)}")
+            recording.warnings.append(
+                f"static trial {static_path} is of {sorted(static_people)}, the trial of {sorted(trial_people)}"
+            )
     _participants_of(recording, roles, participants, participants_source)
-    manifest = take_manifest(recording, take or path.stem, up_axis, roles, poses_as,
-                             static=f"{STATIC_FOLDER}/{static_path.stem}.mcap" if static_path else None,
-                             participants=participants)
+    manifest = take_manifest(
+        recording,
+        take or path.stem,
+        up_axis,
+        roles,
+        poses_as,
+        static=f"{STATIC_FOLDER}/{static_path.stem}.mcap" if static_path else None,
+        participants=participants,
+    )
     manifest_from_dict(manifest, f"{path}: manifest")  # what ingest will read back
     if recording.warnings:  # kept in the log's recording metadata, so a truncated source stays visible later
         recording.metadata["import_warnings"] = "\n".join(recording.warnings)
@@ -368,12 +402,15 @@ def summary(result: ImportResult) -> str:
     rec, manifest = result.recording, result.manifest
     lines = [
         f"{rec.source} -> {result.output}",
-        (f"take {manifest['take']}: {rec.metadata.get('rate_hz', '?')} Hz, units m "
-        f"(file: {rec.metadata.get('file_units', '?')}), up {manifest['up_axis']} "
-        f"(detected: {rec.metadata['up_axis_detected']})"),
+        (
+            f"take {manifest['take']}: {rec.metadata.get('rate_hz', '?')} Hz, units m "
+            f"(file: {rec.metadata.get('file_units', '?')}), up {manifest['up_axis']} "
+            f"(detected: {rec.metadata['up_axis_detected']})"
+        ),
     ]
-    roles = {s["name"]: ", ".join([s["role"], *([s["markerset"]] if "markerset" in s else [])])
-             for s in manifest["subjects"]}
+    roles = {
+        s["name"]: ", ".join([s["role"], *([s["markerset"]] if "markerset" in s else [])]) for s in manifest["subjects"]
+    }
     for stream in rec.markers:
         occluded = float(np.isnan(stream.xyz[..., 0]).mean()) if stream.xyz.size else 0.0
         lines.append(
@@ -400,27 +437,48 @@ def summary(result: ImportResult) -> str:
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", type=Path, help="a .c3d, .trc or Vicon Nexus .csv file, or a folder of OptiTrack "
-                        "*_pose_saved.csv or of Nexus CSV trials")
-    parser.add_argument("-o", "--output", type=Path, required=True,
-                        help="the MCAP log to write (a folder, for a folder of Nexus CSV trials)")
+    parser.add_argument(
+        "file",
+        type=Path,
+        help="a .c3d, .trc or Vicon Nexus .csv file, or a folder of OptiTrack *_pose_saved.csv or of Nexus CSV trials",
+    )
+    parser.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        required=True,
+        help="the MCAP log to write (a folder, for a folder of Nexus CSV trials)",
+    )
     parser.add_argument("--units", choices=["m", "cm", "mm"], help="the file's length units, if it has them wrong")
     parser.add_argument("--up", choices=["z", "y"], help="the recording's vertical axis (default: detected)")
     parser.add_argument("--markers-as", choices=sorted(MARKERS_SCHEMA), default="mocap4r2", help="marker messages")
-    parser.add_argument("--poses-as", choices=sorted(POSES_SCHEMA), default="mocap4r2_rigidbodies",
-                        help="rigid-body pose messages")
+    parser.add_argument(
+        "--poses-as", choices=sorted(POSES_SCHEMA), default="mocap4r2_rigidbodies", help="rigid-body pose messages"
+    )
     parser.add_argument("--rate", type=float, default=120.0, help="frame rate of CSV folders, which have no time")
     parser.add_argument("--take", help="take name in the manifest (default: the file's stem)")
     parser.add_argument("--subject", default=UNPREFIXED_SUBJECT, help="name for markers without a subject prefix")
-    parser.add_argument("--static", type=Path, metavar="FILE",
-                        help="the take's static (calibration) trial (default for a Nexus CSV: the *_static.csv "
-                        "beside it of the same person)")
+    parser.add_argument(
+        "--static",
+        type=Path,
+        metavar="FILE",
+        help="the take's static (calibration) trial (default for a Nexus CSV: the *_static.csv "
+        "beside it of the same person)",
+    )
     parser.add_argument("--no-static", action="store_true", help="do not look for a static trial beside the file")
-    parser.add_argument("--participants", type=Path, metavar="TABLE.csv",
-                        help="the lab's participants table: stature, mass, measured segment lengths per person")
-    parser.add_argument("--participants-map", default="", metavar="TARGET=COLUMN,...",
-                        help="columns of the participants table not recognised by name, e.g. stature_m=height_m,"
-                        "upper_arm=right_upper_arm_mm (targets: id, stature_m, mass_kg, <segment>[_left])")
+    parser.add_argument(
+        "--participants",
+        type=Path,
+        metavar="TABLE.csv",
+        help="the lab's participants table: stature, mass, measured segment lengths per person",
+    )
+    parser.add_argument(
+        "--participants-map",
+        default="",
+        metavar="TARGET=COLUMN,...",
+        help="columns of the participants table not recognised by name, e.g. stature_m=height_m,"
+        "upper_arm=right_upper_arm_mm (targets: id, stature_m, mass_kg, <segment>[_left])",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -432,9 +490,18 @@ def run(args: argparse.Namespace) -> int:
             print(f"mocap-ioc import: note: {note}")
     elif args.participants_map:
         raise InputError("--participants-map: needs --participants TABLE.csv")
-    options = {"units": args.units, "up_axis": args.up, "markers_as": args.markers_as, "poses_as": args.poses_as,
-                   "rate_hz": args.rate, "subject": args.subject, "static": args.static, "find_static_beside": not args.no_static,
-                   "participants": participants, "participants_source": str(args.participants)}
+    options = {
+        "units": args.units,
+        "up_axis": args.up,
+        "markers_as": args.markers_as,
+        "poses_as": args.poses_as,
+        "rate_hz": args.rate,
+        "subject": args.subject,
+        "static": args.static,
+        "find_static_beside": not args.no_static,
+        "participants": participants,
+        "participants_source": str(args.participants),
+    }
     if args.file.is_dir() and nexus_csvs(args.file)[0]:
         if args.take:
             raise InputError("--take: a folder of trials names each take by its file")
@@ -442,8 +509,11 @@ def run(args: argparse.Namespace) -> int:
         for result in results:
             print(summary(result))
         if other:
-            print(f"left out {len(other)} CSV files that are not Nexus exports: "
-                  + ", ".join(p.name for p in other[:6]) + (" …" if len(other) > 6 else ""))
+            print(
+                f"left out {len(other)} CSV files that are not Nexus exports: "
+                + ", ".join(p.name for p in other[:6])
+                + (" …" if len(other) > 6 else "")
+            )
         print(f"{len(results)} takes -> {args.output}")
         return 0
     result = import_file(args.file, args.output, take=args.take, **options)

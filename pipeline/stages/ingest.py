@@ -31,6 +31,7 @@ import pyarrow as pa
 
 from pipeline.errors import InputError
 from pipeline.io import yaml_safe
+from pipeline.io.lab_recording import Recording
 from pipeline.io.manifest import (
     METRES_PER_UNIT,
     Manifest,
@@ -48,7 +49,6 @@ from pipeline.io.mcap_reader import (
 )
 from pipeline.io.mcap_writer import MANIFEST_METADATA
 from pipeline.io.nexus_csv import read_nexus_csv
-from pipeline.io.recording import Recording
 from pipeline.io.store import publish
 from pipeline.stages.params import add_params_arguments, params_from_args
 
@@ -87,10 +87,15 @@ def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product a ⊗ b of (x, y, z, w) quaternions, broadcast over leading axes."""
     ax, ay, az, aw = np.moveaxis(a, -1, 0)
     bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw,
-                     aw * bw - ax * bx - ay * by - az * bz], axis=-1)
+    return np.stack(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ],
+        axis=-1,
+    )
 
 
 def _strings(index: np.ndarray, values: list[str]) -> pa.Array:
@@ -101,16 +106,29 @@ def _strings(index: np.ndarray, values: list[str]) -> pa.Array:
 
 
 def _empty_markers() -> pa.Table:
-    return pa.table({"take": pa.array([], pa.string()), "time_ns": pa.array([], pa.int64()),
-                     "frame": pa.array([], pa.int64()), "subject": pa.array([], pa.string()),
-                     "marker": pa.array([], pa.string()), **{k: pa.array([], pa.float64()) for k in "xyz"},
-                     "occluded": pa.array([], pa.bool_())})
+    return pa.table(
+        {
+            "take": pa.array([], pa.string()),
+            "time_ns": pa.array([], pa.int64()),
+            "frame": pa.array([], pa.int64()),
+            "subject": pa.array([], pa.string()),
+            "marker": pa.array([], pa.string()),
+            **{k: pa.array([], pa.float64()) for k in "xyz"},
+            "occluded": pa.array([], pa.bool_()),
+        }
+    )
 
 
 def _empty_bodies() -> pa.Table:
-    return pa.table({"take": pa.array([], pa.string()), "time_ns": pa.array([], pa.int64()),
-                     "subject": pa.array([], pa.string()), "body": pa.array([], pa.string()),
-                     **{k: pa.array([], pa.float64()) for k in ("x", "y", "z", "qx", "qy", "qz", "qw")}})
+    return pa.table(
+        {
+            "take": pa.array([], pa.string()),
+            "time_ns": pa.array([], pa.int64()),
+            "subject": pa.array([], pa.string()),
+            "body": pa.array([], pa.string()),
+            **{k: pa.array([], pa.float64()) for k in ("x", "y", "z", "qx", "qy", "qz", "qw")},
+        }
+    )
 
 
 def _series(keys: list[tuple[str, str] | None]) -> tuple[np.ndarray, list[tuple[str, str]]]:
@@ -173,7 +191,9 @@ def _units_mistake(span: float, units: str) -> str:
 
 def landmark_groups(names: list[str]) -> dict[str, list[int]]:
     """Which of ``names`` (their indices) are landmarks of each level group (head, shoulder, …)."""
-    groups = {group: [i for i, n in enumerate(names) if pattern.search(n)] for group, (_, pattern) in _LANDMARKS.items()}
+    groups = {
+        group: [i for i, n in enumerate(names) if pattern.search(n)] for group, (_, pattern) in _LANDMARKS.items()
+    }
     return {group: cols for group, cols in groups.items() if cols}
 
 
@@ -212,8 +232,14 @@ def _upright_along(heights: dict[str, np.ndarray], axis: np.ndarray) -> bool:
     return True
 
 
-def check_person(where: str, name: str, labels: list[str] | list[list[str]], points: np.ndarray | list[np.ndarray],
-                 units: str, up_axis: str) -> str | None:
+def check_person(
+    where: str,
+    name: str,
+    labels: list[str] | list[list[str]],
+    points: np.ndarray | list[np.ndarray],
+    units: str,
+    up_axis: str,
+) -> str | None:
     """Raise InputError naming the likely mistake if a person's points (F, M, 3; metres, z up) are implausible.
 
     ``labels`` and ``points`` may be lists, one entry per source (markers, body origins): each is checked for
@@ -226,19 +252,22 @@ def check_person(where: str, name: str, labels: list[str] | list[list[str]], poi
     for source_labels, source_points in zip(labels, points):
         span = _span(source_points)
         if not np.isnan(span) and not PERSON_SPAN_M[0] <= span <= PERSON_SPAN_M[1]:
-            raise InputError(f"{where}: person {name!r} spans {span:.3g} m, not a person's size: "
-                             f"{_units_mistake(span, units)}")
+            raise InputError(
+                f"{where}: person {name!r} spans {span:.3g} m, not a person's size: {_units_mistake(span, units)}"
+            )
         heights |= _landmark_heights(source_labels, source_points)
     if len({_LANDMARKS[g][0] for g in heights}) < 2:
-        return (f"{where}: person {name!r}: fewer than two levels of head/shoulder/sternum/pelvis landmarks "
-                "recognised by name; up axis not checked")
+        return (
+            f"{where}: person {name!r}: fewer than two levels of head/shoulder/sternum/pelvis landmarks "
+            "recognised by name; up axis not checked"
+        )
     if _upright_along(heights, np.array([0.0, 0.0, 1.0])):
         return None
     # Which axis of the log, as recorded, is the person upright along?
-    log_axes = {"z": {"+x": [1, 0, 0], "-x": [-1, 0, 0], "+y": [0, 1, 0], "-y": [0, -1, 0], "+z": [0, 0, 1],
-                      "-z": [0, 0, -1]},
-                "y": {"+x": [1, 0, 0], "-x": [-1, 0, 0], "+y": [0, 0, 1], "-y": [0, 0, -1], "+z": [0, -1, 0],
-                      "-z": [0, 1, 0]}}[up_axis]
+    log_axes = {
+        "z": {"+x": [1, 0, 0], "-x": [-1, 0, 0], "+y": [0, 1, 0], "-y": [0, -1, 0], "+z": [0, 0, 1], "-z": [0, 0, -1]},
+        "y": {"+x": [1, 0, 0], "-x": [-1, 0, 0], "+y": [0, 0, 1], "-y": [0, 0, -1], "+z": [0, -1, 0], "-z": [0, 1, 0]},
+    }[up_axis]
     upright = [axis for axis, v in log_axes.items() if _upright_along(heights, np.array(v, float))]
     found = ", ".join(f"{g} at height {heights[g][2]:.2f} m" for g in _LANDMARKS if g in heights)
     if upright and upright[0][1] in "yz" and upright[0][1] != up_axis:
@@ -321,14 +350,17 @@ class _Bodies:
 
 
 def _dense_markers(m: MarkerSamples, manifest: Manifest | None, frame: _Frame) -> _Markers:
-    keys = [manifest.assign_marker(topic, name) if manifest else guess_marker(topic, name)
-            for topic, name in zip(m.name_topic, m.names)]
+    keys = [
+        manifest.assign_marker(topic, name) if manifest else guess_marker(topic, name)
+        for topic, name in zip(m.name_topic, m.names)
+    ]
     unassigned = [f"{topic}: {name}" for topic, name, key in zip(m.name_topic, m.names, keys) if key is None]
     name_series, series = _series(keys)
     frame_times, frame_of_message = np.unique(m.message_time - frame.start, return_inverse=True)
     n_frames, n_series = frame_times.size, len(series)
     grid, observed, duplicates, nan_in_messages = _scatter_first(
-        name_series, frame_of_message.astype(np.int64), m.message, m.name, m.xyz, n_frames, n_series)
+        name_series, frame_of_message.astype(np.int64), m.message, m.name, m.xyz, n_frames, n_series
+    )
     grid = frame.positions(grid)
     occluded = np.isnan(grid).any(axis=1)
     grid[occluded] = np.nan
@@ -340,9 +372,14 @@ def _dense_markers(m: MarkerSamples, manifest: Manifest | None, frame: _Frame) -
         grid = grid.reshape(n_frames, n_series, 3)[seen].reshape(-1, 3)
         occluded = occluded.reshape(n_frames, n_series)[seen].ravel()
     rows = frame_times.size * n_series
-    stats = {"series": n_series, "rows": int(rows), "occluded": int(occluded.sum()),
-             "missing_from_messages": int(rows - n_observed), "nan_in_messages": int(nan_in_messages),
-             "duplicates_dropped": int(duplicates)}
+    stats = {
+        "series": n_series,
+        "rows": int(rows),
+        "occluded": int(occluded.sum()),
+        "missing_from_messages": int(rows - n_observed),
+        "nan_in_messages": int(nan_in_messages),
+        "duplicates_dropped": int(duplicates),
+    }
     return _Markers(frame_times, series, grid, occluded, stats, unassigned)
 
 
@@ -368,10 +405,21 @@ def _sorted_bodies(p: PoseSamples, manifest: Manifest | None, frame: _Frame) -> 
     distinct = np.ones(t.size, bool)
     distinct[1:] = (index[1:] != index[:-1]) | (t[1:] != t[:-1])
     rows = np.flatnonzero(keep)[order][distinct]
-    stats = {"series": len(series), "rows": int(rows.size), "nan_dropped": nan_dropped,
-             "duplicates_dropped": int((~distinct).sum())}
-    return _Bodies(series, index[distinct], t[distinct], frame.positions(p.position[rows]),
-                   frame.orientations(p.quaternion[rows]), stats, unassigned)
+    stats = {
+        "series": len(series),
+        "rows": int(rows.size),
+        "nan_dropped": nan_dropped,
+        "duplicates_dropped": int((~distinct).sum()),
+    }
+    return _Bodies(
+        series,
+        index[distinct],
+        t[distinct],
+        frame.positions(p.position[rows]),
+        frame.orientations(p.quaternion[rows]),
+        stats,
+        unassigned,
+    )
 
 
 def _check_persons(where: str, manifest: Manifest, markers: _Markers, bodies: _Bodies) -> list[str]:
@@ -385,8 +433,14 @@ def _check_persons(where: str, manifest: Manifest, markers: _Markers, bodies: _B
         sources = [data.of_subject(subject.name) for data in (markers, bodies)]
         sources = [(labels, points) for labels, points in sources if labels]
         if sources:
-            note = check_person(where, subject.name, [lb for lb, _ in sources], [pt for _, pt in sources],
-                                manifest.units, manifest.up_axis)
+            note = check_person(
+                where,
+                subject.name,
+                [lb for lb, _ in sources],
+                [pt for _, pt in sources],
+                manifest.units,
+                manifest.up_axis,
+            )
             if note:
                 notes.append(note)
     return notes
@@ -400,15 +454,19 @@ def _markers_table(take: str, markers: _Markers) -> pa.Table:
     series = np.tile(np.arange(n_series), n_frames)
     subjects = sorted({s for s, _ in markers.series})
     subject_of = np.array([subjects.index(s) for s, _ in markers.series], np.int64)
-    return pa.table({
-        "take": _strings(np.zeros(frame.size, np.int64), [take]),
-        "time_ns": markers.frame_times[frame],
-        "frame": frame,
-        "subject": _strings(subject_of[series], subjects),
-        "marker": _strings(series, [n for _, n in markers.series]),
-        "x": markers.xyz[:, 0], "y": markers.xyz[:, 1], "z": markers.xyz[:, 2],
-        "occluded": markers.occluded,
-    })
+    return pa.table(
+        {
+            "take": _strings(np.zeros(frame.size, np.int64), [take]),
+            "time_ns": markers.frame_times[frame],
+            "frame": frame,
+            "subject": _strings(subject_of[series], subjects),
+            "marker": _strings(series, [n for _, n in markers.series]),
+            "x": markers.xyz[:, 0],
+            "y": markers.xyz[:, 1],
+            "z": markers.xyz[:, 2],
+            "occluded": markers.occluded,
+        }
+    )
 
 
 def _bodies_table(take: str, bodies: _Bodies) -> pa.Table:
@@ -417,13 +475,21 @@ def _bodies_table(take: str, bodies: _Bodies) -> pa.Table:
     subjects = sorted({s for s, _ in bodies.series})
     subject_of = np.array([subjects.index(s) for s, _ in bodies.series], np.int64)
     p, q = bodies.position, bodies.quaternion
-    return pa.table({
-        "take": _strings(np.zeros(bodies.time_ns.size, np.int64), [take]),
-        "time_ns": bodies.time_ns,
-        "subject": _strings(subject_of[bodies.index], subjects),
-        "body": _strings(bodies.index, [b for _, b in bodies.series]),
-        "x": p[:, 0], "y": p[:, 1], "z": p[:, 2], "qx": q[:, 0], "qy": q[:, 1], "qz": q[:, 2], "qw": q[:, 3],
-    })
+    return pa.table(
+        {
+            "take": _strings(np.zeros(bodies.time_ns.size, np.int64), [take]),
+            "time_ns": bodies.time_ns,
+            "subject": _strings(subject_of[bodies.index], subjects),
+            "body": _strings(bodies.index, [b for _, b in bodies.series]),
+            "x": p[:, 0],
+            "y": p[:, 1],
+            "z": p[:, 2],
+            "qx": q[:, 0],
+            "qy": q[:, 1],
+            "qz": q[:, 2],
+            "qw": q[:, 3],
+        }
+    )
 
 
 def _listing(items: list[str], limit: int = 8) -> str:
@@ -436,10 +502,15 @@ def _ingest_log(content: LogContent, manifest: Manifest | None, take: str, where
     times = np.concatenate([m.message_time, p.time_ns])
     if not times.size:
         truncated = content.report["truncated"]
-        raise InputError(f"{where}: no marker or pose messages of a known type could be read"
-                         + (f" (truncated at byte {truncated['file_bytes']})" if truncated else "")
-                         + (f"; unknown types: {sorted({u['schema'] for u in content.report['unknown_schemas']})}"
-                            if content.report["unknown_schemas"] else ""))
+        raise InputError(
+            f"{where}: no marker or pose messages of a known type could be read"
+            + (f" (truncated at byte {truncated['file_bytes']})" if truncated else "")
+            + (
+                f"; unknown types: {sorted({u['schema'] for u in content.report['unknown_schemas']})}"
+                if content.report["unknown_schemas"]
+                else ""
+            )
+        )
     units = manifest.units if manifest else "m"
     frame = _Frame(int(times.min()), METRES_PER_UNIT[units], manifest.up_axis if manifest else "z")
     markers = _dense_markers(m, manifest, frame)
@@ -447,29 +518,38 @@ def _ingest_log(content: LogContent, manifest: Manifest | None, take: str, where
     unseen = markers.occluded.reshape(-1, max(len(markers.series), 1)).all(axis=0)
     markers.stats["never_seen"] = [f"{s}/{n}" for (s, n), gone in zip(markers.series, unseen) if gone]
     if markers.series and unseen.all() and not bodies.stats["rows"]:
-        raise InputError(f"{where}: no marker is ever seen (every position missing, NaN or ±inf) and no body pose "
-                         f"was read: nothing to ingest")
+        raise InputError(
+            f"{where}: no marker is ever seen (every position missing, NaN or ±inf) and no body pose "
+            f"was read: nothing to ingest"
+        )
 
     if manifest:
         notes = _check_persons(where, manifest, markers, bodies)
     else:
         notes = [f"{where}: no manifest: subjects from naming conventions, units m, z up, plausibility not checked"]
     if markers.unassigned:
-        notes.append(f"{where}: {len(markers.unassigned)} marker names belong to no subject, skipped: "
-                     + _listing(markers.unassigned))
+        notes.append(
+            f"{where}: {len(markers.unassigned)} marker names belong to no subject, skipped: "
+            + _listing(markers.unassigned)
+        )
     if bodies.unassigned:
-        notes.append(f"{where}: {len(bodies.unassigned)} bodies belong to no subject, skipped: "
-                     + _listing(bodies.unassigned))
+        notes.append(
+            f"{where}: {len(bodies.unassigned)} bodies belong to no subject, skipped: " + _listing(bodies.unassigned)
+        )
     if markers.stats["never_seen"]:
-        notes.append(f"{where}: {len(markers.stats['never_seen'])} markers never seen in any frame: "
-                     + _listing(markers.stats["never_seen"]))
+        notes.append(
+            f"{where}: {len(markers.stats['never_seen'])} markers never seen in any frame: "
+            + _listing(markers.stats["never_seen"])
+        )
     out_of_order = int(sum(content.report["out_of_order_messages"].values()))
     if out_of_order:
         notes.append(f"{where}: {out_of_order} messages arrived out of time order; sorted")
     dropped = markers.stats["duplicates_dropped"], bodies.stats["duplicates_dropped"]
     if any(dropped):
-        notes.append(f"{where}: duplicated timestamps: {dropped[0]} marker and {dropped[1]} body samples dropped "
-                     "(the first of each kept)")
+        notes.append(
+            f"{where}: duplicated timestamps: {dropped[0]} marker and {dropped[1]} body samples dropped "
+            "(the first of each kept)"
+        )
 
     roles = {s.name: s.role for s in manifest.subjects} if manifest else {}
     subjects = sorted({s for s, _ in markers.series} | {s for s, _ in bodies.series})
@@ -477,14 +557,22 @@ def _ingest_log(content: LogContent, manifest: Manifest | None, take: str, where
         "take": take,
         "start_time_ns": frame.start,
         "duration_s": float((times.max() - frame.start) / 1e9),
-        "units": units, "metres_per_unit": frame.scale, "up_axis": frame.up_axis,
+        "units": units,
+        "metres_per_unit": frame.scale,
+        "up_axis": frame.up_axis,
         "frames": int(markers.frame_times.size),
         "markers": markers.stats,
         "bodies": bodies.stats,
         "out_of_order_messages": out_of_order,
         "unassigned": {"markers": markers.unassigned, "bodies": bodies.unassigned},
-        "subjects": {s: {"role": roles.get(s), "markers": sum(x == s for x, _ in markers.series),
-                         "bodies": sum(x == s for x, _ in bodies.series)} for s in subjects},
+        "subjects": {
+            s: {
+                "role": roles.get(s),
+                "markers": sum(x == s for x, _ in markers.series),
+                "bodies": sum(x == s for x, _ in bodies.series),
+            }
+            for s in subjects
+        },
     }
     return _markers_table(take, markers), _bodies_table(take, bodies), report, notes
 
@@ -496,8 +584,14 @@ def _content_of_recording(recording: Recording, path: Path) -> LogContent:
     names = [f"{st.subject}:{n}" if st.subject else n for st in recording.markers for n in st.names]
     xyz = np.concatenate([st.xyz for st in recording.markers], axis=1)  # (F, M, 3)
     frames, columns = np.meshgrid(np.arange(len(time_ns)), np.arange(len(names)), indexing="ij")
-    markers = MarkerSamples(time_ns.astype(np.int64), frames.ravel().astype(np.int64),
-                            columns.ravel().astype(np.int64), xyz.reshape(-1, 3), names, ["/markers"] * len(names))
+    markers = MarkerSamples(
+        time_ns.astype(np.int64),
+        frames.ravel().astype(np.int64),
+        columns.ravel().astype(np.int64),
+        xyz.reshape(-1, 3),
+        names,
+        ["/markers"] * len(names),
+    )
     empty = np.zeros(0, np.int64)
     poses = PoseSamples(empty, empty, empty, empty, np.zeros((0, 3)), np.zeros((0, 4)), [], [])
     report = {"truncated": None, "unknown_schemas": [], "out_of_order_messages": {}, "warnings": recording.warnings}
@@ -519,12 +613,16 @@ def read_static(path: Path, take: str, manifest: Manifest | None, where: str) ->
         static_manifest, _ = _log_manifest(content, None)
         static_manifest = static_manifest or manifest
     markers, _, report, notes = _ingest_log(content, static_manifest, take, str(path))
-    return markers, {"path": str(path), "frames": report["frames"], "markers": report["markers"]}, [
-        *content.report["warnings"], *notes]
+    return (
+        markers,
+        {"path": str(path), "frames": report["frames"], "markers": report["markers"]},
+        [*content.report["warnings"], *notes],
+    )
 
 
-def ingest(logs: list[Path], manifest: Manifest | None, *, progress: bool = False,
-           static: Path | None = None) -> IngestResult:
+def ingest(
+    logs: list[Path], manifest: Manifest | None, *, progress: bool = False, static: Path | None = None
+) -> IngestResult:
     """Read ``logs`` (one take each) into the markers, bodies and static_markers tables, and a report.
 
     ``static`` is the static trial of every log (overriding their manifests')."""
@@ -544,9 +642,18 @@ def ingest(logs: list[Path], manifest: Manifest | None, *, progress: bool = Fals
         static_path = static
         if static_path is None and log_manifest is not None:
             static_path = log_manifest.static_path(Path(log_manifest.source) if origin == "given" else path)
-        takes_read.append((path, take, markers, bodies,
-                           {"log": str(path), "manifest": origin and log_manifest.source, **report, "read": content.report},
-                           content.report["warnings"] + log_warnings, static_path, log_manifest))
+        takes_read.append(
+            (
+                path,
+                take,
+                markers,
+                bodies,
+                {"log": str(path), "manifest": origin and log_manifest.source, **report, "read": content.report},
+                content.report["warnings"] + log_warnings,
+                static_path,
+                log_manifest,
+            )
+        )
     statics = {p.resolve() for *_, p, _ in takes_read if p is not None}
     marker_tables, body_tables, static_tables, log_reports, notes = [], [], [], [], []
     manifests: dict[str, dict] = {}
@@ -568,9 +675,13 @@ def ingest(logs: list[Path], manifest: Manifest | None, *, progress: bool = Fals
         notes += log_notes
     if not marker_tables:
         raise InputError("ingest: every log given is the static trial of another; no takes left")
-    return IngestResult(pa.concat_tables(marker_tables), pa.concat_tables(body_tables),
-                        {"logs": log_reports, "warnings": notes},
-                        pa.concat_tables(static_tables) if static_tables else _empty_markers(), manifests)
+    return IngestResult(
+        pa.concat_tables(marker_tables),
+        pa.concat_tables(body_tables),
+        {"logs": log_reports, "warnings": notes},
+        pa.concat_tables(static_tables) if static_tables else _empty_markers(),
+        manifests,
+    )
 
 
 # -- command line ------------------------------------------------------------------------------------------
@@ -580,20 +691,38 @@ def write_outputs(result: IngestResult, out_dir: Path, *, params: dict, inputs: 
     """Write markers.parquet, bodies.parquet, static_markers.parquet and ingest_report.json into ``out_dir``,
     all or nothing."""
     static = result.static_markers if result.static_markers is not None else _empty_markers()
-    return publish(out_dir, {"markers": result.markers, "bodies": result.bodies, "static_markers": static},
-                   {"ingest_report.json": result.report}, params=params, inputs=inputs)
+    return publish(
+        out_dir,
+        {"markers": result.markers, "bodies": result.bodies, "static_markers": static},
+        {"ingest_report.json": result.report},
+        params=params,
+        inputs=inputs,
+    )
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("logs", nargs="+", type=Path, metavar="LOG.mcap", help="MCAP logs, one take each")
-    parser.add_argument("--manifest", type=Path, metavar="TAKE.yaml",
-                        help="take manifest (pipeline/schemas/manifest.md); default: the one embedded in each log, if any")
-    parser.add_argument("-o", "--output", type=Path, required=True, metavar="DIR",
-                        help="writes DIR/markers.parquet, DIR/bodies.parquet, DIR/static_markers.parquet, "
-                        "DIR/ingest_report.json")
-    parser.add_argument("--static", type=Path, metavar="FILE",
-                        help="the static (calibration) trial of every log given, an MCAP or a Nexus CSV "
-                        "(default: the one each manifest names, if any)")
+    parser.add_argument(
+        "--manifest",
+        type=Path,
+        metavar="TAKE.yaml",
+        help="take manifest (pipeline/schemas/manifest.md); default: the one embedded in each log, if any",
+    )
+    parser.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="writes DIR/markers.parquet, DIR/bodies.parquet, DIR/static_markers.parquet, DIR/ingest_report.json",
+    )
+    parser.add_argument(
+        "--static",
+        type=Path,
+        metavar="FILE",
+        help="the static (calibration) trial of every log given, an MCAP or a Nexus CSV "
+        "(default: the one each manifest names, if any)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     add_params_arguments(parser)
 
@@ -610,7 +739,10 @@ def run(args: argparse.Namespace) -> int:
     inputs = [*args.logs, *([args.manifest] if args.manifest else []), *statics]
     write_outputs(result, args.output, params=params, inputs=inputs)
     report = result.report["logs"]
-    print(f"mocap-ioc ingest: {len(report)} takes, {result.markers.num_rows} marker rows, "
-          f"{result.bodies.num_rows} body rows, {result.static_markers.num_rows} static marker rows "
-          f"({len(statics)} static trials) -> {args.output}", file=sys.stderr)
+    print(
+        f"mocap-ioc ingest: {len(report)} takes, {result.markers.num_rows} marker rows, "
+        f"{result.bodies.num_rows} body rows, {result.static_markers.num_rows} static marker rows "
+        f"({len(statics)} static trials) -> {args.output}",
+        file=sys.stderr,
+    )
     return 0

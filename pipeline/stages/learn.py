@@ -63,8 +63,9 @@ def split_reaches(reach_ids: np.ndarray, holdout: float, seed: int) -> np.ndarra
     return np.sort(rng.choice(reaches, size=n_out, replace=False)) if n_out else np.array([], dtype=reaches.dtype)
 
 
-def learn(features_path: Path, out_dir: Path, params: dict, segment_dir: Path | None = None,
-          progress: bool = False) -> dict:
+def learn(
+    features_path: Path, out_dir: Path, params: dict, segment_dir: Path | None = None, progress: bool = False
+) -> dict:
     """Read the tables, learn by ``params["method"]``, then publish weights, curve and metrics together."""
     from pipeline.io.store import published_together, read_table
     from pipeline.ioc.sampling import features_array
@@ -89,12 +90,17 @@ def learn(features_path: Path, out_dir: Path, params: dict, segment_dir: Path | 
     if method == "pi_irl":
         weights, curve, metrics = _pi_irl(phi, test, params)
     else:
-        tables = {name: read_table(segment_dir / f"{name}.parquet", contract=name).to_pandas()
-                  for name in ("demos", "contexts", "reaches")}
+        tables = {
+            name: read_table(segment_dir / f"{name}.parquet", contract=name).to_pandas()
+            for name in ("demos", "contexts", "reaches")
+        }
         weights, curve, metrics = _matching(phi[~test], held, tables, segment_dir, params, progress)
-    metrics |= {"method": method, "heldout_reaches": [int(r) for r in held],
-                "identifiable": [n for n, ok in zip(weights["feature"], weights["identifiable"]) if ok],
-                "not_identifiable": [n for n, ok in zip(weights["feature"], weights["identifiable"]) if not ok]}
+    metrics |= {
+        "method": method,
+        "heldout_reaches": [int(r) for r in held],
+        "identifiable": [n for n, ok in zip(weights["feature"], weights["identifiable"]) if ok],
+        "not_identifiable": [n for n, ok in zip(weights["feature"], weights["identifiable"]) if not ok],
+    }
     with published_together(out_dir, "learn") as staging:
         _write(staging, weights, curve, metrics, params, inputs)
     return metrics
@@ -106,8 +112,9 @@ def _write(staging: Path, weights, curve, metrics: dict, params: dict, inputs: l
     from pipeline.io.store import write_table
 
     write_table(weights, staging / "weights.parquet", contract="weights", version="1", params=params, inputs=inputs)
-    write_table(curve, staging / "learn_curve.parquet", contract="learn_curve", version="1", params=params,
-                inputs=inputs)
+    write_table(
+        curve, staging / "learn_curve.parquet", contract="learn_curve", version="1", params=params, inputs=inputs
+    )
     curve.to_csv(staging / "learn_curve.csv", index=False)  # for `dvc plots`, which reads CSV
     (staging / "learn_metrics.json").write_text(json.dumps(metrics, indent=2, default=str))
 
@@ -117,9 +124,16 @@ def check_matching_params(params: dict) -> None:
     trim = params["trim"]
     if not (isinstance(trim, (list, tuple)) and len(trim) == 2 and all(isinstance(t, int) and t >= 0 for t in trim)):
         raise InputError(f"learn.trim: expected two waypoint counts ≥ 0, e.g. [2, 6], got {trim!r}")
-    for key, low, strict in (("offset_std_deg", 0, True), ("noise_floor_deg", 0, True), ("kink_step", 0, True),
-                             ("select_tolerance", 0, False), ("matching_iterations", 1, False),
-                             ("select_max_reaches", 1, False), ("start_reaches", 1, False), ("workers", 1, False)):
+    for key, low, strict in (
+        ("offset_std_deg", 0, True),
+        ("noise_floor_deg", 0, True),
+        ("kink_step", 0, True),
+        ("select_tolerance", 0, False),
+        ("matching_iterations", 1, False),
+        ("select_max_reaches", 1, False),
+        ("start_reaches", 1, False),
+        ("workers", 1, False),
+    ):
         value = params[key]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value < low or (strict and value == low):
             raise InputError(f"learn.{key}: expected a number {'>' if strict else '≥'} {low}, got {value!r}")
@@ -135,14 +149,28 @@ def _pi_irl(phi: np.ndarray, test: np.ndarray, params: dict) -> tuple:
     w_fit = result.temperature * result.weights_original  # the fitted w in the features' own units
     heldout_nll = float(negative_log_likelihood(w_fit, feature_differences(phi[test]))) if test.any() else None
     k = phi.shape[1] - 1
-    weights = pd.DataFrame({"feature": list(FEATURE_NAMES), "weight": result.weights, "normaliser": result.normaliser,
-                            "weight_original": result.weights_original, "identifiable": result.identifiable})
+    weights = pd.DataFrame(
+        {
+            "feature": list(FEATURE_NAMES),
+            "weight": result.weights,
+            "normaliser": result.normaliser,
+            "weight_original": result.weights_original,
+            "identifiable": result.identifiable,
+        }
+    )
     curve = pd.DataFrame({"iteration": np.arange(1, len(result.loss_history) + 1), "loss": result.loss_history})
     metrics = {
-        "loss": result.loss, "iterations": result.n_iterations, "grad_norm": result.grad_norm,
-        "converged": result.converged, "message": result.message, "temperature": result.temperature,
-        "lam": result.lam, "demos_train": int((~test).sum()), "demos_heldout": int(test.sum()),
-        "samples_per_demo": k, "train_nll": float(negative_log_likelihood(w_fit, feature_differences(phi[~test]))),
+        "loss": result.loss,
+        "iterations": result.n_iterations,
+        "grad_norm": result.grad_norm,
+        "converged": result.converged,
+        "message": result.message,
+        "temperature": result.temperature,
+        "lam": result.lam,
+        "demos_train": int((~test).sum()),
+        "demos_heldout": int(test.sum()),
+        "samples_per_demo": k,
+        "train_nll": float(negative_log_likelihood(w_fit, feature_differences(phi[~test]))),
         "heldout_nll": heldout_nll,
         # the reference: w = 0 gives every sample, the demonstration included, the same probability
         "uniform_nll": float(np.log(k + 1)),
@@ -150,8 +178,9 @@ def _pi_irl(phi: np.ndarray, test: np.ndarray, params: dict) -> tuple:
     return weights, curve, metrics
 
 
-def _matching(phi_train: np.ndarray, held: np.ndarray, tables: dict, segment_dir: Path, params: dict,
-              progress: bool) -> tuple:
+def _matching(
+    phi_train: np.ndarray, held: np.ndarray, tables: dict, segment_dir: Path, params: dict, progress: bool
+) -> tuple:
     import sys
 
     import pandas as pd
@@ -164,15 +193,26 @@ def _matching(phi_train: np.ndarray, held: np.ndarray, tables: dict, segment_dir
         whole_reaches,
     )
 
-    train, heldout = whole_reaches(tables["demos"], tables["contexts"], tables["reaches"], held,
-                                   tuple(str(segment_dir / f"{n}.parquet") for n in ("demos", "contexts", "reaches")))
+    train, heldout = whole_reaches(
+        tables["demos"],
+        tables["contexts"],
+        tables["reaches"],
+        held,
+        tuple(str(segment_dir / f"{n}.parquet") for n in ("demos", "contexts", "reaches")),
+    )
     settings = MatchingSettings(
-        trim=tuple(int(t) for t in params["trim"]), offset_std_deg=float(params["offset_std_deg"]),
-        noise_floor_deg=float(params["noise_floor_deg"]), kink_step=float(params["kink_step"]),
-        iterations=int(params["matching_iterations"]), select_tolerance=float(params["select_tolerance"]),
-        select_max_reaches=int(params["select_max_reaches"]), start_reaches=int(params["start_reaches"]),
+        trim=tuple(int(t) for t in params["trim"]),
+        offset_std_deg=float(params["offset_std_deg"]),
+        noise_floor_deg=float(params["noise_floor_deg"]),
+        kink_step=float(params["kink_step"]),
+        iterations=int(params["matching_iterations"]),
+        select_tolerance=float(params["select_tolerance"]),
+        select_max_reaches=int(params["select_max_reaches"]),
+        start_reaches=int(params["start_reaches"]),
         workers=int(params["workers"]),
-        seed=int(params["seed"]), planner={k: params[k] for k in PLANNER_KEYS})
+        seed=int(params["seed"]),
+        planner={k: params[k] for k in PLANNER_KEYS},
+    )
     bars = []
 
     def bar(stage: str, total: int):
@@ -185,32 +225,55 @@ def _matching(phi_train: np.ndarray, held: np.ndarray, tables: dict, segment_dir
         for b in bars:
             b.close()
     features = np.flatnonzero(result.identifiable)
-    weights = pd.DataFrame({"feature": list(FEATURE_NAMES), "weight": result.weights, "normaliser": result.normaliser,
-                            "weight_original": result.weights / result.normaliser,
-                            "identifiable": result.identifiable})
+    weights = pd.DataFrame(
+        {
+            "feature": list(FEATURE_NAMES),
+            "weight": result.weights,
+            "normaliser": result.normaliser,
+            "weight_original": result.weights / result.normaliser,
+            "identifiable": result.identifiable,
+        }
+    )
     run = result.run
     curve = pd.DataFrame({"iteration": np.arange(1, len(run.history) + 1), "loss": run.history})
     metrics = {
-        "loss": result.loss, "iterations": len(run.history), "grad_norm": run.grad_norm,
-        "converged": run.converged, "demos_train": result.n_train, "demos_heldout": result.n_heldout,
-        "train_nll": result.train_nll, "heldout_nll": result.heldout_nll,
+        "loss": result.loss,
+        "iterations": len(run.history),
+        "grad_norm": run.grad_norm,
+        "converged": run.converged,
+        "demos_train": result.n_train,
+        "demos_heldout": result.n_heldout,
+        "train_nll": result.train_nll,
+        "heldout_nll": result.heldout_nll,
         # the reference: equal weights on the learnt features
         "uniform_nll": result.uniform_nll,
         "noise_std_deg": [float(x) for x in np.rad2deg(result.noise_std)],
-        "offsets_deg": {f"{take}/{active}": [float(x) for x in np.rad2deg(o)]
-                        for (take, active), o in zip(result.subjects, result.offsets)},
-        "starts": [{"start": r.start, "loss": r.loss / result.n_values, "planned_dtw_m": result.planned_dtw.get(r.start),
-                    "chosen": r.start == result.chosen,
-                    "weights": {FEATURE_NAMES[f]: float(x) for f, x in zip(features, r.weights)}}
-                   for r in result.runs],
+        "offsets_deg": {
+            f"{take}/{active}": [float(x) for x in np.rad2deg(o)]
+            for (take, active), o in zip(result.subjects, result.offsets)
+        },
+        "starts": [
+            {
+                "start": r.start,
+                "loss": r.loss / result.n_values,
+                "planned_dtw_m": result.planned_dtw.get(r.start),
+                "chosen": r.start == result.chosen,
+                "weights": {FEATURE_NAMES[f]: float(x) for f, x in zip(features, r.weights)},
+            }
+            for r in result.runs
+        ],
     }
     return weights, curve, metrics
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", type=Path, help="sample output directory (features.parquet)")
-    parser.add_argument("--segment", type=Path, default=None,
-                        help="segment output directory (demos, contexts, reaches): needed by method matching")
+    parser.add_argument(
+        "--segment",
+        type=Path,
+        default=None,
+        help="segment output directory (demos, contexts, reaches): needed by method matching",
+    )
     parser.add_argument("-o", "--output", type=Path, required=True, help="output directory")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     add_params_arguments(parser, DEFAULTS)
@@ -234,5 +297,7 @@ def run(args: argparse.Namespace) -> int:
 def summary(m: dict, weights: dict[str, float]) -> str:
     """The one line ``run`` prints: the metrics and the five largest weights."""
     top = ", ".join(f"{n} {w:.3f}" for n, w in sorted(weights.items(), key=lambda x: -x[1])[:5])
-    return (f"learn ({m['method']}): {m['demos_train']} demos, {m['iterations']} iterations, loss {_number(m['loss'])}, "
-            f"held-out NLL {_number(m['heldout_nll'])} (uniform {_number(m['uniform_nll'])}); top weights: {top}")
+    return (
+        f"learn ({m['method']}): {m['demos_train']} demos, {m['iterations']} iterations, loss {_number(m['loss'])}, "
+        f"held-out NLL {_number(m['heldout_nll'])} (uniform {_number(m['uniform_nll'])}); top weights: {top}"
+    )

@@ -20,11 +20,22 @@ def add_params_arguments(parser: argparse.ArgumentParser, defaults: dict[str, An
     if defaults:
         parser.formatter_class = argparse.RawDescriptionHelpFormatter
         parser.epilog = "parameters (--set KEY=VALUE, or this stage's section of --params):\n" + "\n".join(
-            f"  {k} = {v!r}" for k, v in defaults.items())
-    parser.add_argument("--params", type=Path, default=None,
-                        help="parameters file (YAML); the stage reads its own section (default: defaults)")
-    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                        help="override one parameter of this stage's section (repeatable), e.g. --set k=300")
+            f"  {k} = {v!r}" for k, v in defaults.items()
+        )
+    parser.add_argument(
+        "--params",
+        type=Path,
+        default=None,
+        help="parameters file (YAML); the stage reads its own section (default: defaults)",
+    )
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override one parameter of this stage's section (repeatable), e.g. --set k=300",
+    )
 
 
 def read_section(path: Path | None, section: str) -> dict[str, Any]:
@@ -45,8 +56,10 @@ def resolve(defaults: dict[str, Any], path: Path | None, section: str, overrides
     for source, updates in [(str(path), read_section(path, section)), ("--set", _parse_overrides(overrides))]:
         unknown = sorted(set(updates) - set(defaults))
         if unknown:
-            raise InputError(f"{source}: unknown parameter(s) {', '.join(unknown)} for stage {section!r}; "
-                             f"known: {', '.join(sorted(defaults))}")
+            raise InputError(
+                f"{source}: unknown parameter(s) {', '.join(unknown)} for stage {section!r}; "
+                f"known: {', '.join(sorted(defaults))}"
+            )
         params.update({k: check_value(section, k, v, source) for k, v in updates.items()})
     return check_section(section, params)
 

@@ -71,8 +71,12 @@ def truth_cosine(run_dir: Path) -> tuple[float | None, str]:
         if true is not None and not np.array_equal(w, true):
             return None, f"the takes' true weights differ ({path} from {truths[0]})"
         true = w
-    cosine = weight_cosine(weights.column("weight").to_numpy(), true, weights.column("normaliser").to_numpy(),
-                           weights.column("identifiable").to_numpy())
+    cosine = weight_cosine(
+        weights.column("weight").to_numpy(),
+        true,
+        weights.column("normaliser").to_numpy(),
+        weights.column("identifiable").to_numpy(),
+    )
     return cosine, ", ".join(t.name for t in truths)
 
 
@@ -83,10 +87,16 @@ def summary(run_dir: Path) -> dict[str, Any]:
     cosine, truth_source = truth_cosine(run_dir)
     learned = medians.get("learned", {}).get("dtw_m")
     baselines = {m: v["dtw_m"] for m, v in medians.items() if m != "learned"}
-    return {"reaches": reaches, "medians": medians, "method": learn.get("method"), "demos_train": learn.get("demos_train"),
-            "cosine": cosine, "truth": truth_source,
-            "learned_beats_baselines": None if learned is None or not baselines else learned < min(baselines.values()),
-            "best_baseline": min(baselines, key=baselines.get) if baselines else None}
+    return {
+        "reaches": reaches,
+        "medians": medians,
+        "method": learn.get("method"),
+        "demos_train": learn.get("demos_train"),
+        "cosine": cosine,
+        "truth": truth_source,
+        "learned_beats_baselines": None if learned is None or not baselines else learned < min(baselines.values()),
+        "best_baseline": min(baselines, key=baselines.get) if baselines else None,
+    }
 
 
 def flat_metrics(s: dict[str, Any]) -> dict[str, Any]:
@@ -95,8 +105,13 @@ def flat_metrics(s: dict[str, Any]) -> dict[str, Any]:
     baseline, and whether the learned plans beat every baseline."""
     learned = s["medians"].get("learned", {})
     best = s["medians"].get(s["best_baseline"], {}) if s["best_baseline"] else {}
-    return {"reaches": s["reaches"], "cosine": _round(s["cosine"]), "dtw_learned": _round(learned.get("dtw_m")),
-            "dtw_baseline": _round(best.get("dtw_m")), "learned_wins": s["learned_beats_baselines"]}
+    return {
+        "reaches": s["reaches"],
+        "cosine": _round(s["cosine"]),
+        "dtw_learned": _round(learned.get("dtw_m")),
+        "dtw_baseline": _round(best.get("dtw_m")),
+        "learned_wins": s["learned_beats_baselines"],
+    }
 
 
 def _round(x: float | None) -> float | None:
@@ -111,26 +126,39 @@ def render(run_dir: Path, s: dict[str, Any], metrics_path: Path | None) -> str:
         lines.append(f"  {method:<{width}} {v['dtw_m']:>15.4f} {v['wrist_error_m']:>23.4f}")
     lines.append("")
     if s["learned_beats_baselines"] is not None:
-        lines.append(f"learned plans closer to people than every baseline (median DTW): "
-                     f"{'yes' if s['learned_beats_baselines'] else 'no, best is ' + s['best_baseline']}")
-    lines.append(f"cosine to the true weights: {s['cosine']:.4f} ({s['truth']})"
-                 if s["cosine"] is not None else f"cosine to the true weights: not known, {s['truth']}")
+        lines.append(
+            f"learned plans closer to people than every baseline (median DTW): "
+            f"{'yes' if s['learned_beats_baselines'] else 'no, best is ' + s['best_baseline']}"
+        )
+    lines.append(
+        f"cosine to the true weights: {s['cosine']:.4f} ({s['truth']})"
+        if s["cosine"] is not None
+        else f"cosine to the true weights: not known, {s['truth']}"
+    )
     rrd = [f"{run_dir / st}.rrd" for st in STAGES if (run_dir / f"{st}.rrd").is_file()]
     pngs = sorted(str(p) for p in run_dir.glob("*/*.png"))
-    lines += ["",
-              f"tables:     {run_dir}/<stage>/*.parquet",
-              f"details:    {run_dir / 'learn' / 'learn_metrics.json'}, {run_dir / 'evaluate' / 'evaluate_metrics.json'}",
-              f"plots:      `dvc plots show` (learn curve, DTW per method){'; ' + ', '.join(pngs) if pngs else ''}",
-              f"recordings: {run_dir}/<stage>.rrd ({len(rrd)} of {len(STAGES)}); open: mocap-ioc view {run_dir}/<stage>"]
+    lines += [
+        "",
+        f"tables:     {run_dir}/<stage>/*.parquet",
+        f"details:    {run_dir / 'learn' / 'learn_metrics.json'}, {run_dir / 'evaluate' / 'evaluate_metrics.json'}",
+        f"plots:      `dvc plots show` (learn curve, DTW per method){'; ' + ', '.join(pngs) if pngs else ''}",
+        f"recordings: {run_dir}/<stage>.rrd ({len(rrd)} of {len(STAGES)}); open: mocap-ioc view {run_dir}/<stage>",
+    ]
     if metrics_path is not None:
         lines.append(f"metrics:    {metrics_path} (`dvc metrics show`)")
     return "\n".join(lines)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("run_dir", type=Path, metavar="DIR", help="a run folder: DIR/ingest, DIR/learn, DIR/evaluate, …")
-    parser.add_argument("--metrics", type=Path, metavar="FILE.json",
-                        help="also write the headline figures here, as one flat JSON object (DVC's metrics file)")
+    parser.add_argument(
+        "run_dir", type=Path, metavar="DIR", help="a run folder: DIR/ingest, DIR/learn, DIR/evaluate, …"
+    )
+    parser.add_argument(
+        "--metrics",
+        type=Path,
+        metavar="FILE.json",
+        help="also write the headline figures here, as one flat JSON object (DVC's metrics file)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:

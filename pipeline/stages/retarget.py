@@ -56,8 +56,9 @@ def retarget_params(values: dict) -> RetargetParams:
     for key, value in values.items():
         if key in _PARAMS:
             groups[_PARAMS[key][0]][key] = value
-    return RetargetParams(**groups[""], calibration=CalibrationParams(**groups["calibration"]),
-                          ik=IKParams(**groups["ik"]))
+    return RetargetParams(
+        **groups[""], calibration=CalibrationParams(**groups["calibration"]), ik=IKParams(**groups["ik"])
+    )
 
 
 def _pairs(values: list[str], option: str) -> dict[str, str]:
@@ -83,8 +84,10 @@ def subject_specs(manifest: Manifest | None, args: argparse.Namespace) -> dict[s
                     body["mass"] = s.mass_kg
                 specs[s.name] = SubjectSpec(s.name, markerset=s.markerset, segments=dict(s.segments), **body)
     overrides = {
-        "side": _pairs(args.side, "--side"), "markerset": _pairs(args.markerset, "--markerset"),
-        "stature": _pairs(args.stature, "--stature"), "calibration_ns": _pairs(args.calibration, "--calibration"),
+        "side": _pairs(args.side, "--side"),
+        "markerset": _pairs(args.markerset, "--markerset"),
+        "stature": _pairs(args.stature, "--stature"),
+        "calibration_ns": _pairs(args.calibration, "--calibration"),
     }
     check_subject_overrides(overrides, {s.name for s in manifest.subjects if s.role == "person"} if manifest else None)
     for field, per_subject in overrides.items():
@@ -112,8 +115,11 @@ def _stored_take_manifests(markers_path: Path) -> dict[str, Manifest]:
     from pipeline.io.store import table_metadata
 
     raw = (table_metadata(markers_path).get("params") or {}).get("manifests") or {}
-    return {take: manifest_from_dict(m, f"{markers_path} (manifest of take {take!r} stored by ingest)")
-            for take, m in raw.items() if m}
+    return {
+        take: manifest_from_dict(m, f"{markers_path} (manifest of take {take!r} stored by ingest)")
+        for take, m in raw.items()
+        if m
+    }
 
 
 def _retarget_one(task):
@@ -123,9 +129,14 @@ def _retarget_one(task):
     return retarget_take(markers, bodies, specs, params, static=static)
 
 
-def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetParams,
-                 progress: bool = True, workers: int = 1,
-                 take_specs: dict[str, dict[str, SubjectSpec]] | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+def retarget_dir(
+    in_dir: Path,
+    specs: dict[str, SubjectSpec],
+    params: RetargetParams,
+    progress: bool = True,
+    workers: int = 1,
+    take_specs: dict[str, dict[str, SubjectSpec]] | None = None,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Every take of ``in_dir``; ``take_specs`` (take → specs, from each log's own manifest) before ``specs``."""
     from concurrent.futures import ProcessPoolExecutor
 
@@ -137,10 +148,15 @@ def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetPa
 
     markers = read_table(in_dir / "markers.parquet", contract="markers").to_pandas()
     bodies_path = in_dir / "bodies.parquet"
-    bodies = read_table(bodies_path, contract="bodies").to_pandas() if bodies_path.exists() else pd.DataFrame(
-        columns=["take", "time_ns", "subject", "body", "x", "y", "z", "qx", "qy", "qz", "qw"])
+    bodies = (
+        read_table(bodies_path, contract="bodies").to_pandas()
+        if bodies_path.exists()
+        else pd.DataFrame(columns=["take", "time_ns", "subject", "body", "x", "y", "z", "qx", "qy", "qz", "qw"])
+    )
     static_path = in_dir / "static_markers.parquet"
-    static = read_table(static_path, contract="static_markers").to_pandas() if static_path.exists() else markers.iloc[:0]
+    static = (
+        read_table(static_path, contract="static_markers").to_pandas() if static_path.exists() else markers.iloc[:0]
+    )
     takes = sorted(set(markers["take"]) | set(bodies["take"]))
     subjects, joints = [], []
     bar = tqdm(total=len(takes), desc="retarget", unit="take", file=sys.stderr, disable=not progress)
@@ -158,16 +174,19 @@ def retarget_dir(in_dir: Path, specs: dict[str, SubjectSpec], params: RetargetPa
                 bar.update()
     else:
         for take, (m, b, here, _, st) in zip(takes, tasks):
-            s, j = retarget_take(m, b, here, params,
-                                 progress=lambda name, take=take: bar.set_postfix_str(f"{take}/{name}"), static=st)
+            s, j = retarget_take(
+                m, b, here, params, progress=lambda name, take=take: bar.set_postfix_str(f"{take}/{name}"), static=st
+            )
             subjects.append(s)
             joints.append(j)
             bar.update()
     bar.close()
     subjects_df = pd.concat(subjects, ignore_index=True) if subjects else pd.DataFrame(columns=SUBJECT_COLUMNS)
     joints_df = pd.concat(joints, ignore_index=True) if joints else pd.DataFrame(columns=JOINTS_TABLE_COLUMNS)
-    return (subjects_df.sort_values(["take", "subject"], ignore_index=True),
-            joints_df.sort_values(["take", "subject", "frame"], ignore_index=True))
+    return (
+        subjects_df.sort_values(["take", "subject"], ignore_index=True),
+        joints_df.sort_values(["take", "subject", "frame"], ignore_index=True),
+    )
 
 
 def summary_lines(subjects: pd.DataFrame) -> list[str]:
@@ -176,19 +195,24 @@ def summary_lines(subjects: pd.DataFrame) -> list[str]:
     for row in subjects.itertuples(index=False):
         missing = f"; no markers on {row.unobserved_segments.replace(',', ', ')}" if row.unobserved_segments else ""
         held = f" (held at rest: {row.held_joints.replace(',', ', ')})" if row.held_joints else ""
-        lines.append(f"  {row.take}/{row.subject} [{row.markerset}, {row.side}, calibration {row.calibration_kind}]: "
-                     f"calibration RMS {row.calibration_rms_m * 1e3:.1f} mm, motion RMS {row.motion_rms_m * 1e3:.1f} mm, "
-                     f"{row.valid_fraction:.0%} valid; upper arm {row.upper_arm:.3f} m, forearm {row.forearm:.3f} m, "
-                     f"hand {row.hand:.3f} m, shoulder width {row.shoulder_width:.3f} m{missing}{held}")
+        lines.append(
+            f"  {row.take}/{row.subject} [{row.markerset}, {row.side}, calibration {row.calibration_kind}]: "
+            f"calibration RMS {row.calibration_rms_m * 1e3:.1f} mm, motion RMS {row.motion_rms_m * 1e3:.1f} mm, "
+            f"{row.valid_fraction:.0%} valid; upper arm {row.upper_arm:.3f} m, forearm {row.forearm:.3f} m, "
+            f"hand {row.hand:.3f} m, shoulder width {row.shoulder_width:.3f} m{missing}{held}"
+        )
         if row.overfit:
-            lines.append(f"  WARNING {row.take}/{row.subject}: the calibration fits far better than the motion "
-                         f"({row.calibration_rms_m * 1e3:.1f} mm against {row.motion_rms_m * 1e3:.1f} mm): an over-fit "
-                         "calibration window, or markers that move on their segments; check the segment lengths")
+            lines.append(
+                f"  WARNING {row.take}/{row.subject}: the calibration fits far better than the motion "
+                f"({row.calibration_rms_m * 1e3:.1f} mm against {row.motion_rms_m * 1e3:.1f} mm): an over-fit "
+                "calibration window, or markers that move on their segments; check the segment lengths"
+            )
     return lines
 
 
-def write_outputs(subjects: pd.DataFrame, joints: pd.DataFrame, out_dir: Path, *, params: dict,
-                  inputs: list[Path]) -> list[Path]:
+def write_outputs(
+    subjects: pd.DataFrame, joints: pd.DataFrame, out_dir: Path, *, params: dict, inputs: list[Path]
+) -> list[Path]:
     """Write subjects.parquet and joints.parquet into ``out_dir``, both or neither."""
     from pipeline.io.store import publish
 
@@ -197,17 +221,37 @@ def write_outputs(subjects: pd.DataFrame, joints: pd.DataFrame, out_dir: Path, *
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", type=Path, metavar="DIR", help="folder with markers.parquet (and bodies.parquet)")
-    parser.add_argument("-o", "--output", type=Path, required=True, metavar="DIR2",
-                        help="writes DIR2/subjects.parquet and DIR2/joints.parquet")
-    parser.add_argument("--manifest", type=Path, metavar="TAKE.yaml",
-                        help="take manifest; default: the one ingest stored with the markers table")
+    parser.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        required=True,
+        metavar="DIR2",
+        help="writes DIR2/subjects.parquet and DIR2/joints.parquet",
+    )
+    parser.add_argument(
+        "--manifest",
+        type=Path,
+        metavar="TAKE.yaml",
+        help="take manifest; default: the one ingest stored with the markers table",
+    )
     parser.add_argument("--side", action="append", metavar="SUBJECT=right|left|auto", help="the reaching arm")
-    parser.add_argument("--markerset", action="append", metavar="SUBJECT=NAME", help="marker set (pipeline/schemas/markersets/)")
-    parser.add_argument("--stature", action="append", metavar="SUBJECT=METRES",
-                        help="stature: the segment lengths' prior and the scale of their anthropometric bounds")
-    parser.add_argument("--calibration", action="append", metavar="SUBJECT=START_S:END_S",
-                        help="calibration window in seconds (default: found automatically; cluster marker sets "
-                             "calibrate on the static trial)")
+    parser.add_argument(
+        "--markerset", action="append", metavar="SUBJECT=NAME", help="marker set (pipeline/schemas/markersets/)"
+    )
+    parser.add_argument(
+        "--stature",
+        action="append",
+        metavar="SUBJECT=METRES",
+        help="stature: the segment lengths' prior and the scale of their anthropometric bounds",
+    )
+    parser.add_argument(
+        "--calibration",
+        action="append",
+        metavar="SUBJECT=START_S:END_S",
+        help="calibration window in seconds (default: found automatically; cluster marker sets "
+        "calibrate on the static trial)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     add_params_arguments(parser, DEFAULTS)
 
@@ -218,18 +262,28 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"{args.input}: no markers.parquet (run `mocap-ioc ingest` first)")
     manifest = load_manifest(args.manifest) if args.manifest else _stored_manifest(markers_path)
     specs = subject_specs(manifest, args)
-    per_take = {} if args.manifest else {take: subject_specs(m, args)
-                                         for take, m in _stored_take_manifests(markers_path).items()}
+    per_take = (
+        {}
+        if args.manifest
+        else {take: subject_specs(m, args) for take, m in _stored_take_manifests(markers_path).items()}
+    )
     section = params_from_args(args, DEFAULTS, "retarget")
     params = retarget_params(section)
-    subjects, joints = retarget_dir(args.input, specs, params, progress=not args.quiet,
-                                    workers=int(section["workers"]), take_specs=per_take)
-    inputs = [p for p in (markers_path, args.input / "bodies.parquet", args.input / "static_markers.parquet",
-                          args.manifest) if p and Path(p).exists()]
+    subjects, joints = retarget_dir(
+        args.input, specs, params, progress=not args.quiet, workers=int(section["workers"]), take_specs=per_take
+    )
+    inputs = [
+        p
+        for p in (markers_path, args.input / "bodies.parquet", args.input / "static_markers.parquet", args.manifest)
+        if p and Path(p).exists()
+    ]
     record = {"params": params.as_dict(), "subjects": {k: repr(v) for k, v in specs.items()}}
     write_outputs(subjects, joints, args.output, params=record, inputs=inputs)
     for line in summary_lines(subjects):
         print(line, file=sys.stderr)
-    print(f"mocap-ioc retarget: {len(subjects)} subjects, {len(joints)} joint rows "
-          f"({joints['valid'].mean() if len(joints) else 0:.1%} valid) → {args.output}", file=sys.stderr)
+    print(
+        f"mocap-ioc retarget: {len(subjects)} subjects, {len(joints)} joint rows "
+        f"({joints['valid'].mean() if len(joints) else 0:.1%} valid) → {args.output}",
+        file=sys.stderr,
+    )
     return 0

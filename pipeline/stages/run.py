@@ -17,8 +17,9 @@ STAGES = ("ingest", "retarget", "segment", "sample", "learn", "evaluate")
 VIEW_WITH = {"segment": ("retarget",), "sample": ("segment",), "evaluate": ("segment",)}
 
 
-def stage_commands(logs: list[Path], out: Path, params: Path | None, manifest: Path | None,
-                   overrides: list[str]) -> list[tuple[str, list[str]]]:
+def stage_commands(
+    logs: list[Path], out: Path, params: Path | None, manifest: Path | None, overrides: list[str]
+) -> list[tuple[str, list[str]]]:
     """The argv of each stage, as ``dvc.yaml`` runs them."""
     d = {s: out / s for s in STAGES}
     per_stage: dict[str, list[str]] = {s: [] for s in STAGES}
@@ -29,15 +30,41 @@ def stage_commands(logs: list[Path], out: Path, params: Path | None, manifest: P
         per_stage[stage] += ["--set", rest]
     p = ["--params", str(params)] if params else []
     return [
-        ("ingest", ["ingest", *map(str, logs), "-o", str(d["ingest"]), *(["--manifest", str(manifest)] if manifest else []),
-                    *p, *per_stage["ingest"]]),
+        (
+            "ingest",
+            [
+                "ingest",
+                *map(str, logs),
+                "-o",
+                str(d["ingest"]),
+                *(["--manifest", str(manifest)] if manifest else []),
+                *p,
+                *per_stage["ingest"],
+            ],
+        ),
         ("retarget", ["retarget", str(d["ingest"]), "-o", str(d["retarget"]), *p, *per_stage["retarget"]]),
-        ("segment", ["segment", str(d["retarget"]), "--bodies", str(d["ingest"] / "bodies.parquet"), "-o",
-                     str(d["segment"]), *p, *per_stage["segment"]]),
+        (
+            "segment",
+            [
+                "segment",
+                str(d["retarget"]),
+                "--bodies",
+                str(d["ingest"] / "bodies.parquet"),
+                "-o",
+                str(d["segment"]),
+                *p,
+                *per_stage["segment"],
+            ],
+        ),
         ("sample", ["sample", str(d["segment"]), "-o", str(d["sample"]), *p, *per_stage["sample"]]),
-        ("learn", ["learn", str(d["sample"]), "--segment", str(d["segment"]), "-o", str(d["learn"]), *p, *per_stage["learn"]]),
-        ("evaluate", ["evaluate", str(d["segment"]), str(d["learn"]), "-o", str(d["evaluate"]), *p,
-                      *per_stage["evaluate"]]),
+        (
+            "learn",
+            ["learn", str(d["sample"]), "--segment", str(d["segment"]), "-o", str(d["learn"]), *p, *per_stage["learn"]],
+        ),
+        (
+            "evaluate",
+            ["evaluate", str(d["segment"]), str(d["learn"]), "-o", str(d["evaluate"]), *p, *per_stage["evaluate"]],
+        ),
     ]
 
 
@@ -65,6 +92,8 @@ def run(args: argparse.Namespace) -> int:
             code = cli_main(["view", str(args.output / name), *lend, "--save", str(rrd)])
             if code != 0:
                 return code
-    print(f"run: tables under {args.output}/<stage>/, recordings {args.output}/<stage>.rrd; "
-          f"metrics {args.output / 'learn' / 'learn_metrics.json'}, {args.output / 'evaluate' / 'evaluate_metrics.json'}")
+    print(
+        f"run: tables under {args.output}/<stage>/, recordings {args.output}/<stage>.rrd; "
+        f"metrics {args.output / 'learn' / 'learn_metrics.json'}, {args.output / 'evaluate' / 'evaluate_metrics.json'}"
+    )
     return 0

@@ -69,8 +69,9 @@ def _features_batch(ids, reach, take, phi) -> pa.RecordBatch:
     return pa.RecordBatch.from_pydict(columns)
 
 
-def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out_dir: Path, params: dict,
-           progress: bool = True) -> dict:
+def sample(
+    demos_path: Path, contexts_path: Path, reaches_path: Path | None, out_dir: Path, params: dict, progress: bool = True
+) -> dict:
     from concurrent.futures import ProcessPoolExecutor
 
     from tqdm import tqdm
@@ -79,7 +80,7 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
     from pipeline.human.joints import MOTION_RANGE
     from pipeline.io.store import publishing, read_table
     from pipeline.ioc.sampling import PerturbationNoise
-    from pipeline.segment.context import contexts_by_demo
+    from pipeline.segment.context_table import contexts_by_demo
     from pipeline.segment.tables import demo_arrays
 
     demos = read_table(demos_path).to_pandas()
@@ -110,8 +111,20 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
         raise InputError(f"sample.{exc}") from exc
     view = {int(i) for i in ids[: int(params["view_demos"])]}
     starts = range(0, len(ids), chunk)
-    tasks = [(ids[s:s + chunk], q[s:s + chunk], dt[s:s + chunk], [ctx[int(i)] for i in ids[s:s + chunk]],
-              k, sigma, noise, int(params["seed"]), view) for s in starts]
+    tasks = [
+        (
+            ids[s : s + chunk],
+            q[s : s + chunk],
+            dt[s : s + chunk],
+            [ctx[int(i)] for i in ids[s : s + chunk]],
+            k,
+            sigma,
+            noise,
+            int(params["seed"]),
+            view,
+        )
+        for s in starts
+    ]
 
     schema = _features_batch(ids[:1], reach[:1], take[:1], np.zeros((1, k + 1, len(FEATURE_NAMES)))).schema
     kept: dict[int, np.ndarray] = {}
@@ -132,8 +145,13 @@ def sample(demos_path: Path, contexts_path: Path, reaches_path: Path | None, out
         if pool:  # a failed run stops its workers instead of leaving them to finish the queue
             pool.shutdown(cancel_futures=True)
         bar.close()
-    return {"demos": len(ids), "without_partner": alone, "k": k, "rows": len(ids) * (k + 1),
-            "not_identifiable": list(PARTNER_FEATURES) if alone == len(ids) else []}
+    return {
+        "demos": len(ids),
+        "without_partner": alone,
+        "k": k,
+        "rows": len(ids) * (k + 1),
+        "not_identifiable": list(PARTNER_FEATURES) if alone == len(ids) else [],
+    }
 
 
 def view_table(kept: dict[int, np.ndarray], max_samples: int | None = None) -> pd.DataFrame:
@@ -150,8 +168,14 @@ def view_table(kept: dict[int, np.ndarray], max_samples: int | None = None) -> p
         frame.insert(0, "demo_id", demo_id)
         rows.append(frame)
     if not rows:
-        return pd.DataFrame({"demo_id": pd.Series(dtype="int64"), "sample": pd.Series(dtype="int64"),
-                             "i": pd.Series(dtype="int64"), **{j: pd.Series(dtype=float) for j in JOINT_NAMES}})
+        return pd.DataFrame(
+            {
+                "demo_id": pd.Series(dtype="int64"),
+                "sample": pd.Series(dtype="int64"),
+                "i": pd.Series(dtype="int64"),
+                **{j: pd.Series(dtype=float) for j in JOINT_NAMES},
+            }
+        )
     return pd.concat(rows, ignore_index=True)
 
 
@@ -171,7 +195,13 @@ def run(args: argparse.Namespace) -> int:
 
     prepare_output_dir(args.output)  # refuse an unusable -o before the work, not after it
     summary = sample(demos, contexts, args.input / "reaches.parquet", args.output, params)
-    print(f"sample: {summary['demos']} demos × {summary['k'] + 1} samples → {args.output / 'features.parquet'}"
-          + (f" ({summary['without_partner']} demos without a partner: their distance and visibility features "
-             "are not identifiable and read 0)" if summary["without_partner"] else ""))
+    print(
+        f"sample: {summary['demos']} demos × {summary['k'] + 1} samples → {args.output / 'features.parquet'}"
+        + (
+            f" ({summary['without_partner']} demos without a partner: their distance and visibility features "
+            "are not identifiable and read 0)"
+            if summary["without_partner"]
+            else ""
+        )
+    )
     return 0

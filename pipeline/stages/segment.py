@@ -55,8 +55,15 @@ def _read_splits(path: Path) -> pd.DataFrame:
     return validate_splits(table, str(path))
 
 
-def write_outputs(reaches: pd.DataFrame, demos: pd.DataFrame, contexts: pd.DataFrame, out_dir: Path, *,
-                  params: dict, inputs: list[Path]) -> None:
+def write_outputs(
+    reaches: pd.DataFrame,
+    demos: pd.DataFrame,
+    contexts: pd.DataFrame,
+    out_dir: Path,
+    *,
+    params: dict,
+    inputs: list[Path],
+) -> None:
     """Write reaches.parquet, demos.parquet and contexts.parquet into ``out_dir``, all or nothing."""
     from pipeline.io.store import publish
 
@@ -65,20 +72,36 @@ def write_outputs(reaches: pd.DataFrame, demos: pd.DataFrame, contexts: pd.DataF
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", type=Path, metavar="DIR2", help="folder with joints.parquet and subjects.parquet")
-    parser.add_argument("-o", "--output", type=Path, required=True, metavar="DIR3",
-                        help="writes DIR3/reaches.parquet, demos.parquet, contexts.parquet")
-    parser.add_argument("--bodies", type=Path, metavar="FILE", help="ingest's bodies table (default DIR2/bodies.parquet)")
-    parser.add_argument("--markers", type=Path, metavar="FILE",
-                        help="ingest's markers table, for objects tracked by markers (default DIR2/markers.parquet)")
-    parser.add_argument("--splits", type=Path, metavar="FILE.csv",
-                        help="reach boundaries by hand: take, subject, start_frame, end_frame (replaces detection for its takes)")
+    parser.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        required=True,
+        metavar="DIR3",
+        help="writes DIR3/reaches.parquet, demos.parquet, contexts.parquet",
+    )
+    parser.add_argument(
+        "--bodies", type=Path, metavar="FILE", help="ingest's bodies table (default DIR2/bodies.parquet)"
+    )
+    parser.add_argument(
+        "--markers",
+        type=Path,
+        metavar="FILE",
+        help="ingest's markers table, for objects tracked by markers (default DIR2/markers.parquet)",
+    )
+    parser.add_argument(
+        "--splits",
+        type=Path,
+        metavar="FILE.csv",
+        help="reach boundaries by hand: take, subject, start_frame, end_frame (replaces detection for its takes)",
+    )
     add_params_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     import pandas as pd
 
-    from pipeline.segment.context import marker_centroids
+    from pipeline.segment.context_table import marker_centroids
     from pipeline.segment.tables import segment
 
     settings = settings_from_params(params_from_args(args, DEFAULTS, "segment"))
@@ -90,8 +113,10 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"{given}: no such table")
     object_sources = [p for p in (bodies_path, markers_path) if p.is_file()]
     if not object_sources:
-        raise InputError(f"{bodies_path}: no bodies table and no markers table {markers_path} "
-                         "(give ingest's output with --bodies FILE or --markers FILE)")
+        raise InputError(
+            f"{bodies_path}: no bodies table and no markers table {markers_path} "
+            "(give ingest's output with --bodies FILE or --markers FILE)"
+        )
     splits = _read_splits(args.splits) if args.splits else None
     joints, subjects = _read(joints_path), _read(subjects_path)
     people = set(joints["subject"].astype(str)) if "subject" in joints.columns else set()

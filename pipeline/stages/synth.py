@@ -30,13 +30,21 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", type=Path, required=True, metavar="LOG.mcap", help="the MCAP log to write")
     parser.add_argument("--seed", type=int, default=0, help="random seed: the session is a function of it")
     parser.add_argument("--reaches", type=int, default=12, metavar="N", help="number of reaches (alternating people)")
-    parser.add_argument("--markerset", default=DEFAULT_MARKERSET,
-                        help="marker set name in pipeline/schemas/markersets/ or a YAML path; 'model' for skin markers "
-                             f"near the model's points (default {DEFAULT_MARKERSET})")
+    parser.add_argument(
+        "--markerset",
+        default=DEFAULT_MARKERSET,
+        help="marker set name in pipeline/schemas/markersets/ or a YAML path; 'model' for skin markers "
+        f"near the model's points (default {DEFAULT_MARKERSET})",
+    )
     parser.add_argument("--rate", type=float, default=120.0, metavar="HZ", help="frame rate")
-    parser.add_argument("--polish", type=int, default=None, metavar="ITERATIONS",
-                        help="L-BFGS iterations that take each STOMP plan to a stationary point of its cost "
-                             "(the main cost of a session; 0 for STOMP only; default SessionSettings')")
+    parser.add_argument(
+        "--polish",
+        type=int,
+        default=None,
+        metavar="ITERATIONS",
+        help="L-BFGS iterations that take each STOMP plan to a stationary point of its cost "
+        "(the main cost of a session; 0 for STOMP only; default SessionSettings')",
+    )
     parser.add_argument("--take", help="take name (default synth_<seed>)")
 
 
@@ -57,14 +65,33 @@ def run(args: argparse.Namespace) -> int:
     log = Path(args.output)
     log.parent.mkdir(parents=True, exist_ok=True)
     json_path, parquet_path = truth_paths(log)
-    write_table(session.plans_table(), parquet_path.with_name(parquet_path.name.replace(".truth.", ".plans.")),
-                contract="synth_plans", version="1", params={"seed": args.seed, "reaches": args.reaches}, inputs=[])
-    write_table(session.joints_table(), parquet_path, contract="synth_truth_joints", version="1",
-                params={"seed": args.seed, "reaches": args.reaches, "markerset": markerset.name, "rate_hz": args.rate,
-                        "polish": args.polish},
-                inputs=[])
+    write_table(
+        session.plans_table(),
+        parquet_path.with_name(parquet_path.name.replace(".truth.", ".plans.")),
+        contract="synth_plans",
+        version="1",
+        params={"seed": args.seed, "reaches": args.reaches},
+        inputs=[],
+    )
+    write_table(
+        session.joints_table(),
+        parquet_path,
+        contract="synth_truth_joints",
+        version="1",
+        params={
+            "seed": args.seed,
+            "reaches": args.reaches,
+            "markerset": markerset.name,
+            "rate_hz": args.rate,
+            "polish": args.polish,
+        },
+        inputs=[],
+    )
     write_json_atomic(session.truth(), json_path)
     write_recording(session.recording(), log, manifest=session.manifest())
-    print(f"mocap-ioc synth: {len(session.reaches)} reaches, {len(session.time_ns)} frames "
-          f"({len(session.time_ns) / args.rate:.1f} s) -> {log}, {json_path.name}, {parquet_path.name}", file=sys.stderr)
+    print(
+        f"mocap-ioc synth: {len(session.reaches)} reaches, {len(session.time_ns)} frames "
+        f"({len(session.time_ns) / args.rate:.1f} s) -> {log}, {json_path.name}, {parquet_path.name}",
+        file=sys.stderr,
+    )
     return 0

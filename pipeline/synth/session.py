@@ -24,11 +24,11 @@ from scipy.spatial.transform import Rotation
 
 from pipeline.features import FEATURE_NAMES, Context, waypoint_cost
 from pipeline.human.body import Body
-from pipeline.human.ik import reach_configuration
 from pipeline.human.joints import BODY_JOINTS, JOINT_INDEX, JOINT_NAMES, LOWER, MOTION_RANGE, REST, UPPER
 from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
 from pipeline.human.markersets import MarkerSet
-from pipeline.io.recording import MarkerStream, PoseStream, Recording
+from pipeline.human.reach_goal import reach_configuration
+from pipeline.io.lab_recording import MarkerStream, PoseStream, Recording
 from pipeline.planning import StompSettings, stomp
 from pipeline.planning.polish import polish
 from pipeline.retarget.frames import frame_points, frame_poses
@@ -49,10 +49,22 @@ TRUE_WEIGHTS: dict[str, float] = {
 }
 
 #: joints that idle sway and rest-posture changes move, and how far (rad): torso and shoulder.
-_SWAY = {"torso_flexion": 0.008, "torso_bend": 0.005, "torso_rotation": 0.008,
-         "shoulder_flexion": 0.01, "shoulder_abduction": 0.006, "elbow_flexion": 0.01}
-_REST_VARIATION = {"torso_flexion": (0.0, 0.12), "torso_bend": (-0.05, 0.05), "torso_rotation": (-0.15, 0.15),
-                   "shoulder_flexion": (0.0, 0.08), "shoulder_abduction": (0.0, 0.06), "elbow_flexion": (0.2, 0.4)}
+_SWAY = {
+    "torso_flexion": 0.008,
+    "torso_bend": 0.005,
+    "torso_rotation": 0.008,
+    "shoulder_flexion": 0.01,
+    "shoulder_abduction": 0.006,
+    "elbow_flexion": 0.01,
+}
+_REST_VARIATION = {
+    "torso_flexion": (0.0, 0.12),
+    "torso_bend": (-0.05, 0.05),
+    "torso_rotation": (-0.15, 0.15),
+    "shoulder_flexion": (0.0, 0.08),
+    "shoulder_abduction": (0.0, 0.06),
+    "elbow_flexion": (0.2, 0.4),
+}
 
 
 @dataclass(frozen=True)
@@ -130,18 +142,30 @@ class Session:
         """The session as the neutral recording the MCAP writer takes (markers noisy, objects rigid)."""
         streams = [MarkerStream(p, list(names), self.time_ns, xyz) for p, (names, xyz) in self.markers.items()]
         identity = np.tile([0.0, 0.0, 0.0, 1.0], (len(self.time_ns), 1))
-        poses = [PoseStream(o, o, self.time_ns, np.tile(xyz, (len(self.time_ns), 1)), identity)
-                 for o, xyz in self.objects.items()]
-        poses += [PoseStream(p, b, self.time_ns, xyz, quat)
-                  for p, tracked in self.tracked.items() for b, (xyz, quat) in tracked.items()]
-        return Recording(source=f"synth:{self.take}", markers=streams, poses=poses,
-                         metadata={"generator": "mocap-ioc synth", "seed": str(self.seed),
-                                   "rate_hz": f"{self.settings.rate_hz:g}"})
+        poses = [
+            PoseStream(o, o, self.time_ns, np.tile(xyz, (len(self.time_ns), 1)), identity)
+            for o, xyz in self.objects.items()
+        ]
+        poses += [
+            PoseStream(p, b, self.time_ns, xyz, quat)
+            for p, tracked in self.tracked.items()
+            for b, (xyz, quat) in tracked.items()
+        ]
+        return Recording(
+            source=f"synth:{self.take}",
+            markers=streams,
+            poses=poses,
+            metadata={"generator": "mocap-ioc synth", "seed": str(self.seed), "rate_hz": f"{self.settings.rate_hz:g}"},
+        )
 
     def manifest(self) -> dict:
         people = [{"name": p, "role": "person", "markerset": self.markerset} for p in self.q]
-        return {"take": self.take, "units": "m", "up_axis": "z",
-                "subjects": people + [{"name": o, "role": "object"} for o in self.objects]}
+        return {
+            "take": self.take,
+            "units": "m",
+            "up_axis": "z",
+            "subjects": people + [{"name": o, "role": "object"} for o in self.objects],
+        }
 
     def joints_table(self) -> pd.DataFrame:
         """The true configurations in the layout of the ``joints`` table (exact: ik_rms_m 0, all valid)."""
@@ -177,14 +201,19 @@ class Session:
     def bodies_table(self) -> pd.DataFrame:
         """The objects' exact poses in the layout of the ``bodies`` table (one row per object and frame)."""
         n = len(self.time_ns)
-        return pd.DataFrame({
-            "take": self.take,
-            "time_ns": np.tile(self.time_ns, len(self.objects)),
-            "subject": np.repeat(list(self.objects), n),
-            "body": np.repeat(list(self.objects), n),
-            **{a: np.repeat([xyz[k] for xyz in self.objects.values()], n) for k, a in enumerate("xyz")},
-            "qx": 0.0, "qy": 0.0, "qz": 0.0, "qw": 1.0,
-        })
+        return pd.DataFrame(
+            {
+                "take": self.take,
+                "time_ns": np.tile(self.time_ns, len(self.objects)),
+                "subject": np.repeat(list(self.objects), n),
+                "body": np.repeat(list(self.objects), n),
+                **{a: np.repeat([xyz[k] for xyz in self.objects.values()], n) for k, a in enumerate("xyz")},
+                "qx": 0.0,
+                "qy": 0.0,
+                "qz": 0.0,
+                "qw": 1.0,
+            }
+        )
 
     def truth(self) -> dict:
         """Ground truth as plain JSON types: weights, bodies, objects, reach boundaries (frames and ns)."""
@@ -197,11 +226,14 @@ class Session:
             "n_frames": int(len(ns)),
             "weights": {name: float(v) for name, v in zip(FEATURE_NAMES, w)},
             "weights_units": "raw features of pipeline.features.waypoint_cost (not normalised)",
-            "planner": {"n_waypoints": self.settings.n_waypoints, "stomp": _plain(asdict(self.settings.stomp)),
-                        "stomp_sigma_fraction_of_range": self.settings.stomp_sigma,
-                        "polish_iterations": self.settings.polish_iterations,
-                        "moving_joints": "torso and arm (pelvis fixed during a reach)",
-                        "cost": "sum over waypoints of w . phi_i * dt, dt = reach duration / (N - 1)"},
+            "planner": {
+                "n_waypoints": self.settings.n_waypoints,
+                "stomp": _plain(asdict(self.settings.stomp)),
+                "stomp_sigma_fraction_of_range": self.settings.stomp_sigma,
+                "polish_iterations": self.settings.polish_iterations,
+                "moving_joints": "torso and arm (pelvis fixed during a reach)",
+                "cost": "sum over waypoints of w . phi_i * dt, dt = reach duration / (N - 1)",
+            },
             "subjects": {p: b.as_dict() for p, b in self.bodies.items()},
             "objects": {o: [float(v) for v in xyz] for o, xyz in self.objects.items()},
             "markerset": self.markerset,
@@ -210,8 +242,10 @@ class Session:
                 {**asdict(r), "t_start_ns": int(ns[r.frame_start]), "t_end_ns": int(ns[r.frame_end])}
                 for r in self.reaches
             ],
-            "retreats": [{"person": p, "frame_start": s, "frame_end": e, "t_start_ns": int(ns[s]),
-                          "t_end_ns": int(ns[e])} for p, s, e in self.retreats],
+            "retreats": [
+                {"person": p, "frame_start": s, "frame_end": e, "t_start_ns": int(ns[s]), "t_end_ns": int(ns[e])}
+                for p, s, e in self.retreats
+            ],
             "configurations": "the .truth.parquet beside this file: take, time_ns, frame, subject, 15 joints",
             "plans": "the .plans.parquet beside this file: reach, i, time_ns, 15 joints (the planned waypoints)",
         }
@@ -242,8 +276,14 @@ def _rest_posture(rng: np.random.Generator, base: np.ndarray) -> np.ndarray:
     return q
 
 
-def _place_objects(rng: np.random.Generator, n: int, height: float, keep_away: np.ndarray,
-                   min_gap: float = 0.2, clearance: float = 0.35) -> np.ndarray:
+def _place_objects(
+    rng: np.random.Generator,
+    n: int,
+    height: float,
+    keep_away: np.ndarray,
+    min_gap: float = 0.2,
+    clearance: float = 0.35,
+) -> np.ndarray:
     """n object grasp points on the table top (x ∈ ±0.2 m, y ∈ ±0.4 m), at least ``min_gap`` apart and
     ``clearance`` from every point of ``keep_away`` (the hands at rest, so a reach starts away from objects)."""
     points: list[np.ndarray] = []
@@ -266,8 +306,15 @@ def _to_frames(theta: np.ndarray, n_frames: int) -> np.ndarray:
     return CubicSpline(s, theta, axis=0)(np.linspace(0.0, 1.0, n_frames))
 
 
-def plan_reach(q_start: np.ndarray, goal: np.ndarray, ctx: Context, duration_s: float, w: np.ndarray,
-               settings: SessionSettings, rng: np.random.Generator) -> tuple[np.ndarray, float, float, float]:
+def plan_reach(
+    q_start: np.ndarray,
+    goal: np.ndarray,
+    ctx: Context,
+    duration_s: float,
+    w: np.ndarray,
+    settings: SessionSettings,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, float, float, float]:
     """STOMP from ``q_start`` to ``goal`` under the cost wᵀφ in ``ctx``, then ``polish`` to a stationary point.
 
     Returns ``(theta (N, 15), cost, cost of the straight start, largest remaining gradient)``. The pelvis
@@ -348,13 +395,17 @@ def _schedule(rng, settings, bodies, base, objects) -> tuple[list[_Turn], dict[s
         n_retreat = int(round(rng.uniform(*settings.retreat_s) * rate)) + 1
         n_dwell = int(round(rng.uniform(*settings.dwell_s) * rate))
         new_rest = _rest_posture(rng, base[active])
-        block = np.concatenate([
-            _segment(q_start, goal, n_reach)[1:],  # the first frame is the rest frame already laid down
-            np.repeat(goal[None], n_hold, axis=0),
-            _segment(goal, new_rest, n_retreat)[1:],
-            np.repeat(new_rest[None], n_dwell, axis=0),
-        ])
-        turns.append(_Turn(active, passive, target, q_start, goal, float(ik_err), frame - 1, n_reach, n_hold, n_retreat))
+        block = np.concatenate(
+            [
+                _segment(q_start, goal, n_reach)[1:],  # the first frame is the rest frame already laid down
+                np.repeat(goal[None], n_hold, axis=0),
+                _segment(goal, new_rest, n_retreat)[1:],
+                np.repeat(new_rest[None], n_dwell, axis=0),
+            ]
+        )
+        turns.append(
+            _Turn(active, passive, target, q_start, goal, float(ik_err), frame - 1, n_reach, n_hold, n_retreat)
+        )
         pieces[active].append(block)
         pieces[passive].append(np.repeat(pieces[passive][-1][-1][None], len(block), axis=0))
         rest[active] = new_rest
@@ -425,25 +476,57 @@ def generate_session(seed: int, settings: SessionSettings, markerset: MarkerSet,
     object_names = [f"object_{k}" for k in range(n_objects)]
     turns, q, n_frames = _schedule(rng, settings, bodies, base, objects)
     for p in q:
-        _add_sway(rng, settings, q[p], [(t.start, t.start + t.n_reach + t.n_hold + t.n_retreat)
-                                        for t in turns if t.active == p])
+        _add_sway(
+            rng,
+            settings,
+            q[p],
+            [(t.start, t.start + t.n_reach + t.n_hold + t.n_retreat) for t in turns if t.active == p],
+        )
     reaches, retreats, plans = [], [], []
     for t in turns:
-        ctx = Context(passive_q=q[t.passive][t.start], objects=objects,
-                      active_body=bodies[t.active], passive_body=bodies[t.passive])
+        ctx = Context(
+            passive_q=q[t.passive][t.start],
+            objects=objects,
+            active_body=bodies[t.active],
+            passive_body=bodies[t.passive],
+        )
         duration = (t.n_reach - 1) / settings.rate_hz
         theta, cost, cost0, grad = plan_reach(t.q_start, t.goal, ctx, duration, w, settings, rng)
         plans.append(theta)
         end = t.start + t.n_reach - 1
         q[t.active][t.start : end + 1] = _to_frames(theta, t.n_reach)
-        reaches.append(TrueReach(t.active, t.passive, object_names[t.target], t.start, end, t.ik_error, cost, cost0,
-                                 grad, float(np.maximum(LOWER[6:] - theta[:, 6:], theta[:, 6:] - UPPER[6:]).max())))
+        reaches.append(
+            TrueReach(
+                t.active,
+                t.passive,
+                object_names[t.target],
+                t.start,
+                end,
+                t.ik_error,
+                cost,
+                cost0,
+                grad,
+                float(np.maximum(LOWER[6:] - theta[:, 6:], theta[:, 6:] - UPPER[6:]).max()),
+            )
+        )
         retreats.append((t.active, end + t.n_hold, end + t.n_hold + t.n_retreat - 1))
     time_ns = np.round(np.arange(n_frames) * 1e9 / settings.rate_hz).astype(np.int64)
     markers, tracked = _markers(rng, settings, q, bodies, markerset)
-    return Session(take=take or f"synth_{seed}", seed=seed, settings=settings, time_ns=time_ns, bodies=bodies,
-                   q=q, objects=dict(zip(object_names, objects)), reaches=reaches, retreats=retreats,
-                   markers=markers, tracked=tracked, markerset=markerset.name, plans=plans)
+    return Session(
+        take=take or f"synth_{seed}",
+        seed=seed,
+        settings=settings,
+        time_ns=time_ns,
+        bodies=bodies,
+        q=q,
+        objects=dict(zip(object_names, objects)),
+        reaches=reaches,
+        retreats=retreats,
+        markers=markers,
+        tracked=tracked,
+        markerset=markerset.name,
+        plans=plans,
+    )
 
 
 __all__ = ["TRUE_WEIGHTS", "Session", "SessionSettings", "TrueReach", "generate_session", "plan_reach"]

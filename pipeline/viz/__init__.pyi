@@ -2,7 +2,15 @@
 # submodule on first use so that importing one does not import its siblings.
 from . import log
 from .blueprint import Contents, stage_blueprint
-from .recording import find_tables, log_stage_dir, new_recording, save_stage_rrd, table_kind
+from .stage_outputs import find_tables, log_stage_dir, new_recording, save_stage_rrd, table_kind
 
-__all__ = ["Contents", "log", "stage_blueprint", "find_tables", "log_stage_dir", "new_recording", "save_stage_rrd",
-           "table_kind"]
+__all__ = [
+    "Contents",
+    "log",
+    "stage_blueprint",
+    "find_tables",
+    "log_stage_dir",
+    "new_recording",
+    "save_stage_rrd",
+    "table_kind",
+]

@@ -31,8 +31,10 @@ class Contents:
         return Contents(
             takes=list(dict.fromkeys(self.takes + other.takes)),
             reach_timelines=list(dict.fromkeys(self.reach_timelines + other.reach_timelines)),
-            **{k: getattr(self, k) or getattr(other, k)
-               for k in ("samples", "evaluation", "ik", "evaluation_metrics", "learning_curve", "weights", "summary")},
+            **{
+                k: getattr(self, k) or getattr(other, k)
+                for k in ("samples", "evaluation", "ik", "evaluation_metrics", "learning_curve", "weights", "summary")
+            },
         )
 
 

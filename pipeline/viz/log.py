@@ -63,8 +63,16 @@ SEGMENT_CHAINS: tuple[tuple[str, ...], ...] = (
 
 #: distinguishable colours (RGBA) for subjects and methods, in order of appearance.
 PALETTE = np.array(
-    [[31, 119, 180, 255], [255, 127, 14, 255], [44, 160, 44, 255], [214, 39, 40, 255],
-     [148, 103, 189, 255], [140, 86, 75, 255], [227, 119, 194, 255], [127, 127, 127, 255]],
+    [
+        [31, 119, 180, 255],
+        [255, 127, 14, 255],
+        [44, 160, 44, 255],
+        [214, 39, 40, 255],
+        [148, 103, 189, 255],
+        [140, 86, 75, 255],
+        [227, 119, 194, 255],
+        [127, 127, 127, 255],
+    ],
     dtype=np.uint8,
 )
 HUMAN_COLOR = np.array([240, 240, 240, 255], dtype=np.uint8)
@@ -75,6 +83,7 @@ _STRIP = pa.list_(pa.field("item", _VEC3, nullable=False))
 
 
 # ---------------------------------------------------------------------------------------------- helpers
+
 
 def entity(*parts: object) -> str:
     """An entity path from raw name parts, each escaped (a take may hold spaces, dots or slashes)."""
@@ -115,7 +124,9 @@ def joint_matrix(df: pd.DataFrame, name: str, prefix: str = "") -> np.ndarray:
     cols = [prefix + j for j in JOINT_NAMES]
     missing = [c for c in cols if c not in df.columns]
     if missing:
-        raise InputError(f"table {name!r} lacks joint column(s) {', '.join(missing[:3])}{' …' if len(missing) > 3 else ''}")
+        raise InputError(
+            f"table {name!r} lacks joint column(s) {', '.join(missing[:3])}{' …' if len(missing) > 3 else ''}"
+        )
     return df[cols].to_numpy(dtype=np.float64)
 
 
@@ -145,9 +156,28 @@ def sequence_ids(ids: Sequence[object]) -> dict[object, int]:
 
 #: matplotlib's viridis at 17 equal stops (interpolated within 6/255 of it; importing matplotlib would cost more
 #: than the logging).
-VIRIDIS = np.array([[68, 1, 84], [72, 24, 106], [71, 45, 123], [66, 64, 134], [59, 82, 139], [51, 99, 141],
-                    [44, 114, 142], [38, 130, 142], [33, 145, 140], [31, 160, 136], [40, 174, 128], [63, 188, 115],
-                    [94, 201, 98], [132, 212, 75], [173, 220, 48], [216, 226, 25], [253, 231, 37]], dtype=float)
+VIRIDIS = np.array(
+    [
+        [68, 1, 84],
+        [72, 24, 106],
+        [71, 45, 123],
+        [66, 64, 134],
+        [59, 82, 139],
+        [51, 99, 141],
+        [44, 114, 142],
+        [38, 130, 142],
+        [33, 145, 140],
+        [31, 160, 136],
+        [40, 174, 128],
+        [63, 188, 115],
+        [94, 201, 98],
+        [132, 212, 75],
+        [173, 220, 48],
+        [216, 226, 25],
+        [253, 231, 37],
+    ],
+    dtype=float,
+)
 
 
 def cost_colors(cost: np.ndarray) -> np.ndarray:
@@ -197,6 +227,7 @@ def log_world_axes(rec: rr.RecordingStream, *roots: str) -> None:
 
 # ---------------------------------------------------------------------------------------------- tables
 
+
 def log_markers(rec: rr.RecordingStream, markers: Table) -> None:
     """markers (take, time_ns, frame, subject, marker, x, y, z, occluded) → ``/world/<take>/<subject>/markers``.
 
@@ -211,8 +242,9 @@ def log_markers(rec: rr.RecordingStream, markers: Table) -> None:
         keypoint, frame = keypoint[order].astype(np.uint16), frame[order]
         rec.log(
             entity("world", take, subject),
-            rr.AnnotationContext([rr.ClassDescription(info=(0, str(subject)),
-                                                      keypoint_annotations=list(enumerate(map(str, names))))]),
+            rr.AnnotationContext(
+                [rr.ClassDescription(info=(0, str(subject)), keypoint_annotations=list(enumerate(map(str, names))))]
+            ),
             static=True,
         )
         xyz = g[["x", "y", "z"]].to_numpy(dtype=np.float64)[order]
@@ -246,8 +278,12 @@ def log_bodies(rec: rr.RecordingStream, bodies: Table) -> None:
     for (take, subject, body), g in df.groupby(["take", "subject", "body"], sort=True):
         g = g.sort_values("time_ns", kind="stable")
         path = entity("world", take, subject, "bodies", body)
-        rec.log(path, rr.Boxes3D(half_sizes=[[OBJECT_HALF_SIZE] * 3], labels=[str(body)]), rr.TransformAxes3D(0.1),
-                static=True)
+        rec.log(
+            path,
+            rr.Boxes3D(half_sizes=[[OBJECT_HALF_SIZE] * 3], labels=[str(body)]),
+            rr.TransformAxes3D(0.1),
+            static=True,
+        )
         rr.send_columns(
             path,
             indexes=[time_column(g["time_ns"].to_numpy())],
@@ -280,9 +316,9 @@ def log_segment_chains(rec: rr.RecordingStream, take: object, subject: object, g
     rr.send_columns(
         entity("world", take, subject, "segments"),
         indexes=[time_column(wide.index.to_numpy())],
-        columns=rr.LineStrips3D.columns(strips=strip_array(vertices, lengths),
-                                        colors=np.tile(subject_color(subject), (len(lengths), 1))).partition(
-            drawn.sum(axis=1)),
+        columns=rr.LineStrips3D.columns(
+            strips=strip_array(vertices, lengths), colors=np.tile(subject_color(subject), (len(lengths), 1))
+        ).partition(drawn.sum(axis=1)),
         recording=rec,
     )
 
@@ -316,8 +352,11 @@ def log_joints(rec: rr.RecordingStream, joints: Table, subjects: Table | None = 
             recording=rec,
         )
         if "ik_rms_m" in g.columns:
-            rec.log(entity("plots", "ik_rms_m", take, subject),
-                    rr.SeriesLines(names=[f"{subject} ({take})"], colors=[subject_color(subject)]), static=True)
+            rec.log(
+                entity("plots", "ik_rms_m", take, subject),
+                rr.SeriesLines(names=[f"{subject} ({take})"], colors=[subject_color(subject)]),
+                static=True,
+            )
             rr.send_columns(
                 entity("plots", "ik_rms_m", take, subject),
                 indexes=indexes,
@@ -404,18 +443,22 @@ def log_reaches(
         if isinstance(ctx, pd.DataFrame):
             ctx = ctx.iloc[0]
         active_body = (row_body(ctx, "active_body_") if ctx is not None else None) or _body(
-            bodies, take, reach.get("active", ""))
+            bodies, take, reach.get("active", "")
+        )
         points, _ = forward_kinematics(joint_matrix(whole, "demos"), active_body)
         strips, per = skeleton_strips(points)
         color = subject_color(reach.get("active", ""))
         with at_time(rec, timeline, 0):
-            rec.log("/reach/wrist_path", rr.LineStrips3D(strip_array(points[:, WRIST], [len(points)]),
-                                                         colors=[color], radii=0.004))
+            rec.log(
+                "/reach/wrist_path",
+                rr.LineStrips3D(strip_array(points[:, WRIST], [len(points)]), colors=[color], radii=0.004),
+            )
         rr.send_columns(
             "/reach/active",
             indexes=[rr.TimeColumn(timeline, sequence=whole["i"].to_numpy())],
             columns=rr.LineStrips3D.columns(strips=strips, colors=np.tile(color, (len(strips), 1))).partition(
-                np.full(len(points), per)),
+                np.full(len(points), per)
+            ),
             recording=rec,
         )
         if ctx is not None:
@@ -427,8 +470,13 @@ def log_reaches(
     return timelines
 
 
-def log_context(rec: rr.RecordingStream, root: str, ctx: pd.Series, passive_body: Body = DEFAULT_BODY,
-                passive_color: np.ndarray = PALETTE[1]) -> None:
+def log_context(
+    rec: rr.RecordingStream,
+    root: str,
+    ctx: pd.Series,
+    passive_body: Body = DEFAULT_BODY,
+    passive_color: np.ndarray = PALETTE[1],
+) -> None:
     """A contexts row at the stream's current time: ``<root>/passive`` (the partner's skeleton, if there is a
     partner; lengths from the row, else ``passive_body``) and ``<root>/objects`` (named points)."""
     passive = joint_matrix(ctx.to_frame().T, "contexts", prefix="passive_")
@@ -437,8 +485,9 @@ def log_context(rec: rr.RecordingStream, root: str, ctx: pd.Series, passive_body
         rec.log(f"{root}/passive", rr.LineStrips3D(skeleton_strips(points)[0], colors=[passive_color]))
     names, objects = context_objects(ctx)
     if len(objects):
-        rec.log(f"{root}/objects", rr.Points3D(objects, radii=0.03, colors=[subject_color(n) for n in names],
-                                               labels=names))
+        rec.log(
+            f"{root}/objects", rr.Points3D(objects, radii=0.03, colors=[subject_color(n) for n in names], labels=names)
+        )
 
 
 def _wrist_paths(q: np.ndarray, body: Body) -> np.ndarray:
@@ -453,15 +502,17 @@ def sample_costs(features: Table, weights: Table) -> pd.Series:
     if "weight_original" in w.columns:
         per_unit = w["weight_original"].to_numpy(dtype=float)
     else:
-        per_unit = w["weight"].to_numpy(dtype=float) / (w["normaliser"].to_numpy(dtype=float)
-                                                        if "normaliser" in w.columns else 1.0)
+        per_unit = w["weight"].to_numpy(dtype=float) / (
+            w["normaliser"].to_numpy(dtype=float) if "normaliser" in w.columns else 1.0
+        )
     f = as_frame(features, "features", ("demo_id", "sample", *w["feature"]))
     phi = f[list(w["feature"])].to_numpy(dtype=float)
     return pd.Series(phi @ per_unit, index=pd.MultiIndex.from_frame(f[["demo_id", "sample"]]), name="cost")
 
 
-def log_samples(rec: rr.RecordingStream, samples: Table, contexts: Table | None = None,
-                cost: pd.Series | None = None) -> None:
+def log_samples(
+    rec: rr.RecordingStream, samples: Table, contexts: Table | None = None, cost: pd.Series | None = None
+) -> None:
     """Sampled trajectories kept for viewing (demo_id, sample, i, 15 joints) → per demo, on the ``demo``
     timeline: ``/samples/paths`` (the perturbations' wrist paths) and ``/samples/demo`` (sample 0, the
     demonstration). With a cost per (demo_id, sample) — a ``cost`` column, or ``cost`` from
@@ -489,11 +540,20 @@ def log_samples(rec: rr.RecordingStream, samples: Table, contexts: Table | None 
             dearer = float(np.mean(c[perturbed] > c[sample_ids == 0][0]))
             label += f": cost {c[sample_ids == 0][0]:.4g}, {dearer:.0%} of its samples cost more"
         with at_time(rec, "demo", seq[demo_id]):
-            rec.log("/samples/paths", rr.LineStrips3D(strip_array(wrist[~is_demo], lengths[perturbed]),
-                                                      colors=colors, radii=0.002))
+            rec.log(
+                "/samples/paths",
+                rr.LineStrips3D(strip_array(wrist[~is_demo], lengths[perturbed]), colors=colors, radii=0.002),
+            )
             if is_demo.any():
-                rec.log("/samples/demo", rr.LineStrips3D(strip_array(wrist[is_demo], [int(is_demo.sum())]),
-                                                         colors=[HUMAN_COLOR], radii=0.005, labels=[label]))
+                rec.log(
+                    "/samples/demo",
+                    rr.LineStrips3D(
+                        strip_array(wrist[is_demo], [int(is_demo.sum())]),
+                        colors=[HUMAN_COLOR],
+                        radii=0.005,
+                        labels=[label],
+                    ),
+                )
 
 
 def log_evaluation_paths(rec: rr.RecordingStream, paths: Table, contexts: Table | None = None) -> None:
@@ -515,31 +575,48 @@ def log_evaluation_paths(rec: rr.RecordingStream, paths: Table, contexts: Table 
                     log_context(rec, "/evaluation/context", ctx.loc[demo_id])
     for (demo_id, method), g in df.groupby(["demo_id", "method"], sort=True):
         g = g.sort_values("i", kind="stable")
-        xyz = (_wrist_paths(joint_matrix(g, "evaluation paths"), body_of.get(demo_id, (DEFAULT_BODY,))[0]) if has_joints
-               else g[["x", "y", "z"]].to_numpy(dtype=float))
+        xyz = (
+            _wrist_paths(joint_matrix(g, "evaluation paths"), body_of.get(demo_id, (DEFAULT_BODY,))[0])
+            if has_joints
+            else g[["x", "y", "z"]].to_numpy(dtype=float)
+        )
         human = method == "human"
         color = colors[str(method)]
         with at_time(rec, "demo", seq[demo_id]):
-            rec.log(entity("evaluation", method), rr.LineStrips3D(strip_array(xyz, [len(xyz)]), colors=[color],
-                                                                radii=0.005 if human else 0.003, labels=[str(method)]))
+            rec.log(
+                entity("evaluation", method),
+                rr.LineStrips3D(
+                    strip_array(xyz, [len(xyz)]), colors=[color], radii=0.005 if human else 0.003, labels=[str(method)]
+                ),
+            )
 
 
 def log_evaluation(rec: rr.RecordingStream, per_demo: Table) -> None:
     """Per-demo evaluation (demo_id, method, metric columns) → ``/plots/evaluation/<metric>/<method>`` over the
     ``demo`` timeline, as points (demos are not a continuum); ``learned`` in the first colour."""
     df = as_frame(per_demo, "evaluation", ("demo_id", "method"))
-    metrics = [c for c in df.columns if c not in ("demo_id", "method", "reach_id", "take")
-               and pd.api.types.is_numeric_dtype(df[c])]
+    metrics = [
+        c
+        for c in df.columns
+        if c not in ("demo_id", "method", "reach_id", "take") and pd.api.types.is_numeric_dtype(df[c])
+    ]
     seq = sequence_ids(df["demo_id"].tolist())
     colors = method_colors(df["method"].unique())
     for method, g in df.groupby("method", sort=True):
         index = rr.TimeColumn("demo", sequence=[seq[d] for d in g["demo_id"]])
         color = colors[str(method)]
         for metric in metrics:
-            rec.log(entity("plots", "evaluation", metric, method),
-                    rr.SeriesPoints(names=[f"{metric} {method}"], colors=[color], marker_sizes=[4.0]), static=True)
-            rr.send_columns(entity("plots", "evaluation", metric, method), indexes=[index],
-                            columns=rr.Scalars.columns(scalars=g[metric].to_numpy(dtype=float)), recording=rec)
+            rec.log(
+                entity("plots", "evaluation", metric, method),
+                rr.SeriesPoints(names=[f"{metric} {method}"], colors=[color], marker_sizes=[4.0]),
+                static=True,
+            )
+            rr.send_columns(
+                entity("plots", "evaluation", metric, method),
+                indexes=[index],
+                columns=rr.Scalars.columns(scalars=g[metric].to_numpy(dtype=float)),
+                recording=rec,
+            )
 
 
 def log_weights(rec: rr.RecordingStream, weights: Table) -> None:
@@ -547,12 +624,16 @@ def log_weights(rec: rr.RecordingStream, weights: Table) -> None:
     order) and the whole table, bar numbers first, as Markdown at ``/weights/table``."""
     df = as_frame(weights, "weights", ("feature", "weight"))
     rec.log("/weights", rr.BarChart(df["weight"].to_numpy(dtype=np.float64)), static=True)
-    rec.log("/weights/table", rr.TextDocument(markdown_table(df, index="bar"), media_type=rr.MediaType.MARKDOWN),
-            static=True)
+    rec.log(
+        "/weights/table",
+        rr.TextDocument(markdown_table(df, index="bar"), media_type=rr.MediaType.MARKDOWN),
+        static=True,
+    )
 
 
 def markdown_table(df: pd.DataFrame, index: str | None = None) -> str:
     """A DataFrame as a Markdown table (floats to 4 significant digits), optionally numbering the rows."""
+
     def cell(v: object) -> str:
         return f"{v:.4g}" if isinstance(v, float) else str(v)
 
@@ -570,8 +651,12 @@ def log_learning_curve(rec: rr.RecordingStream, curve: Table) -> None:
         if series == "iteration" or not pd.api.types.is_numeric_dtype(df[series]):
             continue
         rec.log(entity("plots", "learning", series), rr.SeriesLines(names=[str(series)]), static=True)
-        rr.send_columns(entity("plots", "learning", series), indexes=[rr.TimeColumn("iteration", sequence=iteration)],
-                        columns=rr.Scalars.columns(scalars=df[series].to_numpy(dtype=float)), recording=rec)
+        rr.send_columns(
+            entity("plots", "learning", series),
+            indexes=[rr.TimeColumn("iteration", sequence=iteration)],
+            columns=rr.Scalars.columns(scalars=df[series].to_numpy(dtype=float)),
+            recording=rec,
+        )
 
 
 def log_summary(rec: rr.RecordingStream, sections: Mapping[str, str]) -> None:
@@ -582,7 +667,9 @@ def log_summary(rec: rr.RecordingStream, sections: Mapping[str, str]) -> None:
 
 def subjects_markdown(subjects: Table) -> str:
     """The subjects table's segment lengths as a Markdown table."""
-    return markdown_table(as_frame(subjects, "subjects", ("take", "subject", *SEGMENTS))[["take", "subject", *SEGMENTS]])
+    return markdown_table(
+        as_frame(subjects, "subjects", ("take", "subject", *SEGMENTS))[["take", "subject", *SEGMENTS]]
+    )
 
 
 def metrics_markdown(metrics: Mapping) -> str:

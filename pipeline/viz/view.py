@@ -10,13 +10,19 @@ import argparse
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("directory", metavar="DIR", help="a stage's output folder (or a run folder holding several)")
     parser.add_argument("--save", metavar="FILE.rrd", help="write the recording here instead of opening a viewer")
-    parser.add_argument("--with", dest="context", metavar="DIR", action="append", default=[],
-                        help="another stage's folder to look segment lengths, contexts, weights and features up in "
-                             "(not drawn); repeatable")
+    parser.add_argument(
+        "--with",
+        dest="context",
+        metavar="DIR",
+        action="append",
+        default=[],
+        help="another stage's folder to look segment lengths, contexts, weights and features up in "
+        "(not drawn); repeatable",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.viz.recording import save_stage_rrd, spawn_stage_viewer
+    from pipeline.viz.stage_outputs import save_stage_rrd, spawn_stage_viewer
 
     if args.save:
         path = save_stage_rrd(args.directory, args.save, args.context)

@@ -8,8 +8,14 @@ from pipeline.features import NF, Context
 from pipeline.human.joints import JOINT_INDEX, REST
 from pipeline.planning.baselines import min_jerk_joint
 
-PLANNER = {"seed": 0, "stomp_iterations": 5, "stomp_rollouts": 8, "stomp_sigma": 0.05, "control_weight": 1e-6,
-           "polish_iterations": 5}
+PLANNER = {
+    "seed": 0,
+    "stomp_iterations": 5,
+    "stomp_rollouts": 8,
+    "stomp_sigma": 0.05,
+    "control_weight": 1e-6,
+    "polish_iterations": 5,
+}
 
 
 def _demos(n: int = 16) -> np.ndarray:
@@ -31,8 +37,17 @@ def test_every_method_plans_between_the_demo_ends_with_finite_errors():
     partner[0], partner[3] = 1.2, np.pi
     ctx = Context(partner)
     learned = np.random.default_rng(0).dirichlet(np.ones(NF))
-    result = replan_reaches(np.array([7, 9]), np.array([3, 4]), q, np.array([0.05, 0.05]), [ctx, ctx], learned,
-                            np.ones(NF, dtype=bool), np.ones(NF), PLANNER)
+    result = replan_reaches(
+        np.array([7, 9]),
+        np.array([3, 4]),
+        q,
+        np.array([0.05, 0.05]),
+        [ctx, ctx],
+        learned,
+        np.ones(NF, dtype=bool),
+        np.ones(NF),
+        PLANNER,
+    )
     assert [r["method"] for r in result.rows] == list(METHODS) * 2
     assert {"learned", "smoothness_only", "zero", "min_jerk_joint", "min_jerk_hand"} <= set(METHODS)
     for row in result.rows:

@@ -11,7 +11,7 @@ from pipeline.features import (
 )
 from pipeline.human.body import DEFAULT_BODY
 from pipeline.human.joints import JOINT_NAMES
-from pipeline.segment.context import context_row, contexts_by_demo
+from pipeline.segment.context_table import context_row, contexts_by_demo
 
 
 def _reach(n=20):

@@ -10,8 +10,9 @@ from pipeline.io.markers_cdr import MarkersEncoder, decode_markers
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.binary(min_size=0, max_size=400), st.lists(st.tuples(st.integers(-50, 450), st.integers(-50, 450)),
-                                                      max_size=6))
+@given(
+    st.binary(min_size=0, max_size=400), st.lists(st.tuples(st.integers(-50, 450), st.integers(-50, 450)), max_size=6)
+)
 def test_arbitrary_bytes_and_spans_decode_or_are_flagged(data, spans):
     buf = np.frombuffer(data, np.uint8)
     start = np.array([s for s, _ in spans], np.int64)

@@ -13,9 +13,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pipeline.errors import InputError
+from pipeline.io.lab_recording import MarkerStream, Recording
 from pipeline.io.mcap_reader import MAX_CHUNK_BYTES, read_log
 from pipeline.io.mcap_writer import write_recording
-from pipeline.io.recording import MarkerStream, Recording
 
 MAGIC = b"\x89MCAP0\r\n"
 
@@ -46,8 +46,12 @@ def _channel(cid: int = 1, sid: int = 1) -> bytes:
 def _chunk(records: bytes, compression: str = "", stated: int | None = None, payload: bytes | None = None) -> bytes:
     stated = len(records) if stated is None else stated
     payload = records if payload is None else payload
-    body = (struct.pack("<QQQI", 0, 0, stated, zlib.crc32(records)) + _str(compression)
-            + struct.pack("<Q", len(payload)) + payload)
+    body = (
+        struct.pack("<QQQI", 0, 0, stated, zlib.crc32(records))
+        + _str(compression)
+        + struct.pack("<Q", len(payload))
+        + payload
+    )
     return _record(0x06, body)
 
 
@@ -57,18 +61,35 @@ def _file(tmp_path, *records: bytes):
     return path
 
 
-@pytest.mark.parametrize("record, match", [
-    (_record(0x03, struct.pack("<H", 1) + struct.pack("<I", 100) + b"abc"), f"Schema record at byte {FIRST} is shorter than its name"),
-    (_record(0x03, b"\x01"), f"Schema record at byte {FIRST} is shorter than its id"),
-    (_record(0x03, struct.pack("<H", 1) + _str("a") + _str("b") + struct.pack("<I", 9)), f"Schema record at byte {FIRST} is shorter than its data"),
-    (_record(0x04, b"\x01\x00\x01"), f"Channel record at byte {FIRST} is shorter than its id"),
-    (_record(0x04, struct.pack("<HH", 1, 1) + _str("/t") + struct.pack("<I", 50)), f"Channel record at byte {FIRST} is shorter than its message_encoding"),
-    (_record(0x05, struct.pack("<HI", 1, 0)), f"Message record at byte {FIRST} is shorter than its header"),
-    (_record(0x0C, _str("m") + struct.pack("<I", 8) + _str("k") + struct.pack("<I", 99)), f"Metadata record at byte {FIRST} is shorter than its metadata value"),
-    (_record(0x06, b"\x00" * 20), f"Chunk record at byte {FIRST} is shorter than its header"),
-    (_record(0x06, struct.pack("<QQQI", 0, 0, 4, 0) + _str("") + struct.pack("<Q", 1000) + b"abcd"),
-     f"Chunk record at byte {FIRST} is shorter than its records"),
-])
+@pytest.mark.parametrize(
+    "record, match",
+    [
+        (
+            _record(0x03, struct.pack("<H", 1) + struct.pack("<I", 100) + b"abc"),
+            f"Schema record at byte {FIRST} is shorter than its name",
+        ),
+        (_record(0x03, b"\x01"), f"Schema record at byte {FIRST} is shorter than its id"),
+        (
+            _record(0x03, struct.pack("<H", 1) + _str("a") + _str("b") + struct.pack("<I", 9)),
+            f"Schema record at byte {FIRST} is shorter than its data",
+        ),
+        (_record(0x04, b"\x01\x00\x01"), f"Channel record at byte {FIRST} is shorter than its id"),
+        (
+            _record(0x04, struct.pack("<HH", 1, 1) + _str("/t") + struct.pack("<I", 50)),
+            f"Channel record at byte {FIRST} is shorter than its message_encoding",
+        ),
+        (_record(0x05, struct.pack("<HI", 1, 0)), f"Message record at byte {FIRST} is shorter than its header"),
+        (
+            _record(0x0C, _str("m") + struct.pack("<I", 8) + _str("k") + struct.pack("<I", 99)),
+            f"Metadata record at byte {FIRST} is shorter than its metadata value",
+        ),
+        (_record(0x06, b"\x00" * 20), f"Chunk record at byte {FIRST} is shorter than its header"),
+        (
+            _record(0x06, struct.pack("<QQQI", 0, 0, 4, 0) + _str("") + struct.pack("<Q", 1000) + b"abcd"),
+            f"Chunk record at byte {FIRST} is shorter than its records",
+        ),
+    ],
+)
 def test_a_record_shorter_than_its_fields_names_the_file_and_record(tmp_path, record, match):
     path = _file(tmp_path, record)
     with pytest.raises(InputError, match=f"hostile.mcap: {match}"):
@@ -78,8 +99,11 @@ def test_a_record_shorter_than_its_fields_names_the_file_and_record(tmp_path, re
 def test_a_short_message_inside_a_chunk_names_the_chunk_and_channel(tmp_path):
     records = _schema() + _channel() + _record(0x05, struct.pack("<HI", 1, 7))
     path = _file(tmp_path, _chunk(records))
-    with pytest.raises(InputError, match=rf"hostile.mcap: chunk at byte {FIRST}: Message record at byte \d+ of its "
-                                         r"records \(channel 1\) is shorter than its 22-byte header"):
+    with pytest.raises(
+        InputError,
+        match=rf"hostile.mcap: chunk at byte {FIRST}: Message record at byte \d+ of its "
+        r"records \(channel 1\) is shorter than its 22-byte header",
+    ):
         read_log(path)
 
 
@@ -93,8 +117,11 @@ def test_a_chunk_stating_a_terabyte_is_refused_before_decompressing(tmp_path):
     records = _schema() + _channel()
     payload = zstandard.ZstdCompressor().compress(records)
     path = _file(tmp_path, _chunk(records, "zstd", stated=10**12, payload=payload))
-    with pytest.raises(InputError, match=f"chunk at byte {FIRST} states 1000000000000 bytes uncompressed, more than "
-                                         f"this reader's limit of {MAX_CHUNK_BYTES}"):
+    with pytest.raises(
+        InputError,
+        match=f"chunk at byte {FIRST} states 1000000000000 bytes uncompressed, more than "
+        f"this reader's limit of {MAX_CHUNK_BYTES}",
+    ):
         read_log(path)
 
 
@@ -169,7 +196,7 @@ def test_the_bytes_read_are_recorded_for_provenance(tmp_path):
 
 
 def test_infinite_positions_are_read_as_not_seen_and_reported_by_topic(tmp_path):
-    from pipeline.io.recording import PoseStream
+    from pipeline.io.lab_recording import PoseStream
 
     t = np.arange(10, dtype=np.int64) * 10_000_000
     xyz = np.ones((10, 2, 3))
@@ -178,8 +205,9 @@ def test_infinite_positions_are_read_as_not_seen_and_reported_by_topic(tmp_path)
     pos = np.zeros((10, 3))
     pos[2, 1] = np.inf
     q = np.tile([0.0, 0.0, 0.0, 1.0], (10, 1))
-    rec = Recording(source="unit", markers=[MarkerStream("alice", ["A", "B"], t, xyz)],
-                    poses=[PoseStream("box", "box", t, pos, q)])
+    rec = Recording(
+        source="unit", markers=[MarkerStream("alice", ["A", "B"], t, xyz)], poses=[PoseStream("box", "box", t, pos, q)]
+    )
     path = write_recording(rec, tmp_path / "inf.mcap", start_ns=10**18)
     content = read_log(path)
     assert not np.isinf(content.markers.xyz).any() and not np.isinf(content.poses.position).any()

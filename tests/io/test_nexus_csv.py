@@ -16,8 +16,9 @@ from pipeline.stages.import_ import find_static
 REPO = Path(__file__).resolve().parents[2]
 SHARED = Path(os.environ.get("MOCAP_IOC_SHARED", REPO.parent / "shared"))
 ADL = SHARED / "data" / "real" / "ue_adl_reaching"
-needs_adl = pytest.mark.skipif(not ADL.is_dir(), reason=f"shared UE ADL recordings not found at {ADL} "
-                               "(set MOCAP_IOC_SHARED to the shared folder)")
+needs_adl = pytest.mark.skipif(
+    not ADL.is_dir(), reason=f"shared UE ADL recordings not found at {ADL} (set MOCAP_IOC_SHARED to the shared folder)"
+)
 
 HEADER = "\ufeffTrajectories\n100\n,,P:A,,,P:B,,\nFrame,Sub Frame,X,Y,Z,X,Y,Z\n,,mm,mm,mm,mm,mm,mm\n"
 
@@ -63,20 +64,26 @@ def test_a_cut_row_keeps_its_complete_markers_and_is_reported():
     assert any("line 7: row has 6 of 8 cells" in w and "P:B" in w for w in traj.warnings)
 
 
-@pytest.mark.parametrize("text, message", [
-    (HEADER.replace("\n100\n", "\nabc\n"), "line 2, column 1: rate 'abc' is not a number"),
-    ("Trajectories\n100\n", "line 3: the Trajectories section ends inside its 5-line header"),
-    (HEADER + "1,0,1,2,x,4,5,6\n", "line 6, column 5: 'x' is not a number"),
-    (HEADER + "1,0,1,2,3,4,5,6\n1,0,1,2,3,4,5,6\n", "line 7, column 1: frame 1 does not follow frame 1"),
-    (HEADER + "1,0,1,2,3,4,5,6,7\n", "line 6, column 9"),
-    (HEADER.replace("X,Y,Z,X,Y,Z", "X,Y,Z,X,Z,Y"), "line 4, column 7: expected 'Y', found 'Z'"),
-    (HEADER.replace("mm,mm,mm,mm,mm,mm", "mm,mm,mm,mm,mm,in"), "line 5, column 8: unknown length unit 'in'"),
-    (HEADER.replace(",,P:A,,,P:B,,", ",,P:A,,,,P:B,"), "line 3, column 6: marker name missing"),
-    (HEADER.replace("P:B", "P:A"), "line 3, column 6: marker 'P:A' named twice"),
-    ("Devices\n1000\n,,FP\nFrame,Sub Frame,Fx\n,,N\n1,0,3\n", "no 'Trajectories' section (sections found: Devices)"),
-    (HEADER, "line 6: no data rows"),
-    ("1,0,2\n", "line 1, column 1: expected a section title"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        (HEADER.replace("\n100\n", "\nabc\n"), "line 2, column 1: rate 'abc' is not a number"),
+        ("Trajectories\n100\n", "line 3: the Trajectories section ends inside its 5-line header"),
+        (HEADER + "1,0,1,2,x,4,5,6\n", "line 6, column 5: 'x' is not a number"),
+        (HEADER + "1,0,1,2,3,4,5,6\n1,0,1,2,3,4,5,6\n", "line 7, column 1: frame 1 does not follow frame 1"),
+        (HEADER + "1,0,1,2,3,4,5,6,7\n", "line 6, column 9"),
+        (HEADER.replace("X,Y,Z,X,Y,Z", "X,Y,Z,X,Z,Y"), "line 4, column 7: expected 'Y', found 'Z'"),
+        (HEADER.replace("mm,mm,mm,mm,mm,mm", "mm,mm,mm,mm,mm,in"), "line 5, column 8: unknown length unit 'in'"),
+        (HEADER.replace(",,P:A,,,P:B,,", ",,P:A,,,,P:B,"), "line 3, column 6: marker name missing"),
+        (HEADER.replace("P:B", "P:A"), "line 3, column 6: marker 'P:A' named twice"),
+        (
+            "Devices\n1000\n,,FP\nFrame,Sub Frame,Fx\n,,N\n1,0,3\n",
+            "no 'Trajectories' section (sections found: Devices)",
+        ),
+        (HEADER, "line 6: no data rows"),
+        ("1,0,2\n", "line 1, column 1: expected a section title"),
+    ],
+)
 def test_malformed_files_name_line_and_column(text, message):
     with pytest.raises(InputError, match=message.replace("(", r"\(").replace(")", r"\)")):
         parse_trajectories(text, "bad.csv")
@@ -92,8 +99,10 @@ def test_cli_bad_csv_exits_2_naming_file_line_and_column(tmp_path, capsys):
 
 def _person_csv(n=60, subject="P1", first=1):
     names = ["RSHO1", "STRN", "RFTP"]
-    head = (f"Trajectories\n100\n,,{',,,'.join(f'{subject}:{m}' for m in names)},,\n"
-            "Frame,Sub Frame," + ",".join(["X,Y,Z"] * 3) + "\n,," + ",".join(["mm"] * 9) + "\n")
+    head = (
+        f"Trajectories\n100\n,,{',,,'.join(f'{subject}:{m}' for m in names)},,\n"
+        "Frame,Sub Frame," + ",".join(["X,Y,Z"] * 3) + "\n,," + ",".join(["mm"] * 9) + "\n"
+    )
     rows = []
     for f in range(n):
         reach = 300 * np.sin(np.pi * f / n) ** 2
@@ -109,8 +118,9 @@ def test_static_trial_beside_is_imported_and_named_in_the_manifest(tmp_path, cap
     _csv(trials, _person_csv(20, first=41), "P1_static.csv")
     _csv(trials, _person_csv(20, subject="P2"), "P2_static.csv")
     _csv(trials, "Finger Velocity,elbow\n1,2\n", "P1FL1angles.csv")
-    (trials / "participants.csv").write_text("Participant,Age,height_m,weight_kg,right_upper_arm_mm,"
-                                            "left_lower_arm_mm\nP1,30,1.70,60,310,250\n")
+    (trials / "participants.csv").write_text(
+        "Participant,Age,height_m,weight_kg,right_upper_arm_mm,left_lower_arm_mm\nP1,30,1.70,60,310,250\n"
+    )
     out = tmp_path / "logs"
     code = main(["import", str(trials), "-o", str(out), "--participants", str(trials / "participants.csv")])
     printed = capsys.readouterr().out
@@ -165,6 +175,10 @@ def test_real_trial_and_static_and_participants():
     assert static.metadata["first_frame"] == "41" and len(static.markers[0].time_ns) == 41
     assert not np.isnan(static.markers[0].xyz).any()
     people, _ = read_participants(ADL / "participants.csv")
-    assert people["ADL002"]["segment_lengths"] == {"upper_arm_left": 0.265, "forearm_left": 0.225,
-                                                   "upper_arm": 0.265, "forearm": 0.225}
+    assert people["ADL002"]["segment_lengths"] == {
+        "upper_arm_left": 0.265,
+        "forearm_left": 0.225,
+        "upper_arm": 0.265,
+        "forearm": 0.225,
+    }
     assert people["ADL003"]["stature_m"] == 1.8

@@ -21,26 +21,29 @@ def test_each_spec_states_the_stages_keys_and_defaults(section):
     assert params_spec.defaults(section) == _stage_defaults(section)
 
 
-@pytest.mark.parametrize("section, override, match", [
-    ("sample", "k=abc", "--set: sample.k: expected a whole number in \\[1, 10000\\], got 'abc'"),
-    ("sample", "k=-5", "sample.k: expected a whole number in \\[1, 10000\\], got -5"),
-    ("sample", "k=1e8", "sample.k: expected a whole number in \\[1, 10000\\], got '1e8'"),
-    ("sample", "k=2.5", "sample.k: .* got 2.5"),
-    ("sample", "k=true", "sample.k: .* got True"),
-    ("sample", "chunk=0", "sample.chunk: expected a whole number in \\[1, 10000\\], got 0"),
-    ("sample", "sigma=.nan", "sample.sigma: expected a number in \\(0, 1\\], got nan"),
-    ("sample", "joints=arms", "sample.joints: expected one of 'body', 'all', got 'arms'"),
-    ("sample", "n_modes=0", "sample.n_modes: expected a whole number >= 1 or null, got 0"),
-    ("sample", "seed=-1", "sample.seed: expected a whole number >= 0, got -1"),
-    ("segment", "step=0", "segment.step: expected a whole number >= 1, got 0"),
-    ("segment", "speed_point=wrist", "segment.speed_point: expected one of .*wrist_r.*, got 'wrist'"),
-    ("segment", "speed_off=0.5", "segment.speed_off: must be below segment.speed_on"),
-    ("retarget", "max_rms_m=-1", "retarget.max_rms_m: expected a number in \\(0, 1\\], got -1"),
-    ("retarget", "min_seen_fraction=1.5", "retarget.min_seen_fraction: expected a number in \\[0, 1\\], got 1.5"),
-    ("retarget", "move_markers=yes please", "retarget.move_markers: expected true or false"),
-    ("evaluate", "stomp_rollouts=0", "evaluate.stomp_rollouts: expected a whole number in \\[1, 10000\\], got 0"),
-    ("evaluate", "max_demos=ten", "evaluate.max_demos: expected a whole number >= 1, got 'ten'"),
-])
+@pytest.mark.parametrize(
+    "section, override, match",
+    [
+        ("sample", "k=abc", "--set: sample.k: expected a whole number in \\[1, 10000\\], got 'abc'"),
+        ("sample", "k=-5", "sample.k: expected a whole number in \\[1, 10000\\], got -5"),
+        ("sample", "k=1e8", "sample.k: expected a whole number in \\[1, 10000\\], got '1e8'"),
+        ("sample", "k=2.5", "sample.k: .* got 2.5"),
+        ("sample", "k=true", "sample.k: .* got True"),
+        ("sample", "chunk=0", "sample.chunk: expected a whole number in \\[1, 10000\\], got 0"),
+        ("sample", "sigma=.nan", "sample.sigma: expected a number in \\(0, 1\\], got nan"),
+        ("sample", "joints=arms", "sample.joints: expected one of 'body', 'all', got 'arms'"),
+        ("sample", "n_modes=0", "sample.n_modes: expected a whole number >= 1 or null, got 0"),
+        ("sample", "seed=-1", "sample.seed: expected a whole number >= 0, got -1"),
+        ("segment", "step=0", "segment.step: expected a whole number >= 1, got 0"),
+        ("segment", "speed_point=wrist", "segment.speed_point: expected one of .*wrist_r.*, got 'wrist'"),
+        ("segment", "speed_off=0.5", "segment.speed_off: must be below segment.speed_on"),
+        ("retarget", "max_rms_m=-1", "retarget.max_rms_m: expected a number in \\(0, 1\\], got -1"),
+        ("retarget", "min_seen_fraction=1.5", "retarget.min_seen_fraction: expected a number in \\[0, 1\\], got 1.5"),
+        ("retarget", "move_markers=yes please", "retarget.move_markers: expected true or false"),
+        ("evaluate", "stomp_rollouts=0", "evaluate.stomp_rollouts: expected a whole number in \\[1, 10000\\], got 0"),
+        ("evaluate", "max_demos=ten", "evaluate.max_demos: expected a whole number >= 1, got 'ten'"),
+    ],
+)
 def test_bad_values_are_refused_by_key(section, override, match):
     with pytest.raises(InputError, match=match):
         resolve(_stage_defaults(section), None, section, [override])

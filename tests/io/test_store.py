@@ -30,10 +30,16 @@ from pipeline.io.store import (
 
 
 def _bodies(n: int = 4) -> pa.Table:
-    return pa.table({
-        "take": ["t"] * n, "time_ns": np.arange(n, dtype=np.int64), "subject": ["box"] * n, "body": ["box"] * n,
-        **{k: np.linspace(0, 1, n) for k in ("x", "y", "z", "qx", "qy", "qz")}, "qw": np.ones(n),
-    })
+    return pa.table(
+        {
+            "take": ["t"] * n,
+            "time_ns": np.arange(n, dtype=np.int64),
+            "subject": ["box"] * n,
+            "body": ["box"] * n,
+            **{k: np.linspace(0, 1, n) for k in ("x", "y", "z", "qx", "qy", "qz")},
+            "qw": np.ones(n),
+        }
+    )
 
 
 def _bodies_schema() -> pa.Schema:
@@ -41,8 +47,13 @@ def _bodies_schema() -> pa.Schema:
 
 
 def test_publish_writes_tables_and_files_with_the_contract_version(tmp_path):
-    paths = publish(tmp_path / "out", {"bodies": _bodies()}, {"m.json": {"a": 1}, "p.csv": _bodies().to_pandas()},
-                    params={"k": 1}, inputs=[])
+    paths = publish(
+        tmp_path / "out",
+        {"bodies": _bodies()},
+        {"m.json": {"a": 1}, "p.csv": _bodies().to_pandas()},
+        params={"k": 1},
+        inputs=[],
+    )
     assert sorted(p.name for p in paths) == ["bodies.parquet", "m.json", "p.csv"]
     assert sorted(os.listdir(tmp_path / "out")) == ["bodies.parquet", "m.json", "p.csv"]
     meta = table_metadata(tmp_path / "out" / "bodies.parquet")
@@ -82,19 +93,24 @@ def test_a_stream_is_written_in_row_groups_and_checked_against_its_contract(tmp_
         write(_bodies(2).to_batches()[0])
     assert pq.ParquetFile(tmp_path / "bodies.parquet").metadata.num_row_groups == 2
     assert table_metadata(tmp_path / "bodies.parquet")["params"] == {"k": 3}
-    with (pytest.raises(ContractError, match="lacks field 'qw'"), publishing(tmp_path, {}, []) as pub,
-          pub.stream("bodies", _bodies_schema().remove(10))):
+    with (
+        pytest.raises(ContractError, match="lacks field 'qw'"),
+        publishing(tmp_path, {}, []) as pub,
+        pub.stream("bodies", _bodies_schema().remove(10)),
+    ):
         pass
 
 
 def test_a_killed_run_leaves_temp_names_that_the_next_run_removes(tmp_path):
     out = tmp_path / "out"
     # A child that stages an output and is killed (os._exit skips every cleanup) mid-publish.
-    code = ("import os, sys; from pipeline.io.store import publishing\n"
-            "with publishing(sys.argv[1], {}, []) as pub:\n"
-            "    pub.file('big.bin', b'x' * 1000)\n"
-            "    (pub.out_dir / f'.features.parquet.pid{os.getpid()}.abcd1234.tmp').write_bytes(b'y')\n"
-            "    os._exit(9)\n")
+    code = (
+        "import os, sys; from pipeline.io.store import publishing\n"
+        "with publishing(sys.argv[1], {}, []) as pub:\n"
+        "    pub.file('big.bin', b'x' * 1000)\n"
+        "    (pub.out_dir / f'.features.parquet.pid{os.getpid()}.abcd1234.tmp').write_bytes(b'y')\n"
+        "    os._exit(9)\n"
+    )
     proc = subprocess.Popen([sys.executable, "-c", code, str(out)])
     assert proc.wait() == 9
     left = sorted(os.listdir(out))
@@ -143,8 +159,10 @@ def test_an_input_never_read_is_hashed_when_written(tmp_path):
     src = tmp_path / "manifest.yaml"
     src.write_text("take: a\n")
     publish(tmp_path / "out", {"bodies": _bodies()}, params={}, inputs=[src])
-    assert table_metadata(tmp_path / "out" / "bodies.parquet")["inputs"][str(src)] == \
-        hashlib.sha256(b"take: a\n").hexdigest()
+    assert (
+        table_metadata(tmp_path / "out" / "bodies.parquet")["inputs"][str(src)]
+        == hashlib.sha256(b"take: a\n").hexdigest()
+    )
 
 
 def test_an_output_folder_that_is_a_file_is_an_input_error(tmp_path):
@@ -190,10 +208,13 @@ def test_a_full_disk_is_an_input_error_and_keeps_the_earlier_output(tmp_path, mo
     assert os.listdir(tmp_path) == ["bodies.parquet"]
 
 
-@pytest.mark.parametrize("content, match", [
-    (b"PAR1 garbage PAR1", "cannot read Parquet table"),
-    (b"", "cannot read Parquet table"),
-])
+@pytest.mark.parametrize(
+    "content, match",
+    [
+        (b"PAR1 garbage PAR1", "cannot read Parquet table"),
+        (b"", "cannot read Parquet table"),
+    ],
+)
 def test_garbage_parquet_is_an_input_error(tmp_path, content, match):
     bad = tmp_path / "x.parquet"
     bad.write_bytes(content)
@@ -215,10 +236,13 @@ def test_damaged_provenance_metadata_is_an_input_error(tmp_path):
         read_table(tmp_path / "b.parquet", contract="bodies")
 
 
-@pytest.mark.parametrize("content, match", [
-    (b"{not json", "not valid JSON \\(line 1, column 2"),
-    (b"\x89PNG\x00\xff", "not a text JSON file \\(byte 0"),
-])
+@pytest.mark.parametrize(
+    "content, match",
+    [
+        (b"{not json", "not valid JSON \\(line 1, column 2"),
+        (b"\x89PNG\x00\xff", "not a text JSON file \\(byte 0"),
+    ],
+)
 def test_garbage_json_is_an_input_error_naming_the_file(tmp_path, content, match):
     bad = tmp_path / "learn_metrics.json"
     bad.write_bytes(content)
@@ -231,8 +255,10 @@ def test_a_file_without_read_permission_is_an_input_error(tmp_path, monkeypatch)
     f.write_text("{}")
     f.chmod(0)
     if os.geteuid() == 0:  # root reads anything: the refusal is simulated
+
         def refused(self):
             raise PermissionError(errno.EACCES, "Permission denied", str(self))
+
         monkeypatch.setattr(type(f), "read_bytes", refused)
     with pytest.raises(InputError, match="m.json: cannot read JSON file: Permission denied"):
         read_json(f)

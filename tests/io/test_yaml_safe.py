@@ -31,9 +31,11 @@ def test_a_billion_laughs_document_is_refused_quickly(tmp_path):
 
 def test_a_few_aliases_load_as_usual():
     text = "base: &b {units: mm, up: z}\ntake: {<<: *b, up: y}\nlist: [*b, *b]\n"
-    assert yaml_safe.loads(text, "m.yaml") == {"base": {"units": "mm", "up": "z"},
-                                               "take": {"units": "mm", "up": "y"},
-                                               "list": [{"units": "mm", "up": "z"}] * 2}
+    assert yaml_safe.loads(text, "m.yaml") == {
+        "base": {"units": "mm", "up": "z"},
+        "take": {"units": "mm", "up": "y"},
+        "list": [{"units": "mm", "up": "z"}] * 2,
+    }
     assert yaml_safe.loads(billion_laughs(4), "x")["a4"][0][0][0] == ["lol"] * 10
 
 
@@ -55,9 +57,13 @@ def test_binary_and_malformed_files_name_the_file(tmp_path):
         yaml_safe.load(tmp_path)
 
 
-@given(st.recursive(st.none() | st.booleans() | st.integers() | st.text(max_size=5),
-                    lambda c: st.lists(c, max_size=4) | st.dictionaries(st.text(max_size=4), c, max_size=4),
-                    max_leaves=30))
+@given(
+    st.recursive(
+        st.none() | st.booleans() | st.integers() | st.text(max_size=5),
+        lambda c: st.lists(c, max_size=4) | st.dictionaries(st.text(max_size=4), c, max_size=4),
+        max_leaves=30,
+    )
+)
 def test_documents_without_aliases_load_as_safe_load_does(value):
     text = yaml.safe_dump(value)
     assert yaml_safe.loads(text, "x") == yaml.safe_load(text)

@@ -29,18 +29,31 @@ def _problem(n_train: int, n_heldout: int):
     sigma = 1e-5 * MOTION_RANGE
     sigma[:6] = 0.0
     rng = np.random.default_rng(0)
-    phi = np.stack([perturbation_features(q, ctx, 0.05, 8, sigma, rng, PerturbationNoise(len(q), 5, 2))[0]
-                    for q, ctx in reaches[:n_train]])
+    phi = np.stack(
+        [
+            perturbation_features(q, ctx, 0.05, 8, sigma, rng, PerturbationNoise(len(q), 5, 2))[0]
+            for q, ctx in reaches[:n_train]
+        ]
+    )
 
     def part(rs, offset):
-        return Reaches(q=[q for q, _ in rs], dt=[0.05] * len(rs), ctx=[c for _, c in rs],
-                       subject=[("take", "A" if (k + offset) % 2 else "B") for k in range(len(rs))])
+        return Reaches(
+            q=[q for q, _ in rs],
+            dt=[0.05] * len(rs),
+            ctx=[c for _, c in rs],
+            subject=[("take", "A" if (k + offset) % 2 else "B") for k in range(len(rs))],
+        )
 
     return phi, part(reaches[:n_train], 0), part(reaches[n_train:], n_train)
 
 
-SETTINGS = MatchingSettings(trim=(1, 1), iterations=5, select_tolerance=1.0, select_max_reaches=2,
-                            planner={**PLANNER_DEFAULTS, "stomp_iterations": 5, "polish_iterations": 5})
+SETTINGS = MatchingSettings(
+    trim=(1, 1),
+    iterations=5,
+    select_tolerance=1.0,
+    select_max_reaches=2,
+    planner={**PLANNER_DEFAULTS, "stomp_iterations": 5, "polish_iterations": 5},
+)
 
 
 @pytest.fixture(scope="module")

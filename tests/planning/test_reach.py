@@ -34,8 +34,9 @@ def test_a_plan_keeps_the_held_joints_and_moves_the_others():
     w = np.zeros(len(FEATURE_NAMES))
     w[FEATURE_NAMES.index("smoothness/wrist-acceleration")] = 1.0
     params = {**PLANNER_DEFAULTS, "stomp_iterations": 10, "polish_iterations": 20}
-    plan = plan_reach(demo, w, np.ones(len(FEATURE_NAMES)), Context.without_partner(), 0.02, params,
-                      np.random.default_rng(0))
+    plan = plan_reach(
+        demo, w, np.ones(len(FEATURE_NAMES)), Context.without_partner(), 0.02, params, np.random.default_rng(0)
+    )
     assert_array_equal(plan[:, TORSO], demo[:, TORSO])
     assert_allclose(plan[[0, -1]], demo[[0, -1]], atol=1e-12)
     assert np.abs(plan[:, JOINT_INDEX["elbow_flexion"]] - demo[:, JOINT_INDEX["elbow_flexion"]]).max() > 0
@@ -46,8 +47,15 @@ def test_a_pelvis_measured_outside_the_model_s_bounds_is_kept_by_the_planner_and
     demo = _reach(torso_moves=False)
     demo[:, JOINT_INDEX["pelvis_tz"]] = -0.16
     params = {**PLANNER_DEFAULTS, "stomp_iterations": 5, "polish_iterations": 5}
-    plan = plan_reach(demo, np.zeros(len(FEATURE_NAMES)), np.ones(len(FEATURE_NAMES)), Context.without_partner(),
-                      0.02, params, np.random.default_rng(0))
+    plan = plan_reach(
+        demo,
+        np.zeros(len(FEATURE_NAMES)),
+        np.ones(len(FEATURE_NAMES)),
+        Context.without_partner(),
+        0.02,
+        params,
+        np.random.default_rng(0),
+    )
     assert_array_equal(plan[:, :6], demo[:, :6])
     hand, residual = min_jerk_hand(demo[0], demo[-1], len(demo))
     assert_allclose(hand[:, JOINT_INDEX["pelvis_tz"]], -0.16, atol=1e-12)

@@ -42,9 +42,19 @@ def session(rng, n_reaches=3, torso=True) -> np.ndarray:
 def table(names, x, subject="alice", take="t1") -> pd.DataFrame:
     n, m = x.shape[:2]
     t = np.round(np.arange(n) * 1e9 / RATE).astype(np.int64)
-    return pd.DataFrame({"take": take, "time_ns": np.repeat(t, m), "frame": np.repeat(np.arange(n), m),
-                         "subject": subject, "marker": np.tile(list(names), n), "x": x[..., 0].ravel(),
-                         "y": x[..., 1].ravel(), "z": x[..., 2].ravel(), "occluded": ~np.isfinite(x).all(-1).ravel()})
+    return pd.DataFrame(
+        {
+            "take": take,
+            "time_ns": np.repeat(t, m),
+            "frame": np.repeat(np.arange(n), m),
+            "subject": subject,
+            "marker": np.tile(list(names), n),
+            "x": x[..., 0].ravel(),
+            "y": x[..., 1].ravel(),
+            "z": x[..., 2].ravel(),
+            "occluded": ~np.isfinite(x).all(-1).ravel(),
+        }
+    )
 
 
 def pig_take(q, rng, noise=0.002, drop=(), rename=None):
@@ -72,9 +82,13 @@ def _ue_offsets(body: Body) -> dict[str, tuple[int, np.ndarray]]:
         places[f"RUAR{i + 1}"] = (11, np.array([0.0, -0.05, -0.45 * L.upper_arm]) + _PATTERN[i])
         places[f"RLAR{i + 1}"] = (12, np.array([0.0, -0.04, -0.5 * L.forearm]) + _PATTERN[i])
         places[f"RHAN{i + 1}"] = (14, np.array([-0.03, 0.0, -0.04]) + _PATTERN[i] * [0.5, 1, 0.5])
-    places |= {"RLEP": (11, np.array([0, -0.045, -L.upper_arm])), "RMEP": (11, np.array([0, 0.045, -L.upper_arm])),
-               "RSPR": (12, np.array([0.025, 0, -L.forearm])), "RSPU": (12, np.array([-0.025, 0, -L.forearm])),
-               "RFB": (14, np.array([0, 0, -L.hand]))}
+    places |= {
+        "RLEP": (11, np.array([0, -0.045, -L.upper_arm])),
+        "RMEP": (11, np.array([0, 0.045, -L.upper_arm])),
+        "RSPR": (12, np.array([0.025, 0, -L.forearm])),
+        "RSPU": (12, np.array([-0.025, 0, -L.forearm])),
+        "RFB": (14, np.array([0, 0, -L.hand])),
+    }
     return places
 
 
@@ -108,8 +122,9 @@ def test_a_cluster_body_calibrates_on_its_static_trial_and_marks_what_no_marker_
     motion = ue_trial(q, noise=0.001, rng=rng)
     static = ue_trial(static_posture(), noise=0.0005, rng=rng, static=True)
     assert not {"RLEP", "RSPR", "RGTH"} & set(motion["marker"])  # landmarks only in the static trial
-    subjects, joints = retarget_take(motion, NO_BODIES, {"alice": SubjectSpec("alice", markerset="ue_adl",
-                                                                           stature=1.70)}, static=static)
+    subjects, joints = retarget_take(
+        motion, NO_BODIES, {"alice": SubjectSpec("alice", markerset="ue_adl", stature=1.70)}, static=static
+    )
     s = subjects.iloc[0]
     assert s["calibration_kind"] == "static" and s["side"] == "right"
     for segment in ("upper_arm", "forearm", "hand"):
@@ -205,8 +220,9 @@ def _stage_inputs(d, markers, static=None, params=None):
     from pipeline.io.store import write_table
 
     write_table(markers, d / "markers.parquet", contract="markers", version="1", params=params or {}, inputs=[])
-    bodies = pd.DataFrame({c: pd.Series(dtype="str" if c in ("take", "subject", "body") else "float64")
-                           for c in NO_BODIES.columns}).astype({"time_ns": "int64"})
+    bodies = pd.DataFrame(
+        {c: pd.Series(dtype="str" if c in ("take", "subject", "body") else "float64") for c in NO_BODIES.columns}
+    ).astype({"time_ns": "int64"})
     write_table(bodies, d / "bodies.parquet", contract="bodies", version="1", params={}, inputs=[])
     if static is not None:
         write_table(static, d / "static_markers.parquet", contract="static_markers", version="1", params={}, inputs=[])
@@ -218,8 +234,22 @@ def test_the_stage_calibrates_on_static_markers_and_prints_the_summary(tmp_path,
     rng = np.random.default_rng(7)
     motion = ue_trial(session(rng, 1, torso=False), noise=0.001, rng=rng)
     _stage_inputs(tmp_path / "in", motion, ue_trial(static_posture(), static=True))
-    assert main(["retarget", str(tmp_path / "in"), "-o", str(tmp_path / "out"), "--quiet", "--markerset",
-                 "alice=ue_adl", "--stature", "alice=1.70"]) == 0
+    assert (
+        main(
+            [
+                "retarget",
+                str(tmp_path / "in"),
+                "-o",
+                str(tmp_path / "out"),
+                "--quiet",
+                "--markerset",
+                "alice=ue_adl",
+                "--stature",
+                "alice=1.70",
+            ]
+        )
+        == 0
+    )
     subjects = pd.read_parquet(tmp_path / "out" / "subjects.parquet")
     assert subjects.iloc[0]["calibration_kind"] == "static" and abs(subjects.iloc[0]["upper_arm"] - 0.30) < 0.005
     err = capsys.readouterr().err
@@ -231,8 +261,9 @@ def test_an_implausible_body_exits_2_naming_the_segment_and_writes_nothing(tmp_p
 
     rng = np.random.default_rng(8)
     _stage_inputs(tmp_path / "in", pig_take(session(rng), rng, rename={"RELB": "RWRA", "RWRA": "RELB"}))
-    assert main(["retarget", str(tmp_path / "in"), "-o", str(tmp_path / "out"), "--quiet",
-                 "--stature", "alice=1.70"]) == 2
+    assert (
+        main(["retarget", str(tmp_path / "in"), "-o", str(tmp_path / "out"), "--quiet", "--stature", "alice=1.70"]) == 2
+    )
     err = capsys.readouterr().err
     assert "implausible body" in err and "Traceback" not in err
     assert ("upper_arm" in err or "forearm" in err) and not (tmp_path / "out").exists()

@@ -33,9 +33,14 @@ from pipeline.retarget.take import RetargetParams, SubjectSpec, retarget_take
 REPO = Path(__file__).resolve().parents[2]
 SHARED = Path(os.environ.get("MOCAP_IOC_SHARED", REPO.parent / "shared"))
 ADL = SHARED / "data" / "real" / "ue_adl_reaching"
-pytestmark = [pytest.mark.slow,
-              pytest.mark.skipif(not ADL.is_dir(), reason=f"shared UE ADL recordings not found at {ADL} "
-                                 "(CI has ../shared beside the clone; or set MOCAP_IOC_SHARED)")]
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.skipif(
+        not ADL.is_dir(),
+        reason=f"shared UE ADL recordings not found at {ADL} "
+        "(CI has ../shared beside the clone; or set MOCAP_IOC_SHARED)",
+    ),
+]
 PEOPLE = ("ADL001", "ADL002", "ADL003")
 TRIALS = tuple(f"{kind}{side}{i}" for kind in "FA" for side in "LR" for i in range(1, 6))
 NO_BODIES = pd.DataFrame(columns=["take", "time_ns", "subject", "body", "x", "y", "z", "qx", "qy", "qz", "qw"])
@@ -49,9 +54,21 @@ def markers_of(path: Path, take: str) -> tuple[pd.DataFrame, float]:
     for k, label in enumerate(traj.labels):
         subject, marker = label.split(":", 1)
         xyz = traj.xyz[:, k] * scale
-        parts.append(pd.DataFrame({"take": take, "time_ns": t, "frame": traj.frames, "subject": subject,
-                                   "marker": marker, "x": xyz[:, 0], "y": xyz[:, 1], "z": xyz[:, 2],
-                                   "occluded": ~np.isfinite(xyz).all(axis=1)}))
+        parts.append(
+            pd.DataFrame(
+                {
+                    "take": take,
+                    "time_ns": t,
+                    "frame": traj.frames,
+                    "subject": subject,
+                    "marker": marker,
+                    "x": xyz[:, 0],
+                    "y": xyz[:, 1],
+                    "z": xyz[:, 2],
+                    "occluded": ~np.isfinite(xyz).all(axis=1),
+                }
+            )
+        )
     return pd.concat(parts, ignore_index=True), traj.rate_hz
 
 
@@ -68,7 +85,7 @@ def cut_lag(speed: np.ndarray, lab_speed: np.ndarray) -> int:
     """The first frame of the lab's cut: where its peak-normalised speed fits the marker speed best."""
     ref = lab_speed / lab_speed.max()
     v = speed / speed.max()
-    errors = [np.mean((v[k:k + len(ref)] - ref) ** 2) for k in range(len(v) - len(ref) + 1)]
+    errors = [np.mean((v[k : k + len(ref)] - ref) ** 2) for k in range(len(v) - len(ref) + 1)]
     return int(np.argmin(errors))
 
 
@@ -83,39 +100,61 @@ def measured():
             take = f"{person}{trial}"
             markers, rate = markers_of(ADL / person / f"{take}.csv", take)
             spec = SubjectSpec(person, markerset="ue_adl", stature=body["stature_m"], mass=body["mass_kg"])
-            subjects, joints = retarget_take(markers, NO_BODIES, {person: spec}, RetargetParams(),
-                                             static=static.assign(take=take))
+            subjects, joints = retarget_take(
+                markers, NO_BODIES, {person: spec}, RetargetParams(), static=static.assign(take=take)
+            )
             s = subjects.iloc[0]
             lab = pd.read_csv(ADL / person / f"{take}angles.csv")
             side = "L" if trial[1] == "L" else "R"
             lag = cut_lag(fingertip_speed(markers, f"{side}FTP", rate), lab["Finger Velocity"].to_numpy())
-            q = joints.iloc[lag:lag + len(lab)]
+            q = joints.iloc[lag : lag + len(lab)]
             q0 = json.loads(s["calibration_posture"])
             elbow = np.rad2deg(q["elbow_flexion"].to_numpy() - q0["elbow_flexion"])
             q_static = np.array([q0[j] for j in JOINT_NAMES])
             shoulder = np.rad2deg(humerus_elevation(q[list(JOINT_NAMES)].to_numpy()) - humerus_elevation(q_static))
-            diffs["shoulder_flexion"].append(np.rad2deg(q["shoulder_flexion"].to_numpy() - q0["shoulder_flexion"])
-                                             - lab["Shoulder flexion-extension"].to_numpy())
+            diffs["shoulder_flexion"].append(
+                np.rad2deg(q["shoulder_flexion"].to_numpy() - q0["shoulder_flexion"])
+                - lab["Shoulder flexion-extension"].to_numpy()
+            )
             diffs["elbow"].append(elbow - lab["elbow flexion-extension"].to_numpy())
-            diffs["elbow_raw"].append(np.rad2deg(q["elbow_flexion"].to_numpy()) - lab["elbow flexion-extension"].to_numpy())
+            diffs["elbow_raw"].append(
+                np.rad2deg(q["elbow_flexion"].to_numpy()) - lab["elbow flexion-extension"].to_numpy()
+            )
             diffs["shoulder"].append(shoulder - lab["Shoulder flexion-extension"].to_numpy())
             arm = "" if side == "R" else "_left"
-            rows.append({"person": person, "trial": trial, "side": s["side"], "valid": s["valid_fraction"],
-                         "overfit": s["overfit"], "calibration_rms": s["calibration_rms_m"],
-                         "motion_rms": s["motion_rms_m"], "upper_arm": s["upper_arm"], "forearm": s["forearm"],
-                         "tape_upper_arm": body["segment_lengths"][f"upper_arm{arm}"],
-                         "tape_forearm": body["segment_lengths"][f"forearm{arm}"],
-                         "unobserved": s["unobserved_segments"], "rigidity": s["cluster_rigidity_m"],
-                         "elbow_median_abs": float(np.median(np.abs(diffs["elbow"][-1]))),
-                         "shoulder_median_abs": float(np.median(np.abs(diffs["shoulder"][-1])))})
+            rows.append(
+                {
+                    "person": person,
+                    "trial": trial,
+                    "side": s["side"],
+                    "valid": s["valid_fraction"],
+                    "overfit": s["overfit"],
+                    "calibration_rms": s["calibration_rms_m"],
+                    "motion_rms": s["motion_rms_m"],
+                    "upper_arm": s["upper_arm"],
+                    "forearm": s["forearm"],
+                    "tape_upper_arm": body["segment_lengths"][f"upper_arm{arm}"],
+                    "tape_forearm": body["segment_lengths"][f"forearm{arm}"],
+                    "unobserved": s["unobserved_segments"],
+                    "rigidity": s["cluster_rigidity_m"],
+                    "elbow_median_abs": float(np.median(np.abs(diffs["elbow"][-1]))),
+                    "shoulder_median_abs": float(np.median(np.abs(diffs["shoulder"][-1]))),
+                }
+            )
     table = pd.DataFrame(rows)
     pooled = {k: np.concatenate(v) for k, v in diffs.items()}
     print("\nUE ADL, 60 reaches, retargeted against the lab (deg: median |diff|, 95th percentile):")
     for k, d in pooled.items():
-        print(f"  {k:>16}: median |diff| {np.median(np.abs(d)):.1f}, p95 {np.percentile(np.abs(d), 95):.1f}, "
-              f"median diff {np.median(d):+.1f}")
-    print(table.groupby("person")[["elbow_median_abs", "shoulder_median_abs", "valid", "calibration_rms",
-                                   "motion_rms"]].median().round(4).to_string())
+        print(
+            f"  {k:>16}: median |diff| {np.median(np.abs(d)):.1f}, p95 {np.percentile(np.abs(d), 95):.1f}, "
+            f"median diff {np.median(d):+.1f}"
+        )
+    print(
+        table.groupby("person")[["elbow_median_abs", "shoulder_median_abs", "valid", "calibration_rms", "motion_rms"]]
+        .median()
+        .round(4)
+        .to_string()
+    )
     lengths = table.groupby(["person", "side"])[["upper_arm", "tape_upper_arm", "forearm", "tape_forearm"]].median()
     lengths["upper_arm_diff_mm"] = 1e3 * (lengths["upper_arm"] - lengths["tape_upper_arm"])
     lengths["forearm_diff_mm"] = 1e3 * (lengths["forearm"] - lengths["tape_forearm"])

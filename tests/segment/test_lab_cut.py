@@ -19,8 +19,11 @@ from pipeline.segment.reference import align_reference, boundary_errors
 REPO = Path(__file__).resolve().parents[2]
 SHARED = Path(os.environ.get("MOCAP_IOC_SHARED", REPO.parent / "shared"))
 ADL = SHARED / "data" / "real" / "ue_adl_reaching"
-needs_adl = pytest.mark.skipif(not ADL.is_dir(), reason=f"shared UE ADL recordings not found at {ADL} "
-                               "(CI has ../shared beside the clone; else set MOCAP_IOC_SHARED)")
+needs_adl = pytest.mark.skipif(
+    not ADL.is_dir(),
+    reason=f"shared UE ADL recordings not found at {ADL} "
+    "(CI has ../shared beside the clone; else set MOCAP_IOC_SHARED)",
+)
 DT = 0.01
 
 
@@ -73,8 +76,11 @@ def lab_cut_figures(settings: DetectionSettings) -> dict:
         lab = pd.read_csv(trial.with_name(f"{trial.stem}angles.csv"))["Finger Velocity"].to_numpy()
         cut = align_reference(hand_speed(tip, DT, 10.0), lab)
         scales.append(cut.scale)
-        reaches = [(m.start, m.end) for m in detect_movements(tip, np.zeros((len(tip), 0, 3)), DT, settings)
-                   if m.kind == "reach"]
+        reaches = [
+            (m.start, m.end)
+            for m in detect_movements(tip, np.zeros((len(tip), 0, 3)), DT, settings)
+            if m.kind == "reach"
+        ]
         errors = boundary_errors(reaches, (cut.onset, cut.offset))
         if errors is None:
             missed.append(trial.stem)
@@ -82,9 +88,16 @@ def lab_cut_figures(settings: DetectionSettings) -> dict:
         spurious += [trial.stem] * (len(reaches) - 1)
         onset.append(abs(errors[0]) * DT * 1e3)
         offset.append(abs(errors[1]) * DT * 1e3)
-    return {"trials": len(scales), "missed": missed, "spurious": spurious, "scales": np.array(scales),
-            "onset_median": np.median(onset), "onset_p95": np.percentile(onset, 95),
-            "offset_median": np.median(offset), "offset_p95": np.percentile(offset, 95)}
+    return {
+        "trials": len(scales),
+        "missed": missed,
+        "spurious": spurious,
+        "scales": np.array(scales),
+        "onset_median": np.median(onset),
+        "onset_p95": np.percentile(onset, 95),
+        "offset_median": np.median(offset),
+        "offset_p95": np.percentile(offset, 95),
+    }
 
 
 @needs_adl

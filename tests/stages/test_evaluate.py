@@ -15,7 +15,7 @@ from pipeline.human.joints import JOINT_INDEX, JOINT_NAMES, REST
 from pipeline.io.store import read_table, write_table
 from pipeline.planning.baselines import min_jerk_joint
 from pipeline.planning.reach import PLANNER_DEFAULTS
-from pipeline.segment.context import context_row
+from pipeline.segment.context_table import context_row
 from pipeline.stages.evaluate import DEFAULTS, evaluate
 
 QUICK = {**DEFAULTS, "stomp_iterations": 5, "stomp_rollouts": 8, "polish_iterations": 5}
@@ -32,12 +32,24 @@ def _segment(path, reaches=(0, 1, 2)):
         q1[JOINT_INDEX["elbow_flexion"]] = np.deg2rad(40)
         q = min_jerk_joint(REST, q1, N)
         frame = pd.DataFrame(q, columns=list(JOINT_NAMES))
-        for col, value in (("time_ns", np.arange(N) * 50_000_000), ("i", np.arange(N)), ("cut", 0),
-                           ("reach_id", reach_id), ("demo_id", demo_id)):
+        for col, value in (
+            ("time_ns", np.arange(N) * 50_000_000),
+            ("i", np.arange(N)),
+            ("cut", 0),
+            ("reach_id", reach_id),
+            ("demo_id", demo_id),
+        ):
             frame.insert(0, col, value)
         demos.append(frame)
-        contexts.append({"demo_id": demo_id, "reach_id": reach_id, "time_ns": 0, "mirrored": False,
-                         **context_row(partner, np.empty((0, 3)), [], DEFAULT_BODY, DEFAULT_BODY)})
+        contexts.append(
+            {
+                "demo_id": demo_id,
+                "reach_id": reach_id,
+                "time_ns": 0,
+                "mirrored": False,
+                **context_row(partner, np.empty((0, 3)), [], DEFAULT_BODY, DEFAULT_BODY),
+            }
+        )
     path.mkdir(parents=True)
     pd.concat(demos, ignore_index=True).to_parquet(path / "demos.parquet")
     pd.DataFrame(contexts).to_parquet(path / "contexts.parquet")
@@ -45,9 +57,22 @@ def _segment(path, reaches=(0, 1, 2)):
 
 def _learn(path, held=(1, 2)):
     w = np.random.default_rng(0).dirichlet(np.ones(NF))
-    write_table(pd.DataFrame({"feature": FEATURE_NAMES, "weight": w, "normaliser": np.ones(NF), "weight_original": w,
-                              "identifiable": np.ones(NF, dtype=bool)}), path / "weights.parquet", contract="weights",
-                version="1", params={}, inputs=[])
+    write_table(
+        pd.DataFrame(
+            {
+                "feature": FEATURE_NAMES,
+                "weight": w,
+                "normaliser": np.ones(NF),
+                "weight_original": w,
+                "identifiable": np.ones(NF, dtype=bool),
+            }
+        ),
+        path / "weights.parquet",
+        contract="weights",
+        version="1",
+        params={},
+        inputs=[],
+    )
     (path / "learn_metrics.json").write_text(json.dumps({"heldout_reaches": list(held)}))
 
 
@@ -84,7 +109,9 @@ def test_a_learn_output_without_held_out_reaches_is_refused_and_nothing_is_writt
 
 def test_defaults_are_the_planners_and_the_help_does_not_import_the_science():
     assert {k: DEFAULTS[k] for k in PLANNER_DEFAULTS} == PLANNER_DEFAULTS
-    code = ("import sys, pipeline.stages.evaluate; "
-            "print(sorted(m for m in ('numpy', 'pandas', 'matplotlib', 'pipeline.planning.reach', 'pipeline.planning.stomp') if m in sys.modules))")
+    code = (
+        "import sys, pipeline.stages.evaluate; "
+        "print(sorted(m for m in ('numpy', 'pandas', 'matplotlib', 'pipeline.planning.reach', 'pipeline.planning.stomp') if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"

@@ -14,7 +14,7 @@ from pipeline.human.body import DEFAULT_BODY, Body
 from pipeline.human.joints import JOINT_INDEX, JOINT_NAMES, REST
 from pipeline.io.store import load_contract, read_table, write_table
 from pipeline.planning.baselines import min_jerk_joint
-from pipeline.segment.context import context_row, contexts_by_demo
+from pipeline.segment.context_table import context_row, contexts_by_demo
 from pipeline.segment.tables import demo_arrays
 from pipeline.stages import learn as learn_stage
 from pipeline.stages import sample as sample_stage
@@ -31,12 +31,24 @@ def _segment(path):
         q1[JOINT_INDEX["shoulder_flexion"]] = np.deg2rad(40 + 12 * demo_id)
         q1[JOINT_INDEX["elbow_flexion"]] = np.deg2rad(30 + 5 * demo_id)
         frame = pd.DataFrame(min_jerk_joint(REST, q1, N), columns=list(JOINT_NAMES))
-        for col, value in (("time_ns", np.arange(N) * (40_000_000 + 5_000_000 * demo_id)), ("i", np.arange(N)),
-                           ("cut", 0), ("reach_id", demo_id), ("demo_id", demo_id)):
+        for col, value in (
+            ("time_ns", np.arange(N) * (40_000_000 + 5_000_000 * demo_id)),
+            ("i", np.arange(N)),
+            ("cut", 0),
+            ("reach_id", demo_id),
+            ("demo_id", demo_id),
+        ):
             frame.insert(0, col, value)
         demos.append(frame)
-        contexts.append({"demo_id": demo_id, "reach_id": demo_id, "time_ns": 0, "mirrored": False,
-                         **context_row(partner, np.empty((0, 3)), [], DEFAULT_BODY, DEFAULT_BODY)})
+        contexts.append(
+            {
+                "demo_id": demo_id,
+                "reach_id": demo_id,
+                "time_ns": 0,
+                "mirrored": False,
+                **context_row(partner, np.empty((0, 3)), [], DEFAULT_BODY, DEFAULT_BODY),
+            }
+        )
     path.mkdir(parents=True)
     pd.concat(demos, ignore_index=True).to_parquet(path / "demos.parquet")
     pd.DataFrame(contexts).to_parquet(path / "contexts.parquet")
@@ -47,10 +59,19 @@ def learned(tmp_path_factory):
     """segment tables -> sample (the features table) -> learn (PI-IRL, every demo in training)."""
     root = tmp_path_factory.mktemp("export")
     _segment(root / "segment")
-    sample_stage.sample(root / "segment" / "demos.parquet", root / "segment" / "contexts.parquet", None,
-                        root / "sample", {**sample_stage.DEFAULTS, "k": 20, "workers": 1}, progress=False)
-    learn_stage.learn(root / "sample" / "features.parquet", root / "learn",
-                      {**learn_stage.DEFAULTS, "method": "pi_irl", "holdout": 0.0, "max_iter": 200})
+    sample_stage.sample(
+        root / "segment" / "demos.parquet",
+        root / "segment" / "contexts.parquet",
+        None,
+        root / "sample",
+        {**sample_stage.DEFAULTS, "k": 20, "workers": 1},
+        progress=False,
+    )
+    learn_stage.learn(
+        root / "sample" / "features.parquet",
+        root / "learn",
+        {**learn_stage.DEFAULTS, "method": "pi_irl", "holdout": 0.0, "max_iter": 200},
+    )
     return root
 
 
@@ -87,19 +108,36 @@ def _subjects(path):
 def test_a_subjects_body_and_its_urdf(learned, tmp_path):
     _subjects(tmp_path / "retarget")
     out = tmp_path / "out" / "cost.yaml"
-    assert main(["export", str(learned / "learn"), "-o", str(out), "--subjects", str(tmp_path / "retarget"),
-                 "--subject", "ben", "--urdf"]) == 0
+    assert (
+        main(
+            [
+                "export",
+                str(learned / "learn"),
+                "-o",
+                str(out),
+                "--subjects",
+                str(tmp_path / "retarget"),
+                "--subject",
+                "ben",
+                "--urdf",
+            ]
+        )
+        == 0
+    )
     cost = Cost.load(out)
     assert cost.body == Body(**{k: v * 0.9 for k, v in DEFAULT_BODY.as_dict().items()})
     urdf = (out.parent / "body.urdf").read_text()
-    assert '<robot name="ben">' in urdf and f'{cost.body.upper_arm:.9g}' in urdf
+    assert '<robot name="ben">' in urdf and f"{cost.body.upper_arm:.9g}" in urdf
 
 
-@pytest.mark.parametrize(("args", "message"), [
-    (["--subjects", "RET", "--subject", "ann"], "calibrated in several takes (t1, t2)"),
-    (["--subjects", "RET", "--subject", "cat"], "no subject 'cat'"),
-    (["--subject", "ann"], "--subjects and --subject go together"),
-])
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--subjects", "RET", "--subject", "ann"], "calibrated in several takes (t1, t2)"),
+        (["--subjects", "RET", "--subject", "cat"], "no subject 'cat'"),
+        (["--subject", "ann"], "--subjects and --subject go together"),
+    ],
+)
 def test_bad_subject_choices_exit_2_and_leave_the_previous_cost(learned, tmp_path, capsys, args, message):
     _subjects(tmp_path / "retarget")
     out = tmp_path / "cost.yaml"
@@ -127,7 +165,9 @@ def test_a_missing_or_broken_weights_table_exits_2_naming_it(learned, tmp_path, 
 
 def test_the_stage_module_imports_no_science():
     # `mocap-ioc export --help` must start at once: the stage's own import (and pipeline's) pulls in no science
-    code = ("import sys, pipeline.stages.export; "
-            "print(sorted(m for m in ('numpy', 'pandas', 'pyarrow', 'pipeline.features', 'numba') if m in sys.modules))")
+    code = (
+        "import sys, pipeline.stages.export; "
+        "print(sorted(m for m in ('numpy', 'pandas', 'pyarrow', 'pipeline.features', 'numba') if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"

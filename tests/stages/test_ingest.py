@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from pipeline.errors import InputError
+from pipeline.io.lab_recording import MarkerStream, Recording
 from pipeline.io.mcap_writer import write_recording
-from pipeline.io.recording import MarkerStream, Recording
 from pipeline.stages.ingest import ingest
 
 T = np.arange(20, dtype=np.int64) * 10_000_000
@@ -43,8 +43,21 @@ def test_each_logs_own_manifest_reaches_retarget_through_the_markers_table(tmp_p
 
     real = Path(__file__).resolve().parents[2] / "datasets" / "real_fixture"
     logs = tmp_path / "logs"
-    assert main(["import", str(real / "ADL001"), "-o", str(logs), "--up", "z",
-                 "--participants", str(real / "participants.csv")]) == 0
+    assert (
+        main(
+            [
+                "import",
+                str(real / "ADL001"),
+                "-o",
+                str(logs),
+                "--up",
+                "z",
+                "--participants",
+                str(real / "participants.csv"),
+            ]
+        )
+        == 0
+    )
     takes = sorted(logs.glob("ADL001*.mcap"))[:2]
     assert main(["ingest", *map(str, takes), "-o", str(tmp_path / "ingest"), "--quiet"]) == 0
     manifests = table_metadata(tmp_path / "ingest" / "markers.parquet")["params"]["manifests"]

@@ -16,8 +16,13 @@ FIXTURES = REPO / "datasets" / "fixtures"
 
 def _nexus(path, subject, frames, first=1, dz=0.0):
     names = ["RSHO1", "LSHO1", "STRN", "RFTP"]
-    lines = ["\ufeffTrajectories", "100", ",," + ",,,".join(f"{subject}:{n}" for n in names) + ",,",
-             "Frame,Sub Frame," + ",".join(["X,Y,Z"] * len(names)), ",," + ",".join(["mm"] * 3 * len(names))]
+    lines = [
+        "\ufeffTrajectories",
+        "100",
+        ",," + ",,,".join(f"{subject}:{n}" for n in names) + ",,",
+        "Frame,Sub Frame," + ",".join(["X,Y,Z"] * len(names)),
+        ",," + ",".join(["mm"] * 3 * len(names)),
+    ]
     for f in range(frames):
         xyz = [150, -330, 380 + dz, -140, -330, 390 + dz, 0, -265, 355 + dz, 140, -100 + f, 20]
         lines.append(f"{f + first},0," + ",".join(str(v) for v in xyz))
@@ -63,8 +68,17 @@ def test_static_on_the_command_line_and_the_static_log_given_as_a_take(imported)
 
 def test_missing_static_trial_exits_2_naming_it(imported, capsys):
     logs = imported / "logs"
-    code = main(["ingest", str(logs / "P1FL1.mcap"), "--static", str(imported / "nope.csv"), "-o",
-                 str(imported / "out"), "--quiet"])
+    code = main(
+        [
+            "ingest",
+            str(logs / "P1FL1.mcap"),
+            "--static",
+            str(imported / "nope.csv"),
+            "-o",
+            str(imported / "out"),
+            "--quiet",
+        ]
+    )
     assert code == 2
     assert "static trial" in capsys.readouterr().err and not (imported / "out").exists()
 
@@ -87,8 +101,18 @@ def test_the_fixtures_up_axis_is_checked():
 
 
 def test_manifest_body_fields_are_validated():
-    raw = {"subjects": [{"name": "p", "role": "person", "stature_m": 1.7, "mass_kg": 60,
-                         "segment_lengths": {"upper_arm": 0.31, "forearm_left": 0.25}}], "static": "s.mcap"}
+    raw = {
+        "subjects": [
+            {
+                "name": "p",
+                "role": "person",
+                "stature_m": 1.7,
+                "mass_kg": 60,
+                "segment_lengths": {"upper_arm": 0.31, "forearm_left": 0.25},
+            }
+        ],
+        "static": "s.mcap",
+    }
     manifest = manifest_from_dict(raw, "m.yaml")
     assert manifest.subjects[0].segment_lengths == {"upper_arm": 0.31, "forearm_left": 0.25}
     assert manifest.static_path("/lab/logs/t.mcap") == Path("/lab/logs/s.mcap")

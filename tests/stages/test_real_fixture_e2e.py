@@ -21,8 +21,21 @@ SEGMENT = ["--set", "speed_marker=RFTP", "--set", "relative_threshold=0.02", "--
 @pytest.mark.slow
 def test_real_fixture_from_raw_csv_to_reaches(tmp_path, capsys):
     logs, ingest, ret, seg = (tmp_path / d for d in ("logs", "ingest", "retarget", "segment"))
-    assert main(["import", str(FIXTURE / "ADL001"), "-o", str(logs), "--up", "z",
-                 "--participants", str(FIXTURE / "participants.csv")]) == 0
+    assert (
+        main(
+            [
+                "import",
+                str(FIXTURE / "ADL001"),
+                "-o",
+                str(logs),
+                "--up",
+                "z",
+                "--participants",
+                str(FIXTURE / "participants.csv"),
+            ]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     assert "ADL001 (person, ue_adl)" in printed and "left out 4 CSV files that are not Nexus exports" in printed
     assert sorted(p.stem for p in logs.glob("*.mcap")) == TAKES and (logs / "static" / "ADL001_static.mcap").is_file()

@@ -27,20 +27,51 @@ def _run_dir(tmp_path: Path, learned: np.ndarray, truth_b: dict | None = None) -
     run = tmp_path / "run"
     for stage in ("ingest", "learn", "evaluate"):
         (run / stage).mkdir(parents=True)
-    (run / "ingest" / "ingest_report.json").write_text(json.dumps({"logs": [{"log": str(logs / "t1.mcap")},
-                                                                            {"log": str(logs / "t2.mcap")}]}))
+    (run / "ingest" / "ingest_report.json").write_text(
+        json.dumps({"logs": [{"log": str(logs / "t1.mcap")}, {"log": str(logs / "t2.mcap")}]})
+    )
     (run / "learn" / "learn_metrics.json").write_text(json.dumps({"method": "matching", "demos_train": 7}))
-    write_table(pd.DataFrame({"feature": FEATURES, "weight": learned, "normaliser": NORMALISER,
-                              "weight_original": learned / NORMALISER, "identifiable": [True, True, True, False]}),
-                run / "learn" / "weights.parquet", contract="weights", version="1", params={}, inputs=[])
+    write_table(
+        pd.DataFrame(
+            {
+                "feature": FEATURES,
+                "weight": learned,
+                "normaliser": NORMALISER,
+                "weight_original": learned / NORMALISER,
+                "identifiable": [True, True, True, False],
+            }
+        ),
+        run / "learn" / "weights.parquet",
+        contract="weights",
+        version="1",
+        params={},
+        inputs=[],
+    )
     rows = []
     for demo in range(3):
-        for method, dtw, wrist in (("learned", 0.01 + demo, 0.02 + demo), ("uniform", 0.05 + 2 * demo, 0.1),
-                                   ("straight", 0.2, 0.3 + demo)):
-            rows.append({"demo_id": demo, "reach_id": 10 + demo, "method": method, "dtw_m": dtw,
-                         "wrist_error_m": wrist, "goal_error_m": 0.0})
-    write_table(pd.DataFrame(rows), run / "evaluate" / "evaluation.parquet", contract="evaluation", version="1",
-                params={}, inputs=[])
+        for method, dtw, wrist in (
+            ("learned", 0.01 + demo, 0.02 + demo),
+            ("uniform", 0.05 + 2 * demo, 0.1),
+            ("straight", 0.2, 0.3 + demo),
+        ):
+            rows.append(
+                {
+                    "demo_id": demo,
+                    "reach_id": 10 + demo,
+                    "method": method,
+                    "dtw_m": dtw,
+                    "wrist_error_m": wrist,
+                    "goal_error_m": 0.0,
+                }
+            )
+    write_table(
+        pd.DataFrame(rows),
+        run / "evaluate" / "evaluation.parquet",
+        contract="evaluation",
+        version="1",
+        params={},
+        inputs=[],
+    )
     return run
 
 

@@ -25,8 +25,9 @@ def inputs(tmp_path_factory):
 
 
 def _cli(inputs, out, *extra):
-    return main(["sample", str(inputs), "-o", str(out), "--set", "k=4", "--set", "chunk=2", "--set", "workers=1",
-                 *extra])
+    return main(
+        ["sample", str(inputs), "-o", str(out), "--set", "k=4", "--set", "chunk=2", "--set", "workers=1", *extra]
+    )
 
 
 def _outputs(out: Path) -> dict[str, bytes]:
@@ -43,8 +44,14 @@ def test_a_run_that_fails_after_streaming_its_features_leaves_the_old_outputs(in
 
     monkeypatch.setattr(sample_stage, "view_table", dies)
     with pytest.raises(RuntimeError):
-        sample_stage.sample(inputs / "demos.parquet", inputs / "contexts.parquet", None, tmp_path,
-                            {**sample_stage.DEFAULTS, "k": 5, "chunk": 2, "workers": 1}, progress=False)
+        sample_stage.sample(
+            inputs / "demos.parquet",
+            inputs / "contexts.parquet",
+            None,
+            tmp_path,
+            {**sample_stage.DEFAULTS, "k": 5, "chunk": 2, "workers": 1},
+            progress=False,
+        )
     assert _outputs(tmp_path) == before
 
 

@@ -51,8 +51,7 @@ class IKResult:
 
 
 @numba.njit(cache=True, nogil=True)
-def _normal_equations(q, target, weight, frame, off, joint_off, axis_index, axis_sign, is_prismatic,
-                      Rs, ps, H, g, mom):
+def _normal_equations(q, target, weight, frame, off, joint_off, axis_index, axis_sign, is_prismatic, Rs, ps, H, g, mom):
     """Fill H = Σ w JᵀJ and g = Σ w Jᵀr; return Σ w ‖r‖².
 
     Every Jacobian column is a_j × (x − o_j) (revolute) or a_j (prismatic), so the sums over markers need
@@ -122,8 +121,11 @@ def _normal_equations(q, target, weight, frame, off, joint_off, axis_index, axis
         o1 = ps[j, 1] - c1
         o2 = ps[j, 2] - c2
         # g_j = a_j · (T2 − o_j × T1)
-        g[j] = (a0 * (s[13] - (o1 * s[12] - o2 * s[11])) + a1 * (s[14] - (o2 * s[10] - o0 * s[12]))
-                + a2 * (s[15] - (o0 * s[11] - o1 * s[10])))
+        g[j] = (
+            a0 * (s[13] - (o1 * s[12] - o2 * s[11]))
+            + a1 * (s[14] - (o2 * s[10] - o0 * s[12]))
+            + a2 * (s[15] - (o0 * s[11] - o1 * s[10]))
+        )
         trS2 = s[4] + s[7] + s[9]
         # S2 a_j, and a_j · S1
         sa0 = s[4] * a0 + s[5] * a1 + s[6] * a2
@@ -202,8 +204,25 @@ def _add_prior(q, q_ref, prior_w, H, g):
 
 
 @numba.njit(cache=True, nogil=True)
-def _solve_kernel(targets, weights, q_init, restart, frame, off, joint_off, axis_index, axis_sign, is_prismatic,
-                  lower, upper, prior_w, max_iter, tol, q_out, iters_out):
+def _solve_kernel(
+    targets,
+    weights,
+    q_init,
+    restart,
+    frame,
+    off,
+    joint_off,
+    axis_index,
+    axis_sign,
+    is_prismatic,
+    lower,
+    upper,
+    prior_w,
+    max_iter,
+    tol,
+    q_out,
+    iters_out,
+):
     n = targets.shape[0]
     Rs = np.empty((NQ, 3, 3))
     ps = np.empty((NQ, 3))
@@ -233,8 +252,9 @@ def _solve_kernel(targets, weights, q_init, restart, frame, off, joint_off, axis
         anchored = not cold
         target = targets[i]
         weight = weights[i]
-        cost = _normal_equations(q, target, weight, frame, off, joint_off, axis_index, axis_sign, is_prismatic,
-                                 Rs, ps, H, g, mom) + _add_prior(q, q_ref, prior_w, H, g)
+        cost = _normal_equations(
+            q, target, weight, frame, off, joint_off, axis_index, axis_sign, is_prismatic, Rs, ps, H, g, mom
+        ) + _add_prior(q, q_ref, prior_w, H, g)
         mu = 1e-3 if cold else 1e-5
         it = 0
         while it < max_iter:
@@ -262,8 +282,22 @@ def _solve_kernel(targets, weights, q_init, restart, frame, off, joint_off, axis
                 if moved < tol:
                     break
                 # the trial point's normal equations serve the next iteration when the step is accepted
-                new_cost = _normal_equations(q_new, target, weight, frame, off, joint_off, axis_index, axis_sign,
-                                             is_prismatic, Rs, ps, H_new, g_new, mom)
+                new_cost = _normal_equations(
+                    q_new,
+                    target,
+                    weight,
+                    frame,
+                    off,
+                    joint_off,
+                    axis_index,
+                    axis_sign,
+                    is_prismatic,
+                    Rs,
+                    ps,
+                    H_new,
+                    g_new,
+                    mom,
+                )
                 new_cost += _add_prior(q_new, q_ref, prior_w, H_new, g_new)
                 if new_cost <= cost:
                     q, q_new = q_new, q
@@ -279,8 +313,9 @@ def _solve_kernel(targets, weights, q_init, restart, frame, off, joint_off, axis
                     break
                 anchored = True
                 q_ref[:] = q
-                cost = _normal_equations(q, target, weight, frame, off, joint_off, axis_index, axis_sign,
-                                         is_prismatic, Rs, ps, H, g, mom) + _add_prior(q, q_ref, prior_w, H, g)
+                cost = _normal_equations(
+                    q, target, weight, frame, off, joint_off, axis_index, axis_sign, is_prismatic, Rs, ps, H, g, mom
+                ) + _add_prior(q, q_ref, prior_w, H, g)
                 mu = 1e-5
         q_out[i] = q
         iters_out[i] = it
@@ -293,8 +328,9 @@ def wrap_yaw(q: np.ndarray) -> np.ndarray:
     return q
 
 
-def marker_rms(q: np.ndarray, body: Body, frames: np.ndarray, offsets: np.ndarray, targets: np.ndarray,
-               weights: np.ndarray) -> np.ndarray:
+def marker_rms(
+    q: np.ndarray, body: Body, frames: np.ndarray, offsets: np.ndarray, targets: np.ndarray, weights: np.ndarray
+) -> np.ndarray:
     """Per-frame RMS distance (m) between model and measured markers over the markers with weight > 0."""
     err = np.linalg.norm(frame_points(q, body, frames, offsets) - np.nan_to_num(targets), axis=-1)
     seen = weights > 0
@@ -316,8 +352,14 @@ def _kabsch(local: np.ndarray, world: np.ndarray, w: np.ndarray) -> tuple[np.nda
     return R, cw - np.einsum("nij,nj->ni", R, cl)
 
 
-def initial_guess(targets: np.ndarray, weights: np.ndarray, body: Body, frames: np.ndarray, offsets: np.ndarray,
-                  q_rest: np.ndarray = REST) -> np.ndarray:
+def initial_guess(
+    targets: np.ndarray,
+    weights: np.ndarray,
+    body: Body,
+    frames: np.ndarray,
+    offsets: np.ndarray,
+    q_rest: np.ndarray = REST,
+) -> np.ndarray:
     """An analytic first guess per frame: the pelvis pose, then the torso, by a rigid fit of their markers.
 
     The pelvis and the thorax are each rigid; their markers' positions in the pelvis frame at the rest torso
@@ -365,15 +407,19 @@ def initial_guess(targets: np.ndarray, weights: np.ndarray, body: Body, frames: 
 
 
 #: other arm postures to restart from when a frame converges badly: forward, sideways and overhead reaches.
-_ARM_SEEDS = np.deg2rad(np.array([
-    [90.0, 10.0, 0.0, 60.0],
-    [30.0, 60.0, 0.0, 90.0],
-    [150.0, 20.0, 0.0, 20.0],
-    [60.0, 20.0, 60.0, 100.0],
-    [60.0, 20.0, -60.0, 100.0],
-    [140.0, 75.0, -75.0, 40.0],
-    [120.0, 75.0, 50.0, 20.0],
-]))
+_ARM_SEEDS = np.deg2rad(
+    np.array(
+        [
+            [90.0, 10.0, 0.0, 60.0],
+            [30.0, 60.0, 0.0, 90.0],
+            [150.0, 20.0, 0.0, 20.0],
+            [60.0, 20.0, 60.0, 100.0],
+            [60.0, 20.0, -60.0, 100.0],
+            [140.0, 75.0, -75.0, 40.0],
+            [120.0, 75.0, 50.0, 20.0],
+        ]
+    )
+)
 
 
 def _run_chunks(targets, weights, q_init, restart, frames, offsets, body, prior_w, params, lower, upper):
@@ -381,9 +427,19 @@ def _run_chunks(targets, weights, q_init, restart, frames, offsets, body, prior_
     q_out = np.empty((n, NQ))
     iters = np.empty(n, dtype=np.int64)
     bounds = list(range(0, n, params.chunk_frames)) + [n]
-    args = (np.ascontiguousarray(frames, dtype=np.int64), np.ascontiguousarray(offsets, dtype=np.float64),
-            joint_offsets(body), _AXIS_INDEX, _AXIS_SIGN, _IS_PRISMATIC, lower, upper, prior_w,
-            params.max_iterations, params.tolerance)
+    args = (
+        np.ascontiguousarray(frames, dtype=np.int64),
+        np.ascontiguousarray(offsets, dtype=np.float64),
+        joint_offsets(body),
+        _AXIS_INDEX,
+        _AXIS_SIGN,
+        _IS_PRISMATIC,
+        lower,
+        upper,
+        prior_w,
+        params.max_iterations,
+        params.tolerance,
+    )
 
     def solve(a: int, b: int) -> None:
         _solve_kernel(targets[a:b], weights[a:b], q_init[a:b], restart[a:b], *args, q_out[a:b], iters[a:b])
@@ -406,9 +462,17 @@ def held_bounds(held: np.ndarray | None, q_rest: np.ndarray) -> tuple[np.ndarray
     return lower, upper
 
 
-def solve_ik(targets: np.ndarray, weights: np.ndarray, body: Body, frames: np.ndarray, offsets: np.ndarray,
-             q_init: np.ndarray | None = None, params: IKParams = IKParams(),
-             q_rest: np.ndarray = REST, held: np.ndarray | None = None) -> IKResult:
+def solve_ik(
+    targets: np.ndarray,
+    weights: np.ndarray,
+    body: Body,
+    frames: np.ndarray,
+    offsets: np.ndarray,
+    q_init: np.ndarray | None = None,
+    params: IKParams = IKParams(),
+    q_rest: np.ndarray = REST,
+    held: np.ndarray | None = None,
+) -> IKResult:
     """Solve every frame: targets (n, M, 3) with NaN where missing, weights (n, M) or (M,), markers on
     joint frames ``frames`` (M,) at local ``offsets`` (M, 3). ``q_init`` defaults to :func:`initial_guess`.
 
@@ -425,7 +489,7 @@ def solve_ik(targets: np.ndarray, weights: np.ndarray, body: Body, frames: np.nd
     restart = np.full(n, not params.warm_start)
     restart[0] = True
     restart[1:] |= (w[:-1] > 0).sum(axis=1) < 3  # nothing to warm-start from
-    restart[::params.chunk_frames] = True
+    restart[:: params.chunk_frames] = True
     if q_init is None:
         q_init = np.zeros((n, NQ))
         cold = np.flatnonzero(restart)
@@ -439,10 +503,10 @@ def solve_ik(targets: np.ndarray, weights: np.ndarray, body: Body, frames: np.nd
     if bad.size:
         missing_guess = bad[~restart[bad]]
         q_init = q_init.copy()
-        q_init[missing_guess] = np.clip(initial_guess(targets[missing_guess], w[missing_guess], body, frames, offsets,
-                                                      q_rest), lower, upper)
-        q, rms, iters = _restart(q, rms, iters, bad, x, w, q_init, frames, offsets, body, prior_w, params,
-                                 lower, upper)
+        q_init[missing_guess] = np.clip(
+            initial_guess(targets[missing_guess], w[missing_guess], body, frames, offsets, q_rest), lower, upper
+        )
+        q, rms, iters = _restart(q, rms, iters, bad, x, w, q_init, frames, offsets, body, prior_w, params, lower, upper)
     return IKResult(q=wrap_yaw(q), rms=rms, iterations=iters)
 
 
@@ -455,8 +519,9 @@ def _restart(q, rms, iters, bad, x, w, q_init, frames, offsets, body, prior_w, p
         start[:, 9:13] = seed
         start[:, 13:] = 0.0
         start = np.clip(start, lower, upper)
-        q_try, it_try = _run_chunks(x[bad], w[bad], start, np.ones(bad.size, bool), frames, offsets, body,
-                                    prior_w, single, lower, upper)
+        q_try, it_try = _run_chunks(
+            x[bad], w[bad], start, np.ones(bad.size, bool), frames, offsets, body, prior_w, single, lower, upper
+        )
         rms_try = marker_rms(q_try, body, frames, offsets, x[bad], w[bad])
         better = rms_try < rms[bad]
         q[bad[better]], rms[bad[better]], iters[bad[better]] = q_try[better], rms_try[better], it_try[better]

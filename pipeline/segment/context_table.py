@@ -128,6 +128,7 @@ def contexts_by_demo(contexts: pd.DataFrame, source: str) -> dict[int, Context]:
         if passive_body is None or not np.isfinite(passive_q).all():
             out[int(row["demo_id"])] = Context.without_partner(objects, active_body)
             continue
-        out[int(row["demo_id"])] = Context(passive_q=passive_q, objects=objects, active_body=active_body,
-                                           passive_body=passive_body)
+        out[int(row["demo_id"])] = Context(
+            passive_q=passive_q, objects=objects, active_body=active_body, passive_body=passive_body
+        )
     return out

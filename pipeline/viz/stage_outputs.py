@@ -129,13 +129,16 @@ def _provenance(path: Path) -> str:
     line = f"- `{path.name}`: {rows} rows"
     if METADATA_KEY in meta:
         prov = json.loads(meta[METADATA_KEY])
-        line += (f", contract {prov.get('contract')} v{prov.get('version')}, params {prov.get('params_sha256', '')[:12]}"
-                 f", package {prov.get('package_version')}")
+        line += (
+            f", contract {prov.get('contract')} v{prov.get('version')}, params {prov.get('params_sha256', '')[:12]}"
+            f", package {prov.get('package_version')}"
+        )
     return line
 
 
-def log_stage_dir(rec: rr.RecordingStream, directory: str | os.PathLike,
-                  context: Iterable[str | os.PathLike] = ()) -> Contents:
+def log_stage_dir(
+    rec: rr.RecordingStream, directory: str | os.PathLike, context: Iterable[str | os.PathLike] = ()
+) -> Contents:
     """Log every known table under ``directory`` to ``rec`` and return what was logged (for the blueprint).
 
     Tables of the :data:`CONTEXT_KINDS` under the ``context`` folders (other stages' outputs) are not drawn,
@@ -194,12 +197,14 @@ def log_stage_dir(rec: rr.RecordingStream, directory: str | os.PathLike,
     sections = {"tables": "\n".join(_provenance(p) for p in found.values()) or "(none)"}
     if lookup.keys() - found.keys():
         sections["looked up in other stages' outputs"] = "\n".join(
-            f"- {kind}: `{lookup[kind]}`" for kind in sorted(lookup.keys() - found.keys()))
+            f"- {kind}: `{lookup[kind]}`" for kind in sorted(lookup.keys() - found.keys())
+        )
     if "subjects" in found:
         sections["subjects (segment lengths, m)"] = log.subjects_markdown(get("subjects"))
     if unknown:
-        sections["not shown"] = "\n".join(f"- `{p.name}`: columns {', '.join(pq.read_schema(p).names[:8])}"
-                                          for p in unknown)
+        sections["not shown"] = "\n".join(
+            f"- `{p.name}`: columns {', '.join(pq.read_schema(p).names[:8])}" for p in unknown
+        )
     for path in jsons:
         try:
             metrics = json.loads(path.read_text())
@@ -214,8 +219,9 @@ def log_stage_dir(rec: rr.RecordingStream, directory: str | os.PathLike,
     return contents
 
 
-def save_stage_rrd(directory: str | os.PathLike, path: str | os.PathLike,
-                   context: Iterable[str | os.PathLike] = ()) -> Path:
+def save_stage_rrd(
+    directory: str | os.PathLike, path: str | os.PathLike, context: Iterable[str | os.PathLike] = ()
+) -> Path:
     """Write an ``.rrd`` of ``directory``'s stage output (atomically) with its blueprint; return the path.
     ``context``: other stages' folders to look segment lengths, contexts, weights and features up in."""
     path = Path(path)

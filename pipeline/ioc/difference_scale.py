@@ -13,8 +13,9 @@ import numpy as np
 from pipeline.errors import InputError
 
 
-def difference_normaliser(delta_phi: np.ndarray, *, magnitude: np.ndarray | None = None,
-                          rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
+def difference_normaliser(
+    delta_phi: np.ndarray, *, magnitude: np.ndarray | None = None, rtol: float = 1e-12
+) -> tuple[np.ndarray, np.ndarray]:
     """Spread n_f = sqrt(mean_{d,k} ΔΦ_{d,k,f}²) of each feature's differences, and which features change.
 
     The root mean square (not the standard deviation) is used so that a feature shifted by the same amount
