@@ -1,0 +1,106 @@
+"""Predicting held-out reaches while they happen: every method at every prediction time, and its errors.
+
+For each reach (N waypoints δt apart, its goal the demonstrated end q_{N−1}), at the waypoints i nearest to
+every ``every_s`` seconds of observed motion (``receding.prediction_waypoints``), the state is estimated from
+the observed prefix q_0 … q_i (``receding.current_state``) and the rest i … N − 1 is predicted by:
+
+* the cost-based methods, replanned from the state (``receding.replan_rest``): ``learned`` and the weight
+  baselines of ``evaluate`` (``pipeline.planning.baselines.weight_baselines``: ``uniform``, ``distance``,
+  ``zero`` = minimum joint acceleration, ``smoothness_only``), each warm-started from its previous replan;
+* ``constant_velocity`` and ``min_jerk`` (to the goal from the state), ``extrapolation``.
+
+The time left to the goal is the demonstrated one, like the goal itself (a known-goal prediction).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pipeline.planning.baselines import weight_baselines
+from pipeline.prediction.extrapolation import constant_velocity, min_jerk_from_state
+from pipeline.prediction.receding import current_state, prediction_waypoints, replan_rest
+from pipeline.prediction.scoring import prediction_errors
+
+#: each cost-based method's random stream index, as ``evaluate``'s (a method's replans draw from their own)
+STREAMS = {"learned": 0, "uniform": 1, "distance": 2, "zero": 3, "smoothness_only": 4}
+EXTRAPOLATIONS = ("constant_velocity", "min_jerk")
+METHODS: tuple[str, ...] = (*STREAMS, *EXTRAPOLATIONS)
+
+
+@dataclass
+class Forecasts:
+    """``rows``: one dict per reach, prediction time and method (demo_id, reach_id, method, i, time_ns,
+    observed_fraction, horizon_s, n_waypoints, the errors of ``scoring.prediction_errors``);
+    ``paths``: (demo_id, i, method) → predicted rest ``(N − i, 15)``."""
+
+    rows: list[dict] = field(default_factory=list)
+    paths: dict[tuple[int, int, str], np.ndarray] = field(default_factory=dict)
+
+
+def forecast_reaches(
+    ids: np.ndarray,
+    reaches: np.ndarray,
+    q: np.ndarray,
+    time_ns: np.ndarray,
+    dt: np.ndarray,
+    contexts: list,
+    learned: np.ndarray,
+    identifiable: np.ndarray,
+    normaliser: np.ndarray,
+    params: dict,
+    progress: Callable[[int], None] | None = None,
+) -> Forecasts:
+    """Predict reaches ``q`` (R, N, 15) with ids ``ids`` (R,), reach ids ``reaches`` (R,), waypoint times
+    ``time_ns`` (R, N), steps ``dt`` (R,) and contexts (R,) by ``params["methods"]`` (of METHODS);
+    ``learned``, ``identifiable``, ``normaliser`` (34,) from the weights table; ``params``: the planner's,
+    ``seed``, ``every_s`` and ``state_window_s``. ``progress`` is called with 1 after each reach."""
+    methods = list(params["methods"])
+    unknown = sorted(set(methods) - set(METHODS))
+    if unknown:
+        raise ValueError(f"unknown prediction methods {unknown}; known: {list(METHODS)}")
+    weights = {"learned": np.asarray(learned, dtype=float), **weight_baselines(learned, identifiable)}
+    out = Forecasts()
+    for demo_id, reach_id, demo, stamps, step, ctx in zip(ids, reaches, q, time_ns, dt, contexts):
+        step = float(step)
+        n = len(demo)
+        window = max(2, int(round(float(params["state_window_s"]) / step)) + 1)
+        warm: dict[str, np.ndarray] = {}
+        rngs = {m: np.random.default_rng([int(params["seed"]), int(demo_id), s]) for m, s in STREAMS.items()}
+        for i in prediction_waypoints(n, step, float(params["every_s"])):
+            state = current_state(demo[: i + 1], step, window)
+            actual = demo[i:]
+            for method in methods:
+                if method == "constant_velocity":
+                    path = constant_velocity(state.q, state.v, n - i, step)
+                elif method == "min_jerk":
+                    path = min_jerk_from_state(state.q, state.v, demo[-1], n - i, step)
+                else:
+                    previous = warm.get(method)
+                    guess = None if previous is None else previous[len(previous) - (n - i) :]
+                    path = replan_rest(
+                        state, demo[-1], n - i, weights[method], normaliser, ctx, step, params, rngs[method], guess
+                    )
+                    warm[method] = path
+                out.paths[(int(demo_id), int(i), method)] = path
+                out.rows.append(
+                    {
+                        "demo_id": int(demo_id),
+                        "reach_id": int(reach_id),
+                        "method": method,
+                        "i": int(i),
+                        "time_ns": int(stamps[i]),
+                        "observed_fraction": i / (n - 1),
+                        "horizon_s": (n - 1 - i) * step,
+                        "n_waypoints": n - i,
+                        **prediction_errors(path, actual, step, ctx.active_body),
+                    }
+                )
+        if progress is not None:
+            progress(1)
+    return out
+
+
+__all__ = ["EXTRAPOLATIONS", "METHODS", "STREAMS", "Forecasts", "forecast_reaches"]
