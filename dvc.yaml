@@ -296,6 +296,63 @@ stages:
           x: method
           y: dtw_m
 
+  predict:
+    cmd: mocap-ioc predict ${out}/segment ${out}/learn -o ${out}/predict --params params.yaml
+    deps:
+      - ${out}/segment/demos.parquet
+      - ${out}/segment/contexts.parquet
+      - ${out}/learn/weights.parquet
+      - ${out}/learn/learn_metrics.json
+      - pipeline/__init__.py
+      - pipeline/cli.py
+      - pipeline/errors.py
+      - pipeline/evaluation/__init__.py
+      - pipeline/evaluation/dtw.py
+      - pipeline/evaluation/metrics.py
+      - pipeline/features/__init__.py
+      - pipeline/features/context.py
+      - pipeline/features/distance.py
+      - pipeline/features/effort.py
+      - pipeline/features/kernel.py
+      - pipeline/features/smoothness.py
+      - pipeline/features/visibility.py
+      - pipeline/human/__init__.py
+      - pipeline/human/body.py
+      - pipeline/human/joints.py
+      - pipeline/human/kinematics.py
+      - pipeline/human/mirror.py
+      - pipeline/human/reach_goal.py
+      - pipeline/io/__init__.py
+      - pipeline/io/inputs.py
+      - pipeline/io/msgdefs.py
+      - pipeline/io/params_spec.py
+      - pipeline/io/prediction_mcap.py
+      - pipeline/io/store.py
+      - pipeline/io/yaml_safe.py
+      - pipeline/planning
+      - pipeline/prediction
+      - pipeline/segment/__init__.py
+      - pipeline/segment/context_table.py
+      - pipeline/segment/detection.py
+      - pipeline/segment/receding.py
+      - pipeline/segment/settings.py
+      - pipeline/segment/tables.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/params.py
+      - pipeline/stages/predict.py
+    params:
+      - predict
+    outs:
+      - ${out}/predict/predictions.parquet
+      - ${out}/predict/prediction_paths.parquet
+      - ${out}/predict/predict_metrics.json
+      - ${out}/predict/predictions.mcap
+    plots:
+      - ${out}/predict/predict_plot.csv:
+          cache: false
+          x: fraction
+          y: learned
+
   ingest_recording:
     cmd: mocap-ioc view ${out}/ingest --save ${out}/ingest.rrd
     deps:

@@ -26,6 +26,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "sample": ("pipeline.stages.sample", "demos + contexts -> features of demos and their perturbations"),
     "learn": ("pipeline.stages.learn", "features -> weights (trajectory matching, or PI-IRL)"),
     "evaluate": ("pipeline.stages.evaluate", "plan held-out reaches with the learned cost, compare with people"),
+    "predict": ("pipeline.stages.predict", "predict held-out reaches while they happen: replan every 0.1 s, baselines"),
     "report": ("pipeline.stages.report", "print a run's result: median errors per method, cosine to the truth"),
     "export": ("pipeline.stages.export", "learn output -> cost.yaml (and body.urdf) that pipeline.Cost loads"),
     "run": ("pipeline.stages.run", "run every stage in-process, without DVC"),

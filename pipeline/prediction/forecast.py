@@ -21,18 +21,14 @@ import numpy as np
 
 from pipeline.planning.baselines import weight_baselines
 from pipeline.prediction.extrapolation import constant_velocity, min_jerk_from_state
+from pipeline.prediction.methods import METHODS, STREAMS
 from pipeline.prediction.receding import current_state, prediction_waypoints, replan_rest
 from pipeline.prediction.scoring import prediction_errors
-
-#: each cost-based method's random stream index, as ``evaluate``'s (a method's replans draw from their own)
-STREAMS = {"learned": 0, "uniform": 1, "distance": 2, "zero": 3, "smoothness_only": 4}
-EXTRAPOLATIONS = ("constant_velocity", "min_jerk")
-METHODS: tuple[str, ...] = (*STREAMS, *EXTRAPOLATIONS)
 
 
 @dataclass
 class Forecasts:
-    """``rows``: one dict per reach, prediction time and method (demo_id, reach_id, method, i, time_ns,
+    """``rows``: one dict per reach, prediction time and method (demo_id, reach_id, method, i_observed, time_ns,
     observed_fraction, horizon_s, n_waypoints, the errors of ``scoring.prediction_errors``);
     ``paths``: (demo_id, i, method) → predicted rest ``(N − i, 15)``."""
 
@@ -54,10 +50,12 @@ def forecast_reaches(
     progress: Callable[[int], None] | None = None,
 ) -> Forecasts:
     """Predict reaches ``q`` (R, N, 15) with ids ``ids`` (R,), reach ids ``reaches`` (R,), waypoint times
-    ``time_ns`` (R, N), steps ``dt`` (R,) and contexts (R,) by ``params["methods"]`` (of METHODS);
+    ``time_ns`` (R, N), steps ``dt`` (R,) and contexts (R,) by ``params["methods"]`` (of METHODS; a list or
+    comma-separated);
     ``learned``, ``identifiable``, ``normaliser`` (34,) from the weights table; ``params``: the planner's,
     ``seed``, ``every_s`` and ``state_window_s``. ``progress`` is called with 1 after each reach."""
-    methods = list(params["methods"])
+    methods = params["methods"]
+    methods = [m.strip() for m in methods.split(",")] if isinstance(methods, str) else list(methods)
     unknown = sorted(set(methods) - set(METHODS))
     if unknown:
         raise ValueError(f"unknown prediction methods {unknown}; known: {list(METHODS)}")
@@ -90,7 +88,7 @@ def forecast_reaches(
                         "demo_id": int(demo_id),
                         "reach_id": int(reach_id),
                         "method": method,
-                        "i": int(i),
+                        "i_observed": int(i),
                         "time_ns": int(stamps[i]),
                         "observed_fraction": i / (n - 1),
                         "horizon_s": (n - 1 - i) * step,
@@ -103,4 +101,4 @@ def forecast_reaches(
     return out
 
 
-__all__ = ["EXTRAPOLATIONS", "METHODS", "STREAMS", "Forecasts", "forecast_reaches"]
+__all__ = ["Forecasts", "forecast_reaches"]

@@ -16,7 +16,7 @@ def _stage_defaults(section: str) -> dict:
     return importlib.import_module(f"pipeline.stages.{section}").DEFAULTS
 
 
-@pytest.mark.parametrize("section", ["retarget", "segment", "sample", "evaluate"])
+@pytest.mark.parametrize("section", ["retarget", "segment", "sample", "evaluate", "predict"])
 def test_each_spec_states_the_stages_keys_and_defaults(section):
     assert params_spec.defaults(section) == _stage_defaults(section)
 

@@ -1,0 +1,25 @@
+# The names prediction/__init__.py exports, for type checkers and for lazy_loader, which loads each
+# submodule on first use so that importing one does not import its siblings.
+from .extrapolation import constant_velocity, min_jerk_from_state
+from .forecast import Forecasts, forecast_reaches
+from .methods import EXTRAPOLATIONS, METHODS, STREAMS
+from .receding import PREFIX, State, current_state, prediction_waypoints, replan_rest
+from .scoring import HORIZONS_S, horizon_column, prediction_errors
+
+__all__ = [
+    "EXTRAPOLATIONS",
+    "HORIZONS_S",
+    "METHODS",
+    "PREFIX",
+    "STREAMS",
+    "Forecasts",
+    "State",
+    "constant_velocity",
+    "current_state",
+    "forecast_reaches",
+    "horizon_column",
+    "min_jerk_from_state",
+    "prediction_errors",
+    "prediction_waypoints",
+    "replan_rest",
+]
