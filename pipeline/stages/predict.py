@@ -107,6 +107,7 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
         frame.insert(0, "i", np.arange(i, i + len(path), dtype=np.int64))
         frame.insert(0, "i_observed", np.int64(i))
         frame.insert(0, "method", method)
+        frame.insert(0, "reach_id", np.int64(reach[row_of[demo_id]]))
         frame.insert(0, "demo_id", np.int64(demo_id))
         frames.append(frame)
         xyz = forward_kinematics(path, ctx[demo_id].active_body)[0][:, wrist]
@@ -117,9 +118,18 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
             (demo_id, i), {"demo_id": demo_id, "i": i, "time_ns": int(s[i]), "end_ns": int(s[-1])}
         )
         scene.setdefault("wrist", {})[method] = xyz
+    for demo_id, k in row_of.items():  # what the person did, for the recording
+        frame = pd.DataFrame(q[k], columns=list(JOINT_NAMES))
+        for name, value in (("time_ns", stamps[k]), ("i", np.arange(len(q[k]), dtype=np.int64)), ("i_observed", np.int64(0)),
+                            ("method", "human"), ("reach_id", np.int64(reach[k])), ("demo_id", np.int64(demo_id))):  # fmt: skip
+            frame.insert(0, name, value)
+        frames.append(frame)
+    paths = pd.concat(frames, ignore_index=True).sort_values(
+        ["demo_id", "i_observed", "method", "i"], ignore_index=True
+    )
     publish(
         out_dir,
-        {"predictions": table, "prediction_paths": pd.concat(frames, ignore_index=True)},
+        {"predictions": table, "prediction_paths": paths},
         {
             "predict_metrics.json": metrics,
             "predict_plot.csv": plot.reset_index(),

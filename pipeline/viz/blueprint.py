@@ -21,6 +21,7 @@ class Contents:
     reach_timelines: list[str] = field(default_factory=list)
     samples: bool = False
     evaluation: bool = False
+    prediction: bool = False
     ik: bool = False
     evaluation_metrics: bool = False
     learning_curve: bool = False
@@ -33,7 +34,16 @@ class Contents:
             reach_timelines=list(dict.fromkeys(self.reach_timelines + other.reach_timelines)),
             **{
                 k: getattr(self, k) or getattr(other, k)
-                for k in ("samples", "evaluation", "ik", "evaluation_metrics", "learning_curve", "weights", "summary")
+                for k in (
+                    "samples",
+                    "evaluation",
+                    "prediction",
+                    "ik",
+                    "evaluation_metrics",
+                    "learning_curve",
+                    "weights",
+                    "summary",
+                )
             },
         )
 
@@ -51,6 +61,8 @@ def stage_blueprint(contents: Contents) -> rrb.Blueprint:
         spatial.append(rrb.Spatial3DView(origin="/samples", name="samples by cost (demo timeline)"))
     if contents.evaluation:
         spatial.append(rrb.Spatial3DView(origin="/evaluation", name="planned vs human (demo timeline)"))
+    if contents.prediction:
+        spatial.append(rrb.Spatial3DView(origin="/prediction", name="predicted wrist paths (reach_<id> timeline)"))
 
     side: list[rrb.View | rrb.Container] = []
     if contents.ik:

@@ -24,6 +24,7 @@ from pipeline.human.joints import JOINT_NAMES
 from pipeline.io.store import METADATA_KEY
 from pipeline.viz import log
 from pipeline.viz.blueprint import Contents, stage_blueprint
+from pipeline.viz.prediction_log import log_prediction_paths
 
 APPLICATION_ID = "mocap-ioc"
 
@@ -37,6 +38,8 @@ KINDS: tuple[tuple[str, frozenset[str]], ...] = (
     ("contexts", frozenset({"demo_id", *(f"passive_{j}" for j in JOINT_NAMES)})),
     ("reaches", frozenset({"reach_id", "take", "active"})),
     ("samples", frozenset({"demo_id", "sample", "i", *JOINT_NAMES})),
+    ("prediction_paths", frozenset({"demo_id", "method", "i_observed", "i"})),
+    ("predictions", frozenset({"demo_id", "method", "i_observed"})),
     ("evaluation_paths", frozenset({"demo_id", "method", "i"})),
     ("evaluation", frozenset({"demo_id", "method"})),
     ("weights", frozenset({"feature", "weight"})),
@@ -183,6 +186,9 @@ def log_stage_dir(
     for kind, step in steps:
         if kind in found:
             step()
+    if "prediction_paths" in found:
+        contents.reach_timelines = log_prediction_paths(rec, get("prediction_paths"), get("contexts"))
+        contents.prediction = True
     if "reaches" in found:
         contents.reach_timelines = log.log_reaches(rec, get("reaches"), get("demos"), get("contexts"), get("subjects"))
         roots.append("/reach")
@@ -192,7 +198,15 @@ def log_stage_dir(
     contents.evaluation_metrics = "evaluation" in found
     contents.weights = "weights" in found
     contents.learning_curve = "learning_curve" in found
-    roots += [r for r, on in (("/samples", contents.samples), ("/evaluation", contents.evaluation)) if on]
+    roots += [
+        r
+        for r, on in (
+            ("/samples", contents.samples),
+            ("/evaluation", contents.evaluation),
+            ("/prediction", contents.prediction),
+        )
+        if on
+    ]
 
     sections = {"tables": "\n".join(_provenance(p) for p in found.values()) or "(none)"}
     if lookup.keys() - found.keys():
