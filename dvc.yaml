@@ -479,6 +479,27 @@ stages:
     outs:
       - ${out}/evaluate.rrd
 
+  predict_recording:
+    cmd: mocap-ioc view ${out}/predict --with ${out}/segment --save ${out}/predict.rrd
+    deps:
+      - ${out}/predict/predictions.parquet
+      - ${out}/predict/prediction_paths.parquet
+      - ${out}/predict/predict_metrics.json
+      - ${out}/segment/contexts.parquet
+      - pipeline/__init__.py
+      - pipeline/cli.py
+      - pipeline/errors.py
+      - pipeline/human/__init__.py
+      - pipeline/human/body.py
+      - pipeline/human/joints.py
+      - pipeline/human/kinematics.py
+      - pipeline/io/__init__.py
+      - pipeline/io/inputs.py
+      - pipeline/io/store.py
+      - pipeline/viz
+    outs:
+      - ${out}/predict.rrd
+
   report:
     cmd: mocap-ioc report ${out} --metrics ${out}/report/metrics.json
     deps:
