@@ -301,6 +301,7 @@ stages:
     deps:
       - ${out}/segment/demos.parquet
       - ${out}/segment/contexts.parquet
+      - ${out}/segment/reaches.parquet
       - ${out}/learn/weights.parquet
       - ${out}/learn/learn_metrics.json
       - pipeline/__init__.py

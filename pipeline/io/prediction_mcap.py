@@ -1,12 +1,14 @@
 """Predictions as MCAP on Foxglove's schemas (JSON Schema + JSON messages), to open beside the original log.
 
 Per prediction time t (log time = ``start_ns`` + the prediction's ``time_ns``, the clock of the log it came
-from) the predicted wrist paths go out as:
+from) the predicted wrist paths of a reach of take T go out as:
 
-- ``/prediction/wrist``: one ``foxglove.SceneUpdate`` whose entities are one line strip per method (id
+- ``/T/prediction/wrist``: one ``foxglove.SceneUpdate`` whose entities are one line strip per method (id
   ``<method>/<demo_id>/<i>``, a colour per method). Each stays until the reach's demonstrated end (its
   ``lifetime``), so over a reach the predicted paths fan out from the wrist as it moves;
-- ``/prediction/<method>/wrist``: the same path as ``foxglove.PosesInFrame`` (positions, identity rotations).
+- ``/T/prediction/<method>/wrist``: the same path as ``foxglove.PosesInFrame`` (positions, identity rotations).
+
+A take's topics sit beside that take's log (times of different takes overlap: each counts from its own start).
 
 Frame ``world``, metres, as the log's. A left-arm reach (planned mirrored, y → −y) is mirrored back.
 """
@@ -23,7 +25,6 @@ from mcap.writer import CompressionType, Writer
 from pipeline.io.msgdefs import JSON_SCHEMAS, json_schema
 
 FRAME = "world"
-SCENE_TOPIC = "/prediction/wrist"
 
 _TIME = JSON_SCHEMAS["foxglove.PosesInFrame"]["properties"]["timestamp"]
 _DURATION = {
@@ -91,8 +92,8 @@ def _points(xyz: np.ndarray) -> list[dict]:
 
 
 def predictions_mcap(predictions: list[dict], methods: list[str], start_ns: int = 0) -> bytes:
-    """The MCAP file (bytes) of ``predictions``: dicts with ``time_ns`` (the prediction time, ns since the log
-    start), ``end_ns`` (the reach's end), ``demo_id``, ``i`` and ``wrist`` (method → predicted wrist path
+    """The MCAP file (bytes) of ``predictions``: dicts with ``take``, ``time_ns`` (the prediction time, ns since
+    the take's log start), ``end_ns`` (the reach's end), ``demo_id``, ``i`` and ``wrist`` (method → predicted wrist path
     (n, 3) in the world frame, already mirrored back), in time order; ``methods`` fixes the colours."""
     colour = {m: _PALETTE[k % len(_PALETTE)] for k, m in enumerate(methods)}
     buffer = io.BytesIO()
@@ -104,8 +105,13 @@ def predictions_mcap(predictions: list[dict], methods: list[str], start_ns: int 
     poses = writer.register_schema(
         "foxglove.PosesInFrame", SchemaEncoding.JSONSchema, json_schema("foxglove.PosesInFrame")
     )
-    scene_channel = writer.register_channel(SCENE_TOPIC, MessageEncoding.JSON, scene)
-    pose_channels = {m: writer.register_channel(f"/prediction/{m}/wrist", MessageEncoding.JSON, poses) for m in methods}
+    channels: dict[str, int] = {}
+
+    def channel(topic: str, schema: int) -> int:
+        if topic not in channels:
+            channels[topic] = writer.register_channel(topic, MessageEncoding.JSON, schema)
+        return channels[topic]
+
     for p in sorted(predictions, key=lambda p: (p["time_ns"], p["demo_id"])):
         t = int(start_ns + p["time_ns"])
         entities = []
@@ -135,11 +141,17 @@ def predictions_mcap(predictions: list[dict], methods: list[str], start_ns: int 
             entities.append(entity)
             message = {"timestamp": _stamp(t), "frame_id": FRAME, "poses": [
                 {"position": q, "orientation": _IDENTITY["orientation"]} for q in _points(wrist)]}  # fmt: skip
-            writer.add_message(pose_channels[method], log_time=t, publish_time=t, data=json.dumps(message).encode())
+            pose_channel = channel(f"/{p['take']}/prediction/{method}/wrist", poses)
+            writer.add_message(pose_channel, log_time=t, publish_time=t, data=json.dumps(message).encode())
         update = {"deletions": [], "entities": entities}
-        writer.add_message(scene_channel, log_time=t, publish_time=t, data=json.dumps(update).encode())
+        writer.add_message(
+            channel(f"/{p['take']}/prediction/wrist", scene),
+            log_time=t,
+            publish_time=t,
+            data=json.dumps(update).encode(),
+        )
     writer.finish()
     return buffer.getvalue()
 
 
-__all__ = ["SCENE_TOPIC", "SCENE_UPDATE_SCHEMA", "predictions_mcap"]
+__all__ = ["SCENE_UPDATE_SCHEMA", "predictions_mcap"]

@@ -43,8 +43,9 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
     from pipeline.segment.tables import demo_arrays
 
     demos_path, contexts_path = segment_dir / "demos.parquet", segment_dir / "contexts.parquet"
+    reaches_path = segment_dir / "reaches.parquet"
     weights_path, metrics_path = learn_dir / "weights.parquet", learn_dir / "learn_metrics.json"
-    for p in (demos_path, contexts_path, weights_path, metrics_path):
+    for p in (demos_path, contexts_path, reaches_path, weights_path, metrics_path):
         if not p.exists():
             raise InputError(f"{p}: not found")
     demos = read_table(demos_path).to_pandas()
@@ -58,6 +59,8 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
     stamps = demos["time_ns"].to_numpy(dtype=np.int64).reshape(len(ids), -1)
     contexts = read_table(contexts_path).to_pandas()
     ctx = contexts_by_demo(contexts, str(contexts_path))
+    reaches = read_table(reaches_path).to_pandas()
+    take_of = dict(zip(reaches["reach_id"].astype(int), reaches["take"].astype(str)))
     mirrored = dict(zip(contexts["demo_id"].astype(int), contexts["mirrored"].astype(bool)))
     keep = [i for i, d in enumerate(ids) if ctx.get(int(d)) is not None][: int(params["max_reaches"])]
     weights = read_table(weights_path, contract="weights").to_pandas().set_index("feature").loc[list(FEATURE_NAMES)]
@@ -114,8 +117,9 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
         if mirrored.get(demo_id, False):
             xyz = xyz * np.array([1.0, -1.0, 1.0])  # back from the mirrored model world
         s = stamps[row_of[demo_id]]
+        take = take_of.get(int(reach[row_of[demo_id]]), "unknown")
         scene = scenes.setdefault(
-            (demo_id, i), {"demo_id": demo_id, "i": i, "time_ns": int(s[i]), "end_ns": int(s[-1])}
+            (demo_id, i), {"take": take, "demo_id": demo_id, "i": i, "time_ns": int(s[i]), "end_ns": int(s[-1])}
         )
         scene.setdefault("wrist", {})[method] = xyz
     for demo_id, k in row_of.items():  # what the person did, for the recording
@@ -137,7 +141,7 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
             "predictions.mcap": predictions_mcap(list(scenes.values()), methods),
         },
         params=params,
-        inputs=[demos_path, contexts_path, weights_path, metrics_path],
+        inputs=[demos_path, contexts_path, reaches_path, weights_path, metrics_path],
     )
     return metrics
 

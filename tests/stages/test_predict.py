@@ -52,6 +52,9 @@ def _segment(path, reaches=(0, 1, 2)):
     path.mkdir(parents=True)
     pd.concat(demos, ignore_index=True).to_parquet(path / "demos.parquet")
     pd.DataFrame(contexts).to_parquet(path / "contexts.parquet")
+    pd.DataFrame({"reach_id": list(reaches), "take": ["take_a", "take_a", "take_b"][: len(reaches)]}).to_parquet(
+        path / "reaches.parquet"
+    )
 
 
 def _learn(path, held=(1, 2)):
@@ -107,10 +110,11 @@ def test_the_mcap_holds_the_predicted_wrist_paths_on_foxglove_schemas(predicted)
     with open(root / "out" / "predictions.mcap", "rb") as f:
         messages = list(make_reader(f).iter_messages())
     schemas = {ch.topic: s.name for s, ch, _ in messages}
-    assert schemas["/prediction/wrist"] == "foxglove.SceneUpdate"
-    assert schemas["/prediction/learned/wrist"] == "foxglove.PosesInFrame"
-    scenes = [(m.log_time, json.loads(m.data)) for _, ch, m in messages if ch.topic == "/prediction/wrist"]
-    assert len(scenes) == metrics["predictions"]
+    assert schemas["/take_a/prediction/wrist"] == schemas["/take_b/prediction/wrist"] == "foxglove.SceneUpdate"
+    assert schemas["/take_b/prediction/learned/wrist"] == "foxglove.PosesInFrame"
+    topics = ("/take_a/prediction/wrist", "/take_b/prediction/wrist")
+    assert sum(ch.topic in topics for _, ch, _ in messages) == metrics["predictions"]
+    scenes = [(m.log_time, json.loads(m.data)) for _, ch, m in messages if ch.topic == "/take_b/prediction/wrist"]
     assert [t for t, _ in scenes] == sorted(t for t, _ in scenes)
     paths = read_table(root / "out" / "prediction_paths.parquet").to_pandas()
     t, scene = scenes[-1]
