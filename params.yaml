@@ -37,8 +37,8 @@ evaluate:
 predict:
   seed: 0
   every_s: 0.1         # replan every 0.1 s of observed motion (10 Hz)
-  state_window_s: 0.05 # the current position and velocity: a quadratic fit to the last 0.05 s observed
+  state_window_s: 0.2  # the current position and velocity: a quadratic fit to the last 0.2 s observed
   methods: learned,uniform,distance,zero,smoothness_only,constant_velocity,min_jerk
-  stomp_iterations: 20 # per replan, warm-started from the previous one: ~30 ms CPU (benchmarks/bench_replan.py)
-  polish_iterations: 0 # polish made a replan 7x slower and its prediction no better on the fixtures
+  stomp_iterations: 20 # per replan, warm-started from the previous one; with 5 polish iterations ~75 ms CPU
+  polish_iterations: 5 # (benchmarks/bench_replan.py); 10 predicted a little better (0.28 cm) but took ~120 ms
   max_reaches: 50

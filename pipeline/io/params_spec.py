@@ -225,14 +225,14 @@ class PredictParams(_Section):
     section = "predict"
     seed: int = spec(0, int, lo=0)
     every_s: float = spec(0.1, float, lo=0, lo_open=True, hi=10)
-    state_window_s: float = spec(0.05, float, lo=0, hi=1)
+    state_window_s: float = spec(0.2, float, lo=0, hi=1)
     # comma-separated names of pipeline.prediction.methods.METHODS, checked by the stage
     methods: str = spec("learned,uniform,distance,zero,smoothness_only,constant_velocity,min_jerk", str)
     stomp_iterations: int = spec(20, int, lo=1, hi=100_000)
     stomp_rollouts: int = spec(15, int, lo=1, hi=10_000)
     stomp_sigma: float = spec(0.05, float, lo=0, lo_open=True, hi=10)
     control_weight: float = spec(1e-6, float, lo=0)
-    polish_iterations: int = spec(0, int, lo=0, hi=100_000)
+    polish_iterations: int = spec(5, int, lo=0, hi=100_000)
     max_reaches: int = spec(50, int, lo=1)
 
 
