@@ -1,8 +1,9 @@
-"""`mocap-ioc experiment recovery|acceptance|people`.
+"""`mocap-ioc experiment recovery|acceptance|people|goals`.
 
 recovery: Figures 2 and 3 of the paper, as CSV, PNG and a printed table. acceptance: the cosine of the
 learned to the true weights on the fixtures, input by input (``pipeline.experiments.acceptance``). people:
-leave-one-person-out against the classic models of reaching (``pipeline.experiments.people``).
+leave-one-person-out against the classic models of reaching (``pipeline.experiments.people``). goals: goal
+inference from a reach's prefix against the hand's direction (``pipeline.experiments.goals``).
 """
 
 from __future__ import annotations
@@ -79,6 +80,40 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="a person is the reaching person's name (active, default) or take/name (subject)",
     )
     pp.set_defaults(_experiment=_run_people)
+
+    g = sub.add_parser("goals", help="goal inference: a posterior over the candidate goals from 25/50/75 % of a reach")
+    g.add_argument("segment_dir", type=Path, help="segment output (demos, contexts, reaches)")
+    g.add_argument(
+        "learn_dir",
+        type=Path,
+        nargs="?",
+        help="learn output (weights.parquet, learn_metrics.json: one cost, its held-out reaches) or a goals output "
+        "(goals_costs.csv: a cost per left-out person); omit it with --by-person",
+    )
+    g.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        help="output directory (goals.parquet, goals_summary.csv, goals_metrics.json)",
+    )
+    g.add_argument(
+        "--by-person",
+        type=Path,
+        default=None,
+        metavar="SAMPLE_DIR",
+        help="learn a cost without each person from this sample output (leave one person out) and infer that "
+        "person's goals with it; the costs go to goals_costs.csv",
+    )
+    g.add_argument("--params", type=Path, default=None, help="params.yaml (its learn and evaluate sections)")
+    g.add_argument("--by", choices=("active", "subject"), default="active", help="who a person is (as for people)")
+    g.add_argument("--fractions", type=str, default="0.25,0.5,0.75", help="observed fractions (default 0.25,0.5,0.75)")
+    g.add_argument(
+        "--iterations", type=int, default=50, help="polish iterations of each cost-to-go (0: the quintic; default 50)"
+    )
+    g.add_argument(
+        "--calibration", type=int, default=8, help="training reaches per left-out person that fit T (default 8)"
+    )
+    g.set_defaults(_experiment=_run_goals)
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -190,6 +225,7 @@ def _run_acceptance(args: argparse.Namespace) -> int:
 
 def _run_people(args: argparse.Namespace) -> int:
     import numpy as np
+    import pandas as pd
     from tqdm import tqdm
 
     from pipeline.evaluation import (
@@ -317,3 +353,164 @@ def _run_recovery(args: argparse.Namespace) -> int:
     print(f"K={summary.index[-1]}: mean recovered gap / mean random gap = {ratio:.3g}")
     print(f"wrote {args.out / 'recovery.csv'}, {args.out / 'recovery.png'}, {args.out / 'trajectories.png'}")
     return 0
+
+
+def _run_goals(args: argparse.Namespace) -> int:
+    import pandas as pd
+    from tqdm import tqdm
+
+    from pipeline.experiments.acceptance import stage_params
+    from pipeline.experiments.goals import FoldCost, fold_costs, goal_experiment
+    from pipeline.features import FEATURE_NAMES
+    from pipeline.io.store import published_together, read_json, read_table, write_table
+    from pipeline.ioc.sampling import features_array
+
+    try:
+        fractions = tuple(float(f) for f in args.fractions.split(","))
+    except ValueError as exc:
+        raise InputError(f"--fractions: expected comma-separated numbers, got {args.fractions!r}") from exc
+    if not fractions or any(not 0 < f < 1 for f in fractions):
+        raise InputError(f"--fractions: every fraction must lie in (0, 1), got {args.fractions!r}")
+    if args.iterations < 0 or args.calibration < 0:
+        raise InputError("--iterations and --calibration must be ≥ 0")
+    if (args.learn_dir is None) == (args.by_person is None):
+        raise InputError("experiment goals: give LEARN_DIR or --by-person SAMPLE_DIR (one of them)")
+    paths = {n: args.segment_dir / f"{n}.parquet" for n in ("demos", "contexts", "reaches")}
+    for path in paths.values():
+        if not path.is_file():
+            raise InputError(f"{path}: not found (run `mocap-ioc segment` first)")
+    tables = {n: read_table(p).to_pandas() for n, p in paths.items()}
+    sources = tuple(str(paths[n]) for n in ("demos", "contexts", "reaches"))
+    params = stage_params(args.params)
+    inputs = list(paths.values())
+    heldout = None
+    if args.by_person is not None:
+        features_path = args.by_person / "features.parquet"
+        if not features_path.is_file():
+            raise InputError(f"{features_path}: not found (run `mocap-ioc sample` first)")
+        inputs.append(features_path)
+        features = features_array(read_table(features_path).to_pandas(), str(features_path))
+        with tqdm(desc="goals: learn", unit="person", file=sys.stderr) as bar:
+            costs = fold_costs(
+                tables["demos"],
+                tables["contexts"],
+                tables["reaches"],
+                features,
+                params["learn"],
+                params["evaluate"],
+                by=args.by,
+                sources=sources,
+                progress=lambda p: bar.set_postfix_str(p) or bar.update(1),
+            )
+    elif (args.learn_dir / "goals_costs.csv").is_file():
+        costs_path = args.learn_dir / "goals_costs.csv"
+        inputs.append(costs_path)
+        costs = _read_fold_costs(costs_path)
+    else:
+        weights_path, metrics_path = args.learn_dir / "weights.parquet", args.learn_dir / "learn_metrics.json"
+        for p in (weights_path, metrics_path):
+            if not p.is_file():
+                raise InputError(f"{p}: not found (LEARN_DIR is a learn output or a goals output with goals_costs.csv)")
+        inputs += [weights_path, metrics_path]
+        weights = read_table(weights_path, contract="weights").to_pandas().set_index("feature").loc[list(FEATURE_NAMES)]
+        costs = {
+            "all": FoldCost(
+                weights["weight"].to_numpy(dtype=float),
+                weights["normaliser"].to_numpy(dtype=float),
+                weights["identifiable"].to_numpy(dtype=bool),
+            )
+        }
+        heldout = set(read_json(metrics_path, "learn metrics file", expect=dict).get("heldout_reaches", []))
+    with tqdm(desc="goals: infer", unit="reach", file=sys.stderr) as bar:
+        result = goal_experiment(
+            tables["demos"],
+            tables["contexts"],
+            tables["reaches"],
+            costs,
+            heldout=heldout,
+            by=args.by,
+            fractions=fractions,
+            iterations=args.iterations,
+            calibration=args.calibration,
+            sources=sources,
+            progress=bar.update,
+        )
+    table = result.table.sort_values(["fold", "reach_id", "fraction", "candidate"], kind="stable").reset_index(
+        drop=True
+    )
+    summary = result.summary
+    metrics = {
+        "accuracy": {f"{r.role}/{r.method}/{r.fraction:g}": r.accuracy for r in summary.itertuples(index=False)},
+        "temperatures": result.temperatures,
+        "learn_s": {p: c.learn_s for p, c in costs.items()},
+        "median_infer_s": float(table.groupby(["reach_id", "fraction"])["infer_s"].first().median()),
+        "median_start_s": float(table.groupby("reach_id")["start_s"].first().median()),
+    }
+    run_params = {
+        "learn": params["learn"],
+        "evaluate": params["evaluate"],
+        "by": args.by,
+        "fractions": list(fractions),
+        "iterations": args.iterations,
+        "calibration": args.calibration,
+    }
+    costs_frame = pd.concat(
+        [
+            pd.DataFrame(
+                {
+                    "person": p,
+                    "feature": list(FEATURE_NAMES),
+                    "weight": c.weights,
+                    "normaliser": c.normaliser,
+                    "identifiable": c.identifiable,
+                    "learn_s": c.learn_s,
+                }
+            )
+            for p, c in costs.items()
+        ],
+        ignore_index=True,
+    )
+    with published_together(args.out, "goals") as staging:
+        write_table(table, staging / "goals.parquet", contract="goals", params=run_params, inputs=inputs)
+        summary.to_csv(staging / "goals_summary.csv", index=False, float_format="%.6g")
+        costs_frame.to_csv(staging / "goals_costs.csv", index=False, float_format="%.17g")
+        (staging / "goals_metrics.json").write_text(json.dumps(metrics, indent=1))
+    grid = summary.pivot_table(index=["role", "method"], columns="fraction", values="accuracy", sort=False)
+    with pd.option_context("display.float_format", "{:.3f}".format, "display.width", 160):
+        print(f"goal accuracy per observed fraction (chance {summary['chance'].iloc[0]:.3f}):")
+        print(grid.to_string())
+    print(
+        f"median seconds per inference {metrics['median_infer_s']:.2f} (+ {metrics['median_start_s']:.2f} once per "
+        f"reach); temperatures {', '.join(f'{k} {v:.3g}' for k, v in result.temperatures.items())}"
+    )
+    print(f"wrote {args.out / 'goals.parquet'}, goals_summary.csv, goals_costs.csv, goals_metrics.json")
+    return 0
+
+
+def _read_fold_costs(path: Path) -> dict:
+    import numpy as np
+    import pandas as pd
+
+    from pipeline.experiments.goals import FoldCost
+    from pipeline.features import FEATURE_NAMES
+
+    try:
+        frame = pd.read_csv(path)
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{path}: not a readable CSV ({exc})") from exc
+    missing = [c for c in ("person", "feature", "weight", "normaliser", "identifiable") if c not in frame.columns]
+    if missing:
+        raise InputError(f"{path}: missing column(s) {', '.join(missing)}")
+    costs = {}
+    for person, g in frame.groupby("person", sort=True):
+        g = g.set_index("feature")
+        absent = [f for f in FEATURE_NAMES if f not in g.index]
+        if absent:
+            raise InputError(f"{path}: person {person}: missing feature(s) {', '.join(absent[:3])}")
+        g = g.loc[list(FEATURE_NAMES)]
+        w, s = g["weight"].to_numpy(dtype=float), g["normaliser"].to_numpy(dtype=float)
+        if not (np.all(np.isfinite(w)) and np.all(w >= 0) and np.all(np.isfinite(s)) and np.all(s > 0)):
+            raise InputError(f"{path}: person {person}: weights must be finite ≥ 0 and normalisers finite > 0")
+        learn_s = float(g["learn_s"].iloc[0]) if "learn_s" in g else 0.0
+        costs[str(person)] = FoldCost(w, s, g["identifiable"].to_numpy(dtype=bool), learn_s)
+    return costs

@@ -1,0 +1,254 @@
+"""Goal inference: a posterior over candidate goals from the observed prefix of a reach, the learned cost
+as the likelihood (Dragan & Srinivasa 2013; Mainprice et al. 2016):
+
+    P(g | ξ_0→t) ∝ P(g) · exp(−[C(ξ_0→t) + V_g(ξ_t)] / T) / exp(−V_g(ξ_0) / T)
+
+C(ξ) = Σ_f w_f Φ_f(ξ) / n_f is the learned cost (``pipeline.cost``), V_g(x) the cost-to-go of the optimal
+plan from x to goal g, T a temperature (1: the cost itself; a scale chosen on training people only). The
+prefix's own cost C(ξ_0→t) is the same for every goal and cancels in the normalisation, so the posterior is
+∝ P(g) exp(−regret_g / T) with ``regret_g = V_g(ξ_t) − V_g(ξ_0)``: what reaching g still costs from where
+the person is, against what it cost from the start. A person heading for g has made progress towards it.
+
+The cost has smoothness terms (velocity, acceleration, jerk) whose stencils span the junction at ξ_t, so
+V_g(ξ_t) is not the cost of a plan from rest at ξ_t: it is the cost of the completion ξ*_t→g that leaves
+ξ_t with the person's velocity and acceleration (``cost_to_go``), and a prefix moving away from g pays what
+turning towards g costs. That state is fitted to the prefix's last waypoints (``junction``): the raw
+differences of measured joints are noise, and a jerk cost amplifies it by δt⁻⁵. V_g(ξ_0) leaves ξ_0 at rest.
+The completion runs on the reach's time grid to its last waypoint (the reach's duration is known, as when
+"50 % observed" is); a goal is a configuration, the IK of a hand target with a posture prior
+(``goal_configurations``). ``cost_to_go`` minimises the cost by ``pipeline.planning.polish`` (L-BFGS-B in
+STOMP's smooth coordinates) from the quintic that leaves the junction state and stops at the goal;
+``iterations=0`` keeps the quintic (a cheap upper bound on V_g).
+
+The baseline (``direction_scores``) picks the goal whose direction from the start best matches the hand's
+displacement so far (cosine), or, with ``velocity``, whose direction from the hand now best matches its
+velocity.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.features import waypoint_cost
+from pipeline.human.joints import MOTION_RANGE, NQ
+from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
+from pipeline.human.reach_goal import reach_configuration
+from pipeline.planning.polish import polish
+
+#: the body point put on a goal (the fixtures' hand ends within 5 mm of its object)
+GOAL_POINT = "hand_r"
+#: prefix waypoints before ξ_t whose stencils reach into the completion (widest smoothness stencil: i−1 … i+2)
+_JUNCTION = 3
+#: waypoints of the prefix the junction state is fitted to (10 % of the 100-waypoint demonstrations)
+WINDOW = 10
+
+
+@dataclass(frozen=True)
+class GoalInference:
+    """``posterior`` (G,) over the candidate goals, ``best`` its argmax, ``regret`` (G,) = C(ξ_0→t ⊕ ξ*_t→g) −
+    C(ξ*_0→g), and the completions ξ*_t→g (G, N − t, 15) (their first waypoint is ξ_t)."""
+
+    posterior: np.ndarray
+    best: int
+    regret: np.ndarray
+    completions: np.ndarray
+
+
+def held_in(prefix: np.ndarray) -> np.ndarray:
+    """The joints ``(15,)`` bool no plan moves: the pelvis (no stepping) and every joint the observed prefix
+    never moves (a partial-body retarget holds a segment without markers, ``planning.reach.held_joints``)."""
+    held = np.ptp(np.asarray(prefix), axis=0) == 0.0
+    held[:6] = True
+    return held
+
+
+def goal_configurations(
+    targets: np.ndarray, q_ref: np.ndarray, body, held: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The configurations ``(G, 15)`` that put ``GOAL_POINT`` on each target ``(G, 3)`` (m), from the
+    reference posture ``q_ref`` (15,) (the reach's start), the ``held`` joints (15,) at their q_ref values,
+    and each IK residual (G,) in metres."""
+    active = ~(np.zeros(NQ, dtype=bool) if held is None else np.asarray(held, dtype=bool))
+    active[:6] = False
+    out = [reach_configuration(t, q_ref, body, point=GOAL_POINT, active=active) for t in np.atleast_2d(targets)]
+    return np.array([q for q, _ in out]), np.array([e for _, e in out])
+
+
+def junction(prefix: np.ndarray, dt: float, window: int = WINDOW) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The state the completion leaves from, robust to measurement noise: a quadratic in time fitted by least
+    squares to the last ``window`` waypoints of ``prefix`` (t + 1, 15) (all of them if fewer); returns its
+    value at t − 3, t − 2, t − 1 (the ``_JUNCTION`` history ``(3, 15)`` the completion's first stencils read),
+    at t (15,) and its velocity and acceleration at t ``(2, 15)``. A prefix of one waypoint is at rest there."""
+    prefix = np.asarray(prefix, dtype=float)
+    if len(prefix) < 3:
+        x = prefix[-1]
+        return np.repeat(x[None], _JUNCTION, axis=0), x, np.zeros((2, len(x)))
+    part = prefix[-window:]
+    s = np.arange(1 - len(part), 1, dtype=float)  # waypoints relative to t
+    c = np.polynomial.polynomial.polyfit(s, part, 2)  # (3, 15): value, slope, half curvature at t
+    back = np.arange(-_JUNCTION, 0, dtype=float)
+    history = c[0] + back[:, None] * c[1] + back[:, None] ** 2 * c[2]
+    return history, c[0], np.stack([c[1] / dt, 2 * c[2] / dt**2])
+
+
+def quintic_completion(x0: np.ndarray, rate: np.ndarray, q_goal: np.ndarray, n: int, dt: float) -> np.ndarray:
+    """The quintic ``(n, 15)`` from ``x0`` (15,) with velocity and acceleration ``rate`` (2, 15) to ``q_goal``
+    at rest, over (n − 1)·dt seconds."""
+    duration = (n - 1) * dt
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    # Hermite quintic in τ ∈ [0, 1]: position, velocity·T and acceleration·T² at τ = 0, rest at the goal
+    d, v, a = np.asarray(q_goal, dtype=float) - x0, rate[0] * duration, rate[1] * duration**2
+    c3 = 10 * d - 6 * v - 1.5 * a
+    c4 = -15 * d + 8 * v + 1.5 * a
+    c5 = 6 * d - 3 * v - 0.5 * a
+    return x0 + v * s + 0.5 * a * s**2 + c3 * s**3 + c4 * s**4 + c5 * s**5
+
+
+def cost_to_go(
+    prefix: np.ndarray,
+    q_goal: np.ndarray,
+    n_total: int,
+    w: np.ndarray,
+    ctx,
+    dt: float,
+    held: np.ndarray | None = None,
+    iterations: int = 50,
+    window: int = WINDOW,
+) -> tuple[float, np.ndarray]:
+    """V_g(ξ_t) and ξ*_t→g ``(N − t, 15)``: the completion of the observed ``prefix`` (t + 1, 15) to ``q_goal``
+    on a reach of ``n_total`` waypoints every ``dt`` s that minimises the cost under the weights ``w`` (34,)
+    on the features in their own units (w_f / n_f), leaving the ``junction`` state, the ``held`` joints fixed;
+    V_g sums the per-waypoint costs that the completion changes (from ξ_t − 1 on)."""
+    prefix = np.asarray(prefix, dtype=float)
+    held = held_in(prefix) if held is None else np.asarray(held, dtype=bool)
+    n = n_total - len(prefix) + 1
+    if n < 2:
+        raise ValueError(f"the prefix ({len(prefix)} waypoints) leaves nothing of a {n_total}-waypoint reach")
+    history, x0, rate = junction(prefix, dt, window)
+    history[:, held], x0 = prefix[-1, held], np.where(held, prefix[-1], x0)
+    rate[:, held] = 0.0
+    guess = quintic_completion(x0, rate, np.where(held, prefix[-1], q_goal), n, dt)
+    rate_fn = waypoint_cost(w, ctx, dt)
+    k = len(history)
+
+    def cost(theta: np.ndarray) -> np.ndarray:
+        # the history and ξ_t are fixed; their costs, which the completion's first waypoints change, are
+        # counted on ξ_t's (fixed too), so polish's colouring of the stencils stays exact
+        c = rate_fn(np.concatenate([np.broadcast_to(history, (len(theta), *history.shape)), theta], axis=1))
+        return np.concatenate([c[:, k - 1 : k + 1].sum(axis=1, keepdims=True), c[:, k + 1 :]], axis=1)
+
+    xi = (
+        guess
+        if iterations == 0 or n < 3
+        else polish(guess, cost, scale=MOTION_RANGE, active=~held, max_iter=iterations).trajectory
+    )
+    return float(cost(xi[None]).sum()), xi
+
+
+def infer_goal(
+    prefix: np.ndarray,
+    goals: np.ndarray,
+    n_total: int,
+    w: np.ndarray,
+    ctx,
+    dt: float,
+    *,
+    temperature: float = 1.0,
+    prior: np.ndarray | None = None,
+    iterations: int = 50,
+    v_start: np.ndarray | None = None,
+    held: np.ndarray | None = None,
+) -> GoalInference:
+    """P(g | ξ_0→t) over the goal configurations ``goals`` (G, 15) from the observed ``prefix`` (t + 1, 15)
+        of a reach of ``n_total`` waypoints every ``dt`` s, under the learned cost with weights ``w`` (34,) in
+        the features' own units (``Cost.original_weights``) in context ``ctx``; ``prior`` (G,) P(g), uniform by
+        default; ``v_start`` (G,): V_g(ξ_0) if already known (it depends on the start alone: compute it once
+        per reach with ``start_values``); ``held`` (15,): the joints no completion moves (default ``held_in(prefix)``;
+    a joint the prefix has not moved yet may still move, so pass what the tracking says: the pelvis and the
+    segments without markers). Returns the posterior, its argmax, the regrets and the completions.
+
+        >>> import numpy as np
+        >>> from pipeline import Cost
+        >>> from pipeline.human.joints import REST
+        >>> cost = Cost.uniform()
+        >>> ctx = cost.context()                                   # a person alone
+        >>> goals = np.array([REST, REST]); goals[0, 9] += 0.6; goals[1, 9] -= 0.6   # shoulder forward, back
+        >>> reach = REST + np.linspace(0, 1, 60)[:, None] * (goals[0] - REST)       # heading for goal 0
+        >>> r = infer_goal(reach[:30], goals, 60, cost.original_weights, ctx, dt=0.02, iterations=0)
+        >>> r.best, bool(r.posterior[0] > 0.5)
+        (0, True)
+    """
+    prefix = np.asarray(prefix, dtype=float)
+    goals = np.atleast_2d(np.asarray(goals, dtype=float))
+    held = held_in(prefix) if held is None else np.asarray(held, dtype=bool)
+    if v_start is None:
+        v_start = start_values(prefix[0], goals, n_total, w, ctx, dt, held, iterations)
+    out = [cost_to_go(prefix, g, n_total, w, ctx, dt, held, iterations) for g in goals]
+    regret = np.array([v for v, _ in out]) - np.asarray(v_start, dtype=float)
+    posterior = goal_posterior(regret, temperature, prior)
+    return GoalInference(posterior, int(np.argmax(posterior)), regret, np.array([x for _, x in out]))
+
+
+def start_values(
+    start: np.ndarray,
+    goals: np.ndarray,
+    n_total: int,
+    w: np.ndarray,
+    ctx,
+    dt: float,
+    held: np.ndarray,
+    iterations: int = 50,
+) -> np.ndarray:
+    """V_g(ξ_0) ``(G,)``: the cost of the optimal reach from rest at ``start`` (15,) to each goal (G, 15)."""
+    prefix = np.asarray(start, dtype=float)[None]
+    return np.array([cost_to_go(prefix, g, n_total, w, ctx, dt, held, iterations)[0] for g in goals])
+
+
+def goal_posterior(regret: np.ndarray, temperature: float = 1.0, prior: np.ndarray | None = None) -> np.ndarray:
+    """P(g) ∝ prior_g exp(−regret_g / T), normalised (log-sum-exp)."""
+    if not temperature > 0:
+        raise ValueError(f"temperature must be > 0, got {temperature}")
+    log_p = -np.asarray(regret, dtype=float) / temperature
+    if prior is not None:
+        log_p = log_p + np.log(np.asarray(prior, dtype=float))
+    log_p -= log_p.max()
+    p = np.exp(log_p)
+    return p / p.sum()
+
+
+def hand_path(q: np.ndarray, body) -> np.ndarray:
+    """The ``GOAL_POINT`` positions ``(N, 3)`` of configurations q (N, 15)."""
+    points, _ = forward_kinematics(np.asarray(q, dtype=float), body)
+    return points[:, POINT_INDEX[GOAL_POINT]]
+
+
+def direction_scores(hand: np.ndarray, targets: np.ndarray, velocity: bool = False) -> np.ndarray:
+    """The baseline's scores (G,): the cosine between the direction from the start hand[0] to each target
+    ``(G, 3)`` and the hand's displacement hand[-1] − hand[0] so far (``hand`` (t + 1, 3)); with ``velocity``,
+    between the direction from the hand now to each target and its last velocity. Argmax is the choice."""
+    hand, targets = np.asarray(hand, dtype=float), np.atleast_2d(np.asarray(targets, dtype=float))
+    if velocity:
+        origin, motion = hand[-1], hand[-1] - hand[-2]
+    else:
+        origin, motion = hand[0], hand[-1] - hand[0]
+    to_goal = targets - origin
+    norms = np.linalg.norm(to_goal, axis=1) * np.linalg.norm(motion)
+    return np.divide(to_goal @ motion, norms, out=np.zeros(len(targets)), where=norms > 0)
+
+
+__all__ = [
+    "GOAL_POINT",
+    "GoalInference",
+    "cost_to_go",
+    "direction_scores",
+    "goal_configurations",
+    "goal_posterior",
+    "hand_path",
+    "held_in",
+    "infer_goal",
+    "junction",
+    "start_values",
+    "quintic_completion",
+]
