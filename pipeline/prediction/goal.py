@@ -160,6 +160,7 @@ def infer_goal(
     iterations: int = 50,
     v_start: np.ndarray | None = None,
     held: np.ndarray | None = None,
+    window: int = WINDOW,
 ) -> GoalInference:
     """P(g | ξ_0→t) over the goal configurations ``goals`` (G, 15) from the observed ``prefix`` (t + 1, 15)
         of a reach of ``n_total`` waypoints every ``dt`` s, under the learned cost with weights ``w`` (34,) in
@@ -167,7 +168,7 @@ def infer_goal(
         default; ``v_start`` (G,): V_g(ξ_0) if already known (it depends on the start alone: compute it once
         per reach with ``start_values``); ``held`` (15,): the joints no completion moves (default ``held_in(prefix)``;
     a joint the prefix has not moved yet may still move, so pass what the tracking says: the pelvis and the
-    segments without markers). Returns the posterior, its argmax, the regrets and the completions.
+    segments without markers); ``window``: the prefix waypoints the junction state is fitted to. Returns the posterior, its argmax, the regrets and the completions.
 
         >>> import numpy as np
         >>> from pipeline import Cost
@@ -185,7 +186,7 @@ def infer_goal(
     held = held_in(prefix) if held is None else np.asarray(held, dtype=bool)
     if v_start is None:
         v_start = start_values(prefix[0], goals, n_total, w, ctx, dt, held, iterations)
-    out = [cost_to_go(prefix, g, n_total, w, ctx, dt, held, iterations) for g in goals]
+    out = [cost_to_go(prefix, g, n_total, w, ctx, dt, held, iterations, window) for g in goals]
     regret = np.array([v for v, _ in out]) - np.asarray(v_start, dtype=float)
     posterior = goal_posterior(regret, temperature, prior)
     return GoalInference(posterior, int(np.argmax(posterior)), regret, np.array([x for _, x in out]))
