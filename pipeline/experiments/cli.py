@@ -113,6 +113,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--calibration", type=int, default=8, help="training reaches per left-out person that fit T (default 8)"
     )
+    g.add_argument(
+        "--window", type=int, default=40, help="prefix waypoints the junction state is fitted to (default 40)"
+    )
+    g.add_argument("--workers", type=int, default=1, help="processes sharing the reaches (default 1)")
     g.set_defaults(_experiment=_run_goals)
 
 
@@ -373,6 +377,8 @@ def _run_goals(args: argparse.Namespace) -> int:
         raise InputError(f"--fractions: every fraction must lie in (0, 1), got {args.fractions!r}")
     if args.iterations < 0 or args.calibration < 0:
         raise InputError("--iterations and --calibration must be ≥ 0")
+    if args.window < 3 or args.workers < 1:
+        raise InputError("--window must be ≥ 3 and --workers ≥ 1")
     if (args.learn_dir is None) == (args.by_person is None):
         raise InputError("experiment goals: give LEARN_DIR or --by-person SAMPLE_DIR (one of them)")
     paths = {n: args.segment_dir / f"{n}.parquet" for n in ("demos", "contexts", "reaches")}
@@ -432,6 +438,8 @@ def _run_goals(args: argparse.Namespace) -> int:
             fractions=fractions,
             iterations=args.iterations,
             calibration=args.calibration,
+            window=args.window,
+            workers=args.workers,
             sources=sources,
             progress=bar.update,
         )
@@ -453,6 +461,7 @@ def _run_goals(args: argparse.Namespace) -> int:
         "fractions": list(fractions),
         "iterations": args.iterations,
         "calibration": args.calibration,
+        "window": args.window,
     }
     costs_frame = pd.concat(
         [

@@ -131,6 +131,7 @@ def infer_reach(
     w: np.ndarray,
     fractions: tuple[float, ...],
     iterations: int,
+    window: int = 40,
 ) -> list[dict]:
     """Rows (one per fraction and candidate) of one reach ``q`` (N, 15): the regret of the learned cost, the
     direction baselines' cosines and the seconds each inference took (V_g(ξ_0), computed once, apart)."""
@@ -154,7 +155,9 @@ def infer_reach(
     for f in fractions:
         t = int(round(f * (n - 1)))
         t0 = time.perf_counter()
-        result = infer_goal(q[: t + 1], goals, n, w, ctx, dt, iterations=iterations, v_start=v0, held=held)
+        result = infer_goal(
+            q[: t + 1], goals, n, w, ctx, dt, iterations=iterations, v_start=v0, held=held, window=window
+        )
         seconds = time.perf_counter() - t0
         displacement = direction_scores(hand[: t + 1], candidates.targets)
         velocity = direction_scores(hand[: t + 1], candidates.targets, velocity=True)
@@ -192,6 +195,38 @@ class GoalsResult:
 METHODS = ("learned_cost", "direction", "velocity")
 
 
+def _infer_job(job: tuple) -> list[dict]:
+    return infer_reach(*job)
+
+
+def _map(jobs: list[tuple], workers: int, progress: Callable[[int], None] | None):
+    """infer_reach of every job, in order, in ``workers`` processes (BLAS single-threaded in each: its
+    products are small and threads only contend)."""
+    from threadpoolctl import threadpool_limits
+
+    if workers <= 1 or len(jobs) <= 1:
+        with threadpool_limits(limits=1, user_api="blas"):
+            for job in jobs:
+                out = infer_reach(*job)
+                if progress is not None:
+                    progress(1)
+                yield out
+        return
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=workers, initializer=_single_thread) as pool:
+        for out in pool.map(_infer_job, jobs):
+            if progress is not None:
+                progress(1)
+            yield out
+
+
+def _single_thread() -> None:
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1, user_api="blas")
+
+
 def _spread(items: list, k: int) -> list:
     """At most k of ``items``, evenly spaced (deterministic)."""
     if len(items) <= k:
@@ -210,13 +245,16 @@ def goal_experiment(
     fractions: tuple[float, ...] = FRACTIONS,
     iterations: int = 50,
     calibration: int = 8,
+    window: int = 40,
+    workers: int = 1,
     sources: tuple[str, str, str] = ("demos", "contexts", "reaches"),
     progress: Callable[[int], None] | None = None,
 ) -> GoalsResult:
     """Goal inference on every whole reach. ``costs``: {"all": one cost} with ``heldout`` its held-out
     reach ids (the others are its training reaches), or person → the cost learned without them (``fold_costs``;
     each person's reaches are held out, up to ``calibration`` of the others' are its training rows). The
-    temperature of each fold is fitted on its training rows only; candidates as the module says."""
+    temperature of each fold is fitted on its training rows only; candidates as the module says. ``workers``
+    processes share the reaches (the result does not depend on how many)."""
     from pipeline.prediction.goal import goal_posterior, hand_path
     from pipeline.segment.context_table import context_objects, contexts_by_demo
     from pipeline.segment.tables import demo_arrays
@@ -263,7 +301,7 @@ def goal_experiment(
             scored += [(r, "train") for r in training]
         else:
             scored += [(r, "train") for r in _spread(training, calibration)]
-        fold_rows = []
+        jobs, meta = [], []
         for r, role in scored:
             i = index[r]
             demo_id = int(ids[i])
@@ -280,23 +318,16 @@ def goal_experiment(
                     )
                 start = hand_path(q[i][:1], ctx[demo_id].active_body)[0]
                 # a reach's own end is never its candidate: the training reaches of the fold exclude it
-                cand = end_candidates(
-                    start, task, bool(rows_by_demo.loc[demo_id, "mirrored"]), train_ends[train_ends["reach_id"] != r]
-                )
-            for row in infer_reach(q[i], float(dt[i]), ctx[demo_id], cand, w, fractions, iterations):
-                fold_rows.append(
-                    {
-                        "reach_id": r,
-                        "demo_id": demo_id,
-                        "take": str(info.loc[r, "take"]),
-                        "person": str(person.get(r)),
-                        "fold": fold,
-                        "role": role,
-                        **row,
-                    }
-                )
-            if progress is not None:
-                progress(1)
+                mirrored = bool(rows_by_demo.loc[demo_id, "mirrored"])
+                cand = end_candidates(start, task, mirrored, train_ends[train_ends["reach_id"] != r])
+            jobs.append((q[i], float(dt[i]), ctx[demo_id], cand, w, fractions, iterations, window))
+            meta.append(
+                {"reach_id": r, "demo_id": demo_id, "take": str(info.loc[r, "take"]), "person": str(person.get(r))}
+                | {"fold": fold, "role": role}
+            )
+        fold_rows = []
+        for m, rows_of_reach in zip(meta, _map(jobs, workers, progress)):
+            fold_rows += [m | row for row in rows_of_reach]
         frame = pd.DataFrame(fold_rows)
         groups = list(frame.groupby(["reach_id", "fraction"], sort=False))
         train = [
@@ -324,10 +355,14 @@ def _argmax_is_true(rows: pd.DataFrame, column: str) -> bool:
 
 
 def summarise_goals(table: pd.DataFrame) -> pd.DataFrame:
-    """Per role, fraction and method: reaches, accuracy (the argmax is the true goal), chance (mean 1/G) and,
+    """Per role (with one cost also ``all``: every reach), fraction and method: reaches, accuracy (the argmax is the true goal), chance (mean 1/G) and,
     for the learned cost, the mean log posterior of the true goal and the median seconds of one inference."""
     out = []
-    for (role, fraction), g in table.groupby(["role", "fraction"], sort=True):
+    groups = list(table.groupby(["role", "fraction"], sort=True))
+    if "fold" in table and set(table["fold"]) == {"all"} and table["role"].nunique() > 1:
+        # one cost: its training and held-out reaches together (each reach once)
+        groups += [(("all", f), g) for f, g in table.groupby("fraction", sort=True)]
+    for (role, fraction), g in groups:
         per = g.groupby(["reach_id"], sort=False)
         n = per.ngroups
         chance = float(per.size().rdiv(1.0).mean())
