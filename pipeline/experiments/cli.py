@@ -451,8 +451,8 @@ def _run_goals(args: argparse.Namespace) -> int:
         "accuracy": {f"{r.role}/{r.method}/{r.fraction:g}": r.accuracy for r in summary.itertuples(index=False)},
         "temperatures": result.temperatures,
         "learn_s": {p: c.learn_s for p, c in costs.items()},
-        "median_infer_s": float(table.groupby(["reach_id", "fraction"])["infer_s"].first().median()),
-        "median_start_s": float(table.groupby("reach_id")["start_s"].first().median()),
+        "median_infer_s": float(table.groupby(["fold", "reach_id", "fraction"])["infer_s"].first().median()),
+        "median_start_s": float(table.groupby(["fold", "reach_id"])["start_s"].first().median()),
     }
     run_params = {
         "learn": params["learn"],

@@ -363,7 +363,8 @@ def summarise_goals(table: pd.DataFrame) -> pd.DataFrame:
         # one cost: its training and held-out reaches together (each reach once)
         groups += [(("all", f), g) for f, g in table.groupby("fraction", sort=True)]
     for (role, fraction), g in groups:
-        per = g.groupby(["reach_id"], sort=False)
+        # a training reach calibrates several folds: one inference per fold and reach
+        per = g.groupby(["fold", "reach_id"] if "fold" in g else ["reach_id"], sort=False)
         n = per.ngroups
         chance = float(per.size().rdiv(1.0).mean())
         for method, column in (

@@ -87,6 +87,17 @@ def test_the_summary_counts_a_reach_right_when_the_method_s_argmax_is_its_goal()
     assert summary.loc["learned_cost", "mean_log_p_true"] == pytest.approx(np.log([0.9, 0.7, 0.3]).mean())
 
 
+def test_a_training_reach_that_calibrates_two_folds_counts_once_in_each():
+    table = pd.DataFrame(
+        [r | {"fold": "p"} for r in _rows(7, 0.5, 0, [0.9, 0.1], [1, 0], [1, 0], role="train")]
+        + [r | {"fold": "q"} for r in _rows(7, 0.5, 0, [0.2, 0.8], [1, 0], [1, 0], role="train")]
+    )
+    summary = summarise_goals(table).set_index("method")
+    assert summary.loc["learned_cost", "reaches"] == 2
+    assert summary.loc["learned_cost", "chance"] == pytest.approx(0.5)
+    assert summary.loc["learned_cost", "accuracy"] == pytest.approx(0.5)
+
+
 @pytest.mark.parametrize(
     "extra, message",
     [
