@@ -141,3 +141,13 @@ def test_a_prefix_that_fills_the_reach_is_refused():
     cost = Cost.uniform()
     with pytest.raises(ValueError, match="leaves nothing"):
         cost_to_go(np.repeat(REST[None], N + 1, axis=0), REST, N, cost.original_weights, cost.context(), DT)
+
+
+def test_the_docstring_example_of_infer_goal_runs():
+    import doctest
+
+    import pipeline.prediction.goal
+
+    result = doctest.testmod(pipeline.prediction.goal, verbose=False)
+    assert result.attempted > 0
+    assert result.failed == 0
