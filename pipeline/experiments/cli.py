@@ -81,7 +81,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     pp.set_defaults(_experiment=_run_people)
 
-    g = sub.add_parser("goals", help="goal inference: a posterior over the candidate goals from 25/50/75 % of a reach")
+    g = sub.add_parser("goals", help="goal inference: a posterior over the candidate goals from 25/50/75 %% of a reach")
     g.add_argument("segment_dir", type=Path, help="segment output (demos, contexts, reaches)")
     g.add_argument(
         "learn_dir",
