@@ -12,10 +12,6 @@ import pytest
 from pipeline.cli import COMMANDS, main
 
 HEAVY = ("numba", "pandas", "scipy", "pinocchio", "rerun", "matplotlib")
-# stage modules whose top level still needs a heavy library: ingest defines a numba kernel at module level
-# and import_ takes its choices from pipeline.io.mcap_writer (numba through markers_cdr); learn loads its
-# science at import
-NOT_YET_LIGHT = {"import", "ingest"}
 
 
 def _loaded_after(code: str) -> list[str]:
@@ -33,15 +29,7 @@ def test_top_level_help_loads_no_heavy_library():
     assert _loaded_after("from pipeline import cli\ntry:\n    cli.main(['--help'])\nexcept SystemExit:\n    pass") == []
 
 
-@pytest.mark.parametrize(
-    "command",
-    [
-        pytest.param(c, marks=pytest.mark.xfail(strict=True, reason="imports heavy science at module level"))
-        if c in NOT_YET_LIGHT
-        else c
-        for c in COMMANDS
-    ],
-)
+@pytest.mark.parametrize("command", COMMANDS)
 def test_a_commands_help_loads_no_heavy_library(command):
     code = f"from pipeline import cli\ntry:\n    cli.main([{command!r}, '--help'])\nexcept SystemExit:\n    pass"
     assert _loaded_after(code) == []

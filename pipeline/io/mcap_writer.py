@@ -37,10 +37,9 @@ from mcap_ros2._dynamic import serialize_dynamic
 from pipeline.errors import InputError
 from pipeline.io.lab_recording import PoseStream, Recording
 from pipeline.io.markers_cdr import MarkersEncoder
+from pipeline.io.message_schemas import MANIFEST_METADATA, MARKERS_SCHEMA, POSES_SCHEMA, RECORDING_METADATA
 from pipeline.io.msgdefs import json_schema, ros2_msgdef
 
-MANIFEST_METADATA = "mocap-ioc/manifest"
-RECORDING_METADATA = "mocap-ioc/recording"
 WORLD_FRAME = "world"
 
 MarkersAs = Literal["mocap4r2", "mocap_msgs"]
@@ -53,16 +52,6 @@ PosesAs = Literal[
     "foxglove_frame_transform",
     "foxglove_poses_in_frame",
 ]
-MARKERS_SCHEMA = {"mocap4r2": "mocap4r2_msgs/msg/Markers", "mocap_msgs": "mocap_msgs/msg/Markers"}
-POSES_SCHEMA = {
-    "mocap4r2_rigidbodies": "mocap4r2_msgs/msg/RigidBodies",
-    "mocap_msgs_rigidbodies": "mocap_msgs/msg/RigidBodies",
-    "tf": "tf2_msgs/msg/TFMessage",
-    "pose_stamped": "geometry_msgs/msg/PoseStamped",
-    "transform_stamped": "geometry_msgs/msg/TransformStamped",
-    "foxglove_frame_transform": "foxglove.FrameTransform",
-    "foxglove_poses_in_frame": "foxglove.PosesInFrame",
-}
 
 # (log_time, tie-breaker, topic, schema name, payload)
 _Event = tuple[int, int, str, str, bytes]

@@ -40,14 +40,11 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import InputError
-from pipeline.human.markersets import available_markersets, load_markerset
 from pipeline.io.c3d import read_c3d
 from pipeline.io.lab_recording import MarkerStream, Recording
 from pipeline.io.manifest import UP_AXES, manifest_from_dict
-from pipeline.io.mcap_writer import MARKERS_SCHEMA, POSES_SCHEMA, write_recording
+from pipeline.io.message_schemas import MARKERS_SCHEMA, POSES_SCHEMA
 from pipeline.io.nexus_csv import is_nexus_csv, read_nexus_csv
-from pipeline.io.optitrack_csv import read_optitrack_folder
-from pipeline.io.participants import parse_mapping, read_participants
 from pipeline.io.trc import read_trc
 
 RIGID_TOLERANCE_M = 0.005
@@ -83,6 +80,8 @@ def nexus_csvs(folder: Path) -> tuple[list[Path], list[Path]]:
 
 def read_recording(path: str | Path, units: str | None = None, rate_hz: float = 120.0) -> Recording:
     """Read a lab file by its kind: ``.c3d``, ``.trc``, a Nexus ``.csv``, or a folder of ``*_pose_saved.csv``."""
+    from pipeline.io.optitrack_csv import read_optitrack_folder
+
     path = Path(path)
     if path.is_dir():
         return read_optitrack_folder(path, rate_hz=rate_hz, units=units or "m")
@@ -184,6 +183,8 @@ def detect_up_axis(recording: Recording, roles: dict[str, str]) -> str | None:
 
 @cache
 def _markerset_names(set_name: str) -> tuple[str, ...]:
+    from pipeline.human.markersets import load_markerset
+
     # parsing the YAML is most of a small file's import time; a folder of trials asks for every set per trial
     markerset = load_markerset(set_name)
     return tuple(spec.name for spec in (*markerset.markers, *markerset.bodies))
@@ -192,6 +193,8 @@ def _markerset_names(set_name: str) -> tuple[str, ...]:
 def guess_markerset(names: set[str]) -> str | None:
     """The marker set in ``pipeline/schemas/markersets/`` whose markers and bodies are (nearly) all in ``names``;
     the largest such set when several are."""
+    from pipeline.human.markersets import available_markersets
+
     best, best_size = None, 0
     for set_name in available_markersets():
         wanted = _markerset_names(set_name)
@@ -327,6 +330,8 @@ def import_file(
     ``<output folder>/static/<stem>.mcap`` and named in the manifest; ``statics_done`` (static path → its
     import) spares importing one static trial again for every trial of a folder.
     """
+    from pipeline.io.mcap_writer import write_recording
+
     path, output = Path(path), Path(output)
     recording = read_recording(path, units=units, rate_hz=rate_hz)
     roles, up_axis = _prepare(recording, up_axis, subject)
@@ -482,6 +487,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from pipeline.io.participants import parse_mapping, read_participants
+
     participants = None
     if args.participants is not None:
         mapping = parse_mapping(args.participants_map, "--participants-map")

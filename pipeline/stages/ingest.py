@@ -24,8 +24,8 @@ import sys
 import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numba
 import numpy as np
 import pyarrow as pa
 
@@ -40,17 +40,12 @@ from pipeline.io.manifest import (
     load_manifest,
     manifest_from_dict,
 )
-from pipeline.io.mcap_reader import (
-    POSE_KINDS,
-    LogContent,
-    MarkerSamples,
-    PoseSamples,
-    read_log,
-)
-from pipeline.io.mcap_writer import MANIFEST_METADATA
+from pipeline.io.message_schemas import MANIFEST_METADATA
 from pipeline.io.nexus_csv import read_nexus_csv
-from pipeline.io.store import publish
 from pipeline.stages.params import add_params_arguments, params_from_args
+
+if TYPE_CHECKING:  # the reader loads numba: imported where a log is read, so that `ingest --help` starts at once
+    from pipeline.io.mcap_reader import LogContent, MarkerSamples, PoseSamples
 
 _Q_Y_UP_TO_Z_UP = np.array([np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5)])  # (x, y, z, w): +90° about x
 _UNIT_WORDS = {"m": "metres", "cm": "centimetres", "mm": "millimetres"}
@@ -136,33 +131,6 @@ def _series(keys: list[tuple[str, str] | None]) -> tuple[np.ndarray, list[tuple[
     distinct = sorted({k for k in keys if k is not None})
     where = {k: i for i, k in enumerate(distinct)}
     return np.array([where[k] if k is not None else -1 for k in keys], np.int64), distinct
-
-
-@numba.njit(cache=True)
-def _scatter_first(series_of_name, frame_of_message, message, name, xyz, n_frames, n_series):
-    """Dense (F·S, 3) grid of marker positions; of several samples in one cell the first to arrive is kept.
-
-    Returns the grid (NaN where unobserved), which cells were observed, the duplicates dropped and how many
-    kept samples were NaN on the wire.
-    """
-    grid = np.full((n_frames * n_series, 3), np.nan)
-    observed = np.zeros(n_frames * n_series, np.bool_)
-    duplicates = 0
-    nan = 0
-    for k in range(name.size):
-        s = series_of_name[name[k]]
-        if s < 0:
-            continue
-        cell = frame_of_message[message[k]] * n_series + s
-        if observed[cell]:
-            duplicates += 1
-            continue
-        observed[cell] = True
-        for j in range(3):
-            grid[cell, j] = xyz[k, j]
-        if np.isnan(xyz[k, 0]) or np.isnan(xyz[k, 1]) or np.isnan(xyz[k, 2]):
-            nan += 1
-    return grid, observed, duplicates, nan
 
 
 # -- plausibility ------------------------------------------------------------------------------------------
@@ -350,6 +318,8 @@ class _Bodies:
 
 
 def _dense_markers(m: MarkerSamples, manifest: Manifest | None, frame: _Frame) -> _Markers:
+    from pipeline.io.marker_grid import scatter_first
+
     keys = [
         manifest.assign_marker(topic, name) if manifest else guess_marker(topic, name)
         for topic, name in zip(m.name_topic, m.names)
@@ -358,7 +328,7 @@ def _dense_markers(m: MarkerSamples, manifest: Manifest | None, frame: _Frame) -
     name_series, series = _series(keys)
     frame_times, frame_of_message = np.unique(m.message_time - frame.start, return_inverse=True)
     n_frames, n_series = frame_times.size, len(series)
-    grid, observed, duplicates, nan_in_messages = _scatter_first(
+    grid, observed, duplicates, nan_in_messages = scatter_first(
         name_series, frame_of_message.astype(np.int64), m.message, m.name, m.xyz, n_frames, n_series
     )
     grid = frame.positions(grid)
@@ -384,6 +354,8 @@ def _dense_markers(m: MarkerSamples, manifest: Manifest | None, frame: _Frame) -
 
 
 def _sorted_bodies(p: PoseSamples, manifest: Manifest | None, frame: _Frame) -> _Bodies:
+    from pipeline.io.mcap_reader import POSE_KINDS
+
     n_t, n_n = max(len(p.topics), 1), max(len(p.names), 1)
     triple, triple_index = np.unique((p.kind * n_t + p.topic) * n_n + p.name, return_inverse=True)
     keys, unassigned = [], []
@@ -580,6 +552,8 @@ def _ingest_log(content: LogContent, manifest: Manifest | None, take: str, where
 def _content_of_recording(recording: Recording, path: Path) -> LogContent:
     """A Nexus CSV read as if it were a log: one Markers message per frame, names ``Subject:Marker`` (the
     file's subjects share its frames)."""
+    from pipeline.io.mcap_reader import LogContent, MarkerSamples, PoseSamples
+
     time_ns = recording.markers[0].time_ns
     names = [f"{st.subject}:{n}" if st.subject else n for st in recording.markers for n in st.names]
     xyz = np.concatenate([st.xyz for st in recording.markers], axis=1)  # (F, M, 3)
@@ -603,6 +577,8 @@ def read_static(path: Path, take: str, manifest: Manifest | None, where: str) ->
 
     An MCAP's embedded manifest says whose its markers are; otherwise the take's manifest does (a CSV is
     read in metres, whatever units the take's log has)."""
+    from pipeline.io.mcap_reader import read_log
+
     if not path.is_file():
         raise InputError(f"{where}: static trial {path}: no such file")
     if path.suffix.lower() == ".csv":
@@ -626,6 +602,8 @@ def ingest(
     """Read ``logs`` (one take each) into the markers, bodies and static_markers tables, and a report.
 
     ``static`` is the static trial of every log (overriding their manifests')."""
+    from pipeline.io.mcap_reader import read_log
+
     if not logs:
         raise InputError("ingest: no logs given")
     takes_read = []  # (path, take, markers, bodies, report, notes, static path)
@@ -690,6 +668,8 @@ def ingest(
 def write_outputs(result: IngestResult, out_dir: Path, *, params: dict, inputs: list[Path]) -> list[Path]:
     """Write markers.parquet, bodies.parquet, static_markers.parquet and ingest_report.json into ``out_dir``,
     all or nothing."""
+    from pipeline.io.store import publish
+
     static = result.static_markers if result.static_markers is not None else _empty_markers()
     return publish(
         out_dir,
