@@ -153,6 +153,7 @@ stages:
       - pipeline/ioc/pi_irl.py
       - pipeline/ioc/quadratic_model.py
       - pipeline/ioc/sampling.py
+      - pipeline/ioc/successive_elimination.py
       - pipeline/ioc/trajectory_matching.py
       - pipeline/planning/__init__.py
       - pipeline/planning/finite_difference.py
@@ -212,6 +213,7 @@ stages:
       - pipeline/ioc/pi_irl.py
       - pipeline/ioc/quadratic_model.py
       - pipeline/ioc/sampling.py
+      - pipeline/ioc/successive_elimination.py
       - pipeline/ioc/trajectory_matching.py
       - pipeline/planning/__init__.py
       - pipeline/planning/finite_difference.py

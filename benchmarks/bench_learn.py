@@ -4,15 +4,22 @@ The reaches are the fixtures' training reaches (run `uv run dvc repro sample` fi
 of a reach gets 0.01° of white joint noise drawn from seed c, and its subject is renamed per copy, so
 the copies are distinct reaches of distinct people. The learn section's defaults are used, ``workers``
 included. Prints, per size, the wall time, the CPU time of this process and its workers, the peak
-memory traced in this process (numpy's arrays included) and the ratios against the 14-reach run made
-first in the same process. Target: time at most linear in the reaches, 224 reaches ≤ 5 min.
+memory traced in this process (numpy's arrays included), the peak resident size of this process and of
+its largest worker so far, how many plans the choice among the minima took, and the ratios against the
+first run made in the same process. Target: time at most linear in the reaches, 224 reaches ≤ 5 min.
 
-    uv run python benchmarks/bench_learn.py [--sizes 14,56,224] [--segment runs/fixtures/segment]
+``--before`` first runs the smallest size with every compared minimum planned on every reach
+(``select_race_z`` infinite, the choice before the race), so the race's saving is a ratio of one run.
+Timings on a machine others load vary: read the CPU column and the ratios.
+
+    uv run python benchmarks/bench_learn.py [--sizes 14,56,224] [--before] [--segment runs/fixtures/segment]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import math
 import resource
 import time
 import tracemalloc
@@ -57,6 +64,7 @@ def main() -> None:
     parser.add_argument("--sizes", default="14,56,224")
     parser.add_argument("--sample", type=Path, default=Path("runs/fixtures/sample"))
     parser.add_argument("--segment", type=Path, default=Path("runs/fixtures/segment"))
+    parser.add_argument("--before", action="store_true", help="first, the smallest size without the plans' race")
     args = parser.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
 
@@ -73,6 +81,8 @@ def main() -> None:
         iterations=DEFAULTS["matching_iterations"],
         select_tolerance=DEFAULTS["select_tolerance"],
         select_max_reaches=DEFAULTS["select_max_reaches"],
+        select_min_reaches=DEFAULTS["select_min_reaches"],
+        select_race_z=DEFAULTS["select_race_z"],
         start_reaches=DEFAULTS["start_reaches"],
         workers=DEFAULTS["workers"],
         seed=DEFAULTS["seed"],
@@ -80,19 +90,26 @@ def main() -> None:
     )
     empty = Reaches(q=[], dt=[], ctx=[], subject=[])
     print(f"{len(train)} training reaches of the fixtures, replicated; workers={settings.workers}")
+    runs = [(sizes[0], dataclasses.replace(settings, select_race_z=math.inf), "no race")] if args.before else []
+    runs += [(n, settings, f"race z={settings.select_race_z:g}") for n in sizes]
     base = None
     tracemalloc.start()
-    for n in sizes:
+    for n, s, label in runs:
         tracemalloc.reset_peak()
         wall, cpu = time.perf_counter(), cpu_seconds()
-        result = fit_matching(phi_train, replicated(train, n), empty, settings)
+        result = fit_matching(phi_train, replicated(train, n), empty, s)
         wall, cpu = time.perf_counter() - wall, cpu_seconds() - cpu
         peak = tracemalloc.get_traced_memory()[1] / 1e6
+        own, child = (
+            resource.getrusage(who).ru_maxrss / 1e3 for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)
+        )
         base = base or (n, wall, cpu, peak)
         print(
-            f"{n:4d} reaches: {wall:7.1f} s wall ({wall / base[1]:5.2f}× the {base[0]}-reach run, "
-            f"{n / base[0]:.0f}× the reaches), {cpu:7.1f} s CPU ({cpu / base[2]:5.2f}×), peak {peak:6.0f} MB traced "
-            f"({peak / base[3]:.2f}×); chosen {result.chosen}, J {result.loss:.5f} per joint value"
+            f"{n:4d} reaches ({label}): {wall:7.1f} s wall ({wall / base[1]:5.2f}× the first run, "
+            f"{n / base[0]:.0f}× its reaches), {cpu:7.1f} s CPU ({cpu / base[2]:5.2f}×), peak {peak:6.0f} MB traced "
+            f"({peak / base[3]:.2f}×), RSS peak {own:5.0f} MB (largest worker {child:5.0f} MB); "
+            f"{sum(result.planned_reaches.values())} plans; chosen {result.chosen}, J {result.loss:.5f} per joint value",
+            flush=True,
         )
     print("target: time at most linear in the reaches; 224 reaches ≤ 300 s")
 

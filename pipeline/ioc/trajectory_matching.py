@@ -13,7 +13,11 @@ reaches (and the held-out ones, for the NLL) to one set of weights on the simple
 * Choice: J has local minima within ~0.3 % of each other, some far from the demonstrators' weights.
   Of the minima within ``select_tolerance`` of the lowest J (``compared_minima``), the one whose plans
   (``pipeline.planning.reach``, the planner ``evaluate`` uses) come closest to the *training* reaches
-  (mean DTW over at most ``select_max_reaches``) is kept. Nothing here sees a true weight.
+  (mean DTW over at most ``select_max_reaches``) is kept. The plans are most of learn's time, so the
+  minima race (``successive_elimination``): all are planned on the same first ``select_min_reaches``
+  reaches, then reach by reach, and a minimum whose plans are further than the leader's by more than
+  ``select_race_z`` standard errors of their paired differences is planned no more. Nothing here sees a
+  true weight.
 * NLL: the Gaussian error model's, per joint value, at the training offsets; None without reaches.
 
 BLAS runs single-threaded here and in the workers: the work is many small banded solves and
@@ -45,6 +49,7 @@ from pipeline.ioc.matching import (
     search_starts,
 )
 from pipeline.ioc.pi_irl import feature_differences
+from pipeline.ioc.successive_elimination import successive_elimination
 from pipeline.planning.reach import PLANNER_DEFAULTS, plan_reach
 from pipeline.segment.context_table import contexts_by_demo
 from pipeline.segment.tables import demo_arrays
@@ -77,6 +82,8 @@ class MatchingSettings:
     iterations: int = 150
     select_tolerance: float = 0.02
     select_max_reaches: int = 20
+    select_min_reaches: int = 4
+    select_race_z: float = 3.0
     start_reaches: int = 20
     workers: int = 1
     seed: int = 0
@@ -88,7 +95,8 @@ class MatchingResult:
     """weights ``(F,)`` on the simplex over FEATURE_NAMES in normalised units (0 where not identifiable),
     normaliser and identifiable ``(F,)`` (``difference_normaliser`` of the sampled features); runs: every
     start's search; chosen: the start kept; planned_dtw: mean training-plan DTW (m) of each compared
-    minimum; loss: J per joint value there; train/heldout/uniform NLL per joint value (None without
+    minimum planned, over the first planned_reaches[start] reaches (none planned when one minimum is
+    compared); loss: J per joint value there; train/heldout/uniform NLL per joint value (None without
     reaches to score); noise_std ``(9,)`` rad; subjects and their offsets ``(S, 9)`` rad; n_train and
     n_heldout reaches, n_values training joint values (J / n_values is ``loss``)."""
 
@@ -108,6 +116,7 @@ class MatchingResult:
     n_train: int
     n_heldout: int
     n_values: int
+    planned_reaches: dict[str, int] = field(default_factory=dict)
 
     @property
     def run(self) -> MatchingRun:
@@ -174,15 +183,14 @@ def _plan_dtw(q, w, normaliser, ctx, dt, planner, seed) -> float:
     return reach_errors(plan, q, ctx.active_body)["dtw_m"]
 
 
-def _pool_map(fn: Callable, tasks: list, workers: int, progress: Callable | None) -> list:
-    """fn over tasks, in ``workers`` processes when there are several tasks, in order."""
+def _pool_map(fn: Callable, tasks: list, pool: ProcessPoolExecutor | None, progress: Callable | None) -> list:
+    """fn over tasks, in the ``pool``'s processes when there is one and there are several tasks, in order."""
     out = []
-    if workers > 1 and len(tasks) > 1:
-        with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), initializer=_single_threaded) as pool:
-            for value in pool.map(fn, *zip(*tasks)):
-                out.append(value)
-                if progress:
-                    progress(value)
+    if pool is not None and len(tasks) > 1:
+        for value in pool.map(fn, *zip(*tasks)):
+            out.append(value)
+            if progress:
+                progress(value)
     else:
         for task in tasks:
             out.append(fn(*task))
@@ -197,23 +205,38 @@ def _planned_dtw(
     normaliser: np.ndarray,
     features: np.ndarray,
     settings: MatchingSettings,
+    pool: ProcessPoolExecutor | None,
     progress: Callable | None,
-) -> dict[str, float]:
-    """Mean DTW (m) between the training reaches and their plans, for each compared minimum."""
-    n = min(len(train), settings.select_max_reaches)
-    jobs, owners = [], []
+) -> tuple[str, dict[str, float], dict[str, int]]:
+    """The compared minimum whose plans come closest to the training reaches, by successive elimination;
+    the mean DTW (m) between the reaches and the plans of each minimum planned, and on how many reaches."""
+    weights = []
     for r in compared:
         w = np.zeros(len(FEATURE_NAMES))
         w[features] = r.weights
-        for i in range(n):
-            jobs.append(
-                (train.q[i], w, normaliser, train.ctx[i], float(train.dt[i]), settings.planner, [settings.seed, i])
-            )
-            owners.append(r.start)
-    results: dict[str, list[float]] = {r.start: [] for r in compared}
-    for start, value in zip(owners, _pool_map(_plan_dtw, jobs, settings.workers, progress)):
-        results[start].append(value)
-    return {start: float(np.mean(v)) for start, v in results.items()}
+        weights.append(w)
+
+    def score(jobs: list[tuple[int, int]]) -> list[float]:
+        tasks = [
+            (train.q[i], weights[c], normaliser, train.ctx[i], float(train.dt[i]), settings.planner, [settings.seed, i])
+            for c, i in jobs
+        ]
+        return _pool_map(_plan_dtw, tasks, pool, progress)
+
+    chosen, scores = successive_elimination(
+        score,
+        len(compared),
+        min(len(train), settings.select_max_reaches),
+        settings.select_race_z,
+        settings.select_min_reaches,
+        batch_jobs=settings.workers,
+    )
+    planned = {r.start: v for r, v in zip(compared, scores) if v}
+    return (
+        compared[chosen].start,
+        {start: float(np.mean(v)) for start, v in planned.items()},
+        {start: len(v) for start, v in planned.items()},
+    )
 
 
 def fit_matching(
@@ -229,11 +252,20 @@ def fit_matching(
     for the stages "models", "starts" and "plans"."""
     if not len(train):
         raise InputError("trajectory matching needs at least one training reach with a partner")
-    with threadpool_limits(1):
-        return _fit(phi_train, train, heldout, settings, progress or (lambda stage, total: None))
+    # one pool for the models and the plans: the plans race in many small batches, and a worker loads the
+    # numba kernels once, not once a batch
+    pool = ProcessPoolExecutor(settings.workers, initializer=_single_threaded) if settings.workers > 1 else None
+    try:
+        with threadpool_limits(1):
+            return _fit(phi_train, train, heldout, settings, pool, progress or (lambda stage, total: None))
+    finally:
+        if pool is not None:
+            pool.shutdown()
 
 
-def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings, progress) -> MatchingResult:
+def _fit(
+    phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings, pool: ProcessPoolExecutor | None, progress
+) -> MatchingResult:
     normaliser, identifiable = difference_normaliser(
         feature_differences(phi_train),
         magnitude=np.sqrt(np.mean(phi_train.reshape(-1, phi_train.shape[-1]) ** 2, axis=0)),
@@ -254,7 +286,7 @@ def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings
         for x, c, dt, s in zip(windows[name], part.ctx, part.dt, part.subject)
         if s in subjects
     ]
-    models = _pool_map(_build, [(t,) for t in tasks], settings.workers, progress("models", len(tasks)))
+    models = _pool_map(_build, [(t,) for t in tasks], pool, progress("models", len(tasks)))
     demos, held = models[: len(train)], models[len(train) :]
 
     starts = {"uniform": np.ones(len(features))}
@@ -288,9 +320,10 @@ def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings
         progress=progress("starts", len(starts)),
     )
     compared = compared_minima(runs, settings.select_tolerance)
-    n_plans = len(compared) * min(len(train), settings.select_max_reaches)
-    dtw = _planned_dtw(compared, train, normaliser, features, settings, progress("plans", n_plans))
-    chosen = min(dtw, key=dtw.get)
+    n_plans = len(compared) * min(len(train), settings.select_max_reaches) if len(compared) > 1 else 0
+    chosen, dtw, n_planned = _planned_dtw(
+        compared, train, normaliser, features, settings, pool, progress("plans", n_plans)
+    )
     run = next(r for r in runs if r.start == chosen)
 
     n_train = sum(d.y.size for d in demos)
@@ -312,6 +345,7 @@ def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings
         runs=runs,
         chosen=chosen,
         planned_dtw=dtw,
+        planned_reaches=n_planned,
         loss=run.loss / n_train,
         train_nll=nll(run.weights, demos),
         heldout_nll=nll(run.weights, held),

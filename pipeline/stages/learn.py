@@ -7,7 +7,8 @@ simplex over features normalised by the spread of their sampled differences (the
 
 * ``method: matching`` (default): trajectory matching on the segment output's whole training reaches,
   ``pipeline.ioc.trajectory_matching.fit_matching``: a multi-start search of J, and of the minima
-  within ``select_tolerance`` of the lowest J the one whose plans come closest to the training reaches.
+  within ``select_tolerance`` of the lowest J the one whose plans come closest to the training reaches
+  (a race: a minimum whose plans are ``select_race_z`` standard errors worse is planned no more).
 * ``method: pi_irl``: PI-IRL on the sampled features (``pipeline.ioc.pi_irl``); it needs demonstrations
   stationary to ~0.01°, which retargeted ones are not (README, results).
 
@@ -36,7 +37,9 @@ DEFAULTS = {
     "kink_step": 0.01,  # matching: rad, width of the differences modelling displacement and discomfort
     "matching_iterations": 150,  # matching: L-BFGS iterations per start
     "select_tolerance": 0.02,  # matching: minima with J within this fraction of the lowest are compared by plans
-    "select_max_reaches": 20,  # matching: training reaches planned per compared minimum
+    "select_max_reaches": 20,  # matching: training reaches planned per compared minimum, at most
+    "select_min_reaches": 4,  # matching: ... and at least, before a minimum can drop out of the race
+    "select_race_z": 3.0,  # matching: a minimum drops out when its plans are this many standard errors worse
     "start_reaches": 20,  # matching: beyond this many training reaches, the starts search a seeded subset first
     "workers": 2,  # matching: processes for the models, the starts and the plans
     # matching: the planner of the comparison, pipeline.planning.reach.PLANNER_DEFAULTS (a test keeps them equal)
@@ -131,6 +134,8 @@ def check_matching_params(params: dict) -> None:
         ("select_tolerance", 0, False),
         ("matching_iterations", 1, False),
         ("select_max_reaches", 1, False),
+        ("select_min_reaches", 2, False),
+        ("select_race_z", 0, False),
         ("start_reaches", 1, False),
         ("workers", 1, False),
     ):
@@ -208,6 +213,8 @@ def _matching(
         iterations=int(params["matching_iterations"]),
         select_tolerance=float(params["select_tolerance"]),
         select_max_reaches=int(params["select_max_reaches"]),
+        select_min_reaches=int(params["select_min_reaches"]),
+        select_race_z=float(params["select_race_z"]),
         start_reaches=int(params["start_reaches"]),
         workers=int(params["workers"]),
         seed=int(params["seed"]),
@@ -257,6 +264,7 @@ def _matching(
                 "start": r.start,
                 "loss": r.loss / result.n_values,
                 "planned_dtw_m": result.planned_dtw.get(r.start),
+                "planned_reaches": result.planned_reaches.get(r.start, 0),
                 "chosen": r.start == result.chosen,
                 "weights": {FEATURE_NAMES[f]: float(x) for f, x in zip(features, r.weights)},
             }

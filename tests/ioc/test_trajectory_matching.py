@@ -107,3 +107,18 @@ def test_beyond_start_reaches_only_the_subsets_compared_minima_go_on_to_all_reac
     assert r.n_train == 3 and np.isfinite(r.loss)
     assert r.run.loss / r.n_values == pytest.approx(r.loss)
     assert_allclose(r.weights.sum(), 1.0)
+
+
+def test_the_race_keeps_the_minimum_with_the_closest_plans_on_the_reaches_it_planned():
+    phi, train, heldout = _problem(3, 2)
+    everything = fit_matching(phi, train, heldout, MatchingSettings(**{**SETTINGS.__dict__, "select_race_z": np.inf}))
+    assert len(everything.planned_dtw) > 1  # a race to run
+    assert set(everything.planned_reaches.values()) == {2}  # z infinite: every minimum on every reach
+    # z = 0 drops every minimum behind the leader after select_min_reaches = 2: the argmin of the means on
+    # those two reaches, all that the plain comparison above planned
+    raced = fit_matching(
+        phi, train, heldout, MatchingSettings(**{**SETTINGS.__dict__, "select_race_z": 0.0, "select_min_reaches": 2})
+    )
+    assert raced.chosen == everything.chosen
+    assert raced.planned_dtw[raced.chosen] == pytest.approx(everything.planned_dtw[everything.chosen], rel=1e-12)
+    assert raced.planned_reaches[raced.chosen] == 2
