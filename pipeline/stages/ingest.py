@@ -27,7 +27,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pyarrow as pa
 
 from pipeline.errors import InputError
 from pipeline.io import yaml_safe
@@ -44,7 +43,9 @@ from pipeline.io.message_schemas import MANIFEST_METADATA
 from pipeline.io.nexus_csv import read_nexus_csv
 from pipeline.stages.params import add_params_arguments, params_from_args
 
-if TYPE_CHECKING:  # the reader loads numba: imported where a log is read, so that `ingest --help` starts at once
+if TYPE_CHECKING:  # numba (the reader) and pyarrow load where a log is read, so that `ingest --help` starts at once
+    import pyarrow as pa
+
     from pipeline.io.mcap_reader import LogContent, MarkerSamples, PoseSamples
 
 _Q_Y_UP_TO_Z_UP = np.array([np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5)])  # (x, y, z, w): +90° about x
@@ -94,6 +95,8 @@ def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _strings(index: np.ndarray, values: list[str]) -> pa.Array:
+    import pyarrow as pa
+
     if not values:
         return pa.array([], pa.string())
     codes = pa.array(index.astype(np.int32))
@@ -101,6 +104,8 @@ def _strings(index: np.ndarray, values: list[str]) -> pa.Array:
 
 
 def _empty_markers() -> pa.Table:
+    import pyarrow as pa
+
     return pa.table(
         {
             "take": pa.array([], pa.string()),
@@ -115,6 +120,8 @@ def _empty_markers() -> pa.Table:
 
 
 def _empty_bodies() -> pa.Table:
+    import pyarrow as pa
+
     return pa.table(
         {
             "take": pa.array([], pa.string()),
@@ -419,6 +426,8 @@ def _check_persons(where: str, manifest: Manifest, markers: _Markers, bodies: _B
 
 
 def _markers_table(take: str, markers: _Markers) -> pa.Table:
+    import pyarrow as pa
+
     n_frames, n_series = markers.frame_times.size, len(markers.series)
     if not n_frames * n_series:
         return _empty_markers()
@@ -442,6 +451,8 @@ def _markers_table(take: str, markers: _Markers) -> pa.Table:
 
 
 def _bodies_table(take: str, bodies: _Bodies) -> pa.Table:
+    import pyarrow as pa
+
     if not bodies.time_ns.size:
         return _empty_bodies()
     subjects = sorted({s for s, _ in bodies.series})
@@ -602,6 +613,8 @@ def ingest(
     """Read ``logs`` (one take each) into the markers, bodies and static_markers tables, and a report.
 
     ``static`` is the static trial of every log (overriding their manifests')."""
+    import pyarrow as pa
+
     from pipeline.io.mcap_reader import read_log
 
     if not logs:
