@@ -89,6 +89,8 @@ def matching_settings(learn: dict, planner: dict) -> MatchingSettings:
         iterations=int(learn["matching_iterations"]),
         select_tolerance=float(learn["select_tolerance"]),
         select_max_reaches=int(learn["select_max_reaches"]),
+        select_min_reaches=int(learn.get("select_min_reaches", 4)),
+        select_race_z=float(learn.get("select_race_z", 3.0)),
         start_reaches=int(learn.get("start_reaches", 20)),
         workers=int(learn["workers"]),
         seed=int(learn["seed"]),
