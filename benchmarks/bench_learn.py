@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
 import resource
 import time
 import tracemalloc
@@ -93,6 +94,8 @@ def main() -> None:
     runs = [(sizes[0], dataclasses.replace(settings, select_race_z=math.inf), "no race")] if args.before else []
     runs += [(n, settings, f"race z={settings.select_race_z:g}") for n in sizes]
     base = None
+    # traced in this process only: tracing every allocation of the workers too nearly doubled their CPU
+    os.register_at_fork(after_in_child=tracemalloc.stop)
     tracemalloc.start()
     for n, s, label in runs:
         tracemalloc.reset_peak()
