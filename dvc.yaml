@@ -333,7 +333,14 @@ stages:
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
       - pipeline/planning
-      - pipeline/prediction
+      - pipeline/prediction/__init__.py
+      - pipeline/prediction/extrapolation.py
+      - pipeline/prediction/figure.py
+      - pipeline/prediction/forecast.py
+      - pipeline/prediction/methods.py
+      - pipeline/prediction/receding.py
+      - pipeline/prediction/scoring.py
+      - pipeline/prediction/summary.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
       - pipeline/segment/detection.py
