@@ -16,12 +16,11 @@ from pathlib import Path
 import yaml
 
 from pipeline.cli import COMMANDS
-
-ROOT = Path(__file__).resolve().parents[1]
+from tests.conftest import REPO
 
 
 def _module_file(name: str) -> Path | None:
-    path = ROOT.joinpath(*name.split("."))
+    path = REPO.joinpath(*name.split("."))
     for candidate in (path / "__init__.py", path.with_suffix(".py")):
         if candidate.is_file():
             return candidate
@@ -73,7 +72,7 @@ def imported_files(*modules: str) -> set[str]:
             todo.append(module)
             if attr is not None:
                 todo += [m for m in (f"{module}.{attr}", _stub_submodule(module, attr)) if m]
-    return {str(_module_file(m).relative_to(ROOT)) for m in seen}
+    return {str(_module_file(m).relative_to(REPO)) for m in seen}
 
 
 def uncovered(stage: dict) -> set[str]:
@@ -89,7 +88,7 @@ def uncovered(stage: dict) -> set[str]:
 
 
 def _stages() -> dict[str, dict]:
-    return yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    return yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
 
 
 def test_every_stage_depends_on_the_code_its_commands_import():
@@ -99,7 +98,7 @@ def test_every_stage_depends_on_the_code_its_commands_import():
 
 def test_every_code_dep_exists():
     deps = {d for stage in _stages().values() for d in stage.get("deps", []) if str(d).startswith("pipeline")}
-    assert deps and all((ROOT / d).exists() for d in deps), sorted(d for d in deps if not (ROOT / d).exists())
+    assert deps and all((REPO / d).exists() for d in deps), sorted(d for d in deps if not (REPO / d).exists())
 
 
 def test_a_module_imported_only_inside_a_function_counts():
@@ -131,7 +130,7 @@ def test_the_only_metrics_file_is_the_reports_flat_one():
 def test_dvcignore_keeps_byte_code_and_the_environment_out():
     patterns = {
         line.strip()
-        for line in (ROOT / ".dvcignore").read_text().splitlines()
+        for line in (REPO / ".dvcignore").read_text().splitlines()
         if line.strip() and not line.startswith("#")
     }
     assert {"__pycache__/", ".venv/"} <= patterns

@@ -17,8 +17,8 @@ import yaml
 
 from pipeline.evaluation import METHODS
 from pipeline.experiments.acceptance import cosine_to_truth, read_truth
+from tests.conftest import FIXTURES, REPO
 
-ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 FAST = {  # small enough for CI, large enough to exercise every stage
     "sample": {"k": 20, "workers": 2},
@@ -30,10 +30,10 @@ def _project_copy(tmp_path: Path) -> Path:
     work = tmp_path / "project"
     work.mkdir()
     for name in ("dvc.yaml", "params.yaml", ".dvcignore"):
-        if (ROOT / name).exists():
-            shutil.copy(ROOT / name, work / name)
+        if (REPO / name).exists():
+            shutil.copy(REPO / name, work / name)
     for name in ("pipeline", "datasets"):
-        shutil.copytree(ROOT / name, work / name, ignore=shutil.ignore_patterns("__pycache__"))
+        shutil.copytree(REPO / name, work / name, ignore=shutil.ignore_patterns("__pycache__"))
     params = yaml.safe_load((work / "params.yaml").read_text())
     for stage, values in FAST.items():
         params.setdefault(stage, {}).update(values)
@@ -83,7 +83,7 @@ def test_dvc_repro_runs_every_stage_caches_and_reruns_only_downstream(tmp_path):
     assert list(evaluation["median"]) == list(METHODS)
     assert (run / "evaluate" / "evaluate.png").stat().st_size > 20_000
     # the default learner, trajectory matching, recovers the weights the fixture's planner used
-    truth = read_truth(ROOT / "datasets" / "fixtures", ["session_a", "session_b"])
+    truth = read_truth(FIXTURES, ["session_a", "session_b"])
     cosine = cosine_to_truth(pq.read_table(run / "learn" / "weights.parquet").to_pandas(), truth.weights)
     assert cosine >= 0.9, (cosine, metrics["starts"])
 

@@ -2,7 +2,6 @@
 configurations, and the experiment's helpers measure what they say."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -22,9 +21,7 @@ from pipeline.experiments.acceptance import (
 from pipeline.features import FEATURE_NAMES
 from pipeline.human.joints import BODY_JOINTS, JOINT_NAMES
 from pipeline.io.store import read_table
-
-ROOT = Path(__file__).resolve().parents[1]
-FIXTURES = ROOT / "datasets" / "fixtures"
+from tests.conftest import FIXTURES, REPO
 
 
 def test_cosine_to_truth_uses_the_normaliser_and_the_identifiable_features():
@@ -69,7 +66,7 @@ def test_learned_weights_match_the_truth_from_true_configurations(tmp_path):
     truth = read_truth(FIXTURES, ["session_a", "session_b"])
     subjects = read_table(tmp_path / "retarget" / "subjects.parquet").to_pandas()
     bodies = read_table(tmp_path / "ingest" / "bodies.parquet").to_pandas()
-    params = stage_params(ROOT / "params.yaml")
+    params = stage_params(REPO / "params.yaml")
     params["learn"]["method"] = "pi_irl"
     for splits in (truth.splits, None):
         weights, _ = learned_from(truth.joints, subjects, bodies, splits, params, tmp_path / str(splits is None))

@@ -127,9 +127,10 @@ CONTEXTS = {
 }
 
 
-@pytest.mark.parametrize("scene", CONTEXTS)
-def test_fused_kernel_equals_reference_on_smooth_reaches(scene):
-    rng = np.random.default_rng(abs(hash(scene)) % 2**32)
+@pytest.mark.parametrize("seed, scene", list(enumerate(CONTEXTS)))
+def test_fused_kernel_equals_reference_on_smooth_reaches(seed, scene):
+    # a fixed seed per scene: hash() of a str changes with PYTHONHASHSEED, so a failure would not repeat
+    rng = np.random.default_rng(seed)
     q = random_smooth_trajectories(rng, 7, 23)
     q[..., :6] += rng.normal(0.0, 0.1, (7, 1, 6))  # stand somewhere else, turned a little
     _assert_fast_equals_reference(q, Context(_passive(*CONTEXTS[scene])))

@@ -1,5 +1,3 @@
-from pathlib import Path
-
 import numpy as np
 import pytest
 import yaml
@@ -8,8 +6,7 @@ from numpy.testing import assert_allclose
 from pipeline.errors import InputError
 from pipeline.human import Body
 from pipeline.human.markersets import SEGMENT_FRAMES, available_markersets, load_markerset, parse_markerset
-
-REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
+from tests.conftest import SHARED_REAL
 
 
 def test_the_four_sets_load_and_ride_model_segments():
@@ -45,9 +42,9 @@ def test_mirror_names_are_an_involution_on_paired_markers():
 
 
 def test_vicon_arm_names_are_the_c3d_labels():
-    path = REAL / "pyomeca_markers_analogs.c3d"
+    path = SHARED_REAL / "pyomeca_markers_analogs.c3d"
     if not path.exists():
-        pytest.skip(f"real data not found at {path}")
+        pytest.skip(f"needs ../shared: {path} not found (else set MOCAP_IOC_SHARED)")
     import ezc3d
 
     labels = ezc3d.c3d(str(path))["parameters"]["POINT"]["LABELS"]["value"]

@@ -1,5 +1,3 @@
-from pathlib import Path
-
 import ezc3d
 import numpy as np
 import pytest
@@ -7,11 +5,11 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from pipeline.errors import InputError
 from pipeline.io.c3d import read_c3d, split_label
+from tests.conftest import SHARED_REAL, needs_shared
 
-REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
-VICON = REAL / "pyomeca_markers_analogs.c3d"
-OPTITRACK = REAL / "ktk_kinematics_tennis_serve_2players.c3d"
-needs_real = pytest.mark.skipif(not REAL.is_dir(), reason=f"real recordings not found at {REAL}")
+VICON = SHARED_REAL / "pyomeca_markers_analogs.c3d"
+OPTITRACK = SHARED_REAL / "ktk_kinematics_tennis_serve_2players.c3d"
+needs_real = needs_shared()
 
 
 def _stream(recording, subject):

@@ -1,6 +1,3 @@
-import os
-from pathlib import Path
-
 import numpy as np
 import pytest
 import yaml
@@ -12,13 +9,10 @@ from pipeline.io.mcap_reader import read_log
 from pipeline.io.nexus_csv import parse_trajectories, read_nexus_csv
 from pipeline.io.participants import participants_from_table, read_participants
 from pipeline.stages.import_ import find_static
+from tests.conftest import UE_ADL, needs_shared
 
-REPO = Path(__file__).resolve().parents[2]
-SHARED = Path(os.environ.get("MOCAP_IOC_SHARED", REPO.parent / "shared"))
-ADL = SHARED / "data" / "real" / "ue_adl_reaching"
-needs_adl = pytest.mark.skipif(
-    not ADL.is_dir(), reason=f"shared UE ADL recordings not found at {ADL} (set MOCAP_IOC_SHARED to the shared folder)"
-)
+ADL = UE_ADL
+needs_adl = needs_shared(UE_ADL)
 
 HEADER = "\ufeffTrajectories\n100\n,,P:A,,,P:B,,\nFrame,Sub Frame,X,Y,Z,X,Y,Z\n,,mm,mm,mm,mm,mm,mm\n"
 

@@ -1,5 +1,3 @@
-from pathlib import Path
-
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
@@ -7,9 +5,9 @@ from scipy.spatial.transform import Rotation
 
 from pipeline.errors import InputError
 from pipeline.io.optitrack_csv import read_optitrack_folder, split_pose_filename
+from tests.conftest import KTH, needs_shared
 
-KTH = Path(__file__).resolve().parents[2] / "shared" / "data" / "real" / "kth_handover_sample"
-needs_real = pytest.mark.skipif(not KTH.is_dir(), reason=f"KTH handover sample not found at {KTH}")
+needs_real = needs_shared(KTH)
 
 SEGMENTS = {"hip", "ab", "chest", "neck", "head"} | {
     f"{side}{part}" for side in "LR" for part in ("Shoulder", "UArm", "FArm", "Hand")

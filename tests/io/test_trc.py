@@ -1,5 +1,3 @@
-from pathlib import Path
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -9,9 +7,9 @@ from numpy.testing import assert_allclose, assert_array_equal
 from pipeline.errors import InputError
 from pipeline.io.c3d import read_c3d
 from pipeline.io.trc import read_trc
+from tests.conftest import SHARED_REAL, needs_shared
 
-REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
-needs_real = pytest.mark.skipif(not REAL.is_dir(), reason=f"real recordings not found at {REAL}")
+needs_real = needs_shared()
 
 
 def _trc_text(names, xyz, sep="\t", units="mm", rate=100.0, num_frames=None):
@@ -35,7 +33,7 @@ def _trc_text(names, xyz, sep="\t", units="mm", rate=100.0, num_frames=None):
 
 @needs_real
 def test_thoracoscapular_tab_separated():
-    recording = read_trc(REAL / "rmr_thoracoscapular_FLX01.trc")
+    recording = read_trc(SHARED_REAL / "rmr_thoracoscapular_FLX01.trc")
     assert recording.warnings == []
     (stream,) = recording.markers
     assert stream.names == ["gu", "centelbow", "EpL", "centpxt8", "centijc7", "ij", "ts", "aa", "ai"]
@@ -50,12 +48,12 @@ def test_thoracoscapular_tab_separated():
 
 @needs_real
 def test_truncated_comma_separated_reads_what_is_there_and_counts_the_missing_frames():
-    recording = read_trc(REAL / "pyomeca_markers_truncated.trc")
+    recording = read_trc(SHARED_REAL / "pyomeca_markers_truncated.trc")
     (stream,) = recording.markers
     assert stream.xyz.shape == (93, 51, 3)
     (warning,) = recording.warnings
     assert "559 frames missing" in warning and "652" in warning
-    vicon = next(m for m in read_c3d(REAL / "pyomeca_markers_analogs.c3d").markers if m.subject == "Daphnee")
+    vicon = next(m for m in read_c3d(SHARED_REAL / "pyomeca_markers_analogs.c3d").markers if m.subject == "Daphnee")
     assert set(stream.names[:43]) == set(vicon.names)  # "same marker set as the C3D"
     i, j = stream.names.index("STYLr"), stream.names.index("STYLu")
     assert 0.03 < np.median(np.linalg.norm(stream.xyz[:, i] - stream.xyz[:, j], axis=1)) < 0.08

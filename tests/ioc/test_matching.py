@@ -1,5 +1,4 @@
 import json
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -25,8 +24,7 @@ from pipeline.ioc.matching import (
     search_starts,
 )
 from pipeline.ioc.sampling import PerturbationNoise, perturbation_features
-
-FIXTURES = Path(__file__).resolve().parents[1] / "datasets" / "fixtures"
+from tests.conftest import FIXTURES
 
 
 def _small_demo(seed: int, n: int = 16, jitter: float = 0.01) -> tuple[np.ndarray, Context]:

@@ -17,7 +17,6 @@ Run with ``-s`` to see the per-figure table the README quotes.
 """
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -29,17 +28,12 @@ from pipeline.human.joints import JOINT_NAMES, humerus_elevation
 from pipeline.io.nexus_csv import parse_trajectories
 from pipeline.io.participants import read_participants
 from pipeline.retarget.take import RetargetParams, SubjectSpec, retarget_take
+from tests.conftest import UE_ADL, needs_shared
 
-REPO = Path(__file__).resolve().parents[2]
-SHARED = Path(os.environ.get("MOCAP_IOC_SHARED", REPO.parent / "shared"))
-ADL = SHARED / "data" / "real" / "ue_adl_reaching"
+ADL = UE_ADL
 pytestmark = [
     pytest.mark.slow,
-    pytest.mark.skipif(
-        not ADL.is_dir(),
-        reason=f"shared UE ADL recordings not found at {ADL} "
-        "(CI has ../shared beside the clone; or set MOCAP_IOC_SHARED)",
-    ),
+    needs_shared(UE_ADL),
 ]
 PEOPLE = ("ADL001", "ADL002", "ADL003")
 TRIALS = tuple(f"{kind}{side}{i}" for kind in "FA" for side in "LR" for i in range(1, 6))

@@ -1,5 +1,3 @@
-from pathlib import Path
-
 import numpy as np
 import pytest
 from hypothesis import given
@@ -9,10 +7,10 @@ from numpy.testing import assert_allclose
 
 from pipeline.io.optitrack_csv import read_optitrack_folder
 from pipeline.segment.detection import DetectionSettings, detect_movements, hand_speed, movement_intervals
+from tests.conftest import KTH, needs_shared
 
 RATE = 120.0
 DT = 1.0 / RATE
-KTH = Path(__file__).resolve().parents[2] / "shared" / "data" / "real" / "kth_handover_sample"
 
 
 def ease(n: int) -> np.ndarray:
@@ -91,7 +89,7 @@ def _kth_positions() -> dict[tuple[str, str], np.ndarray]:
 KTH_SETTINGS = DetectionSettings(speed_on=0.3, speed_off=0.15, speed_rest=0.15, dwell_s=0.1, near_m=0.3, cutoff_hz=6.0)
 
 
-@pytest.mark.skipif(not KTH.is_dir(), reason=f"KTH handover sample not found at {KTH}")
+@needs_shared(KTH)
 def test_kth_taker_reach_and_giver_retreat_at_the_readme_frames():
     """README: the taker reaches in ~240–360 to the shared hold ~400; the giver releases ~440 and retracts."""
     poses = _kth_positions()

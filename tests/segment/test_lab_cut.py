@@ -1,11 +1,7 @@
 """Segmentation of the 60 UE ADL reaches against the lab's own cut (issue 11, item 6)."""
 
-import os
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
-import pytest
 from numpy.testing import assert_allclose
 
 from pipeline.segment.detection import (
@@ -15,15 +11,10 @@ from pipeline.segment.detection import (
     relative_boundaries,
 )
 from pipeline.segment.reference import align_reference, boundary_errors
+from tests.conftest import UE_ADL, needs_shared
 
-REPO = Path(__file__).resolve().parents[2]
-SHARED = Path(os.environ.get("MOCAP_IOC_SHARED", REPO.parent / "shared"))
-ADL = SHARED / "data" / "real" / "ue_adl_reaching"
-needs_adl = pytest.mark.skipif(
-    not ADL.is_dir(),
-    reason=f"shared UE ADL recordings not found at {ADL} "
-    "(CI has ../shared beside the clone; else set MOCAP_IOC_SHARED)",
-)
+ADL = UE_ADL
+needs_adl = needs_shared(UE_ADL)
 DT = 0.01
 
 

@@ -14,12 +14,12 @@ from pipeline.io.c3d import read_c3d
 from pipeline.io.lab_recording import MarkerStream, PoseStream, Recording
 from pipeline.io.manifest import manifest_from_dict
 from pipeline.stages.import_ import detect_up_axis, import_file, subject_roles
+from tests.conftest import SHARED_REAL, needs_shared
 
-REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
 SEGMENTS = {"hip", "ab", "chest", "neck", "head"} | {
     f"{s}{p}" for s in "LR" for p in ("Shoulder", "UArm", "FArm", "Hand")
 }
-needs_real = pytest.mark.skipif(not REAL.is_dir(), reason=f"real recordings not found at {REAL}")
+needs_real = needs_shared()
 
 
 def _read_mcap(path):
@@ -77,7 +77,7 @@ def _subjects(manifest):
     ],
 )
 def test_marker_files_to_mcap(tmp_path, name, frames, markers, seen, subjects, markersets, up):
-    result = import_file(REAL / name, tmp_path / "take.mcap")
+    result = import_file(SHARED_REAL / name, tmp_path / "take.mcap")
     channels, manifest, messages = _read_mcap(tmp_path / "take.mcap")
     assert channels == {"/markers": ("mocap4r2_msgs/msg/Markers", frames)}
     assert sum(len(m.markers) for m in messages["/markers"]) == seen  # occluded markers left out
@@ -94,9 +94,9 @@ def test_marker_files_to_mcap(tmp_path, name, frames, markers, seen, subjects, m
 
 @needs_real
 def test_vicon_marker_positions_survive_in_metres(tmp_path):
-    import_file(REAL / "pyomeca_markers_analogs.c3d", tmp_path / "take.mcap")
+    import_file(SHARED_REAL / "pyomeca_markers_analogs.c3d", tmp_path / "take.mcap")
     _, _, messages = _read_mcap(tmp_path / "take.mcap")
-    person = next(m for m in read_c3d(REAL / "pyomeca_markers_analogs.c3d").markers if m.subject == "Daphnee")
+    person = next(m for m in read_c3d(SHARED_REAL / "pyomeca_markers_analogs.c3d").markers if m.subject == "Daphnee")
     k = person.names.index("WRIST")
     first_seen = int(np.argmax(~np.isnan(person.xyz[:, k, 0])))
     wrist = next(x for x in messages["/markers"][first_seen].markers if x.marker_name == "Daphnee:WRIST")
@@ -105,7 +105,7 @@ def test_vicon_marker_positions_survive_in_metres(tmp_path):
 
 @needs_real
 def test_kth_handover_to_rigid_bodies(tmp_path):
-    result = import_file(REAL / "kth_handover_sample", tmp_path / "take.mcap")
+    result = import_file(SHARED_REAL / "kth_handover_sample", tmp_path / "take.mcap")
     channels, manifest, messages = _read_mcap(tmp_path / "take.mcap")
     assert channels == {"/rigid_bodies": ("mocap4r2_msgs/msg/RigidBodies", 801)}
     first = messages["/rigid_bodies"][0]
@@ -144,7 +144,7 @@ def _pose_names(poses_as, topic, message):
     ],
 )
 def test_kth_every_pose_family_is_recognised_by_the_manifest(tmp_path, poses_as, topics, per_topic):
-    import_file(REAL / "kth_handover_sample", tmp_path / "take.mcap", poses_as=poses_as)
+    import_file(SHARED_REAL / "kth_handover_sample", tmp_path / "take.mcap", poses_as=poses_as)
     with open(tmp_path / "take.mcap", "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
@@ -220,7 +220,9 @@ def test_roles_from_names_rigidity_and_own_body():
 @needs_real
 def test_cli_prints_summary_and_warnings(tmp_path, capsys):
     out = tmp_path / "t.mcap"
-    assert main(["import", str(REAL / "pyomeca_markers_truncated.trc"), "-o", str(out), "--subject", "Dapo"]) == 0
+    assert (
+        main(["import", str(SHARED_REAL / "pyomeca_markers_truncated.trc"), "-o", str(out), "--subject", "Dapo"]) == 0
+    )
     printed = capsys.readouterr().out
     assert "Dapo (person, vicon_arm): 43 markers, 93 frames" in printed and "boite (object): 8 markers" in printed
     assert "559 frames missing" in printed
@@ -235,7 +237,10 @@ def test_cli_prints_summary_and_warnings(tmp_path, capsys):
 @needs_real
 def test_cli_up_override_is_kept_and_disagreement_warned(tmp_path, capsys):
     out = tmp_path / "t.mcap"
-    assert main(["import", str(REAL / "ktk_kinematics_tennis_serve_2players.c3d"), "-o", str(out), "--up", "y"]) == 0
+    assert (
+        main(["import", str(SHARED_REAL / "ktk_kinematics_tennis_serve_2players.c3d"), "-o", str(out), "--up", "y"])
+        == 0
+    )
     assert "trunks point along z" in capsys.readouterr().out
     assert _read_mcap(out)[1]["up_axis"] == "y"
 
@@ -253,8 +258,8 @@ def test_cli_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
 @needs_real
 def test_truncated_trc_gets_the_same_marker_names_as_its_c3d(tmp_path):
     """The TRC flattens ``boite:gauche_ext`` to ``boite_gauche_ext``; import puts the box back as its own subject."""
-    import_file(REAL / "pyomeca_markers_truncated.trc", tmp_path / "trc.mcap", subject="Daphnee")
-    import_file(REAL / "pyomeca_markers_analogs.c3d", tmp_path / "c3d.mcap")
+    import_file(SHARED_REAL / "pyomeca_markers_truncated.trc", tmp_path / "trc.mcap", subject="Daphnee")
+    import_file(SHARED_REAL / "pyomeca_markers_analogs.c3d", tmp_path / "c3d.mcap")
     names = [
         {k.marker_name for m in _read_mcap(tmp_path / f)[2]["/markers"] for k in m.markers}
         for f in ("trc.mcap", "c3d.mcap")
@@ -275,7 +280,7 @@ def test_truncated_trc_gets_the_same_marker_names_as_its_c3d(tmp_path):
 )
 def test_ingest_of_the_imported_log(tmp_path, name, marker_rows, occluded, body_rows, subjects):
     ingest = pytest.importorskip("pipeline.stages.ingest").ingest
-    import_file(REAL / name, tmp_path / "take.mcap")
+    import_file(SHARED_REAL / name, tmp_path / "take.mcap")
     result = ingest([tmp_path / "take.mcap"], None)
     markers, bodies = result.markers.to_pandas(), result.bodies.to_pandas()
     assert len(markers) == marker_rows and len(bodies) == body_rows

@@ -5,7 +5,6 @@ Ingest names markers that are never seen, and refuses a log in which nothing is 
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
@@ -23,6 +22,7 @@ from pipeline.io.mcap_writer import POSES_SCHEMA, write_recording
 from pipeline.io.msgdefs import ros2_msgdef
 from pipeline.io.store import read_table, table_metadata
 from pipeline.stages.ingest import ingest, quaternion_multiply
+from tests.conftest import REAL_FIXTURE, SHARED_REAL, needs_shared
 
 START = 1_650_000_000 * 10**9
 FRAMES = 30
@@ -371,10 +371,7 @@ def test_a_failure_while_writing_leaves_earlier_outputs_untouched(tmp_path, monk
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
-REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
-
-
-@pytest.mark.skipif(not REAL.is_dir(), reason=f"real recordings not found at {REAL}")
+@needs_shared()
 @pytest.mark.parametrize(
     "name, roles",
     [
@@ -387,7 +384,7 @@ def test_real_recordings_pass_and_a_wrong_axis_or_unit_is_named(tmp_path, name, 
     from pipeline.io.c3d import read_c3d
     from pipeline.io.optitrack_csv import read_optitrack_folder
 
-    path = REAL / name
+    path = SHARED_REAL / name
     recording = read_c3d(path) if path.suffix == ".c3d" else read_optitrack_folder(path)
     log = write_recording(recording, tmp_path / "real.mcap")
     subjects = [{"name": n, "role": r} for n, r in roles.items()]
@@ -426,12 +423,11 @@ def test_a_log_in_which_no_marker_is_ever_seen_is_refused(tmp_path):
 
 def test_each_logs_own_manifest_reaches_retarget_through_the_markers_table(tmp_path):
     # several logs, no --manifest: each take's embedded manifest (stature, mass, measured lengths) is kept
-    from pathlib import Path
 
     from pipeline.cli import main
     from pipeline.io.store import table_metadata
 
-    real = Path(__file__).resolve().parents[2] / "datasets" / "real_fixture"
+    real = REAL_FIXTURE
     logs = tmp_path / "logs"
     assert (
         main(

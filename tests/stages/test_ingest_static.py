@@ -9,9 +9,7 @@ from pipeline.human.markersets import available_markersets, load_markerset
 from pipeline.io.manifest import manifest_from_dict
 from pipeline.io.store import read_table
 from pipeline.stages.ingest import check_person, ingest, landmark_levels
-
-REPO = Path(__file__).resolve().parents[2]
-FIXTURES = REPO / "datasets" / "fixtures"
+from tests.conftest import FIXTURES
 
 
 def _nexus(path, subject, frames, first=1, dz=0.0):

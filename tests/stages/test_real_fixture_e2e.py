@@ -1,8 +1,6 @@
 """The real-data fixture (datasets/real_fixture, one person of the UE ADL set) from the raw Nexus CSVs
 through import, ingest, retarget and segment, as README "Your own recordings" runs them."""
 
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -12,8 +10,9 @@ from pipeline.io.nexus_csv import read_nexus_csv
 from pipeline.io.store import read_table
 from pipeline.segment.detection import hand_speed
 from pipeline.segment.reference import align_reference
+from tests.conftest import REAL_FIXTURE
 
-FIXTURE = Path(__file__).resolve().parents[2] / "datasets" / "real_fixture"
+FIXTURE = REAL_FIXTURE
 TAKES = ["ADL001AL1", "ADL001AR1", "ADL001FL1", "ADL001FR1"]
 SEGMENT = ["--set", "speed_marker=RFTP", "--set", "relative_threshold=0.02", "--set", "cutoff_hz=10"]
 

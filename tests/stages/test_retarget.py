@@ -26,8 +26,8 @@ from pipeline.retarget.gaps import bridge_gaps
 from pipeline.retarget.take import JOINT_COLUMNS, RetargetParams, SubjectSpec, retarget_take
 from pipeline.retarget.virtual_markers import AXIS_LENGTH, body_points, point_model
 from pipeline.stages.retarget import subject_specs
+from tests.conftest import SHARED_REAL
 
-REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
 RATE = 120.0
 PIG = load_markerset("plug_in_gait_upper")
 TRUE = Body.from_stature(1.70, upper_arm=0.30)
@@ -396,9 +396,9 @@ def _recording_tables(recording, take: str) -> tuple[pd.DataFrame, pd.DataFrame]
 
 
 def test_real_vicon_reach_to_box():
-    path = REAL / "pyomeca_markers_analogs.c3d"
+    path = SHARED_REAL / "pyomeca_markers_analogs.c3d"
     if not path.exists():
-        pytest.skip(f"real data not found at {path}")
+        pytest.skip(f"needs ../shared: {path} not found (else set MOCAP_IOC_SHARED)")
     from pipeline.io.c3d import read_c3d
 
     markers, bodies = _recording_tables(read_c3d(path), "pyomeca")
@@ -422,9 +422,9 @@ def test_real_vicon_reach_to_box():
 
 
 def test_real_kth_handover_segment_poses():
-    path = REAL / "kth_handover_sample"
+    path = SHARED_REAL / "kth_handover_sample"
     if not path.exists():
-        pytest.skip(f"real data not found at {path}")
+        pytest.skip(f"needs ../shared: {path} not found (else set MOCAP_IOC_SHARED)")
     from pipeline.io.optitrack_csv import read_optitrack_folder
 
     markers, bodies = _recording_tables(read_optitrack_folder(path), "kth")
@@ -447,9 +447,9 @@ def test_real_kth_handover_segment_poses():
 
 
 def test_real_tennis_serves_of_a_recording_and_its_shifted_copy_calibrate_alike():
-    path = REAL / "ktk_kinematics_tennis_serve_2players.c3d"
+    path = SHARED_REAL / "ktk_kinematics_tennis_serve_2players.c3d"
     if not path.exists():
-        pytest.skip(f"real data not found at {path}")
+        pytest.skip(f"needs ../shared: {path} not found (else set MOCAP_IOC_SHARED)")
     from pipeline.io.c3d import read_c3d
 
     markers, bodies = _recording_tables(read_c3d(path), "tennis")

@@ -1,14 +1,12 @@
 """`mocap-ioc run`: every stage in-process on one fixture log, and its usage errors."""
 
-from pathlib import Path
-
 import pyarrow.parquet as pq
 import pytest
 
 from pipeline.cli import main
+from tests.conftest import REPO
 
-ROOT = Path(__file__).resolve().parents[1]
-LOG = ROOT / "datasets" / "fixtures" / "session_a.mcap"
+LOG = REPO / "datasets" / "fixtures" / "session_a.mcap"
 QUICK = [
     "--set",
     "sample.k=20",
@@ -28,7 +26,7 @@ QUICK = [
 @pytest.mark.slow
 def test_run_chains_every_stage_and_saves_a_recording_per_stage(tmp_path):
     out = tmp_path / "run"
-    assert main(["run", str(LOG), "-o", str(out), "--params", str(ROOT / "params.yaml"), *QUICK]) == 0
+    assert main(["run", str(LOG), "-o", str(out), "--params", str(REPO / "params.yaml"), *QUICK]) == 0
     for table in (
         "ingest/markers.parquet",
         "retarget/joints.parquet",

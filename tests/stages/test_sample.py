@@ -23,8 +23,9 @@ from pipeline.segment.context_table import contexts_by_demo
 from pipeline.segment.tables import demo_arrays
 from pipeline.stages import sample as sample_stage
 from pipeline.stages.sample import DEFAULTS, sample
+from tests.conftest import BENCHMARKS
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+sys.path.insert(0, str(BENCHMARKS))
 from bench_sample import make_inputs  # noqa: E402  (the benchmark's small synthetic inputs)
 
 

@@ -21,9 +21,9 @@ from pipeline.segment.receding import cut_offsets
 from pipeline.segment.tables import SegmentSettings, segment
 from pipeline.synth.markers import model_point_markers
 from pipeline.synth.session import SessionSettings, generate_session
+from tests.conftest import FIXTURES
 
 SEEDS = (0, 1, 2, 3)
-FIXTURES = Path(__file__).resolve().parents[1] / "datasets" / "fixtures"
 #: true configurations are noise-free, so the hand at rest is exactly still: the onset is sought down to 1 cm/s
 #: and 0.5 mm from rest (the defaults, 2 cm/s and 2 mm, sit above the noise of retargeted markers)
 EXACT = SegmentSettings(detection=DetectionSettings(speed_rest=0.01, still_m=0.0005))

@@ -1,5 +1,4 @@
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,9 +12,9 @@ from pipeline.planning import StompSettings
 from pipeline.retarget.frames import frame_points
 from pipeline.synth.markers import model_point_markers
 from pipeline.synth.session import TRUE_WEIGHTS, SessionSettings, generate_session
+from tests.conftest import FIXTURES
 
 TINY = SessionSettings(n_reaches=3, stomp=StompSettings(n_iterations=10), polish_iterations=5)
-FIXTURES = Path(__file__).resolve().parents[1] / "datasets" / "fixtures"
 
 
 @pytest.fixture(scope="module")

@@ -22,8 +22,8 @@ from pipeline.stages.import_ import import_file
 from pipeline.stages.ingest import ingest
 from pipeline.viz import log, log_stage_dir, new_recording, save_stage_rrd, table_kind
 from pipeline.viz.log import SKELETON
+from tests.conftest import SHARED_REAL, needs_shared
 
-REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
 N_FRAMES = 6
 DT_NS = 8_333_333
 N_WAYPOINTS = 7
@@ -613,13 +613,15 @@ def test_view_command_saves_and_reports_bad_input(tmp_path, run_dir, capsys):
 # ------------------------------------------------------------------------------------------- real recordings
 
 
-@pytest.mark.skipif(not REAL.is_dir(), reason=f"real recordings not found at {REAL}")
+@needs_shared()
 def test_real_two_person_recordings_through_import_and_ingest(tmp_path):
     """The KTH handover (OptiTrack segment poses) and the two-subject tennis C3D, imported to MCAP and ingested as
     the pipeline does, then logged and read back: a hand pose and a marker frame survive the trip."""
     logs = [
-        import_file(REAL / "kth_handover_sample", tmp_path / "kth.mcap", take="kth").output,
-        import_file(REAL / "ktk_kinematics_tennis_serve_2players.c3d", tmp_path / "tennis.mcap", take="tennis").output,
+        import_file(SHARED_REAL / "kth_handover_sample", tmp_path / "kth.mcap", take="kth").output,
+        import_file(
+            SHARED_REAL / "ktk_kinematics_tennis_serve_2players.c3d", tmp_path / "tennis.mcap", take="tennis"
+        ).output,
     ]
     tables = ingest(logs, None)
     bodies, markers = tables.bodies.to_pandas(), tables.markers.to_pandas()
