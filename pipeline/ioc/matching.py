@@ -306,7 +306,7 @@ def _search(
     )
 
 
-_WORKER: dict = {}
+_WORKER: dict[str, tuple] = {}
 
 
 def _init_worker(*args) -> None:
@@ -315,7 +315,8 @@ def _init_worker(*args) -> None:
 
 
 def _search_in_worker(name: str, v0: np.ndarray) -> MatchingRun:
-    return _search(*_WORKER["args"], name, v0)
+    demos, noise_var, n_subjects, offset_std, max_iter = _WORKER["args"]
+    return _search(demos, noise_var, n_subjects, offset_std, max_iter, name, v0)
 
 
 def search_starts(

@@ -36,7 +36,6 @@ from pipeline.features import FEATURE_NAMES
 from pipeline.features.context import Context
 from pipeline.ioc.difference_scale import difference_normaliser
 from pipeline.ioc.matching import (
-    MatchingDemo,
     MatchingRun,
     build_demo,
     freeze_pelvis,
@@ -165,10 +164,6 @@ def _single_threaded() -> None:
     threadpool_limits(1)
 
 
-def _build(task) -> MatchingDemo:
-    return build_demo(*task[:-1], kink_step=task[-1])
-
-
 def _plan_dtw(q, w, normaliser, ctx, dt, planner, seed) -> float:
     plan = plan_reach(q, w, normaliser, ctx, dt, planner, np.random.default_rng(seed))
     return reach_errors(plan, q, ctx.active_body)["dtw_m"]
@@ -254,7 +249,7 @@ def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings
         for x, c, dt, s in zip(windows[name], part.ctx, part.dt, part.subject)
         if s in subjects
     ]
-    models = _pool_map(_build, [(t,) for t in tasks], settings.workers, progress("models", len(tasks)))
+    models = _pool_map(build_demo, tasks, settings.workers, progress("models", len(tasks)))
     demos, held = models[: len(train)], models[len(train) :]
 
     starts = {"uniform": np.ones(len(features))}
