@@ -25,6 +25,7 @@ run: setup
 lint: setup
 	$(UV) run --frozen ruff check pipeline tests benchmarks
 	$(UV) run --frozen ruff format --check pipeline tests benchmarks
+	$(UV) run --frozen mypy
 
 recovery: setup
 	$(UV) run mocap-ioc experiment recovery --out out/recovery

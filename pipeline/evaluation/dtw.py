@@ -36,7 +36,7 @@ def _dtw(a: np.ndarray, b: np.ndarray) -> float:
                 best, s = acc[i, j - 1], steps[i, j - 1]
             acc[i, j] = cost[i - 1, j - 1] + best
             steps[i, j] = s + 1.0
-    return acc[n, m] / steps[n, m]
+    return float(acc[n, m] / steps[n, m])
 
 
 def dtw_distance(a: np.ndarray, b: np.ndarray) -> float:

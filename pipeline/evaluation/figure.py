@@ -67,8 +67,8 @@ def evaluation_figure(
     ax.set_xticks(range(1, len(order) + 1), [f"{m}\n{np.median(d):.2f} cm" for m, d in zip(order, data)], fontsize=9)
     ax.set_yscale("log")
     ax.set_ylabel("DTW, planned vs human\njoint-centre paths (cm, log)")
-    for x, d in enumerate(data, start=1):
-        ax.plot(np.full(len(d), x) + np.linspace(-0.15, 0.15, len(d)), d, ".", color="black", ms=3, zorder=4)
+    for position, d in enumerate(data, start=1):
+        ax.plot(np.full(len(d), position) + np.linspace(-0.15, 0.15, len(d)), d, ".", color="black", ms=3, zorder=4)
     ax.set_title(title or f"{len(data[0]) if data else 0} held-out reaches, best median first (median under each)")
     ax.grid(axis="y", which="both", alpha=0.3)
 

@@ -232,13 +232,13 @@ def parse_markerset(doc: dict, source: str) -> MarkerSet:
             )
     landmarks, landmark_mirrors = {}, {}
     for name, entry in (doc.get("landmarks") or {}).items():
-        cluster = entry.get("cluster") if isinstance(entry, dict) else None
-        if cluster not in clusters:
+        on = entry.get("cluster") if isinstance(entry, dict) else None
+        if on not in clusters:
             raise InputError(
-                f"{source}: landmarks: {name}: cluster {cluster!r} is not one of the set's clusters "
+                f"{source}: landmarks: {name}: cluster {on!r} is not one of the set's clusters "
                 f"({', '.join(clusters) or 'none'})"
             )
-        landmarks[str(name)] = str(cluster)
+        landmarks[str(name)] = str(on)
         landmark_mirrors[str(name)] = str(entry.get("mirror", name))
     frozen = {k: tuple(v) for k, v in clusters.items()}
     return MarkerSet(

@@ -97,11 +97,11 @@ def joint_acceleration_model(q: np.ndarray, dt: float, banded: bool = False) -> 
 
 
 def _task_blocks(
-    q: np.ndarray, ctx: Context, dt: float, step: float, features: np.ndarray | None = None
+    q: np.ndarray, ctx: Context, dt: float, step: float, features: list[int] | np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """g (F_task, N, 9) and per-waypoint H blocks (F_task, N, 9, 9) of the per-waypoint features (with
     ``features``: of those task features only, in that order)."""
-    features = np.arange(_SMOOTH) if features is None else np.asarray(features)
+    columns = np.arange(_SMOOTH) if features is None else np.asarray(features)
     pairs = [(a, b) for a in range(NB) for b in range(a + 1, NB)]
     batch = [q]
     for a in range(NB):
@@ -115,10 +115,10 @@ def _task_blocks(
             x[:, BODY_JOINTS[a]] += sa * step
             x[:, BODY_JOINTS[b]] += sb * step
             batch.append(x)
-    phi = waypoint_features(np.stack(batch), ctx, dt)[..., features] * dt  # (E, N, F_task)
+    phi = waypoint_features(np.stack(batch), ctx, dt)[..., columns] * dt  # (E, N, F_task)
     n = q.shape[0]
-    g = np.zeros((len(features), n, NB))
-    blocks = np.zeros((len(features), n, NB, NB))
+    g = np.zeros((len(columns), n, NB))
+    blocks = np.zeros((len(columns), n, NB, NB))
     for a in range(NB):
         plus, minus = phi[1 + 2 * a], phi[2 + 2 * a]
         g[:, :, a] = ((plus - minus) / (2 * step)).T

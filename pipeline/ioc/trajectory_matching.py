@@ -254,13 +254,13 @@ def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings
 
     starts = {"uniform": np.ones(len(features))}
     starts |= {
-        name: np.eye(len(features))[list(features).index(FEATURE_NAMES.index(name))] + 1e-2
+        name: np.eye(len(features))[features.tolist().index(FEATURE_NAMES.index(name))] + 1e-2
         for name in START_FEATURES
         if FEATURE_NAMES.index(name) in features
     }
     if len(demos) > settings.start_reaches:
         pick = np.sort(np.random.default_rng(settings.seed).choice(len(demos), settings.start_reaches, replace=False))
-        first = search_starts(
+        on_subset = search_starts(
             [demos[i] for i in pick],
             noise_var,
             len(subjects),
@@ -271,7 +271,7 @@ def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings
             progress=progress("starts on a subset", len(starts)),
         )
         # an L-BFGS end may underflow a weight to 0; a start must be positive
-        starts = {r.start: np.maximum(r.weights, 1e-300) for r in compared_minima(first, settings.select_tolerance)}
+        starts = {r.start: np.maximum(r.weights, 1e-300) for r in compared_minima(on_subset, settings.select_tolerance)}
     runs = search_starts(
         demos,
         noise_var,
@@ -285,7 +285,7 @@ def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings
     compared = compared_minima(runs, settings.select_tolerance)
     n_plans = len(compared) * min(len(train), settings.select_max_reaches)
     dtw = _planned_dtw(compared, train, normaliser, features, settings, progress("plans", n_plans))
-    chosen = min(dtw, key=dtw.get)
+    chosen = min(dtw, key=lambda start: dtw[start])
     run = next(r for r in runs if r.start == chosen)
 
     n_train = sum(d.y.size for d in demos)

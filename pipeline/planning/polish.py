@@ -64,7 +64,7 @@ def finite_difference_gradient(
     dc = (c[0] - c[1]) / (2 * h[joints][None, :, None])  # (C, J, N): change of c_m
     # waypoint i collects the change of c_{i−AHEAD} … c_{i+BACK}
     padded = np.pad(dc, ((0, 0), (0, 0), (AHEAD, BACK)))
-    window = sum(padded[..., s : s + n] for s in range(COLOURS))
+    window = np.add.reduce([padded[..., s : s + n] for s in range(COLOURS)])
     grad = np.zeros((n, d))
     for col in range(COLOURS):
         idx = np.flatnonzero(mask[col])

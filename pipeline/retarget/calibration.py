@@ -177,13 +177,12 @@ def fit_segment_lengths(
     q_lo, q_hi = np.where(q_lo == q_hi, q_lo - 1e-9, q_lo), np.where(q_lo == q_hi, q_hi + 1e-9, q_hi)
     lo = np.concatenate([q_lo, 0.4 * _FRACTIONS * 1.0, [1.0]])
     hi = np.concatenate([q_hi, 1.6 * _FRACTIONS * 2.4, [2.4]])
-    best = None
-    for q_seed in q_seeds:
-        z0 = np.concatenate([q_seed, _FRACTIONS * H0, [H0]])
-        z0 = np.clip(z0, lo + 1e-9, hi - 1e-9)
-        sol = least_squares(residual, z0, bounds=(lo, hi), args=(q_seed,), x_scale="jac", xtol=1e-10, ftol=1e-12)
-        if best is None or sol.cost < best.cost:
-            best = sol
+
+    def fit(q_seed: np.ndarray):
+        z0 = np.clip(np.concatenate([q_seed, _FRACTIONS * H0, [H0]]), lo + 1e-9, hi - 1e-9)
+        return least_squares(residual, z0, bounds=(lo, hi), args=(q_seed,), x_scale="jac", xtol=1e-10, ftol=1e-12)
+
+    best = min((fit(q_seed) for q_seed in q_seeds), key=lambda sol: sol.cost)  # the first of equal costs
     q, L, H = unpack(best.x)
     if held is not None:
         q = np.where(held, REST, q)

@@ -160,7 +160,7 @@ def joint_centre_tracks(
     static: dict[str, np.ndarray],
     motion: dict[str, np.ndarray],
     clusters: dict[str, tuple[str, ...]],
-    centres: list[tuple[str, tuple[str, ...], np.ndarray, str]],
+    centres: list[tuple[str, tuple[str, ...], np.ndarray, str | None]],
 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Joint centres in the static and the motion frames, and each cluster's rigidity residual in the motion.
 
@@ -174,16 +174,16 @@ def joint_centre_tracks(
         if ref is not None and np.isfinite(ref).all(axis=1).sum() >= 3:
             refs[cluster] = (names, ref)
     points: dict[str, list[tuple[str, np.ndarray]]] = {}
-    for name, parts, shift, cluster in centres:
-        if cluster not in refs:
-            raise ValueError(f"joint centre {name}: fewer than 3 markers of cluster {cluster} seen in the static trial")
+    for name, parts, shift, carrier in centres:
+        if carrier is None or carrier not in refs:
+            raise ValueError(f"joint centre {name}: fewer than 3 markers of cluster {carrier} seen in the static trial")
         missing = [
             p for p in parts if p not in refs and (p not in static or not np.isfinite(static[p]).all(axis=-1).any())
         ]
         if missing:
             raise ValueError(f"joint centre {name}: {', '.join(missing)} never seen in the static trial")
         where = [np.nanmean(refs[p][1], axis=0) if p in refs else static_mean(static[p][:, None])[0] for p in parts]
-        points.setdefault(cluster, []).append((name, np.mean(where, axis=0) + np.asarray(shift, float)))
+        points.setdefault(carrier, []).append((name, np.mean(where, axis=0) + np.asarray(shift, float)))
     on_static, on_motion, rigidity = {}, {}, {}
     for cluster, carried in points.items():  # one rigid fit per cluster and frame, for all the points it carries
         names, ref = refs[cluster]

@@ -181,7 +181,7 @@ def gather_points(
             x[row[on_line], c[on_line] + k] = pts[on_line, k]
     if mirrored:
         x = mirror_points(x)
-    return SubjectData(time_ns=time_ns, frame=frame, x=x, present=np.isfinite(x).all(axis=-1).any(axis=0))
+    return SubjectData(time_ns=time_ns, frame=frame, x=x, present=np.asarray(np.isfinite(x).all(axis=-1).any(axis=0)))
 
 
 def _columns(names: pd.Series, to_set_name: Callable[[str], str], index: dict[str, int]) -> np.ndarray:

@@ -227,13 +227,13 @@ def detect_movements(
     for start, end in bounds:
         if home is not None:  # no target seen in the take: moving away from home is reaching the unseen target
             k_start, k_end = -1, -1
-            d_start, d_end = np.linalg.norm(grasp[start] - home), np.linalg.norm(grasp[end] - home)
+            d_start, d_end = float(np.linalg.norm(grasp[start] - home)), float(np.linalg.norm(grasp[end] - home))
             at_start = bool(d_start > settings.near_m or d_start > d_end)
             at_end = bool(d_end > settings.near_m or d_end > d_start)
         else:
             k_start, d_start = _nearest(grasp[start], targets[start])
             k_end, d_end = _nearest(grasp[end], targets[end])
-            at_start, at_end = d_start <= settings.near_m, d_end <= settings.near_m
+            at_start, at_end = bool(d_start <= settings.near_m), bool(d_end <= settings.near_m)
         if at_end and not at_start:
             kind, target = "reach", k_end
         elif at_start and not at_end:

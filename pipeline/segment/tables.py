@@ -168,7 +168,9 @@ def segment(
     require_columns(joints, JOINT_COLUMNS, "joints")
     require_columns(subjects, SUBJECT_COLUMNS, "subjects")
     require_columns(bodies, BODY_COLUMNS, "bodies")
-    reach_rows, demo_blocks, context_rows = [], [], []
+    reach_rows: list[dict] = []
+    demo_blocks: list[pd.DataFrame] = []
+    context_rows: list[dict] = []
     for take in sorted(joints["take"].unique()):
         take = str(take)
         people = _people(joints, subjects, take)
@@ -237,11 +239,13 @@ def segment(
                 block.insert(0, "demo_id", np.int64(demo_id))
                 demo_blocks.append(block)
                 # the context in the active person's model world (mirrored for a left-arm reach)
-                passive_q = partner.q[partner_rows[first]] if partner is not None else None
-                if partner is not None and partner.left != person.left:
-                    passive_q = mirror_configuration(passive_q)
+                passive_q = None
+                if partner is not None and partner_rows is not None:
+                    passive_q = partner.q[partner_rows[first]]
+                    if partner.left != person.left:
+                        passive_q = mirror_configuration(passive_q)
                 here = mirror_points(objects[first]) if person.left else objects[first]
-                row = {
+                row: dict[str, object] = {
                     "demo_id": demo_id,
                     "reach_id": reach_id,
                     "time_ns": int(person.time_ns[first]),

@@ -90,8 +90,7 @@ class SessionSettings:
     occlusion_s: tuple[float, float] = (0.05, 0.3)
     stomp: StompSettings = field(default_factory=lambda: StompSettings(n_iterations=60, n_rollouts=15))
     stomp_sigma: float = 0.05  # STOMP noise as a fraction of each body joint's range
-    polish_iterations: int = 150  # L-BFGS iterations of pipeline.planning.polish after STOMP (0: none)
-    polish_iterations: int = 300  # L-BFGS iterations of pipeline.planning.polish after STOMP
+    polish_iterations: int = 300  # L-BFGS iterations of pipeline.planning.polish after STOMP (0: none)
     weights: tuple[tuple[str, float], ...] = tuple(TRUE_WEIGHTS.items())
 
     def weight_vector(self) -> np.ndarray:
@@ -442,7 +441,8 @@ def _markers(rng, settings, q, bodies, markerset: MarkerSet):
     """Marker positions on the model's segments with Gaussian noise and a few occlusions (NaN), and the
     poses of the set's tracked rigid bodies (origin with the same noise; axes those of their segment)."""
     frames_idx = np.array([m.frame for m in markerset.markers], dtype=np.int64)
-    markers, tracked = {}, {}
+    markers: dict[str, tuple] = {}  # person → (marker names, (T, M, 3))
+    tracked: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]] = {}  # person → body → (origin, quaternion)
     for p in q:
         offsets = np.array([m.offset(bodies[p]) for m in markerset.markers]).reshape(-1, 3)
         xyz = frame_points(q[p], bodies[p], frames_idx, offsets)
