@@ -8,7 +8,6 @@ leave-one-person-out against the classic models of reaching (``pipeline.experime
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import tempfile
@@ -68,7 +67,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--out",
         type=Path,
         required=True,
-        help="output directory (people_evaluation.parquet, people_paths.parquet, people_summary.csv, "
+        help="output directory (evaluation.parquet, evaluation_paths.parquet, people_summary.csv, "
         "people_weights.csv, people_fits.json, people.png, people.rrd)",
     )
     pp.add_argument("--params", type=Path, default=None, help="params.yaml (its learn and evaluate sections)")
@@ -189,6 +188,8 @@ def _run_acceptance(args: argparse.Namespace) -> int:
 
 
 def _run_people(args: argparse.Namespace) -> int:
+    import io
+
     import numpy as np
     from tqdm import tqdm
 
@@ -201,7 +202,7 @@ def _run_people(args: argparse.Namespace) -> int:
     from pipeline.experiments.acceptance import stage_params
     from pipeline.experiments.people import leave_one_person_out
     from pipeline.features import FEATURE_NAMES
-    from pipeline.io.store import published_together, read_table, write_table
+    from pipeline.io.store import publish, read_table
     from pipeline.ioc.sampling import features_array
     from pipeline.segment.context_table import contexts_by_demo
     from pipeline.viz.stage_outputs import save_stage_rrd
@@ -241,27 +242,20 @@ def _run_people(args: argparse.Namespace) -> int:
     )
     weights = pd.DataFrame({"feature": list(FEATURE_NAMES), **{p: w for p, w in result.weights.items()}})
     inputs = [paths["demos"], paths["contexts"], paths["reaches"]]
-    with published_together(args.out, "people") as staging:
-        write_table(
-            table,
-            staging / "people_evaluation.parquet",
-            contract="evaluation",
-            version="1",
-            params={"learn": params["learn"], "evaluate": params["evaluate"], "by": args.by},
-            inputs=inputs,
-        )
-        result.summary.to_csv(staging / "people_summary.csv", index=False, float_format="%.6g")
-        weights.to_csv(staging / "people_weights.csv", index=False, float_format="%.6g")
-        write_table(
-            paths_frame(result.plans),
-            staging / "people_paths.parquet",
-            contract="evaluation_paths",
-            version="1",
-            params={"by": args.by},
-            inputs=inputs,
-        )
-        figure.savefig(staging / "people.png", dpi=110)
-        (staging / "people_fits.json").write_text(json.dumps(result.fits, indent=1))
+    png = io.BytesIO()
+    figure.savefig(png, format="png", dpi=110)
+    publish(
+        args.out,
+        {"evaluation": table, "evaluation_paths": paths_frame(result.plans)},
+        {
+            "people_summary.csv": result.summary.to_csv(index=False, float_format="%.6g"),
+            "people_weights.csv": weights.to_csv(index=False, float_format="%.6g"),
+            "people.png": png.getvalue(),
+            "people_fits.json": result.fits,
+        },
+        params={"learn": params["learn"], "evaluate": params["evaluate"], "by": args.by},
+        inputs=inputs,
+    )
     save_stage_rrd(args.out, args.out / "people.rrd", context=[args.segment_dir])
     pooled = table.groupby("method", sort=False)[["dtw_m", "wrist_error_m"]].median()
     grid = result.summary.pivot(index="person", columns="method", values="dtw_m")[list(pooled.index)]
@@ -277,7 +271,7 @@ def _run_people(args: argparse.Namespace) -> int:
         f"{bool(np.all(pooled.loc['learned', 'dtw_m'] < pooled['dtw_m'].drop('learned')))}"
     )
     print(
-        f"wrote {args.out / 'people_evaluation.parquet'}, people_paths.parquet, people_summary.csv, "
+        f"wrote {args.out / 'evaluation.parquet'}, evaluation_paths.parquet, people_summary.csv, "
         "people_weights.csv, people_fits.json, people.png, people.rrd"
     )
     return 0

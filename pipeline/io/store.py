@@ -67,7 +67,6 @@ __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages
     "params_sha256",
     "prepare_output_dir",
     "publish",
-    "published_together",
     "publishing",
     "read_bytes",
     "read_json",
@@ -87,7 +86,7 @@ SCHEMAS_DIR = Path(__file__).resolve().parents[1] / "schemas"
 _STAGING = re.compile(r"^\.publish\.pid(\d+)\.[0-9a-f]+$")
 _TEMP = re.compile(r"^\..+\.pid(\d+)\.[0-9a-f]+\.tmp$")
 #: the fixed or unmarked temp names of earlier versions (mkstemp ``.NAME.XXXXXXXX.tmp``, ``.learn_curve.csv.tmp``,
-#: published_together's ``.PREFIX-XXXXXXXX``): no live writer uses them any more
+#: the staging folders ``.PREFIX-XXXXXXXX``): no live writer uses them any more
 _LEGACY = re.compile(r"^\.(?:[^.].*\.(?:[a-z0-9_]{8}\.)?tmp|(?:ingest|retarget|segment)-[a-z0-9_]{8})$")
 _NO_SPACE = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EFBIG)
 
@@ -394,15 +393,6 @@ def publish(
         names = [pub.table(contract, table).name for contract, table in tables.items()]
         names += [pub.file(name, obj).name for name, obj in (files or {}).items()]
     return [Path(out_dir) / name for name in names]
-
-
-@contextmanager
-def published_together(out_dir: str | os.PathLike, prefix: str) -> Iterator[Path]:
-    """A staging folder inside ``out_dir``: what is written there replaces its namesakes in ``out_dir``
-    when the block ends without an error, and is dropped otherwise (:func:`publishing`, for writers that
-    stage files themselves). ``prefix`` is no longer used."""
-    with publishing(out_dir, {}, []) as pub:
-        yield pub.staging
 
 
 # -- reading ------------------------------------------------------------------------------------------------

@@ -67,7 +67,7 @@ def learn(
     features_path: Path, out_dir: Path, params: dict, segment_dir: Path | None = None, progress: bool = False
 ) -> dict:
     """Read the tables, learn by ``params["method"]``, then publish weights, curve and metrics together."""
-    from pipeline.io.store import published_together, read_table
+    from pipeline.io.store import publish, read_table
     from pipeline.ioc.sampling import features_array
 
     method = params["method"]
@@ -101,22 +101,14 @@ def learn(
         "identifiable": [n for n, ok in zip(weights["feature"], weights["identifiable"]) if ok],
         "not_identifiable": [n for n, ok in zip(weights["feature"], weights["identifiable"]) if not ok],
     }
-    with published_together(out_dir, "learn") as staging:
-        _write(staging, weights, curve, metrics, params, inputs)
-    return metrics
-
-
-def _write(staging: Path, weights, curve, metrics: dict, params: dict, inputs: list[Path]) -> None:
-    import json
-
-    from pipeline.io.store import write_table
-
-    write_table(weights, staging / "weights.parquet", contract="weights", version="1", params=params, inputs=inputs)
-    write_table(
-        curve, staging / "learn_curve.parquet", contract="learn_curve", version="1", params=params, inputs=inputs
+    publish(
+        out_dir,
+        {"weights": weights, "learn_curve": curve},
+        {"learn_curve.csv": curve, "learn_metrics.json": metrics},  # the CSV for `dvc plots`, which reads CSV
+        params=params,
+        inputs=inputs,
     )
-    curve.to_csv(staging / "learn_curve.csv", index=False)  # for `dvc plots`, which reads CSV
-    (staging / "learn_metrics.json").write_text(json.dumps(metrics, indent=2, default=str))
+    return metrics
 
 
 def check_matching_params(params: dict) -> None:
