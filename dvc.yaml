@@ -33,6 +33,12 @@ stages:
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
+      - pipeline/planning/__init__.py
+      - pipeline/planning/settings.py
+      - pipeline/retarget/__init__.py
+      - pipeline/retarget/settings.py
+      - pipeline/segment/__init__.py
+      - pipeline/segment/settings.py
       - pipeline/stages/__init__.py
       - pipeline/stages/ingest.py
       - pipeline/stages/params.py
@@ -65,7 +71,11 @@ stages:
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
+      - pipeline/planning/__init__.py
+      - pipeline/planning/settings.py
       - pipeline/retarget
+      - pipeline/segment/__init__.py
+      - pipeline/segment/settings.py
       - pipeline/stages/__init__.py
       - pipeline/stages/params.py
       - pipeline/stages/retarget.py
@@ -102,6 +112,10 @@ stages:
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
+      - pipeline/planning/__init__.py
+      - pipeline/planning/settings.py
+      - pipeline/retarget/__init__.py
+      - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
       - pipeline/segment/detection.py
@@ -163,6 +177,8 @@ stages:
       - pipeline/planning/reach.py
       - pipeline/planning/settings.py
       - pipeline/planning/stomp.py
+      - pipeline/retarget/__init__.py
+      - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
       - pipeline/segment/detection.py
@@ -223,6 +239,8 @@ stages:
       - pipeline/planning/reach.py
       - pipeline/planning/settings.py
       - pipeline/planning/stomp.py
+      - pipeline/retarget/__init__.py
+      - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
       - pipeline/segment/detection.py
@@ -234,6 +252,7 @@ stages:
       - pipeline/stages/params.py
     params:
       - learn
+      - planner
     outs:
       - ${out}/learn/weights.parquet
       - ${out}/learn/learn_curve.parquet
@@ -279,6 +298,8 @@ stages:
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
       - pipeline/planning
+      - pipeline/retarget/__init__.py
+      - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
       - pipeline/segment/detection.py
@@ -290,6 +311,7 @@ stages:
       - pipeline/stages/params.py
     params:
       - evaluate
+      - planner
     outs:
       - ${out}/evaluate/evaluation.parquet
       - ${out}/evaluate/evaluation_paths.parquet

@@ -1,36 +1,73 @@
-# Parameters of every stage; each stage reads its own section (`mocap-ioc <stage> ... --params params.yaml`).
-# DVC tracks each section as that stage's parameters: change one and `dvc repro` reruns that stage and
-# the ones after it.
+# Every parameter of every stage, at its default (pipeline/io/params_spec.py states each kind, range and default;
+# tests/io/test_params_spec.py keeps this file equal to it). Each stage reads its own section
+# (`mocap-ioc <stage> ... --params params.yaml`, `--set key=value` for one run); learn and evaluate also read
+# `planner`. DVC tracks the sections a stage reads as its parameters: change one and `dvc repro` reruns that
+# stage and the ones after it.
 ingest: {}
 retarget:
-  max_gap_s: 0.1       # marker gaps up to this long are bridged; longer ones make frames invalid
-  max_rms_m: 0.05      # frames with a larger IK marker residual are invalid
+  max_gap_s: 0.1           # marker gaps up to this long (s) are bridged; longer ones make frames invalid
+  min_seen_fraction: 0.5   # a frame is valid only with this fraction of the marker set's weight seen
+  max_rms_m: 0.05          # frames with a larger IK marker residual (m) are invalid
   min_valid_fraction: 0.8  # a subject with fewer valid frames fails the stage (lower it to accept the subject)
-  window_s: 0.5        # calibration window length
-  workers: 2           # takes retargeted in parallel worker processes
+  length_tolerance: 0.25   # fitted segments beyond the expected length × (1 ± this) fail the stage
+  overfit_ratio: 10.0      # motion RMS above this × the calibration RMS (and above 1 cm) is flagged
+  window_s: 0.5            # calibration window length (s)
+  length_prior: 0.03       # λ (m): a 10 % departure from body proportions costs as 3 mm of marker error
+  lumbar_prior: 0.3        # λ of the lumbar length, which only the thorax markers' heights tell from the trunk
+  move_markers: true       # calibration places each real marker where it is seen on its segment
+  prior_weight: 1.0e-4     # IK: weight W of the posture prior ‖q − q_ref‖²_W (m² per rad²)
+  restart_rms: 0.015       # IK: frames left with a larger RMS residual (m) are solved again from other seeds …
+  restart_factor: 2.0      # … if it is also this many times the take's median residual
+  threads: 2               # IK threads inside each take
+  workers: 2               # takes retargeted in parallel worker processes
 segment:
-  step: 10             # frames between receding-horizon starts
-  min_remaining: 80    # a later start needs at least this many frames before the grasp
-  n_waypoints: 100     # waypoints per demonstration
+  speed_on: 0.2            # m/s: a movement is under way once the speed exceeds this
+  speed_off: 0.05          # m/s: a movement lasts until the speed falls below this
+  speed_rest: 0.02         # m/s: below this the hand is at rest (boundaries are not sought further)
+  dwell_s: 0.2             # rest between two movements; a shorter pause continues the movement
+  min_duration_s: 0.25     # shorter movements are jitter, not reaches
+  near_m: 0.2              # a hand this close to a target is at it (grasp, or still holding)
+  still_m: 0.002           # boundaries are refined to where the hand is within this of its rest / hold place
+  cutoff_hz: 7.0           # low-pass cut-off applied to positions before differentiation
+  relative_threshold: 0.0  # > 0: boundaries at this fraction of each movement's peak speed
+  step: 10                 # frames between receding-horizon starts
+  min_remaining: 80        # a later start needs at least this many frames before the grasp
+  n_waypoints: 100         # waypoints per demonstration
+  speed_point: wrist_r     # the model point whose speed says when a reach starts and ends
+  grasp_point: hand_r      # the model point that must be near the object at the grasp
+  speed_marker: ""         # a marker that says it instead (e.g. RFTP, the fingertip a lab cuts by); "": none
 sample:
-  k: 300               # perturbations per demonstration
-  sigma: 1.0e-5        # sampling sigma as a fraction of each joint's range
-  n_modes: 10          # perturb in the 10 smoothest modes (null: all); see pipeline/ioc/sampling.py
-  held: 2              # waypoints held fixed at each end (the end and its neighbour)
-  joints: body         # perturb torso and arm ("body") or "all"
+  k: 300                   # perturbations per demonstration
+  sigma: 1.0e-5            # sampling sigma as a fraction of each joint's range
+  n_modes: 10              # perturb in the 10 smoothest modes (null: all); see pipeline/ioc/sampling.py
+  held: 2                  # waypoints held fixed at each end (the end and its neighbour)
+  joints: body             # perturb torso and arm ("body") or "all"
   seed: 0
   workers: 2
+  chunk: 32                # demos per task and per Parquet row group
+  view_demos: 3            # demos whose sampled trajectories are kept for viewing
+  view_samples: 30         # sampled trajectories kept per viewed demo
 learn:
-  method: matching     # trajectory matching on the whole reaches ("pi_irl": PI-IRL on the sampled features)
-  holdout: 0.25        # fraction of reaches held out for NLL and evaluation
+  method: matching         # trajectory matching on the whole reaches ("pi_irl": PI-IRL on the sampled features)
+  holdout: 0.25            # fraction of reaches held out for NLL and evaluation
   seed: 0
-  lam: 1.0e-4          # pi_irl: L1 weight as a fraction of lambda_max
-  trim: [2, 6]         # matching: waypoints dropped at a reach's start and end (speed boundaries run into the hold)
-  offset_std_deg: 5.0  # matching: prior std of a subject's constant joint offset (retargeting calibration bias)
-  select_tolerance: 0.02  # matching: local minima within 2 % of the lowest J are compared by their plans
-  start_reaches: 20    # matching: with more training reaches, the starts search a seeded 20 first (see README)
-  workers: 2
+  lam: 1.0e-4              # pi_irl: L1 weight as a fraction of lambda_max
+  max_iter: 1000           # pi_irl: L-BFGS iterations
+  trim: [2, 6]             # matching: waypoints dropped at a reach's start and end (speed boundaries run into the hold)
+  offset_std_deg: 5.0      # matching: prior std of a subject's constant joint offset (retargeting calibration bias)
+  noise_floor_deg: 0.01    # matching: least per-joint error std, the model's own resolution
+  kink_step: 0.01          # matching: rad, width of the differences modelling displacement and discomfort
+  matching_iterations: 150 # matching: L-BFGS iterations per start
+  select_tolerance: 0.02   # matching: local minima within 2 % of the lowest J are compared by their plans
+  select_max_reaches: 20   # matching: training reaches planned per compared minimum
+  start_reaches: 20        # matching: with more training reaches, the starts search a seeded 20 first (see README)
+  workers: 2               # matching: processes for the models, the starts and the plans
+planner:                   # learn's selection plans and evaluate's replanning: STOMP, then polish
+  stomp_iterations: 100
+  stomp_rollouts: 15
+  stomp_sigma: 0.05        # exploration noise as a fraction of each joint's range
+  control_weight: 1.0e-6   # ½ w ‖Aθ‖², so that "zero" weights still plan the smoothest reach
+  polish_iterations: 200   # L-BFGS iterations of pipeline.planning.polish after STOMP
 evaluate:
   seed: 0
-  stomp_iterations: 100
-  polish_iterations: 200
+  max_demos: 50            # held-out reaches replanned at most

@@ -22,7 +22,8 @@ from tests.conftest import FIXTURES, REPO
 BIN = Path(sys.executable).parent
 FAST = {  # small enough for CI, large enough to exercise every stage
     "sample": {"k": 20, "workers": 2},
-    "evaluate": {"stomp_iterations": 20, "polish_iterations": 20, "max_demos": 2},
+    "planner": {"stomp_iterations": 20, "polish_iterations": 20},  # learn's selection and evaluate
+    "evaluate": {"max_demos": 2},
 }
 
 

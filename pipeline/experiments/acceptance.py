@@ -88,7 +88,8 @@ def cosine_to_truth(weights: pd.DataFrame, w_true: np.ndarray) -> float:
 
 
 def stage_params(path: Path | None) -> dict[str, dict]:
-    """The segment, sample, learn and evaluate sections of a params file, the stages' defaults filled in."""
+    """The segment, sample, learn and evaluate stages' parameters from a params file (learn and evaluate with the
+    planner section), the stages' defaults filled in."""
     return {
         name: resolve(stage.DEFAULTS, path, name, [])
         for name, stage in (

@@ -46,7 +46,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="retarget output (joints.parquet, subjects.parquet)",
     )
     a.add_argument(
-        "--params", type=Path, default=None, help="params.yaml (its segment, sample, learn and evaluate sections)"
+        "--params",
+        type=Path,
+        default=None,
+        help="params.yaml (its segment, sample, learn, planner and evaluate sections)",
     )
     a.add_argument(
         "--noise", type=str, default="0.001,0.01,0.1,1", help="comma-separated joint noise levels in degrees"
@@ -70,7 +73,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="output directory (evaluation.parquet, evaluation_paths.parquet, people_summary.csv, "
         "people_weights.csv, people_fits.json, people.png, people.rrd)",
     )
-    pp.add_argument("--params", type=Path, default=None, help="params.yaml (its learn and evaluate sections)")
+    pp.add_argument("--params", type=Path, default=None, help="params.yaml (its learn, planner and evaluate sections)")
     pp.add_argument(
         "--by",
         choices=("active", "subject"),

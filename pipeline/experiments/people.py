@@ -80,7 +80,7 @@ def person_of_reach(reaches: pd.DataFrame, by: str = "active") -> pd.Series:
 
 
 def matching_settings(learn: dict, planner: dict) -> MatchingSettings:
-    """The learner's settings from the learn section of params.yaml and the evaluate section's planner."""
+    """The learner's settings from the learn section of params.yaml and the planner section (``planner``)."""
     return MatchingSettings(
         trim=tuple(int(t) for t in learn["trim"]),
         offset_std_deg=float(learn["offset_std_deg"]),
@@ -130,7 +130,7 @@ def leave_one_person_out(
 ) -> PeopleResult:
     """Every fold of the experiment. ``features``: demo ids (D,), reach ids (D,) and Φ (D, K+1, 34) of the
     sampled features (``pipeline.ioc.sampling.features_array``); ``learn`` and ``planner``: the learn and
-    evaluate sections; ``sources``: the tables' file names, for errors."""
+    evaluate stages' parameters (each with the planner section's); ``sources``: the tables' file names, for errors."""
     person = person_of_reach(reaches, by)
     people = sorted(person.unique())
     if len(people) < MIN_PEOPLE:

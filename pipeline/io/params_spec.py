@@ -1,10 +1,13 @@
-"""What each stage's parameters may be: one frozen dataclass per stage section, checked where they are read.
+"""What each stage's parameters may be: one frozen dataclass per section of ``params.yaml``, checked where read.
 
-A field's metadata gives its kind and range (:func:`spec`). :func:`check_value` checks and normalises one
-value as it arrives from ``params.yaml`` or ``--set`` (so the error names where it came from and the key);
-:func:`check_section` builds the stage's dataclass from the whole section, which also checks the rules that
-tie fields together. Sections without a dataclass here (``learn``: see ``check_matching_params``) pass as
-they are.
+A field's metadata gives its kind and range (:func:`spec`). Where the science states a parameter in its own
+settings dataclass (``pipeline.retarget.settings``, ``pipeline.segment.settings``), or the planner in
+``pipeline.planning.settings``, the field takes its default and its kind from there (:func:`of`), so each
+default is written once; the stages' own parameters (sample, learn, evaluate, workers) are stated here.
+:func:`check_value` checks and normalises one value as it arrives from ``params.yaml`` or ``--set`` (so the
+error names where it came from and the key); :func:`check_section` builds the section's dataclass from the
+whole section, which also checks the rules that tie fields together. ``learn`` and ``evaluate`` also read the
+shared ``planner`` section (:data:`SHARED`).
 
 Bounds are about what a run can hold, not about taste: ``sample.k`` at most 10 000 perturbations (one demo's
 samples then take ~120 MB), a chunk of demos at most 2·10⁶ sampled trajectories.
@@ -13,10 +16,15 @@ samples then take ~120 MB), a chunk of demos at most 2·10⁶ sampled trajectori
 from __future__ import annotations
 
 import math
-from dataclasses import MISSING, dataclass, field, fields
+import types
+import typing
+from dataclasses import MISSING, Field, dataclass, field, fields, make_dataclass
 from typing import Any
 
 from pipeline.errors import InputError
+from pipeline.planning.settings import PLANNER_DEFAULTS
+from pipeline.retarget.settings import CalibrationParams, IKParams, RetargetParams
+from pipeline.segment.settings import DetectionSettings, SegmentSettings
 
 
 def spec(
@@ -28,13 +36,65 @@ def spec(
     lo_open: bool = False,
     choices: tuple | None = None,
     nullable: bool = False,
-):
-    """A dataclass field holding a ``kind`` (int, float, str, bool) in [lo, hi] (``lo_open``: (lo, hi]), one of
-    ``choices``, or None if ``nullable``."""
+) -> Field:
+    """A dataclass field holding a ``kind`` (int, float, str, bool; tuple: a fixed-length tuple of whole
+    numbers, each in the range) in [lo, hi] (``lo_open``: (lo, hi]), one of ``choices``, or None if
+    ``nullable``."""
     return field(
         default=default,
-        metadata={"kind": kind, "lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "nullable": nullable},
+        metadata={
+            "kind": kind,
+            "lo": lo,
+            "hi": hi,
+            "lo_open": lo_open,
+            "choices": choices,
+            "nullable": nullable,
+            "length": len(default) if kind is tuple else None,
+        },
     )
+
+
+@dataclass(frozen=True)
+class _Of:
+    source: Any  # a settings dataclass, or a mapping of defaults
+    bounds: dict
+
+
+def of(source: Any, **bounds: Any) -> _Of:
+    """A field whose default and kind are those of the field of the same name in ``source`` (a settings
+    dataclass, or a mapping of defaults such as PLANNER_DEFAULTS); ``bounds`` as for :func:`spec`."""
+    return _Of(source, bounds)
+
+
+def _kind(hint: Any) -> tuple[type, bool]:
+    """The kind of a settings field's type hint, and whether it may be None."""
+    args = typing.get_args(hint)
+    if isinstance(hint, types.UnionType) and type(None) in args:
+        (inner,) = [a for a in args if a is not type(None)]
+        return inner, True
+    return hint, False
+
+
+def _field_of(name: str, ref: _Of) -> tuple[type, Field]:
+    if isinstance(ref.source, dict):
+        default = ref.source[name]
+        kind, nullable = type(default), False
+    else:
+        kind, nullable = _kind(typing.get_type_hints(ref.source)[name])
+        default = getattr(ref.source(), name)
+    return kind, spec(default, kind, nullable=nullable, **ref.bounds)
+
+
+def _section_class(name: str, section: str, doc: str, entries: dict[str, Field | _Of], check=None) -> type:
+    """The frozen dataclass of ``section``: a field per entry, in order."""
+    specs = []
+    for key, entry in entries.items():
+        kind, f = _field_of(key, entry) if isinstance(entry, _Of) else (entry.metadata["kind"], entry)
+        specs.append((key, kind | None if f.metadata["nullable"] else kind, f))
+    namespace: dict[str, Any] = {"section": section, "__doc__": doc}
+    if check is not None:
+        namespace["check"] = check
+    return make_dataclass(name, specs, bases=(_Section,), frozen=True, namespace=namespace)
 
 
 def _number(value: Any) -> float | None:
@@ -52,6 +112,9 @@ def _number(value: Any) -> float | None:
 
 
 def _describe(meta: dict) -> str:
+    if meta["kind"] is tuple:
+        kind = f"a list of {meta['length']} whole numbers"
+        return kind + (f", each >= {meta['lo']:g}" if meta["lo"] is not None else "")
     kind = {int: "a whole number", float: "a number", str: "a string", bool: "true or false"}[meta["kind"]]
     if meta["choices"]:
         kind = "one of " + ", ".join(map(repr, meta["choices"]))
@@ -80,6 +143,10 @@ def _checked(meta: dict, value: Any) -> Any:
         if not isinstance(value, str) or (meta["choices"] and value not in meta["choices"]):
             raise ValueError
         return value
+    if kind is tuple:
+        if not isinstance(value, (list, tuple)) or len(value) != meta["length"]:
+            raise ValueError
+        return tuple(_checked({**meta, "kind": int}, v) for v in value)
     number = _number(value)
     if number is None or not math.isfinite(number):
         raise ValueError
@@ -111,116 +178,162 @@ class _Section:
         """Rules between fields; raise InputError naming them."""
 
 
-@dataclass(frozen=True)
-class IngestParams(_Section):
-    """``ingest``: no parameters yet (an unknown key is refused by name)."""
+IngestParams = _section_class(
+    "IngestParams", "ingest", "``ingest``: no parameters yet (an unknown key is refused by name).", {}
+)
 
-    section = "ingest"
+RetargetParamsSpec = _section_class(
+    "RetargetParamsSpec",
+    "retarget",
+    "``retarget``: RetargetParams, CalibrationParams and IKParams of pipeline.retarget.settings, flat.",
+    {
+        "max_gap_s": of(RetargetParams, lo=0, hi=60),
+        "min_seen_fraction": of(RetargetParams, lo=0, hi=1),
+        "max_rms_m": of(RetargetParams, lo=0, lo_open=True, hi=1),
+        "min_valid_fraction": of(RetargetParams, lo=0, hi=1),
+        "length_tolerance": of(RetargetParams, lo=0, lo_open=True, hi=1),
+        "overfit_ratio": of(RetargetParams, lo=1),
+        "window_s": of(CalibrationParams, lo=0, lo_open=True, hi=600),
+        "length_prior": of(CalibrationParams, lo=0),
+        "lumbar_prior": of(CalibrationParams, lo=0),
+        "move_markers": of(CalibrationParams),
+        "prior_weight": of(IKParams, lo=0),
+        "restart_rms": of(IKParams, lo=0, lo_open=True),
+        "restart_factor": of(IKParams, lo=1),
+        "threads": of(IKParams, lo=1, hi=256),
+        "workers": spec(2, int, lo=1, hi=256),  # takes retargeted in parallel processes
+    },
+)
 
 
-@dataclass(frozen=True)
-class RetargetParamsSpec(_Section):
-    """``retarget`` (see pipeline.retarget.settings: RetargetParams, CalibrationParams, IKParams)."""
+def _check_segment(self) -> None:
+    # imported here, not at the top: it compiles numba code (3 s)
+    from pipeline.human.kinematics import POINT_NAMES
 
-    section = "retarget"
-    max_gap_s: float = spec(0.1, float, lo=0, hi=60)
-    min_seen_fraction: float = spec(0.5, float, lo=0, hi=1)
-    max_rms_m: float = spec(0.05, float, lo=0, lo_open=True, hi=1)
-    min_valid_fraction: float = spec(0.8, float, lo=0, hi=1)
-    length_tolerance: float = spec(0.25, float, lo=0, lo_open=True, hi=1)
-    overfit_ratio: float = spec(10.0, float, lo=1)
-    window_s: float = spec(0.5, float, lo=0, lo_open=True, hi=600)
-    length_prior: float = spec(0.03, float, lo=0)
-    lumbar_prior: float = spec(0.3, float, lo=0)
-    move_markers: bool = spec(True, bool)
-    prior_weight: float = spec(1e-4, float, lo=0)
-    restart_rms: float = spec(0.015, float, lo=0, lo_open=True)
-    restart_factor: float = spec(2.0, float, lo=1)
-    threads: int = spec(2, int, lo=1, hi=256)
-    workers: int = spec(1, int, lo=1, hi=256)
+    for key in ("speed_point", "grasp_point"):
+        if getattr(self, key) not in POINT_NAMES:
+            raise InputError(f"segment.{key}: expected one of {', '.join(POINT_NAMES)}, got {getattr(self, key)!r}")
+    if not self.speed_off < self.speed_on:
+        raise InputError(f"segment.speed_off: must be below segment.speed_on ({self.speed_off} >= {self.speed_on})")
+    if not self.speed_rest <= self.speed_off:
+        raise InputError(
+            f"segment.speed_rest: must not exceed segment.speed_off ({self.speed_rest} > {self.speed_off})"
+        )
 
 
-@dataclass(frozen=True)
-class SegmentParams(_Section):
-    """``segment`` (see pipeline.segment.settings: DetectionSettings, SegmentSettings)."""
-
-    section = "segment"
-    speed_on: float = spec(0.2, float, lo=0, lo_open=True, hi=10)
-    speed_off: float = spec(0.05, float, lo=0, lo_open=True, hi=10)
-    speed_rest: float = spec(0.02, float, lo=0, hi=10)
-    dwell_s: float = spec(0.2, float, lo=0, hi=60)
-    min_duration_s: float = spec(0.25, float, lo=0, hi=60)
-    near_m: float = spec(0.2, float, lo=0, lo_open=True, hi=5)
-    still_m: float = spec(0.002, float, lo=0, hi=1)
-    cutoff_hz: float = spec(7.0, float, lo=0, lo_open=True, hi=1000)
-    step: int = spec(10, int, lo=1)
-    min_remaining: int = spec(80, int, lo=1)
-    n_waypoints: int = spec(100, int, lo=4, hi=10_000)
-    speed_point: str = spec("wrist_r", str)
-    grasp_point: str = spec("hand_r", str)
-    relative_threshold: float = spec(0.0, float, lo=0, hi=1)
-    speed_marker: str = spec("", str)
-
-    def check(self) -> None:
-        # imported here, not at the top: it compiles numba code (3 s)
-        from pipeline.human.kinematics import POINT_NAMES
-
-        for key in ("speed_point", "grasp_point"):
-            if getattr(self, key) not in POINT_NAMES:
-                raise InputError(f"segment.{key}: expected one of {', '.join(POINT_NAMES)}, got {getattr(self, key)!r}")
-        if not self.speed_off < self.speed_on:
-            raise InputError(f"segment.speed_off: must be below segment.speed_on ({self.speed_off} >= {self.speed_on})")
-        if not self.speed_rest <= self.speed_off:
-            raise InputError(
-                f"segment.speed_rest: must not exceed segment.speed_off ({self.speed_rest} > {self.speed_off})"
-            )
-
+SegmentParams = _section_class(
+    "SegmentParams",
+    "segment",
+    "``segment``: DetectionSettings and SegmentSettings of pipeline.segment.settings, flat.",
+    {
+        "speed_on": of(DetectionSettings, lo=0, lo_open=True, hi=10),
+        "speed_off": of(DetectionSettings, lo=0, lo_open=True, hi=10),
+        "speed_rest": of(DetectionSettings, lo=0, hi=10),
+        "dwell_s": of(DetectionSettings, lo=0, hi=60),
+        "min_duration_s": of(DetectionSettings, lo=0, hi=60),
+        "near_m": of(DetectionSettings, lo=0, lo_open=True, hi=5),
+        "still_m": of(DetectionSettings, lo=0, hi=1),
+        "cutoff_hz": of(DetectionSettings, lo=0, lo_open=True, hi=1000),
+        "relative_threshold": of(DetectionSettings, lo=0, hi=1),
+        "step": of(SegmentSettings, lo=1),
+        "min_remaining": of(SegmentSettings, lo=1),
+        "n_waypoints": of(SegmentSettings, lo=4, hi=10_000),
+        "speed_point": of(SegmentSettings),
+        "grasp_point": of(SegmentSettings),
+        "speed_marker": of(SegmentSettings),
+    },
+    _check_segment,
+)
 
 #: most sampled trajectories one task (a chunk of demos) may hold
 MAX_CHUNK_SAMPLES = 2_000_000
 
 
-@dataclass(frozen=True)
-class SampleParams(_Section):
-    """``sample`` (see pipeline.stages.sample and pipeline.ioc.sampling)."""
-
-    section = "sample"
-    k: int = spec(300, int, lo=1, hi=10_000)
-    sigma: float = spec(1e-5, float, lo=0, lo_open=True, hi=1)
-    n_modes: int | None = spec(10, int, lo=1, nullable=True)
-    held: int = spec(2, int, lo=1)
-    joints: str = spec("body", str, choices=("body", "all"))
-    seed: int = spec(0, int, lo=0)
-    workers: int = spec(2, int, lo=1, hi=256)
-    chunk: int = spec(32, int, lo=1, hi=10_000)
-    view_demos: int = spec(3, int, lo=0)
-    view_samples: int = spec(30, int, lo=0, hi=10_000)
-
-    def check(self) -> None:
-        if self.k * self.chunk > MAX_CHUNK_SAMPLES:
-            raise InputError(
-                f"sample.chunk: {self.chunk} demos × k = {self.k} samples make one task hold "
-                f"{self.k * self.chunk} trajectories, more than {MAX_CHUNK_SAMPLES}; lower chunk"
-            )
+def _check_sample(self) -> None:
+    if self.k * self.chunk > MAX_CHUNK_SAMPLES:
+        raise InputError(
+            f"sample.chunk: {self.chunk} demos × k = {self.k} samples make one task hold "
+            f"{self.k * self.chunk} trajectories, more than {MAX_CHUNK_SAMPLES}; lower chunk"
+        )
 
 
-@dataclass(frozen=True)
-class EvaluateParams(_Section):
-    """``evaluate`` (see pipeline.planning.reach.PLANNER_DEFAULTS)."""
+SampleParams = _section_class(
+    "SampleParams",
+    "sample",
+    "``sample`` (see pipeline.stages.sample and pipeline.ioc.sampling).",
+    {
+        "k": spec(300, int, lo=1, hi=10_000),  # perturbations per demonstration
+        "sigma": spec(1e-5, float, lo=0, lo_open=True, hi=1),  # σ_j = sigma · range_j (the recovery sweep)
+        "n_modes": spec(10, int, lo=1, nullable=True),  # the n smoothest modes of R⁻¹; null: all
+        "held": spec(2, int, lo=1),  # waypoints held fixed at each end
+        "joints": spec("body", str, choices=("body", "all")),  # torso and arm only, or the pelvis too
+        "seed": spec(0, int, lo=0),
+        "workers": spec(2, int, lo=1, hi=256),
+        "chunk": spec(32, int, lo=1, hi=10_000),  # demos per task and per Parquet row group
+        "view_demos": spec(3, int, lo=0),  # demos whose sampled trajectories are kept for viewing
+        "view_samples": spec(30, int, lo=0, hi=10_000),
+    },
+    _check_sample,
+)
 
-    section = "evaluate"
-    seed: int = spec(0, int, lo=0)
-    stomp_iterations: int = spec(100, int, lo=0, hi=100_000)
-    stomp_rollouts: int = spec(15, int, lo=1, hi=10_000)
-    stomp_sigma: float = spec(0.05, float, lo=0, lo_open=True, hi=10)
-    control_weight: float = spec(1e-6, float, lo=0)
-    polish_iterations: int = spec(200, int, lo=0, hi=100_000)
-    max_demos: int = spec(50, int, lo=1)
+LearnParams = _section_class(
+    "LearnParams",
+    "learn",
+    "``learn`` (see pipeline.stages.learn; matching: pipeline.ioc.trajectory_matching.MatchingSettings).",
+    {
+        "method": spec("matching", str, choices=("matching", "pi_irl")),
+        "holdout": spec(0.25, float, lo=0, hi=1),  # fraction of reaches held out (below 1: split_reaches)
+        "seed": spec(0, int, lo=0),
+        "lam": spec(1e-4, float, lo=0),  # pi_irl: λ as a fraction of λ_max
+        "max_iter": spec(1000, int, lo=1, hi=1_000_000),  # pi_irl: L-BFGS iterations
+        "trim": spec((2, 6), tuple, lo=0),  # matching: waypoints dropped at a reach's start and end
+        "offset_std_deg": spec(5.0, float, lo=0, lo_open=True),  # matching: prior std of a subject's offset
+        "noise_floor_deg": spec(0.01, float, lo=0, lo_open=True),  # matching: least per-joint error std
+        "kink_step": spec(0.01, float, lo=0, lo_open=True),  # matching: rad, the kinked features' differences
+        "matching_iterations": spec(150, int, lo=1, hi=100_000),  # matching: L-BFGS iterations per start
+        "select_tolerance": spec(0.02, float, lo=0),  # matching: minima within this fraction are compared
+        "select_max_reaches": spec(20, int, lo=1),  # matching: training reaches planned per compared minimum
+        "start_reaches": spec(20, int, lo=1),  # matching: beyond this many, the starts search a subset first
+        "workers": spec(2, int, lo=1, hi=256),  # matching: processes for the models, the starts and the plans
+    },
+)
 
+PlannerParams = _section_class(
+    "PlannerParams",
+    "planner",
+    "``planner``: STOMP then polish, as learn's selection and evaluate replan (pipeline.planning.settings).",
+    {
+        "stomp_iterations": of(PLANNER_DEFAULTS, lo=0, hi=100_000),
+        "stomp_rollouts": of(PLANNER_DEFAULTS, lo=1, hi=10_000),
+        "stomp_sigma": of(PLANNER_DEFAULTS, lo=0, lo_open=True, hi=10),
+        "control_weight": of(PLANNER_DEFAULTS, lo=0),
+        "polish_iterations": of(PLANNER_DEFAULTS, lo=0, hi=100_000),
+    },
+)
+
+EvaluateParams = _section_class(
+    "EvaluateParams",
+    "evaluate",
+    "``evaluate``: its own parameters; the planner's are the ``planner`` section.",
+    {"seed": spec(0, int, lo=0), "max_demos": spec(50, int, lo=1)},
+)
 
 SPECS: dict[str, type[_Section]] = {
-    c.section: c for c in (IngestParams, RetargetParamsSpec, SegmentParams, SampleParams, EvaluateParams)
+    c.section: c
+    for c in (IngestParams, RetargetParamsSpec, SegmentParams, SampleParams, LearnParams, PlannerParams, EvaluateParams)
 }
+#: the sections a stage reads besides its own (their keys share the stage's --set)
+SHARED: dict[str, tuple[str, ...]] = {"learn": ("planner",), "evaluate": ("planner",)}
+
+
+def sections_of(stage: str) -> tuple[str, ...]:
+    """The sections of params.yaml that ``stage`` reads: its own first."""
+    return (stage, *SHARED.get(stage, ()))
+
+
+def section_of(stage: str, key: str) -> str:
+    """The section of params.yaml that holds ``stage``'s parameter ``key`` (its own when none declares it)."""
+    return next((s for s in SHARED.get(stage, ()) if _meta(s, key) is not None), stage)
 
 
 def _meta(section: str, key: str) -> dict | None:
@@ -259,6 +372,11 @@ def check_section(section: str, params: dict[str, Any]) -> dict[str, Any]:
 def defaults(section: str) -> dict[str, Any]:
     """The defaults the dataclass of ``section`` states (the stage's DEFAULTS must agree: a test checks it)."""
     return {f.name: f.default for f in fields(SPECS[section]) if f.default is not MISSING}
+
+
+def stage_defaults(stage: str) -> dict[str, Any]:
+    """The defaults of every parameter ``stage`` reads, over all its sections."""
+    return {k: v for s in sections_of(stage) for k, v in defaults(s).items()}
 
 
 #: retarget's per-subject options: the SubjectSpec field each sets → its command-line option

@@ -27,10 +27,11 @@ import sys
 from pathlib import Path
 
 from pipeline.errors import InputError
-from pipeline.planning.settings import PLANNER_DEFAULTS
+from pipeline.io.params_spec import stage_defaults
 from pipeline.stages.params import add_params_arguments, params_from_args
 
-DEFAULTS = {"seed": 0, **PLANNER_DEFAULTS, "max_demos": 50}
+#: evaluate's section and the shared planner section, as pipeline.io.params_spec states them
+DEFAULTS = stage_defaults("evaluate")
 
 
 def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, progress: bool = True) -> dict:
@@ -115,7 +116,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("segment_dir", type=Path, help="segment output (demos, contexts)")
     parser.add_argument("learn_dir", type=Path, help="learn output (weights.parquet, learn_metrics.json)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="output directory")
-    add_params_arguments(parser, DEFAULTS)
+    add_params_arguments(parser, DEFAULTS, "evaluate")
 
 
 def run(args: argparse.Namespace) -> int:

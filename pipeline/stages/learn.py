@@ -22,32 +22,14 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import InputError
+from pipeline.io.params_spec import check_section, stage_defaults
+from pipeline.planning.settings import PLANNER_DEFAULTS
 from pipeline.stages.params import add_params_arguments, params_from_args
 
-DEFAULTS = {
-    "method": "matching",  # "matching" or "pi_irl"
-    "holdout": 0.25,  # fraction of reaches held out
-    "seed": 0,
-    "lam": 1e-4,  # pi_irl: λ as a fraction of λ_max (pipeline.ioc.pi_irl.DEFAULT_LAM)
-    "max_iter": 1000,  # pi_irl: L-BFGS iterations
-    "trim": [2, 6],  # matching: waypoints dropped at the start and the end of a reach (see below)
-    "offset_std_deg": 5.0,  # matching: prior std of a subject's constant joint offset
-    "noise_floor_deg": 0.01,  # matching: least per-joint error std, the model's own resolution
-    "kink_step": 0.01,  # matching: rad, width of the differences modelling displacement and discomfort
-    "matching_iterations": 150,  # matching: L-BFGS iterations per start
-    "select_tolerance": 0.02,  # matching: minima with J within this fraction of the lowest are compared by plans
-    "select_max_reaches": 20,  # matching: training reaches planned per compared minimum
-    "start_reaches": 20,  # matching: beyond this many training reaches, the starts search a seeded subset first
-    "workers": 2,  # matching: processes for the models, the starts and the plans
-    # matching: the planner of the comparison, pipeline.planning.reach.PLANNER_DEFAULTS (a test keeps them equal)
-    "stomp_iterations": 100,
-    "stomp_rollouts": 15,
-    "stomp_sigma": 0.05,
-    "control_weight": 1e-6,
-    "polish_iterations": 200,
-}
+#: learn's section and the shared planner section (the selection's plans), as pipeline.io.params_spec states them
+DEFAULTS = stage_defaults("learn")
 METHODS = ("matching", "pi_irl")
-PLANNER_KEYS = ("stomp_iterations", "stomp_rollouts", "stomp_sigma", "control_weight", "polish_iterations")
+PLANNER_KEYS = tuple(PLANNER_DEFAULTS)
 
 
 def split_reaches(reach_ids: np.ndarray, holdout: float, seed: int) -> np.ndarray:
@@ -70,12 +52,10 @@ def learn(
     from pipeline.io.store import publish, read_table
     from pipeline.ioc.sampling import features_array
 
+    params = {**params, **check_section("learn", params)}  # also when called with a hand-made mapping
     method = params["method"]
-    if method not in METHODS:
-        raise InputError(f"learn.method: expected one of {', '.join(METHODS)}, got {method!r}")
     inputs = [features_path]
     if method == "matching":
-        check_matching_params(params)
         if segment_dir is None:
             raise InputError("learn.method matching needs the segment output (--segment DIR)")
         inputs += [segment_dir / f"{name}.parquet" for name in ("demos", "contexts", "reaches")]
@@ -109,26 +89,6 @@ def learn(
         inputs=inputs,
     )
     return metrics
-
-
-def check_matching_params(params: dict) -> None:
-    """Refuse matching parameters out of their range, naming the parameter, before any work."""
-    trim = params["trim"]
-    if not (isinstance(trim, (list, tuple)) and len(trim) == 2 and all(isinstance(t, int) and t >= 0 for t in trim)):
-        raise InputError(f"learn.trim: expected two waypoint counts ≥ 0, e.g. [2, 6], got {trim!r}")
-    for key, low, strict in (
-        ("offset_std_deg", 0, True),
-        ("noise_floor_deg", 0, True),
-        ("kink_step", 0, True),
-        ("select_tolerance", 0, False),
-        ("matching_iterations", 1, False),
-        ("select_max_reaches", 1, False),
-        ("start_reaches", 1, False),
-        ("workers", 1, False),
-    ):
-        value = params[key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or value < low or (strict and value == low):
-            raise InputError(f"learn.{key}: expected a number {'>' if strict else '≥'} {low}, got {value!r}")
 
 
 def _pi_irl(phi: np.ndarray, test: np.ndarray, params: dict) -> tuple:
@@ -268,7 +228,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("-o", "--output", type=Path, required=True, help="output directory")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
-    add_params_arguments(parser, DEFAULTS)
+    add_params_arguments(parser, DEFAULTS, "learn")
 
 
 def _number(value, digits: str = ".4g") -> str:

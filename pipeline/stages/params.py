@@ -1,7 +1,8 @@
-"""Stage parameters: each stage reads its own section of ``params.yaml``, with ``--set key=value`` overrides.
+"""Stage parameters: each stage reads its own section of ``params.yaml`` (learn and evaluate also the shared
+``planner`` section), with ``--set key=value`` overrides of any key it reads.
 
-Defaults live with each stage (a dataclass or a dict); the file and the overrides only change them, and
-an unknown key is an error that names it, so a typo never passes silently.
+Defaults are those of pipeline.io.params_spec; the file and the overrides only change them, and an unknown
+key is an error that names it, so a typo never passes silently.
 """
 
 from __future__ import annotations
@@ -12,16 +13,22 @@ from typing import Any
 
 from pipeline.errors import InputError
 from pipeline.io import yaml_safe
-from pipeline.io.params_spec import check_section, check_value
+from pipeline.io.params_spec import check_section, check_value, section_of, sections_of
 
 
-def add_params_arguments(parser: argparse.ArgumentParser, defaults: dict[str, Any] | None = None) -> None:
-    """``--params`` and ``--set``; with ``defaults``, the help lists every parameter and its default."""
+def add_params_arguments(
+    parser: argparse.ArgumentParser, defaults: dict[str, Any] | None = None, stage: str | None = None
+) -> None:
+    """``--params`` and ``--set``; with ``defaults``, the help lists every parameter and its default (with
+    ``stage``, under the section of params.yaml that holds it)."""
     if defaults:
         parser.formatter_class = argparse.RawDescriptionHelpFormatter
-        parser.epilog = "parameters (--set KEY=VALUE, or this stage's section of --params):\n" + "\n".join(
-            f"  {k} = {v!r}" for k, v in defaults.items()
-        )
+        lines = []
+        for section in sections_of(stage) if stage else [None]:
+            keys = [k for k in defaults if section is None or section_of(stage, k) == section]
+            where = f"section {section!r} of --params" if section else "this stage's section of --params"
+            lines += [f"parameters (--set KEY=VALUE, or {where}):", *(f"  {k} = {defaults[k]!r}" for k in keys)]
+        parser.epilog = "\n".join(lines)
     parser.add_argument(
         "--params",
         type=Path,
@@ -34,7 +41,7 @@ def add_params_arguments(parser: argparse.ArgumentParser, defaults: dict[str, An
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override one parameter of this stage's section (repeatable), e.g. --set k=300",
+        help="override one parameter this stage reads (repeatable), e.g. --set k=300",
     )
 
 
@@ -50,18 +57,25 @@ def read_section(path: Path | None, section: str) -> dict[str, Any]:
     return value
 
 
-def resolve(defaults: dict[str, Any], path: Path | None, section: str, overrides: list[str]) -> dict[str, Any]:
-    """Defaults, updated by the file's section, then by ``KEY=VALUE`` overrides (values parsed as YAML)."""
+def resolve(defaults: dict[str, Any], path: Path | None, stage: str, overrides: list[str]) -> dict[str, Any]:
+    """Defaults, updated by the file's sections that ``stage`` reads, then by ``KEY=VALUE`` overrides (values
+    parsed as YAML); one flat mapping."""
     params = dict(defaults)
-    for source, updates in [(str(path), read_section(path, section)), ("--set", _parse_overrides(overrides))]:
-        unknown = sorted(set(updates) - set(defaults))
+    owner = {k: section_of(stage, k) for k in defaults}
+    updates = [(str(path), s, read_section(path, s)) for s in sections_of(stage)]
+    for source, section, values in [*updates, ("--set", stage, _parse_overrides(overrides))]:
+        known = {k for k, s in owner.items() if source == "--set" or s == section}
+        unknown = sorted(set(values) - known)
         if unknown:
             raise InputError(
-                f"{source}: unknown parameter(s) {', '.join(unknown)} for stage {section!r}; "
-                f"known: {', '.join(sorted(defaults))}"
+                f"{source}: unknown parameter(s) {', '.join(unknown)} for {'stage' if section == stage else 'section'} "
+                f"{section!r}; known: {', '.join(sorted(known))}"
             )
-        params.update({k: check_value(section, k, v, source) for k, v in updates.items()})
-    return check_section(section, params)
+        params.update({k: check_value(owner[k], k, v, source) for k, v in values.items()})
+    checked: dict[str, Any] = {}
+    for section in sections_of(stage):
+        checked |= check_section(section, {k: v for k, v in params.items() if owner[k] == section})
+    return {k: checked[k] for k in params}
 
 
 def _parse_overrides(items: list[str]) -> dict[str, Any]:

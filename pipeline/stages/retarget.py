@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 
 from pipeline.errors import InputError
 from pipeline.io.manifest import Manifest, load_manifest, manifest_from_dict
-from pipeline.io.params_spec import check_subject_overrides
+from pipeline.io.params_spec import check_subject_overrides, defaults
 from pipeline.retarget.settings import CalibrationParams, IKParams, RetargetParams
 from pipeline.stages.params import add_params_arguments, params_from_args
 
@@ -29,25 +29,16 @@ if TYPE_CHECKING:
 
     from pipeline.retarget.take import SubjectSpec
 
-#: this stage's section of params.yaml: key → (the part of RetargetParams it sets, its default).
+#: this stage's section of params.yaml: key → the part of RetargetParams it sets ("": RetargetParams itself)
 _PARAMS = {
-    "max_gap_s": ("", RetargetParams.max_gap_s),
-    "min_seen_fraction": ("", RetargetParams.min_seen_fraction),
-    "max_rms_m": ("", RetargetParams.max_rms_m),
-    "min_valid_fraction": ("", RetargetParams.min_valid_fraction),
-    "length_tolerance": ("", RetargetParams.length_tolerance),
-    "overfit_ratio": ("", RetargetParams.overfit_ratio),
-    "window_s": ("calibration", CalibrationParams.window_s),
-    "length_prior": ("calibration", CalibrationParams.length_prior),
-    "lumbar_prior": ("calibration", CalibrationParams.lumbar_prior),
-    "move_markers": ("calibration", CalibrationParams.move_markers),
-    "prior_weight": ("ik", IKParams.prior_weight),
-    "restart_rms": ("ik", IKParams.restart_rms),
-    "restart_factor": ("ik", IKParams.restart_factor),
-    "threads": ("ik", IKParams.threads),
+    **dict.fromkeys(
+        ("max_gap_s", "min_seen_fraction", "max_rms_m", "min_valid_fraction", "length_tolerance", "overfit_ratio"), ""
+    ),
+    **dict.fromkeys(("window_s", "length_prior", "lumbar_prior", "move_markers"), "calibration"),
+    **dict.fromkeys(("prior_weight", "restart_rms", "restart_factor", "threads"), "ik"),
 }
-#: worker processes, one take each (per-take work is independent; IK threads run inside each)
-DEFAULTS = {**{k: v for k, (_, v) in _PARAMS.items()}, "workers": 1}
+#: the section's defaults, those of the settings dataclasses, and ``workers`` (processes, one take each)
+DEFAULTS = defaults("retarget")
 
 
 def retarget_params(values: dict) -> RetargetParams:
@@ -55,7 +46,7 @@ def retarget_params(values: dict) -> RetargetParams:
     groups: dict[str, dict] = {"": {}, "calibration": {}, "ik": {}}
     for key, value in values.items():
         if key in _PARAMS:
-            groups[_PARAMS[key][0]][key] = value
+            groups[_PARAMS[key]][key] = value
     return RetargetParams(
         **groups[""], calibration=CalibrationParams(**groups["calibration"]), ik=IKParams(**groups["ik"])
     )

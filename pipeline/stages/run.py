@@ -1,7 +1,8 @@
 """`mocap-ioc run LOG.mcap … -o DIR`: every stage in-process, without DVC, each in its own sub-folder.
 
 ingest → retarget → segment → sample → learn → evaluate, with each stage's parameters from its section of
-``--params`` (and ``--set stage.key=value`` overrides). One ``.rrd`` per stage is saved beside its folder.
+``--params`` (and ``--set stage.key=value`` overrides; ``planner.key=value`` sets it for learn and evaluate).
+One ``.rrd`` per stage is saved beside its folder.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import sys
 from pathlib import Path
 
 from pipeline.errors import InputError
+from pipeline.io.params_spec import sections_of
 
 STAGES = ("ingest", "retarget", "segment", "sample", "learn", "evaluate")
 #: the stage folders a stage's recording borrows context from (segment lengths, partner, weights)
@@ -25,9 +27,13 @@ def stage_commands(
     per_stage: dict[str, list[str]] = {s: [] for s in STAGES}
     for item in overrides:
         stage, dot, rest = item.partition(".")
-        if not dot or stage not in per_stage:
-            raise InputError(f"--set {item!r}: expected STAGE.KEY=VALUE with STAGE one of {', '.join(STAGES)}")
-        per_stage[stage] += ["--set", rest]
+        targets = [s for s in STAGES if "planner" in sections_of(s)] if stage == "planner" else [stage]
+        if not dot or not set(targets) <= set(per_stage):
+            raise InputError(
+                f"--set {item!r}: expected STAGE.KEY=VALUE with STAGE one of {', '.join(STAGES)}, or planner"
+            )
+        for target in targets:
+            per_stage[target] += ["--set", rest]
     p = ["--params", str(params)] if params else []
     return [
         (
@@ -73,7 +79,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", type=Path, required=True, metavar="DIR", help="one sub-folder per stage")
     parser.add_argument("--manifest", type=Path, metavar="TAKE.yaml")
     parser.add_argument("--params", type=Path, default=None, help="parameters file (params.yaml)")
-    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="STAGE.KEY=VALUE")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="STAGE.KEY=VALUE",
+        help="override one parameter of a stage (repeatable); planner.KEY=VALUE sets it for learn and evaluate",
+    )
     parser.add_argument("--no-rrd", action="store_true", help="do not save one .rrd per stage")
 
 

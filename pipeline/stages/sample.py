@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pipeline.errors import InputError
+from pipeline.io.params_spec import defaults
 from pipeline.stages.params import add_params_arguments, params_from_args
 
 if TYPE_CHECKING:
@@ -24,18 +25,7 @@ if TYPE_CHECKING:
     import pyarrow as pa
 
 CONTRACT = "features"
-DEFAULTS = {
-    "k": 300,  # perturbations per demonstration
-    "sigma": 1e-5,  # σ_j = sigma · range_j (see the recovery experiment's sweep)
-    "n_modes": 10,  # perturb in the n smoothest modes of R⁻¹ (pipeline.ioc.sampling); null: all of them
-    "held": 2,  # waypoints held fixed at each end (2: the end and its neighbour; see pipeline.ioc.sampling)
-    "joints": "body",  # perturb the torso and arm only ("body"; people reach without stepping) or "all"
-    "seed": 0,
-    "workers": 2,
-    "chunk": 32,  # demos per task and per Parquet row group
-    "view_demos": 3,  # demos whose sampled trajectories are kept for viewing
-    "view_samples": 30,
-}
+DEFAULTS = defaults("sample")  # pipeline.io.params_spec states them
 
 
 def _sample_chunk(task):

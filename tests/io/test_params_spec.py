@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+from dataclasses import fields
+
 import pytest
+import yaml
 
 from pipeline.cli import main
 from pipeline.errors import InputError
 from pipeline.io import params_spec
+from pipeline.planning.settings import PLANNER_DEFAULTS
+from pipeline.retarget.settings import CalibrationParams
+from pipeline.segment.settings import DetectionSettings, SegmentSettings
 from pipeline.stages.params import resolve
+from tests.conftest import REPO
 
 
 def _stage_defaults(section: str) -> dict:
@@ -16,9 +23,49 @@ def _stage_defaults(section: str) -> dict:
     return importlib.import_module(f"pipeline.stages.{section}").DEFAULTS
 
 
-@pytest.mark.parametrize("section", ["retarget", "segment", "sample", "evaluate"])
-def test_each_spec_states_the_stages_keys_and_defaults(section):
-    assert params_spec.defaults(section) == _stage_defaults(section)
+@pytest.mark.parametrize("stage", ["retarget", "segment", "sample", "learn", "evaluate"])
+def test_each_spec_states_the_stages_keys_and_defaults(stage):
+    assert params_spec.stage_defaults(stage) == _stage_defaults(stage)
+
+
+def test_params_yaml_lists_every_parameter_at_its_default():
+    """params.yaml is the whole truth: every section of the spec, every key, the spec's default (checked as
+    the stages check it, so [2, 6] is the tuple (2, 6)); nothing the spec does not know."""
+    sections = yaml.safe_load((REPO / "params.yaml").read_text())
+    assert set(sections) == set(params_spec.SPECS)
+    for section, values in sections.items():
+        values = values or {}
+        assert set(values) == set(params_spec.defaults(section)), section
+        checked = {k: params_spec.check_value(section, k, v) for k, v in values.items()}
+        assert params_spec.check_section(section, checked) == params_spec.defaults(section), section
+
+
+def test_defaults_come_from_the_settings_dataclasses():
+    """The spec states no default the science's settings state: it reads them, with their kinds."""
+    assert params_spec.defaults("segment")["step"] == SegmentSettings().step
+    assert params_spec.defaults("segment")["cutoff_hz"] == DetectionSettings().cutoff_hz
+    assert params_spec.defaults("retarget")["window_s"] == CalibrationParams().window_s
+    assert params_spec.defaults("planner") == PLANNER_DEFAULTS
+    meta = {f.name: f.metadata for f in fields(params_spec.SPECS["retarget"])}
+    assert meta["move_markers"]["kind"] is bool and meta["threads"]["kind"] is int
+    assert meta["max_gap_s"]["kind"] is float and meta["max_gap_s"]["hi"] == 60
+
+
+def test_learn_and_evaluate_read_the_shared_planner_section(tmp_path):
+    path = tmp_path / "params.yaml"
+    path.write_text("planner:\n  stomp_iterations: 7\nevaluate:\n  max_demos: 3\nlearn:\n  seed: 4\n")
+    evaluate = resolve(_stage_defaults("evaluate"), path, "evaluate", ["polish_iterations=9"])
+    learn = resolve(_stage_defaults("learn"), path, "learn", [])
+    assert (evaluate["stomp_iterations"], evaluate["polish_iterations"], evaluate["max_demos"]) == (7, 9, 3)
+    assert (learn["stomp_iterations"], learn["seed"]) == (7, 4)
+    path.write_text("evaluate:\n  stomp_iterations: 7\n")  # the planner's keys live in its own section
+    with pytest.raises(InputError, match=f"{path}: unknown parameter\\(s\\) stomp_iterations for stage 'evaluate'"):
+        resolve(_stage_defaults("evaluate"), path, "evaluate", [])
+    path.write_text("planner:\n  max_demos: 3\n")
+    with pytest.raises(InputError, match="unknown parameter\\(s\\) max_demos for section 'planner'"):
+        resolve(_stage_defaults("evaluate"), path, "evaluate", [])
+    with pytest.raises(InputError, match="--set: planner.stomp_rollouts: expected a whole number"):
+        resolve(_stage_defaults("learn"), None, "learn", ["stomp_rollouts=0"])
 
 
 @pytest.mark.parametrize(
@@ -40,7 +87,9 @@ def test_each_spec_states_the_stages_keys_and_defaults(section):
         ("retarget", "max_rms_m=-1", "retarget.max_rms_m: expected a number in \\(0, 1\\], got -1"),
         ("retarget", "min_seen_fraction=1.5", "retarget.min_seen_fraction: expected a number in \\[0, 1\\], got 1.5"),
         ("retarget", "move_markers=yes please", "retarget.move_markers: expected true or false"),
-        ("evaluate", "stomp_rollouts=0", "evaluate.stomp_rollouts: expected a whole number in \\[1, 10000\\], got 0"),
+        ("evaluate", "stomp_rollouts=0", "planner.stomp_rollouts: expected a whole number in \\[1, 10000\\], got 0"),
+        ("learn", "trim=[2, -1]", "learn.trim: expected a list of 2 whole numbers, each >= 0, got \\[2, -1\\]"),
+        ("learn", "method=gradient", "learn.method: expected one of 'matching', 'pi_irl', got 'gradient'"),
         ("evaluate", "max_demos=ten", "evaluate.max_demos: expected a whole number >= 1, got 'ten'"),
     ],
 )
@@ -70,7 +119,7 @@ def test_good_values_are_normalised():
 
 
 def test_sections_without_a_spec_pass_unchanged():
-    assert resolve({"x": "anything"}, None, "learn", ["x=[1, 2]"]) == {"x": [1, 2]}
+    assert resolve({"x": "anything"}, None, "report", ["x=[1, 2]"]) == {"x": [1, 2]}
 
 
 def test_the_command_line_exits_2_naming_the_key(tmp_path, capsys):
