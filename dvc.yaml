@@ -118,6 +118,7 @@ stages:
       - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
+      - pipeline/segment/demo_blocks.py
       - pipeline/segment/detection.py
       - pipeline/segment/receding.py
       - pipeline/segment/settings.py
@@ -181,6 +182,7 @@ stages:
       - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
+      - pipeline/segment/demo_blocks.py
       - pipeline/segment/detection.py
       - pipeline/segment/receding.py
       - pipeline/segment/settings.py
@@ -243,6 +245,7 @@ stages:
       - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
+      - pipeline/segment/demo_blocks.py
       - pipeline/segment/detection.py
       - pipeline/segment/receding.py
       - pipeline/segment/settings.py
@@ -302,6 +305,7 @@ stages:
       - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
+      - pipeline/segment/demo_blocks.py
       - pipeline/segment/detection.py
       - pipeline/segment/receding.py
       - pipeline/segment/settings.py

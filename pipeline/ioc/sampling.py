@@ -30,6 +30,7 @@ import pandas as pd
 from pipeline.errors import InputError
 from pipeline.features import FEATURE_NAMES, Context, trajectory_features
 from pipeline.planning import SmoothNoise
+from pipeline.segment.demo_blocks import demo_blocks
 
 
 class PerturbationNoise:
@@ -80,14 +81,9 @@ def features_array(features: pd.DataFrame, source: str) -> tuple[np.ndarray, np.
     missing = [c for c in ("demo_id", "reach_id", "sample", *FEATURE_NAMES) if c not in features.columns]
     if missing:
         raise InputError(f"{source}: missing column(s) {', '.join(missing[:5])}")
-    features = features.sort_values(["demo_id", "sample"])
-    ids, counts = np.unique(features["demo_id"].to_numpy(), return_counts=True)
-    if len(ids) == 0:
-        raise InputError(f"{source}: no demonstrations")
-    if np.any(counts != counts[0]):
-        raise InputError(f"{source}: demos have different sample counts ({counts.min()}..{counts.max()})")
+    features, ids, n = demo_blocks(features, "sample", "samples", source)
     if features["sample"].to_numpy().reshape(len(ids), -1)[:, 0].any():
         raise InputError(f"{source}: every demo needs its sample 0 (the demonstration)")
-    phi = features[list(FEATURE_NAMES)].to_numpy(dtype=float).reshape(len(ids), counts[0], len(FEATURE_NAMES))
+    phi = features[list(FEATURE_NAMES)].to_numpy(dtype=float).reshape(len(ids), n, len(FEATURE_NAMES))
     reach = features["reach_id"].to_numpy().reshape(len(ids), -1)[:, 0]
     return ids, reach, phi

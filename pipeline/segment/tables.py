@@ -23,6 +23,7 @@ from pipeline.human.joints import JOINT_NAMES
 from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
 from pipeline.human.mirror import mirror_configuration, mirror_points
 from pipeline.segment.context_table import BODY_FIELDS, body_from_lengths, context_row, object_tracks
+from pipeline.segment.demo_blocks import demo_blocks
 from pipeline.segment.detection import detect_reaches
 from pipeline.segment.receding import cut_offsets, resample
 from pipeline.segment.settings import SegmentSettings
@@ -323,16 +324,7 @@ def demo_arrays(demos: pd.DataFrame, source: str) -> tuple[np.ndarray, np.ndarra
     missing = [c for c in ("demo_id", "reach_id", "i", "time_ns", *JOINT_NAMES) if c not in demos.columns]
     if missing:
         raise InputError(f"{source}: missing column(s) {', '.join(missing)}")
-    demos = demos.sort_values(["demo_id", "i"])
-    ids, counts = np.unique(demos["demo_id"].to_numpy(), return_counts=True)
-    if len(ids) == 0:
-        raise InputError(f"{source}: no demonstrations")
-    if np.any(counts != counts[0]):
-        raise InputError(
-            f"{source}: demo {ids[np.argmax(counts != counts[0])]} has {counts[counts != counts[0]][0]} "
-            f"waypoints, others {counts[0]}"
-        )
-    n = int(counts[0])
+    demos, ids, n = demo_blocks(demos, "i", "waypoints", source)
     q = demos[list(JOINT_NAMES)].to_numpy(dtype=float).reshape(len(ids), n, len(JOINT_NAMES))
     if not np.isfinite(q).all():
         bad = ids[~np.isfinite(q).all(axis=(1, 2))][0]
