@@ -1,4 +1,5 @@
-"""Inverse optimal control: learn linear cost weights from demonstrations and their perturbations."""
+"""Inverse optimal control: learn linear cost weights from demonstrations, by trajectory matching (the default,
+``fit_matching``) or by PI-IRL from their sampled perturbations (``pi_irl``)."""
 
 from pipeline.ioc.difference_scale import difference_normaliser
 from pipeline.ioc.pi_irl import (
