@@ -4,6 +4,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from pipeline.cli import main
+from pipeline.stages.run import stage_commands
 from tests.conftest import REPO
 
 LOG = REPO / "datasets" / "fixtures" / "session_a.mcap"
@@ -13,9 +14,9 @@ QUICK = [
     "--set",
     "evaluate.max_demos=1",
     "--set",
-    "evaluate.stomp_iterations=10",
+    "planner.stomp_iterations=10",
     "--set",
-    "evaluate.polish_iterations=10",
+    "planner.polish_iterations=10",
     "--set",
     "learn.matching_iterations=5",
     "--set",
@@ -46,3 +47,10 @@ def test_run_refuses_an_override_without_its_stage(tmp_path, capsys):
     assert main(["run", str(LOG), "-o", str(tmp_path / "run"), "--set", "k=20"]) == 2
     assert "STAGE.KEY=VALUE" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
+
+
+def test_a_planner_override_reaches_learn_and_evaluate_only(tmp_path):
+    commands = dict(stage_commands([LOG], tmp_path, None, None, ["planner.stomp_iterations=7", "sample.k=5"]))
+    has = {stage: "stomp_iterations=7" in argv for stage, argv in commands.items()}
+    assert has == {s: s in ("learn", "evaluate") for s in commands}
+    assert "k=5" in commands["sample"] and "k=5" not in commands["learn"]
