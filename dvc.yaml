@@ -33,6 +33,12 @@ stages:
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
+      - pipeline/planning/__init__.py
+      - pipeline/planning/settings.py
+      - pipeline/retarget/__init__.py
+      - pipeline/retarget/settings.py
+      - pipeline/segment/__init__.py
+      - pipeline/segment/settings.py
       - pipeline/stages/__init__.py
       - pipeline/stages/ingest.py
       - pipeline/stages/params.py
@@ -65,7 +71,11 @@ stages:
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
+      - pipeline/planning/__init__.py
+      - pipeline/planning/settings.py
       - pipeline/retarget
+      - pipeline/segment/__init__.py
+      - pipeline/segment/settings.py
       - pipeline/stages/__init__.py
       - pipeline/stages/params.py
       - pipeline/stages/retarget.py
@@ -88,6 +98,7 @@ stages:
       - pipeline/features/context.py
       - pipeline/features/distance.py
       - pipeline/features/effort.py
+      - pipeline/features/feature_vector.py
       - pipeline/features/kernel.py
       - pipeline/features/smoothness.py
       - pipeline/features/visibility.py
@@ -101,8 +112,13 @@ stages:
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
+      - pipeline/planning/__init__.py
+      - pipeline/planning/settings.py
+      - pipeline/retarget/__init__.py
+      - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
+      - pipeline/segment/demo_blocks.py
       - pipeline/segment/detection.py
       - pipeline/segment/receding.py
       - pipeline/segment/settings.py
@@ -134,6 +150,7 @@ stages:
       - pipeline/features/context.py
       - pipeline/features/distance.py
       - pipeline/features/effort.py
+      - pipeline/features/feature_vector.py
       - pipeline/features/kernel.py
       - pipeline/features/smoothness.py
       - pipeline/features/visibility.py
@@ -162,8 +179,11 @@ stages:
       - pipeline/planning/reach.py
       - pipeline/planning/settings.py
       - pipeline/planning/stomp.py
+      - pipeline/retarget/__init__.py
+      - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
+      - pipeline/segment/demo_blocks.py
       - pipeline/segment/detection.py
       - pipeline/segment/receding.py
       - pipeline/segment/settings.py
@@ -194,6 +214,7 @@ stages:
       - pipeline/features/context.py
       - pipeline/features/distance.py
       - pipeline/features/effort.py
+      - pipeline/features/feature_vector.py
       - pipeline/features/kernel.py
       - pipeline/features/smoothness.py
       - pipeline/features/visibility.py
@@ -222,8 +243,11 @@ stages:
       - pipeline/planning/reach.py
       - pipeline/planning/settings.py
       - pipeline/planning/stomp.py
+      - pipeline/retarget/__init__.py
+      - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
+      - pipeline/segment/demo_blocks.py
       - pipeline/segment/detection.py
       - pipeline/segment/receding.py
       - pipeline/segment/settings.py
@@ -233,6 +257,7 @@ stages:
       - pipeline/stages/params.py
     params:
       - learn
+      - planner
     outs:
       - ${out}/learn/weights.parquet
       - ${out}/learn/learn_curve.parquet
@@ -262,6 +287,7 @@ stages:
       - pipeline/features/context.py
       - pipeline/features/distance.py
       - pipeline/features/effort.py
+      - pipeline/features/feature_vector.py
       - pipeline/features/kernel.py
       - pipeline/features/smoothness.py
       - pipeline/features/visibility.py
@@ -277,8 +303,11 @@ stages:
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
       - pipeline/planning
+      - pipeline/retarget/__init__.py
+      - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
+      - pipeline/segment/demo_blocks.py
       - pipeline/segment/detection.py
       - pipeline/segment/receding.py
       - pipeline/segment/settings.py
@@ -288,6 +317,7 @@ stages:
       - pipeline/stages/params.py
     params:
       - evaluate
+      - planner
     outs:
       - ${out}/evaluate/evaluation.parquet
       - ${out}/evaluate/evaluation_paths.parquet
@@ -316,6 +346,7 @@ stages:
       - pipeline/features/context.py
       - pipeline/features/distance.py
       - pipeline/features/effort.py
+      - pipeline/features/feature_vector.py
       - pipeline/features/kernel.py
       - pipeline/features/smoothness.py
       - pipeline/features/visibility.py
@@ -341,8 +372,11 @@ stages:
       - pipeline/prediction/receding.py
       - pipeline/prediction/scoring.py
       - pipeline/prediction/summary.py
+      - pipeline/retarget/__init__.py
+      - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
+      - pipeline/segment/demo_blocks.py
       - pipeline/segment/detection.py
       - pipeline/segment/receding.py
       - pipeline/segment/settings.py

@@ -9,7 +9,6 @@ inference from a reach's prefix against the hand's direction (``pipeline.experim
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import tempfile
@@ -48,7 +47,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="retarget output (joints.parquet, subjects.parquet)",
     )
     a.add_argument(
-        "--params", type=Path, default=None, help="params.yaml (its segment, sample, learn and evaluate sections)"
+        "--params",
+        type=Path,
+        default=None,
+        help="params.yaml (its segment, sample, learn, planner and evaluate sections)",
     )
     a.add_argument(
         "--noise", type=str, default="0.001,0.01,0.1,1", help="comma-separated joint noise levels in degrees"
@@ -69,10 +71,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--out",
         type=Path,
         required=True,
-        help="output directory (people_evaluation.parquet, people_paths.parquet, people_summary.csv, "
+        help="output directory (evaluation.parquet, evaluation_paths.parquet, people_summary.csv, "
         "people_weights.csv, people_fits.json, people.png, people.rrd)",
     )
-    pp.add_argument("--params", type=Path, default=None, help="params.yaml (its learn and evaluate sections)")
+    pp.add_argument("--params", type=Path, default=None, help="params.yaml (its learn, planner and evaluate sections)")
     pp.add_argument(
         "--by",
         choices=("active", "subject"),
@@ -228,6 +230,8 @@ def _run_acceptance(args: argparse.Namespace) -> int:
 
 
 def _run_people(args: argparse.Namespace) -> int:
+    import io
+
     import numpy as np
     import pandas as pd
     from tqdm import tqdm
@@ -241,7 +245,7 @@ def _run_people(args: argparse.Namespace) -> int:
     from pipeline.experiments.acceptance import stage_params
     from pipeline.experiments.people import leave_one_person_out
     from pipeline.features import FEATURE_NAMES
-    from pipeline.io.store import published_together, read_table, write_table
+    from pipeline.io.store import publish, read_table
     from pipeline.ioc.sampling import features_array
     from pipeline.segment.context_table import contexts_by_demo
     from pipeline.viz.stage_outputs import save_stage_rrd
@@ -281,27 +285,20 @@ def _run_people(args: argparse.Namespace) -> int:
     )
     weights = pd.DataFrame({"feature": list(FEATURE_NAMES), **{p: w for p, w in result.weights.items()}})
     inputs = [paths["demos"], paths["contexts"], paths["reaches"]]
-    with published_together(args.out, "people") as staging:
-        write_table(
-            table,
-            staging / "people_evaluation.parquet",
-            contract="evaluation",
-            version="1",
-            params={"learn": params["learn"], "evaluate": params["evaluate"], "by": args.by},
-            inputs=inputs,
-        )
-        result.summary.to_csv(staging / "people_summary.csv", index=False, float_format="%.6g")
-        weights.to_csv(staging / "people_weights.csv", index=False, float_format="%.6g")
-        write_table(
-            paths_frame(result.plans),
-            staging / "people_paths.parquet",
-            contract="evaluation_paths",
-            version="1",
-            params={"by": args.by},
-            inputs=inputs,
-        )
-        figure.savefig(staging / "people.png", dpi=110)
-        (staging / "people_fits.json").write_text(json.dumps(result.fits, indent=1))
+    png = io.BytesIO()
+    figure.savefig(png, format="png", dpi=110)
+    publish(
+        args.out,
+        {"evaluation": table, "evaluation_paths": paths_frame(result.plans)},
+        {
+            "people_summary.csv": result.summary.to_csv(index=False, float_format="%.6g"),
+            "people_weights.csv": weights.to_csv(index=False, float_format="%.6g"),
+            "people.png": png.getvalue(),
+            "people_fits.json": result.fits,
+        },
+        params={"learn": params["learn"], "evaluate": params["evaluate"], "by": args.by},
+        inputs=inputs,
+    )
     save_stage_rrd(args.out, args.out / "people.rrd", context=[args.segment_dir])
     pooled = table.groupby("method", sort=False)[["dtw_m", "wrist_error_m"]].median()
     grid = result.summary.pivot(index="person", columns="method", values="dtw_m")[list(pooled.index)]
@@ -317,7 +314,7 @@ def _run_people(args: argparse.Namespace) -> int:
         f"{bool(np.all(pooled.loc['learned', 'dtw_m'] < pooled['dtw_m'].drop('learned')))}"
     )
     print(
-        f"wrote {args.out / 'people_evaluation.parquet'}, people_paths.parquet, people_summary.csv, "
+        f"wrote {args.out / 'evaluation.parquet'}, evaluation_paths.parquet, people_summary.csv, "
         "people_weights.csv, people_fits.json, people.png, people.rrd"
     )
     return 0
@@ -366,7 +363,7 @@ def _run_goals(args: argparse.Namespace) -> int:
     from pipeline.experiments.acceptance import stage_params
     from pipeline.experiments.goals import FoldCost, fold_costs, goal_experiment
     from pipeline.features import FEATURE_NAMES
-    from pipeline.io.store import published_together, read_json, read_table, write_table
+    from pipeline.io.store import publish, read_json, read_table
     from pipeline.ioc.sampling import features_array
 
     try:
@@ -479,11 +476,17 @@ def _run_goals(args: argparse.Namespace) -> int:
         ],
         ignore_index=True,
     )
-    with published_together(args.out, "goals") as staging:
-        write_table(table, staging / "goals.parquet", contract="goals", params=run_params, inputs=inputs)
-        summary.to_csv(staging / "goals_summary.csv", index=False, float_format="%.6g")
-        costs_frame.to_csv(staging / "goals_costs.csv", index=False, float_format="%.17g")
-        (staging / "goals_metrics.json").write_text(json.dumps(metrics, indent=1))
+    publish(
+        args.out,
+        {"goals": table},
+        {
+            "goals_summary.csv": summary.to_csv(index=False, float_format="%.6g"),
+            "goals_costs.csv": costs_frame.to_csv(index=False, float_format="%.17g"),
+            "goals_metrics.json": metrics,
+        },
+        params=run_params,
+        inputs=inputs,
+    )
     grid = summary.pivot_table(index=["role", "method"], columns="fraction", values="accuracy", sort=False)
     with pd.option_context("display.float_format", "{:.3f}".format, "display.width", 160):
         print(f"goal accuracy per observed fraction (chance {summary['chance'].iloc[0]:.3f}):")

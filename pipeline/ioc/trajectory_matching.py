@@ -40,7 +40,6 @@ from pipeline.features import FEATURE_NAMES
 from pipeline.features.context import Context
 from pipeline.ioc.difference_scale import difference_normaliser
 from pipeline.ioc.matching import (
-    MatchingDemo,
     MatchingRun,
     build_demo,
     freeze_pelvis,
@@ -174,10 +173,6 @@ def _single_threaded() -> None:
     threadpool_limits(1)
 
 
-def _build(task) -> MatchingDemo:
-    return build_demo(*task[:-1], kink_step=task[-1])
-
-
 def _plan_dtw(q, w, normaliser, ctx, dt, planner, seed) -> float:
     plan = plan_reach(q, w, normaliser, ctx, dt, planner, np.random.default_rng(seed))
     return reach_errors(plan, q, ctx.active_body)["dtw_m"]
@@ -286,18 +281,18 @@ def _fit(
         for x, c, dt, s in zip(windows[name], part.ctx, part.dt, part.subject)
         if s in subjects
     ]
-    models = _pool_map(_build, [(t,) for t in tasks], pool, progress("models", len(tasks)))
+    models = _pool_map(build_demo, tasks, pool, progress("models", len(tasks)))
     demos, held = models[: len(train)], models[len(train) :]
 
     starts = {"uniform": np.ones(len(features))}
     starts |= {
-        name: np.eye(len(features))[list(features).index(FEATURE_NAMES.index(name))] + 1e-2
+        name: np.eye(len(features))[features.tolist().index(FEATURE_NAMES.index(name))] + 1e-2
         for name in START_FEATURES
         if FEATURE_NAMES.index(name) in features
     }
     if len(demos) > settings.start_reaches:
         pick = np.sort(np.random.default_rng(settings.seed).choice(len(demos), settings.start_reaches, replace=False))
-        first = search_starts(
+        on_subset = search_starts(
             [demos[i] for i in pick],
             noise_var,
             len(subjects),
@@ -308,7 +303,7 @@ def _fit(
             progress=progress("starts on a subset", len(starts)),
         )
         # an L-BFGS end may underflow a weight to 0; a start must be positive
-        starts = {r.start: np.maximum(r.weights, 1e-300) for r in compared_minima(first, settings.select_tolerance)}
+        starts = {r.start: np.maximum(r.weights, 1e-300) for r in compared_minima(on_subset, settings.select_tolerance)}
     runs = search_starts(
         demos,
         noise_var,

@@ -23,34 +23,14 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import InputError
+from pipeline.io.params_spec import check_section, stage_defaults
+from pipeline.planning.settings import PLANNER_DEFAULTS
 from pipeline.stages.params import add_params_arguments, params_from_args
 
-DEFAULTS = {
-    "method": "matching",  # "matching" or "pi_irl"
-    "holdout": 0.25,  # fraction of reaches held out
-    "seed": 0,
-    "lam": 1e-4,  # pi_irl: λ as a fraction of λ_max (pipeline.ioc.pi_irl.DEFAULT_LAM)
-    "max_iter": 1000,  # pi_irl: L-BFGS iterations
-    "trim": [2, 6],  # matching: waypoints dropped at the start and the end of a reach (see below)
-    "offset_std_deg": 5.0,  # matching: prior std of a subject's constant joint offset
-    "noise_floor_deg": 0.01,  # matching: least per-joint error std, the model's own resolution
-    "kink_step": 0.01,  # matching: rad, width of the differences modelling displacement and discomfort
-    "matching_iterations": 150,  # matching: L-BFGS iterations per start
-    "select_tolerance": 0.02,  # matching: minima with J within this fraction of the lowest are compared by plans
-    "select_max_reaches": 20,  # matching: training reaches planned per compared minimum, at most
-    "select_min_reaches": 4,  # matching: ... and at least, before a minimum can drop out of the race
-    "select_race_z": 3.0,  # matching: a minimum drops out when its plans are this many standard errors worse
-    "start_reaches": 20,  # matching: beyond this many training reaches, the starts search a seeded subset first
-    "workers": 2,  # matching: processes for the models, the starts and the plans
-    # matching: the planner of the comparison, pipeline.planning.reach.PLANNER_DEFAULTS (a test keeps them equal)
-    "stomp_iterations": 100,
-    "stomp_rollouts": 15,
-    "stomp_sigma": 0.05,
-    "control_weight": 1e-6,
-    "polish_iterations": 200,
-}
+#: learn's section and the shared planner section (the selection's plans), as pipeline.io.params_spec states them
+DEFAULTS = stage_defaults("learn")
 METHODS = ("matching", "pi_irl")
-PLANNER_KEYS = ("stomp_iterations", "stomp_rollouts", "stomp_sigma", "control_weight", "polish_iterations")
+PLANNER_KEYS = tuple(PLANNER_DEFAULTS)
 
 
 def split_reaches(reach_ids: np.ndarray, holdout: float, seed: int) -> np.ndarray:
@@ -70,15 +50,13 @@ def learn(
     features_path: Path, out_dir: Path, params: dict, segment_dir: Path | None = None, progress: bool = False
 ) -> dict:
     """Read the tables, learn by ``params["method"]``, then publish weights, curve and metrics together."""
-    from pipeline.io.store import published_together, read_table
+    from pipeline.io.store import publish, read_table
     from pipeline.ioc.sampling import features_array
 
+    params = {**params, **check_section("learn", params)}  # also when called with a hand-made mapping
     method = params["method"]
-    if method not in METHODS:
-        raise InputError(f"learn.method: expected one of {', '.join(METHODS)}, got {method!r}")
     inputs = [features_path]
     if method == "matching":
-        check_matching_params(params)
         if segment_dir is None:
             raise InputError("learn.method matching needs the segment output (--segment DIR)")
         inputs += [segment_dir / f"{name}.parquet" for name in ("demos", "contexts", "reaches")]
@@ -104,44 +82,14 @@ def learn(
         "identifiable": [n for n, ok in zip(weights["feature"], weights["identifiable"]) if ok],
         "not_identifiable": [n for n, ok in zip(weights["feature"], weights["identifiable"]) if not ok],
     }
-    with published_together(out_dir, "learn") as staging:
-        _write(staging, weights, curve, metrics, params, inputs)
-    return metrics
-
-
-def _write(staging: Path, weights, curve, metrics: dict, params: dict, inputs: list[Path]) -> None:
-    import json
-
-    from pipeline.io.store import write_table
-
-    write_table(weights, staging / "weights.parquet", contract="weights", version="1", params=params, inputs=inputs)
-    write_table(
-        curve, staging / "learn_curve.parquet", contract="learn_curve", version="1", params=params, inputs=inputs
+    publish(
+        out_dir,
+        {"weights": weights, "learn_curve": curve},
+        {"learn_curve.csv": curve, "learn_metrics.json": metrics},  # the CSV for `dvc plots`, which reads CSV
+        params=params,
+        inputs=inputs,
     )
-    curve.to_csv(staging / "learn_curve.csv", index=False)  # for `dvc plots`, which reads CSV
-    (staging / "learn_metrics.json").write_text(json.dumps(metrics, indent=2, default=str))
-
-
-def check_matching_params(params: dict) -> None:
-    """Refuse matching parameters out of their range, naming the parameter, before any work."""
-    trim = params["trim"]
-    if not (isinstance(trim, (list, tuple)) and len(trim) == 2 and all(isinstance(t, int) and t >= 0 for t in trim)):
-        raise InputError(f"learn.trim: expected two waypoint counts ≥ 0, e.g. [2, 6], got {trim!r}")
-    for key, low, strict in (
-        ("offset_std_deg", 0, True),
-        ("noise_floor_deg", 0, True),
-        ("kink_step", 0, True),
-        ("select_tolerance", 0, False),
-        ("matching_iterations", 1, False),
-        ("select_max_reaches", 1, False),
-        ("select_min_reaches", 2, False),
-        ("select_race_z", 0, False),
-        ("start_reaches", 1, False),
-        ("workers", 1, False),
-    ):
-        value = params[key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or value < low or (strict and value == low):
-            raise InputError(f"learn.{key}: expected a number {'>' if strict else '≥'} {low}, got {value!r}")
+    return metrics
 
 
 def _pi_irl(phi: np.ndarray, test: np.ndarray, params: dict) -> tuple:
@@ -284,7 +232,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("-o", "--output", type=Path, required=True, help="output directory")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
-    add_params_arguments(parser, DEFAULTS)
+    add_params_arguments(parser, DEFAULTS, "learn")
 
 
 def _number(value, digits: str = ".4g") -> str:

@@ -18,7 +18,8 @@ from pipeline.prediction.methods import METHODS
 from pipeline.segment.context_table import context_row
 from pipeline.stages.predict import DEFAULTS, predict
 
-QUICK = {**DEFAULTS, "stomp_iterations": 3, "stomp_rollouts": 6, "polish_iterations": 2}
+# a 0.06 s state window (3 waypoints): the default 0.2 s quadratic lags these short 0.58 s reaches by ~6e-3 rad
+QUICK = {**DEFAULTS, "stomp_iterations": 3, "stomp_rollouts": 6, "polish_iterations": 2, "state_window_s": 0.06}
 N, DT_NS = 30, 20_000_000  # 0.58 s reaches
 
 
