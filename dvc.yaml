@@ -23,6 +23,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/c3d.py
       - pipeline/io/inputs.py
+      - pipeline/io/lab_recording.py
       - pipeline/io/manifest.py
       - pipeline/io/markers_cdr.py
       - pipeline/io/mcap_reader.py
@@ -30,9 +31,9 @@ stages:
       - pipeline/io/msgdefs.py
       - pipeline/io/nexus_csv.py
       - pipeline/io/params_spec.py
-      - pipeline/io/lab_recording.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
+      - pipeline/parallel.py
       - pipeline/stages/__init__.py
       - pipeline/stages/ingest.py
       - pipeline/stages/params.py
@@ -65,6 +66,7 @@ stages:
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
+      - pipeline/parallel.py
       - pipeline/retarget
       - pipeline/stages/__init__.py
       - pipeline/stages/params.py
@@ -101,6 +103,7 @@ stages:
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
+      - pipeline/parallel.py
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
       - pipeline/segment/detection.py
@@ -148,12 +151,13 @@ stages:
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
       - pipeline/ioc/__init__.py
-      - pipeline/ioc/matching.py
       - pipeline/ioc/difference_scale.py
+      - pipeline/ioc/matching.py
       - pipeline/ioc/pi_irl.py
       - pipeline/ioc/quadratic_model.py
       - pipeline/ioc/sampling.py
       - pipeline/ioc/trajectory_matching.py
+      - pipeline/parallel.py
       - pipeline/planning/__init__.py
       - pipeline/planning/finite_difference.py
       - pipeline/planning/noise.py
@@ -207,12 +211,13 @@ stages:
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
       - pipeline/ioc/__init__.py
-      - pipeline/ioc/matching.py
       - pipeline/ioc/difference_scale.py
+      - pipeline/ioc/matching.py
       - pipeline/ioc/pi_irl.py
       - pipeline/ioc/quadratic_model.py
       - pipeline/ioc/sampling.py
       - pipeline/ioc/trajectory_matching.py
+      - pipeline/parallel.py
       - pipeline/planning/__init__.py
       - pipeline/planning/finite_difference.py
       - pipeline/planning/noise.py
@@ -265,15 +270,16 @@ stages:
       - pipeline/features/visibility.py
       - pipeline/human/__init__.py
       - pipeline/human/body.py
-      - pipeline/human/reach_goal.py
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/human/mirror.py
+      - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
+      - pipeline/parallel.py
       - pipeline/planning
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
@@ -312,6 +318,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/store.py
+      - pipeline/parallel.py
       - pipeline/viz
     outs:
       - ${out}/ingest.rrd
@@ -331,6 +338,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/store.py
+      - pipeline/parallel.py
       - pipeline/viz
     outs:
       - ${out}/retarget.rrd
@@ -353,6 +361,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/store.py
+      - pipeline/parallel.py
       - pipeline/viz
     outs:
       - ${out}/segment.rrd
@@ -375,6 +384,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/store.py
+      - pipeline/parallel.py
       - pipeline/viz
     outs:
       - ${out}/sample.rrd
@@ -395,6 +405,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/store.py
+      - pipeline/parallel.py
       - pipeline/viz
     outs:
       - ${out}/learn.rrd
@@ -418,6 +429,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/store.py
+      - pipeline/parallel.py
       - pipeline/viz
     outs:
       - ${out}/evaluate.rrd
@@ -439,6 +451,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/store.py
+      - pipeline/parallel.py
       - pipeline/stages/__init__.py
       - pipeline/stages/report.py
     metrics:

@@ -1,6 +1,11 @@
 # Parameters of every stage; each stage reads its own section (`mocap-ioc <stage> ... --params params.yaml`).
 # DVC tracks each section as that stage's parameters: change one and `dvc repro` reruns that stage and
 # the ones after it.
+# Where the parallel stages (retarget, sample, learn, evaluate) run their tasks (README "On a cluster"); a
+# stage's own section or its `--set executor=...` overrides it. Not a DVC parameter: the tables are the same.
+parallel:
+  executor: local      # local: a pool of each stage's `workers` processes; dask: a dask.distributed cluster
+  scheduler: ""        # dask: the scheduler's address (tcp://HOST:8786); empty: a LocalCluster of `workers`
 ingest: {}
 retarget:
   max_gap_s: 0.1       # marker gaps up to this long are bridged; longer ones make frames invalid

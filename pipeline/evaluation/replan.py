@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pipeline.evaluation.metrics import reach_errors
+from pipeline.parallel import Executor, parallel_map
 from pipeline.planning.baselines import min_jerk_hand, min_jerk_joint, weight_baselines
 from pipeline.planning.reach import plan_reach, straight_line
 
@@ -59,6 +60,12 @@ def replan(
     return plans, residual
 
 
+def _replan_errors(weights, normaliser, params, demo, dt, ctx, demo_id) -> tuple[dict, float, dict]:
+    """One demonstration's plans, the hand path's IK residual and each method's errors."""
+    plans, residual = replan(demo, dt, ctx, weights, normaliser, params, int(params["seed"]), demo_id)
+    return plans, residual, {m: reach_errors(plans[m], demo, ctx.active_body) for m in METHODS}
+
+
 def replan_reaches(
     ids: np.ndarray,
     reaches: np.ndarray,
@@ -70,26 +77,22 @@ def replan_reaches(
     normaliser: np.ndarray,
     params: dict,
     progress: Callable[[int], None] | None = None,
+    executor: Executor | None = None,
 ) -> Replanned:
     """Replan demonstrations ``q`` (D, N, 15) with ids ``ids`` (D,), reach ids ``reaches`` (D,), time steps
     ``dt`` (D,) and contexts (D,) by every method of METHODS; ``learned``, ``identifiable`` and ``normaliser``
-    (34,) from the weights table; ``params``: the planner's (``PLANNER_DEFAULTS``) and ``seed``.
-    ``progress`` is called with 1 after each demonstration."""
+    (34,) from the weights table; ``params``: the planner's (``PLANNER_DEFAULTS``) and ``seed``; the
+    demonstrations on ``executor`` (``pipeline.parallel``; default: in this process). ``progress`` is called
+    with 1 after each demonstration."""
     weights = {"learned": np.asarray(learned, dtype=float), **weight_baselines(learned, identifiable)}
     weights = {m: weights[m] for m in STREAMS}
     out = Replanned()
-    for demo_id, reach_id, demo, step, ctx in zip(ids, reaches, q, dt, contexts):
-        plans, residual = replan(demo, float(step), ctx, weights, normaliser, params, int(params["seed"]), int(demo_id))
+    tasks = [(demo, float(step), ctx, int(demo_id)) for demo_id, demo, step, ctx in zip(ids, q, dt, contexts)]
+    results = parallel_map(_replan_errors, tasks, executor, shared=(weights, normaliser, params), single_threaded=True)
+    for demo_id, reach_id, demo, (plans, residual, errors) in zip(ids, reaches, q, results):
         out.hand_ik_residual_m = max(out.hand_ik_residual_m, residual)
         for method in METHODS:
-            out.rows.append(
-                {
-                    "demo_id": int(demo_id),
-                    "reach_id": int(reach_id),
-                    "method": method,
-                    **reach_errors(plans[method], demo, ctx.active_body),
-                }
-            )
+            out.rows.append({"demo_id": int(demo_id), "reach_id": int(reach_id), "method": method, **errors[method]})
         out.plans[int(demo_id)] = {"human": demo, **{m: plans[m] for m in METHODS}}
         if progress is not None:
             progress(1)

@@ -91,6 +91,8 @@ def matching_settings(learn: dict, planner: dict) -> MatchingSettings:
         select_max_reaches=int(learn["select_max_reaches"]),
         start_reaches=int(learn.get("start_reaches", 20)),
         workers=int(learn["workers"]),
+        executor=str(learn.get("executor", "local")),
+        scheduler=str(learn.get("scheduler") or ""),
         seed=int(learn["seed"]),
         planner={k: planner[k] for k in PLANNER_DEFAULTS},
     )
@@ -148,7 +150,8 @@ def leave_one_person_out(
         train, heldout = whole_reaches(demos, contexts, reaches, held, sources)
         t0 = time.perf_counter()
         phi_train = phi[~np.isin(feature_reach, held)]
-        result = fit_matching(phi_train, train, heldout, matching_settings(learn, planner))
+        settings = matching_settings(learn, planner)
+        result = fit_matching(phi_train, train, heldout, settings)
         t1 = time.perf_counter()
         mine = whole[whole["reach_id"].isin(held)]
         if mine.empty:
@@ -166,6 +169,7 @@ def leave_one_person_out(
             result.identifiable,
             result.normaliser,
             {**planner, "seed": int(planner.get("seed", 0))},
+            executor=settings.parallel,
         )
         t2 = time.perf_counter()
         rows += [{**r, "person": p} for r in replanned.rows]

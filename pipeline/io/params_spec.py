@@ -17,6 +17,7 @@ from dataclasses import MISSING, dataclass, field, fields
 from typing import Any
 
 from pipeline.errors import InputError
+from pipeline.parallel import EXECUTORS
 
 
 def spec(
@@ -111,6 +112,37 @@ class _Section:
         """Rules between fields; raise InputError naming them."""
 
 
+#: ``executor`` and ``scheduler`` of every parallel stage, as in the ``parallel`` section (see below)
+def _executor():
+    return spec("local", str, choices=EXECUTORS)
+
+
+def _scheduler():
+    return spec("", str)
+
+
+@dataclass(frozen=True)
+class ParallelParams(_Section):
+    """``parallel``: where the parallel stages (retarget, sample, learn, evaluate) run their tasks
+    (pipeline.parallel); each stage takes these before its own section, which may override them."""
+
+    section = "parallel"
+    executor: str = _executor()
+    scheduler: str = _scheduler()
+
+
+def check_parallel(section: str, params: dict[str, Any]) -> None:
+    """``executor`` and ``scheduler`` of ``section`` (one without a dataclass here), checked as the
+    ``parallel`` section's; the error names ``section``."""
+    for f in fields(ParallelParams):
+        try:
+            _checked(dict(f.metadata), params.get(f.name, f.default))
+        except ValueError:
+            raise InputError(
+                f"{section}.{f.name}: expected {_describe(dict(f.metadata))}, got {params.get(f.name)!r}"
+            ) from None
+
+
 @dataclass(frozen=True)
 class IngestParams(_Section):
     """``ingest``: no parameters yet (an unknown key is refused by name)."""
@@ -138,6 +170,8 @@ class RetargetParamsSpec(_Section):
     restart_factor: float = spec(2.0, float, lo=1)
     threads: int = spec(2, int, lo=1, hi=256)
     workers: int = spec(1, int, lo=1, hi=256)
+    executor: str = _executor()
+    scheduler: str = _scheduler()
 
 
 @dataclass(frozen=True)
@@ -192,6 +226,8 @@ class SampleParams(_Section):
     joints: str = spec("body", str, choices=("body", "all"))
     seed: int = spec(0, int, lo=0)
     workers: int = spec(2, int, lo=1, hi=256)
+    executor: str = _executor()
+    scheduler: str = _scheduler()
     chunk: int = spec(32, int, lo=1, hi=10_000)
     view_demos: int = spec(3, int, lo=0)
     view_samples: int = spec(30, int, lo=0, hi=10_000)
@@ -216,10 +252,14 @@ class EvaluateParams(_Section):
     control_weight: float = spec(1e-6, float, lo=0)
     polish_iterations: int = spec(200, int, lo=0, hi=100_000)
     max_demos: int = spec(50, int, lo=1)
+    workers: int = spec(2, int, lo=1, hi=256)
+    executor: str = _executor()
+    scheduler: str = _scheduler()
 
 
 SPECS: dict[str, type[_Section]] = {
-    c.section: c for c in (IngestParams, RetargetParamsSpec, SegmentParams, SampleParams, EvaluateParams)
+    c.section: c
+    for c in (ParallelParams, IngestParams, RetargetParamsSpec, SegmentParams, SampleParams, EvaluateParams)
 }
 
 

@@ -16,6 +16,9 @@ they read and keep the hash in a per-process registry; provenance records that h
 during a run is recorded as the bytes the stage used. An input never read through them is hashed when the
 output is written.
 
+The parameters that only say where a stage's tasks ran (``executor``, ``scheduler``, ``workers``) are left
+out of the provenance, so a table is the same bytes from a process pool or a Dask cluster.
+
 Contracts: ``pipeline/schemas/<contract>.yaml`` holds each contract's fields and its version (the one spelling of it:
 :func:`contract_version`); a table is checked against it when written and when read with ``contract=``; the
 check is :data:`contract_check`, a replaceable function ``(table, contract, where)``. Read tables through
@@ -52,6 +55,7 @@ from pipeline.io.inputs import (
     record_read,
 )
 from pipeline.io.inputs import forget as _forget
+from pipeline.parallel import RUN_KEYS
 
 __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages read their inputs here
     "METADATA_KEY",
@@ -140,6 +144,8 @@ contract_check: Callable[[pa.Table, str, str], None] = check_columns
 
 
 def _provenance(contract: str, version: str | None, params: dict, inputs: Iterable[str | os.PathLike]) -> bytes:
+    # where the tasks ran (pipeline.parallel.RUN_KEYS) does not change a table: its bytes do not record it
+    params = {k: v for k, v in params.items() if k not in RUN_KEYS} if isinstance(params, dict) else params
     stated = contract_version(contract) if load_contract(contract) is not None else None
     if version is not None and stated is not None and str(version) != stated:
         raise ContractError(f"table {contract!r}: written as version {version}, its contract is version {stated}")

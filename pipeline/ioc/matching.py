@@ -20,14 +20,12 @@ planner holds it, and its retargeting jitter would otherwise enter the wrist fea
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
 from scipy.optimize import minimize
-from threadpoolctl import threadpool_limits
 
 from pipeline.errors import InputError
 from pipeline.features.context import Context
@@ -37,6 +35,7 @@ from pipeline.ioc.quadratic_model import (
     joint_acceleration_model,
     quadratic_model_banded,
 )
+from pipeline.parallel import Executor, parallel_map
 
 
 @dataclass(frozen=True)
@@ -306,18 +305,6 @@ def _search(
     )
 
 
-_WORKER: dict = {}
-
-
-def _init_worker(*args) -> None:
-    threadpool_limits(1)  # see trajectory_matching: small banded solves, slower with BLAS threads
-    _WORKER["args"] = args
-
-
-def _search_in_worker(name: str, v0: np.ndarray) -> MatchingRun:
-    return _search(*_WORKER["args"], name, v0)
-
-
 def search_starts(
     demos: list[MatchingDemo],
     noise_var: np.ndarray,
@@ -325,11 +312,11 @@ def search_starts(
     starts: dict[str, np.ndarray],
     max_iter: int = 150,
     offset_std: float = np.deg2rad(5.0),
-    workers: int = 1,
+    workers: int | Executor = 1,
     progress=None,
 ) -> list[MatchingRun]:
-    """Minimise J over the simplex (J is scale-free) by L-BFGS on log v from each start, the starts in
-    ``workers`` processes. J has several local minima of nearly the same value (the data fix the joint-
+    """Minimise J over the simplex (J is scale-free) by L-BFGS on log v from each start, the starts on the
+    executor ``workers`` (a number: a local pool of that many processes; see ``pipeline.parallel``). J has several local minima of nearly the same value (the data fix the joint-
     against wrist-smoothness ratio only loosely): the caller chooses among the runs."""
     if not demos:
         raise InputError("trajectory matching needs at least one demonstration")
@@ -338,19 +325,12 @@ def search_starts(
         if v0.shape != demos[0].g.shape[:1] or np.any(v0 <= 0):
             raise InputError(f"matching start {name!r}: expected {demos[0].g.shape[0]} positive weights")
     args = (demos, noise_var, n_subjects, offset_std, max_iter)
+    executor = workers if isinstance(workers, Executor) else Executor(workers=int(workers))
+    tasks = [(name, np.asarray(v0, dtype=float)) for name, v0 in starts.items()]
     runs = []
-    if workers > 1 and len(starts) > 1:
-        with ProcessPoolExecutor(
-            max_workers=min(workers, len(starts)), initializer=_init_worker, initargs=args
-        ) as pool:
-            futures = [pool.submit(_search_in_worker, name, np.asarray(v0, dtype=float)) for name, v0 in starts.items()]
-            for future in futures:
-                runs.append(future.result())
-                if progress:
-                    progress(runs[-1])
-    else:
-        for name, v0 in starts.items():
-            runs.append(_search(*args, name, np.asarray(v0, dtype=float)))
-            if progress:
-                progress(runs[-1])
+    # the demos go to each worker once (shared), not once per start
+    for run in parallel_map(_search, tasks, executor, shared=args, single_threaded=True):
+        runs.append(run)
+        if progress:
+            progress(run)
     return runs

@@ -23,7 +23,6 @@ products, which a multi-threaded BLAS slows down by several times on a loaded or
 from __future__ import annotations
 
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,6 +44,7 @@ from pipeline.ioc.matching import (
     search_starts,
 )
 from pipeline.ioc.pi_irl import feature_differences
+from pipeline.parallel import Executor, parallel_map
 from pipeline.planning.reach import PLANNER_DEFAULTS, plan_reach
 from pipeline.segment.context_table import contexts_by_demo
 from pipeline.segment.tables import demo_arrays
@@ -79,8 +79,15 @@ class MatchingSettings:
     select_max_reaches: int = 20
     start_reaches: int = 20
     workers: int = 1
+    executor: str = "local"
+    scheduler: str = ""
     seed: int = 0
     planner: dict = field(default_factory=lambda: dict(PLANNER_DEFAULTS))
+
+    @property
+    def parallel(self) -> Executor:
+        """Where the models, starts and plans run (``pipeline.parallel``)."""
+        return Executor(self.executor, self.scheduler, self.workers)
 
 
 @dataclass(frozen=True)
@@ -161,10 +168,6 @@ def compared_minima(runs: list[MatchingRun], tolerance: float) -> list[MatchingR
     return compared
 
 
-def _single_threaded() -> None:
-    threadpool_limits(1)
-
-
 def _build(task) -> MatchingDemo:
     return build_demo(*task[:-1], kink_step=task[-1])
 
@@ -174,20 +177,13 @@ def _plan_dtw(q, w, normaliser, ctx, dt, planner, seed) -> float:
     return reach_errors(plan, q, ctx.active_body)["dtw_m"]
 
 
-def _pool_map(fn: Callable, tasks: list, workers: int, progress: Callable | None) -> list:
-    """fn over tasks, in ``workers`` processes when there are several tasks, in order."""
+def _pool_map(fn: Callable, tasks: list, executor: Executor, progress: Callable | None) -> list:
+    """fn over tasks on ``executor``, one BLAS thread each, in order."""
     out = []
-    if workers > 1 and len(tasks) > 1:
-        with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), initializer=_single_threaded) as pool:
-            for value in pool.map(fn, *zip(*tasks)):
-                out.append(value)
-                if progress:
-                    progress(value)
-    else:
-        for task in tasks:
-            out.append(fn(*task))
-            if progress:
-                progress(out[-1])
+    for value in parallel_map(fn, tasks, executor, single_threaded=True):
+        out.append(value)
+        if progress:
+            progress(value)
     return out
 
 
@@ -211,7 +207,7 @@ def _planned_dtw(
             )
             owners.append(r.start)
     results: dict[str, list[float]] = {r.start: [] for r in compared}
-    for start, value in zip(owners, _pool_map(_plan_dtw, jobs, settings.workers, progress)):
+    for start, value in zip(owners, _pool_map(_plan_dtw, jobs, settings.parallel, progress)):
         results[start].append(value)
     return {start: float(np.mean(v)) for start, v in results.items()}
 
@@ -254,7 +250,7 @@ def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings
         for x, c, dt, s in zip(windows[name], part.ctx, part.dt, part.subject)
         if s in subjects
     ]
-    models = _pool_map(_build, [(t,) for t in tasks], settings.workers, progress("models", len(tasks)))
+    models = _pool_map(_build, [(t,) for t in tasks], settings.parallel, progress("models", len(tasks)))
     demos, held = models[: len(train)], models[len(train) :]
 
     starts = {"uniform": np.ones(len(features))}
@@ -272,7 +268,7 @@ def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings
             starts,
             max_iter=settings.iterations,
             offset_std=offset_std,
-            workers=settings.workers,
+            workers=settings.parallel,
             progress=progress("starts on a subset", len(starts)),
         )
         # an L-BFGS end may underflow a weight to 0; a start must be positive
@@ -284,7 +280,7 @@ def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings
         starts,
         max_iter=settings.iterations,
         offset_std=offset_std,
-        workers=settings.workers,
+        workers=settings.parallel,
         progress=progress("starts", len(starts)),
     )
     compared = compared_minima(runs, settings.select_tolerance)

@@ -30,7 +30,14 @@ from pipeline.errors import InputError
 from pipeline.planning.settings import PLANNER_DEFAULTS
 from pipeline.stages.params import add_params_arguments, params_from_args
 
-DEFAULTS = {"seed": 0, **PLANNER_DEFAULTS, "max_demos": 50}
+DEFAULTS = {
+    "seed": 0,
+    **PLANNER_DEFAULTS,
+    "max_demos": 50,
+    "workers": 2,  # reaches replanned in parallel
+    "executor": "local",  # where: local (a pool of `workers` processes) or dask (pipeline.parallel)
+    "scheduler": "",  # dask: the scheduler's address; empty: a LocalCluster of `workers` for the run
+}
 
 
 def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, progress: bool = True) -> dict:
@@ -41,6 +48,7 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
     from pipeline.evaluation.replan import METHODS, paths_frame, replan_reaches
     from pipeline.features import FEATURE_NAMES
     from pipeline.io.store import publish, read_json, read_table
+    from pipeline.parallel import Executor
     from pipeline.segment.context_table import contexts_by_demo
     from pipeline.segment.tables import demo_arrays
 
@@ -73,6 +81,7 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
         weights["normaliser"].to_numpy(dtype=float),
         params,
         progress=bar.update,
+        executor=Executor.from_params(params),
     )
     bar.close()
     table = pd.DataFrame(result.rows)

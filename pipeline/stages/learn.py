@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import InputError
+from pipeline.io.params_spec import check_parallel
 from pipeline.stages.params import add_params_arguments, params_from_args
 
 DEFAULTS = {
@@ -39,6 +40,8 @@ DEFAULTS = {
     "select_max_reaches": 20,  # matching: training reaches planned per compared minimum
     "start_reaches": 20,  # matching: beyond this many training reaches, the starts search a seeded subset first
     "workers": 2,  # matching: processes for the models, the starts and the plans
+    "executor": "local",  # matching: where they run, local or dask (pipeline.parallel)
+    "scheduler": "",  # matching, dask: the scheduler's address; empty: a LocalCluster of `workers`
     # matching: the planner of the comparison, pipeline.planning.reach.PLANNER_DEFAULTS (a test keeps them equal)
     "stomp_iterations": 100,
     "stomp_rollouts": 15,
@@ -137,6 +140,7 @@ def check_matching_params(params: dict) -> None:
         value = params[key]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value < low or (strict and value == low):
             raise InputError(f"learn.{key}: expected a number {'>' if strict else '≥'} {low}, got {value!r}")
+    check_parallel("learn", params)
 
 
 def _pi_irl(phi: np.ndarray, test: np.ndarray, params: dict) -> tuple:
@@ -210,6 +214,8 @@ def _matching(
         select_max_reaches=int(params["select_max_reaches"]),
         start_reaches=int(params["start_reaches"]),
         workers=int(params["workers"]),
+        executor=str(params["executor"]),
+        scheduler=str(params["scheduler"] or ""),
         seed=int(params["seed"]),
         planner={k: params[k] for k in PLANNER_KEYS},
     )

@@ -50,9 +50,26 @@ def read_section(path: Path | None, section: str) -> dict[str, Any]:
     return value
 
 
+#: the section every parallel stage reads before its own: where its tasks run (pipeline.parallel)
+PARALLEL = "parallel"
+
+
+def _parallel_section(path: Path | None, defaults: dict[str, Any]) -> dict[str, Any]:
+    """The file's ``parallel`` section, for a stage that has its keys (``executor``, ``scheduler``)."""
+    values = read_section(path, PARALLEL)
+    unknown = sorted(set(values) - {"executor", "scheduler"})
+    if unknown:
+        raise InputError(
+            f"{path}: unknown parameter(s) {', '.join(unknown)} in section {PARALLEL!r}; known: executor, scheduler"
+        )
+    return {k: check_value(PARALLEL, k, v, str(path)) for k, v in values.items() if k in defaults}
+
+
 def resolve(defaults: dict[str, Any], path: Path | None, section: str, overrides: list[str]) -> dict[str, Any]:
-    """Defaults, updated by the file's section, then by ``KEY=VALUE`` overrides (values parsed as YAML)."""
+    """Defaults, updated by the file's ``parallel`` section (the keys the stage has), then by its own section,
+    then by ``KEY=VALUE`` overrides (values parsed as YAML)."""
     params = dict(defaults)
+    params.update(_parallel_section(path, defaults) if section != PARALLEL else {})
     for source, updates in [(str(path), read_section(path, section)), ("--set", _parse_overrides(overrides))]:
         unknown = sorted(set(updates) - set(defaults))
         if unknown:

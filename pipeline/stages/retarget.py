@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 from pipeline.errors import InputError
 from pipeline.io.manifest import Manifest, load_manifest, manifest_from_dict
 from pipeline.io.params_spec import check_subject_overrides
+from pipeline.parallel import Executor, parallel_map
 from pipeline.retarget.settings import CalibrationParams, IKParams, RetargetParams
 from pipeline.stages.params import add_params_arguments, params_from_args
 
@@ -46,8 +47,9 @@ _PARAMS = {
     "restart_factor": ("ik", IKParams.restart_factor),
     "threads": ("ik", IKParams.threads),
 }
-#: worker processes, one take each (per-take work is independent; IK threads run inside each)
-DEFAULTS = {**{k: v for k, (_, v) in _PARAMS.items()}, "workers": 1}
+#: worker processes, one take each (per-take work is independent; IK threads run inside each), and where they
+#: run (pipeline.parallel: executor local or dask, a Dask scheduler's address or "" for a LocalCluster)
+DEFAULTS = {**{k: v for k, (_, v) in _PARAMS.items()}, "workers": 1, "executor": "local", "scheduler": ""}
 
 
 def retarget_params(values: dict) -> RetargetParams:
@@ -134,12 +136,11 @@ def retarget_dir(
     specs: dict[str, SubjectSpec],
     params: RetargetParams,
     progress: bool = True,
-    workers: int = 1,
+    workers: int | Executor = 1,
     take_specs: dict[str, dict[str, SubjectSpec]] | None = None,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Every take of ``in_dir``; ``take_specs`` (take → specs, from each log's own manifest) before ``specs``."""
-    from concurrent.futures import ProcessPoolExecutor
-
+    """Every take of ``in_dir``; ``take_specs`` (take → specs, from each log's own manifest) before ``specs``;
+    the takes on the executor ``workers`` (a number: a local pool of that many processes)."""
     import pandas as pd
     from tqdm import tqdm
 
@@ -166,12 +167,12 @@ def retarget_dir(
         own = (take_specs or {}).get(take, specs)
         here = {k: v for k, v in own.items() if k in set(m["subject"]) | set(b["subject"])}
         tasks.append((m, b, here, params, static[static["take"] == take]))
-    if workers > 1 and len(tasks) > 1:
-        with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
-            for s, j in pool.map(_retarget_one, tasks):  # in take order, whatever finishes first
-                subjects.append(s)
-                joints.append(j)
-                bar.update()
+    executor = workers if isinstance(workers, Executor) else Executor(workers=int(workers))
+    if executor.executor == "dask" or (executor.workers > 1 and len(tasks) > 1):
+        for s, j in parallel_map(_retarget_one, [(t,) for t in tasks], executor):  # in take order
+            subjects.append(s)
+            joints.append(j)
+            bar.update()
     else:
         for take, (m, b, here, _, st) in zip(takes, tasks):
             s, j = retarget_take(
@@ -270,7 +271,12 @@ def run(args: argparse.Namespace) -> int:
     section = params_from_args(args, DEFAULTS, "retarget")
     params = retarget_params(section)
     subjects, joints = retarget_dir(
-        args.input, specs, params, progress=not args.quiet, workers=int(section["workers"]), take_specs=per_take
+        args.input,
+        specs,
+        params,
+        progress=not args.quiet,
+        workers=Executor.from_params(section),
+        take_specs=per_take,
     )
     inputs = [
         p

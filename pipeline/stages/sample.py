@@ -3,8 +3,9 @@
 Reads ``demos.parquet`` and ``contexts.parquet`` (segment's output); writes ``features.parquet``
 (demo_id, reach_id, take, sample, one column per feature; sample 0 is the demonstration) streamed in row
 groups, and ``samples_view.parquet`` with the sampled trajectories of a few demos for Rerun. Demos are
-sampled in worker processes, chunk by chunk in take order; each demo draws from its own generator
-seeded by (seed, demo_id), so the table does not depend on the number of workers.
+sampled chunk by chunk in take order on the executor (``pipeline.parallel``: worker processes, or a Dask
+cluster); each demo draws from its own generator seeded by (seed, demo_id), so the table does not depend on
+the number of workers or where they run.
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ DEFAULTS = {
     "joints": "body",  # perturb the torso and arm only ("body"; people reach without stepping) or "all"
     "seed": 0,
     "workers": 2,
+    "executor": "local",  # local (a pool of `workers` processes) or dask (see pipeline.parallel)
+    "scheduler": "",  # dask: the scheduler's address; empty: a LocalCluster of `workers` for the run
     "chunk": 32,  # demos per task and per Parquet row group
     "view_demos": 3,  # demos whose sampled trajectories are kept for viewing
     "view_samples": 30,
@@ -72,7 +75,7 @@ def _features_batch(ids, reach, take, phi) -> pa.RecordBatch:
 def sample(
     demos_path: Path, contexts_path: Path, reaches_path: Path | None, out_dir: Path, params: dict, progress: bool = True
 ) -> dict:
-    from concurrent.futures import ProcessPoolExecutor
+    from contextlib import closing
 
     from tqdm import tqdm
 
@@ -80,6 +83,7 @@ def sample(
     from pipeline.human.joints import MOTION_RANGE
     from pipeline.io.store import publishing, read_table
     from pipeline.ioc.sampling import PerturbationNoise
+    from pipeline.parallel import Executor, parallel_map
     from pipeline.segment.context_table import contexts_by_demo
     from pipeline.segment.tables import demo_arrays
 
@@ -128,22 +132,19 @@ def sample(
 
     schema = _features_batch(ids[:1], reach[:1], take[:1], np.zeros((1, k + 1, len(FEATURE_NAMES)))).schema
     kept: dict[int, np.ndarray] = {}
-    workers = max(1, int(params["workers"]))
     bar = tqdm(total=len(ids), desc="sample", unit="demo", file=sys.stderr, disable=not progress)
-    pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+    # closing: a failed run cancels the tasks not yet run instead of leaving the workers to finish the queue
+    results = closing(parallel_map(_sample_chunk, [(t,) for t in tasks], Executor.from_params(params)))
     try:
-        with publishing(out_dir, params, [demos_path, contexts_path]) as pub:
+        with publishing(out_dir, params, [demos_path, contexts_path]) as pub, results as chunks:
             with pub.stream(CONTRACT, schema) as write:
-                results = pool.map(_sample_chunk, tasks) if pool else map(_sample_chunk, tasks)
-                for start, (phi, view_samples) in zip(starts, results):  # in order, row group by row group
+                for start, (phi, view_samples) in zip(starts, chunks):  # in order, row group by row group
                     part = slice(start, start + len(phi))
                     write(_features_batch(ids[part], reach[part], take[part], phi))
                     kept.update(view_samples)
                     bar.update(len(phi))
             pub.table("samples_view", view_table(kept))
     finally:
-        if pool:  # a failed run stops its workers instead of leaving them to finish the queue
-            pool.shutdown(cancel_futures=True)
         bar.close()
     return {
         "demos": len(ids),
