@@ -112,12 +112,13 @@ class _Section:
         """Rules between fields; raise InputError naming them."""
 
 
-#: ``executor`` and ``scheduler`` of every parallel stage, as in the ``parallel`` section (see below)
 def _executor():
+    """The ``executor`` field of every parallel stage's section and of ``parallel`` (pipeline.parallel)."""
     return spec("local", str, choices=EXECUTORS)
 
 
 def _scheduler():
+    """The ``scheduler`` field: a Dask scheduler's address, or "" for a LocalCluster started for the run."""
     return spec("", str)
 
 
