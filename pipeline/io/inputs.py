@@ -84,6 +84,11 @@ def read_json(path: str | os.PathLike, what: str = "JSON file", *, expect: type 
 
 
 def file_sha256(path: str | os.PathLike) -> str:
+    """The sha256 of a file's bytes; of a folder (a partitioned dataset), of its files' names and hashes."""
+    if Path(path).is_dir():
+        files = sorted(p for p in Path(path).rglob("*") if p.is_file() and not p.name.startswith("."))
+        listing = "\n".join(f"{p.relative_to(path)}:{file_sha256(p)}" for p in files)
+        return hashlib.sha256(listing.encode()).hexdigest()
     h = hashlib.sha256()
     try:
         with open(path, "rb") as f:

@@ -37,9 +37,11 @@ import shutil
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
+from urllib.parse import quote, unquote
 
 import pandas as pd
 import pyarrow as pa
+import pyarrow.compute  # noqa: F401  (pa.compute)
 import pyarrow.parquet as pq
 import yaml
 
@@ -65,8 +67,10 @@ __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages
     "clean_stale",
     "contract_check",
     "contract_version",
+    "dataset_partitions",
     "file_sha256",
     "input_hashes",
+    "is_dataset",
     "load_contract",
     "params_sha256",
     "prepare_output_dir",
@@ -80,6 +84,7 @@ __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages
     "read_text",
     "record_read",
     "table_metadata",
+    "write_dataset",
     "write_json_atomic",
     "write_table",
 ]
@@ -338,6 +343,24 @@ class Publication:
             inputs=self.inputs,
         )
 
+    def dataset(
+        self, contract: str, table: pa.Table | pd.DataFrame, *, by: str = "take", keep_others: bool = False
+    ) -> Path:
+        """Stage ``table`` as the partitioned dataset ``<contract>.parquet/`` (one file per value of ``by``,
+        :func:`write_dataset`). ``keep_others``: publishing replaces only these partitions of the published
+        dataset and keeps its others (a rerun of some takes); otherwise the dataset is replaced whole."""
+        path = write_dataset(
+            table,
+            self.staging / f"{contract}.parquet",
+            contract=contract,
+            by=by,
+            params=self.params,
+            inputs=self.inputs,
+        )
+        if keep_others:
+            (path / _KEEP_OTHERS).touch()
+        return path
+
     def file(self, name: str, obj: object) -> Path:
         """Stage a file: bytes or str as they are, a DataFrame as CSV, anything else as indented JSON."""
         path = self.staging / name
@@ -373,9 +396,17 @@ def publishing(out_dir: str | os.PathLike, params: dict, inputs: Iterable[str | 
             yield Publication(staging, out_dir, params, inputs)
             mode = _file_mode()
             for src in sorted(staging.iterdir()):
-                os.chmod(src, mode)
+                if src.is_dir():
+                    for part in src.rglob("*"):
+                        os.chmod(part, mode | (0o111 & ~_umask()) if part.is_dir() else mode)
+                    os.chmod(src, mode | (0o111 & ~_umask()))
+                else:
+                    os.chmod(src, mode)
             for src in sorted(staging.iterdir()):
-                os.replace(src, out_dir / src.name)
+                if src.is_dir():
+                    _move_dataset(src, out_dir / src.name, staging)
+                else:
+                    os.replace(src, out_dir / src.name)
                 _forget(out_dir / src.name)
         except OSError as exc:
             error = _output_error(exc, out_dir)
@@ -411,6 +442,129 @@ def published_together(out_dir: str | os.PathLike, prefix: str) -> Iterator[Path
         yield pub.staging
 
 
+# -- partitioned datasets ---------------------------------------------------------------------------------
+#
+# A table too large for one file (a study's features) is a Parquet dataset in hive layout: the folder
+# ``<contract>.parquet/`` holds ``<by>=<value>/part.parquet`` per value of the partition column (a take), the
+# value URI-quoted. Each file is a table of its own: checked against the contract with its partition column
+# put back, and carrying its provenance (with ``"partition": {by: value}``). The partition column is not
+# stored in the files; the reader puts it back with the contract's type.
+
+_PART_FILE = "part.parquet"
+#: a marker in a staged dataset: publish replaces only its partitions, keeping the published others
+_KEEP_OTHERS = ".keep_others"
+
+
+def _partition_dir(by: str, value: str) -> str:
+    return f"{by}={quote(str(value), safe='')}"
+
+
+def _partitions(path: Path) -> list[tuple[str, str, Path]]:
+    """(column, value, file) of each partition of the dataset ``path``, in sorted value order."""
+    out = []
+    for entry in sorted(path.iterdir()):
+        by, sep, raw = entry.name.partition("=")
+        if not sep or not entry.is_dir():
+            continue
+        out.append((by, unquote(raw), entry / _PART_FILE))
+    return sorted(out, key=lambda p: p[1])
+
+
+def is_dataset(path: str | os.PathLike) -> bool:
+    """Whether ``path`` is a partitioned dataset folder written by :func:`write_dataset`."""
+    path = Path(path)
+    return path.is_dir() and any(True for _ in _partitions(path))
+
+
+def write_dataset(
+    table: pa.Table | pd.DataFrame,
+    path: str | os.PathLike,
+    *,
+    contract: str,
+    params: dict,
+    inputs: Iterable[str | os.PathLike],
+    by: str = "take",
+    version: str | None = None,
+) -> Path:
+    """Write ``table`` as the hive-partitioned dataset folder ``path`` (one file per value of the column
+    ``by``), each partition checked against ``contract`` and carrying its provenance; return ``path``.
+    Written in place: stage it (:meth:`Publication.dataset`) for all-or-nothing."""
+    path = Path(path)
+    table = _arrow(table)
+    contract_check(table, contract, str(path))
+    if by not in table.schema.names:
+        raise ContractError(f"{path}: table {contract!r} has no partition column {by!r}")
+    inputs = list(inputs)
+    path.mkdir(parents=True, exist_ok=True)
+    column = table.column(by)
+    for value in sorted(set(column.to_pylist()), key=str):
+        part = table.filter(pa.compute.equal(column, value))
+        meta = json.loads(_provenance(contract, version, params, inputs))
+        meta["partition"] = {by: value}
+        part = part.drop_columns([by])
+        part = part.replace_schema_metadata(
+            _with_provenance(part.schema, json.dumps(meta, default=str).encode()).metadata
+        )
+        folder = path / _partition_dir(by, value)
+        folder.mkdir(exist_ok=True)
+        with _atomic(folder / _PART_FILE) as tmp:
+            pq.write_table(part, tmp)
+    return path
+
+
+def _move_dataset(src: Path, dst: Path, staging: Path) -> None:
+    """Publish the staged dataset ``src`` at ``dst``: whole, or (``_KEEP_OTHERS``) partition by partition."""
+    keep = (src / _KEEP_OTHERS).exists()
+    (src / _KEEP_OTHERS).unlink(missing_ok=True)
+    if dst.is_dir() and keep:
+        for part in sorted(p for p in src.iterdir() if p.is_dir()):
+            old = dst / part.name
+            if old.exists():  # moved aside into the staging folder, removed with it
+                os.replace(old, staging / f"old.{part.name}")
+            os.replace(part, old)
+        return
+    if dst.is_dir():
+        os.replace(dst, staging / f"old.{dst.name}")
+    elif dst.exists():
+        dst.unlink()
+    os.replace(src, dst)
+
+
+def _read_dataset(path: Path, contract: str | None, partitions: Iterable[str] | None) -> pa.Table:
+    """The dataset ``path`` as one table, its partition column back with the contract's type (string
+    otherwise); only the values ``partitions`` if given. Every file is checked as a table of its own."""
+    parts = _partitions(path)
+    wanted = None if partitions is None else {str(v) for v in partitions}
+    field_types = {f["name"]: f["type"] for f in (load_contract(contract) or {}).get("fields", [])} if contract else {}
+    tables, digests = [], []
+    for by, value, file in parts:
+        if wanted is not None and value not in wanted:
+            continue
+        table = _parquet(file)
+        digests.append(f"{file.relative_to(path)}:{read_sha256(file)}")  # as file_sha256 hashes a folder
+        kind = pa.type_for_alias(field_types.get(by, "string"))
+        table = table.append_column(pa.field(by, kind), pa.array([value] * table.num_rows, pa.string()).cast(kind))
+        if contract is not None:
+            stored = _metadata_of(table.schema, file)["contract"]
+            if stored != contract:
+                raise ContractError(f"{file}: holds table {stored!r}, expected {contract!r}")
+            contract_check(table, contract, str(file))
+        tables.append(table)
+    record_read(path, hashlib.sha256("\n".join(digests).encode()).hexdigest())
+    if not tables:
+        raise InputError(
+            f"{path}: no partition {sorted(wanted)[:3]} in the dataset" if wanted else f"{path}: empty dataset"
+        )
+    schema = tables[0].schema
+    # the columns in one order (the partition column last, as the reader appends it) and one metadata
+    return pa.concat_tables([t.select(schema.names).replace_schema_metadata(schema.metadata) for t in tables])
+
+
+def dataset_partitions(path: str | os.PathLike) -> list[str]:
+    """The partition values of the dataset ``path`` (sorted), e.g. its takes."""
+    return [value for _, value, _ in _partitions(Path(path))]
+
+
 # -- reading ------------------------------------------------------------------------------------------------
 
 
@@ -444,7 +598,11 @@ def _metadata_of(schema: pa.Schema, path: str | os.PathLike) -> dict:
 
 
 def table_metadata(path: str | os.PathLike) -> dict:
-    """The provenance record of a stored table (contract, version, params, hashes, package version)."""
+    """The provenance record of a stored table (contract, version, params, hashes, package version); of a
+    dataset, its first partition's, with ``"partitions"``: value → that partition's record."""
+    if is_dataset(path):
+        records = {value: table_metadata(file) for _, value, file in _partitions(Path(path))}
+        return {**next(iter(records.values())), "partitions": records}
     try:
         schema = pq.read_schema(path)
     except (pa.ArrowException, OSError) as exc:
@@ -452,9 +610,14 @@ def table_metadata(path: str | os.PathLike) -> dict:
     return _metadata_of(schema, path)
 
 
-def read_table(path: str | os.PathLike, contract: str | None = None) -> pa.Table:
-    """Read a stored table (hashing the bytes read, see :func:`read_sha256`); with ``contract``, refuse a
+def read_table(
+    path: str | os.PathLike, contract: str | None = None, *, partitions: Iterable[str] | None = None
+) -> pa.Table:
+    """Read a stored table, a single file or a partitioned dataset folder (:func:`write_dataset`; only its
+    ``partitions`` if given), hashing the bytes read (see :func:`read_sha256`); with ``contract``, refuse a
     table of another contract or one that breaks it."""
+    if is_dataset(path):
+        return _read_dataset(Path(path), contract, partitions)
     if Path(path).is_dir():
         raise InputError(f"{path}: is a folder, expected a Parquet table")
     table = _parquet(path)
