@@ -25,6 +25,7 @@ sample:
   joints: body         # perturb torso and arm ("body") or "all"
   seed: 0
   workers: 2
+  partitioned: false   # true: features.parquet as a folder with one file per take (README "On a cluster")
 learn:
   method: matching     # trajectory matching on the whole reaches ("pi_irl": PI-IRL on the sampled features)
   holdout: 0.25        # fraction of reaches held out for NLL and evaluation

@@ -230,6 +230,7 @@ class SampleParams(_Section):
     executor: str = _executor()
     scheduler: str = _scheduler()
     chunk: int = spec(32, int, lo=1, hi=10_000)
+    partitioned: bool = spec(False, bool)
     view_demos: int = spec(3, int, lo=0)
     view_samples: int = spec(30, int, lo=0, hi=10_000)
 

@@ -382,6 +382,45 @@ class Publication:
 
             yield write
 
+    @contextmanager
+    def stream_dataset(
+        self, contract: str, schema: pa.Schema, *, by: str = "take"
+    ) -> Iterator[Callable[[pa.Table | pa.RecordBatch], None]]:
+        """Stage the dataset ``<contract>.parquet/`` (as :meth:`dataset`) written batch by batch: yields
+        ``write(batch)``; each batch's rows go to the file of their ``by`` value, so no more than one batch
+        is held here."""
+        path = self.staging / f"{contract}.parquet"
+        contract_check(schema.empty_table(), contract, str(self.out_dir / path.name))
+        if by not in schema.names:
+            raise ContractError(f"{path}: table {contract!r} has no partition column {by!r}")
+        stored = pa.schema([f for f in schema if f.name != by])
+        writers: dict = {}
+
+        def writer(value) -> pq.ParquetWriter:
+            if value not in writers:
+                meta = json.loads(_provenance(contract, None, self.params, self.inputs))
+                meta["partition"], meta["partition_index"] = {by: value}, schema.get_field_index(by)
+                folder = path / _partition_dir(by, value)
+                folder.mkdir(parents=True, exist_ok=True)
+                own = _with_provenance(stored, json.dumps(meta, default=str).encode())
+                writers[value] = pq.ParquetWriter(folder / _PART_FILE, own)
+            return writers[value]
+
+        def write(batch: pa.Table | pa.RecordBatch) -> None:
+            table = pa.Table.from_batches([batch]) if isinstance(batch, pa.RecordBatch) else batch
+            table = table.cast(schema)
+            column = table.column(by)
+            for value in dict.fromkeys(column.to_pylist()):  # in order of appearance
+                part = table.filter(pa.compute.equal(column, value)).drop_columns([by])
+                writer(value).write_table(part.cast(writer(value).schema))
+
+        try:
+            path.mkdir(exist_ok=True)
+            yield write
+        finally:
+            for w in writers.values():
+                w.close()
+
 
 @contextmanager
 def publishing(out_dir: str | os.PathLike, params: dict, inputs: Iterable[str | os.PathLike]) -> Iterator[Publication]:
@@ -406,6 +445,8 @@ def publishing(out_dir: str | os.PathLike, params: dict, inputs: Iterable[str | 
                 if src.is_dir():
                     _move_dataset(src, out_dir / src.name, staging)
                 else:
+                    if (out_dir / src.name).is_dir():  # a dataset folder becomes one file again
+                        os.replace(out_dir / src.name, staging / f"old.{src.name}")
                     os.replace(src, out_dir / src.name)
                 _forget(out_dir / src.name)
         except OSError as exc:
@@ -447,8 +488,8 @@ def published_together(out_dir: str | os.PathLike, prefix: str) -> Iterator[Path
 # A table too large for one file (a study's features) is a Parquet dataset in hive layout: the folder
 # ``<contract>.parquet/`` holds ``<by>=<value>/part.parquet`` per value of the partition column (a take), the
 # value URI-quoted. Each file is a table of its own: checked against the contract with its partition column
-# put back, and carrying its provenance (with ``"partition": {by: value}``). The partition column is not
-# stored in the files; the reader puts it back with the contract's type.
+# put back, and carrying its provenance (with ``"partition": {by: value}`` and the column's index). The
+# partition column is not stored in the files; the reader puts it back where it was, with the contract's type.
 
 _PART_FILE = "part.parquet"
 #: a marker in a staged dataset: publish replaces only its partitions, keeping the published others
@@ -500,7 +541,7 @@ def write_dataset(
     for value in sorted(set(column.to_pylist()), key=str):
         part = table.filter(pa.compute.equal(column, value))
         meta = json.loads(_provenance(contract, version, params, inputs))
-        meta["partition"] = {by: value}
+        meta["partition"], meta["partition_index"] = {by: value}, table.schema.get_field_index(by)
         part = part.drop_columns([by])
         part = part.replace_schema_metadata(
             _with_provenance(part.schema, json.dumps(meta, default=str).encode()).metadata
@@ -543,9 +584,11 @@ def _read_dataset(path: Path, contract: str | None, partitions: Iterable[str] | 
         table = _parquet(file)
         digests.append(f"{file.relative_to(path)}:{read_sha256(file)}")  # as file_sha256 hashes a folder
         kind = pa.type_for_alias(field_types.get(by, "string"))
-        table = table.append_column(pa.field(by, kind), pa.array([value] * table.num_rows, pa.string()).cast(kind))
+        meta = _metadata_of(table.schema, file)
+        at = min(int(meta.get("partition_index", table.num_columns)), table.num_columns)  # where it was written
+        table = table.add_column(at, pa.field(by, kind), pa.array([value] * table.num_rows, pa.string()).cast(kind))
         if contract is not None:
-            stored = _metadata_of(table.schema, file)["contract"]
+            stored = meta["contract"]
             if stored != contract:
                 raise ContractError(f"{file}: holds table {stored!r}, expected {contract!r}")
             contract_check(table, contract, str(file))
@@ -556,7 +599,7 @@ def _read_dataset(path: Path, contract: str | None, partitions: Iterable[str] | 
             f"{path}: no partition {sorted(wanted)[:3]} in the dataset" if wanted else f"{path}: empty dataset"
         )
     schema = tables[0].schema
-    # the columns in one order (the partition column last, as the reader appends it) and one metadata
+    # one column order and one metadata (the first partition's)
     return pa.concat_tables([t.select(schema.names).replace_schema_metadata(schema.metadata) for t in tables])
 
 

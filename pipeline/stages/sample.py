@@ -2,8 +2,9 @@
 
 Reads ``demos.parquet`` and ``contexts.parquet`` (segment's output); writes ``features.parquet``
 (demo_id, reach_id, take, sample, one column per feature; sample 0 is the demonstration) streamed in row
-groups, and ``samples_view.parquet`` with the sampled trajectories of a few demos for Rerun. Demos are
-sampled chunk by chunk in take order on the executor (``pipeline.parallel``: worker processes, or a Dask
+groups (with ``partitioned``: a dataset folder with one file per take, which ``pipeline.io.store.read_table``
+reads back in one call), and ``samples_view.parquet`` with the sampled trajectories of a few demos for Rerun.
+Demos are sampled chunk by chunk in take order on the executor (``pipeline.parallel``: worker processes, or a Dask
 cluster); each demo draws from its own generator seeded by (seed, demo_id), so the table does not depend on
 the number of workers or where they run.
 """
@@ -36,6 +37,7 @@ DEFAULTS = {
     "executor": "local",  # local (a pool of `workers` processes) or dask (see pipeline.parallel)
     "scheduler": "",  # dask: the scheduler's address; empty: a LocalCluster of `workers` for the run
     "chunk": 32,  # demos per task and per Parquet row group
+    "partitioned": False,  # features.parquet as a dataset folder partitioned by take (io/store.py), for large studies
     "view_demos": 3,  # demos whose sampled trajectories are kept for viewing
     "view_samples": 30,
 }
@@ -137,7 +139,8 @@ def sample(
     results = closing(parallel_map(_sample_chunk, [(t,) for t in tasks], Executor.from_params(params)))
     try:
         with publishing(out_dir, params, [demos_path, contexts_path]) as pub, results as chunks:
-            with pub.stream(CONTRACT, schema) as write:
+            stream = pub.stream_dataset if params["partitioned"] else pub.stream
+            with stream(CONTRACT, schema) as write:
                 for start, (phi, view_samples) in zip(starts, chunks):  # in order, row group by row group
                     part = slice(start, start + len(phi))
                     write(_features_batch(ids[part], reach[part], take[part], phi))
