@@ -101,15 +101,24 @@ def bench_sample(tmp: Path, n_demos: int, k: int, local: Executor, dask: Executo
     from pipeline.stages.sample import DEFAULTS, sample
 
     make_inputs(tmp, n_demos)
+    (tmp / "warm").mkdir()
+    make_inputs(tmp / "warm", 4 * DEFAULTS["chunk"])
     params = {**DEFAULTS, "k": k, "workers": local.workers}
 
-    def run(out: str, executor: Executor) -> float:
+    def run(out: str, executor: Executor, inputs: Path = tmp) -> float:
         extra = {"executor": executor.executor, "scheduler": executor.scheduler}
         seconds, _ = _timed(
-            lambda: sample(tmp / "demos.parquet", tmp / "contexts.parquet", None, tmp / out, {**params, **extra}, False)
+            lambda: sample(
+                inputs / "demos.parquet", inputs / "contexts.parquet", None, tmp / out, {**params, **extra}, False
+            )
         )
         return seconds
 
+    # the Dask workers are processes of their own (spawned, not forked): their first tasks import the pipeline
+    w_local, w_dask = run("warm_local", local, tmp / "warm"), run("warm_dask", dask, tmp / "warm")
+    print(
+        f"sample warm-up, {4 * DEFAULTS['chunk']} demos: local pool {w_local:.1f} s, fresh Dask workers {w_dask:.1f} s"
+    )
     with WorkerPeaks(workers.pool) as local_peak:
         t_local = run("local", local)
     with WorkerPeaks(workers.dask) as dask_peak:
