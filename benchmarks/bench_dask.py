@@ -231,6 +231,7 @@ def main() -> None:
     parser.add_argument("--sample", type=Path, default=Path("runs/fixtures/sample"))
     parser.add_argument("--segment", type=Path, default=Path("runs/fixtures/segment"))
     args = parser.parse_args()
+    sys.stdout.reconfigure(line_buffering=True)  # each figure as it is measured: the full run takes long
 
     from distributed import Client, LocalCluster
 
