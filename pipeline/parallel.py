@@ -13,7 +13,8 @@ whatever finishes first, so a table does not depend on where its tasks ran. :cla
   ``distributed.scheduler.allowed-failures`` times); past that the stage fails, and publishes nothing.
 
 ``shared`` is data every task needs (learn's quadratic models): it is sent once per worker process (the pool's
-initializer) or once to the cluster, not once per task. Dask is imported only when ``executor: dask`` is used.
+initializer; Dask: scattered to every worker, so a dead worker's replacement copies it from another), not
+once per task. Dask is imported only when ``executor: dask`` is used.
 """
 
 from __future__ import annotations
@@ -167,10 +168,6 @@ def close_clusters() -> None:
 atexit.register(close_clusters)
 
 
-def _identity(value):
-    return value
-
-
 def _call_shared(fn: Callable, shared: tuple, task: tuple, single_threaded: bool) -> Any:
     return _call(fn, shared, task, single_threaded)
 
@@ -182,8 +179,9 @@ def _dask_map(fn, tasks, executor: Executor, shared: tuple, single_threaded: boo
     with warnings.catch_warnings():
         # the tasks' data goes into the graph on purpose: the scheduler can rerun a dead worker's tasks
         warnings.filterwarnings("ignore", message=".*[Ll]arge graph.*")
-        # one copy of the shared data on the cluster, recomputable (from the graph) if its worker dies
-        held = client.submit(_identity, shared, pure=False) if shared else ()
+        # the shared data straight to every worker (not through the scheduler: it may be gigabytes), so that a
+        # worker that dies leaves copies on the others
+        held = client.scatter([shared], broadcast=True, hash=False)[0] if shared else ()
         futures = client.map(
             _call_shared,
             [fn] * len(tasks),
