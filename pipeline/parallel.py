@@ -168,10 +168,6 @@ def close_clusters() -> None:
 atexit.register(close_clusters)
 
 
-def _call_shared(fn: Callable, shared: tuple, task: tuple, single_threaded: bool) -> Any:
-    return _call(fn, shared, task, single_threaded)
-
-
 def _dask_map(fn, tasks, executor: Executor, shared: tuple, single_threaded: bool) -> Iterator[Any]:
     if not tasks:
         return
@@ -183,7 +179,7 @@ def _dask_map(fn, tasks, executor: Executor, shared: tuple, single_threaded: boo
         # worker that dies leaves copies on the others
         held = client.scatter([shared], broadcast=True, hash=False)[0] if shared else ()
         futures = client.map(
-            _call_shared,
+            _call,
             [fn] * len(tasks),
             [held] * len(tasks),
             tasks,

@@ -125,7 +125,7 @@ def test_dask_at_an_address_gives_the_local_tables_byte_for_byte(cluster, inputs
     assert set(local) == {"features.parquet", "samples_view.parquet"}
     assert local == dask
     # the 6 chunks of 2 demos ran on the cluster's workers
-    ran = [t for t in stream.data if t["key"].startswith("_call_shared")]
+    ran = [t for t in stream.data if t["key"].startswith("_call-")]
     assert len(ran) == 6 and {t["worker"] for t in ran} <= set(client.scheduler_info()["workers"])
 
 
