@@ -33,6 +33,7 @@ stages:
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
+      - pipeline/parallel.py
       - pipeline/planning/__init__.py
       - pipeline/planning/settings.py
       - pipeline/retarget/__init__.py
@@ -71,6 +72,7 @@ stages:
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
+      - pipeline/parallel.py
       - pipeline/planning/__init__.py
       - pipeline/planning/settings.py
       - pipeline/retarget
@@ -112,6 +114,7 @@ stages:
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
+      - pipeline/parallel.py
       - pipeline/planning/__init__.py
       - pipeline/planning/settings.py
       - pipeline/retarget/__init__.py
@@ -172,6 +175,7 @@ stages:
       - pipeline/ioc/sampling.py
       - pipeline/ioc/successive_elimination.py
       - pipeline/ioc/trajectory_matching.py
+      - pipeline/parallel.py
       - pipeline/planning/__init__.py
       - pipeline/planning/finite_difference.py
       - pipeline/planning/noise.py
@@ -236,6 +240,7 @@ stages:
       - pipeline/ioc/sampling.py
       - pipeline/ioc/successive_elimination.py
       - pipeline/ioc/trajectory_matching.py
+      - pipeline/parallel.py
       - pipeline/planning/__init__.py
       - pipeline/planning/finite_difference.py
       - pipeline/planning/noise.py
@@ -302,6 +307,7 @@ stages:
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
+      - pipeline/parallel.py
       - pipeline/planning
       - pipeline/retarget/__init__.py
       - pipeline/retarget/settings.py
@@ -363,6 +369,7 @@ stages:
       - pipeline/io/prediction_mcap.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
+      - pipeline/parallel.py
       - pipeline/planning
       - pipeline/prediction/__init__.py
       - pipeline/prediction/extrapolation.py
@@ -413,6 +420,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/store.py
+      - pipeline/parallel.py
       - pipeline/viz
     outs:
       - ${out}/ingest.rrd
@@ -432,6 +440,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/store.py
+      - pipeline/parallel.py
       - pipeline/viz
     outs:
       - ${out}/retarget.rrd
@@ -454,6 +463,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/store.py
+      - pipeline/parallel.py
       - pipeline/viz
     outs:
       - ${out}/segment.rrd
@@ -476,6 +486,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/store.py
+      - pipeline/parallel.py
       - pipeline/viz
     outs:
       - ${out}/sample.rrd
@@ -496,6 +507,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/store.py
+      - pipeline/parallel.py
       - pipeline/viz
     outs:
       - ${out}/learn.rrd
@@ -519,6 +531,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/store.py
+      - pipeline/parallel.py
       - pipeline/viz
     outs:
       - ${out}/evaluate.rrd
@@ -540,6 +553,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/store.py
+      - pipeline/parallel.py
       - pipeline/viz
     outs:
       - ${out}/predict.rrd
@@ -561,6 +575,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/store.py
+      - pipeline/parallel.py
       - pipeline/stages/__init__.py
       - pipeline/stages/report.py
     metrics:

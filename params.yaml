@@ -3,6 +3,11 @@
 # (`mocap-ioc <stage> ... --params params.yaml`, `--set key=value` for one run); learn and evaluate also read
 # `planner`. DVC tracks the sections a stage reads as its parameters: change one and `dvc repro` reruns that
 # stage and the ones after it.
+# Where the parallel stages (retarget, sample, learn, evaluate) run their tasks (README "On a cluster"); a
+# stage's own section or its `--set executor=...` overrides it. Not a DVC parameter: the tables are the same.
+parallel:
+  executor: local          # local: a pool of each stage's `workers` processes; dask: a dask.distributed cluster
+  scheduler: ""            # dask: the scheduler's address (tcp://HOST:8786); empty: a LocalCluster of `workers`
 ingest: {}
 retarget:
   max_gap_s: 0.1           # marker gaps up to this long (s) are bridged; longer ones make frames invalid
@@ -45,6 +50,7 @@ sample:
   seed: 0
   workers: 2
   chunk: 32                # demos per task and per Parquet row group
+  partitioned: false       # true: features.parquet as a folder with one file per take (README "On a cluster")
   view_demos: 3            # demos whose sampled trajectories are kept for viewing
   view_samples: 30         # sampled trajectories kept per viewed demo
 learn:
@@ -73,6 +79,7 @@ planner:                   # learn's selection plans and evaluate's replanning: 
 evaluate:
   seed: 0
   max_demos: 50            # held-out reaches replanned at most
+  workers: 2               # reaches replanned in parallel processes
 predict:
   seed: 0
   every_s: 0.1             # replan every 0.1 s of observed motion (10 Hz)

@@ -22,6 +22,7 @@ from dataclasses import MISSING, Field, dataclass, field, fields, make_dataclass
 from typing import Any
 
 from pipeline.errors import InputError
+from pipeline.parallel import EXECUTORS
 from pipeline.planning.settings import PLANNER_DEFAULTS
 from pipeline.retarget.settings import CalibrationParams, IKParams, RetargetParams
 from pipeline.segment.settings import DetectionSettings, SegmentSettings
@@ -178,6 +179,37 @@ class _Section:
         """Rules between fields; raise InputError naming them."""
 
 
+def _executor():
+    """The ``executor`` field of every parallel stage's section and of ``parallel`` (pipeline.parallel)."""
+    return spec("local", str, choices=EXECUTORS)
+
+
+def _scheduler():
+    """The ``scheduler`` field: a Dask scheduler's address, or "" for a LocalCluster started for the run."""
+    return spec("", str)
+
+
+ParallelParams = _section_class(
+    "ParallelParams",
+    "parallel",
+    "``parallel``: where the parallel stages (retarget, sample, learn, evaluate) run their tasks\n"
+    "(pipeline.parallel); each stage takes these before its own section, which may override them.",
+    {"executor": _executor(), "scheduler": _scheduler()},
+)
+
+
+def check_parallel(section: str, params: dict[str, Any]) -> None:
+    """``executor`` and ``scheduler`` of ``section``, checked as the ``parallel`` section's; the error names
+    ``section``."""
+    for f in fields(ParallelParams):
+        try:
+            _checked(dict(f.metadata), params.get(f.name, f.default))
+        except ValueError:
+            raise InputError(
+                f"{section}.{f.name}: expected {_describe(dict(f.metadata))}, got {params.get(f.name)!r}"
+            ) from None
+
+
 IngestParams = _section_class(
     "IngestParams", "ingest", "``ingest``: no parameters yet (an unknown key is refused by name).", {}
 )
@@ -202,6 +234,8 @@ RetargetParamsSpec = _section_class(
         "restart_factor": of(IKParams, lo=1),
         "threads": of(IKParams, lo=1, hi=256),
         "workers": spec(2, int, lo=1, hi=256),  # takes retargeted in parallel processes
+        "executor": _executor(),
+        "scheduler": _scheduler(),
     },
 )
 
@@ -269,7 +303,10 @@ SampleParams = _section_class(
         "joints": spec("body", str, choices=("body", "all")),  # torso and arm only, or the pelvis too
         "seed": spec(0, int, lo=0),
         "workers": spec(2, int, lo=1, hi=256),
+        "executor": _executor(),
+        "scheduler": _scheduler(),
         "chunk": spec(32, int, lo=1, hi=10_000),  # demos per task and per Parquet row group
+        "partitioned": spec(False, bool),  # features.parquet as a folder partitioned by take (io/store.py)
         "view_demos": spec(3, int, lo=0),  # demos whose sampled trajectories are kept for viewing
         "view_samples": spec(30, int, lo=0, hi=10_000),
     },
@@ -297,6 +334,8 @@ LearnParams = _section_class(
         "select_race_z": spec(3.0, float, lo=0),  # matching: standard errors worse that drop a minimum (.inf: none)
         "start_reaches": spec(20, int, lo=1),  # matching: beyond this many, the starts search a subset first
         "workers": spec(2, int, lo=1, hi=256),  # matching: processes for the models, the starts and the plans
+        "executor": _executor(),
+        "scheduler": _scheduler(),
     },
 )
 
@@ -317,7 +356,13 @@ EvaluateParams = _section_class(
     "EvaluateParams",
     "evaluate",
     "``evaluate``: its own parameters; the planner's are the ``planner`` section.",
-    {"seed": spec(0, int, lo=0), "max_demos": spec(50, int, lo=1)},
+    {
+        "seed": spec(0, int, lo=0),
+        "max_demos": spec(50, int, lo=1),
+        "workers": spec(2, int, lo=1, hi=256),  # reaches replanned in parallel
+        "executor": _executor(),
+        "scheduler": _scheduler(),
+    },
 )
 
 PredictParams = _section_class(
@@ -343,6 +388,7 @@ PredictParams = _section_class(
 SPECS: dict[str, type[_Section]] = {
     c.section: c
     for c in (
+        ParallelParams,
         IngestParams,
         RetargetParamsSpec,
         SegmentParams,

@@ -26,7 +26,7 @@ products, which a multi-threaded BLAS slows down by several times on a loaded or
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
@@ -49,6 +49,7 @@ from pipeline.ioc.matching import (
 )
 from pipeline.ioc.pi_irl import feature_differences
 from pipeline.ioc.successive_elimination import successive_elimination
+from pipeline.parallel import Executor, parallel_map
 from pipeline.planning.reach import PLANNER_DEFAULTS, plan_reach
 from pipeline.segment.context_table import contexts_by_demo
 from pipeline.segment.tables import demo_arrays
@@ -85,8 +86,15 @@ class MatchingSettings:
     select_race_z: float = 3.0
     start_reaches: int = 20
     workers: int = 1
+    executor: str = "local"
+    scheduler: str = ""
     seed: int = 0
     planner: dict = field(default_factory=lambda: dict(PLANNER_DEFAULTS))
+
+    @property
+    def parallel(self) -> Executor:
+        """Where the models, starts and plans run (``pipeline.parallel``)."""
+        return Executor(self.executor, self.scheduler, self.workers)
 
 
 @dataclass(frozen=True)
@@ -178,19 +186,22 @@ def _plan_dtw(q, w, normaliser, ctx, dt, planner, seed) -> float:
     return reach_errors(plan, q, ctx.active_body)["dtw_m"]
 
 
-def _pool_map(fn: Callable, tasks: list, pool: ProcessPoolExecutor | None, progress: Callable | None) -> list:
-    """fn over tasks, in the ``pool``'s processes when there is one and there are several tasks, in order."""
+def _pool_map(
+    fn: Callable, tasks: list, pool: ProcessPoolExecutor | Executor | None, progress: Callable | None
+) -> list:
+    """fn over tasks, in order: in the local ``pool``'s processes when there is one and there are several tasks,
+    on the Dask cluster when ``pool`` is a dask Executor (its workers persist across calls), else here."""
     out = []
-    if pool is not None and len(tasks) > 1:
-        for value in pool.map(fn, *zip(*tasks)):
-            out.append(value)
-            if progress:
-                progress(value)
+    if isinstance(pool, Executor):
+        values: Iterable = parallel_map(fn, tasks, pool, single_threaded=True)
+    elif pool is not None and len(tasks) > 1:
+        values = pool.map(fn, *zip(*tasks))
     else:
-        for task in tasks:
-            out.append(fn(*task))
-            if progress:
-                progress(out[-1])
+        values = (fn(*task) for task in tasks)
+    for value in values:
+        out.append(value)
+        if progress:
+            progress(value)
     return out
 
 
@@ -200,7 +211,7 @@ def _planned_dtw(
     normaliser: np.ndarray,
     features: np.ndarray,
     settings: MatchingSettings,
-    pool: ProcessPoolExecutor | None,
+    pool: ProcessPoolExecutor | Executor | None,
     progress: Callable | None,
 ) -> tuple[str, dict[str, float], dict[str, int]]:
     """The compared minimum whose plans come closest to the training reaches, by successive elimination;
@@ -249,17 +260,26 @@ def fit_matching(
         raise InputError("trajectory matching needs at least one training reach with a partner")
     # one pool for the models and the plans: the plans race in many small batches, and a worker loads the
     # numba kernels once, not once a batch
-    pool = ProcessPoolExecutor(settings.workers, initializer=_single_threaded) if settings.workers > 1 else None
+    pool: ProcessPoolExecutor | Executor | None = None
+    if settings.executor == "dask":
+        pool = settings.parallel
+    elif settings.workers > 1:
+        pool = ProcessPoolExecutor(settings.workers, initializer=_single_threaded)
     try:
         with threadpool_limits(1):
             return _fit(phi_train, train, heldout, settings, pool, progress or (lambda stage, total: None))
     finally:
-        if pool is not None:
+        if isinstance(pool, ProcessPoolExecutor):
             pool.shutdown()
 
 
 def _fit(
-    phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings, pool: ProcessPoolExecutor | None, progress
+    phi_train,
+    train: Reaches,
+    heldout: Reaches,
+    settings: MatchingSettings,
+    pool: ProcessPoolExecutor | Executor | None,
+    progress,
 ) -> MatchingResult:
     normaliser, identifiable = difference_normaliser(
         feature_differences(phi_train),
@@ -299,7 +319,7 @@ def _fit(
             starts,
             max_iter=settings.iterations,
             offset_std=offset_std,
-            workers=settings.workers,
+            workers=settings.parallel,
             progress=progress("starts on a subset", len(starts)),
         )
         # an L-BFGS end may underflow a weight to 0; a start must be positive
@@ -311,7 +331,7 @@ def _fit(
         starts,
         max_iter=settings.iterations,
         offset_std=offset_std,
-        workers=settings.workers,
+        workers=settings.parallel,
         progress=progress("starts", len(starts)),
     )
     compared = compared_minima(runs, settings.select_tolerance)

@@ -42,6 +42,7 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
     from pipeline.evaluation.replan import METHODS, paths_frame, replan_reaches
     from pipeline.features import FEATURE_NAMES
     from pipeline.io.store import publish, read_json, read_table
+    from pipeline.parallel import Executor
     from pipeline.segment.context_table import contexts_by_demo
     from pipeline.segment.tables import demo_arrays
 
@@ -74,6 +75,7 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
         weights["normaliser"].to_numpy(dtype=float),
         params,
         progress=bar.update,
+        executor=Executor.from_params(params),
     )
     bar.close()
     table = pd.DataFrame(result.rows)

@@ -165,6 +165,8 @@ def _matching(
         select_race_z=float(params["select_race_z"]),
         start_reaches=int(params["start_reaches"]),
         workers=int(params["workers"]),
+        executor=str(params["executor"]),
+        scheduler=str(params["scheduler"] or ""),
         seed=int(params["seed"]),
         planner={k: params[k] for k in PLANNER_KEYS},
     )

@@ -35,9 +35,12 @@ def test_params_yaml_lists_every_parameter_at_its_default():
     assert set(sections) == set(params_spec.SPECS)
     for section, values in sections.items():
         values = values or {}
-        assert set(values) == set(params_spec.defaults(section)), section
+        # a parallel stage's executor and scheduler are stated once, in the `parallel` section it reads first
+        shared = set(params_spec.defaults("parallel")) if section != "parallel" else set()
+        assert set(values) == set(params_spec.defaults(section)) - shared, section
         checked = {k: params_spec.check_value(section, k, v) for k, v in values.items()}
-        assert params_spec.check_section(section, checked) == params_spec.defaults(section), section
+        stated = {k: v for k, v in params_spec.defaults(section).items() if k not in shared}
+        assert {k: v for k, v in params_spec.check_section(section, checked).items() if k not in shared} == stated
 
 
 def test_defaults_come_from_the_settings_dataclasses():
