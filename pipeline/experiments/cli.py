@@ -1,8 +1,9 @@
-"""`mocap-ioc experiment recovery|acceptance|people`.
+"""`mocap-ioc experiment recovery|acceptance|people|curve`.
 
 recovery: Figures 2 and 3 of the paper, as CSV, PNG and a printed table. acceptance: the cosine of the
 learned to the true weights on the fixtures, input by input (``pipeline.experiments.acceptance``). people:
-leave-one-person-out against the classic models of reaching (``pipeline.experiments.people``).
+leave-one-person-out against the classic models of reaching (``pipeline.experiments.people``). curve: held-out
+DTW against the number of training reaches on the leave-one-person-out folds (``pipeline.experiments.curve``).
 """
 
 from __future__ import annotations
@@ -79,6 +80,21 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="a person is the reaching person's name (active, default) or take/name (subject)",
     )
     pp.set_defaults(_experiment=_run_people)
+
+    c = sub.add_parser("curve", help="learning curve: held-out DTW against training reaches, leave one person out")
+    c.add_argument("segment_dir", type=Path, help="segment output (demos, contexts, reaches) with >= 3 people")
+    c.add_argument("sample_dir", type=Path, help="sample output of the same segment output (features.parquet)")
+    c.add_argument(
+        "--out", type=Path, required=True, help="output directory (curve.parquet, curve_summary.csv, curve.png)"
+    )
+    c.add_argument("--params", type=Path, default=None, help="params.yaml (its learn and evaluate sections)")
+    c.add_argument(
+        "--sizes", type=str, default="5,10,20", help="comma-separated training sizes below all (default 5,10,20)"
+    )
+    c.add_argument("--repeats", type=int, default=3, help="random training subsets per size below all (default 3)")
+    c.add_argument("--seed", type=int, default=0, help="of the training subsets")
+    c.add_argument("--by", choices=("active", "subject"), default="active", help="as for `experiment people`")
+    c.set_defaults(_experiment=_run_curve)
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -280,6 +296,76 @@ def _run_people(args: argparse.Namespace) -> int:
         f"wrote {args.out / 'people_evaluation.parquet'}, people_paths.parquet, people_summary.csv, "
         "people_weights.csv, people_fits.json, people.png, people.rrd"
     )
+    return 0
+
+
+def _curve_progress(done: dict, rows: pd.DataFrame, out: Path) -> None:
+    """Print one learn's summary; keep the rows so far beside the output (an interrupted run keeps them)."""
+    print(f"curve: {done}", file=sys.stderr, flush=True)
+    partial = out.with_name(out.name + ".partial.csv")
+    _atomic_write(partial, lambda p: rows.to_csv(p, index=False, float_format="%.6g"))
+
+
+def _run_curve(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from pipeline.experiments.acceptance import stage_params
+    from pipeline.experiments.curve import curve_figure, curve_summary, learning_curve
+    from pipeline.io.store import published_together, read_table, write_table
+    from pipeline.ioc.sampling import features_array
+
+    try:
+        sizes = tuple(int(n) for n in args.sizes.split(",") if n)
+    except ValueError as exc:
+        raise InputError(f"--sizes: expected comma-separated integers, got {args.sizes!r}") from exc
+    paths = {n: args.segment_dir / f"{n}.parquet" for n in ("demos", "contexts", "reaches")}
+    paths["features"] = args.sample_dir / "features.parquet"
+    for path in paths.values():
+        if not path.is_file():
+            raise InputError(f"{path}: not found (run `mocap-ioc segment` and `mocap-ioc sample` first)")
+    tables = {n: read_table(p).to_pandas() for n, p in paths.items()}
+    params = stage_params(args.params)
+    features = features_array(tables.pop("features"), str(paths["features"]))
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    table = learning_curve(
+        tables["demos"],
+        tables["contexts"],
+        tables["reaches"],
+        features,
+        params["learn"],
+        params["evaluate"],
+        sizes=sizes,
+        repeats=args.repeats,
+        seed=args.seed,
+        by=args.by,
+        sources=tuple(str(paths[n]) for n in ("demos", "contexts", "reaches")),
+        progress=lambda done, rows: _curve_progress(done, rows, args.out),
+    )
+    summary = curve_summary(table)
+    figure = curve_figure(table)
+    with published_together(args.out, "curve") as staging:
+        write_table(
+            table,
+            staging / "curve.parquet",
+            contract="training_curve",
+            version="1",
+            params={
+                "learn": params["learn"],
+                "evaluate": params["evaluate"],
+                "sizes": list(sizes),
+                "repeats": args.repeats,
+                "seed": args.seed,
+                "by": args.by,
+            },
+            inputs=list(paths.values()),
+        )
+        summary.to_csv(staging / "curve_summary.csv", index=False, float_format="%.6g")
+        figure.savefig(staging / "curve.png", dpi=110)
+    with pd.option_context("display.float_format", "{:.4f}".format, "display.width", 200):
+        print("median held-out DTW (m), pooled over the held-out people, by training reaches:")
+        print(summary.to_string(index=False))
+    args.out.with_name(args.out.name + ".partial.csv").unlink(missing_ok=True)
+    print(f"wrote {args.out / 'curve.parquet'}, curve_summary.csv, curve.png")
     return 0
 
 
