@@ -29,6 +29,9 @@ learn:
   offset_std_deg: 5.0  # matching: prior std of a subject's constant joint offset (retargeting calibration bias)
   select_tolerance: 0.02  # matching: local minima within 2 % of the lowest J are compared by their plans
   start_reaches: 20    # matching: with more training reaches, the starts search a seeded 20 first (see README)
+  bootstrap: 20        # matching: resamples for the weights' 90 % intervals (weight_lo, weight_hi; 0: off)
+  bootstrap_level: 0.9
+  bootstrap_unit: auto # resample reaches, or people when there are >= 3 ("reach", "person")
   workers: 2
 evaluate:
   seed: 0

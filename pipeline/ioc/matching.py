@@ -354,3 +354,42 @@ def search_starts(
             if progress:
                 progress(runs[-1])
     return runs
+
+
+def _refit_in_worker(index: np.ndarray, name: str, v0: np.ndarray) -> MatchingRun:
+    demos, *rest = _WORKER["args"]
+    return _search([demos[i] for i in index], *rest, name, v0)
+
+
+def refit_resamples(
+    demos: list[MatchingDemo],
+    noise_var: np.ndarray,
+    n_subjects: int,
+    resamples: list[np.ndarray],
+    v0: np.ndarray,
+    max_iter: int = 150,
+    offset_std: float = np.deg2rad(5.0),
+    workers: int = 1,
+    progress=None,
+) -> list[MatchingRun]:
+    """Minimise J on each resample of ``demos`` (index arrays, a demonstration drawn twice counted twice)
+    from the one start ``v0``, the minimum of the whole sample: a bootstrap of that minimum, not of the
+    multi-start search and its choice (the resamples stay in its basin)."""
+    v0 = np.maximum(np.asarray(v0, dtype=float), 1e-300)  # an L-BFGS end may underflow a weight to 0
+    args = (demos, noise_var, n_subjects, offset_std, max_iter)
+    names = [f"resample {b}" for b in range(len(resamples))]
+    runs = []
+    if workers > 1 and len(resamples) > 1:
+        with ProcessPoolExecutor(
+            max_workers=min(workers, len(resamples)), initializer=_init_worker, initargs=args
+        ) as pool:
+            for future in [pool.submit(_refit_in_worker, idx, name, v0) for idx, name in zip(resamples, names)]:
+                runs.append(future.result())
+                if progress:
+                    progress(runs[-1])
+    else:
+        for idx, name in zip(resamples, names):
+            runs.append(_search([demos[i] for i in idx], *args[1:], name, v0))
+            if progress:
+                progress(runs[-1])
+    return runs

@@ -15,6 +15,11 @@ reaches (and the held-out ones, for the NLL) to one set of weights on the simple
   (``pipeline.planning.reach``, the planner ``evaluate`` uses) come closest to the *training* reaches
   (mean DTW over at most ``select_max_reaches``) is kept. Nothing here sees a true weight.
 * NLL: the Gaussian error model's, per joint value, at the training offsets; None without reaches.
+* Intervals (``bootstrap`` > 0): J is minimised again on ``bootstrap`` resamples of the training reaches,
+  or of the training people when there are ≥ 3 (``pipeline.ioc.bootstrap``), each from the chosen minimum
+  and with the error model S and the normaliser of the whole sample; the percentile interval of those
+  minima at ``bootstrap_level`` is ``weight_lo``/``weight_hi``. It measures how firmly the data pin the
+  chosen minimum, not the uncertainty of the choice among minima.
 
 BLAS runs single-threaded here and in the workers: the work is many small banded solves and
 products, which a multi-threaded BLAS slows down by several times on a loaded or 2-core machine.
@@ -22,6 +27,7 @@ products, which a multi-threaded BLAS slows down by several times on a loaded or
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -34,6 +40,7 @@ from pipeline.errors import InputError
 from pipeline.evaluation import reach_errors
 from pipeline.features import FEATURE_NAMES
 from pipeline.features.context import Context
+from pipeline.ioc.bootstrap import percentile_interval, resample_groups, resampling_unit
 from pipeline.ioc.difference_scale import difference_normaliser
 from pipeline.ioc.matching import (
     MatchingDemo,
@@ -42,6 +49,7 @@ from pipeline.ioc.matching import (
     freeze_pelvis,
     matching_loss,
     noise_std,
+    refit_resamples,
     search_starts,
 )
 from pipeline.ioc.pi_irl import feature_differences
@@ -81,6 +89,9 @@ class MatchingSettings:
     workers: int = 1
     seed: int = 0
     planner: dict = field(default_factory=lambda: dict(PLANNER_DEFAULTS))
+    bootstrap: int = 0
+    bootstrap_level: float = 0.9
+    bootstrap_unit: str = "auto"
 
 
 @dataclass(frozen=True)
@@ -90,7 +101,9 @@ class MatchingResult:
     start's search; chosen: the start kept; planned_dtw: mean training-plan DTW (m) of each compared
     minimum; loss: J per joint value there; train/heldout/uniform NLL per joint value (None without
     reaches to score); noise_std ``(9,)`` rad; subjects and their offsets ``(S, 9)`` rad; n_train and
-    n_heldout reaches, n_values training joint values (J / n_values is ``loss``)."""
+    n_heldout reaches, n_values training joint values (J / n_values is ``loss``); with a bootstrap, the
+    interval weight_lo, weight_hi ``(F,)`` (0 where not identifiable), its unit ("reach" or "person") and
+    the resamples' weights ``(B, F)`` and the wall seconds the resamples took."""
 
     weights: np.ndarray
     normaliser: np.ndarray
@@ -108,6 +121,11 @@ class MatchingResult:
     n_train: int
     n_heldout: int
     n_values: int
+    weight_lo: np.ndarray | None = None
+    weight_hi: np.ndarray | None = None
+    bootstrap_unit: str | None = None
+    bootstrap_weights: np.ndarray | None = None
+    bootstrap_seconds: float | None = None
 
     @property
     def run(self) -> MatchingRun:
@@ -305,6 +323,35 @@ def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings
 
     weights = np.zeros(len(FEATURE_NAMES))
     weights[features] = run.weights
+    interval = {}
+    if settings.bootstrap > 0:
+        t0 = time.perf_counter()
+        unit = resampling_unit(np.array([active for _, active in train.subject]), settings.bootstrap_unit)
+        groups = [active for _, active in train.subject] if unit == "person" else np.arange(len(demos))
+        resamples = resample_groups(
+            np.asarray(groups), settings.bootstrap, np.random.default_rng([settings.seed, settings.bootstrap])
+        )
+        refits = refit_resamples(
+            demos,
+            noise_var,
+            len(subjects),
+            resamples,
+            run.weights,
+            max_iter=settings.iterations,
+            offset_std=offset_std,
+            workers=settings.workers,
+            progress=progress("bootstrap", len(resamples)),
+        )
+        draws = np.zeros((len(refits), len(FEATURE_NAMES)))
+        draws[:, features] = [r.weights for r in refits]
+        lo, hi = percentile_interval(draws, settings.bootstrap_level)
+        interval = dict(
+            weight_lo=lo,
+            weight_hi=hi,
+            bootstrap_unit=unit,
+            bootstrap_weights=draws,
+            bootstrap_seconds=time.perf_counter() - t0,
+        )
     return MatchingResult(
         weights=weights,
         normaliser=normaliser,
@@ -322,4 +369,5 @@ def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings
         n_train=len(demos),
         n_heldout=len(held),
         n_values=n_train,
+        **interval,
     )

@@ -8,6 +8,9 @@ simplex over features normalised by the spread of their sampled differences (the
 * ``method: matching`` (default): trajectory matching on the segment output's whole training reaches,
   ``pipeline.ioc.trajectory_matching.fit_matching``: a multi-start search of J, and of the minima
   within ``select_tolerance`` of the lowest J the one whose plans come closest to the training reaches.
+  With ``bootstrap: B`` > 0, J is minimised again on B resamples of the training reaches (of the people
+  when there are ≥ 3), each from the chosen minimum: the weights table gets the percentile interval
+  ``weight_lo``/``weight_hi`` at ``bootstrap_level`` (``pipeline.ioc.bootstrap``).
 * ``method: pi_irl``: PI-IRL on the sampled features (``pipeline.ioc.pi_irl``); it needs demonstrations
   stationary to ~0.01°, which retargeted ones are not (README, results).
 
@@ -39,6 +42,9 @@ DEFAULTS = {
     "select_max_reaches": 20,  # matching: training reaches planned per compared minimum
     "start_reaches": 20,  # matching: beyond this many training reaches, the starts search a seeded subset first
     "workers": 2,  # matching: processes for the models, the starts and the plans
+    "bootstrap": 20,  # matching: resamples for the weights' intervals (0: none, weight_lo/hi NaN)
+    "bootstrap_level": 0.9,  # matching: the intervals' level
+    "bootstrap_unit": "auto",  # matching: resample "reach", "person" or "auto" (person with >= 3 people)
     # matching: the planner of the comparison, pipeline.planning.reach.PLANNER_DEFAULTS (a test keeps them equal)
     "stomp_iterations": 100,
     "stomp_rollouts": 15,
@@ -133,10 +139,18 @@ def check_matching_params(params: dict) -> None:
         ("select_max_reaches", 1, False),
         ("start_reaches", 1, False),
         ("workers", 1, False),
+        ("bootstrap", 0, False),
     ):
         value = params[key]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value < low or (strict and value == low):
             raise InputError(f"learn.{key}: expected a number {'>' if strict else '≥'} {low}, got {value!r}")
+    if isinstance(params["bootstrap"], float) and not params["bootstrap"].is_integer():
+        raise InputError(f"learn.bootstrap: expected a whole number of resamples, got {params['bootstrap']!r}")
+    level = params["bootstrap_level"]
+    if isinstance(level, bool) or not isinstance(level, (int, float)) or not 0 < level < 1:
+        raise InputError(f"learn.bootstrap_level: expected a fraction in (0, 1), e.g. 0.9, got {level!r}")
+    if params["bootstrap_unit"] not in ("auto", "reach", "person"):
+        raise InputError(f"learn.bootstrap_unit: expected auto, reach or person, got {params['bootstrap_unit']!r}")
 
 
 def _pi_irl(phi: np.ndarray, test: np.ndarray, params: dict) -> tuple:
@@ -156,6 +170,9 @@ def _pi_irl(phi: np.ndarray, test: np.ndarray, params: dict) -> tuple:
             "normaliser": result.normaliser,
             "weight_original": result.weights_original,
             "identifiable": result.identifiable,
+            # no bootstrap for PI-IRL (it needs demonstrations stationary to ~0.01°, see the README)
+            "weight_lo": np.nan,
+            "weight_hi": np.nan,
         }
     )
     curve = pd.DataFrame({"iteration": np.arange(1, len(result.loss_history) + 1), "loss": result.loss_history})
@@ -212,6 +229,9 @@ def _matching(
         workers=int(params["workers"]),
         seed=int(params["seed"]),
         planner={k: params[k] for k in PLANNER_KEYS},
+        bootstrap=int(params["bootstrap"]),
+        bootstrap_level=float(params["bootstrap_level"]),
+        bootstrap_unit=str(params["bootstrap_unit"]),
     )
     bars = []
 
@@ -232,6 +252,8 @@ def _matching(
             "normaliser": result.normaliser,
             "weight_original": result.weights / result.normaliser,
             "identifiable": result.identifiable,
+            "weight_lo": result.weight_lo if result.weight_lo is not None else np.nan,
+            "weight_hi": result.weight_hi if result.weight_hi is not None else np.nan,
         }
     )
     run = result.run
@@ -248,6 +270,12 @@ def _matching(
         # the reference: equal weights on the learnt features
         "uniform_nll": result.uniform_nll,
         "noise_std_deg": [float(x) for x in np.rad2deg(result.noise_std)],
+        "bootstrap": {
+            "resamples": int(params["bootstrap"]),
+            "level": float(params["bootstrap_level"]),
+            "unit": result.bootstrap_unit,
+            "seconds": result.bootstrap_seconds,
+        },
         "offsets_deg": {
             f"{take}/{active}": [float(x) for x in np.rad2deg(o)]
             for (take, active), o in zip(result.subjects, result.offsets)

@@ -25,6 +25,7 @@ class Contents:
     evaluation_metrics: bool = False
     learning_curve: bool = False
     weights: bool = False
+    weight_intervals: bool = False
     summary: bool = False
 
     def merge(self, other: Contents) -> Contents:
@@ -33,7 +34,16 @@ class Contents:
             reach_timelines=list(dict.fromkeys(self.reach_timelines + other.reach_timelines)),
             **{
                 k: getattr(self, k) or getattr(other, k)
-                for k in ("samples", "evaluation", "ik", "evaluation_metrics", "learning_curve", "weights", "summary")
+                for k in (
+                    "samples",
+                    "evaluation",
+                    "ik",
+                    "evaluation_metrics",
+                    "learning_curve",
+                    "weights",
+                    "weight_intervals",
+                    "summary",
+                )
             },
         )
 
@@ -41,7 +51,7 @@ class Contents:
 def stage_blueprint(contents: Contents) -> rrb.Blueprint:
     """Tabs of 3D views (one per take, the reach, the samples, the evaluation) beside a column of time
     series (IK residual over ``time``, learning curve over ``iteration``, evaluation metrics over ``demo``),
-    the weights bar chart, and the text documents."""
+    the weights bar chart (and its bootstrap intervals), and the text documents."""
     spatial: list[rrb.View] = [
         rrb.Spatial3DView(origin=entity("world", take), name=f"take {take}") for take in contents.takes
     ]
@@ -61,6 +71,8 @@ def stage_blueprint(contents: Contents) -> rrb.Blueprint:
         side.append(rrb.TimeSeriesView(origin="/plots/evaluation", name="evaluation per demo"))
     if contents.weights:
         side.append(rrb.BarChartView(origin="/weights", name="learned weights"))
+    if contents.weight_intervals:
+        side.append(rrb.Spatial2DView(origin="/weights/interval", name="weights: bootstrap intervals (bar k at x = k)"))
     texts: list[rrb.View] = []
     if contents.reach_timelines:
         texts.append(rrb.TextDocumentView(origin="/reach/label", name="reach"))

@@ -17,6 +17,7 @@ Entity layout (timelines in brackets; ``time`` is a duration timeline of ``time_
 ``/plots/evaluation/<metric>/<method>``   Scalars per demo                               [demo]
 ``/plots/learning/<series>``              Scalars                                        [iteration]
 ``/weights``, ``/weights/table``          BarChart and its feature names (static)
+``/weights/interval/{whiskers,weight}``   bootstrap intervals as whiskers, 2D (static)
 ``/summary``                              TextDocument: the tables, provenance, metrics  (static)
 ========================================  ============================================  =========================
 
@@ -619,16 +620,49 @@ def log_evaluation(rec: rr.RecordingStream, per_demo: Table) -> None:
             )
 
 
+#: 2D-view units per unit weight of the interval whiskers (bar k sits at x = k, so the bars are 1 apart)
+WHISKER_SCALE = 10.0
+
+
 def log_weights(rec: rr.RecordingStream, weights: Table) -> None:
     """weights (feature, weight, normaliser, …) → a static BarChart of ``weight`` at ``/weights`` (bars in table
-    order) and the whole table, bar numbers first, as Markdown at ``/weights/table``."""
+    order), the whole table, bar numbers first, as Markdown at ``/weights/table``, and, when the table has
+    bootstrap intervals (``weight_lo``, ``weight_hi`` finite), whiskers from lo to hi with the weight as a dot
+    at ``/weights/interval``: bar k at x = k, the weight upwards, ``WHISKER_SCALE`` units per unit weight."""
     df = as_frame(weights, "weights", ("feature", "weight"))
-    rec.log("/weights", rr.BarChart(df["weight"].to_numpy(dtype=np.float64)), static=True)
+    w = df["weight"].to_numpy(dtype=np.float64)
+    rec.log("/weights", rr.BarChart(w), static=True)
     rec.log(
         "/weights/table",
         rr.TextDocument(markdown_table(df, index="bar"), media_type=rr.MediaType.MARKDOWN),
         static=True,
     )
+    if has_intervals(df):
+        # Rerun's BarChart draws no error bars; a 2D view does. Its y axis points down, hence −w.
+        x = np.arange(len(df), dtype=np.float64)
+        lo, hi = (df[c].to_numpy(dtype=np.float64) * -WHISKER_SCALE for c in ("weight_lo", "weight_hi"))
+        labels = [f"{k} {name}" for k, name in enumerate(df["feature"])]
+        rec.log(
+            "/weights/interval/whiskers",
+            rr.LineStrips2D(np.stack([np.c_[x, lo], np.c_[x, hi]], axis=1), radii=0.08, labels=labels),
+            static=True,
+        )
+        rec.log(
+            "/weights/interval/weight",
+            rr.Points2D(np.c_[x, -WHISKER_SCALE * w], radii=0.2, labels=labels, colors=[230, 120, 30]),
+            static=True,
+        )
+        rec.log(
+            "/weights/interval/zero",
+            rr.LineStrips2D([[[-0.5, 0.0], [len(df) - 0.5, 0.0]]], radii=0.02, colors=[128, 128, 128]),
+            static=True,
+        )
+
+
+def has_intervals(weights: pd.DataFrame) -> bool:
+    """Whether a weights frame has bootstrap intervals (both columns, every value finite)."""
+    cols = ["weight_lo", "weight_hi"]
+    return set(cols) <= set(weights.columns) and bool(np.isfinite(weights[cols].to_numpy(dtype=float)).all())
 
 
 def markdown_table(df: pd.DataFrame, index: str | None = None) -> str:

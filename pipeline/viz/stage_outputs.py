@@ -191,6 +191,7 @@ def log_stage_dir(
     contents.evaluation = "evaluation_paths" in found
     contents.evaluation_metrics = "evaluation" in found
     contents.weights = "weights" in found
+    contents.weight_intervals = contents.weights and log.has_intervals(log.as_frame(get("weights"), "weights", ()))
     contents.learning_curve = "learning_curve" in found
     roots += [r for r, on in (("/samples", contents.samples), ("/evaluation", contents.evaluation)) if on]
 
