@@ -219,9 +219,11 @@ def matching_loss(
     offset_std: float = np.deg2rad(5.0),
     n_boundary: int = 2,
     offsets: np.ndarray | None = None,
+    counts: np.ndarray | None = None,
 ) -> tuple[float, np.ndarray, np.ndarray]:
     """J(v), dJ/dv and the fitted offsets o ``(n_subjects, 9)`` (with ``offsets`` given, J at those: the
-    fit of new reaches of the same subjects; the gradient then ignores their dependence on v).
+    fit of new reaches of the same subjects; the gradient then ignores their dependence on v). ``counts``
+    ``(len(demos),)``: how many times each demonstration is in the sum (a bootstrap resample's draws).
 
     The residual is linear in o, r_d(o) = r_d(0) + R_d o_s with R_d = δ_lin(E) − E (E stacks the
     identity per waypoint), so one plan per demonstration serves both the normal equations of o and
@@ -239,23 +241,25 @@ def matching_loss(
         plans.append(p)
         r0.append(d.y - lin[:, 0])
         dr.append(lin[:, 1:] - e)
+    counts = np.ones(len(demos)) if counts is None else np.asarray(counts, dtype=float)
     if offsets is None:
         normal = np.tile(np.eye(NB) / offset_std**2, (n_subjects, 1, 1))
         rhs = np.zeros((n_subjects, NB))
-        for d, r, m in zip(demos, r0, dr):
-            normal[d.subject] += m.T @ (m / s[:, None])
-            rhs[d.subject] -= m.T @ (r / s)
+        for d, r, m, c in zip(demos, r0, dr, counts):
+            normal[d.subject] += c * (m.T @ (m / s[:, None]))
+            rhs[d.subject] -= c * (m.T @ (r / s))
         offsets = np.linalg.solve(normal, rhs[..., None])[..., 0]
     loss = float(np.sum(offsets**2) / offset_std**2)
     grad = np.zeros(len(v))
-    for d, p, r, m in zip(demos, plans, r0, dr):
+    for d, p, r, m, c in zip(demos, plans, r0, dr, counts):
         o = offsets[d.subject]
         r = r + m @ o
         delta = d.y - e @ o - r
-        loss += float(r @ (r / s))
+        loss += c * float(r @ (r / s))
         a = cho_solve_banded(p.factor, r[free] / s[free])
         k = len(v)
-        grad += 2 * (
+        twice = 2 * c
+        grad += twice * (
             d.band.reshape(k, -1) @ _band_contraction(a, delta[free], d.band.shape[1]).ravel()
             + d.coupling.reshape(k, -1) @ np.outer(a[d.coupling_rows], delta[boundary]).ravel()
             + d.g[:, free] @ a
@@ -271,6 +275,7 @@ def _search(
     max_iter: int,
     name: str,
     v0: np.ndarray,
+    counts: np.ndarray | None = None,
 ) -> MatchingRun:
     history: list[float] = []
 
@@ -280,7 +285,7 @@ def _search(
         v = np.maximum(np.exp(theta - theta.max()), 1e-300)
         try:
             with np.errstate(over="ignore", invalid="ignore"):
-                loss, grad, _ = matching_loss(v, demos, noise_var, n_subjects, offset_std)
+                loss, grad, _ = matching_loss(v, demos, noise_var, n_subjects, offset_std, counts=counts)
         except LinAlgError:
             loss = np.inf
         if not np.isfinite(loss):
@@ -356,9 +361,15 @@ def search_starts(
     return runs
 
 
+def _draws(index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A resample's distinct demonstrations and how often each was drawn: each is planned once per J."""
+    return np.unique(np.asarray(index), return_counts=True)
+
+
 def _refit_in_worker(index: np.ndarray, name: str, v0: np.ndarray) -> MatchingRun:
     demos, *rest = _WORKER["args"]
-    return _search([demos[i] for i in index], *rest, name, v0)
+    distinct, counts = _draws(index)
+    return _search([demos[i] for i in distinct], *rest, name, v0, counts)
 
 
 def refit_resamples(
@@ -389,7 +400,8 @@ def refit_resamples(
                     progress(runs[-1])
     else:
         for idx, name in zip(resamples, names):
-            runs.append(_search([demos[i] for i in idx], *args[1:], name, v0))
+            distinct, counts = _draws(idx)
+            runs.append(_search([demos[i] for i in distinct], *args[1:], name, v0, counts))
             if progress:
                 progress(runs[-1])
     return runs

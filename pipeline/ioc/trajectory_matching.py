@@ -103,7 +103,7 @@ class MatchingResult:
     reaches to score); noise_std ``(9,)`` rad; subjects and their offsets ``(S, 9)`` rad; n_train and
     n_heldout reaches, n_values training joint values (J / n_values is ``loss``); with a bootstrap, the
     interval weight_lo, weight_hi ``(F,)`` (0 where not identifiable), its unit ("reach" or "person") and
-    the resamples' weights ``(B, F)`` and the wall seconds the resamples took."""
+    the resamples' weights ``(B, F)``, the wall seconds they took and their searches."""
 
     weights: np.ndarray
     normaliser: np.ndarray
@@ -126,6 +126,7 @@ class MatchingResult:
     bootstrap_unit: str | None = None
     bootstrap_weights: np.ndarray | None = None
     bootstrap_seconds: float | None = None
+    bootstrap_runs: list[MatchingRun] | None = None
 
     @property
     def run(self) -> MatchingRun:
@@ -351,6 +352,7 @@ def _fit(phi_train, train: Reaches, heldout: Reaches, settings: MatchingSettings
             bootstrap_unit=unit,
             bootstrap_weights=draws,
             bootstrap_seconds=time.perf_counter() - t0,
+            bootstrap_runs=refits,
         )
     return MatchingResult(
         weights=weights,

@@ -275,6 +275,8 @@ def _matching(
             "level": float(params["bootstrap_level"]),
             "unit": result.bootstrap_unit,
             "seconds": result.bootstrap_seconds,
+            "iterations": [len(r.history) for r in result.bootstrap_runs or []],
+            "converged": sum(r.converged for r in result.bootstrap_runs or []),
         },
         "offsets_deg": {
             f"{take}/{active}": [float(x) for x in np.rad2deg(o)]

@@ -191,3 +191,48 @@ def test_the_bootstrap_leaves_the_fit_alone_and_is_reproducible(bootstrapped):
 def test_resampling_people_draws_whole_people():
     r = _small_fit(bootstrap=3, bootstrap_unit="person")
     assert r.bootstrap_unit == "person" and r.bootstrap_weights.shape[0] == 3
+
+
+def _demos():
+    from pipeline.features import FEATURE_NAMES, Context
+    from pipeline.human.joints import BODY_JOINTS, LOWER, REST, UPPER
+    from pipeline.ioc.matching import build_demo
+
+    features = np.array(
+        [FEATURE_NAMES.index(n) for n in ("smoothness/joint-acceleration", "smoothness/wrist-acceleration")]
+    )
+    noise_var = np.full(len(BODY_JOINTS), np.deg2rad(0.5) ** 2)
+    demos = []
+    for k in range(3):
+        rng = np.random.default_rng(k)
+        goal = REST.copy()
+        goal[BODY_JOINTS] += rng.uniform(0.2, 0.5) * (0.5 * (LOWER + UPPER) - REST)[BODY_JOINTS]
+        q = REST + (0.5 - 0.5 * np.cos(np.linspace(0, np.pi, 16))[:, None]) * (goal - REST)
+        q[:, BODY_JOINTS] += rng.normal(0, 0.01, (16, len(BODY_JOINTS)))
+        passive = REST.copy()
+        passive[0], passive[3] = 1.0, np.pi
+        demos.append(build_demo(q, Context(passive_q=passive), 0.05, features, np.ones(2), k % 2, noise_var))
+    return demos, noise_var
+
+
+def test_counted_draws_are_the_repeated_demonstrations():
+    from pipeline.ioc.matching import matching_loss, refit_resamples
+
+    demos, noise_var = _demos()
+    v = np.array([1.0, 0.3])
+    repeated = matching_loss(v, [demos[0], demos[0], demos[2]], noise_var, 2)
+    counted = matching_loss(v, [demos[0], demos[2]], noise_var, 2, counts=np.array([2, 1]))
+    assert counted[0] == pytest.approx(repeated[0], rel=1e-12)
+    assert_allclose(counted[1], repeated[1], rtol=1e-10)
+    assert_allclose(counted[2], repeated[2], rtol=1e-10, atol=1e-14)
+    # a resample that draws each demonstration once is the sample: its refit stays at the sample's minimum
+    start = refit_resamples(demos, noise_var, 2, [np.arange(3)], v, max_iter=100)[0]
+    again = refit_resamples(demos, noise_var, 2, [np.arange(3)], start.weights, max_iter=100)[0]
+    assert_allclose(again.weights, start.weights, rtol=1e-3)
+    serial = refit_resamples(demos, noise_var, 2, [np.array([0, 0, 2]), np.array([1, 2, 2])], v, max_iter=20)
+    parallel = refit_resamples(
+        demos, noise_var, 2, [np.array([0, 0, 2]), np.array([1, 2, 2])], v, max_iter=20, workers=2
+    )
+    for a, b in zip(serial, parallel):
+        assert_allclose(b.weights, a.weights, rtol=1e-12)
+    assert not np.allclose(serial[0].weights, serial[1].weights)
