@@ -168,6 +168,7 @@ stages:
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
       - pipeline/ioc/__init__.py
+      - pipeline/ioc/bootstrap.py
       - pipeline/ioc/difference_scale.py
       - pipeline/ioc/matching.py
       - pipeline/ioc/pi_irl.py
@@ -233,6 +234,7 @@ stages:
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
       - pipeline/ioc/__init__.py
+      - pipeline/ioc/bootstrap.py
       - pipeline/ioc/difference_scale.py
       - pipeline/ioc/matching.py
       - pipeline/ioc/pi_irl.py

@@ -69,6 +69,9 @@ learn:
   select_min_reaches: 4    # matching: ... and at least, before a minimum can drop out of the race
   select_race_z: 3.0       # matching: a minimum drops out when its plans are this many standard errors worse
   start_reaches: 20        # matching: with more training reaches, the starts search a seeded 20 first (see README)
+  bootstrap: 20            # matching: resamples for the weights' 90 % intervals (weight_lo, weight_hi; 0: off)
+  bootstrap_level: 0.9     # matching: the intervals' level
+  bootstrap_unit: auto     # matching: resample "reach", "person", or "auto" (people when there are >= 3)
   workers: 2               # matching: processes for the models, the starts and the plans
 planner:                   # learn's selection plans and evaluate's replanning: STOMP, then polish
   stomp_iterations: 100

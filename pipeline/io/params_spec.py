@@ -333,6 +333,9 @@ LearnParams = _section_class(
         "select_min_reaches": spec(4, int, lo=2),  # matching: reaches planned before a minimum can drop out
         "select_race_z": spec(3.0, float, lo=0),  # matching: standard errors worse that drop a minimum (.inf: none)
         "start_reaches": spec(20, int, lo=1),  # matching: beyond this many, the starts search a subset first
+        "bootstrap": spec(20, int, lo=0, hi=10_000),  # matching: resamples for the weights' intervals (0: none)
+        "bootstrap_level": spec(0.9, float, lo=0, lo_open=True, hi=1),  # matching: the intervals' level
+        "bootstrap_unit": spec("auto", str, choices=("auto", "reach", "person")),  # matching: what is resampled
         "workers": spec(2, int, lo=1, hi=256),  # matching: processes for the models, the starts and the plans
         "executor": _executor(),
         "scheduler": _scheduler(),

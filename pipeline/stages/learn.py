@@ -9,6 +9,9 @@ simplex over features normalised by the spread of their sampled differences (the
   ``pipeline.ioc.trajectory_matching.fit_matching``: a multi-start search of J, and of the minima
   within ``select_tolerance`` of the lowest J the one whose plans come closest to the training reaches
   (a race: a minimum whose plans are ``select_race_z`` standard errors worse is planned no more).
+  With ``bootstrap: B`` > 0, J is minimised again on B resamples of the training reaches (of the people
+  when there are ≥ 3), each from the chosen minimum: the weights table gets the percentile interval
+  ``weight_lo``/``weight_hi`` at ``bootstrap_level`` (``pipeline.ioc.bootstrap``).
 * ``method: pi_irl``: PI-IRL on the sampled features (``pipeline.ioc.pi_irl``); it needs demonstrations
   stationary to ~0.01°, which retargeted ones are not (README, results).
 
@@ -109,6 +112,9 @@ def _pi_irl(phi: np.ndarray, test: np.ndarray, params: dict) -> tuple:
             "normaliser": result.normaliser,
             "weight_original": result.weights_original,
             "identifiable": result.identifiable,
+            # no bootstrap for PI-IRL (it needs demonstrations stationary to ~0.01°, see the README)
+            "weight_lo": np.nan,
+            "weight_hi": np.nan,
         }
     )
     curve = pd.DataFrame({"iteration": np.arange(1, len(result.loss_history) + 1), "loss": result.loss_history})
@@ -169,6 +175,9 @@ def _matching(
         scheduler=str(params["scheduler"] or ""),
         seed=int(params["seed"]),
         planner={k: params[k] for k in PLANNER_KEYS},
+        bootstrap=int(params["bootstrap"]),
+        bootstrap_level=float(params["bootstrap_level"]),
+        bootstrap_unit=str(params["bootstrap_unit"]),
     )
     bars = []
 
@@ -189,6 +198,8 @@ def _matching(
             "normaliser": result.normaliser,
             "weight_original": result.weights / result.normaliser,
             "identifiable": result.identifiable,
+            "weight_lo": result.weight_lo if result.weight_lo is not None else np.nan,
+            "weight_hi": result.weight_hi if result.weight_hi is not None else np.nan,
         }
     )
     run = result.run
@@ -205,6 +216,14 @@ def _matching(
         # the reference: equal weights on the learnt features
         "uniform_nll": result.uniform_nll,
         "noise_std_deg": [float(x) for x in np.rad2deg(result.noise_std)],
+        "bootstrap": {
+            "resamples": int(params["bootstrap"]),
+            "level": float(params["bootstrap_level"]),
+            "unit": result.bootstrap_unit,
+            "seconds": result.bootstrap_seconds,
+            "iterations": [len(r.history) for r in result.bootstrap_runs or []],
+            "converged": sum(r.converged for r in result.bootstrap_runs or []),
+        },
         "offsets_deg": {
             f"{take}/{active}": [float(x) for x in np.rad2deg(o)]
             for (take, active), o in zip(result.subjects, result.offsets)
