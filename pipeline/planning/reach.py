@@ -1,8 +1,16 @@
-"""Replanning a demonstrated reach: STOMP from the straight line between its ends, then ``polish``.
+"""Replanning a demonstrated reach: STOMP from the minimum-jerk reach between its ends, then ``polish``.
 
 Used by ``evaluate`` (the learned weights against baselines on held-out reaches) and by ``learn``
 (trajectory matching keeps, among the local minima of its loss, the weights whose plans reproduce the
 training reaches best).
+
+The plan starts from the joint-space minimum-jerk reach (``baselines.min_jerk_joint``), at rest at both ends,
+not from the uniformly timed straight line: the smoothness features are unpadded (a path at constant speed has
+no acceleration), so no feature charges a reach that starts or ends moving, and the planner fixes only the end
+positions. From the line, STOMP and ``polish`` kept the line's constant speed: on the UE ADL set's held-out
+reaches under learned wrist-acceleration weights its plans had the lower cost (0.130 against 0.146 on one reach)
+and were 0.014 m DTW from the people, against 0.010 m from the rest-to-rest start. Held joints (the pelvis)
+follow the start, so they too move on the minimum-jerk profile.
 
 A plan runs with BLAS single-threaded: its products are small (100 × 100 smoothing, 15-joint
 kinematics), and on this project's 2-core machine OpenBLAS's threads made a plan ~4× more CPU.
@@ -17,6 +25,7 @@ from threadpoolctl import ThreadpoolController
 
 from pipeline.features import waypoint_cost
 from pipeline.human.joints import LOWER, MOTION_RANGE, UPPER
+from pipeline.planning.baselines import min_jerk_joint
 from pipeline.planning.polish import polish
 from pipeline.planning.settings import PLANNER_DEFAULTS  # noqa: F401 - learn imports it from here
 from pipeline.planning.stomp import StompSettings, stomp
@@ -45,8 +54,8 @@ def _blas() -> ThreadpoolController:
 def plan_reach(
     demo: np.ndarray, w: np.ndarray, normaliser: np.ndarray, ctx, dt: float, params: dict, rng: np.random.Generator
 ) -> np.ndarray:
-    """The plan ``(N, 15)`` from demo[0] to demo[-1] under the cost Σ_f (w_f / normaliser_f) Φ_f, the
-    pelvis and the joints the demonstration never moves held (``held_joints``)."""
+    """The plan ``(N, 15)`` from demo[0] to demo[-1] under the cost Σ_f (w_f / normaliser_f) Φ_f, started from
+    the minimum-jerk reach, the pelvis and the joints the demonstration never moves held (``held_joints``)."""
     with _blas().limit(limits=1, user_api="blas"):
         return _plan(demo, w, normaliser, ctx, dt, params, rng)
 
@@ -67,7 +76,8 @@ def _plan(demo, w, normaliser, ctx, dt, params, rng) -> np.ndarray:
     # chooses, and clipping a pelvis height measured from a lab's table top (UE ADL: −0.16 m, below the
     # model's 0.3 m bound) lifted the whole person 0.45 m
     lower[held], upper[held] = -np.inf, np.inf
-    explored = stomp(straight_line(demo), cost, settings, rng, lower=lower, upper=upper).trajectory
+    start = min_jerk_joint(demo[0], demo[-1], len(demo))
+    explored = stomp(start, cost, settings, rng, lower=lower, upper=upper).trajectory
     if not np.any(w):
         return explored
     return polish(
