@@ -80,6 +80,7 @@ def polish(
     active: np.ndarray | None = None,
     order: int = 2,
     free_end: bool = False,
+    n_fixed: int = 1,
     max_iter: int = 500,
     gtol: float = 1e-9,
     rel_step: float = 1e-6,
@@ -92,7 +93,8 @@ def polish(
     ‖∂C/∂z‖ ≤ gtol is then exactly the first-order change a unit perturbation would see.
     ``scale`` (D,) is each joint's typical range; the finite-difference step is ``rel_step · scale``.
     ``active`` (D,) bool selects the joints that may move (default all), as when a planner holds the
-    pelvis still. Joint limits are not enforced: check the result if the plan runs near them.
+    pelvis still. ``n_fixed``: waypoints held at each end (as ``StompSettings.n_fixed``; 1 without
+    ``free_end``). Joint limits are not enforced: check the result if the plan runs near them.
     """
     from pipeline.planning.noise import SmoothNoise
 
@@ -101,6 +103,8 @@ def polish(
     scale = np.ones(d) if scale is None else np.asarray(scale, dtype=float)
     noise = SmoothNoise(n, order=order, free_end=free_end)
     free = np.arange(n)[noise.free]
+    if n_fixed > 1:
+        free = free[(free >= n_fixed) & (free < n - n_fixed)]
     cov = noise.covariance()[np.ix_(free, free)]
     L = np.linalg.cholesky(cov + 1e-14 * np.eye(len(free)))
     h = rel_step * scale

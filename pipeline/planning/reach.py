@@ -4,13 +4,15 @@ Used by ``evaluate`` (the learned weights against baselines on held-out reaches)
 (trajectory matching keeps, among the local minima of its loss, the weights whose plans reproduce the
 training reaches best).
 
-The plan starts from the joint-space minimum-jerk reach (``baselines.min_jerk_joint``), at rest at both ends,
-not from the uniformly timed straight line: the smoothness features are unpadded (a path at constant speed has
-no acceleration), so no feature charges a reach that starts or ends moving, and the planner fixes only the end
-positions. From the line, STOMP and ``polish`` kept the line's constant speed: on the UE ADL set's held-out
-reaches under learned wrist-acceleration weights its plans had the lower cost (0.130 against 0.146 on one reach)
-and were 0.014 m DTW from the people, against 0.010 m from the rest-to-rest start. Held joints (the pelvis)
-follow the start, so they too move on the minimum-jerk profile.
+A plan is at rest at both ends, as a segmented reach is (it is cut where the speed falls below a threshold) and
+as the minimum-jerk models assume: it starts from the joint-space minimum-jerk reach (``baselines.min_jerk_joint``)
+and STOMP and ``polish`` hold its first two and last two waypoints (``REST_ENDS``), so its velocity is zero at
+the ends. The smoothness features are unpadded (a path at constant speed has no acceleration) and the planner
+fixed only the end positions, so nothing charged a reach that starts or ends moving: from the uniformly timed
+line the plans kept its constant speed. On the UE ADL set's ADL003 fold (learned weights: wrist acceleration),
+the first held-out reaches were 0.0140 m DTW from the people from the line, 0.0097–0.0104 m from the
+minimum-jerk start with free ends, and 0.0081–0.0091 m held at rest (minimum jerk itself: 0.0106–0.0113 m).
+Held joints (the pelvis) follow the start, so they too move on the minimum-jerk profile.
 
 A plan runs with BLAS single-threaded: its products are small (100 × 100 smoothing, 15-joint
 kinematics), and on this project's 2-core machine OpenBLAS's threads made a plan ~4× more CPU.
@@ -46,6 +48,10 @@ def held_joints(demo: np.ndarray) -> np.ndarray:
     return held
 
 
+#: waypoints fixed at each end: the end and its neighbour, so that the plan starts and ends at rest
+REST_ENDS = 2
+
+
 @cache
 def _blas() -> ThreadpoolController:
     return ThreadpoolController()  # found once: looking up the loaded libraries takes milliseconds
@@ -70,6 +76,7 @@ def _plan(demo, w, normaliser, ctx, dt, params, rng) -> np.ndarray:
         n_iterations=int(params["stomp_iterations"]),
         sigma=sigma,
         control_weight=float(params["control_weight"]),
+        n_fixed=REST_ENDS,
     )
     lower, upper = LOWER.copy(), UPPER.copy()
     # a held joint follows the demonstration's ends, within limits or not: the limits bound what the planner
@@ -81,5 +88,10 @@ def _plan(demo, w, normaliser, ctx, dt, params, rng) -> np.ndarray:
     if not np.any(w):
         return explored
     return polish(
-        explored, cost, scale=MOTION_RANGE, active=sigma > 0, max_iter=int(params["polish_iterations"])
+        explored,
+        cost,
+        scale=MOTION_RANGE,
+        active=sigma > 0,
+        n_fixed=REST_ENDS,
+        max_iter=int(params["polish_iterations"]),
     ).trajectory

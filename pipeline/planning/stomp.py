@@ -70,6 +70,9 @@ class StompSettings:
         exactly. Drawing normals is most of STOMP's own time, and M all but ignores the rest.
     tol, patience: stop early once the relative improvement of J(θ) has stayed ≤ tol for
         ``patience`` consecutive iterations.
+    n_fixed: waypoints held at each end (not with ``free_end``): 1 fixes the end positions; 2 fixes also
+        their neighbours, so a θ₀ at rest at both ends (θ₁ = θ₀) stays at rest however the cost rewards
+        end velocity (the smoothness features are unpadded: a reach at constant speed costs no acceleration).
     """
 
     n_rollouts: int = 10
@@ -85,6 +88,7 @@ class StompSettings:
     n_modes: int | None = 20
     tol: float = 1e-4
     patience: int = 10
+    n_fixed: int = 1
 
     def __post_init__(self) -> None:
         if self.n_rollouts < 2:
@@ -100,6 +104,8 @@ class StompSettings:
                 f"h > 0, noise_decay in (0, 1], control_weight >= 0 expected; got h={self.h}, "
                 f"noise_decay={self.noise_decay}, control_weight={self.control_weight}"
             )
+        if self.n_fixed < 1 or (self.free_end and self.n_fixed != 1):
+            raise InputError(f"n_fixed: expected >= 1 (1 with free_end), got {self.n_fixed}")
         if self.patience < 1 or self.tol < 0:
             raise InputError(f"patience >= 1 and tol >= 0 expected; got patience={self.patience}, tol={self.tol}")
 
@@ -209,6 +215,10 @@ def stomp(
         raise InputError(
             f"lower, upper: a lower limit exceeds its upper limit at joints {np.flatnonzero(lower > upper)}"
         )
+    if n < 2 * settings.n_fixed + 1:
+        raise InputError(f"theta0: {n} waypoints leave none free between {settings.n_fixed} fixed at each end")
+    # the rows past the end positions that stay as in θ₀ (none with n_fixed = 1)
+    pinned = np.r_[np.arange(1, settings.n_fixed), np.arange(n - settings.n_fixed, n - 1)].astype(int)
     half_w = 0.5 * settings.control_weight
     k_total, k_reuse = settings.n_rollouts, settings.n_reuse
 
@@ -240,6 +250,7 @@ def stomp(
         new = rollouts[n_kept:]
         noise.draw_into(rng, sigma * settings.noise_decay**iteration, new)
         new += theta
+        new[:, pinned] = theta[pinned]
         _clip(new, free, lower, upper)
         local_cost[n_kept:] = state_cost(new)[0]
         if half_w:
@@ -253,6 +264,7 @@ def stomp(
         _weighted_noise(s, rollouts, theta, settings.h, free.start, free.stop, weighted)
         candidate = theta.copy()
         candidate[free] += m @ weighted
+        candidate[pinned] = theta[pinned]
         _clip(candidate, free, lower, upper)
         j_candidate = total_cost(candidate)
         if j_candidate <= j_theta:

@@ -3,7 +3,9 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from pipeline.features import FEATURE_NAMES
 from pipeline.features.context import Context
+from pipeline.human.body import DEFAULT_BODY
 from pipeline.human.joints import JOINT_INDEX, REST
+from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
 from pipeline.planning.baselines import min_jerk_hand, min_jerk_joint
 from pipeline.planning.reach import PLANNER_DEFAULTS, held_joints, plan_reach
 
@@ -60,3 +62,20 @@ def test_a_pelvis_measured_outside_the_model_s_bounds_is_kept_by_the_planner_and
     hand, residual = min_jerk_hand(demo[0], demo[-1], len(demo))
     assert_allclose(hand[:, JOINT_INDEX["pelvis_tz"]], -0.16, atol=1e-12)
     assert residual < 1e-3
+
+
+def test_a_plan_starts_and_ends_at_rest_as_people_do():
+    # no smoothness feature charges a reach that starts moving (they are unpadded): under wrist acceleration
+    # alone a plan free at its ends runs the wrist at nearly constant speed; held at rest, its speed is a bell
+    demo = _reach(torso_moves=False)
+    w = np.zeros(len(FEATURE_NAMES))
+    w[FEATURE_NAMES.index("smoothness/wrist-acceleration")] = 1.0
+    params = {**PLANNER_DEFAULTS, "stomp_iterations": 10, "polish_iterations": 50}
+    plan = plan_reach(
+        demo, w, np.ones(len(FEATURE_NAMES)), Context.without_partner(), 0.02, params, np.random.default_rng(0)
+    )
+    assert_allclose(plan[[1, -2]], demo[[1, -2]], atol=1e-12)
+    points, _ = forward_kinematics(plan, DEFAULT_BODY)
+    speed = np.linalg.norm(np.diff(points[:, POINT_INDEX["wrist_r"]], axis=0), axis=1)
+    assert speed[1] < 0.3 * speed.max() and speed[-2] < 0.3 * speed.max()
+    assert 0.3 * len(speed) < np.argmax(speed) < 0.7 * len(speed)
