@@ -4,7 +4,8 @@ Every method plans between the demonstration's ends on its time grid (same N way
 
 * cost-based, STOMP + ``polish`` from the minimum-jerk reach, at rest at both ends
   (``pipeline.planning.reach.plan_reach``) under the weights ``learned`` and the weight baselines of
-  ``pipeline.planning.baselines.weight_baselines`` (``uniform``, ``distance``, ``zero`` = minimum joint acceleration, ``smoothness_only``);
+  ``pipeline.planning.baselines.weight_baselines`` (``uniform``, ``distance``, ``zero`` = minimum joint
+  acceleration, ``smoothness_only``);
 * not planned: ``straight`` (the straight line in joint space at constant speed), ``min_jerk_joint`` and
   ``min_jerk_hand`` (``pipeline.planning.baselines``).
 """
