@@ -64,9 +64,10 @@ def test_a_pelvis_measured_outside_the_model_s_bounds_is_kept_by_the_planner_and
     assert residual < 1e-3
 
 
-def test_a_plan_starts_and_ends_at_rest_as_people_do():
+def test_a_plan_keeps_the_demonstration_s_start_and_end_velocity():
     # no smoothness feature charges a reach that starts moving (they are unpadded): under wrist acceleration
-    # alone a plan free at its ends runs the wrist at nearly constant speed; held at rest, its speed is a bell
+    # alone a plan free at its ends runs the wrist at nearly constant speed; held at the demonstration's
+    # boundary, at rest here, its speed is a bell
     demo = _reach(torso_moves=False)
     w = np.zeros(len(FEATURE_NAMES))
     w[FEATURE_NAMES.index("smoothness/wrist-acceleration")] = 1.0
