@@ -2,9 +2,9 @@
 
 Every method plans between the demonstration's ends on its time grid (same N waypoints, same δt):
 
-* cost-based, STOMP + ``polish`` from the minimum-jerk reach, at rest at both ends
-  (``pipeline.planning.reach.plan_reach``) under the weights ``learned`` and the weight baselines of
-  ``pipeline.planning.baselines.weight_baselines`` (``uniform``, ``distance``, ``zero`` = minimum joint
+* cost-based, STOMP + ``polish`` (``pipeline.planning.reach.plan_reach``: from the straight line between the
+  ends, or with ``boundary="demo"`` holding the demonstration's first and last two waypoints) under the
+  weights ``learned`` and the weight baselines of ``pipeline.planning.baselines.weight_baselines`` (``uniform``, ``distance``, ``zero`` = minimum joint
   acceleration, ``smoothness_only``);
 * not planned: ``straight`` (the straight line in joint space at constant speed), ``min_jerk_joint`` and
   ``min_jerk_hand`` (``pipeline.planning.baselines``).
@@ -46,6 +46,7 @@ def replan(
     params: dict,
     seed: int,
     demo_id: int,
+    boundary: str = "ends",
 ) -> tuple[dict[str, np.ndarray], float]:
     """Every method's plan of one demonstration ``(N, 15)``, and the hand path's IK residual (m).
     ``weights``: the cost-based methods' weights on the normalised features."""
@@ -53,7 +54,7 @@ def replan(
     for method, w in weights.items():
         # a stream per method, so that a baseline's plan does not depend on what another one drew
         rng = np.random.default_rng([int(seed), int(demo_id), STREAMS[method]])
-        plans[method] = plan_reach(demo, w, normaliser, ctx, float(dt), params, rng)
+        plans[method] = plan_reach(demo, w, normaliser, ctx, float(dt), params, rng, boundary)
     plans["straight"] = straight_line(demo)
     plans["min_jerk_joint"] = min_jerk_joint(demo[0], demo[-1], len(demo))
     plans["min_jerk_hand"], residual = min_jerk_hand(demo[0], demo[-1], len(demo), ctx.active_body)
@@ -71,16 +72,20 @@ def replan_reaches(
     normaliser: np.ndarray,
     params: dict,
     progress: Callable[[int], None] | None = None,
+    boundary: str = "ends",
 ) -> Replanned:
     """Replan demonstrations ``q`` (D, N, 15) with ids ``ids`` (D,), reach ids ``reaches`` (D,), time steps
     ``dt`` (D,) and contexts (D,) by every method of METHODS; ``learned``, ``identifiable`` and ``normaliser``
     (34,) from the weights table; ``params``: the planner's (``PLANNER_DEFAULTS``) and ``seed``.
-    ``progress`` is called with 1 after each demonstration."""
+    ``progress`` is called with 1 after each demonstration; ``boundary``: what a plan keeps of the demonstration
+    (``plan_reach``)."""
     weights = {"learned": np.asarray(learned, dtype=float), **weight_baselines(learned, identifiable)}
     weights = {m: weights[m] for m in STREAMS}
     out = Replanned()
     for demo_id, reach_id, demo, step, ctx in zip(ids, reaches, q, dt, contexts):
-        plans, residual = replan(demo, float(step), ctx, weights, normaliser, params, int(params["seed"]), int(demo_id))
+        plans, residual = replan(
+            demo, float(step), ctx, weights, normaliser, params, int(params["seed"]), int(demo_id), boundary
+        )
         out.hand_ik_residual_m = max(out.hand_ik_residual_m, residual)
         for method in METHODS:
             out.rows.append(

@@ -78,6 +78,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
         default="active",
         help="a person is the reaching person's name (active, default) or take/name (subject)",
     )
+    pp.add_argument(
+        "--boundary",
+        choices=("ends", "demo"),
+        default="ends",
+        help="what a replanned reach keeps of the person's: its end positions (ends, default) or its first and "
+        "last two waypoints, start and end velocity too (demo); see pipeline/planning/reach.py",
+    )
     pp.set_defaults(_experiment=_run_people)
 
 
@@ -223,6 +230,7 @@ def _run_people(args: argparse.Namespace) -> int:
             params["learn"],
             params["evaluate"],
             by=args.by,
+            boundary=args.boundary,
             sources=tuple(str(paths[n]) for n in ("demos", "contexts", "reaches")),
             progress=lambda person: bar.set_postfix_str(person) or bar.update(1),
         )
@@ -247,7 +255,7 @@ def _run_people(args: argparse.Namespace) -> int:
             staging / "people_evaluation.parquet",
             contract="evaluation",
             version="1",
-            params={"learn": params["learn"], "evaluate": params["evaluate"], "by": args.by},
+            params={"learn": params["learn"], "evaluate": params["evaluate"], "by": args.by, "boundary": args.boundary},
             inputs=inputs,
         )
         result.summary.to_csv(staging / "people_summary.csv", index=False, float_format="%.6g")

@@ -125,12 +125,14 @@ def leave_one_person_out(
     learn: dict,
     planner: dict,
     by: str = "active",
+    boundary: str = "ends",
     sources: tuple[str, str, str] = ("demos", "contexts", "reaches"),
     progress: Callable[[str], None] | None = None,
 ) -> PeopleResult:
     """Every fold of the experiment. ``features``: demo ids (D,), reach ids (D,) and Φ (D, K+1, 34) of the
     sampled features (``pipeline.ioc.sampling.features_array``); ``learn`` and ``planner``: the learn and
-    evaluate sections; ``sources``: the tables' file names, for errors."""
+    evaluate sections; ``boundary``: what a replanned reach keeps of the person's (``plan_reach``); ``sources``:
+    the tables' file names, for errors."""
     person = person_of_reach(reaches, by)
     people = sorted(person.unique())
     if len(people) < MIN_PEOPLE:
@@ -166,6 +168,7 @@ def leave_one_person_out(
             result.identifiable,
             result.normaliser,
             {**planner, "seed": int(planner.get("seed", 0))},
+            boundary=boundary,
         )
         t2 = time.perf_counter()
         rows += [{**r, "person": p} for r in replanned.rows]

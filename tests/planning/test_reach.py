@@ -67,13 +67,20 @@ def test_a_pelvis_measured_outside_the_model_s_bounds_is_kept_by_the_planner_and
 def test_a_plan_keeps_the_demonstration_s_start_and_end_velocity():
     # no smoothness feature charges a reach that starts moving (they are unpadded): under wrist acceleration
     # alone a plan free at its ends runs the wrist at nearly constant speed; held at the demonstration's
-    # boundary, at rest here, its speed is a bell
+    # boundary (boundary="demo"), at rest here, its speed is a bell
     demo = _reach(torso_moves=False)
     w = np.zeros(len(FEATURE_NAMES))
     w[FEATURE_NAMES.index("smoothness/wrist-acceleration")] = 1.0
     params = {**PLANNER_DEFAULTS, "stomp_iterations": 10, "polish_iterations": 50}
     plan = plan_reach(
-        demo, w, np.ones(len(FEATURE_NAMES)), Context.without_partner(), 0.02, params, np.random.default_rng(0)
+        demo,
+        w,
+        np.ones(len(FEATURE_NAMES)),
+        Context.without_partner(),
+        0.02,
+        params,
+        np.random.default_rng(0),
+        boundary="demo",
     )
     assert_allclose(plan[[1, -2]], demo[[1, -2]], atol=1e-12)
     points, _ = forward_kinematics(plan, DEFAULT_BODY)
