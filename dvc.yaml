@@ -23,6 +23,7 @@ stages:
       - pipeline/io/__init__.py
       - pipeline/io/c3d.py
       - pipeline/io/inputs.py
+      - pipeline/io/lab_recording.py
       - pipeline/io/manifest.py
       - pipeline/io/markers_cdr.py
       - pipeline/io/mcap_reader.py
@@ -30,7 +31,6 @@ stages:
       - pipeline/io/msgdefs.py
       - pipeline/io/nexus_csv.py
       - pipeline/io/params_spec.py
-      - pipeline/io/lab_recording.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
       - pipeline/stages/__init__.py
@@ -142,25 +142,20 @@ stages:
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/human/mirror.py
+      - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
       - pipeline/ioc/__init__.py
-      - pipeline/ioc/matching.py
       - pipeline/ioc/difference_scale.py
+      - pipeline/ioc/matching.py
       - pipeline/ioc/pi_irl.py
       - pipeline/ioc/quadratic_model.py
       - pipeline/ioc/sampling.py
       - pipeline/ioc/trajectory_matching.py
-      - pipeline/planning/__init__.py
-      - pipeline/planning/finite_difference.py
-      - pipeline/planning/noise.py
-      - pipeline/planning/polish.py
-      - pipeline/planning/reach.py
-      - pipeline/planning/settings.py
-      - pipeline/planning/stomp.py
+      - pipeline/planning
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
       - pipeline/segment/detection.py
@@ -201,25 +196,20 @@ stages:
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/human/mirror.py
+      - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
       - pipeline/ioc/__init__.py
-      - pipeline/ioc/matching.py
       - pipeline/ioc/difference_scale.py
+      - pipeline/ioc/matching.py
       - pipeline/ioc/pi_irl.py
       - pipeline/ioc/quadratic_model.py
       - pipeline/ioc/sampling.py
       - pipeline/ioc/trajectory_matching.py
-      - pipeline/planning/__init__.py
-      - pipeline/planning/finite_difference.py
-      - pipeline/planning/noise.py
-      - pipeline/planning/polish.py
-      - pipeline/planning/reach.py
-      - pipeline/planning/settings.py
-      - pipeline/planning/stomp.py
+      - pipeline/planning
       - pipeline/segment/__init__.py
       - pipeline/segment/context_table.py
       - pipeline/segment/detection.py
@@ -265,10 +255,10 @@ stages:
       - pipeline/features/visibility.py
       - pipeline/human/__init__.py
       - pipeline/human/body.py
-      - pipeline/human/reach_goal.py
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/human/mirror.py
+      - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/params_spec.py
