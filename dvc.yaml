@@ -162,6 +162,7 @@ stages:
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/human/mirror.py
+      - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/params_spec.py
@@ -177,13 +178,7 @@ stages:
       - pipeline/ioc/successive_elimination.py
       - pipeline/ioc/trajectory_matching.py
       - pipeline/parallel.py
-      - pipeline/planning/__init__.py
-      - pipeline/planning/finite_difference.py
-      - pipeline/planning/noise.py
-      - pipeline/planning/polish.py
-      - pipeline/planning/reach.py
-      - pipeline/planning/settings.py
-      - pipeline/planning/stomp.py
+      - pipeline/planning
       - pipeline/retarget/__init__.py
       - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
@@ -228,6 +223,7 @@ stages:
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/human/mirror.py
+      - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/params_spec.py
@@ -243,13 +239,7 @@ stages:
       - pipeline/ioc/successive_elimination.py
       - pipeline/ioc/trajectory_matching.py
       - pipeline/parallel.py
-      - pipeline/planning/__init__.py
-      - pipeline/planning/finite_difference.py
-      - pipeline/planning/noise.py
-      - pipeline/planning/polish.py
-      - pipeline/planning/reach.py
-      - pipeline/planning/settings.py
-      - pipeline/planning/stomp.py
+      - pipeline/planning
       - pipeline/retarget/__init__.py
       - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py

@@ -82,6 +82,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
         default="active",
         help="a person is the reaching person's name (active, default) or take/name (subject)",
     )
+    pp.add_argument(
+        "--boundary",
+        choices=("ends", "demo"),
+        default="ends",
+        help="what a replanned reach keeps of the person's: its end positions (ends, default) or its first and "
+        "last two waypoints, start and end velocity too (demo); see pipeline/planning/reach.py",
+    )
     pp.set_defaults(_experiment=_run_people)
 
     g = sub.add_parser("goals", help="goal inference: a posterior over the candidate goals from 25/50/75 %% of a reach")
@@ -282,6 +289,7 @@ def _run_people(args: argparse.Namespace) -> int:
             params["learn"],
             params["evaluate"],
             by=args.by,
+            boundary=args.boundary,
             sources=tuple(str(paths[n]) for n in ("demos", "contexts", "reaches")),
             progress=lambda person: bar.set_postfix_str(person) or bar.update(1),
         )
@@ -311,7 +319,7 @@ def _run_people(args: argparse.Namespace) -> int:
             "people.png": png.getvalue(),
             "people_fits.json": result.fits,
         },
-        params={"learn": params["learn"], "evaluate": params["evaluate"], "by": args.by},
+        params={"learn": params["learn"], "evaluate": params["evaluate"], "by": args.by, "boundary": args.boundary},
         inputs=inputs,
     )
     save_stage_rrd(args.out, args.out / "people.rrd", context=[args.segment_dir])
