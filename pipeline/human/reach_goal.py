@@ -40,7 +40,6 @@ def reach_configuration(
     q = np.asarray(q_ref, dtype=float).copy()
     q[idx] = np.clip(q[idx], LOWER[idx], UPPER[idx])
     q_ref = q.copy()
-    scale = MOTION_RANGE[idx]
     p = POINT_INDEX[point]
     err = np.inf
     for _ in range(iterations):
@@ -49,9 +48,23 @@ def reach_configuration(
         err = float(np.linalg.norm(r))
         if err < tol:
             break
-        J = jac[p][:, idx] * scale  # in range-normalised joint units
-        prior = (q[idx] - q_ref[idx]) / scale
-        H = J.T @ J + (posture_weight + damping * min(1.0, err)) * np.eye(len(idx))
-        g = J.T @ r + posture_weight * prior
-        q[idx] = np.clip(q[idx] - np.linalg.solve(H, g) * scale, LOWER[idx], UPPER[idx])
+        # projected Newton: a joint at a bound that the step pushes further out is held there and the step
+        # re-solved without it; clipping its share afterwards leaves the others' share computed as if it had
+        # moved, and the descent stalls short of a reachable target (the torso at its backward limit on a
+        # straight hand path stopped 1-3 mm off it)
+        free = idx
+        while True:
+            scale = MOTION_RANGE[free]
+            J = jac[p][:, free] * scale  # in range-normalised joint units
+            prior = (q[free] - q_ref[free]) / scale
+            H = J.T @ J + (posture_weight + damping * min(1.0, err)) * np.eye(len(free))
+            g = J.T @ r + posture_weight * prior
+            moved = q[free] - np.linalg.solve(H, g) * scale
+            held = ((moved < LOWER[free]) & (q[free] <= LOWER[free])) | (
+                (moved > UPPER[free]) & (q[free] >= UPPER[free])
+            )
+            if not held.any() or held.all():
+                break
+            free = free[~held]
+        q[free] = np.clip(moved, LOWER[free], UPPER[free])
     return q, err

@@ -78,16 +78,6 @@ def min_jerk_hand(
         q[i], err = reach_configuration(
             targets[i], near, body, point=HAND_POINT, posture_weight=posture_weight, tol=_IK_TOL
         )
-        if err > _IK_TOL and i > 0:
-            # the clipped steps can stall with the torso at a limit on a reachable target; continuing from
-            # the previous waypoint's solution follows the reachable branch instead
-            start = reference[i].copy()
-            start[6:] = q[i - 1, 6:]
-            q_cont, err_cont = reach_configuration(
-                targets[i], start, body, point=HAND_POINT, posture_weight=posture_weight, tol=_IK_TOL
-            )
-            if err_cont < err:
-                q[i], err = q_cont, err_cont
         worst = max(worst, err)
     return q, worst
 

@@ -3,7 +3,7 @@ weight baselines."""
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose
@@ -69,6 +69,8 @@ def _wrist(q):
 
 @settings(max_examples=6, deadline=None)
 @given(st.floats(30, 110), st.floats(0, 40), st.floats(10, 100), st.floats(0, 25), st.integers(20, 60))
+@example(99.43, 0.0, 10.0, 0.0, 35)  # near-straight arm: the IK once flipped branch between waypoints
+@example(96.0, 0.0, 66.0, 0.0, 26)  # the IK once stopped 1.16 mm off the line
 def test_hand_path_is_straight_reaches_the_goal_and_has_a_bell_shaped_speed(flexion, abduction, elbow, torso, n):
     q0, q1 = REST.copy(), _reach(flexion, abduction, elbow, torso)
     q, residual = min_jerk_hand(q0, q1, n)
