@@ -28,7 +28,7 @@ from typing import Any
 
 from pipeline.errors import InputError
 
-__all__ = ["EXECUTORS", "RUN_KEYS", "Executor", "close_clusters", "parallel_map"]
+__all__ = ["EXECUTORS", "RUN_KEYS", "Executor", "close_clusters", "exit_with_parent", "parallel_map"]
 
 EXECUTORS = ("local", "dask")
 #: the parameters that say where a stage ran, not what it computed (kept out of the tables' provenance)
@@ -95,9 +95,28 @@ def _call(fn: Callable, shared: tuple, task: tuple, single_threaded: bool) -> An
 # -- local: a process pool ------------------------------------------------------------------------------------
 
 _WORKER: dict = {}
+#: seconds between a worker's checks that the process that started it is alive
+PARENT_POLL_S = 0.5
+
+
+def exit_with_parent() -> None:
+    """In a pool worker: end this process when its parent is gone. A parent killed by SIGKILL runs no clean-up,
+    and its workers, blocked on a queue their siblings still hold open, would otherwise run on as orphans."""
+    import os
+    import time
+
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
 def _init_worker(shared: tuple, single_threaded: bool) -> None:
+    exit_with_parent()
     if single_threaded:
         from threadpoolctl import threadpool_limits
 

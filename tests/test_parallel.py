@@ -235,3 +235,42 @@ def test_a_task_that_kills_every_worker_fails_the_stage_and_keeps_the_old_output
                 _sample(inputs, tmp_path, executor="dask", scheduler=c.scheduler_address)
             close_clusters()
     assert _bytes(tmp_path) == before
+
+
+_ORPHAN_SCRIPT = """
+import os, sys, time
+from pipeline.parallel import Executor, parallel_map
+
+def wait(folder, k):
+    open(os.path.join(folder, str(os.getpid())), "w").close()
+    time.sleep(120)
+
+list(parallel_map(wait, [(sys.argv[1], k) for k in range(2)], Executor(workers=2)))
+"""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads /proc to see the workers")
+def test_a_pool_worker_exits_when_its_parent_is_killed(tmp_path):
+    """A stage killed by SIGKILL runs no clean-up: its workers must not run on as orphans."""
+    import subprocess
+
+    parent = subprocess.Popen([sys.executable, "-c", _ORPHAN_SCRIPT, str(tmp_path)])
+    deadline = time.monotonic() + 60
+    while len(list(tmp_path.iterdir())) < 2 and time.monotonic() < deadline:
+        time.sleep(0.1)
+    workers = [int(p.name) for p in tmp_path.iterdir()]
+    assert len(workers) == 2 and all(_alive(pid) for pid in workers)
+    parent.send_signal(signal.SIGKILL)
+    parent.wait()
+    deadline = time.monotonic() + 10
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(_alive(pid) for pid in workers)

@@ -224,6 +224,9 @@ def _map(jobs: list[tuple], workers: int, progress: Callable[[int], None] | None
 def _single_thread() -> None:
     from threadpoolctl import threadpool_limits
 
+    from pipeline.parallel import exit_with_parent
+
+    exit_with_parent()
     threadpool_limits(limits=1, user_api="blas")
 
 

@@ -58,7 +58,7 @@ from pipeline.ioc.matching import (
 )
 from pipeline.ioc.pi_irl import feature_differences
 from pipeline.ioc.successive_elimination import successive_elimination
-from pipeline.parallel import Executor, parallel_map
+from pipeline.parallel import Executor, exit_with_parent, parallel_map
 from pipeline.planning.reach import PLANNER_DEFAULTS, plan_reach
 from pipeline.segment.context_table import contexts_by_demo
 from pipeline.segment.tables import demo_arrays
@@ -198,6 +198,7 @@ def compared_minima(runs: list[MatchingRun], tolerance: float) -> list[MatchingR
 
 
 def _single_threaded() -> None:
+    exit_with_parent()
     threadpool_limits(1)
 
 
