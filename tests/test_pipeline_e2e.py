@@ -64,7 +64,7 @@ def _repro(work: Path) -> tuple[set[str], str]:
 def test_dvc_repro_runs_every_stage_caches_and_reruns_only_downstream(tmp_path):
     work = _project_copy(tmp_path)
     ran, _ = _repro(work)
-    science = {"ingest", "retarget", "segment", "sample", "learn", "evaluate"}
+    science = {"ingest", "retarget", "segment", "sample", "learn", "evaluate", "predict"}
     assert ran == science | {f"{stage}_recording" for stage in science} | {"report"}
     run = work / "runs" / "fixtures"
     for table in (
@@ -95,5 +95,13 @@ def test_dvc_repro_runs_every_stage_caches_and_reruns_only_downstream(tmp_path):
     params["learn"]["method"] = "pi_irl"
     (work / "params.yaml").write_text(yaml.safe_dump(params))
     ran, _ = _repro(work)
-    assert ran == {"learn", "evaluate", "learn_recording", "evaluate_recording", "report"}
+    assert ran == {
+        "learn",
+        "evaluate",
+        "predict",
+        "learn_recording",
+        "evaluate_recording",
+        "predict_recording",
+        "report",
+    }
     assert json.loads((run / "learn" / "learn_metrics.json").read_text())["method"] == "pi_irl"

@@ -65,6 +65,8 @@ def _learn(path, held=(1, 2)):
                 "normaliser": np.ones(NF),
                 "weight_original": w,
                 "identifiable": np.ones(NF, dtype=bool),
+                "weight_lo": np.full(NF, np.nan),  # no bootstrap
+                "weight_hi": np.full(NF, np.nan),
             }
         ),
         path / "weights.parquet",

@@ -62,7 +62,7 @@ def _learn(path, held=(1, 2)):
     w = np.random.default_rng(0).dirichlet(np.ones(NF))
     weights = pd.DataFrame(
         {"feature": FEATURE_NAMES, "weight": w, "normaliser": np.ones(NF), "weight_original": w,
-         "identifiable": np.ones(NF, dtype=bool)}
+         "identifiable": np.ones(NF, dtype=bool), "weight_lo": np.full(NF, np.nan), "weight_hi": np.full(NF, np.nan)}
     )  # fmt: skip
     write_table(weights, path / "weights.parquet", contract="weights", version="1", params={}, inputs=[])
     (path / "learn_metrics.json").write_text(json.dumps({"heldout_reaches": list(held)}))

@@ -39,6 +39,8 @@ def _run_dir(tmp_path: Path, learned: np.ndarray, truth_b: dict | None = None) -
                 "normaliser": NORMALISER,
                 "weight_original": learned / NORMALISER,
                 "identifiable": [True, True, True, False],
+                "weight_lo": np.nan,  # no bootstrap
+                "weight_hi": np.nan,
             }
         ),
         run / "learn" / "weights.parquet",
