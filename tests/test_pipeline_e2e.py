@@ -24,6 +24,8 @@ FAST = {  # small enough for CI, large enough to exercise every stage
     "sample": {"k": 20, "workers": 2},
     "planner": {"stomp_iterations": 20, "polish_iterations": 20},  # learn's selection and evaluate
     "evaluate": {"max_demos": 2},
+    "learn": {"bootstrap": 4},  # the intervals are still computed and published, from fewer resamples
+    "predict": {"max_reaches": 2},
 }
 
 
@@ -74,9 +76,13 @@ def test_dvc_repro_runs_every_stage_caches_and_reruns_only_downstream(tmp_path):
         "sample/features.parquet",
         "learn/weights.parquet",
         "evaluate/evaluation.parquet",
+        "predict/predictions.parquet",
     ):
         assert pq.ParquetFile(run / table).metadata.num_rows > 0, table
-    for stage in ("ingest", "retarget", "segment", "sample", "learn", "evaluate"):
+    weights = pq.read_table(run / "learn" / "weights.parquet").to_pandas()
+    learned = weights[weights.identifiable]
+    assert (learned.weight_lo <= learned.weight_hi).all()  # NaN (no bootstrap) fails this too
+    for stage in ("ingest", "retarget", "segment", "sample", "learn", "evaluate", "predict"):
         assert (run / f"{stage}.rrd").stat().st_size > 0
     metrics = json.loads((run / "learn" / "learn_metrics.json").read_text())
     assert metrics["demos_train"] > 0 and metrics["heldout_reaches"]
