@@ -251,6 +251,21 @@ def _run_acceptance(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fold_inputs(segment_dir: Path, sample_dir: Path):
+    """The segment tables and the sampled features a leave-one-person-out experiment reads: (paths, the demos,
+    contexts and reaches tables, ``features_array``); a missing file is an InputError naming it."""
+    from pipeline.io.store import read_table
+    from pipeline.ioc.sampling import features_array
+
+    paths = {n: segment_dir / f"{n}.parquet" for n in ("demos", "contexts", "reaches")}
+    paths["features"] = sample_dir / "features.parquet"
+    for path in paths.values():
+        if not path.is_file():
+            raise InputError(f"{path}: not found (run `mocap-ioc segment` and `mocap-ioc sample` first)")
+    tables = {n: read_table(p).to_pandas() for n, p in paths.items()}
+    return paths, tables, features_array(tables.pop("features"), str(paths["features"]))
+
+
 def _run_people(args: argparse.Namespace) -> int:
     import io
 
@@ -267,19 +282,12 @@ def _run_people(args: argparse.Namespace) -> int:
     from pipeline.experiments.acceptance import stage_params
     from pipeline.experiments.people import leave_one_person_out
     from pipeline.features import FEATURE_NAMES
-    from pipeline.io.store import publish, read_table
-    from pipeline.ioc.sampling import features_array
+    from pipeline.io.store import publish
     from pipeline.segment.context_table import contexts_by_demo
     from pipeline.viz.stage_outputs import save_stage_rrd
 
-    paths = {n: args.segment_dir / f"{n}.parquet" for n in ("demos", "contexts", "reaches")}
-    paths["features"] = args.sample_dir / "features.parquet"
-    for path in paths.values():
-        if not path.is_file():
-            raise InputError(f"{path}: not found (run `mocap-ioc segment` and `mocap-ioc sample` first)")
-    tables = {n: read_table(p).to_pandas() for n, p in paths.items()}
+    paths, tables, features = _fold_inputs(args.segment_dir, args.sample_dir)
     params = stage_params(args.params)
-    features = features_array(tables.pop("features"), str(paths["features"]))
     with tqdm(desc="people", unit="person", file=sys.stderr) as bar:
         result = leave_one_person_out(
             tables["demos"],
@@ -355,21 +363,14 @@ def _run_curve(args: argparse.Namespace) -> int:
 
     from pipeline.experiments.acceptance import stage_params
     from pipeline.experiments.curve import curve_figure, curve_summary, learning_curve
-    from pipeline.io.store import publishing, read_table, write_table
-    from pipeline.ioc.sampling import features_array
+    from pipeline.io.store import publishing, write_table
 
     try:
         sizes = tuple(int(n) for n in args.sizes.split(",") if n)
     except ValueError as exc:
         raise InputError(f"--sizes: expected comma-separated integers, got {args.sizes!r}") from exc
-    paths = {n: args.segment_dir / f"{n}.parquet" for n in ("demos", "contexts", "reaches")}
-    paths["features"] = args.sample_dir / "features.parquet"
-    for path in paths.values():
-        if not path.is_file():
-            raise InputError(f"{path}: not found (run `mocap-ioc segment` and `mocap-ioc sample` first)")
-    tables = {n: read_table(p).to_pandas() for n, p in paths.items()}
+    paths, tables, features = _fold_inputs(args.segment_dir, args.sample_dir)
     params = stage_params(args.params)
-    features = features_array(tables.pop("features"), str(paths["features"]))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     table = learning_curve(
         tables["demos"],

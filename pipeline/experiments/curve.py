@@ -23,7 +23,7 @@ import pandas as pd
 from pipeline.errors import InputError
 from pipeline.evaluation.metrics import reach_errors
 from pipeline.evaluation.replan import STREAMS
-from pipeline.experiments.people import MIN_PEOPLE, matching_settings, person_of_reach
+from pipeline.experiments.people import held_out_people, matching_settings
 from pipeline.ioc.trajectory_matching import Reaches, fit_matching, whole_reaches
 from pipeline.planning.baselines import min_jerk_hand, min_jerk_joint
 from pipeline.planning.reach import PLANNER_DEFAULTS, plan_reach
@@ -73,13 +73,7 @@ def learning_curve(
     ``planner``: the learn and evaluate sections; ``progress`` is called after each learn with its summary and the rows so far."""
     if repeats < 1:
         raise InputError(f"--repeats: expected ≥ 1, got {repeats}")
-    person = person_of_reach(reaches, by)
-    people = sorted(person.unique())
-    if len(people) < MIN_PEOPLE:
-        raise InputError(
-            f"{sources[2]}: a learning curve over held-out people needs at least {MIN_PEOPLE} people, found "
-            f"{len(people)} ({', '.join(people)})"
-        )
+    person, people = held_out_people(reaches, by, sources[2], "a learning curve over held-out people")
     _, feature_reach, phi = features
     settings = matching_settings(learn, planner)
     plan_params = {k: planner[k] for k in PLANNER_DEFAULTS}

@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.errors import InputError
-from pipeline.experiments.people import MIN_PEOPLE, matching_settings, person_of_reach
+from pipeline.experiments.people import held_out_people, matching_settings, person_of_reach
 from pipeline.ioc.trajectory_matching import fit_matching, whole_reaches
 
 FRACTIONS = (0.25, 0.5, 0.75)
@@ -58,10 +58,7 @@ def fold_costs(
 ) -> dict[str, FoldCost]:
     """person → the cost learned by trajectory matching on everyone else's whole reaches (the folds of
     ``experiment people``, without its replanning)."""
-    person = person_of_reach(reaches, by)
-    people = sorted(person.unique())
-    if len(people) < MIN_PEOPLE:
-        raise InputError(f"{sources[2]}: leave-one-person-out needs at least {MIN_PEOPLE} people, found {len(people)}")
+    person, people = held_out_people(reaches, by, sources[2], "leave-one-person-out")
     _, feature_reach, phi = features
     out = {}
     for p in people:

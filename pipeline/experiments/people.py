@@ -79,6 +79,19 @@ def person_of_reach(reaches: pd.DataFrame, by: str = "active") -> pd.Series:
     return pd.Series(people.to_numpy(), index=reaches["reach_id"].to_numpy(), name="person")
 
 
+def held_out_people(reaches: pd.DataFrame, by: str, source: str, what: str) -> tuple[pd.Series, list[str]]:
+    """The person of each reach (``person_of_reach``) and the sorted people, or an InputError naming ``source``
+    when there are fewer than MIN_PEOPLE to hold out one by one (``what``: the experiment, for the message)."""
+    person = person_of_reach(reaches, by)
+    people = sorted(person.unique())
+    if len(people) < MIN_PEOPLE:
+        raise InputError(
+            f"{source}: {what} needs at least {MIN_PEOPLE} people, found "
+            f"{len(people)} ({', '.join(people)}); with people named per take, try --by subject"
+        )
+    return person, people
+
+
 def matching_settings(learn: dict, planner: dict) -> MatchingSettings:
     """The learner's settings from the learn section of params.yaml and the planner section (``planner``)."""
     return MatchingSettings(
@@ -137,13 +150,7 @@ def leave_one_person_out(
     sampled features (``pipeline.ioc.sampling.features_array``); ``learn`` and ``planner``: the learn and
     evaluate stages' parameters (each with the planner section's); ``boundary``: what a replanned reach keeps of
     the person's (``plan_reach``); ``sources``: the tables' file names, for errors."""
-    person = person_of_reach(reaches, by)
-    people = sorted(person.unique())
-    if len(people) < MIN_PEOPLE:
-        raise InputError(
-            f"{sources[2]}: leave-one-person-out needs at least {MIN_PEOPLE} people, found "
-            f"{len(people)} ({', '.join(people)}); with people named per take, try --by subject"
-        )
+    person, people = held_out_people(reaches, by, sources[2], "leave-one-person-out")
     _, feature_reach, phi = features
     whole = demos[demos["cut"] == 0]
     rows, weights, plans, seconds, fits = [], {}, {}, {}, {}
@@ -190,6 +197,7 @@ def leave_one_person_out(
 
 __all__ = [
     "MIN_PEOPLE",
+    "held_out_people",
     "PeopleResult",
     "fit_diagnostics",
     "leave_one_person_out",
