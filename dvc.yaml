@@ -83,6 +83,7 @@ stages:
       - pipeline/stages/retarget.py
     params:
       - retarget
+      - parallel.partitioned
     outs:
       - ${out}/retarget/subjects.parquet
       - ${out}/retarget/joints.parquet
@@ -132,6 +133,7 @@ stages:
       - pipeline/stages/segment.py
     params:
       - segment
+      - parallel.partitioned
     outs:
       - ${out}/segment/reaches.parquet
       - ${out}/segment/demos.parquet
@@ -193,6 +195,7 @@ stages:
       - pipeline/stages/sample.py
     params:
       - sample
+      - parallel.partitioned
     outs:
       - ${out}/sample/features.parquet
       - ${out}/sample/samples_view.parquet
@@ -315,6 +318,7 @@ stages:
       - pipeline/stages/params.py
     params:
       - evaluate
+      - parallel.partitioned
       - planner
     outs:
       - ${out}/evaluate/evaluation.parquet

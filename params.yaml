@@ -4,10 +4,12 @@
 # `planner`. DVC tracks the sections a stage reads as its parameters: change one and `dvc repro` reruns that
 # stage and the ones after it.
 # Where the parallel stages (retarget, sample, learn, evaluate) run their tasks (README "On a cluster"); a
-# stage's own section or its `--set executor=...` overrides it. Not a DVC parameter: the tables are the same.
+# stage's own section or its `--set executor=...` overrides it. executor and scheduler are not DVC parameters
+# (the tables are the same); partitioned is one of the stages whose outputs it lays out.
 parallel:
   executor: local          # local: a pool of each stage's `workers` processes; dask: a dask.distributed cluster
   scheduler: ""            # dask: the scheduler's address (tcp://HOST:8786); empty: a LocalCluster of `workers`
+  partitioned: false       # true: the per-take tables as folders of one file per take (README "On a cluster")
 ingest: {}
 retarget:
   max_gap_s: 0.1           # marker gaps up to this long (s) are bridged; longer ones make frames invalid
@@ -50,7 +52,6 @@ sample:
   seed: 0
   workers: 2
   chunk: 32                # demos per task and per Parquet row group
-  partitioned: false       # true: features.parquet as a folder with one file per take (README "On a cluster")
   view_demos: 3            # demos whose sampled trajectories are kept for viewing
   view_samples: 30         # sampled trajectories kept per viewed demo
 learn:

@@ -228,7 +228,7 @@ def _run_acceptance(args: argparse.Namespace) -> int:
         args.retarget / "joints.parquet",
         args.retarget / "subjects.parquet",
     ):
-        if not needed.is_file():
+        if not needed.exists():
             raise InputError(f"{needed}: not found (run the pipeline first: `dvc repro` or `mocap-ioc run`)")
     methods = tuple(m for m in args.methods.split(",") if m)
     params = stage_params(args.params)
@@ -260,7 +260,7 @@ def _fold_inputs(segment_dir: Path, sample_dir: Path):
     paths = {n: segment_dir / f"{n}.parquet" for n in ("demos", "contexts", "reaches")}
     paths["features"] = sample_dir / "features.parquet"
     for path in paths.values():
-        if not path.is_file():
+        if not path.exists():
             raise InputError(f"{path}: not found (run `mocap-ioc segment` and `mocap-ioc sample` first)")
     tables = {n: read_table(p).to_pandas() for n, p in paths.items()}
     return paths, tables, features_array(tables.pop("features"), str(paths["features"]))
@@ -476,7 +476,7 @@ def _run_goals(args: argparse.Namespace) -> int:
         raise InputError("experiment goals: give LEARN_DIR or --by-person SAMPLE_DIR (one of them)")
     paths = {n: args.segment_dir / f"{n}.parquet" for n in ("demos", "contexts", "reaches")}
     for path in paths.values():
-        if not path.is_file():
+        if not path.exists():
             raise InputError(f"{path}: not found (run `mocap-ioc segment` first)")
     tables = {n: read_table(p).to_pandas() for n, p in paths.items()}
     sources = tuple(str(paths[n]) for n in ("demos", "contexts", "reaches"))
@@ -485,7 +485,7 @@ def _run_goals(args: argparse.Namespace) -> int:
     heldout = None
     if args.by_person is not None:
         features_path = args.by_person / "features.parquet"
-        if not features_path.is_file():
+        if not features_path.exists():
             raise InputError(f"{features_path}: not found (run `mocap-ioc sample` first)")
         inputs.append(features_path)
         features = features_array(read_table(features_path).to_pandas(), str(features_path))

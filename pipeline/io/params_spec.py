@@ -189,12 +189,18 @@ def _scheduler():
     return spec("", str)
 
 
+def _partitioned():
+    """The ``partitioned`` field: the per-take tables as datasets with one file per take (pipeline.io.store)."""
+    return spec(False, bool)
+
+
 ParallelParams = _section_class(
     "ParallelParams",
     "parallel",
     "``parallel``: where the parallel stages (retarget, sample, learn, evaluate) run their tasks\n"
-    "(pipeline.parallel); each stage takes these before its own section, which may override them.",
-    {"executor": _executor(), "scheduler": _scheduler()},
+    "(pipeline.parallel), and whether the per-take tables of retarget, segment, sample and evaluate are\n"
+    "datasets partitioned by take; each stage takes these before its own section, which may override them.",
+    {"executor": _executor(), "scheduler": _scheduler(), "partitioned": _partitioned()},
 )
 
 
@@ -236,6 +242,7 @@ RetargetParamsSpec = _section_class(
         "workers": spec(2, int, lo=1, hi=256),  # takes retargeted in parallel processes
         "executor": _executor(),
         "scheduler": _scheduler(),
+        "partitioned": _partitioned(),
     },
 )
 
@@ -275,6 +282,7 @@ SegmentParams = _section_class(
         "speed_point": of(SegmentSettings),
         "grasp_point": of(SegmentSettings),
         "speed_marker": of(SegmentSettings),
+        "partitioned": _partitioned(),
     },
     _check_segment,
 )
@@ -306,7 +314,7 @@ SampleParams = _section_class(
         "executor": _executor(),
         "scheduler": _scheduler(),
         "chunk": spec(32, int, lo=1, hi=10_000),  # demos per task and per Parquet row group
-        "partitioned": spec(False, bool),  # features.parquet as a folder partitioned by take (io/store.py)
+        "partitioned": _partitioned(),
         "view_demos": spec(3, int, lo=0),  # demos whose sampled trajectories are kept for viewing
         "view_samples": spec(30, int, lo=0, hi=10_000),
     },
@@ -365,6 +373,7 @@ EvaluateParams = _section_class(
         "workers": spec(2, int, lo=1, hi=256),  # reaches replanned in parallel
         "executor": _executor(),
         "scheduler": _scheduler(),
+        "partitioned": _partitioned(),
     },
 )
 

@@ -16,8 +16,9 @@ they read and keep the hash in a per-process registry; provenance records that h
 during a run is recorded as the bytes the stage used. An input never read through them is hashed when the
 output is written.
 
-The parameters that only say where a stage's tasks ran (``executor``, ``scheduler``, ``workers``) are left
-out of the provenance, so a table is the same bytes from a process pool or a Dask cluster.
+The parameters that only say where a stage's tasks ran (``executor``, ``scheduler``, ``workers``) or how its
+tables are laid out (``partitioned``) are left out of the provenance, so a table is the same bytes from a
+process pool or a Dask cluster, and a partition the same table as the rows of one take in a single file.
 
 Contracts: ``pipeline/schemas/<contract>.yaml`` holds each contract's fields and its version (the one spelling of it:
 :func:`contract_version`); a table is checked against it when written and when read with ``contract=``; the
@@ -28,17 +29,19 @@ pyarrow: pandas' ``read_parquet`` drops field metadata.
 from __future__ import annotations
 
 import errno
+import functools
 import hashlib
 import json
 import os
 import re
 import secrets
 import shutil
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from urllib.parse import quote, unquote
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.compute  # noqa: F401  (pa.compute)
@@ -59,20 +62,29 @@ from pipeline.io.inputs import (
 from pipeline.io.inputs import forget as _forget
 from pipeline.parallel import RUN_KEYS
 
+#: parameters that say where a table was made or how it is laid out, not what it holds: not in its provenance
+NOT_RECORDED = (*RUN_KEYS, "partitioned")
+
 __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages read their inputs here
     "METADATA_KEY",
     "ContractError",
     "Publication",
+    "NOT_RECORDED",
+    "PartitionBy",
     "check_columns",
     "clean_stale",
+    "code_sha256",
+    "combine_digests",
     "contract_check",
     "contract_version",
+    "current_partitions",
     "dataset_partitions",
     "file_sha256",
     "input_hashes",
     "is_dataset",
     "load_contract",
     "params_sha256",
+    "partition_digests",
     "prepare_output_dir",
     "publish",
     "publishing",
@@ -82,7 +94,10 @@ __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages
     "read_table",
     "read_text",
     "record_read",
+    "scan_table",
     "table_metadata",
+    "table_rows",
+    "table_schema",
     "write_dataset",
     "write_json_atomic",
     "write_table",
@@ -147,9 +162,13 @@ def check_columns(table: pa.Table, contract: str, where: str) -> None:
 contract_check: Callable[[pa.Table, str, str], None] = check_columns
 
 
+def _recorded(params: object) -> object:
+    """``params`` without :data:`NOT_RECORDED`: where the tasks ran and the layout do not change a table."""
+    return {k: v for k, v in params.items() if k not in NOT_RECORDED} if isinstance(params, dict) else params
+
+
 def _provenance(contract: str, version: str | None, params: dict, inputs: Iterable[str | os.PathLike]) -> bytes:
-    # where the tasks ran (pipeline.parallel.RUN_KEYS) does not change a table: its bytes do not record it
-    params = {k: v for k, v in params.items() if k not in RUN_KEYS} if isinstance(params, dict) else params
+    params = _recorded(params)
     stated = contract_version(contract) if load_contract(contract) is not None else None
     if version is not None and stated is not None and str(version) != stated:
         raise ContractError(f"table {contract!r}: written as version {version}, its contract is version {stated}")
@@ -325,14 +344,30 @@ def write_json_atomic(obj: object, path: str | os.PathLike) -> Path:
     return path
 
 
+#: a table's partition: the name of its column, or each row's take (the rows stored whole, e.g. demos by reach)
+PartitionBy = str | Sequence
+
+
 class Publication:
-    """The outputs of one stage run, staged until :func:`publishing` moves them all into place."""
+    """The outputs of one stage run, staged until :func:`publishing` moves them all into place. ``partitioned``:
+    the tables given a partition (``by``) are staged as datasets partitioned by take."""
 
-    def __init__(self, staging: Path, out_dir: Path, params: dict, inputs: list) -> None:
+    def __init__(self, staging: Path, out_dir: Path, params: dict, inputs: list, partitioned: bool = False) -> None:
         self.staging, self.out_dir, self.params, self.inputs = staging, out_dir, params, inputs
+        self.partitioned = partitioned
 
-    def table(self, contract: str, table: pa.Table | pd.DataFrame, *, version: str | None = None) -> Path:
-        """Stage ``table`` as ``<contract>.parquet``."""
+    def table(
+        self,
+        contract: str,
+        table: pa.Table | pd.DataFrame,
+        *,
+        version: str | None = None,
+        by: PartitionBy | None = None,
+    ) -> Path:
+        """Stage ``table`` as ``<contract>.parquet``: one file; or, publishing ``partitioned`` with ``by`` given
+        (a column, or each row's take), the dataset :meth:`dataset`. An empty table has no partition: one file."""
+        if self.partitioned and by is not None and len(table):
+            return self.dataset(contract, table, by=by, version=version)
         return write_table(
             table,
             self.staging / f"{contract}.parquet",
@@ -343,21 +378,33 @@ class Publication:
         )
 
     def dataset(
-        self, contract: str, table: pa.Table | pd.DataFrame, *, by: str = "take", keep_others: bool = False
+        self,
+        contract: str,
+        table: pa.Table | pd.DataFrame,
+        *,
+        by: PartitionBy = "take",
+        digests: Mapping[str, str] | None = None,
+        keep: Iterable[str] | None = None,
+        version: str | None = None,
     ) -> Path:
-        """Stage ``table`` as the partitioned dataset ``<contract>.parquet/`` (one file per value of ``by``,
-        :func:`write_dataset`). ``keep_others``: publishing replaces only these partitions of the published
-        dataset and keeps its others (a rerun of some takes); otherwise the dataset is replaced whole."""
+        """Stage ``table`` as the dataset ``<contract>.parquet/``, one file per take (:func:`write_dataset`).
+        ``keep``: the published partitions that stay as they are (see :func:`current_partitions`); publishing
+        then replaces the partitions written here and removes every other. Without it the dataset is replaced
+        whole. ``digests``: each partition's input digest, recorded for a later rerun's ``keep``."""
+        column, values = (by, None) if isinstance(by, str) else ("take", by)
         path = write_dataset(
             table,
             self.staging / f"{contract}.parquet",
             contract=contract,
-            by=by,
+            by=column,
+            values=values,
+            digests=digests,
             params=self.params,
             inputs=self.inputs,
+            version=version,
         )
-        if keep_others:
-            (path / _KEEP_OTHERS).touch()
+        if keep is not None:
+            (path / _KEEP).write_text(json.dumps(sorted(map(str, keep))))
         return path
 
     def file(self, name: str, obj: object) -> Path:
@@ -383,11 +430,17 @@ class Publication:
 
     @contextmanager
     def stream_dataset(
-        self, contract: str, schema: pa.Schema, *, by: str = "take"
+        self,
+        contract: str,
+        schema: pa.Schema,
+        *,
+        by: str = "take",
+        digests: Mapping[str, str] | None = None,
+        keep: Iterable[str] | None = None,
     ) -> Iterator[Callable[[pa.Table | pa.RecordBatch], None]]:
-        """Stage the dataset ``<contract>.parquet/`` (as :meth:`dataset`) written batch by batch: yields
-        ``write(batch)``; each batch's rows go to the file of their ``by`` value, so no more than one batch
-        is held here."""
+        """Stage the dataset ``<contract>.parquet/`` (as :meth:`dataset`, ``by`` a column) written batch by
+        batch: yields ``write(batch)``; each batch's rows go to the file of their ``by`` value, so no more than
+        one batch is held here."""
         path = self.staging / f"{contract}.parquet"
         contract_check(schema.empty_table(), contract, str(self.out_dir / path.name))
         if by not in schema.names:
@@ -397,12 +450,12 @@ class Publication:
 
         def writer(value) -> pq.ParquetWriter:
             if value not in writers:
-                meta = json.loads(_provenance(contract, None, self.params, self.inputs))
-                meta["partition"], meta["partition_index"] = {by: value}, schema.get_field_index(by)
+                meta = _partition_provenance(
+                    contract, None, self.params, self.inputs, by, value, schema.get_field_index(by), digests
+                )
                 folder = path / _partition_dir(by, value)
                 folder.mkdir(parents=True, exist_ok=True)
-                own = _with_provenance(stored, json.dumps(meta, default=str).encode())
-                writers[value] = pq.ParquetWriter(folder / _PART_FILE, own)
+                writers[value] = pq.ParquetWriter(folder / _PART_FILE, _with_provenance(stored, meta))
             return writers[value]
 
         def write(batch: pa.Table | pa.RecordBatch) -> None:
@@ -415,6 +468,8 @@ class Publication:
 
         try:
             path.mkdir(exist_ok=True)
+            if keep is not None:
+                (path / _KEEP).write_text(json.dumps(sorted(map(str, keep))))
             yield write
         finally:
             for w in writers.values():
@@ -422,16 +477,19 @@ class Publication:
 
 
 @contextmanager
-def publishing(out_dir: str | os.PathLike, params: dict, inputs: Iterable[str | os.PathLike]) -> Iterator[Publication]:
+def publishing(
+    out_dir: str | os.PathLike, params: dict, inputs: Iterable[str | os.PathLike], *, partitioned: bool = False
+) -> Iterator[Publication]:
     """Stage a stage's outputs (``pub.table``, ``pub.file``, ``pub.stream``) and move them into ``out_dir``
-    together when the block ends without an error; otherwise drop them, leaving every earlier output."""
+    together when the block ends without an error; otherwise drop them, leaving every earlier output.
+    ``partitioned``: the tables staged with a partition (``by``) become datasets partitioned by take."""
     out_dir = prepare_output_dir(out_dir)
     inputs = list(inputs)
     staging = out_dir / f".publish.pid{os.getpid()}.{_token()}"
     try:
         try:
             staging.mkdir()
-            yield Publication(staging, out_dir, params, inputs)
+            yield Publication(staging, out_dir, params, inputs, partitioned)
             mode = _file_mode()
             for src in sorted(staging.iterdir()):
                 if src.is_dir():
@@ -464,11 +522,14 @@ def publish(
     *,
     params: dict,
     inputs: Iterable[str | os.PathLike],
+    partitioned: bool = False,
+    by: Mapping[str, PartitionBy] | None = None,
 ) -> list[Path]:
     """Write ``tables`` (contract → table, as ``<contract>.parquet``) and ``files`` (name → content, see
-    :meth:`Publication.file`) into ``out_dir``, all or nothing; return the published paths."""
-    with publishing(out_dir, params, inputs) as pub:
-        names = [pub.table(contract, table).name for contract, table in tables.items()]
+    :meth:`Publication.file`) into ``out_dir``, all or nothing; return the published paths. ``partitioned``:
+    the tables named in ``by`` (contract → its take column, or each row's take) as datasets partitioned by take."""
+    with publishing(out_dir, params, inputs, partitioned=partitioned) as pub:
+        names = [pub.table(contract, table, by=(by or {}).get(contract)).name for contract, table in tables.items()]
         names += [pub.file(name, obj).name for name, obj in (files or {}).items()]
     return [Path(out_dir) / name for name in names]
 
@@ -476,14 +537,22 @@ def publish(
 # -- partitioned datasets ---------------------------------------------------------------------------------
 #
 # A table too large for one file (a study's features) is a Parquet dataset in hive layout: the folder
-# ``<contract>.parquet/`` holds ``<by>=<value>/part.parquet`` per value of the partition column (a take), the
-# value URI-quoted. Each file is a table of its own: checked against the contract with its partition column
-# put back, and carrying its provenance (with ``"partition": {by: value}`` and the column's index). The
-# partition column is not stored in the files; the reader puts it back where it was, with the contract's type.
+# ``<contract>.parquet/`` holds ``<by>=<value>/part.parquet`` per value of the partition (a take), the value
+# URI-quoted. Each file is a table of its own: checked against the contract with its partition column put back,
+# and carrying its provenance (with ``"partition": {by: value}`` and the column's index). A partition column
+# of the table is not stored in the files; the reader puts it back where it was, with the contract's type. A
+# table without a take column (demos, contexts, evaluate's tables) is partitioned by each row's take, given
+# beside it, and its files hold the rows whole (``"partition_index": null``). A dataset reads back take by
+# take in sorted order: a stage's single file, sorted by take as the stages sort them, reads the same.
+#
+# Rerunning some takes: a partition written with ``digests`` also records the digest of the input rows it was
+# made from (``partition_inputs``, :func:`partition_digests`) and of the package's code (``code_sha256``). A
+# rerun asks :func:`current_partitions` which published partitions it would write again as they are, computes
+# only the others, and publishes them with ``keep``: those stay byte for byte, the rest is replaced or removed.
 
 _PART_FILE = "part.parquet"
-#: a marker in a staged dataset: publish replaces only its partitions, keeping the published others
-_KEEP_OTHERS = ".keep_others"
+#: a file in a staged dataset: the published partitions that publishing keeps (JSON list of values)
+_KEEP = ".keep.json"
 
 
 def _partition_dir(by: str, value: str) -> str:
@@ -507,6 +576,35 @@ def is_dataset(path: str | os.PathLike) -> bool:
     return path.is_dir() and any(True for _ in _partitions(path))
 
 
+@functools.cache
+def code_sha256() -> str:
+    """The hash of the package's code and contracts (``pipeline/**/*.py``, ``*.yaml``): a partition made by
+    other code is not current, whatever its inputs."""
+    root = Path(pipeline.__file__).resolve().parent
+    h = hashlib.sha256()
+    for path in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".yaml") and "__pycache__" not in p.parts):
+        h.update(f"{path.relative_to(root)}\n".encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def _partition_provenance(
+    contract: str,
+    version: str | None,
+    params: dict,
+    inputs: list,
+    by: str,
+    value: str,
+    index: int | None,
+    digests: Mapping[str, str] | None,
+) -> bytes:
+    meta = json.loads(_provenance(contract, version, params, inputs))
+    meta["partition"], meta["partition_index"] = {by: value}, index
+    if digests is not None:
+        meta["partition_inputs"], meta["code_sha256"] = digests.get(str(value)), code_sha256()
+    return json.dumps(meta, default=str).encode()
+
+
 def write_dataset(
     table: pa.Table | pd.DataFrame,
     path: str | os.PathLike,
@@ -515,27 +613,33 @@ def write_dataset(
     params: dict,
     inputs: Iterable[str | os.PathLike],
     by: str = "take",
+    values: Sequence | None = None,
+    digests: Mapping[str, str] | None = None,
     version: str | None = None,
 ) -> Path:
-    """Write ``table`` as the hive-partitioned dataset folder ``path`` (one file per value of the column
-    ``by``), each partition checked against ``contract`` and carrying its provenance; return ``path``.
+    """Write ``table`` as the hive-partitioned dataset folder ``path``: one file per value of its column ``by``,
+    or with ``values`` (each row's value) one per value, the rows whole. Each partition is checked against
+    ``contract`` and carries its provenance (``digests``: value → digest of its inputs). Return ``path``.
     Written in place: stage it (:meth:`Publication.dataset`) for all-or-nothing."""
     path = Path(path)
     table = _arrow(table)
     contract_check(table, contract, str(path))
-    if by not in table.schema.names:
-        raise ContractError(f"{path}: table {contract!r} has no partition column {by!r}")
+    if values is None:
+        if by not in table.schema.names:
+            raise ContractError(f"{path}: table {contract!r} has no partition column {by!r}")
+        column, index = table.column(by), table.schema.get_field_index(by)
+    else:
+        column, index = pa.array(np.asarray(values).astype(str), pa.string()), None
+        if len(column) != table.num_rows:
+            raise ValueError(f"{path}: {len(column)} partition values for {table.num_rows} rows")
     inputs = list(inputs)
     path.mkdir(parents=True, exist_ok=True)
-    column = table.column(by)
     for value in sorted(set(column.to_pylist()), key=str):
         part = table.filter(pa.compute.equal(column, value))
-        meta = json.loads(_provenance(contract, version, params, inputs))
-        meta["partition"], meta["partition_index"] = {by: value}, table.schema.get_field_index(by)
-        part = part.drop_columns([by])
-        part = part.replace_schema_metadata(
-            _with_provenance(part.schema, json.dumps(meta, default=str).encode()).metadata
-        )
+        if index is not None:
+            part = part.drop_columns([by])
+        meta = _partition_provenance(contract, version, params, inputs, by, value, index, digests)
+        part = part.replace_schema_metadata(_with_provenance(part.schema, meta).metadata)
         folder = path / _partition_dir(by, value)
         folder.mkdir(exist_ok=True)
         with _atomic(folder / _PART_FILE) as tmp:
@@ -543,15 +647,76 @@ def write_dataset(
     return path
 
 
+def partition_digests(table: pa.Table | pd.DataFrame, values: Sequence) -> dict[str, str]:
+    """Per value of ``values`` (each row's take), the digest of the table's rows of that value: their contents
+    and columns, whatever the layout or the file they were read from."""
+    frame = table.to_pandas() if isinstance(table, pa.Table) else table
+    values = np.asarray(values).astype(str)
+    if len(values) != len(frame):
+        raise ValueError(f"{len(values)} partition values for {len(frame)} rows")
+    header = json.dumps([[str(c), str(t)] for c, t in frame.dtypes.items()]).encode()
+    rows = pd.util.hash_pandas_object(frame, index=False).to_numpy() if len(frame) else np.zeros(0, np.uint64)
+    order = np.argsort(values, kind="stable")
+    keys, starts = np.unique(values[order], return_index=True)
+    ends = [*starts[1:], len(order)]
+    return {
+        str(k): hashlib.sha256(header + rows[order[s:e]].tobytes()).hexdigest() for k, s, e in zip(keys, starts, ends)
+    }
+
+
+def combine_digests(*digests: Mapping[str, str], shared: str = "") -> dict[str, str]:
+    """One digest per take of several inputs' :func:`partition_digests` (a take missing from one input has
+    none there) and ``shared``, what every take depends on (a manifest's hash, the subjects' specs)."""
+    takes = sorted(set().union(*digests))
+    return {
+        t: hashlib.sha256("\n".join([shared, *(d.get(t, "") for d in digests)]).encode()).hexdigest() for t in takes
+    }
+
+
+def current_partitions(
+    path: str | os.PathLike, contract: str, params: dict, digests: Mapping[str, str], version: str | None = None
+) -> set[str]:
+    """The partitions of the published dataset ``path`` that a run with ``params`` would write again as they
+    are: of ``contract``'s version, this code (:func:`code_sha256`), these parameters (less
+    :data:`NOT_RECORDED`), and input rows of digest ``digests[value]``. None for a single file or no table."""
+    path = Path(path)
+    if not is_dataset(path):
+        return set()
+    version = str(version) if version is not None else contract_version(contract)
+    wanted = params_sha256(_recorded(params))
+    current = set()
+    for _, value, file in _partitions(path):
+        try:
+            meta = table_metadata(file)
+        except InputError:  # a damaged partition is made again
+            continue
+        if (
+            meta.get("contract") == contract
+            and str(meta.get("version")) == version
+            and meta.get("params_sha256") == wanted
+            and meta.get("code_sha256") == code_sha256()
+            and value in digests
+            and meta.get("partition_inputs") == digests[value]
+        ):
+            current.add(value)
+    return current
+
+
 def _move_dataset(src: Path, dst: Path, staging: Path) -> None:
-    """Publish the staged dataset ``src`` at ``dst``: whole, or (``_KEEP_OTHERS``) partition by partition."""
-    keep = (src / _KEEP_OTHERS).exists()
-    (src / _KEEP_OTHERS).unlink(missing_ok=True)
-    if dst.is_dir() and keep:
+    """Publish the staged dataset ``src`` at ``dst``: whole, or (``_KEEP``) partition by partition, keeping the
+    published partitions it names and removing the others it does not write."""
+    keep_file = src / _KEEP
+    keep = set(json.loads(keep_file.read_text())) if keep_file.exists() else None
+    keep_file.unlink(missing_ok=True)
+    if dst.is_dir() and keep is not None:
+        staged = {p.name for p in src.iterdir() if p.is_dir()}
+        for _, value, file in _partitions(dst):
+            if value not in keep and file.parent.name not in staged:  # a take no longer in the inputs
+                os.replace(file.parent, staging / f"old.{dst.name}.{file.parent.name}")
         for part in sorted(p for p in src.iterdir() if p.is_dir()):
             old = dst / part.name
             if old.exists():  # moved aside into the staging folder, removed with it
-                os.replace(old, staging / f"old.{part.name}")
+                os.replace(old, staging / f"old.{dst.name}.{part.name}")
             os.replace(part, old)
         return
     if dst.is_dir():
@@ -561,22 +726,33 @@ def _move_dataset(src: Path, dst: Path, staging: Path) -> None:
     os.replace(src, dst)
 
 
+def _partition_column(table: pa.Table, by: str, value: str, meta: dict, kind: pa.DataType) -> pa.Table:
+    """A partition's table with its partition column put back where it was written (if it was a column)."""
+    index = meta.get("partition_index", table.num_columns)
+    if index is None:  # partitioned by each row's take: the rows are stored whole
+        return table
+    at = min(int(index), table.num_columns)
+    return table.add_column(at, pa.field(by, kind), pa.array([value] * table.num_rows, pa.string()).cast(kind))
+
+
+def _field_types(contract: str | None) -> dict[str, str]:
+    return {f["name"]: f["type"] for f in (load_contract(contract) or {}).get("fields", [])} if contract else {}
+
+
 def _read_dataset(path: Path, contract: str | None, partitions: Iterable[str] | None) -> pa.Table:
     """The dataset ``path`` as one table, its partition column back with the contract's type (string
     otherwise); only the values ``partitions`` if given. Every file is checked as a table of its own."""
     parts = _partitions(path)
     wanted = None if partitions is None else {str(v) for v in partitions}
-    field_types = {f["name"]: f["type"] for f in (load_contract(contract) or {}).get("fields", [])} if contract else {}
+    field_types = _field_types(contract)
     tables, digests = [], []
     for by, value, file in parts:
         if wanted is not None and value not in wanted:
             continue
         table = _parquet(file)
         digests.append(f"{file.relative_to(path)}:{read_sha256(file)}")  # as file_sha256 hashes a folder
-        kind = pa.type_for_alias(field_types.get(by, "string"))
         meta = _metadata_of(table.schema, file)
-        at = min(int(meta.get("partition_index", table.num_columns)), table.num_columns)  # where it was written
-        table = table.add_column(at, pa.field(by, kind), pa.array([value] * table.num_rows, pa.string()).cast(kind))
+        table = _partition_column(table, by, value, meta, pa.type_for_alias(field_types.get(by, "string")))
         if contract is not None:
             stored = meta["contract"]
             if stored != contract:
@@ -596,6 +772,50 @@ def _read_dataset(path: Path, contract: str | None, partitions: Iterable[str] | 
 def dataset_partitions(path: str | os.PathLike) -> list[str]:
     """The partition values of the dataset ``path`` (sorted), e.g. its takes."""
     return [value for _, value, _ in _partitions(Path(path))]
+
+
+def scan_table(path: str | os.PathLike, *, filters: list | None = None) -> pa.Table:
+    """A stored table, one file or a dataset, or only its rows that ``filters`` select (pyarrow's form, on
+    stored columns; row groups that cannot match are not read): as a viewer reads, without provenance."""
+    path = Path(path)
+    try:
+        if not is_dataset(path):
+            return pq.read_table(path, filters=filters)
+        tables = []
+        for by, value, file in _partitions(path):
+            table = pq.read_table(file, filters=filters)
+            meta = _metadata_of(table.schema, file)
+            kind = pa.type_for_alias(_field_types(meta["contract"]).get(by, "string"))
+            tables.append(_partition_column(table, by, value, meta, kind))
+    except (pa.ArrowException, OSError) as exc:
+        raise InputError(f"{path}: cannot read Parquet table: {exc}") from exc
+    schema = tables[0].schema
+    return pa.concat_tables([t.select(schema.names).replace_schema_metadata(schema.metadata) for t in tables])
+
+
+def table_schema(path: str | os.PathLike) -> pa.Schema:
+    """The schema of a stored table, one file or a dataset (with its partition column where it reads back)."""
+    path = Path(path)
+    try:
+        if not is_dataset(path):
+            return pq.read_schema(path)
+        by, value, file = _partitions(path)[0]
+        schema = pq.read_schema(file)
+    except (pa.ArrowException, OSError) as exc:
+        raise InputError(f"{path}: cannot read Parquet schema: {exc}") from exc
+    meta = _metadata_of(schema, file)
+    kind = pa.type_for_alias(_field_types(meta["contract"]).get(by, "string"))
+    return _partition_column(schema.empty_table(), by, value, meta, kind).schema
+
+
+def table_rows(path: str | os.PathLike) -> int:
+    """The number of rows of a stored table, one file or a dataset, from the files' footers."""
+    path = Path(path)
+    files = [file for _, _, file in _partitions(path)] if is_dataset(path) else [path]
+    try:
+        return sum(pq.ParquetFile(f).metadata.num_rows for f in files)
+    except (pa.ArrowException, OSError) as exc:
+        raise InputError(f"{path}: cannot read Parquet table: {exc}") from exc
 
 
 # -- reading ------------------------------------------------------------------------------------------------

@@ -100,16 +100,24 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
 
     png = io.BytesIO()
     figure.savefig(png, format="png", dpi=110)
+    paths, inputs, by = paths_frame(result.plans), [demos_path, contexts_path, weights_path, metrics_path], None
+    if params["partitioned"]:  # each row in the dataset of its reach's take
+        inputs.append(segment_dir / "reaches.parquet")
+        reaches = read_table(inputs[-1], contract="reaches").to_pandas()
+        take, reach_of = dict(zip(reaches["reach_id"], reaches["take"].astype(str))), dict(zip(ids, reach))
+        by = {"evaluation": table["reach_id"].map(take), "evaluation_paths": paths["demo_id"].map(reach_of).map(take)}
     publish(
         out_dir,
-        {"evaluation": table, "evaluation_paths": paths_frame(result.plans)},
+        {"evaluation": table, "evaluation_paths": paths},
         {
             "evaluate_metrics.json": metrics,
             "evaluate_plot.csv": medians.reset_index()[["method", "dtw_m", "wrist_error_m"]],
             "evaluate.png": png.getvalue(),
         },
         params=params,
-        inputs=[demos_path, contexts_path, weights_path, metrics_path],
+        inputs=inputs,
+        partitioned=params["partitioned"],
+        by=by,
     )
     return metrics
 

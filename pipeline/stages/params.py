@@ -14,6 +14,7 @@ from typing import Any
 from pipeline.errors import InputError
 from pipeline.io import yaml_safe
 from pipeline.io.params_spec import check_section, check_value, section_of, sections_of
+from pipeline.io.params_spec import defaults as defaults_of
 
 
 def add_params_arguments(
@@ -62,12 +63,14 @@ PARALLEL = "parallel"
 
 
 def _parallel_section(path: Path | None, defaults: dict[str, Any]) -> dict[str, Any]:
-    """The file's ``parallel`` section, for a stage that has its keys (``executor``, ``scheduler``)."""
+    """The file's ``parallel`` section, for a stage that has its keys (``executor``, ``scheduler``,
+    ``partitioned``)."""
     values = read_section(path, PARALLEL)
-    unknown = sorted(set(values) - {"executor", "scheduler"})
+    known = defaults_of(PARALLEL)
+    unknown = sorted(set(values) - set(known))
     if unknown:
         raise InputError(
-            f"{path}: unknown parameter(s) {', '.join(unknown)} in section {PARALLEL!r}; known: executor, scheduler"
+            f"{path}: unknown parameter(s) {', '.join(unknown)} in section {PARALLEL!r}; known: {', '.join(known)}"
         )
     return {k: check_value(PARALLEL, k, v, str(path)) for k, v in values.items() if k in defaults}
 

@@ -36,7 +36,7 @@ def method_medians(run_dir: Path) -> tuple[dict[str, dict[str, float]], int]:
     from pipeline.io.store import read_table
 
     path = run_dir / "evaluate" / "evaluation.parquet"
-    if not path.is_file():
+    if not path.exists():  # a file, or a folder partitioned by take
         raise InputError(f"{path}: not found (run the pipeline first: `make run` or `mocap-ioc run`)")
     table = read_table(path, contract="evaluation")
     method = np.asarray(table.column("method").to_pylist(), dtype=object)

@@ -202,12 +202,21 @@ def summary_lines(subjects: pd.DataFrame) -> list[str]:
 
 
 def write_outputs(
-    subjects: pd.DataFrame, joints: pd.DataFrame, out_dir: Path, *, params: dict, inputs: list[Path]
+    subjects: pd.DataFrame,
+    joints: pd.DataFrame,
+    out_dir: Path,
+    *,
+    params: dict,
+    inputs: list[Path],
+    partitioned: bool = False,
 ) -> list[Path]:
-    """Write subjects.parquet and joints.parquet into ``out_dir``, both or neither."""
+    """Write subjects.parquet and joints.parquet into ``out_dir``, both or neither (``partitioned``: each a
+    dataset by take)."""
     from pipeline.io.store import publish
 
-    return publish(out_dir, {"subjects": subjects, "joints": joints}, params=params, inputs=inputs)
+    tables = {"subjects": subjects, "joints": joints}
+    by = {"subjects": "take", "joints": "take"}
+    return publish(out_dir, tables, params=params, inputs=inputs, partitioned=partitioned, by=by)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -274,7 +283,7 @@ def run(args: argparse.Namespace) -> int:
         if p and Path(p).exists()
     ]
     record = {"params": params.as_dict(), "subjects": {k: repr(v) for k, v in specs.items()}}
-    write_outputs(subjects, joints, args.output, params=record, inputs=inputs)
+    write_outputs(subjects, joints, args.output, params=record, inputs=inputs, partitioned=section["partitioned"])
     for line in summary_lines(subjects):
         print(line, file=sys.stderr)
     print(

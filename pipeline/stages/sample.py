@@ -3,7 +3,8 @@
 Reads ``demos.parquet`` and ``contexts.parquet`` (segment's output); writes ``features.parquet``
 (demo_id, reach_id, take, sample, one column per feature; sample 0 is the demonstration) streamed in row
 groups (with ``partitioned``: a dataset folder with one file per take, which ``pipeline.io.store.read_table``
-reads back in one call), and ``samples_view.parquet`` with the sampled trajectories of a few demos for Rerun.
+reads back in one call; a rerun samples only the takes whose demos or contexts changed, and keeps the others'
+files as they are), and ``samples_view.parquet`` with the sampled trajectories of a few demos for Rerun.
 Demos are sampled chunk by chunk in take order on the executor (``pipeline.parallel``: worker processes, or a Dask
 cluster); each demo draws from its own generator seeded by (seed, demo_id), so the table does not depend on
 the number of workers or where they run.
@@ -70,7 +71,7 @@ def sample(
 
     from pipeline.features import FEATURE_NAMES, PARTNER_FEATURES
     from pipeline.human.joints import MOTION_RANGE
-    from pipeline.io.store import publishing, read_table
+    from pipeline.io.store import combine_digests, current_partitions, partition_digests, publishing, read_table
     from pipeline.ioc.sampling import PerturbationNoise
     from pipeline.parallel import Executor, parallel_map
     from pipeline.segment.context_table import contexts_by_demo
@@ -91,6 +92,14 @@ def sample(
     alone = int(sum(not ctx[int(i)].has_partner for i in ids))
     order = np.lexsort((ids, take))  # take by take, as the partition of a larger run would be
     ids, reach, q, dt, take = ids[order], reach[order], q[order], dt[order], take[order]
+    digests, keep = None, set()
+    if params["partitioned"]:  # the takes whose published partition these inputs would make again are kept
+        take_of_demo = dict(zip(ids.tolist(), take))
+        digests = combine_digests(
+            partition_digests(demos, demos["demo_id"].map(take_of_demo)),
+            partition_digests(contexts, contexts["demo_id"].map(take_of_demo)),
+        )
+        keep = current_partitions(out_dir / f"{CONTRACT}.parquet", CONTRACT, params, digests)
 
     k, chunk = int(params["k"]), int(params["chunk"])
     sigma = float(params["sigma"]) * MOTION_RANGE
@@ -103,13 +112,15 @@ def sample(
     except InputError as exc:
         raise InputError(f"sample.{exc}") from exc
     view = {int(i) for i in ids[: int(params["view_demos"])]}
-    starts = range(0, len(ids), chunk)
+    # the demos of the takes not kept, and the viewed ones (their trajectories are not stored in the features)
+    todo = np.flatnonzero(~np.isin(take, sorted(keep)) | np.isin(ids, sorted(view)))
+    starts = range(0, len(todo), chunk)
     tasks = [
         (
-            ids[s : s + chunk],
-            q[s : s + chunk],
-            dt[s : s + chunk],
-            [ctx[int(i)] for i in ids[s : s + chunk]],
+            ids[todo[s : s + chunk]],
+            q[todo[s : s + chunk]],
+            dt[todo[s : s + chunk]],
+            [ctx[int(i)] for i in ids[todo[s : s + chunk]]],
             k,
             sigma,
             noise,
@@ -121,16 +132,21 @@ def sample(
 
     schema = _features_batch(ids[:1], reach[:1], take[:1], np.zeros((1, k + 1, len(FEATURE_NAMES)))).schema
     kept: dict[int, np.ndarray] = {}
-    bar = tqdm(total=len(ids), desc="sample", unit="demo", file=sys.stderr, disable=not progress)
+    bar = tqdm(total=len(todo), desc="sample", unit="demo", file=sys.stderr, disable=not progress)
     # closing: a failed run cancels the tasks not yet run instead of leaving the workers to finish the queue
     results = closing(parallel_map(_sample_chunk, [(t,) for t in tasks], Executor.from_params(params)))
     try:
         with publishing(out_dir, params, [demos_path, contexts_path]) as pub, results as chunks:
-            stream = pub.stream_dataset if params["partitioned"] else pub.stream
-            with stream(CONTRACT, schema) as write:
+            if params["partitioned"]:
+                stream = pub.stream_dataset(CONTRACT, schema, digests=digests, keep=keep)
+            else:
+                stream = pub.stream(CONTRACT, schema)
+            with stream as write:
                 for start, (phi, view_samples) in zip(starts, chunks):  # in order, row group by row group
-                    part = slice(start, start + len(phi))
-                    write(_features_batch(ids[part], reach[part], take[part], phi))
+                    part = todo[start : start + len(phi)]
+                    new = ~np.isin(take[part], sorted(keep))
+                    if new.any():
+                        write(_features_batch(ids[part][new], reach[part][new], take[part][new], phi[new]))
                     kept.update(view_samples)
                     bar.update(len(phi))
             pub.table("samples_view", view_table(kept))
@@ -138,6 +154,7 @@ def sample(
         bar.close()
     return {
         "demos": len(ids),
+        "kept_takes": sorted(keep),
         "without_partner": alone,
         "k": k,
         "rows": len(ids) * (k + 1),
@@ -188,6 +205,11 @@ def run(args: argparse.Namespace) -> int:
     summary = sample(demos, contexts, args.input / "reaches.parquet", args.output, params)
     print(
         f"sample: {summary['demos']} demos × {summary['k'] + 1} samples → {args.output / 'features.parquet'}"
+        + (
+            f" ({len(summary['kept_takes'])} takes kept as they were: their inputs did not change)"
+            if summary["kept_takes"]
+            else ""
+        )
         + (
             f" ({summary['without_partner']} demos without a partner: their distance and visibility features "
             "are not identifiable and read 0)"

@@ -5,7 +5,8 @@
 and the objects from ingest's tables: rigid bodies from ``--bodies`` (default ``DIR2/bodies.parquet``) and
 marker centroids of object subjects from ``--markers`` (default ``DIR2/markers.parquet``), whichever exist
 (at least one must). Writes ``DIR3/reaches.parquet``, ``DIR3/demos.parquet``, ``DIR3/contexts.parquet``.
-Parameters (section ``segment``): the fields of :class:`DetectionSettings` and of :class:`SegmentSettings`.
+Parameters (section ``segment``): the fields of :class:`DetectionSettings` and of :class:`SegmentSettings`,
+and ``partitioned`` (of section ``parallel``): the three tables as datasets with one file per take.
 """
 
 from __future__ import annotations
@@ -24,13 +25,20 @@ if TYPE_CHECKING:
     import pandas as pd
 
 _DETECTION = tuple(f.name for f in fields(DetectionSettings))
-DEFAULTS = {**asdict(DetectionSettings()), **{k: v for k, v in asdict(SegmentSettings()).items() if k != "detection"}}
+DEFAULTS = {
+    **asdict(DetectionSettings()),
+    **{k: v for k, v in asdict(SegmentSettings()).items() if k != "detection"},
+    "partitioned": False,
+}
+#: where the tables are written, not what they hold: not a setting of the science
+_LAYOUT = ("partitioned",)
 
 
 def settings_from_params(params: dict) -> SegmentSettings:
     try:
         detection = DetectionSettings(**{k: float(params[k]) for k in _DETECTION})
-        return SegmentSettings(detection=detection, **{k: v for k, v in params.items() if k not in _DETECTION})
+        rest = {k: v for k, v in params.items() if k not in _DETECTION and k not in _LAYOUT}
+        return SegmentSettings(detection=detection, **rest)
     except (TypeError, ValueError) as exc:
         raise InputError(f"segment parameters: {exc}") from exc
 
@@ -38,7 +46,7 @@ def settings_from_params(params: dict) -> SegmentSettings:
 def _read(path: Path) -> pd.DataFrame:
     from pipeline.io.store import read_table
 
-    if not path.is_file():
+    if not path.exists():
         raise InputError(f"{path}: no such table")
     return read_table(path).to_pandas()
 
@@ -63,11 +71,21 @@ def write_outputs(
     *,
     params: dict,
     inputs: list[Path],
+    partitioned: bool = False,
 ) -> None:
-    """Write reaches.parquet, demos.parquet and contexts.parquet into ``out_dir``, all or nothing."""
+    """Write reaches.parquet, demos.parquet and contexts.parquet into ``out_dir``, all or nothing; ``partitioned``:
+    each a dataset by the take of its reach."""
     from pipeline.io.store import publish
 
-    publish(out_dir, {"reaches": reaches, "demos": demos, "contexts": contexts}, params=params, inputs=inputs)
+    take = dict(zip(reaches["reach_id"], reaches["take"].astype(str)))
+    publish(
+        out_dir,
+        {"reaches": reaches, "demos": demos, "contexts": contexts},
+        params=params,
+        inputs=inputs,
+        partitioned=partitioned,
+        by={"reaches": "take", "demos": demos["reach_id"].map(take), "contexts": contexts["reach_id"].map(take)},
+    )
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -104,14 +122,15 @@ def run(args: argparse.Namespace) -> int:
     from pipeline.segment.context_table import marker_centroids
     from pipeline.segment.tables import segment
 
-    settings = settings_from_params(params_from_args(args, DEFAULTS, "segment"))
+    section = params_from_args(args, DEFAULTS, "segment")
+    settings = settings_from_params(section)
     joints_path, subjects_path = args.input / "joints.parquet", args.input / "subjects.parquet"
     bodies_path = args.bodies or args.input / "bodies.parquet"
     markers_path = args.markers or args.input / "markers.parquet"
     for given in (args.bodies, args.markers):
-        if given is not None and not given.is_file():
+        if given is not None and not given.exists():
             raise InputError(f"{given}: no such table")
-    object_sources = [p for p in (bodies_path, markers_path) if p.is_file()]
+    object_sources = [p for p in (bodies_path, markers_path) if p.exists()]
     if not object_sources:
         raise InputError(
             f"{bodies_path}: no bodies table and no markers table {markers_path} "
@@ -121,9 +140,9 @@ def run(args: argparse.Namespace) -> int:
     joints, subjects = _read(joints_path), _read(subjects_path)
     people = set(joints["subject"].astype(str)) if "subject" in joints.columns else set()
     objects = []
-    if bodies_path.is_file():
+    if bodies_path.exists():
         objects.append(_read(bodies_path))
-    marker_rows = _read(markers_path) if markers_path.is_file() else None
+    marker_rows = _read(markers_path) if markers_path.exists() else None
     if marker_rows is not None:
         objects.append(marker_centroids(marker_rows, people, str(markers_path)))
     bodies = pd.concat(objects, ignore_index=True)
@@ -135,6 +154,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"{args.input}: {exc}") from exc
     inputs = [joints_path, subjects_path, *object_sources, *([args.splits] if args.splits else [])]
     params = {**asdict(settings), "splits": str(args.splits) if args.splits else None}
-    write_outputs(reaches, demos, contexts, args.output, params=params, inputs=inputs)
+    write_outputs(
+        reaches, demos, contexts, args.output, params=params, inputs=inputs, partitioned=section["partitioned"]
+    )
     print(f"mocap-ioc segment: {len(reaches)} reaches, {len(contexts)} demos -> {args.output}", file=sys.stderr)
     return 0

@@ -16,12 +16,11 @@ from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.compute as pc
-import pyarrow.parquet as pq
 import rerun as rr
 
 from pipeline.errors import InputError
 from pipeline.human.joints import JOINT_NAMES
-from pipeline.io.store import METADATA_KEY
+from pipeline.io.store import METADATA_KEY, is_dataset, scan_table, table_rows, table_schema
 from pipeline.viz import log
 from pipeline.viz.blueprint import Contents, stage_blueprint
 from pipeline.viz.prediction_log import log_prediction_paths
@@ -84,7 +83,7 @@ def find_tables(directory: str | os.PathLike) -> tuple[dict[str, Path], list[Pat
             unknown.append(path)
             continue
         try:
-            kind = table_kind(pq.read_schema(path).names)
+            kind = table_kind(table_schema(path).names)
         except (OSError, pa.ArrowInvalid) as exc:
             raise InputError(f"{path}: cannot read Parquet schema: {exc}") from exc
         if kind is None:
@@ -104,12 +103,13 @@ def _sample_costs(found: dict[str, Path], get: Callable[[str], pa.Table | None])
     ids = pc.unique(get("samples").column("demo_id")).to_pylist()
     if not ids:
         return None
-    features = pq.read_table(found["features"], filters=[("demo_id", "in", ids)])
+    features = scan_table(found["features"], filters=[("demo_id", "in", ids)])
     return log.sample_costs(features, get("weights"))
 
 
 def _walk(directory: Path) -> tuple[list[Path], list[Path]]:
-    """Parquet and JSON files under ``directory``, following symlinked folders once, skipping hidden ones."""
+    """Parquet tables (files, and dataset folders partitioned by take) and JSON files under ``directory``,
+    following symlinked folders once, skipping hidden ones."""
     parquets, jsons, seen = [], [], set()
     for root, dirs, files in os.walk(directory, followlinks=True):
         real = os.path.realpath(root)
@@ -118,6 +118,9 @@ def _walk(directory: Path) -> tuple[list[Path], list[Path]]:
             continue
         seen.add(real)
         dirs[:] = sorted(d for d in dirs if not d.startswith("."))
+        tables = [d for d in dirs if d.endswith(".parquet") and is_dataset(Path(root) / d)]
+        parquets += [Path(root) / d for d in tables]  # one table each, not a folder of tables
+        dirs[:] = [d for d in dirs if d not in tables]
         for name in sorted(files):
             if name.endswith(".parquet") and not name.startswith("."):
                 parquets.append(Path(root) / name)
@@ -127,9 +130,9 @@ def _walk(directory: Path) -> tuple[list[Path], list[Path]]:
 
 
 def _provenance(path: Path) -> str:
-    meta = pq.read_schema(path).metadata or {}
-    rows = pq.ParquetFile(path).metadata.num_rows
-    line = f"- `{path.name}`: {rows} rows"
+    meta = table_schema(path).metadata or {}
+    rows = table_rows(path)
+    line = f"- `{path.name}`: {rows} rows" + (" (one file per take)" if is_dataset(path) else "")
     if METADATA_KEY in meta:
         prov = json.loads(meta[METADATA_KEY])
         line += (
@@ -159,7 +162,7 @@ def log_stage_dir(
 
     def get(kind: str) -> pa.Table | None:
         if kind in lookup and kind not in tables:
-            tables[kind] = pq.read_table(lookup[kind])
+            tables[kind] = scan_table(lookup[kind])
         return tables.get(kind)
 
     contents = Contents()
@@ -192,7 +195,7 @@ def log_stage_dir(
     if "reaches" in found:
         contents.reach_timelines = log.log_reaches(rec, get("reaches"), get("demos"), get("contexts"), get("subjects"))
         roots.append("/reach")
-    contents.ik = "joints" in found and "ik_rms_m" in pq.read_schema(found["joints"]).names
+    contents.ik = "joints" in found and "ik_rms_m" in table_schema(found["joints"]).names
     contents.samples = "samples" in found
     contents.evaluation = "evaluation_paths" in found
     contents.evaluation_metrics = "evaluation" in found
@@ -218,7 +221,7 @@ def log_stage_dir(
         sections["subjects (segment lengths, m)"] = log.subjects_markdown(get("subjects"))
     if unknown:
         sections["not shown"] = "\n".join(
-            f"- `{p.name}`: columns {', '.join(pq.read_schema(p).names[:8])}" for p in unknown
+            f"- `{p.name}`: columns {', '.join(table_schema(p).names[:8])}" for p in unknown
         )
     for path in jsons:
         try:

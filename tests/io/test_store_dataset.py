@@ -81,7 +81,7 @@ def test_a_rerun_of_one_take_rewrites_only_its_partition(tmp_path):
     others = {p.name: (p / "part.parquet").stat().st_mtime_ns for p in (tmp_path / "bodies.parquet").iterdir()}
     again = ROWS[ROWS["take"] == "a"].assign(x=7.0)
     with store.publishing(tmp_path, {"run": 2}, []) as pub:
-        pub.dataset("bodies", again, keep_others=True)
+        pub.dataset("bodies", again, keep=["b/2", "c d"])
     path = tmp_path / "bodies.parquet"
     table = _sorted(store.read_table(path, contract="bodies"))
     assert table.loc[table["take"] == "a", "x"].tolist() == [7.0, 7.0]
@@ -93,7 +93,7 @@ def test_a_rerun_of_one_take_rewrites_only_its_partition(tmp_path):
     after = {p.name: (p / "part.parquet").stat().st_mtime_ns for p in path.iterdir()}
     assert after["take=b%2F2"] == others["take=b%2F2"] and after["take=c%20d"] == others["take=c%20d"]
     assert not [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging left behind
-    # without keep_others the dataset is replaced whole: the takes not written are gone
+    # without keep the dataset is replaced whole: the takes not written are gone
     with store.publishing(tmp_path, {"run": 3}, []) as pub:
         pub.dataset("bodies", again)
     assert store.dataset_partitions(path) == ["a"]
