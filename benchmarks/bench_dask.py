@@ -9,13 +9,16 @@ Runs, in one process so that the ratios share the machine's load (other jobs may
   reaches (default 500): the fixtures' training reaches replicated as in ``bench_learn.py`` (run
   `uv run dvc repro sample` first, or pass ``--sample`` and ``--segment``), on the pool and on the cluster,
   each phase (models, starts, plans) timed;
-* the scheduler's own cost: ``--noops`` tasks that do nothing, per task, on the cluster and on the pool.
+* the scheduler's own cost: ``--noops`` tasks that do nothing, per task, on the cluster and on the pool;
+* the layout (``parallel.partitioned``): sample's table as one file and as a dataset of ``--takes`` takes
+  (default 20), the time of each run, a downstream read of one take from each (time and peak resident set,
+  in a fresh process), and the rerun after one take's demonstrations changed.
 
 Peak memory per worker is the largest resident set of any one worker process during the run, polled
 (``WorkerPeaks``); the Dask figure includes the worker's own Dask machinery (~100 MB). The tables of both runs are compared byte
 for byte (sample) and weight for weight (learn).
 
-    uv run python benchmarks/bench_dask.py [--demos 1000] [--k 300] [--reaches 500] [--workers 2]
+    uv run python benchmarks/bench_dask.py [--demos 1000] [--k 300] [--takes 20] [--reaches 500] [--workers 2]
         [--iterations N] [--plan-reaches N] [--planner-iterations N]   # a cheaper learn on a loaded machine
 """
 
@@ -97,21 +100,39 @@ def _timed(fn):
     return time.perf_counter() - t0, out
 
 
-def bench_sample(tmp: Path, n_demos: int, k: int, local: Executor, dask: Executor, workers: Workers) -> None:
+def _take_of_reach(reach_ids: np.ndarray, takes: int) -> np.ndarray:
+    """The benchmark's takes: consecutive reaches, ``takes`` equal runs of them (as a study's takes are)."""
+    n = int(reach_ids.max()) + 1 if len(reach_ids) else 0
+    return np.array([f"take{r * takes // max(n, 1):03d}" for r in reach_ids])
+
+
+def _write_reaches(directory: Path, takes: int) -> None:
+    import pandas as pd
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    ids = np.unique(pq.read_table(directory / "demos.parquet", columns=["reach_id"]).column(0).to_numpy())
+    frame = pd.DataFrame({"reach_id": ids, "take": _take_of_reach(ids, takes)})
+    pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), directory / "reaches.parquet")
+
+
+def bench_sample(
+    tmp: Path, n_demos: int, k: int, local: Executor, dask: Executor, workers: Workers, takes: int
+) -> float:
+    """sample on the pool and on the cluster; returns the pool's time (the layout benchmark's baseline)."""
     from pipeline.stages.sample import DEFAULTS, sample
 
     make_inputs(tmp, n_demos)
+    _write_reaches(tmp, takes)
     (tmp / "warm").mkdir()
     make_inputs(tmp / "warm", 4 * DEFAULTS["chunk"])
+    _write_reaches(tmp / "warm", takes)
     params = {**DEFAULTS, "k": k, "workers": local.workers}
 
     def run(out: str, executor: Executor, inputs: Path = tmp) -> float:
         extra = {"executor": executor.executor, "scheduler": executor.scheduler}
-        seconds, _ = _timed(
-            lambda: sample(
-                inputs / "demos.parquet", inputs / "contexts.parquet", None, tmp / out, {**params, **extra}, False
-            )
-        )
+        paths = [inputs / f"{n}.parquet" for n in ("demos", "contexts", "reaches")]
+        seconds, _ = _timed(lambda: sample(*paths, tmp / out, {**params, **extra}, False))
         return seconds
 
     # the Dask workers are processes of their own (spawned, not forked): their first tasks import the pipeline
@@ -135,6 +156,83 @@ def bench_sample(tmp: Path, n_demos: int, k: int, local: Executor, dask: Executo
     print(
         f"  LocalCluster {t_dask:7.1f} s  ({n_demos / t_dask:6.1f} demos/s)  peak worker {dask_peak.largest:6.0f} MB"
         f"  -> dask/local time {t_dask / t_local:.2f}×; tables byte-equal: {same}"
+    )
+    return t_local
+
+
+#: a downstream reader of one take, run in a fresh process so that its peak resident set is its own
+_READ_ONE_TAKE = """
+import resource, sys, time
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+from pipeline.io.store import read_table
+how, path, take = sys.argv[1:4]
+t0 = time.perf_counter()
+if how == "store_file":  # the store's one-call read of the whole file, then the take's rows
+    table = read_table(path, contract="features")
+    table = table.filter(pc.equal(table.column("take"), take))
+elif how == "pushdown_file":  # pyarrow's filter on the file: only the row groups whose statistics match
+    table = pq.read_table(path, filters=[("take", "=", take)])
+elif how == "store_dataset":  # the store's read of one partition
+    table = read_table(path, contract="features", partitions=[take])
+else:
+    table = None
+seconds = time.perf_counter() - t0
+print(seconds, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 0 if table is None else table.num_rows)
+"""
+
+
+def _read_one_take(how: str, path: Path, take: str) -> tuple[float, float, int]:
+    import subprocess
+
+    out = subprocess.run(
+        [sys.executable, "-c", _READ_ONE_TAKE, how, str(path), take], capture_output=True, text=True, check=True
+    )
+    seconds, peak, rows = out.stdout.split()
+    return float(seconds), float(peak), int(rows)
+
+
+def bench_layout(tmp: Path, k: int, local: Executor, t_single: float, takes: int) -> None:
+    """The same sample run as one file (``t_single``, from :func:`bench_sample`) and partitioned by take; a
+    downstream read of one take from each; a rerun after one take's demos changed."""
+    import pyarrow.parquet as pq
+
+    from pipeline.io import store
+    from pipeline.stages.sample import DEFAULTS, sample
+
+    params = {**DEFAULTS, "k": k, "workers": local.workers, "partitioned": True}
+    paths = [tmp / f"{n}.parquet" for n in ("demos", "contexts", "reaches")]
+    t_part, _ = _timed(lambda: sample(*paths, tmp / "partitioned", params, False))
+    single, dataset = tmp / "local" / "features.parquet", tmp / "partitioned" / "features.parquet"
+    same = store.read_table(single).equals(store.read_table(dataset))
+    size = sum(f.stat().st_size for f in dataset.rglob("*.parquet"))
+    print(
+        f"layout: sample as one file {t_single:.1f} s, partitioned into {len(store.dataset_partitions(dataset))} "
+        f"takes {t_part:.1f} s ({t_part / t_single:.2f}×); {single.stat().st_size / 2**20:.0f} MB against "
+        f"{size / 2**20:.0f} MB; the same table read back: {same}"
+    )
+    take = store.dataset_partitions(dataset)[len(store.dataset_partitions(dataset)) // 2]
+    _, base, _ = _read_one_take("import_only", single, take)
+    for how, path in (("store_file", single), ("pushdown_file", single), ("store_dataset", dataset)):
+        seconds, peak, rows = _read_one_take(how, path, take)
+        print(
+            f"  read one take ({rows} rows) {how:14s} {seconds:6.2f} s, peak {peak:5.0f} MB "
+            f"({peak - base:+5.0f} MB over the {base:.0f} MB of a process that only imports the store)"
+        )
+    # one take's demonstrations change (a re-cut reach): the rerun samples that take alone
+    demos = pq.read_table(paths[0]).to_pandas()
+    one = demos["reach_id"].isin(
+        np.unique(demos["reach_id"])[_take_of_reach(np.unique(demos["reach_id"]), takes) == take]
+    )
+    demos.loc[one, "shoulder_flexion"] += 1e-3
+    store.write_table(demos, paths[0], contract="demos", params={}, inputs=[])
+    before = {p: p.stat().st_mtime_ns for p in dataset.rglob("*.parquet")}
+    t_rerun, summary = _timed(lambda: sample(*paths, tmp / "partitioned", params, False))
+    after = {p: p.stat().st_mtime_ns for p in dataset.rglob("*.parquet")}
+    untouched = sum(before.get(p) == m for p, m in after.items())
+    print(
+        f"  rerun after one take's demos changed: {t_rerun:.1f} s ({t_rerun / t_part:.2f}× the full run); "
+        f"{len(summary['kept_takes'])} takes kept, {untouched} of {len(after)} partition files untouched"
     )
 
 
@@ -220,6 +318,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--demos", type=int, default=1000, help="sample: demonstrations (0: skip)")
     parser.add_argument("--k", type=int, default=300, help="sample: perturbations per demonstration")
+    parser.add_argument("--takes", type=int, default=20, help="sample: takes the demonstrations belong to")
     parser.add_argument("--reaches", type=int, default=500, help="learn: training reaches (0: skip)")
     parser.add_argument("--iterations", type=int, default=0, help="learn: L-BFGS iterations per start (0: default)")
     parser.add_argument("--plan-reaches", type=int, default=0, help="learn: plans per compared minimum (0: default)")
@@ -249,7 +348,8 @@ def main() -> None:
         bench_overhead(args.noops, local, dask)
         if args.demos:
             with tempfile.TemporaryDirectory() as tmp:
-                bench_sample(Path(tmp), args.demos, args.k, local, dask, workers)
+                t_single = bench_sample(Path(tmp), args.demos, args.k, local, dask, workers, args.takes)
+                bench_layout(Path(tmp), args.k, local, t_single, args.takes)
         if args.reaches:
             bench_learn(args.reaches, args.sample, args.segment, local, dask, workers, args)
     finally:
