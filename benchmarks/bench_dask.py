@@ -160,9 +160,10 @@ def bench_sample(
     return t_local
 
 
-#: a downstream reader of one take, run in a fresh process so that its peak resident set is its own
+#: a downstream reader of one take, run in a fresh process so that its peak resident set is its own: VmHWM, which
+#: exec resets (ru_maxrss would carry this process's peak over into the child)
 _READ_ONE_TAKE = """
-import resource, sys, time
+import re, sys, time
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 from pipeline.io.store import read_table
@@ -178,7 +179,8 @@ elif how == "store_dataset":  # the store's read of one partition
 else:
     table = None
 seconds = time.perf_counter() - t0
-print(seconds, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 0 if table is None else table.num_rows)
+peak = int(re.search(r"VmHWM:\\s+(\\d+) kB", open("/proc/self/status").read()).group(1)) / 1024
+print(seconds, peak, 0 if table is None else table.num_rows)
 """
 
 
@@ -192,9 +194,9 @@ def _read_one_take(how: str, path: Path, take: str) -> tuple[float, float, int]:
     return float(seconds), float(peak), int(rows)
 
 
-def bench_layout(tmp: Path, k: int, local: Executor, t_single: float, takes: int) -> None:
-    """The same sample run as one file (``t_single``, from :func:`bench_sample`) and partitioned by take; a
-    downstream read of one take from each; a rerun after one take's demos changed."""
+def bench_layout(tmp: Path, n_demos: int, k: int, local: Executor, t_single: float | None, takes: int) -> None:
+    """The same sample run as one file (``t_single``, from :func:`bench_sample`; None: run here) and partitioned
+    by take; a downstream read of one take from each; a rerun after one take's demos changed."""
     import pyarrow.parquet as pq
 
     from pipeline.io import store
@@ -202,6 +204,10 @@ def bench_layout(tmp: Path, k: int, local: Executor, t_single: float, takes: int
 
     params = {**DEFAULTS, "k": k, "workers": local.workers, "partitioned": True}
     paths = [tmp / f"{n}.parquet" for n in ("demos", "contexts", "reaches")]
+    if t_single is None:
+        make_inputs(tmp, n_demos)
+        _write_reaches(tmp, takes)
+        t_single, _ = _timed(lambda: sample(*paths, tmp / "local", {**params, "partitioned": False}, False))
     t_part, _ = _timed(lambda: sample(*paths, tmp / "partitioned", params, False))
     single, dataset = tmp / "local" / "features.parquet", tmp / "partitioned" / "features.parquet"
     same = store.read_table(single).equals(store.read_table(dataset))
@@ -319,6 +325,7 @@ def main() -> None:
     parser.add_argument("--demos", type=int, default=1000, help="sample: demonstrations (0: skip)")
     parser.add_argument("--k", type=int, default=300, help="sample: perturbations per demonstration")
     parser.add_argument("--takes", type=int, default=20, help="sample: takes the demonstrations belong to")
+    parser.add_argument("--layout-only", action="store_true", help="only the layout figures (no cluster runs)")
     parser.add_argument("--reaches", type=int, default=500, help="learn: training reaches (0: skip)")
     parser.add_argument("--iterations", type=int, default=0, help="learn: L-BFGS iterations per start (0: default)")
     parser.add_argument("--plan-reaches", type=int, default=0, help="learn: plans per compared minimum (0: default)")
@@ -345,12 +352,15 @@ def main() -> None:
     try:
         dask_pids = set(client.run(os.getpid).values())
         workers = Workers(pool=_pool_pids(dask_pids), dask=lambda: dask_pids)
-        bench_overhead(args.noops, local, dask)
+        if not args.layout_only:
+            bench_overhead(args.noops, local, dask)
         if args.demos:
             with tempfile.TemporaryDirectory() as tmp:
-                t_single = bench_sample(Path(tmp), args.demos, args.k, local, dask, workers, args.takes)
-                bench_layout(Path(tmp), args.k, local, t_single, args.takes)
-        if args.reaches:
+                t_single = None
+                if not args.layout_only:
+                    t_single = bench_sample(Path(tmp), args.demos, args.k, local, dask, workers, args.takes)
+                bench_layout(Path(tmp), args.demos, args.k, local, t_single, args.takes)
+        if args.reaches and not args.layout_only:
             bench_learn(args.reaches, args.sample, args.segment, local, dask, workers, args)
     finally:
         close_clusters()
