@@ -391,6 +391,8 @@ class Publication:
         ``keep``: the published partitions that stay as they are (see :func:`current_partitions`); publishing
         then replaces the partitions written here and removes every other. Without it the dataset is replaced
         whole. ``digests``: each partition's input digest, recorded for a later rerun's ``keep``."""
+        if not len(table) and not keep:  # no take to partition by, none kept: one file
+            return self.table(contract, table, version=version)
         column, values = (by, None) if isinstance(by, str) else ("take", by)
         path = write_dataset(
             table,
@@ -623,7 +625,8 @@ def write_dataset(
     Written in place: stage it (:meth:`Publication.dataset`) for all-or-nothing."""
     path = Path(path)
     table = _arrow(table)
-    contract_check(table, contract, str(path))
+    if table.num_rows:  # no rows, no file to check (a rerun that keeps every take stages none)
+        contract_check(table, contract, str(path))
     if values is None:
         if by not in table.schema.names:
             raise ContractError(f"{path}: table {contract!r} has no partition column {by!r}")

@@ -7,14 +7,17 @@ set the names fit best). Per-subject overrides on the command line: ``--side``, 
 cluster marker sets calibrate on. Prints one summary line per subject (calibration and motion RMS, valid
 fraction, segment lengths, segments without markers) and a warning for each over-fit calibration.
 Parameters: the ``retarget`` section of ``--params params.yaml``, with ``--set KEY=VALUE`` overrides.
-Both tables are staged and moved into place together; a failed run leaves earlier outputs as they were.
+Both tables are staged and moved into place together; a failed run leaves earlier outputs as they were. With
+``partitioned`` (section ``parallel``) each is a dataset by take, and a rerun retargets only the takes whose
+markers, bodies, static trials or subject specs changed, keeping the others' files as they are.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import replace
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -131,10 +134,37 @@ def retarget_dir(
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Every take of ``in_dir``; ``take_specs`` (take → specs, from each log's own manifest) before ``specs``;
     the takes on the executor ``workers`` (a number: a local pool of that many processes)."""
+    run = retarget_takes(in_dir, specs, params, progress, workers, take_specs)
+    return run.subjects, run.joints
+
+
+@dataclass(frozen=True)
+class RetargetRun:
+    """The takes retargeted (their subjects and joints), each take's input digest, and the takes kept."""
+
+    subjects: pd.DataFrame
+    joints: pd.DataFrame
+    digests: dict[str, str]
+    kept: set[str]
+
+
+def retarget_takes(
+    in_dir: Path,
+    specs: dict[str, SubjectSpec],
+    params: RetargetParams,
+    progress: bool = True,
+    workers: int | Executor = 1,
+    take_specs: dict[str, dict[str, SubjectSpec]] | None = None,
+    current: Callable[[dict[str, str]], set[str]] | None = None,
+) -> RetargetRun:
+    """As :func:`retarget_dir`; ``current`` (each take's digest of its markers, bodies, static trials and
+    subject specs → the takes whose published tables are current) names the takes not retargeted again."""
+    import hashlib
+
     import pandas as pd
     from tqdm import tqdm
 
-    from pipeline.io.store import read_table
+    from pipeline.io.store import combine_digests, partition_digests, read_table
     from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS, retarget_take
 
     markers = read_table(in_dir / "markers.parquet", contract="markers").to_pandas()
@@ -150,13 +180,21 @@ def retarget_dir(
     )
     takes = sorted(set(markers["take"]) | set(bodies["take"]))
     subjects, joints = [], []
-    bar = tqdm(total=len(takes), desc="retarget", unit="take", file=sys.stderr, disable=not progress)
-    tasks = []
+    tasks, spec_digests = [], {}
     for take in takes:
         m, b = markers[markers["take"] == take], bodies[bodies["take"] == take]
         own = (take_specs or {}).get(take, specs)
         here = {k: v for k, v in own.items() if k in set(m["subject"]) | set(b["subject"])}
         tasks.append((m, b, here, params, static[static["take"] == take]))
+        spec_digests[str(take)] = hashlib.sha256(repr(sorted(here.items())).encode()).hexdigest()
+    digests, kept = {}, set()
+    if current is not None:
+        digests = combine_digests(
+            *(partition_digests(t, t["take"].astype(str)) for t in (markers, bodies, static)), spec_digests
+        )
+        kept = current(digests)
+        takes, tasks = [t for t in takes if str(t) not in kept], [x for t, x in zip(takes, tasks) if str(t) not in kept]
+    bar = tqdm(total=len(takes), desc="retarget", unit="take", file=sys.stderr, disable=not progress)
     executor = workers if isinstance(workers, Executor) else Executor(workers=int(workers))
     if executor.executor == "dask" or (executor.workers > 1 and len(tasks) > 1):
         for s, j in parallel_map(_retarget_one, [(t,) for t in tasks], executor):  # in take order
@@ -174,9 +212,11 @@ def retarget_dir(
     bar.close()
     subjects_df = pd.concat(subjects, ignore_index=True) if subjects else pd.DataFrame(columns=SUBJECT_COLUMNS)
     joints_df = pd.concat(joints, ignore_index=True) if joints else pd.DataFrame(columns=JOINTS_TABLE_COLUMNS)
-    return (
+    return RetargetRun(
         subjects_df.sort_values(["take", "subject"], ignore_index=True),
         joints_df.sort_values(["take", "subject", "frame"], ignore_index=True),
+        digests,
+        kept,
     )
 
 
@@ -209,14 +249,19 @@ def write_outputs(
     params: dict,
     inputs: list[Path],
     partitioned: bool = False,
+    digests: dict[str, str] | None = None,
+    kept: set[str] | None = None,
 ) -> list[Path]:
     """Write subjects.parquet and joints.parquet into ``out_dir``, both or neither (``partitioned``: each a
-    dataset by take)."""
-    from pipeline.io.store import publish
+    dataset by take, recording each take's input ``digests``, the published takes ``kept`` left as they are)."""
+    from pipeline.io.store import publish, publishing
 
     tables = {"subjects": subjects, "joints": joints}
-    by = {"subjects": "take", "joints": "take"}
-    return publish(out_dir, tables, params=params, inputs=inputs, partitioned=partitioned, by=by)
+    if not partitioned or digests is None:
+        by = {"subjects": "take", "joints": "take"}
+        return publish(out_dir, tables, params=params, inputs=inputs, partitioned=partitioned, by=by)
+    with publishing(out_dir, params, inputs, partitioned=True) as pub:
+        return [out_dir / pub.dataset(n, t, digests=digests, keep=kept or set()).name for n, t in tables.items()]
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -269,21 +314,41 @@ def run(args: argparse.Namespace) -> int:
     )
     section = params_from_args(args, DEFAULTS, "retarget")
     params = retarget_params(section)
-    subjects, joints = retarget_dir(
+    record = {"params": params.as_dict(), "subjects": {k: repr(v) for k, v in specs.items()}}
+
+    def current(digests: dict[str, str]) -> set[str]:  # the takes both of whose published partitions stay
+        from pipeline.io.store import current_partitions
+
+        joints_kept = current_partitions(args.output / "joints.parquet", "joints", record, digests)
+        return joints_kept & current_partitions(args.output / "subjects.parquet", "subjects", record, digests)
+
+    run = retarget_takes(
         args.input,
         specs,
         params,
         progress=not args.quiet,
         workers=Executor.from_params(section),
         take_specs=per_take,
+        current=current if section["partitioned"] else None,
     )
+    subjects, joints = run.subjects, run.joints
     inputs = [
         p
         for p in (markers_path, args.input / "bodies.parquet", args.input / "static_markers.parquet", args.manifest)
         if p and Path(p).exists()
     ]
-    record = {"params": params.as_dict(), "subjects": {k: repr(v) for k, v in specs.items()}}
-    write_outputs(subjects, joints, args.output, params=record, inputs=inputs, partitioned=section["partitioned"])
+    write_outputs(
+        subjects,
+        joints,
+        args.output,
+        params=record,
+        inputs=inputs,
+        partitioned=section["partitioned"],
+        digests=run.digests if section["partitioned"] else None,
+        kept=run.kept,
+    )
+    if run.kept:
+        print(f"  {len(run.kept)} takes kept as they were: their inputs did not change", file=sys.stderr)
     for line in summary_lines(subjects):
         print(line, file=sys.stderr)
     print(
