@@ -225,6 +225,9 @@ def bench_layout(tmp: Path, n_demos: int, k: int, local: Executor, t_single: flo
             f"  read one take ({rows} rows) {how:14s} {seconds:6.2f} s, peak {peak:5.0f} MB "
             f"({peak - base:+5.0f} MB over the {base:.0f} MB of a process that only imports the store)"
         )
+    # nothing changed: the rerun's fixed cost (reading and hashing the inputs, the pool, the viewed demos)
+    t_same, _ = _timed(lambda: sample(*paths, tmp / "partitioned", params, False))
+    print(f"  rerun with nothing changed: {t_same:.1f} s ({t_same / t_part:.2f}× the full run)")
     # one take's demonstrations change (a re-cut reach): the rerun samples that take alone
     demos = pq.read_table(paths[0]).to_pandas()
     one = demos["reach_id"].isin(
