@@ -5,7 +5,7 @@
 # stage and the ones after it.
 # Where the parallel stages (retarget, sample, learn, evaluate) run their tasks (README "On a cluster"); a
 # stage's own section or its `--set executor=...` overrides it. executor and scheduler are not DVC parameters
-# (the tables are the same); partitioned is one of the stages whose outputs it lays out.
+# (the tables are the same); partitioned is one of retarget, segment, sample and evaluate, whose outputs it lays out.
 parallel:
   executor: local          # local: a pool of each stage's `workers` processes; dask: a dask.distributed cluster
   scheduler: ""            # dask: the scheduler's address (tcp://HOST:8786); empty: a LocalCluster of `workers`
