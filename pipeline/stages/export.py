@@ -27,7 +27,7 @@ def export(
     from pipeline.errors import InputError
     from pipeline.human.body import DEFAULT_BODY
     from pipeline.human.urdf import to_urdf
-    from pipeline.io.store import publish, read_json, read_sha256, read_table
+    from pipeline.io.store import is_dataset, publish, read_json, read_sha256, read_table
 
     weights_path = learn_dir / "weights.parquet"
     if not weights_path.exists():
@@ -46,7 +46,7 @@ def export(
         inputs.append(metrics_path)
     body = DEFAULT_BODY
     if subjects is not None:
-        subjects_path = subjects / "subjects.parquet" if subjects.is_dir() else subjects
+        subjects_path = subjects / "subjects.parquet" if subjects.is_dir() and not is_dataset(subjects) else subjects
         table = read_table(subjects_path, contract="subjects").to_pydict()
         body = subject_body(table, subject, take, str(subjects_path))
         inputs.append(subjects_path)
