@@ -217,6 +217,22 @@ def bench_layout(tmp: Path, n_demos: int, k: int, local: Executor, t_single: flo
         f"takes {t_part:.1f} s ({t_part / t_single:.2f}×); {single.stat().st_size / 2**20:.0f} MB against "
         f"{size / 2**20:.0f} MB; the same table read back: {same}"
     )
+    # the layout's own cost, without the sampling: the same table published each way, alternately, 3 times
+    table, spent = store.read_table(single), {False: [], True: []}
+
+    def publish(partitioned: bool) -> None:
+        by = {"features": "take"}
+        out = tmp / f"write_{partitioned}"
+        store.publish(out, {"features": table}, params=params, inputs=[], partitioned=partitioned, by=by)
+
+    for _ in range(3):
+        for partitioned in (False, True):
+            spent[partitioned].append(_timed(lambda p=partitioned: publish(p))[0])
+    one_file, by_take = min(spent[False]), min(spent[True])
+    print(
+        f"  publishing the table alone (best of 3): one file {one_file:.2f} s, by take {by_take:.2f} s "
+        f"({by_take / one_file:.2f}×)"
+    )
     take = store.dataset_partitions(dataset)[len(store.dataset_partitions(dataset)) // 2]
     _, base, _ = _read_one_take("import_only", single, take)
     for how, path in (("store_file", single), ("pushdown_file", single), ("store_dataset", dataset)):
