@@ -448,13 +448,12 @@ class Publication:
         if by not in schema.names:
             raise ContractError(f"{path}: table {contract!r} has no partition column {by!r}")
         stored = pa.schema([f for f in schema if f.name != by])
+        base = _provenance(contract, None, self.params, self.inputs)
         writers: dict = {}
 
         def writer(value) -> pq.ParquetWriter:
             if value not in writers:
-                meta = _partition_provenance(
-                    contract, None, self.params, self.inputs, by, value, schema.get_field_index(by), digests
-                )
+                meta = _partition_provenance(base, by, value, schema.get_field_index(by), digests)
                 folder = path / _partition_dir(by, value)
                 folder.mkdir(parents=True, exist_ok=True)
                 writers[value] = pq.ParquetWriter(folder / _PART_FILE, _with_provenance(stored, meta))
@@ -591,16 +590,11 @@ def code_sha256() -> str:
 
 
 def _partition_provenance(
-    contract: str,
-    version: str | None,
-    params: dict,
-    inputs: list,
-    by: str,
-    value: str,
-    index: int | None,
-    digests: Mapping[str, str] | None,
+    base: bytes, by: str, value: str, index: int | None, digests: Mapping[str, str] | None
 ) -> bytes:
-    meta = json.loads(_provenance(contract, version, params, inputs))
+    """A partition's provenance: the dataset's (``base``, :func:`_provenance`, made once: it loads the
+    contract) with the partition's value, its column's index, and its input digest."""
+    meta = json.loads(base)
     meta["partition"], meta["partition_index"] = {by: value}, index
     if digests is not None:
         meta["partition_inputs"], meta["code_sha256"] = digests.get(str(value)), code_sha256()
@@ -635,13 +629,13 @@ def write_dataset(
         column, index = pa.array(np.asarray(values).astype(str), pa.string()), None
         if len(column) != table.num_rows:
             raise ValueError(f"{path}: {len(column)} partition values for {table.num_rows} rows")
-    inputs = list(inputs)
+    base = _provenance(contract, version, params, list(inputs))
     path.mkdir(parents=True, exist_ok=True)
     for value in sorted(set(column.to_pylist()), key=str):
         part = table.filter(pa.compute.equal(column, value))
         if index is not None:
             part = part.drop_columns([by])
-        meta = _partition_provenance(contract, version, params, inputs, by, value, index, digests)
+        meta = _partition_provenance(base, by, value, index, digests)
         part = part.replace_schema_metadata(_with_provenance(part.schema, meta).metadata)
         folder = path / _partition_dir(by, value)
         folder.mkdir(exist_ok=True)
