@@ -363,14 +363,7 @@ stages:
       - pipeline/io/yaml_safe.py
       - pipeline/parallel.py
       - pipeline/planning
-      - pipeline/prediction/__init__.py
-      - pipeline/prediction/extrapolation.py
-      - pipeline/prediction/figure.py
-      - pipeline/prediction/forecast.py
-      - pipeline/prediction/methods.py
-      - pipeline/prediction/receding.py
-      - pipeline/prediction/scoring.py
-      - pipeline/prediction/summary.py
+      - pipeline/prediction
       - pipeline/retarget/__init__.py
       - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py

@@ -126,6 +126,19 @@ def configure(parser: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--window", type=int, default=40, help="prefix waypoints the junction state is fitted to (default 40)"
     )
+    g.add_argument(
+        "--every-s",
+        type=float,
+        default=0.1,
+        help="stream the inference as predict does: an update every EVERY_S s of the reach, each warm-started from "
+        "the previous one (0: infer each fraction afresh; default 0.1)",
+    )
+    g.add_argument(
+        "--warm-iterations",
+        type=int,
+        default=5,
+        help="polish iterations of a warm-started update (default 5; the first update uses --iterations)",
+    )
     g.add_argument("--workers", type=int, default=1, help="processes sharing the reaches (default 1)")
     g.set_defaults(_experiment=_run_goals)
     c = sub.add_parser("curve", help="learning curve: held-out DTW against training reaches, leave one person out")
@@ -472,6 +485,8 @@ def _run_goals(args: argparse.Namespace) -> int:
         raise InputError("--iterations and --calibration must be ≥ 0")
     if args.window < 3 or args.workers < 1:
         raise InputError("--window must be ≥ 3 and --workers ≥ 1")
+    if not args.every_s >= 0 or args.warm_iterations < 0:
+        raise InputError("--every-s and --warm-iterations must be ≥ 0")
     if (args.learn_dir is None) == (args.by_person is None):
         raise InputError("experiment goals: give LEARN_DIR or --by-person SAMPLE_DIR (one of them)")
     paths = {n: args.segment_dir / f"{n}.parquet" for n in ("demos", "contexts", "reaches")}
@@ -532,6 +547,8 @@ def _run_goals(args: argparse.Namespace) -> int:
             iterations=args.iterations,
             calibration=args.calibration,
             window=args.window,
+            every_s=args.every_s,
+            warm_iterations=args.warm_iterations,
             workers=args.workers,
             sources=sources,
             progress=bar.update,
@@ -555,6 +572,8 @@ def _run_goals(args: argparse.Namespace) -> int:
         "iterations": args.iterations,
         "calibration": args.calibration,
         "window": args.window,
+        "every_s": args.every_s,
+        "warm_iterations": args.warm_iterations,
     }
     costs_frame = pd.concat(
         [

@@ -129,9 +129,15 @@ def infer_reach(
     fractions: tuple[float, ...],
     iterations: int,
     window: int = 40,
+    every_s: float = 0.0,
+    warm_iterations: int = 5,
 ) -> list[dict]:
     """Rows (one per fraction and candidate) of one reach ``q`` (N, 15): the regret of the learned cost, the
-    direction baselines' cosines and the seconds each inference took (V_g(ξ_0), computed once, apart)."""
+    direction baselines' cosines and the seconds each inference took (V_g(ξ_0), computed once, apart).
+    With ``every_s`` > 0 the inference streams as in ``predict``: an update every ``every_s`` s of the reach
+    (and at each fraction), each warm-started from the previous one and polished ``warm_iterations`` times
+    (the first from the quintic, ``iterations`` times); ``infer_s`` is then the median seconds of an update up
+    to that fraction. With 0, each fraction is inferred afresh, ``iterations`` times."""
     from pipeline.prediction.goal import (
         direction_scores,
         goal_configurations,
@@ -140,6 +146,7 @@ def infer_reach(
         infer_goal,
         start_values,
     )
+    from pipeline.prediction.receding import prediction_waypoints
 
     n = len(q)
     held = held_in(q)
@@ -148,14 +155,30 @@ def infer_reach(
     v0 = start_values(q[0], goals, n, w, ctx, dt, held, iterations)
     start_s = time.perf_counter() - t0
     hand = hand_path(q, ctx.active_body)
+    at = {f: int(round(f * (n - 1))) for f in fractions}
+    results, update_s = {}, {}
+    if every_s > 0:
+        last, warm = max(at.values()), None
+        schedule = sorted({int(i) for i in prediction_waypoints(n, dt, every_s) if i <= last} | set(at.values()))
+        for t in schedule:
+            t0 = time.perf_counter()
+            result = infer_goal(
+                q[: t + 1], goals, n, w, ctx, dt, iterations=iterations if warm is None else warm_iterations,
+                v_start=v0, held=held, window=window, warm=warm,
+            )  # fmt: skip
+            update_s[t], results[t], warm = time.perf_counter() - t0, result, result.completions
+    else:
+        for t in sorted(set(at.values())):
+            t0 = time.perf_counter()
+            results[t] = infer_goal(
+                q[: t + 1], goals, n, w, ctx, dt, iterations=iterations, v_start=v0, held=held, window=window
+            )
+            update_s[t] = time.perf_counter() - t0
     rows = []
     for f in fractions:
-        t = int(round(f * (n - 1)))
-        t0 = time.perf_counter()
-        result = infer_goal(
-            q[: t + 1], goals, n, w, ctx, dt, iterations=iterations, v_start=v0, held=held, window=window
-        )
-        seconds = time.perf_counter() - t0
+        t = at[f]
+        result = results[t]
+        seconds = float(np.median([s for u, s in update_s.items() if u <= t]))
         displacement = direction_scores(hand[: t + 1], candidates.targets)
         velocity = direction_scores(hand[: t + 1], candidates.targets, velocity=True)
         for g, name in enumerate(candidates.names):
@@ -246,6 +269,8 @@ def goal_experiment(
     iterations: int = 50,
     calibration: int = 8,
     window: int = 40,
+    every_s: float = 0.0,
+    warm_iterations: int = 5,
     workers: int = 1,
     sources: tuple[str, str, str] = ("demos", "contexts", "reaches"),
     progress: Callable[[int], None] | None = None,
@@ -254,7 +279,8 @@ def goal_experiment(
     reach ids (the others are its training reaches), or person → the cost learned without them (``fold_costs``;
     each person's reaches are held out, up to ``calibration`` of the others' are its training rows). The
     temperature of each fold is fitted on its training rows only; candidates as the module says. ``workers``
-    processes share the reaches (the result does not depend on how many)."""
+    processes share the reaches (the result does not depend on how many); ``every_s``, ``warm_iterations``: the
+    streaming inference of ``infer_reach`` (0: each fraction afresh)."""
     from pipeline.prediction.goal import goal_posterior, hand_path
     from pipeline.segment.context_table import context_objects, contexts_by_demo
     from pipeline.segment.tables import demo_arrays
@@ -320,7 +346,9 @@ def goal_experiment(
                 # a reach's own end is never its candidate: the training reaches of the fold exclude it
                 mirrored = bool(rows_by_demo.loc[demo_id, "mirrored"])
                 cand = end_candidates(start, task, mirrored, train_ends[train_ends["reach_id"] != r])
-            jobs.append((q[i], float(dt[i]), ctx[demo_id], cand, w, fractions, iterations, window))
+            jobs.append(
+                (q[i], float(dt[i]), ctx[demo_id], cand, w, fractions, iterations, window, every_s, warm_iterations)
+            )
             meta.append(
                 {"reach_id": r, "demo_id": demo_id, "take": str(info.loc[r, "take"]), "person": str(person.get(r))}
                 | {"fold": fold, "role": role}

@@ -20,6 +20,12 @@ The completion runs on the reach's time grid to its last waypoint (the reach's d
 STOMP's smooth coordinates) from the quintic that leaves the junction state and stops at the goal;
 ``iterations=0`` keeps the quintic (a cheap upper bound on V_g).
 
+Streaming, as ``predict`` replans every 0.1 s: the completions of the previous update are the warm start of
+the next (``warm_completion``: the old completion from the new ξ_t on, corrected by the quintic that takes the
+old state there to the new junction state and fades to nothing at the goal), and a few polish iterations
+(``WARM_ITERATIONS``) take it back to the optimum, which moves little in 0.1 s. V_g(ξ_0) depends on the start
+and the goals alone: it is computed once per reach (``start_values``).
+
 The baseline (``direction_scores``) picks the goal whose direction from the start best matches the hand's
 displacement so far (cosine), or, with ``velocity``, whose direction from the hand now best matches its
 velocity.
@@ -46,6 +52,8 @@ _JUNCTION = 3
 #: measured joints carry ~1° of noise, and the jerk and acceleration costs of a shorter fit's junction swamp
 #: the goal's signal
 WINDOW = 40
+#: polish iterations of a warm-started update (``warm_completion``); chosen on a second synthetic set
+WARM_ITERATIONS = 5
 
 
 @dataclass(frozen=True)
@@ -109,6 +117,24 @@ def quintic_completion(x0: np.ndarray, rate: np.ndarray, q_goal: np.ndarray, n: 
     return x0 + v * s + 0.5 * a * s**2 + c3 * s**3 + c4 * s**4 + c5 * s**5
 
 
+def warm_completion(previous: np.ndarray, x0: np.ndarray, rate: np.ndarray, n: int, dt: float) -> np.ndarray:
+    """The warm start ``(n, 15)`` of a completion from the junction state ``x0`` (15,), ``rate`` (2, 15) from a
+    ``previous`` completion ``(m >= n, 15)`` to the same goal: its last n waypoints plus the quintic that takes
+    their first waypoint's position, velocity and acceleration (one-sided differences) to the new state's and
+    fades to zero, at rest, at the goal (the completion is linear in its boundary state)."""
+    previous = np.asarray(previous, dtype=float)
+    if len(previous) < n:
+        raise ValueError(f"a warm start of {len(previous)} waypoints cannot cover a completion of {n}")
+    part = previous[len(previous) - n :]
+    if n < 4:
+        return np.concatenate([x0[None], part[1:]])
+    # one-sided second-order differences: the derivatives at the first waypoint, as ``rate`` is
+    old = np.stack(
+        [(-3 * part[0] + 4 * part[1] - part[2]) / (2 * dt), (2 * part[0] - 5 * part[1] + 4 * part[2] - part[3]) / dt**2]
+    )
+    return part + quintic_completion(x0 - part[0], rate - old, np.zeros_like(x0), n, dt)
+
+
 def cost_to_go(
     prefix: np.ndarray,
     q_goal: np.ndarray,
@@ -119,11 +145,14 @@ def cost_to_go(
     held: np.ndarray | None = None,
     iterations: int = 50,
     window: int = WINDOW,
+    warm: np.ndarray | None = None,
 ) -> tuple[float, np.ndarray]:
     """V_g(ξ_t) and ξ*_t→g ``(N − t, 15)``: the completion of the observed ``prefix`` (t + 1, 15) to ``q_goal``
     on a reach of ``n_total`` waypoints every ``dt`` s that minimises the cost under the weights ``w`` (34,)
     on the features in their own units (w_f / n_f), leaving the ``junction`` state, the ``held`` joints fixed;
-    V_g sums the per-waypoint costs that the completion changes (from ξ_t − 1 on)."""
+    V_g sums the per-waypoint costs that the completion changes (from ξ_t − 1 on). ``warm``: a completion to
+    the same goal from an earlier update (``warm_completion``), polished ``iterations`` times instead of the
+    quintic."""
     prefix = np.asarray(prefix, dtype=float)
     held = held_in(prefix) if held is None else np.asarray(held, dtype=bool)
     n = n_total - len(prefix) + 1
@@ -132,7 +161,9 @@ def cost_to_go(
     history, x0, rate = junction(prefix, dt, window)
     history[:, held], x0 = prefix[-1, held], np.where(held, prefix[-1], x0)
     rate[:, held] = 0.0
-    guess = quintic_completion(x0, rate, np.where(held, prefix[-1], q_goal), n, dt)
+    goal = np.where(held, prefix[-1], q_goal)
+    guess = quintic_completion(x0, rate, goal, n, dt) if warm is None else warm_completion(warm, x0, rate, n, dt)
+    guess[:, held], guess[-1] = prefix[-1, held], goal
     rate_fn = waypoint_cost(w, ctx, dt)
     k = len(history)
 
@@ -164,6 +195,7 @@ def infer_goal(
     v_start: np.ndarray | None = None,
     held: np.ndarray | None = None,
     window: int = WINDOW,
+    warm: np.ndarray | None = None,
 ) -> GoalInference:
     """P(g | ξ_0→t) over the goal configurations ``goals`` (G, 15) from the observed ``prefix`` (t + 1, 15)
         of a reach of ``n_total`` waypoints every ``dt`` s, under the learned cost with weights ``w`` (34,) in
@@ -171,7 +203,10 @@ def infer_goal(
         default; ``v_start`` (G,): V_g(ξ_0) if already known (it depends on the start alone: compute it once
         per reach with ``start_values``); ``held`` (15,): the joints no completion moves (default ``held_in(prefix)``;
     a joint the prefix has not moved yet may still move, so pass what the tracking says: the pelvis and the
-    segments without markers); ``window``: the prefix waypoints the junction state is fitted to. Returns the posterior, its argmax, the regrets and the completions.
+    segments without markers); ``window``: the prefix waypoints the junction state is fitted to; ``warm``: the
+    ``completions`` of an earlier update of the same reach ``(G, m, 15)``, each polished ``iterations`` times
+    from there (``WARM_ITERATIONS`` suffice every 0.1 s). Returns the posterior, its argmax, the regrets and
+    the completions.
 
         >>> import numpy as np
         >>> from pipeline import Cost
@@ -189,7 +224,10 @@ def infer_goal(
     held = held_in(prefix) if held is None else np.asarray(held, dtype=bool)
     if v_start is None:
         v_start = start_values(prefix[0], goals, n_total, w, ctx, dt, held, iterations)
-    out = [cost_to_go(prefix, g, n_total, w, ctx, dt, held, iterations, window) for g in goals]
+    warm = [None] * len(goals) if warm is None else list(warm)
+    if len(warm) != len(goals):
+        raise ValueError(f"{len(warm)} warm completions for {len(goals)} goals")
+    out = [cost_to_go(prefix, g, n_total, w, ctx, dt, held, iterations, window, x) for g, x in zip(goals, warm)]
     regret = np.array([v for v, _ in out]) - np.asarray(v_start, dtype=float)
     posterior = goal_posterior(regret, temperature, prior)
     return GoalInference(posterior, int(np.argmax(posterior)), regret, np.array([x for _, x in out]))
@@ -255,4 +293,6 @@ __all__ = [
     "junction",
     "start_values",
     "quintic_completion",
+    "warm_completion",
+    "WARM_ITERATIONS",
 ]

@@ -35,6 +35,23 @@ def medians_at(table: pd.DataFrame, columns: list[str], methods: list[str], frac
     return out
 
 
+def goal_accuracy_at(table: pd.DataFrame, fractions=FRACTIONS) -> dict:
+    """{fraction label: {"accuracy": share of reaches whose planned ``goal`` is ``goal_true``, "mean_probability":
+    mean posterior of the planned goal, "mean_probability_true": of the true goal (calibration: near the
+    accuracy when the posterior is), "reaches"}} of the learned cost's rows nearest each fraction."""
+    out = {}
+    for f in fractions:
+        rows = at_fraction(table[table["method"] == "learned"], f)
+        right = rows["goal"] == rows["goal_true"]
+        out[f"{round(100 * f)}%"] = {
+            "reaches": len(rows),
+            "accuracy": float(right.mean()),
+            "mean_probability": float(rows["goal_probability"].mean()),
+            "mean_probability_true": float(rows["goal_probability_true"].mean()),
+        }
+    return out
+
+
 def binned(table: pd.DataFrame, column: str, n_bins: int = 10) -> pd.DataFrame:
     """Median of ``column`` per method and observed-fraction bin (bin centres as the index), for the plot."""
     edges = np.linspace(0.0, 1.0, n_bins + 1)
@@ -43,4 +60,4 @@ def binned(table: pd.DataFrame, column: str, n_bins: int = 10) -> pd.DataFrame:
     return table.assign(fraction=centre[which]).groupby(["fraction", "method"])[column].median().unstack("method")
 
 
-__all__ = ["FRACTIONS", "at_fraction", "binned", "medians_at"]
+__all__ = ["FRACTIONS", "at_fraction", "binned", "goal_accuracy_at", "medians_at"]

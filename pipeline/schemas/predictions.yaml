@@ -1,6 +1,6 @@
 # Contract of the `predictions` table (written by `mocap-ioc predict`).
 name: predictions
-version: "1"
+version: "2"
 row: one prediction of the rest of a held-out reach, by one method, at one prediction time
 sorted_by: [demo_id, i_observed, method]
 frame: "the active person's model world (mirrored y -> -y for a left-arm reach), as demos"
@@ -17,3 +17,7 @@ fields:
   - {name: wrist_0.25s_m, type: double, unit: m, meaning: "predicted against actual wrist 0.25 s after the prediction; NaN past the reach's end"}
   - {name: wrist_0.5s_m, type: double, unit: m, meaning: "the same 0.5 s ahead"}
   - {name: wrist_1s_m, type: double, unit: m, meaning: "the same 1 s ahead"}
+  - {name: goal, type: string, unit: null, meaning: "the goal planned to: with predict.goal=inferred the candidate (context object) of highest posterior at this prediction time; empty when the goal is known (the demonstrated end)"}
+  - {name: goal_probability, type: double, unit: null, meaning: "its posterior probability P(g | observed prefix) under the learned cost (1 when known)"}
+  - {name: goal_true, type: string, unit: null, meaning: "the reach's object (reaches.object; empty if none)"}
+  - {name: goal_probability_true, type: double, unit: null, meaning: "the posterior probability of goal_true (1 when the goal is known; 0 if it is no candidate)"}

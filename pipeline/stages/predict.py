@@ -4,7 +4,9 @@ For every held-out reach (``learn_metrics.json``, as ``evaluate``), at every ``e
 the rest of the reach is predicted from the state the observed prefix has reached (position and velocity,
 ``pipeline.prediction.receding``) to the reach's demonstrated end (the goal known) by the learned cost, the
 weight baselines of ``evaluate`` replanned the same way, constant-velocity extrapolation and minimum jerk to
-the goal (``pipeline.prediction.forecast``). Outputs: ``predictions.parquet`` (one row per reach, prediction
+the goal (``pipeline.prediction.forecast``). With ``goal: inferred`` the goal of every replan is instead the
+most probable of the reach's context objects under the learned cost (``pipeline.prediction.goal``), and the
+rows record it, its probability and the true object's. Outputs: ``predictions.parquet`` (one row per reach, prediction
 time and method: DTW, wrist errors at +0.25/+0.5/+1 s), ``prediction_paths.parquet`` (the predicted joint
 paths), ``predict_metrics.json`` (medians per method at 25/50/75 % of the reach observed),
 ``predict_plot.csv`` and ``predict.png`` (error against the fraction observed), ``predictions.mcap`` (the
@@ -38,8 +40,8 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
     from pipeline.prediction.figure import prediction_figure
     from pipeline.prediction.forecast import forecast_reaches
     from pipeline.prediction.scoring import HORIZONS_S, horizon_column
-    from pipeline.prediction.summary import binned, medians_at
-    from pipeline.segment.context_table import contexts_by_demo
+    from pipeline.prediction.summary import binned, goal_accuracy_at, medians_at
+    from pipeline.segment.context_table import context_objects, contexts_by_demo
     from pipeline.segment.tables import demo_arrays
 
     demos_path, contexts_path = segment_dir / "demos.parquet", segment_dir / "contexts.parquet"
@@ -65,6 +67,18 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
     keep = [i for i, d in enumerate(ids) if ctx.get(int(d)) is not None][: int(params["max_reaches"])]
     weights = read_table(weights_path, contract="weights").to_pandas().set_index("feature").loc[list(FEATURE_NAMES)]
     methods = _methods(params["methods"])
+    objects = reaches["object"] if "object" in reaches else pd.Series("", index=reaches.index)
+    object_of = dict(zip(reaches["reach_id"].astype(int), objects.fillna("").astype(str)))
+    candidates = None
+    if params["goal"] == "inferred":
+        rows_of = contexts.set_index("demo_id")
+        candidates = [context_objects(rows_of.loc[int(ids[i])].to_dict()) for i in keep]
+        for i, (names, _) in zip(keep, candidates):
+            if len(names) < 1:
+                raise InputError(
+                    f"{contexts_path}: demo {int(ids[i])} has no objects: predict.goal=inferred needs candidate "
+                    "goals (the context's objects); use goal=known"
+                )
 
     bar = tqdm(total=len(keep), desc="predict", unit="reach", file=sys.stderr, disable=not progress)
     result = forecast_reaches(
@@ -79,24 +93,33 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
         weights["normaliser"].to_numpy(dtype=float),
         {**params, "methods": methods},
         progress=bar.update,
+        candidates=candidates,
     )
     bar.close()
     table = pd.DataFrame(result.rows)
+    table["goal_true"] = table["reach_id"].map(object_of).fillna("")
+    table["goal_probability_true"] = [
+        result.posteriors[(d, i)].get(g, 0.0) if (d, i) in result.posteriors else 1.0
+        for d, i, g in zip(table["demo_id"], table["i_observed"], table["goal_true"])
+    ]
     columns = ["dtw_m", *(horizon_column(h) for h in HORIZONS_S)]
     at = medians_at(table, columns, methods)
     metrics = {
         "reaches": len(keep),
         "predictions": int((table["method"] == "learned").sum()),
         "methods": methods,
+        "goal": params["goal"],
         "median_at_observed": at,
         "learned_beats_every_baseline_at_50%": bool(
             all(at["50%"]["learned"]["dtw_m"] < at["50%"][m]["dtw_m"] for m in methods if m != "learned")
         ),
     }
+    if params["goal"] == "inferred":
+        metrics["goal_at_observed"] = goal_accuracy_at(table)
     plot = binned(table, "dtw_m")
     figure = prediction_figure(
         {"joint-centre DTW": plot, "wrist error at +0.5 s": binned(table, horizon_column(0.5))},
-        title=f"predict: {len(keep)} held-out reaches, replanned every {params['every_s']:g} s (goal known)",
+        title=f"predict: {len(keep)} held-out reaches, replanned every {params['every_s']:g} s (goal {params['goal']})",
     )
     png = io.BytesIO()
     figure.savefig(png, format="png", dpi=110)
@@ -175,4 +198,11 @@ def run(args: argparse.Namespace) -> int:
         + ", ".join(f"{k} {v['dtw_m']:.4f}" for k, v in at.items())
         + f"; learned beats every baseline: {m['learned_beats_every_baseline_at_50%']}"
     )
+    if "goal_at_observed" in m:
+        print(
+            "predict: inferred goal right at 25/50/75 % observed: "
+            + ", ".join(f"{v['accuracy']:.2f}" for v in m["goal_at_observed"].values())
+            + "; mean probability of the true goal: "
+            + ", ".join(f"{v['mean_probability_true']:.2f}" for v in m["goal_at_observed"].values())
+        )
     return 0
