@@ -384,7 +384,8 @@ def _argmax_is_true(rows: pd.DataFrame, column: str) -> bool:
 
 def summarise_goals(table: pd.DataFrame) -> pd.DataFrame:
     """Per role (with one cost also ``all``: every reach), fraction and method: reaches, accuracy (the argmax is the true goal), chance (mean 1/G) and,
-    for the learned cost, the mean log posterior of the true goal and the median seconds of one inference."""
+    for the learned cost, the mean log posterior and mean posterior of the true goal and the median seconds of
+    one inference."""
     out = []
     groups = list(table.groupby(["role", "fraction"], sort=True))
     if "fold" in table and set(table["fold"]) == {"all"} and table["role"].nunique() > 1:
@@ -411,6 +412,8 @@ def summarise_goals(table: pd.DataFrame) -> pd.DataFrame:
             }
             if method == "learned_cost":
                 row["mean_log_p_true"] = float(np.log(np.maximum(g.loc[g["true_goal"], "posterior"], 1e-300)).mean())
+                # calibration: equal to the accuracy on average when the posterior is calibrated
+                row["mean_p_true"] = float(g.loc[g["true_goal"], "posterior"].mean())
                 row["median_infer_s"] = float(per["infer_s"].first().median())
             out.append(row)
     return pd.DataFrame(out)
