@@ -95,6 +95,6 @@ predict:
   polish_iterations: 5     # (benchmarks/bench_replan.py); 10 predicted a little better (0.28 cm) but took ~120 ms
   max_reaches: 50          # evaluated reaches predicted at most
   goal: known              # known: the demonstrated end; inferred: the MAP goal among the context's objects
-  goal_temperature: 1.0    # T of P(g) ∝ exp(-regret_g / T) (the probability recorded; the MAP does not depend on it)
+  goal_temperature: 6.3    # T of P(g) ∝ exp(-regret_g / T), fitted on two synthetic sessions that are not the fixtures
   goal_iterations: 50      # polish iterations of V_g(ξ_0) and of the first update
-  goal_warm_iterations: 5  # of each later update, warm-started from the previous one (benchmarks/bench_goal.py)
+  goal_warm_iterations: 3  # of each later update, warm-started from the previous one (benchmarks/bench_goal.py)

@@ -136,8 +136,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--warm-iterations",
         type=int,
-        default=5,
-        help="polish iterations of a warm-started update (default 5; the first update uses --iterations)",
+        default=3,
+        help="polish iterations of a warm-started update (default 3; the first update uses --iterations)",
     )
     g.add_argument("--workers", type=int, default=1, help="processes sharing the reaches (default 1)")
     g.set_defaults(_experiment=_run_goals)

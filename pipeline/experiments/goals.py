@@ -130,7 +130,7 @@ def infer_reach(
     iterations: int,
     window: int = 40,
     every_s: float = 0.0,
-    warm_iterations: int = 5,
+    warm_iterations: int = 3,
 ) -> list[dict]:
     """Rows (one per fraction and candidate) of one reach ``q`` (N, 15): the regret of the learned cost, the
     direction baselines' cosines and the seconds each inference took (V_g(ξ_0), computed once, apart).
@@ -270,7 +270,7 @@ def goal_experiment(
     calibration: int = 8,
     window: int = 40,
     every_s: float = 0.0,
-    warm_iterations: int = 5,
+    warm_iterations: int = 3,
     workers: int = 1,
     sources: tuple[str, str, str] = ("demos", "contexts", "reaches"),
     progress: Callable[[int], None] | None = None,

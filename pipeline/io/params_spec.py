@@ -387,9 +387,9 @@ PredictParams = _section_class(
         # the goal each replan plans to: the demonstrated end, or the MAP of the posterior over the context's
         # objects (pipeline.prediction.goal), updated at every replan
         "goal": spec("known", str, choices=("known", "inferred")),
-        "goal_temperature": spec(1.0, float, lo=0, lo_open=True),
+        "goal_temperature": spec(6.3, float, lo=0, lo_open=True),
         "goal_iterations": spec(50, int, lo=0, hi=100_000),
-        "goal_warm_iterations": spec(5, int, lo=0, hi=100_000),
+        "goal_warm_iterations": spec(3, int, lo=0, hi=100_000),
     },
 )
 

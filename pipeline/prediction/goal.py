@@ -50,10 +50,13 @@ _JUNCTION = 3
 #: waypoints of the prefix the junction state is fitted to (40 % of the 100-waypoint demonstrations). Chosen on
 #: six fixture reaches at 50 % observed (windows 5, 10, 20, 40: 4 of 6 right at 40, 3 at 20): the fixtures'
 #: measured joints carry ~1° of noise, and the jerk and acceleration costs of a shorter fit's junction swamp
-#: the goal's signal
+#: the goal's signal. On two synthetic sessions that are not the fixtures (20 reaches, streamed), 40 with 3 warm
+#: iterations and 20 with 5 were right at 50 % on 19 of 20, 40 with 5 on 18; 40 was better at 25 % (0.55, 0.50)
 WINDOW = 40
-#: polish iterations of a warm-started update (``warm_completion``); chosen on a second synthetic set
-WARM_ITERATIONS = 5
+#: polish iterations of a warm-started update (``warm_completion``). Chosen on two synthetic sessions that are
+#: not the fixtures (seeds 3, 4; 20 reaches, the fixtures' learned cost): right at 50 % on 19 of 20 with 3, 18 with
+#: 5 and 18 with 50 fresh iterations per update
+WARM_ITERATIONS = 3
 
 
 @dataclass(frozen=True)
