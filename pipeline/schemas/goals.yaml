@@ -24,5 +24,5 @@ fields:
   - {name: temperature, type: double, unit: null, meaning: "T of the fold, fitted on its training rows (max Σ log P(true goal))"}
   - {name: direction_cosine, type: double, unit: null, meaning: "baseline: cosine between the direction start hand → target and the hand's displacement so far"}
   - {name: velocity_cosine, type: double, unit: null, meaning: "baseline: cosine between the direction hand now → target and the hand's velocity"}
-  - {name: infer_s, type: double, unit: s, meaning: "seconds of this inference (every candidate's cost-to-go from ξ_t)"}
+  - {name: infer_s, type: double, unit: s, meaning: "seconds of one inference (every candidate's cost-to-go from ξ_t): streamed (--every-s > 0), the median over the updates up to this fraction; else this inference's"}
   - {name: start_s, type: double, unit: s, meaning: "seconds of the reach's V_g(ξ_0), once per reach"}
