@@ -23,8 +23,10 @@ STOMP's smooth coordinates) from the quintic that leaves the junction state and 
 Streaming, as ``predict`` replans every 0.1 s: the completions of the previous update are the warm start of
 the next (``warm_completion``: the old completion from the new ξ_t on, corrected by the quintic that takes the
 old state there to the new junction state and fades to nothing at the goal), and a few polish iterations
-(``WARM_ITERATIONS``) take it back to the optimum, which moves little in 0.1 s. V_g(ξ_0) depends on the start
-and the goals alone: it is computed once per reach (``start_values``).
+(``WARM_ITERATIONS``) take it back to the optimum, which moves little in 0.1 s (on the fixtures the answers equal
+the fresh ones; under the real set's wrist-jerk costs the stream stays in a costlier local optimum than the
+quintic's polish finds, README). V_g(ξ_0) depends on the start and the goals alone: it is computed once per reach
+(``start_values``).
 
 The baseline (``direction_scores``) picks the goal whose direction from the start best matches the hand's
 displacement so far (cosine), or, with ``velocity``, whose direction from the hand now best matches its
