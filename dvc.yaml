@@ -226,6 +226,7 @@ stages:
       - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
+      - pipeline/io/lineage.py
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
@@ -296,6 +297,7 @@ stages:
       - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
+      - pipeline/io/lineage.py
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
@@ -356,6 +358,7 @@ stages:
       - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
+      - pipeline/io/lineage.py
       - pipeline/io/msgdefs.py
       - pipeline/io/params_spec.py
       - pipeline/io/prediction_mcap.py

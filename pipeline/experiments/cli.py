@@ -254,6 +254,7 @@ def _run_acceptance(args: argparse.Namespace) -> int:
 def _fold_inputs(segment_dir: Path, sample_dir: Path):
     """The segment tables and the sampled features a leave-one-person-out experiment reads: (paths, the demos,
     contexts and reaches tables, ``features_array``); a missing file is an InputError naming it."""
+    from pipeline.io.lineage import check_made_from
     from pipeline.io.store import read_table
     from pipeline.ioc.sampling import features_array
 
@@ -263,6 +264,7 @@ def _fold_inputs(segment_dir: Path, sample_dir: Path):
         if not path.is_file():
             raise InputError(f"{path}: not found (run `mocap-ioc segment` and `mocap-ioc sample` first)")
     tables = {n: read_table(p).to_pandas() for n, p in paths.items()}
+    check_made_from(paths["features"], [paths["demos"], paths["contexts"]], made="sampled", role="SAMPLE_DIR")
     return paths, tables, features_array(tables.pop("features"), str(paths["features"]))
 
 
@@ -459,6 +461,7 @@ def _run_goals(args: argparse.Namespace) -> int:
     from pipeline.experiments.acceptance import stage_params
     from pipeline.experiments.goals import FoldCost, fold_costs, goal_experiment
     from pipeline.features import FEATURE_NAMES
+    from pipeline.io.lineage import check_made_from
     from pipeline.io.store import publish, read_json, read_table
     from pipeline.ioc.sampling import features_array
 
@@ -489,6 +492,7 @@ def _run_goals(args: argparse.Namespace) -> int:
             raise InputError(f"{features_path}: not found (run `mocap-ioc sample` first)")
         inputs.append(features_path)
         features = features_array(read_table(features_path).to_pandas(), str(features_path))
+        check_made_from(features_path, [paths["demos"], paths["contexts"]], made="sampled", role="SAMPLE_DIR")
         with tqdm(desc="goals: learn", unit="person", file=sys.stderr) as bar:
             costs = fold_costs(
                 tables["demos"],
@@ -503,6 +507,8 @@ def _run_goals(args: argparse.Namespace) -> int:
             )
     elif (args.learn_dir / "goals_costs.csv").is_file():
         costs_path = args.learn_dir / "goals_costs.csv"
+        if (args.learn_dir / "goals.parquet").is_file():  # its provenance says what the costs were learned from
+            check_made_from(args.learn_dir / "goals.parquet", paths.values())
         inputs.append(costs_path)
         costs = _read_fold_costs(costs_path)
     else:
@@ -510,6 +516,7 @@ def _run_goals(args: argparse.Namespace) -> int:
         for p in (weights_path, metrics_path):
             if not p.is_file():
                 raise InputError(f"{p}: not found (LEARN_DIR is a learn output or a goals output with goals_costs.csv)")
+        check_made_from(weights_path, paths.values())
         inputs += [weights_path, metrics_path]
         weights = read_table(weights_path, contract="weights").to_pandas().set_index("feature").loc[list(FEATURE_NAMES)]
         costs = {

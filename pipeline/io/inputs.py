@@ -4,6 +4,10 @@ A per-process registry maps each file read here (or by a reader that calls :func
 reader does) to the sha256 of the bytes read; the store records that hash as the input's provenance, so a
 file replaced during a run is recorded as the bytes the stage used, not as the file found when writing.
 Every failure to read is an InputError naming the file. Light on imports: parameter loading uses it.
+
+Lineage: a table read through the store also leaves here what its own provenance recorded (its inputs and their
+lineage, :func:`input_lineage`), so an output records every file it descends from, not only the ones it read;
+``pipeline.io.lineage`` checks with it that a learn output was learned from the tables given beside it.
 """
 
 from __future__ import annotations
@@ -17,20 +21,27 @@ from pathlib import Path
 from pipeline.errors import InputError
 
 _read_hashes: dict[str, str] = {}
+_read_lineage: dict[str, dict[str, str]] = {}
 
 
 def _key(path: str | os.PathLike) -> str:
     return str(Path(path).resolve())
 
 
-def record_read(path: str | os.PathLike, sha256: str) -> None:
-    """Note that this process read bytes of hash ``sha256`` from ``path`` (readers outside this module call it)."""
+def record_read(path: str | os.PathLike, sha256: str, lineage: dict[str, str] | None = None) -> None:
+    """Note that this process read bytes of hash ``sha256`` from ``path`` (readers outside this module call it),
+    and, for a table, the files it descends from (path → sha256, as its provenance recorded them)."""
     _read_hashes[_key(path)] = sha256
+    if lineage is None:
+        _read_lineage.pop(_key(path), None)
+    else:
+        _read_lineage[_key(path)] = dict(lineage)
 
 
 def forget(path: str | os.PathLike) -> None:
     """Drop what was read from ``path`` (it has just been rewritten by this process)."""
     _read_hashes.pop(_key(path), None)
+    _read_lineage.pop(_key(path), None)
 
 
 def read_sha256(path: str | os.PathLike) -> str | None:
@@ -44,6 +55,16 @@ def input_hashes(inputs: Iterable[str | os.PathLike]) -> dict[str, str]:
     for p in inputs:
         digest = read_sha256(p)
         out[str(p)] = digest if digest is not None else file_sha256(p)
+    return out
+
+
+def input_lineage(inputs: Iterable[str | os.PathLike]) -> dict[str, str]:
+    """The files ``inputs`` descend from (path → sha256), as the tables among them recorded them when read; the
+    first record of a path wins, so the order of ``inputs`` decides a conflict."""
+    out: dict[str, str] = {}
+    for p in inputs:
+        for path, digest in _read_lineage.get(_key(p), {}).items():
+            out.setdefault(path, digest)
     return out
 
 

@@ -3,7 +3,11 @@
 Each table carries, in its Arrow schema metadata under the key ``mocap_ioc``, a JSON object::
 
     {"contract": "markers", "version": "1", "params": {...}, "params_sha256": "...",
-     "inputs": {"<path>": "<sha256 of the bytes read>"}, "package_version": "0.1.0"}
+     "inputs": {"<path>": "<sha256 of the bytes read>"}, "upstream": {"<path>": "<sha256>"},
+     "package_version": "0.1.0"}
+
+``upstream`` is the inputs' own inputs and upstream, as their provenance recorded them (the files the table
+descends from, beyond the ones its stage read), so a check needs no file but the table to know where it came from.
 
 Publishing (:func:`publish`, :func:`publishing`): every output of a stage is written into a staging folder
 inside the output folder, named with the writer's pid; only when all of them are written are they renamed
@@ -50,6 +54,7 @@ from pipeline.errors import InputError
 from pipeline.io.inputs import (
     file_sha256,
     input_hashes,
+    input_lineage,
     read_bytes,
     read_json,
     read_sha256,
@@ -148,6 +153,7 @@ contract_check: Callable[[pa.Table, str, str], None] = check_columns
 
 
 def _provenance(contract: str, version: str | None, params: dict, inputs: Iterable[str | os.PathLike]) -> bytes:
+    inputs = list(inputs)
     # where the tasks ran (pipeline.parallel.RUN_KEYS) does not change a table: its bytes do not record it
     params = {k: v for k, v in params.items() if k not in RUN_KEYS} if isinstance(params, dict) else params
     stated = contract_version(contract) if load_contract(contract) is not None else None
@@ -162,6 +168,7 @@ def _provenance(contract: str, version: str | None, params: dict, inputs: Iterab
             "params": params,
             "params_sha256": params_sha256(params),
             "inputs": input_hashes(inputs),
+            "upstream": input_lineage(inputs),
             "package_version": pipeline.__version__,
         },
         default=str,
@@ -567,11 +574,12 @@ def _read_dataset(path: Path, contract: str | None, partitions: Iterable[str] | 
     parts = _partitions(path)
     wanted = None if partitions is None else {str(v) for v in partitions}
     field_types = {f["name"]: f["type"] for f in (load_contract(contract) or {}).get("fields", [])} if contract else {}
-    tables, digests = [], []
+    tables, digests, lineage = [], [], {}
     for by, value, file in parts:
         if wanted is not None and value not in wanted:
             continue
         table = _parquet(file)
+        lineage = {**_lineage(table.schema), **lineage}
         digests.append(f"{file.relative_to(path)}:{read_sha256(file)}")  # as file_sha256 hashes a folder
         kind = pa.type_for_alias(field_types.get(by, "string"))
         meta = _metadata_of(table.schema, file)
@@ -583,7 +591,7 @@ def _read_dataset(path: Path, contract: str | None, partitions: Iterable[str] | 
                 raise ContractError(f"{file}: holds table {stored!r}, expected {contract!r}")
             contract_check(table, contract, str(file))
         tables.append(table)
-    record_read(path, hashlib.sha256("\n".join(digests).encode()).hexdigest())
+    record_read(path, hashlib.sha256("\n".join(digests).encode()).hexdigest(), lineage)
     if not tables:
         raise InputError(
             f"{path}: no partition {sorted(wanted)[:3]} in the dataset" if wanted else f"{path}: empty dataset"
@@ -612,9 +620,22 @@ def _parquet(path: str | os.PathLike) -> pa.Table:
         raise InputError(f"{path}: cannot read Parquet table: {exc.strerror or exc}") from exc
     record_read(path, hashlib.sha256(data).hexdigest())
     try:
-        return pq.read_table(pa.BufferReader(data))
+        table = pq.read_table(pa.BufferReader(data))
     except (pa.ArrowException, OSError) as exc:
         raise InputError(f"{path}: cannot read Parquet table: {exc}") from exc
+    record_read(path, hashlib.sha256(data).hexdigest(), _lineage(table.schema))
+    return table
+
+
+def _lineage(schema: pa.Schema) -> dict[str, str]:
+    """What a table descends from (path → sha256): its recorded inputs, then their upstream; none when the
+    table carries no readable provenance (that is reported where the provenance is needed)."""
+    try:
+        meta = json.loads((schema.metadata or {})[METADATA_KEY])
+        inputs, upstream = meta.get("inputs") or {}, meta.get("upstream") or {}
+        return {str(k): str(v) for k, v in {**upstream, **inputs}.items()}
+    except (KeyError, TypeError, AttributeError, json.JSONDecodeError, UnicodeDecodeError):
+        return {}
 
 
 def _metadata_of(schema: pa.Schema, path: str | os.PathLike) -> dict:

@@ -41,6 +41,7 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
     from pipeline.evaluation.figure import evaluation_figure, example_reaches, wrist_paths
     from pipeline.evaluation.replan import METHODS, paths_frame, replan_reaches
     from pipeline.features import FEATURE_NAMES
+    from pipeline.io.lineage import check_made_from
     from pipeline.io.store import publish, read_json, read_table
     from pipeline.parallel import Executor
     from pipeline.segment.context_table import contexts_by_demo
@@ -52,6 +53,8 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
         if not p.exists():
             raise InputError(f"{p}: not found")
     demos = read_table(demos_path).to_pandas()
+    contexts = read_table(contexts_path).to_pandas()
+    check_made_from(weights_path, [demos_path, contexts_path])  # before the held-out ids are looked up in demos
     held = read_json(metrics_path, "learn metrics file", expect=dict).get("heldout_reaches", [])
     if not held:
         raise InputError(f"{metrics_path}: no held-out reaches to evaluate (learn.holdout is 0?)")
@@ -59,7 +62,7 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
     if demos.empty:
         raise InputError(f"{demos_path}: none of the held-out reaches {held[:5]} has a cut-0 demonstration")
     ids, reach, q, dt = demo_arrays(demos, str(demos_path))
-    ctx = contexts_by_demo(read_table(contexts_path).to_pandas(), str(contexts_path))
+    ctx = contexts_by_demo(contexts, str(contexts_path))
     keep = [i for i, d in enumerate(ids) if ctx.get(int(d)) is not None][: int(params["max_demos"])]
     weights = read_table(weights_path, contract="weights").to_pandas().set_index("feature").loc[list(FEATURE_NAMES)]
 

@@ -27,6 +27,7 @@ def export(
     from pipeline.errors import InputError
     from pipeline.human.body import DEFAULT_BODY
     from pipeline.human.urdf import to_urdf
+    from pipeline.io.lineage import check_made_from
     from pipeline.io.store import publish, read_json, read_sha256, read_table
 
     weights_path = learn_dir / "weights.parquet"
@@ -48,6 +49,7 @@ def export(
     if subjects is not None:
         subjects_path = subjects / "subjects.parquet" if subjects.is_dir() else subjects
         table = read_table(subjects_path, contract="subjects").to_pydict()
+        check_made_from(weights_path, [subjects_path])  # the body of a person the cost was learned on
         body = subject_body(table, subject, take, str(subjects_path))
         inputs.append(subjects_path)
         source |= {"subjects": str(subjects_path), "subject": subject, "take": take}

@@ -53,6 +53,7 @@ def learn(
     features_path: Path, out_dir: Path, params: dict, segment_dir: Path | None = None, progress: bool = False
 ) -> dict:
     """Read the tables, learn by ``params["method"]``, then publish weights, curve and metrics together."""
+    from pipeline.io.lineage import check_made_from
     from pipeline.io.store import publish, read_table
     from pipeline.ioc.sampling import features_array
 
@@ -78,6 +79,8 @@ def learn(
             name: read_table(segment_dir / f"{name}.parquet", contract=name).to_pandas()
             for name in ("demos", "contexts", "reaches")
         }
+        segment = [segment_dir / "demos.parquet", segment_dir / "contexts.parquet"]
+        check_made_from(features_path, segment, made="sampled", role="SAMPLE_DIR")
         weights, curve, metrics = _matching(phi[~test], held, tables, segment_dir, params, progress)
     metrics |= {
         "method": method,

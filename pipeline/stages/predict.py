@@ -33,6 +33,7 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
     from pipeline.features import FEATURE_NAMES
     from pipeline.human.joints import JOINT_NAMES
     from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
+    from pipeline.io.lineage import check_made_from
     from pipeline.io.prediction_mcap import predictions_mcap
     from pipeline.io.store import publish, read_json, read_table
     from pipeline.prediction.figure import prediction_figure
@@ -49,6 +50,8 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
         if not p.exists():
             raise InputError(f"{p}: not found")
     demos = read_table(demos_path).to_pandas()
+    contexts, reaches = read_table(contexts_path).to_pandas(), read_table(reaches_path).to_pandas()
+    check_made_from(weights_path, [demos_path, contexts_path, reaches_path])  # before the held-out ids are used
     held = read_json(metrics_path, "learn metrics file", expect=dict).get("heldout_reaches", [])
     if not held:
         raise InputError(f"{metrics_path}: no held-out reaches to predict (learn.holdout is 0?)")
@@ -57,9 +60,7 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
         raise InputError(f"{demos_path}: none of the held-out reaches {held[:5]} has a cut-0 demonstration")
     ids, reach, q, dt = demo_arrays(demos, str(demos_path))
     stamps = demos["time_ns"].to_numpy(dtype=np.int64).reshape(len(ids), -1)
-    contexts = read_table(contexts_path).to_pandas()
     ctx = contexts_by_demo(contexts, str(contexts_path))
-    reaches = read_table(reaches_path).to_pandas()
     take_of = dict(zip(reaches["reach_id"].astype(int), reaches["take"].astype(str)))
     mirrored = dict(zip(contexts["demo_id"].astype(int), contexts["mirrored"].astype(bool)))
     keep = [i for i, d in enumerate(ids) if ctx.get(int(d)) is not None][: int(params["max_reaches"])]
