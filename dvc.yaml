@@ -560,6 +560,7 @@ stages:
       - ${out}/learn/weights.parquet
       - ${out}/learn/learn_metrics.json
       - ${out}/evaluate/evaluation.parquet
+      - ${out}/predict/predict_metrics.json
       - datasets/fixtures/session_a.truth.json
       - datasets/fixtures/session_b.truth.json
       - pipeline/__init__.py

@@ -1,23 +1,31 @@
 """`mocap-ioc report DIR [--metrics FILE]`: a run's result, short enough to read at the end of `make run`.
 
 Reads a run folder (``DIR/<stage>/``, as ``dvc repro`` or ``mocap-ioc run`` leave it): the medians per
-method of ``evaluate/evaluation.parquet``, the learner of ``learn/learn_metrics.json``, and, when every
-ingested take has a ``TAKE.truth.json`` beside its log (synthetic takes, such as the fixtures), the cosine
-of ``learn/weights.parquet`` to the true weights. Prints them as a table with where the tables, plots and
-recordings are; ``--metrics`` also writes the headline figures as one flat JSON object, the file DVC
-shows as the pipeline's metrics (the detailed JSON of each stage stays beside its tables).
+method of ``evaluate/evaluation.parquet``, the learner and its bootstrap of ``learn/learn_metrics.json`` and
+``learn/weights.parquet``, the prediction at half the reach observed of ``predict/predict_metrics.json`` (when
+the run has a predict stage), and, when every ingested take has a ``TAKE.truth.json`` beside its log
+(synthetic takes, such as the fixtures), the cosine of the learned weights to the true ones. Prints them as a
+table with where the tables, plots and recordings are (every recording the pipeline declares:
+:func:`declared_recordings`); ``--metrics`` also writes the headline figures as one flat JSON object, the
+file DVC shows as the pipeline's metrics (the detailed JSON of each stage stays beside its tables), with
+keys few and short enough that `dvc metrics show` fits in 100 columns (a test renders it).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 from typing import Any
 
 from pipeline.errors import InputError
 
-STAGES = ("ingest", "retarget", "segment", "sample", "learn", "evaluate")
+#: a weight below this has no relative interval width worth a headline (the bootstrap's relative spread of a
+#: weight near 0 is unbounded)
+CI_MIN_WEIGHT = 1e-3
+#: what learn's bootstrap resampled (learn_metrics.json's bootstrap.unit), as the report says it
+PLURAL = {"reach": "reaches", "person": "people"}
 
 
 def _json(path: Path) -> Any:
@@ -80,13 +88,52 @@ def truth_cosine(run_dir: Path) -> tuple[float | None, str]:
     return cosine, ", ".join(t.name for t in truths)
 
 
+def bootstrap_width(run_dir: Path) -> float | None:
+    """Median width of the learned weights' bootstrap intervals relative to the weight, over the identifiable
+    weights above :data:`CI_MIN_WEIGHT`; None without a bootstrap (the intervals are NaN)."""
+    import numpy as np
+
+    from pipeline.io.store import read_table
+
+    w = read_table(run_dir / "learn" / "weights.parquet", contract="weights")
+    weight, lo, hi = (w.column(c).to_numpy() for c in ("weight", "weight_lo", "weight_hi"))
+    use = w.column("identifiable").to_numpy() & (weight > CI_MIN_WEIGHT) & np.isfinite(lo) & np.isfinite(hi)
+    return float(np.median((hi[use] - lo[use]) / weight[use])) if use.any() else None
+
+
+def prediction_at_half(run_dir: Path) -> dict[str, float] | None:
+    """Median DTW (m) per method of the predictions made at 50 % of the reach observed, or None when the run
+    has no predict stage (``mocap-ioc run`` runs none)."""
+    path = run_dir / "predict" / "predict_metrics.json"
+    if not path.is_file():
+        return None
+    at = _json(path).get("median_at_observed", {}).get("50%")
+    if not isinstance(at, dict):
+        raise InputError(f"{path}: field 'median_at_observed' has no '50%' medians")
+    out = {}
+    for method, v in at.items():
+        dtw = v.get("dtw_m") if isinstance(v, dict) else None
+        if not isinstance(dtw, (int, float)) or isinstance(dtw, bool):
+            raise InputError(f"{path}: median_at_observed.50%.{method}.dtw_m: expected a number, got {dtw!r}")
+        if math.isfinite(dtw):
+            out[method] = float(dtw)
+    return out
+
+
+def _best_other(values: dict[str, float]) -> str | None:
+    others = {m: v for m, v in values.items() if m != "learned"}
+    return min(others, key=others.get) if others else None
+
+
 def summary(run_dir: Path) -> dict[str, Any]:
-    """The figures the report prints: medians per method, the learner, the cosine to the truth."""
+    """The figures the report prints: medians per method, the learner and its bootstrap, the prediction at
+    half the reach, the cosine to the truth."""
     medians, reaches = method_medians(run_dir)
     learn = _json(run_dir / "learn" / "learn_metrics.json")
     cosine, truth_source = truth_cosine(run_dir)
     learned = medians.get("learned", {}).get("dtw_m")
-    baselines = {m: v["dtw_m"] for m, v in medians.items() if m != "learned"}
+    best = _best_other({m: v["dtw_m"] for m, v in medians.items()})
+    bootstrap = learn.get("bootstrap") if isinstance(learn.get("bootstrap"), dict) else {}
     return {
         "reaches": reaches,
         "medians": medians,
@@ -94,28 +141,64 @@ def summary(run_dir: Path) -> dict[str, Any]:
         "demos_train": learn.get("demos_train"),
         "cosine": cosine,
         "truth": truth_source,
-        "learned_beats_baselines": None if learned is None or not baselines else learned < min(baselines.values()),
-        "best_baseline": min(baselines, key=baselines.get) if baselines else None,
+        "learned_beats_baselines": None if learned is None or best is None else learned < medians[best]["dtw_m"],
+        "best_baseline": best,
+        "bootstrap": {**bootstrap, "width": bootstrap_width(run_dir)} if bootstrap.get("resamples") else None,
+        "predict": prediction_at_half(run_dir),
     }
 
 
 def flat_metrics(s: dict[str, Any]) -> dict[str, Any]:
     """The headline figures as one flat object with few, short keys, so that `dvc metrics show` fits in 100
-    columns: held-out reaches, cosine to the truth, median DTW (m) of the learned plans and of the best
-    baseline, and whether the learned plans beat every baseline."""
-    learned = s["medians"].get("learned", {})
-    best = s["medians"].get(s["best_baseline"], {}) if s["best_baseline"] else {}
+    columns: the cosine to the truth; the learned plans' median DTW (m), and its ratio to the best baseline's
+    (below 1: the learned cost wins), in evaluate and in predict at 50 % observed; and the median relative width
+    of the bootstrap intervals. A figure the run has not is null."""
+    learned = s["medians"].get("learned", {}).get("dtw_m")
+    best = s["medians"].get(s["best_baseline"], {}).get("dtw_m") if s["best_baseline"] else None
+    pred = s["predict"] or {}
+    pred_best = _best_other(pred)
     return {
-        "reaches": s["reaches"],
         "cosine": _round(s["cosine"]),
-        "dtw_learned": _round(learned.get("dtw_m")),
-        "dtw_baseline": _round(best.get("dtw_m")),
-        "learned_wins": s["learned_beats_baselines"],
+        "dtw": _round(learned),
+        "dtw_ratio": _round(_ratio(learned, best)),
+        "pred_ratio": _round(_ratio(pred.get("learned"), pred.get(pred_best) if pred_best else None)),
+        "ci_width": _round((s["bootstrap"] or {}).get("width")),
     }
+
+
+def _ratio(a: float | None, b: float | None) -> float | None:
+    return None if a is None or b is None or b <= 0 else a / b
 
 
 def _round(x: float | None) -> float | None:
     return None if x is None else round(x, 5)
+
+
+def declared_recordings(run_dir: Path, dvc_yaml: Path = Path("dvc.yaml")) -> list[str]:
+    """The stages whose Rerun recording ``run_dir/<stage>.rrd`` the pipeline declares: the ``.rrd`` outputs of
+    ``dvc.yaml`` (DVC runs the report from the project's root) that lie in ``run_dir``; for a run folder
+    ``dvc.yaml`` does not make (``mocap-ioc run``), every stage folder of the run holding tables, as that
+    command saves one recording per stage."""
+    import yaml
+
+    names = []
+    if dvc_yaml.is_file():
+        try:
+            spec = yaml.safe_load(dvc_yaml.read_text()) or {}
+        except yaml.YAMLError as exc:
+            raise InputError(f"{dvc_yaml}: not readable YAML ({exc})") from exc
+        variables = {k: v for entry in spec.get("vars", []) if isinstance(entry, dict) for k, v in entry.items()}
+        for stage in (spec.get("stages") or {}).values():
+            for out in stage.get("outs", []) if isinstance(stage, dict) else []:
+                path = str(next(iter(out)) if isinstance(out, dict) else out)
+                for key, value in variables.items():
+                    path = path.replace("${" + key + "}", str(value))
+                if path.endswith(".rrd") and Path(path).parent.resolve() == run_dir.resolve():
+                    names.append(Path(path).stem)
+    if names:
+        return names
+    folders = sorted(d for d in run_dir.iterdir() if d.is_dir()) if run_dir.is_dir() else []
+    return [d.name for d in folders if any(d.glob("*.parquet"))]
 
 
 def render(run_dir: Path, s: dict[str, Any], metrics_path: Path | None) -> str:
@@ -135,15 +218,34 @@ def render(run_dir: Path, s: dict[str, Any], metrics_path: Path | None) -> str:
         if s["cosine"] is not None
         else f"cosine to the true weights: not known, {s['truth']}"
     )
-    rrd = [f"{run_dir / st}.rrd" for st in STAGES if (run_dir / f"{st}.rrd").is_file()]
-    pngs = sorted(str(p) for p in run_dir.glob("*/*.png"))
+    if s["predict"]:
+        best = _best_other(s["predict"])
+        lines.append(
+            f"predicted from half the reach (median DTW): learned {s['predict'].get('learned', math.nan):.4f} m, "
+            + (f"best baseline {best} {s['predict'][best]:.4f} m" if best else "no baseline")
+        )
+    if s["bootstrap"]:
+        b = s["bootstrap"]
+        width = "" if b["width"] is None else f", median width {b['width']:.0%} of the weight"
+        lines.append(
+            f"weights' {b.get('level', math.nan):.0%} intervals: {b['resamples']} bootstrap resamples of the "
+            f"training {PLURAL.get(b.get('unit'), b.get('unit'))}{width}"
+        )
+    declared = declared_recordings(run_dir)
+    missing = [f"{name}.rrd" for name in declared if not (run_dir / f"{name}.rrd").is_file()]
+    details = [st for st in ("learn", "evaluate", "predict") if (run_dir / st / f"{st}_metrics.json").is_file()]
+    pngs = sorted(p.parent.name for p in run_dir.glob("*/*.png") if p.stem == p.parent.name)
     lines += [
         "",
         f"tables:     {run_dir}/<stage>/*.parquet",
-        f"details:    {run_dir / 'learn' / 'learn_metrics.json'}, {run_dir / 'evaluate' / 'evaluate_metrics.json'}",
-        f"plots:      `dvc plots show` (learn curve, DTW per method){'; ' + ', '.join(pngs) if pngs else ''}",
-        f"recordings: {run_dir}/<stage>.rrd ({len(rrd)} of {len(STAGES)}); open: mocap-ioc view {run_dir}/<stage>",
+        f"details:    {run_dir}/<stage>/<stage>_metrics.json ({', '.join(details)})",
+        "plots:      `dvc plots show` (learn curve, DTW per method)"
+        + (f"; {run_dir}/<stage>/<stage>.png ({', '.join(pngs)})" if pngs else ""),
+        f"recordings: {run_dir}/<stage>.rrd ({len(declared) - len(missing)} of {len(declared)}); open: "
+        f"mocap-ioc view {run_dir}/<stage>",
     ]
+    if missing:
+        lines.append(f"missing:    {', '.join(missing)}")
     if metrics_path is not None:
         lines.append(f"metrics:    {metrics_path} (`dvc metrics show`)")
     return "\n".join(lines)
