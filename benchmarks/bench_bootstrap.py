@@ -11,21 +11,13 @@ adds ≤ 10–15 s to the fixture learn at B = 20, i.e. a ratio ≤ ~0.2 against
 from __future__ import annotations
 
 import argparse
-import resource
 import time
 from pathlib import Path
 
 import numpy as np
+from fixture_learn import NO_REACHES, cpu_seconds, default_settings, fixture_training
 
-from pipeline.io.store import read_table
-from pipeline.ioc.sampling import features_array
-from pipeline.ioc.trajectory_matching import MatchingSettings, Reaches, fit_matching, whole_reaches
-from pipeline.stages.learn import DEFAULTS, PLANNER_KEYS, split_reaches
-
-
-def cpu_seconds() -> float:
-    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+from pipeline.ioc.trajectory_matching import fit_matching
 
 
 def main() -> None:
@@ -35,30 +27,12 @@ def main() -> None:
     parser.add_argument("--segment", type=Path, default=Path("runs/fixtures/segment"))
     args = parser.parse_args()
 
-    _, reach, phi = features_array(read_table(args.sample / "features.parquet").to_pandas(), "features")
-    held = split_reaches(reach, DEFAULTS["holdout"], DEFAULTS["seed"])
-    tables = [read_table(args.segment / f"{n}.parquet").to_pandas() for n in ("demos", "contexts", "reaches")]
-    train, _ = whole_reaches(*tables, held, ("demos", "contexts", "reaches"))
-    phi_train = phi[~np.isin(reach, held)]
-    empty = Reaches(q=[], dt=[], ctx=[], subject=[])
-    print(f"{len(train)} training reaches of the fixtures; workers={DEFAULTS['workers']}")
+    phi_train, train = fixture_training(args.sample, args.segment)
+    settings = default_settings()
+    print(f"{len(train)} training reaches of the fixtures; workers={settings.workers}")
     for b in (int(x) for x in args.resamples.split(",")):
-        settings = MatchingSettings(
-            trim=tuple(DEFAULTS["trim"]),
-            offset_std_deg=DEFAULTS["offset_std_deg"],
-            noise_floor_deg=DEFAULTS["noise_floor_deg"],
-            kink_step=DEFAULTS["kink_step"],
-            iterations=DEFAULTS["matching_iterations"],
-            select_tolerance=DEFAULTS["select_tolerance"],
-            select_max_reaches=DEFAULTS["select_max_reaches"],
-            start_reaches=DEFAULTS["start_reaches"],
-            workers=DEFAULTS["workers"],
-            seed=DEFAULTS["seed"],
-            planner={k: DEFAULTS[k] for k in PLANNER_KEYS},
-            bootstrap=b,
-        )
         wall, cpu = time.perf_counter(), cpu_seconds()
-        result = fit_matching(phi_train, train, empty, settings)
+        result = fit_matching(phi_train, train, NO_REACHES, default_settings(bootstrap=b))
         wall, cpu = time.perf_counter() - wall, cpu_seconds() - cpu
         boot = result.bootstrap_seconds
         # the bootstrap's CPU is not separable from the rusage totals; its share of the wall is the ratio

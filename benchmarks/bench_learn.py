@@ -27,16 +27,9 @@ import tracemalloc
 from pathlib import Path
 
 import numpy as np
+from fixture_learn import NO_REACHES, cpu_seconds, default_settings, fixture_training
 
-from pipeline.io.store import read_table
-from pipeline.ioc.sampling import features_array
-from pipeline.ioc.trajectory_matching import (
-    MatchingSettings,
-    Reaches,
-    fit_matching,
-    whole_reaches,
-)
-from pipeline.stages.learn import DEFAULTS, PLANNER_KEYS, split_reaches
+from pipeline.ioc.trajectory_matching import Reaches, fit_matching
 
 
 def replicated(train: Reaches, n: int) -> Reaches:
@@ -55,11 +48,6 @@ def replicated(train: Reaches, n: int) -> Reaches:
     return Reaches(q=q, dt=dt, ctx=ctx, subject=subject)
 
 
-def cpu_seconds() -> float:
-    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="14,56,224")
@@ -69,27 +57,8 @@ def main() -> None:
     args = parser.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
 
-    _, reach, phi = features_array(read_table(args.sample / "features.parquet").to_pandas(), "features")
-    held = split_reaches(reach, DEFAULTS["holdout"], DEFAULTS["seed"])
-    tables = [read_table(args.segment / f"{n}.parquet").to_pandas() for n in ("demos", "contexts", "reaches")]
-    train, _ = whole_reaches(*tables, held, ("demos", "contexts", "reaches"))
-    phi_train = phi[~np.isin(reach, held)]
-    settings = MatchingSettings(
-        trim=tuple(DEFAULTS["trim"]),
-        offset_std_deg=DEFAULTS["offset_std_deg"],
-        noise_floor_deg=DEFAULTS["noise_floor_deg"],
-        kink_step=DEFAULTS["kink_step"],
-        iterations=DEFAULTS["matching_iterations"],
-        select_tolerance=DEFAULTS["select_tolerance"],
-        select_max_reaches=DEFAULTS["select_max_reaches"],
-        select_min_reaches=DEFAULTS["select_min_reaches"],
-        select_race_z=DEFAULTS["select_race_z"],
-        start_reaches=DEFAULTS["start_reaches"],
-        workers=DEFAULTS["workers"],
-        seed=DEFAULTS["seed"],
-        planner={k: DEFAULTS[k] for k in PLANNER_KEYS},
-    )
-    empty = Reaches(q=[], dt=[], ctx=[], subject=[])
+    phi_train, train = fixture_training(args.sample, args.segment)
+    settings = default_settings(bootstrap=0)  # the fit alone: bench_bootstrap.py times the bootstrap
     print(f"{len(train)} training reaches of the fixtures, replicated; workers={settings.workers}")
     runs = [(sizes[0], dataclasses.replace(settings, select_race_z=math.inf), "no race")] if args.before else []
     runs += [(n, settings, f"race z={settings.select_race_z:g}") for n in sizes]
@@ -100,7 +69,7 @@ def main() -> None:
     for n, s, label in runs:
         tracemalloc.reset_peak()
         wall, cpu = time.perf_counter(), cpu_seconds()
-        result = fit_matching(phi_train, replicated(train, n), empty, s)
+        result = fit_matching(phi_train, replicated(train, n), NO_REACHES, s)
         wall, cpu = time.perf_counter() - wall, cpu_seconds() - cpu
         peak = tracemalloc.get_traced_memory()[1] / 1e6
         own, child = (
