@@ -138,7 +138,7 @@ def replanned(work: Path, w_true: np.ndarray, params: dict) -> dict[str, float]:
     weights["weight"] = true / true.sum()
     weights["weight_original"] = weights["weight"] / weights["normaliser"]
     truth_dir = work / "learn_true_weights"
-    write_table(weights, truth_dir / "weights.parquet", contract="weights", version="1", params={}, inputs=[])
+    write_table(weights, truth_dir / "weights.parquet", contract="weights", params={}, inputs=[])
     shutil.copy(work / "learn" / "learn_metrics.json", truth_dir / "learn_metrics.json")
     with_truth = evaluate_stage.evaluate(
         work / "segment", truth_dir, work / "evaluate_true_weights", params, progress=False

@@ -25,7 +25,9 @@ out of the provenance, so a table is the same bytes from a process pool or a Das
 
 Contracts: ``pipeline/schemas/<contract>.yaml`` holds each contract's fields and its version (the one spelling of it:
 :func:`contract_version`); a table is checked against it when written and when read with ``contract=``; the
-check is :data:`contract_check`, a replaceable function ``(table, contract, where)``. Read tables through
+check is :data:`contract_check`, a replaceable function ``(table, contract, where)``. A contract's version changes
+when its fields do (its ``history`` says how); a table is written at the current version only, and read at an
+earlier one when every field added since states its ``absent`` value (:func:`read_as_current`). Read tables through
 pyarrow: pandas' ``read_parquet`` drops field metadata.
 """
 
@@ -81,6 +83,7 @@ __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages
     "prepare_output_dir",
     "publish",
     "publishing",
+    "read_as_current",
     "read_bytes",
     "read_json",
     "read_sha256",
@@ -150,6 +153,41 @@ def check_columns(table: pa.Table, contract: str, where: str) -> None:
 
 
 contract_check: Callable[[pa.Table, str, str], None] = check_columns
+
+
+def _version_key(version: object) -> tuple[int, ...] | None:
+    try:
+        return tuple(int(part) for part in str(version).split("."))
+    except ValueError:
+        return None
+
+
+def read_as_current(table: pa.Table, contract: str, stored: object, where: str) -> pa.Table:
+    """``table``, stored as version ``stored`` of ``contract``, in the contract's current version: a field added
+    since (its ``since``) that has an ``absent`` value is filled with it; a table that cannot be read so (a newer
+    version, or a field missing with no value for its absence) is a ContractError naming both versions."""
+    spec = load_contract(contract) or {}
+    current = str(spec.get("version"))
+    if str(stored) == current:
+        return table
+    old, new = _version_key(stored), _version_key(current)
+    if old is None or new is None or old > new:
+        raise ContractError(
+            f"{where}: table {contract!r} is version {stored}, this mocap-ioc reads version {current}: "
+            "read it with the mocap-ioc that wrote it, or make it again"
+        )
+    for field in spec.get("fields", []):
+        name, kind = field["name"], pa.type_for_alias(field["type"])
+        if name in table.schema.names:
+            continue
+        since = _version_key(field.get("since", ""))
+        if since is None or since <= old or "absent" not in field:
+            raise ContractError(
+                f"{where}: table {contract!r} is version {stored} and lacks field {name!r}, which version "
+                f"{current} needs: make the table again with this mocap-ioc"
+            )
+        table = table.append_column(pa.field(name, kind), pa.array([field["absent"]] * table.num_rows, kind))
+    return table
 
 
 def _provenance(contract: str, version: str | None, params: dict, inputs: Iterable[str | os.PathLike]) -> bytes:
@@ -589,6 +627,7 @@ def _read_dataset(path: Path, contract: str | None, partitions: Iterable[str] | 
             stored = meta["contract"]
             if stored != contract:
                 raise ContractError(f"{file}: holds table {stored!r}, expected {contract!r}")
+            table = read_as_current(table, contract, meta.get("version"), str(file))
             contract_check(table, contract, str(file))
         tables.append(table)
     record_read(path, hashlib.sha256("\n".join(digests).encode()).hexdigest(), lineage)
@@ -669,15 +708,17 @@ def read_table(
 ) -> pa.Table:
     """Read a stored table, a single file or a partitioned dataset folder (:func:`write_dataset`; only its
     ``partitions`` if given), hashing the bytes read (see :func:`read_sha256`); with ``contract``, refuse a
-    table of another contract or one that breaks it."""
+    table of another contract or one that breaks it, and read one of an earlier version of the contract as
+    the current version (:func:`read_as_current`)."""
     if is_dataset(path):
         return _read_dataset(Path(path), contract, partitions)
     if Path(path).is_dir():
         raise InputError(f"{path}: is a folder, expected a Parquet table")
     table = _parquet(path)
     if contract is not None:
-        stored = _metadata_of(table.schema, path)["contract"]
-        if stored != contract:
-            raise ContractError(f"{path}: holds table {stored!r}, expected {contract!r}")
+        meta = _metadata_of(table.schema, path)
+        if meta["contract"] != contract:
+            raise ContractError(f"{path}: holds table {meta['contract']!r}, expected {contract!r}")
+        table = read_as_current(table, contract, meta.get("version"), str(path))
         contract_check(table, contract, str(path))
     return table

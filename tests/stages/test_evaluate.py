@@ -71,7 +71,6 @@ def _learn(path, held=(1, 2)):
         ),
         path / "weights.parquet",
         contract="weights",
-        version="1",
         params={},
         inputs=[],
     )

@@ -64,7 +64,7 @@ def _learn(path, held=(1, 2)):
         {"feature": FEATURE_NAMES, "weight": w, "normaliser": np.ones(NF), "weight_original": w,
          "identifiable": np.ones(NF, dtype=bool), "weight_lo": np.full(NF, np.nan), "weight_hi": np.full(NF, np.nan)}
     )  # fmt: skip
-    write_table(weights, path / "weights.parquet", contract="weights", version="1", params={}, inputs=[])
+    write_table(weights, path / "weights.parquet", contract="weights", params={}, inputs=[])
     (path / "learn_metrics.json").write_text(json.dumps({"heldout_reaches": list(held)}))
 
 

@@ -50,7 +50,6 @@ def _run_dir(tmp_path: Path, learned: np.ndarray, truth_b: dict | None = None) -
         ),
         run / "learn" / "weights.parquet",
         contract="weights",
-        version="1",
         params={},
         inputs=[],
     )
