@@ -101,10 +101,15 @@ PARENT_POLL_S = 0.5
 
 def exit_with_parent() -> None:
     """In a pool worker: end this process when its parent is gone. A parent killed by SIGKILL runs no clean-up,
-    and its workers, blocked on a queue their siblings still hold open, would otherwise run on as orphans."""
+    and its workers, blocked on a queue their siblings still hold open, would otherwise run on as orphans.
+
+    Ctrl-C (SIGINT, sent to the whole process group) ends the worker at once and quietly: the parent reports
+    the interrupt and publishes nothing, where each worker would otherwise print its own traceback."""
     import os
+    import signal
     import time
 
+    signal.signal(signal.SIGINT, lambda *_: os._exit(130))
     parent = os.getppid()
 
     def watch() -> None:

@@ -284,10 +284,11 @@ def _run_people(args: argparse.Namespace) -> int:
     from pipeline.experiments.acceptance import stage_params
     from pipeline.experiments.people import leave_one_person_out
     from pipeline.features import FEATURE_NAMES
-    from pipeline.io.store import publish
+    from pipeline.io.store import check_output_dir, publish
     from pipeline.segment.context_table import contexts_by_demo
     from pipeline.viz.stage_outputs import save_stage_rrd
 
+    check_output_dir(args.out)  # before the work, not after it
     paths, tables, features = _fold_inputs(args.segment_dir, args.sample_dir)
     params = stage_params(args.params)
     with tqdm(desc="people", unit="person", file=sys.stderr) as bar:
@@ -365,12 +366,18 @@ def _run_curve(args: argparse.Namespace) -> int:
 
     from pipeline.experiments.acceptance import stage_params
     from pipeline.experiments.curve import curve_figure, curve_summary, learning_curve
-    from pipeline.io.store import publishing, write_table
+    from pipeline.io.store import check_output_dir, publishing, write_table
 
     try:
         sizes = tuple(int(n) for n in args.sizes.split(",") if n)
     except ValueError as exc:
         raise InputError(f"--sizes: expected comma-separated integers, got {args.sizes!r}") from exc
+    # before the inputs are read and the baselines planned (minutes on a real set)
+    if any(n < 1 for n in sizes):
+        raise InputError(f"--sizes: expected training sizes ≥ 1, got {args.sizes!r}")
+    if args.repeats < 1:
+        raise InputError(f"--repeats: expected ≥ 1, got {args.repeats}")
+    check_output_dir(args.out)  # before the work, not after it
     paths, tables, features = _fold_inputs(args.segment_dir, args.sample_dir)
     params = stage_params(args.params)
     args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -462,7 +469,7 @@ def _run_goals(args: argparse.Namespace) -> int:
     from pipeline.experiments.goals import FoldCost, fold_costs, goal_experiment
     from pipeline.features import FEATURE_NAMES
     from pipeline.io.lineage import check_made_from
-    from pipeline.io.store import publish, read_json, read_table
+    from pipeline.io.store import check_output_dir, publish, read_json, read_table
     from pipeline.ioc.sampling import features_array
 
     try:
@@ -477,6 +484,7 @@ def _run_goals(args: argparse.Namespace) -> int:
         raise InputError("--window must be ≥ 3 and --workers ≥ 1")
     if (args.learn_dir is None) == (args.by_person is None):
         raise InputError("experiment goals: give LEARN_DIR or --by-person SAMPLE_DIR (one of them)")
+    check_output_dir(args.out)  # before the work, not after it
     paths = {n: args.segment_dir / f"{n}.parquet" for n in ("demos", "contexts", "reaches")}
     for path in paths.values():
         if not path.is_file():

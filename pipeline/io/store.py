@@ -71,6 +71,7 @@ __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages
     "ContractError",
     "Publication",
     "check_columns",
+    "check_output_dir",
     "clean_stale",
     "contract_check",
     "contract_version",
@@ -305,6 +306,26 @@ def prepare_output_dir(out_dir: str | os.PathLike) -> Path:
         raise InputError(f"{out_dir}: output folder is not writable")
     clean_stale(out_dir)
     return out_dir
+
+
+def check_output_dir(out_dir: str | os.PathLike) -> None:
+    """Refuse, before a stage's work rather than after it, an output folder that :func:`prepare_output_dir`
+    could not make or write (an existing file, a path through a file, no write permission); creates nothing,
+    so a stage refused later for its inputs leaves no empty folder."""
+    out_dir = Path(out_dir)
+    if out_dir.exists():
+        if not out_dir.is_dir():
+            raise InputError(f"{out_dir}: output folder is an existing file")
+        if not os.access(out_dir, os.W_OK | os.X_OK):
+            raise InputError(f"{out_dir}: output folder is not writable")
+        return
+    for parent in out_dir.absolute().parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise InputError(f"{out_dir}: cannot create output folder: a part of its path is a file")
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise InputError(f"{out_dir}: cannot create output folder: {parent} is not writable")
+            return
 
 
 def _temp_path(path: Path) -> Path:

@@ -125,7 +125,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from pipeline.io.store import check_output_dir
+
     params = params_from_args(args, DEFAULTS, "evaluate")
+    check_output_dir(args.output)  # refuse an unusable -o before the work, not after it
     m = evaluate(args.segment_dir, args.learn_dir, args.output, params)
     print(
         f"evaluate: {m['demos']} held-out reaches; median DTW (m): "

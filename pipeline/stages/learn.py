@@ -265,9 +265,11 @@ def _number(value, digits: str = ".4g") -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from pipeline.io.store import check_output_dir, read_table
+
     params = params_from_args(args, DEFAULTS, "learn")
+    check_output_dir(args.output)  # refuse an unusable -o before the work, not after it
     m = learn(args.input / "features.parquet", args.output, params, segment_dir=args.segment, progress=not args.quiet)
-    from pipeline.io.store import read_table
 
     weights = read_table(args.output / "weights.parquet").to_pydict()
     print(summary(m, dict(zip(weights["feature"], weights["weight"]))))

@@ -69,7 +69,9 @@ def _parallel_section(path: Path | None, defaults: dict[str, Any]) -> dict[str, 
         raise InputError(
             f"{path}: unknown parameter(s) {', '.join(unknown)} in section {PARALLEL!r}; known: executor, scheduler"
         )
-    return {k: check_value(PARALLEL, k, v, str(path)) for k, v in values.items() if k in defaults}
+    # every value is checked, also by a stage that runs no tasks (predict): a wrong one is named by any stage
+    checked = {k: check_value(PARALLEL, k, v, str(path)) for k, v in values.items()}
+    return {k: v for k, v in checked.items() if k in defaults}
 
 
 def resolve(defaults: dict[str, Any], path: Path | None, stage: str, overrides: list[str]) -> dict[str, Any]:

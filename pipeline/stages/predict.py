@@ -167,7 +167,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from pipeline.io.store import check_output_dir
+
     params = params_from_args(args, DEFAULTS, "predict")
+    check_output_dir(args.output)  # refuse an unusable -o before the work, not after it
     m = predict(args.segment_dir, args.learn_dir, args.output, params)
     at = m["median_at_observed"]["50%"]
     print(

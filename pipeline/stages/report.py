@@ -226,10 +226,10 @@ def render(run_dir: Path, s: dict[str, Any], metrics_path: Path | None) -> str:
         )
     if s["bootstrap"]:
         b = s["bootstrap"]
-        width = "" if b["width"] is None else f", median width {b['width']:.0%} of the weight"
+        width = "" if b["width"] is None else f"; median width {b['width']:.0%} of the weight"
         lines.append(
-            f"weights' {b.get('level', math.nan):.0%} intervals: {b['resamples']} bootstrap resamples of the "
-            f"training {PLURAL.get(b.get('unit'), b.get('unit'))}{width}"
+            f"bootstrap: {b.get('level', math.nan):.0%} intervals from {b['resamples']} resamples of the training "
+            f"{PLURAL.get(b.get('unit'), b.get('unit'))}{width}"
         )
     declared = declared_recordings(run_dir)
     missing = [f"{name}.rrd" for name in declared if not (run_dir / f"{name}.rrd").is_file()]
@@ -239,8 +239,7 @@ def render(run_dir: Path, s: dict[str, Any], metrics_path: Path | None) -> str:
         "",
         f"tables:     {run_dir}/<stage>/*.parquet",
         f"details:    {run_dir}/<stage>/<stage>_metrics.json ({', '.join(details)})",
-        "plots:      `dvc plots show` (learn curve, DTW per method)"
-        + (f"; {run_dir}/<stage>/<stage>.png ({', '.join(pngs)})" if pngs else ""),
+        "plots:      `dvc plots show`" + (f"; {run_dir}/<stage>/<stage>.png ({', '.join(pngs)})" if pngs else ""),
         f"recordings: {run_dir}/<stage>.rrd ({len(declared) - len(missing)} of {len(declared)}); open: "
         f"mocap-ioc view {run_dir}/<stage>",
     ]

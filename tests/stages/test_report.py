@@ -189,16 +189,18 @@ def _predict_and_bootstrap(run: Path) -> None:
     write_table(weights, run / "learn" / "weights.parquet", contract="weights", params={}, inputs=[])
 
 
-def test_the_prediction_and_the_bootstrap_are_reported_and_in_the_flat_metrics(tmp_path, capsys):
+def test_the_prediction_and_the_bootstrap_are_reported_and_in_the_flat_metrics(tmp_path, capsys, monkeypatch):
     run = _run_dir(tmp_path, np.array([1.0, 1.0, 0.0, 0.0]))
     _predict_and_bootstrap(run)
-    metrics = tmp_path / "metrics.json"
-    assert main(["report", str(run), "--metrics", str(metrics)]) == 0
+    monkeypatch.chdir(tmp_path)  # short paths, as `make run` prints them
+    metrics = Path("metrics.json")
+    assert main(["report", "run", "--metrics", str(metrics)]) == 0
     out = capsys.readouterr().out
     flat = json.loads(metrics.read_text())
     assert flat["pred_ratio"] == pytest.approx(0.75) and flat["ci_width"] == pytest.approx(0.375)
     assert "predicted from half the reach (median DTW): learned 0.0030 m, best baseline min_jerk 0.0040 m" in out
-    assert "weights' 90% intervals: 20 bootstrap resamples of the training reaches, median width 38%" in out
+    assert "bootstrap: 90% intervals from 20 resamples of the training reaches; median width 38% of the weight" in out
+    assert max(len(line) for line in out.splitlines()) <= 100, out
 
 
 def test_a_broken_predict_metrics_file_exits_2_naming_the_field(tmp_path, capsys):

@@ -1,0 +1,16 @@
+"""The parameters file as every stage reads it: the shared ``parallel`` section is checked by each stage."""
+
+import yaml
+
+from pipeline.cli import main
+from tests.conftest import REPO
+
+
+def test_a_wrong_typed_parallel_key_is_named_also_by_a_stage_that_runs_no_tasks(tmp_path, capsys):
+    params = yaml.safe_load((REPO / "params.yaml").read_text())
+    params["parallel"] = {"executor": 3}
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
+    argv = ["predict", str(tmp_path / "segment"), str(tmp_path / "learn"), "-o", str(tmp_path / "out")]
+    assert main([*argv, "--params", str(tmp_path / "params.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert "params.yaml: parallel.executor: expected one of 'local', 'dask', got 3" in err
