@@ -262,15 +262,20 @@ def subject_body(subjects: dict, subject: str, take: str | None, where: str):
         if name == subject and (take is None or subjects["take"][r] == take)
     ]
     if not rows:
-        known = sorted({f"{t}/{s}" for t, s in zip(subjects["take"], subjects["subject"])})
-        raise InputError(
-            f"{where}: no subject {subject!r}{f' in take {take!r}' if take else ''}; "
-            f"known (take/subject): {', '.join(known)}"
-        )
+        takes = sorted({t for t, s in zip(subjects["take"], subjects["subject"]) if s == subject})
+        if takes:  # the subject is there, in other takes
+            raise InputError(f"{where}: no subject {subject!r} in take {take!r}; its takes: {_some(takes)}")
+        raise InputError(f"{where}: no subject {subject!r}; its subjects: {_some(sorted(set(subjects['subject'])))}")
     if len(rows) > 1:
         takes = ", ".join(sorted(subjects["take"][r] for r in rows))
         raise InputError(f"{where}: subject {subject!r} was calibrated in several takes ({takes}): choose one (--take)")
     return body_from_lengths({k: v[rows[0]] for k, v in subjects.items()})
+
+
+def _some(names: list[str], shown: int = 8) -> str:
+    """The first ``shown`` names and how many there are, so that an error stays one readable line."""
+    more = f", … ({len(names)} in all)" if len(names) > shown else ""
+    return ", ".join(names[:shown]) + more
 
 
 def _missing(source: str, field: str):

@@ -171,3 +171,19 @@ def test_the_stage_module_imports_no_science():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_a_subject_or_take_not_in_the_table_is_one_short_line_naming_what_is(learned, tmp_path, capsys):
+    _subjects(tmp_path / "retarget")
+    base = [
+        "export",
+        str(learned / "learn"),
+        "-o",
+        str(tmp_path / "cost.yaml"),
+        "--subjects",
+        str(tmp_path / "retarget"),
+    ]
+    assert main([*base, "--subject", "ann", "--take", "t9"]) == 2
+    assert "no subject 'ann' in take 't9'; its takes: t1, t2\n" in capsys.readouterr().err
+    assert main([*base, "--subject", "cat"]) == 2
+    assert "no subject 'cat'; its subjects: ann, ben\n" in capsys.readouterr().err
