@@ -262,9 +262,9 @@ def subject_body(subjects: dict, subject: str, take: str | None, where: str):
         if name == subject and (take is None or subjects["take"][r] == take)
     ]
     if not rows:
-        takes = sorted({t for t, s in zip(subjects["take"], subjects["subject"]) if s == subject})
-        if takes:  # the subject is there, in other takes
-            raise InputError(f"{where}: no subject {subject!r} in take {take!r}; its takes: {_some(takes)}")
+        others = sorted({t for t, s in zip(subjects["take"], subjects["subject"]) if s == subject})
+        if others:  # the subject is there, in other takes
+            raise InputError(f"{where}: no subject {subject!r} in take {take!r}; its takes: {_some(others)}")
         raise InputError(f"{where}: no subject {subject!r}; its subjects: {_some(sorted(set(subjects['subject'])))}")
     if len(rows) > 1:
         takes = ", ".join(sorted(subjects["take"][r] for r in rows))
