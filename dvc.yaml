@@ -570,6 +570,7 @@ stages:
       - pipeline/evaluation/truth.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
+      - pipeline/io/lineage.py
       - pipeline/io/store.py
       - pipeline/parallel.py
       - pipeline/stages/__init__.py

@@ -8,7 +8,8 @@ the run has a predict stage), and, when every ingested take has a ``TAKE.truth.j
 table with where the tables, plots and recordings are (every recording the pipeline declares:
 :func:`declared_recordings`); ``--metrics`` also writes the headline figures as one flat JSON object, the
 file DVC shows as the pipeline's metrics (the detailed JSON of each stage stays beside its tables), with
-keys few and short enough that `dvc metrics show` fits in 100 columns (a test renders it).
+keys few and short enough that `dvc metrics show` fits in 100 columns (a test renders it). An evaluation or a
+prediction not made from the run's weights (left from an earlier learn) is refused, naming both folders.
 """
 
 from __future__ import annotations
@@ -125,6 +126,17 @@ def _best_other(values: dict[str, float]) -> str | None:
     return min(others, key=others.get) if others else None
 
 
+def _check_made_from_the_weights(run_dir: Path) -> None:
+    """The evaluation and the predictions reported beside the weights were made from them (not left from an
+    earlier learn, which a learn run by hand after `make run` leaves): an InputError naming both otherwise."""
+    from pipeline.io.lineage import check_made_from
+
+    weights = run_dir / "learn" / "weights.parquet"
+    for table in (run_dir / "evaluate" / "evaluation.parquet", run_dir / "predict" / "predictions.parquet"):
+        if table.is_file():
+            check_made_from(table, [weights], made="made", role=f"the {table.parent.name} output")
+
+
 def summary(run_dir: Path) -> dict[str, Any]:
     """The figures the report prints: medians per method, the learner and its bootstrap, the prediction at
     half the reach, the cosine to the truth."""
@@ -134,6 +146,8 @@ def summary(run_dir: Path) -> dict[str, Any]:
     learned = medians.get("learned", {}).get("dtw_m")
     best = _best_other({m: v["dtw_m"] for m, v in medians.items()})
     bootstrap = learn.get("bootstrap") if isinstance(learn.get("bootstrap"), dict) else {}
+    width = bootstrap_width(run_dir)
+    _check_made_from_the_weights(run_dir)
     return {
         "reaches": reaches,
         "medians": medians,
@@ -143,7 +157,7 @@ def summary(run_dir: Path) -> dict[str, Any]:
         "truth": truth_source,
         "learned_beats_baselines": None if learned is None or best is None else learned < medians[best]["dtw_m"],
         "best_baseline": best,
-        "bootstrap": {**bootstrap, "width": bootstrap_width(run_dir)} if bootstrap.get("resamples") else None,
+        "bootstrap": {**bootstrap, "width": width} if bootstrap.get("resamples") else None,
         "predict": prediction_at_half(run_dir),
     }
 

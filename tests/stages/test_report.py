@@ -244,3 +244,18 @@ def test_dvc_metrics_show_fits_in_100_columns(tmp_path):
     lines = shown.stdout.splitlines()
     assert len(lines) == 2 and all(k in lines[0] for k in flat_metrics(widest)), shown.stdout
     assert max(map(len, lines)) <= 100, shown.stdout
+
+
+def test_an_evaluation_left_from_an_earlier_learn_is_refused_naming_both_folders(tmp_path, capsys, monkeypatch):
+    run = _run_dir(tmp_path, np.array([1.0, 1.0, 0.0, 0.0]))
+    evaluation = read_table(run / "evaluate" / "evaluation.parquet")
+    write_table(evaluation, run / "evaluate" / "evaluation.parquet", contract="evaluation", params={},
+                inputs=[run / "learn" / "weights.parquet"])  # fmt: skip
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", "run"]) == 0
+    weights = read_table(run / "learn" / "weights.parquet").to_pandas()
+    weights["weight"] = [0.5, 0.5, 0.0, 0.0]  # learn again, evaluate not
+    write_table(weights, run / "learn" / "weights.parquet", contract="weights", params={}, inputs=[])
+    assert main(["report", "run"]) == 2
+    err = capsys.readouterr().err
+    assert "the evaluate output run/evaluate was not made from run/learn: weights.parquet differs" in err
