@@ -678,12 +678,13 @@ def _parquet(path: str | os.PathLike) -> pa.Table:
             data = source.read_buffer()
     except OSError as exc:
         raise InputError(f"{path}: cannot read Parquet table: {exc.strerror or exc}") from exc
-    record_read(path, hashlib.sha256(data).hexdigest())
+    digest = hashlib.sha256(data).hexdigest()
+    record_read(path, digest)
     try:
         table = pq.read_table(pa.BufferReader(data))
     except (pa.ArrowException, OSError) as exc:
         raise InputError(f"{path}: cannot read Parquet table: {exc}") from exc
-    record_read(path, hashlib.sha256(data).hexdigest(), _lineage(table.schema))
+    record_read(path, digest, _lineage(table.schema))
     return table
 
 
