@@ -229,6 +229,7 @@ stages:
       - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
+      - pipeline/io/lineage.py
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
@@ -299,6 +300,7 @@ stages:
       - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
+      - pipeline/io/lineage.py
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
       - pipeline/io/yaml_safe.py
@@ -360,6 +362,7 @@ stages:
       - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
+      - pipeline/io/lineage.py
       - pipeline/io/msgdefs.py
       - pipeline/io/params_spec.py
       - pipeline/io/prediction_mcap.py
@@ -554,6 +557,7 @@ stages:
       - ${out}/learn/weights.parquet
       - ${out}/learn/learn_metrics.json
       - ${out}/evaluate/evaluation.parquet
+      - ${out}/predict/predict_metrics.json
       - datasets/fixtures/session_a.truth.json
       - datasets/fixtures/session_b.truth.json
       - pipeline/__init__.py
@@ -563,6 +567,7 @@ stages:
       - pipeline/evaluation/truth.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
+      - pipeline/io/lineage.py
       - pipeline/io/store.py
       - pipeline/parallel.py
       - pipeline/stages/__init__.py

@@ -267,6 +267,7 @@ def _run_acceptance(args: argparse.Namespace) -> int:
 def _fold_inputs(segment_dir: Path, sample_dir: Path):
     """The segment tables and the sampled features a leave-one-person-out experiment reads: (paths, the demos,
     contexts and reaches tables, ``features_array``); a missing file is an InputError naming it."""
+    from pipeline.io.lineage import check_made_from
     from pipeline.io.store import read_table
     from pipeline.ioc.sampling import features_array
 
@@ -276,6 +277,7 @@ def _fold_inputs(segment_dir: Path, sample_dir: Path):
         if not path.exists():
             raise InputError(f"{path}: not found (run `mocap-ioc segment` and `mocap-ioc sample` first)")
     tables = {n: read_table(p).to_pandas() for n, p in paths.items()}
+    check_made_from(paths["features"], [paths["demos"], paths["contexts"]], made="sampled", role="SAMPLE_DIR")
     return paths, tables, features_array(tables.pop("features"), str(paths["features"]))
 
 
@@ -295,10 +297,11 @@ def _run_people(args: argparse.Namespace) -> int:
     from pipeline.experiments.acceptance import stage_params
     from pipeline.experiments.people import leave_one_person_out
     from pipeline.features import FEATURE_NAMES
-    from pipeline.io.store import publish
+    from pipeline.io.store import check_output_dir, publish
     from pipeline.segment.context_table import contexts_by_demo
     from pipeline.viz.stage_outputs import save_stage_rrd
 
+    check_output_dir(args.out)  # before the work, not after it
     paths, tables, features = _fold_inputs(args.segment_dir, args.sample_dir)
     params = stage_params(args.params)
     with tqdm(desc="people", unit="person", file=sys.stderr) as bar:
@@ -376,12 +379,18 @@ def _run_curve(args: argparse.Namespace) -> int:
 
     from pipeline.experiments.acceptance import stage_params
     from pipeline.experiments.curve import curve_figure, curve_summary, learning_curve
-    from pipeline.io.store import publishing, write_table
+    from pipeline.io.store import check_output_dir, publishing, write_table
 
     try:
         sizes = tuple(int(n) for n in args.sizes.split(",") if n)
     except ValueError as exc:
         raise InputError(f"--sizes: expected comma-separated integers, got {args.sizes!r}") from exc
+    # before the inputs are read and the baselines planned (minutes on a real set)
+    if any(n < 1 for n in sizes):
+        raise InputError(f"--sizes: expected training sizes ≥ 1, got {args.sizes!r}")
+    if args.repeats < 1:
+        raise InputError(f"--repeats: expected ≥ 1, got {args.repeats}")
+    check_output_dir(args.out)  # before the work, not after it
     paths, tables, features = _fold_inputs(args.segment_dir, args.sample_dir)
     params = stage_params(args.params)
     args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -472,7 +481,8 @@ def _run_goals(args: argparse.Namespace) -> int:
     from pipeline.experiments.acceptance import stage_params
     from pipeline.experiments.goals import FoldCost, fold_costs, goal_experiment
     from pipeline.features import FEATURE_NAMES
-    from pipeline.io.store import publish, read_json, read_table
+    from pipeline.io.lineage import check_made_from
+    from pipeline.io.store import check_output_dir, publish, read_json, read_table
     from pipeline.ioc.sampling import features_array
 
     try:
@@ -489,6 +499,7 @@ def _run_goals(args: argparse.Namespace) -> int:
         raise InputError("--every-s and --warm-iterations must be ≥ 0")
     if (args.learn_dir is None) == (args.by_person is None):
         raise InputError("experiment goals: give LEARN_DIR or --by-person SAMPLE_DIR (one of them)")
+    check_output_dir(args.out)  # before the work, not after it
     paths = {n: args.segment_dir / f"{n}.parquet" for n in ("demos", "contexts", "reaches")}
     for path in paths.values():
         if not path.exists():
@@ -504,6 +515,7 @@ def _run_goals(args: argparse.Namespace) -> int:
             raise InputError(f"{features_path}: not found (run `mocap-ioc sample` first)")
         inputs.append(features_path)
         features = features_array(read_table(features_path).to_pandas(), str(features_path))
+        check_made_from(features_path, [paths["demos"], paths["contexts"]], made="sampled", role="SAMPLE_DIR")
         with tqdm(desc="goals: learn", unit="person", file=sys.stderr) as bar:
             costs = fold_costs(
                 tables["demos"],
@@ -518,6 +530,8 @@ def _run_goals(args: argparse.Namespace) -> int:
             )
     elif (args.learn_dir / "goals_costs.csv").is_file():
         costs_path = args.learn_dir / "goals_costs.csv"
+        if (args.learn_dir / "goals.parquet").is_file():  # its provenance says what the costs were learned from
+            check_made_from(args.learn_dir / "goals.parquet", paths.values())
         inputs.append(costs_path)
         costs = _read_fold_costs(costs_path)
     else:
@@ -525,6 +539,7 @@ def _run_goals(args: argparse.Namespace) -> int:
         for p in (weights_path, metrics_path):
             if not p.is_file():
                 raise InputError(f"{p}: not found (LEARN_DIR is a learn output or a goals output with goals_costs.csv)")
+        check_made_from(weights_path, paths.values())
         inputs += [weights_path, metrics_path]
         weights = read_table(weights_path, contract="weights").to_pandas().set_index("feature").loc[list(FEATURE_NAMES)]
         costs = {

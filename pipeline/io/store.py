@@ -3,7 +3,11 @@
 Each table carries, in its Arrow schema metadata under the key ``mocap_ioc``, a JSON object::
 
     {"contract": "markers", "version": "1", "params": {...}, "params_sha256": "...",
-     "inputs": {"<path>": "<sha256 of the bytes read>"}, "package_version": "0.1.0"}
+     "inputs": {"<path>": "<sha256 of the bytes read>"}, "upstream": {"<path>": "<sha256>"},
+     "package_version": "0.1.0"}
+
+``upstream`` is the inputs' own inputs and upstream, as their provenance recorded them (the files the table
+descends from, beyond the ones its stage read), so a check needs no file but the table to know where it came from.
 
 Publishing (:func:`publish`, :func:`publishing`): every output of a stage is written into a staging folder
 inside the output folder, named with the writer's pid; only when all of them are written are they renamed
@@ -22,7 +26,9 @@ process pool or a Dask cluster, and a partition the same table as the rows of on
 
 Contracts: ``pipeline/schemas/<contract>.yaml`` holds each contract's fields and its version (the one spelling of it:
 :func:`contract_version`); a table is checked against it when written and when read with ``contract=``; the
-check is :data:`contract_check`, a replaceable function ``(table, contract, where)``. Read tables through
+check is :data:`contract_check`, a replaceable function ``(table, contract, where)``. A contract's version changes
+when its fields do (its ``history`` says how); a table is written at the current version only, and read at an
+earlier one when every field added since states its ``absent`` value (:func:`read_as_current`). Read tables through
 pyarrow: pandas' ``read_parquet`` drops field metadata.
 """
 
@@ -53,6 +59,7 @@ from pipeline.errors import InputError
 from pipeline.io.inputs import (
     file_sha256,
     input_hashes,
+    input_lineage,
     read_bytes,
     read_json,
     read_sha256,
@@ -72,6 +79,7 @@ __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages
     "NOT_RECORDED",
     "PartitionBy",
     "check_columns",
+    "check_output_dir",
     "clean_stale",
     "code_sha256",
     "combine_digests",
@@ -88,6 +96,7 @@ __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages
     "prepare_output_dir",
     "publish",
     "publishing",
+    "read_as_current",
     "read_bytes",
     "read_json",
     "read_sha256",
@@ -167,7 +176,43 @@ def _recorded(params: object) -> object:
     return {k: v for k, v in params.items() if k not in NOT_RECORDED} if isinstance(params, dict) else params
 
 
+def _version_key(version: object) -> tuple[int, ...] | None:
+    try:
+        return tuple(int(part) for part in str(version).split("."))
+    except ValueError:
+        return None
+
+
+def read_as_current(table: pa.Table, contract: str, stored: object, where: str) -> pa.Table:
+    """``table``, stored as version ``stored`` of ``contract``, in the contract's current version: a field added
+    since (its ``since``) that has an ``absent`` value is filled with it; a table that cannot be read so (a newer
+    version, or a field missing with no value for its absence) is a ContractError naming both versions."""
+    spec = load_contract(contract) or {}
+    current = str(spec.get("version"))
+    if str(stored) == current:
+        return table
+    old, new = _version_key(stored), _version_key(current)
+    if old is None or new is None or old > new:
+        raise ContractError(
+            f"{where}: table {contract!r} is version {stored}, this mocap-ioc reads version {current}: "
+            "read it with the mocap-ioc that wrote it, or make it again"
+        )
+    for field in spec.get("fields", []):
+        name, kind = field["name"], pa.type_for_alias(field["type"])
+        if name in table.schema.names:
+            continue
+        since = _version_key(field.get("since", ""))
+        if since is None or since <= old or "absent" not in field:
+            raise ContractError(
+                f"{where}: table {contract!r} is version {stored} and lacks field {name!r}, which version "
+                f"{current} needs: make the table again with this mocap-ioc"
+            )
+        table = table.append_column(pa.field(name, kind), pa.array([field["absent"]] * table.num_rows, kind))
+    return table
+
+
 def _provenance(contract: str, version: str | None, params: dict, inputs: Iterable[str | os.PathLike]) -> bytes:
+    inputs = list(inputs)
     params = _recorded(params)
     stated = contract_version(contract) if load_contract(contract) is not None else None
     if version is not None and stated is not None and str(version) != stated:
@@ -181,6 +226,7 @@ def _provenance(contract: str, version: str | None, params: dict, inputs: Iterab
             "params": params,
             "params_sha256": params_sha256(params),
             "inputs": input_hashes(inputs),
+            "upstream": input_lineage(inputs),
             "package_version": pipeline.__version__,
         },
         default=str,
@@ -279,6 +325,26 @@ def prepare_output_dir(out_dir: str | os.PathLike) -> Path:
         raise InputError(f"{out_dir}: output folder is not writable")
     clean_stale(out_dir)
     return out_dir
+
+
+def check_output_dir(out_dir: str | os.PathLike) -> None:
+    """Refuse, before a stage's work rather than after it, an output folder that :func:`prepare_output_dir`
+    could not make or write (an existing file, a path through a file, no write permission); creates nothing,
+    so a stage refused later for its inputs leaves no empty folder."""
+    out_dir = Path(out_dir)
+    if out_dir.exists():
+        if not out_dir.is_dir():
+            raise InputError(f"{out_dir}: output folder is an existing file")
+        if not os.access(out_dir, os.W_OK | os.X_OK):
+            raise InputError(f"{out_dir}: output folder is not writable")
+        return
+    for parent in out_dir.absolute().parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise InputError(f"{out_dir}: cannot create output folder: a part of its path is a file")
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise InputError(f"{out_dir}: cannot create output folder: {parent} is not writable")
+            return
 
 
 def _temp_path(path: Path) -> Path:
@@ -742,11 +808,12 @@ def _read_dataset(path: Path, contract: str | None, partitions: Iterable[str] | 
     parts = _partitions(path)
     wanted = None if partitions is None else {str(v) for v in partitions}
     field_types = _field_types(contract)
-    tables, digests = [], []
+    tables, digests, lineage = [], [], {}
     for by, value, file in parts:
         if wanted is not None and value not in wanted:
             continue
         table = _parquet(file)
+        lineage = {**_lineage(table.schema), **lineage}
         digests.append(f"{file.relative_to(path)}:{read_sha256(file)}")  # as file_sha256 hashes a folder
         meta = _metadata_of(table.schema, file)
         table = _partition_column(table, by, value, meta, pa.type_for_alias(field_types.get(by, "string")))
@@ -754,9 +821,10 @@ def _read_dataset(path: Path, contract: str | None, partitions: Iterable[str] | 
             stored = meta["contract"]
             if stored != contract:
                 raise ContractError(f"{file}: holds table {stored!r}, expected {contract!r}")
+            table = read_as_current(table, contract, meta.get("version"), str(file))
             contract_check(table, contract, str(file))
         tables.append(table)
-    record_read(path, hashlib.sha256("\n".join(digests).encode()).hexdigest())
+    record_read(path, hashlib.sha256("\n".join(digests).encode()).hexdigest(), lineage)
     if not tables:
         raise InputError(
             f"{path}: no partition {sorted(wanted)[:3]} in the dataset" if wanted else f"{path}: empty dataset"
@@ -827,11 +895,25 @@ def _parquet(path: str | os.PathLike) -> pa.Table:
             data = source.read_buffer()
     except OSError as exc:
         raise InputError(f"{path}: cannot read Parquet table: {exc.strerror or exc}") from exc
-    record_read(path, hashlib.sha256(data).hexdigest())
+    digest = hashlib.sha256(data).hexdigest()
+    record_read(path, digest)
     try:
-        return pq.read_table(pa.BufferReader(data))
+        table = pq.read_table(pa.BufferReader(data))
     except (pa.ArrowException, OSError) as exc:
         raise InputError(f"{path}: cannot read Parquet table: {exc}") from exc
+    record_read(path, digest, _lineage(table.schema))
+    return table
+
+
+def _lineage(schema: pa.Schema) -> dict[str, str]:
+    """What a table descends from (path → sha256): its recorded inputs, then their upstream; none when the
+    table carries no readable provenance (that is reported where the provenance is needed)."""
+    try:
+        meta = json.loads((schema.metadata or {})[METADATA_KEY])
+        inputs, upstream = meta.get("inputs") or {}, meta.get("upstream") or {}
+        return {str(k): str(v) for k, v in {**upstream, **inputs}.items()}
+    except (KeyError, TypeError, AttributeError, json.JSONDecodeError, UnicodeDecodeError):
+        return {}
 
 
 def _metadata_of(schema: pa.Schema, path: str | os.PathLike) -> dict:
@@ -865,15 +947,17 @@ def read_table(
 ) -> pa.Table:
     """Read a stored table, a single file or a partitioned dataset folder (:func:`write_dataset`; only its
     ``partitions`` if given), hashing the bytes read (see :func:`read_sha256`); with ``contract``, refuse a
-    table of another contract or one that breaks it."""
+    table of another contract or one that breaks it, and read one of an earlier version of the contract as
+    the current version (:func:`read_as_current`)."""
     if is_dataset(path):
         return _read_dataset(Path(path), contract, partitions)
     if Path(path).is_dir():
         raise InputError(f"{path}: is a folder, expected a Parquet table")
     table = _parquet(path)
     if contract is not None:
-        stored = _metadata_of(table.schema, path)["contract"]
-        if stored != contract:
-            raise ContractError(f"{path}: holds table {stored!r}, expected {contract!r}")
+        meta = _metadata_of(table.schema, path)
+        if meta["contract"] != contract:
+            raise ContractError(f"{path}: holds table {meta['contract']!r}, expected {contract!r}")
+        table = read_as_current(table, contract, meta.get("version"), str(path))
         contract_check(table, contract, str(path))
     return table
