@@ -53,7 +53,7 @@ def _write(root, with_objects=True):
          "weight_original": np.full(NF, 1.0 / NF), "identifiable": np.ones(NF, dtype=bool),
          "weight_lo": np.full(NF, np.nan), "weight_hi": np.full(NF, np.nan)}
     )  # fmt: skip
-    write_table(weights, root / "learn" / "weights.parquet", contract="weights", version="1", params={}, inputs=[])
+    write_table(weights, root / "learn" / "weights.parquet", contract="weights", params={}, inputs=[])
     (root / "learn" / "learn_metrics.json").write_text(json.dumps({"heldout_reaches": [0, 1]}))
 
 
