@@ -162,7 +162,6 @@ stages:
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/human/mirror.py
-      - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/params_spec.py
@@ -178,7 +177,14 @@ stages:
       - pipeline/ioc/successive_elimination.py
       - pipeline/ioc/trajectory_matching.py
       - pipeline/parallel.py
-      - pipeline/planning
+      - pipeline/planning/__init__.py
+      - pipeline/planning/boundary.py
+      - pipeline/planning/finite_difference.py
+      - pipeline/planning/noise.py
+      - pipeline/planning/polish.py
+      - pipeline/planning/reach.py
+      - pipeline/planning/settings.py
+      - pipeline/planning/stomp.py
       - pipeline/retarget/__init__.py
       - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
@@ -223,7 +229,6 @@ stages:
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/human/mirror.py
-      - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/params_spec.py
@@ -239,7 +244,14 @@ stages:
       - pipeline/ioc/successive_elimination.py
       - pipeline/ioc/trajectory_matching.py
       - pipeline/parallel.py
-      - pipeline/planning
+      - pipeline/planning/__init__.py
+      - pipeline/planning/boundary.py
+      - pipeline/planning/finite_difference.py
+      - pipeline/planning/noise.py
+      - pipeline/planning/polish.py
+      - pipeline/planning/reach.py
+      - pipeline/planning/settings.py
+      - pipeline/planning/stomp.py
       - pipeline/retarget/__init__.py
       - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py

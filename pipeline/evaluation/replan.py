@@ -1,13 +1,15 @@
 """Replanning demonstrated reaches with a learned cost and with every baseline, and their errors.
 
-Every method plans between the demonstration's ends on its time grid (same N waypoints, same δt):
+Every method plans between the demonstration's ends on its time grid (same N waypoints, same δt), and every
+method but ``straight`` keeps the same ``boundary`` of the person's (``pipeline.planning.boundary``: "ends" the
+end positions, rest-to-rest; "demo" or "fit" the end positions and velocities too):
 
-* cost-based, STOMP + ``polish`` (``pipeline.planning.reach.plan_reach``: from the straight line between the
-  ends, or with ``boundary="demo"`` holding the demonstration's first and last two waypoints) under the
-  weights ``learned`` and the weight baselines of ``pipeline.planning.baselines.weight_baselines`` (``uniform``, ``distance``, ``zero`` = minimum joint
-  acceleration, ``smoothness_only``);
+* cost-based, STOMP + ``polish`` (``pipeline.planning.reach.plan_reach``) under the weights ``learned`` and the
+  weight baselines of ``pipeline.planning.baselines.weight_baselines`` (``uniform``, ``distance``, ``zero`` =
+  minimum joint acceleration, ``smoothness_only``);
 * not planned: ``straight`` (the straight line in joint space at constant speed), ``min_jerk_joint`` and
-  ``min_jerk_hand`` (``pipeline.planning.baselines``).
+  ``min_jerk_hand`` (``pipeline.planning.baselines.min_jerk_reaches``: the quintic between the end states, in
+  joint space or for the hand).
 """
 
 from __future__ import annotations
@@ -19,8 +21,8 @@ import numpy as np
 
 from pipeline.evaluation.metrics import reach_errors
 from pipeline.parallel import Executor, parallel_map
-from pipeline.planning.baselines import min_jerk_hand, min_jerk_joint, weight_baselines
-from pipeline.planning.reach import plan_reach, straight_line
+from pipeline.planning.baselines import min_jerk_reaches, weight_baselines
+from pipeline.planning.reach import PLANNER_DEFAULTS, plan_reach, straight_line
 
 #: each cost-based method's random stream index (fixed, so that adding a method moves no other's plan)
 STREAMS = {"learned": 0, "uniform": 1, "distance": 2, "zero": 3, "smoothness_only": 4}
@@ -47,18 +49,23 @@ def replan(
     params: dict,
     seed: int,
     demo_id: int,
-    boundary: str = "ends",
+    boundary: str | None = None,
 ) -> tuple[dict[str, np.ndarray], float]:
     """Every method's plan of one demonstration ``(N, 15)``, and the hand path's IK residual (m).
-    ``weights``: the cost-based methods' weights on the normalised features."""
+    ``weights``: the cost-based methods' weights on the normalised features; ``boundary`` None: the planner
+    parameters' (``params``)."""
+    if boundary is None:
+        boundary = str(params.get("boundary", PLANNER_DEFAULTS["boundary"]))
+    window = float(params.get("boundary_window_s", PLANNER_DEFAULTS["boundary_window_s"]))
     plans = {}
     for method, w in weights.items():
         # a stream per method, so that a baseline's plan does not depend on what another one drew
         rng = np.random.default_rng([int(seed), int(demo_id), STREAMS[method]])
         plans[method] = plan_reach(demo, w, normaliser, ctx, float(dt), params, rng, boundary)
     plans["straight"] = straight_line(demo)
-    plans["min_jerk_joint"] = min_jerk_joint(demo[0], demo[-1], len(demo))
-    plans["min_jerk_hand"], residual = min_jerk_hand(demo[0], demo[-1], len(demo), ctx.active_body)
+    plans["min_jerk_joint"], plans["min_jerk_hand"], residual = min_jerk_reaches(
+        demo, float(dt), ctx.active_body, boundary, window
+    )
     return plans, residual
 
 
@@ -80,13 +87,13 @@ def replan_reaches(
     params: dict,
     progress: Callable[[int], None] | None = None,
     executor: Executor | None = None,
-    boundary: str = "ends",
+    boundary: str | None = None,
 ) -> Replanned:
     """Replan demonstrations ``q`` (D, N, 15) with ids ``ids`` (D,), reach ids ``reaches`` (D,), time steps
     ``dt`` (D,) and contexts (D,) by every method of METHODS; ``learned``, ``identifiable`` and ``normaliser``
     (34,) from the weights table; ``params``: the planner's (``PLANNER_DEFAULTS``) and ``seed``; the
     demonstrations on ``executor`` (``pipeline.parallel``; default: in this process). ``progress`` is called
-    with 1 after each demonstration; ``boundary``: what a plan keeps of the demonstration (``plan_reach``)."""
+    with 1 after each demonstration; ``boundary``: what every plan keeps of the demonstration (None: ``params``' own; ``plan_reach``)."""
     weights = {"learned": np.asarray(learned, dtype=float), **weight_baselines(learned, identifiable)}
     weights = {m: weights[m] for m in STREAMS}
     out = Replanned()

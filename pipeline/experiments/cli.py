@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from pipeline.errors import InputError
+from pipeline.planning.settings import BOUNDARIES
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -84,10 +85,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     pp.add_argument(
         "--boundary",
-        choices=("ends", "demo"),
-        default="ends",
-        help="what a replanned reach keeps of the person's: its end positions (ends, default) or its first and "
-        "last two waypoints, start and end velocity too (demo); see pipeline/planning/reach.py",
+        choices=BOUNDARIES,
+        default=None,
+        help="what a plan keeps of the person's, overriding the planner section's boundary: its end positions "
+        "(ends), or its end velocities too, from the first and last two waypoints as recorded (demo) or from a "
+        "least-squares quadratic over each end's boundary_window_s (fit); see pipeline/planning/boundary.py",
     )
     pp.set_defaults(_experiment=_run_people)
 
@@ -327,7 +329,12 @@ def _run_people(args: argparse.Namespace) -> int:
             "people.png": png.getvalue(),
             "people_fits.json": result.fits,
         },
-        params={"learn": params["learn"], "evaluate": params["evaluate"], "by": args.by, "boundary": args.boundary},
+        params={
+            "learn": params["learn"],
+            "evaluate": params["evaluate"],
+            "by": args.by,
+            "boundary": args.boundary or params["evaluate"].get("boundary"),
+        },
         inputs=inputs,
     )
     save_stage_rrd(args.out, args.out / "people.rrd", context=[args.segment_dir])

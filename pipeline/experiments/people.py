@@ -109,7 +109,7 @@ def matching_settings(learn: dict, planner: dict) -> MatchingSettings:
         executor=str(learn.get("executor", "local")),
         scheduler=str(learn.get("scheduler") or ""),
         seed=int(learn["seed"]),
-        planner={k: planner[k] for k in PLANNER_DEFAULTS},
+        planner={k: planner.get(k, v) for k, v in PLANNER_DEFAULTS.items()},
     )
 
 
@@ -142,15 +142,18 @@ def leave_one_person_out(
     learn: dict,
     planner: dict,
     by: str = "active",
-    boundary: str = "ends",
+    boundary: str | None = None,
     sources: tuple[str, str, str] = ("demos", "contexts", "reaches"),
     progress: Callable[[str], None] | None = None,
 ) -> PeopleResult:
     """Every fold of the experiment. ``features``: demo ids (D,), reach ids (D,) and Φ (D, K+1, 34) of the
     sampled features (``pipeline.ioc.sampling.features_array``); ``learn`` and ``planner``: the learn and
-    evaluate stages' parameters (each with the planner section's); ``boundary``: what a replanned reach keeps of
-    the person's (``plan_reach``); ``sources``: the tables' file names, for errors."""
+    evaluate stages' parameters (each with the planner section's); ``boundary``: what a plan keeps of the
+    person's, in learn's selection and in the replanning (``plan_reach``; None: the planner section's own);
+    ``sources``: the tables' file names, for errors."""
     person, people = held_out_people(reaches, by, sources[2], "leave-one-person-out")
+    if boundary is not None:
+        planner = {**planner, "boundary": boundary}
     _, feature_reach, phi = features
     whole = demos[demos["cut"] == 0]
     rows, weights, plans, seconds, fits = [], {}, {}, {}, {}
@@ -181,7 +184,6 @@ def leave_one_person_out(
             result.normaliser,
             {**planner, "seed": int(planner.get("seed", 0))},
             executor=settings.parallel,
-            boundary=boundary,
         )
         t2 = time.perf_counter()
         rows += [{**r, "person": p} for r in replanned.rows]

@@ -23,7 +23,7 @@ from typing import Any
 
 from pipeline.errors import InputError
 from pipeline.parallel import EXECUTORS
-from pipeline.planning.settings import PLANNER_DEFAULTS
+from pipeline.planning.settings import BOUNDARIES, PLANNER_DEFAULTS
 from pipeline.retarget.settings import CalibrationParams, IKParams, RetargetParams
 from pipeline.segment.settings import DetectionSettings, SegmentSettings
 
@@ -352,6 +352,8 @@ PlannerParams = _section_class(
         "stomp_sigma": of(PLANNER_DEFAULTS, lo=0, lo_open=True, hi=10),
         "control_weight": of(PLANNER_DEFAULTS, lo=0),
         "polish_iterations": of(PLANNER_DEFAULTS, lo=0, hi=100_000),
+        "boundary": of(PLANNER_DEFAULTS, choices=BOUNDARIES),
+        "boundary_window_s": of(PLANNER_DEFAULTS, lo=0, lo_open=True, hi=1),
     },
 )
 

@@ -14,6 +14,12 @@ Each is planned between the demonstration's ends, on its time grid: N waypoints 
   continuously along the reach and makes the last waypoint the demonstration's own end configuration.
   The pelvis is not moved by the IK (the person reaches without stepping); it follows q(τ).
 
+* **With the person's boundary** (``boundary`` "demo" or "fit", ``pipeline.planning.boundary``), both leave and
+  reach the person's end state as the cost-based plans do: Flash & Hogan's general solution, the quintic per
+  coordinate with the ends' positions and velocities and zero end jerk (``boundary.min_jerk``), in joint space
+  for ``min_jerk_joint`` and for the wrist (the states estimated on the demonstration's wrist path) for
+  ``min_jerk_hand``, whose IK prior then follows the joint-space one. The hand path is no longer straight.
+
 * **Weight baselines**, on the normalised features Φ / normaliser, each on the simplex: ``uniform`` (every
   identifiable feature), ``distance`` (the distance family alone), ``smoothness_only`` (the learned weights
   restricted to the smoothness family and renormalised: what the human-aware families add), and ``zero``
@@ -28,6 +34,7 @@ from pipeline.features import FAMILIES
 from pipeline.human.body import DEFAULT_BODY, Body
 from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
 from pipeline.human.reach_goal import reach_configuration
+from pipeline.planning.boundary import end_states, min_jerk
 
 #: the point the hand path is straight for (the one ``evaluate`` measures the wrist error on)
 HAND_POINT = "wrist_r"
@@ -60,13 +67,19 @@ def min_jerk_hand(
     *,
     anchor_weight: float = 1e-2,
     posture_weight: float = 1e-6,
+    reference: np.ndarray | None = None,
+    targets: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float]:
     """The minimum-jerk hand path as configurations ``(n, 15)``, and the largest distance (m) between the
-    planned wrist and its straight-line target (the IK residual; 0 when every waypoint is reachable)."""
-    reference = min_jerk_joint(q0, q1, n)
-    points, _ = forward_kinematics(np.stack([reference[0], reference[-1]]), body)
-    x0, x1 = points[:, POINT_INDEX[HAND_POINT]]
-    targets = x0 + np.outer(min_jerk_profile(_tau(n)), x1 - x0)
+    planned wrist and its target (the IK residual; 0 when every waypoint is reachable). ``reference`` ``(n, 15)``
+    (the IK prior's postures) and ``targets`` ``(n, 3)`` (the wrist's path) default to the rest-to-rest ones:
+    the joint-space minimum-jerk reach from q0 to q1 and the straight minimum-jerk line between its wrists."""
+    if reference is None:
+        reference = min_jerk_joint(q0, q1, n)
+    if targets is None:
+        points, _ = forward_kinematics(np.stack([reference[0], reference[-1]]), body)
+        x0, x1 = points[:, POINT_INDEX[HAND_POINT]]
+        targets = x0 + np.outer(min_jerk_profile(_tau(n)), x1 - x0)
     q = np.empty_like(reference)
     worst = 0.0
     for i in range(n):
@@ -80,6 +93,25 @@ def min_jerk_hand(
         )
         worst = max(worst, err)
     return q, worst
+
+
+def min_jerk_reaches(
+    demo: np.ndarray, dt: float, body: Body = DEFAULT_BODY, boundary: str = "ends", window_s: float = 0.15
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """The joint-space and the hand minimum-jerk reaches ``(N, 15)`` of the demonstration ``demo`` ``(N, 15)``
+    on step ``dt`` (s) with its ``boundary`` (``pipeline.planning.boundary``; "ends": rest-to-rest), and the
+    hand path's IK residual (m)."""
+    demo = np.asarray(demo, dtype=float)
+    n = len(demo)
+    if boundary == "ends":
+        hand, residual = min_jerk_hand(demo[0], demo[-1], n, body)
+        return min_jerk_joint(demo[0], demo[-1], n), hand, residual
+    duration = dt * (n - 1)
+    joint = min_jerk(end_states(demo, dt, boundary, window_s), n, duration)
+    wrist = forward_kinematics(demo, body)[0][:, POINT_INDEX[HAND_POINT]]
+    targets = min_jerk(end_states(wrist, dt, boundary, window_s), n, duration)
+    hand, residual = min_jerk_hand(joint[0], joint[-1], n, body, reference=joint, targets=targets)
+    return joint, hand, residual
 
 
 def _on_simplex(w: np.ndarray) -> np.ndarray:
@@ -104,4 +136,11 @@ def weight_baselines(learned: np.ndarray, identifiable: np.ndarray) -> dict[str,
     }
 
 
-__all__ = ["HAND_POINT", "min_jerk_hand", "min_jerk_joint", "min_jerk_profile", "weight_baselines"]
+__all__ = [
+    "HAND_POINT",
+    "min_jerk_hand",
+    "min_jerk_joint",
+    "min_jerk_profile",
+    "min_jerk_reaches",
+    "weight_baselines",
+]

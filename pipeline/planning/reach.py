@@ -4,18 +4,19 @@ Used by ``evaluate`` (the learned weights against baselines on held-out reaches)
 (trajectory matching keeps, among the local minima of its loss, the weights whose plans reproduce the
 training reaches best).
 
-``boundary`` chooses what a plan keeps of the demonstration: "ends" (the default) its two end positions, from
-the uniformly timed straight line; "demo" its first and last ``BOUNDARY`` (2) waypoints, its start and end
-position and velocity, as trajectory matching's plans x*(v, b) hold their boundary waypoints b, the rest started
-from the joint-space minimum-jerk reach (``baselines.min_jerk_joint``). The smoothness features are unpadded (a
-path at constant speed has no acceleration), so with "ends" nothing charges a plan that starts or ends moving, and
-from the line STOMP and ``polish`` keep its constant speed, where a segmented reach starts and ends nearly at rest.
-Measured (README "Real people: leave-one-person-out"): on the UE ADL set's held-out people "demo" plans are
-0.0075 m median DTW from the people against 0.0142 m with "ends" (minimum jerk 0.0103 m); on the fixtures, whose
-retargeted boundary waypoints are noisy (and whose generator held only the end positions), "demo" moves the
-training plans of the true minimum from 0.0075 to 0.0179 m and ``learn`` then chooses a wrong minimum, so
-"ends" stays the default until the boundary velocity is estimated robustly. Held joints (the pelvis) follow
-the start.
+``boundary`` (the planner section's ``boundary``, ``pipeline.planning.boundary``) chooses what a plan keeps of
+the demonstration: "ends" (the default) its two end positions, from the uniformly timed straight line; "demo"
+and "fit" also its end velocities: the plan holds its first and last ``HELD`` (2) waypoints at the person's end
+states, as trajectory matching's plans x*(v, b) hold their boundary waypoints b, the rest started from the
+minimum-jerk reach between those states (``boundary.min_jerk``). "demo" holds the recorded waypoints, "fit" the
+states of a least-squares quadratic over each end's ``boundary_window_s``, which marker noise moves far less.
+The smoothness features are unpadded (a path at constant speed has no acceleration), so with "ends" nothing
+charges a plan that starts or ends moving, and from the line STOMP and ``polish`` keep its constant speed, where
+a segmented reach starts and ends nearly at rest. Measured (README "Real people: leave-one-person-out"): on the
+UE ADL set's held-out people "demo" plans are 0.0075 m median DTW from the people against 0.0142 m with "ends";
+on the fixtures, whose retargeted boundary waypoints are noisy (and whose generator held only the end
+positions), "demo" moves the training plans of the true minimum from 0.0075 to 0.0179 m and ``learn`` then
+chooses a wrong minimum. Held joints (the pelvis) follow the start.
 
 A plan runs with BLAS single-threaded: its products are small (100 × 100 smoothing, 15-joint
 kinematics), and on this project's 2-core machine OpenBLAS's threads made a plan ~4× more CPU.
@@ -31,9 +32,9 @@ from threadpoolctl import ThreadpoolController
 from pipeline.errors import InputError
 from pipeline.features import waypoint_cost
 from pipeline.human.joints import LOWER, MOTION_RANGE, UPPER
-from pipeline.planning.baselines import min_jerk_joint
+from pipeline.planning.boundary import HELD, end_states, held_waypoints, min_jerk
 from pipeline.planning.polish import polish
-from pipeline.planning.settings import PLANNER_DEFAULTS  # noqa: F401 - learn imports it from here
+from pipeline.planning.settings import BOUNDARIES, PLANNER_DEFAULTS
 from pipeline.planning.stomp import StompSettings, stomp
 
 
@@ -52,11 +53,6 @@ def held_joints(demo: np.ndarray) -> np.ndarray:
     return held
 
 
-#: waypoints held at each end at the demonstration's with boundary="demo": the end and its neighbour
-BOUNDARY = 2
-BOUNDARIES = ("ends", "demo")
-
-
 @cache
 def _blas() -> ThreadpoolController:
     return ThreadpoolController()  # found once: looking up the loaded libraries takes milliseconds
@@ -70,11 +66,14 @@ def plan_reach(
     dt: float,
     params: dict,
     rng: np.random.Generator,
-    boundary: str = "ends",
+    boundary: str | None = None,
 ) -> np.ndarray:
     """The plan ``(N, 15)`` under the cost Σ_f (w_f / normaliser_f) Φ_f that keeps the demonstration's ends
-    (``boundary`` "ends") or its first and last ``BOUNDARY`` waypoints ("demo"), the pelvis and the joints the
-    demonstration never moves held (``held_joints``)."""
+    (``boundary`` "ends") or its first and last ``HELD`` waypoints at the person's end states ("demo", "fit"),
+    the pelvis and the joints the demonstration never moves held (``held_joints``). ``boundary`` None: the
+    planner parameters' ``boundary`` (``params``, default "ends"), with their ``boundary_window_s``."""
+    if boundary is None:
+        boundary = str(params.get("boundary", PLANNER_DEFAULTS["boundary"]))
     if boundary not in BOUNDARIES:
         raise InputError(f"boundary: expected one of {', '.join(BOUNDARIES)}, got {boundary!r}")
     with _blas().limit(limits=1, user_api="blas"):
@@ -82,7 +81,7 @@ def plan_reach(
 
 
 def _plan(demo, w, normaliser, ctx, dt, params, rng, boundary) -> np.ndarray:
-    n_fixed = BOUNDARY if boundary == "demo" else 1
+    n_fixed = 1 if boundary == "ends" else HELD
     cost = waypoint_cost(w / normaliser, ctx, dt)
     held = held_joints(demo)
     sigma = float(params["stomp_sigma"]) * MOTION_RANGE
@@ -99,11 +98,13 @@ def _plan(demo, w, normaliser, ctx, dt, params, rng, boundary) -> np.ndarray:
     # chooses, and clipping a pelvis height measured from a lab's table top (UE ADL: −0.16 m, below the
     # model's 0.3 m bound) lifted the whole person 0.45 m
     lower[held], upper[held] = -np.inf, np.inf
-    if boundary == "demo":
-        start = min_jerk_joint(demo[0], demo[-1], len(demo))
-        start[:BOUNDARY], start[-BOUNDARY:] = demo[:BOUNDARY], demo[-BOUNDARY:]
-    else:
+    if boundary == "ends":
         start = straight_line(demo)
+    else:
+        window = float(params.get("boundary_window_s", PLANNER_DEFAULTS["boundary_window_s"]))
+        states = end_states(demo, dt, boundary, window)
+        start = min_jerk(states, len(demo), dt * (len(demo) - 1))
+        start[:HELD], start[-HELD:] = held_waypoints(states, dt, HELD)
     explored = stomp(start, cost, settings, rng, lower=lower, upper=upper).trajectory
     if not np.any(w):
         return explored

@@ -16,8 +16,10 @@ from pipeline.planning.baselines import (
     min_jerk_hand,
     min_jerk_joint,
     min_jerk_profile,
+    min_jerk_reaches,
     weight_baselines,
 )
+from pipeline.planning.boundary import EndStates, min_jerk
 
 finite = st.floats(-3.0, 3.0, allow_nan=False)
 ends = arrays(np.float64, 15, elements=finite)
@@ -131,3 +133,37 @@ def test_smoothness_only_of_weights_without_smoothness_is_zero():
     learned = np.zeros(NF)
     learned[FAMILIES["distance"]] = 1.0
     assert_allclose(weight_baselines(learned, np.ones(NF, dtype=bool))["smoothness_only"], 0.0)
+
+
+def _moving_reach(n: int, dt: float) -> np.ndarray:
+    """A reach leaving and arriving in motion: the minimum-jerk path between two moving joint states."""
+    q0, q1 = REST.copy(), _reach(80, 20, 70, 10)
+    v0, v1 = 0.3 * (q1 - q0), 0.6 * (q1 - q0)  # rad/s
+    zero = np.zeros(15)
+    return min_jerk(EndStates(np.stack([q0, v0, zero]), np.stack([q1, v1, zero])), n, dt * (n - 1))
+
+
+def test_rest_to_rest_baselines_are_those_of_the_ends():
+    q = _moving_reach(40, 0.02)
+    joint, hand, residual = min_jerk_reaches(q, 0.02, boundary="ends")
+    assert_allclose(joint, min_jerk_joint(q[0], q[-1], 40), atol=0)
+    expected, expected_residual = min_jerk_hand(q[0], q[-1], 40)
+    assert_allclose(hand, expected, atol=0)
+    assert residual == expected_residual
+
+
+@pytest.mark.parametrize("boundary", ["demo", "fit"])
+def test_baselines_with_the_person_s_boundary_leave_and_arrive_as_the_person_does(boundary):
+    n, dt = 60, 0.02
+    q = _moving_reach(n, dt)
+    joint, hand, residual = min_jerk_reaches(q, dt, boundary=boundary, window_s=0.1)
+    rest_joint, rest_hand, _ = min_jerk_reaches(q, dt, boundary="ends")
+    # the person's reach is itself the minimum-jerk path between its states: the joint baseline finds it
+    # (up to the end states' estimate), where the rest-to-rest quintic starts and ends at rest
+    assert np.abs(joint - q).max() < 0.02 < np.abs(rest_joint - q).max()
+    assert residual < 1e-3
+    x, x_hand, x_rest = _wrist(q), _wrist(hand), _wrist(rest_hand)
+    assert_allclose(x_hand[[0, -1]], x[[0, -1]], atol=2e-3)
+    v, v_hand, v_rest = (np.diff(p[[0, 1, -2, -1]], axis=0)[[0, 2]] / dt for p in (x, x_hand, x_rest))
+    assert np.linalg.norm(v_hand - v, axis=1).max() < 0.1 * np.linalg.norm(v, axis=1).min()
+    assert np.linalg.norm(v_rest, axis=1).max() < 0.1 * np.linalg.norm(v, axis=1).min()
