@@ -25,7 +25,7 @@ from pipeline.evaluation.metrics import reach_errors
 from pipeline.evaluation.replan import STREAMS
 from pipeline.experiments.people import held_out_people, matching_settings
 from pipeline.ioc.trajectory_matching import Reaches, fit_matching, whole_reaches
-from pipeline.planning.baselines import min_jerk_hand, min_jerk_joint
+from pipeline.planning.baselines import min_jerk_reaches
 from pipeline.planning.reach import PLANNER_DEFAULTS, plan_reach
 
 #: the untrained baselines drawn beside the curve
@@ -76,7 +76,7 @@ def learning_curve(
     person, people = held_out_people(reaches, by, sources[2], "a learning curve over held-out people")
     _, feature_reach, phi = features
     settings = matching_settings(learn, planner)
-    plan_params = {k: planner[k] for k in PLANNER_DEFAULTS}
+    plan_params = {k: planner.get(k, v) for k, v in PLANNER_DEFAULTS.items()}
     plan_seed = int(planner.get("seed", 0))
     all_reaches = reaches["reach_id"].to_numpy()
     whole = _whole_ids(demos, contexts, sources)
@@ -89,11 +89,12 @@ def learning_curve(
         pool_ids = np.array(sorted({r for _, r in whole} - set(held)), dtype=np.int64)
         folds.append((p, test, test_ids, pool_ids))
         for name in BASELINES:
-            for (demo_id, reach_id), q, ctx in zip(test_ids, test.q, test.ctx):
-                if name == "min_jerk_joint":
-                    plan = min_jerk_joint(q[0], q[-1], len(q))
-                else:
-                    plan, _ = min_jerk_hand(q[0], q[-1], len(q), ctx.active_body)
+            for (demo_id, reach_id), q, dt, ctx in zip(test_ids, test.q, test.dt, test.ctx):
+                # with the planner's boundary, as the learned plans (pipeline.planning.boundary)
+                joint, hand, _ = min_jerk_reaches(
+                    q, float(dt), ctx.active_body, plan_params["boundary"], plan_params["boundary_window_s"]
+                )
+                plan = joint if name == "min_jerk_joint" else hand
                 rows.append(
                     _row(p, 0, 0, name, demo_id, reach_id, reach_errors(plan, q, ctx.active_body), np.nan, np.nan)
                 )

@@ -1,12 +1,15 @@
 import numpy as np
+import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
+from pipeline.errors import InputError
 from pipeline.features import FEATURE_NAMES
 from pipeline.features.context import Context
 from pipeline.human.body import DEFAULT_BODY
 from pipeline.human.joints import JOINT_INDEX, REST
 from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
 from pipeline.planning.baselines import min_jerk_hand, min_jerk_joint
+from pipeline.planning.boundary import end_states, held_waypoints
 from pipeline.planning.reach import PLANNER_DEFAULTS, held_joints, plan_reach
 
 TORSO = [JOINT_INDEX[n] for n in ("torso_flexion", "torso_bend", "torso_rotation")]
@@ -87,3 +90,32 @@ def test_a_plan_keeps_the_demonstration_s_start_and_end_velocity():
     speed = np.linalg.norm(np.diff(points[:, POINT_INDEX["wrist_r"]], axis=0), axis=1)
     assert speed[1] < 0.3 * speed.max() and speed[-2] < 0.3 * speed.max()
     assert 0.3 * len(speed) < np.argmax(speed) < 0.7 * len(speed)
+
+
+def test_the_planner_section_s_boundary_holds_the_fitted_end_states():
+    # a noisy reach: "fit" holds the first and last two waypoints at the fitted states, not at the noise
+    demo = _reach(torso_moves=False)
+    moving = ~held_joints(demo)
+    rng = np.random.default_rng(3)
+    demo[:, moving] += rng.normal(0, 0.01, (len(demo), moving.sum()))
+    w = np.zeros(len(FEATURE_NAMES))
+    w[FEATURE_NAMES.index("smoothness/wrist-acceleration")] = 1.0
+    params = {**PLANNER_DEFAULTS, "stomp_iterations": 5, "polish_iterations": 5, "boundary": "fit"}
+    params["boundary_window_s"] = 0.2
+    plan = plan_reach(
+        demo, w, np.ones(len(FEATURE_NAMES)), Context.without_partner(), 0.02, params, np.random.default_rng(0)
+    )
+    first, last = held_waypoints(end_states(demo, 0.02, "fit", 0.2), 0.02)
+    assert_allclose(plan[:2, moving], first[:, moving], atol=1e-12)
+    assert_allclose(plan[-2:, moving], last[:, moving], atol=1e-12)
+    assert np.abs(plan[:2, moving] - demo[:2, moving]).max() > 1e-3  # not the recorded waypoints
+    with pytest.raises(InputError, match="boundary: expected one of ends, demo, fit"):
+        plan_reach(
+            demo,
+            w,
+            np.ones(len(FEATURE_NAMES)),
+            Context.without_partner(),
+            0.02,
+            {**params, "boundary": "loose"},
+            np.random.default_rng(0),
+        )
