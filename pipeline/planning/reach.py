@@ -105,6 +105,9 @@ def _plan(demo, w, normaliser, ctx, dt, params, rng, boundary) -> np.ndarray:
         states = end_states(demo, dt, boundary, window)
         start = min_jerk(states, len(demo), dt * (len(demo) - 1))
         start[:HELD], start[-HELD:] = held_waypoints(states, dt, HELD)
+        # a joint the demonstration never moves stays at its value to the bit (the fit's rounding would move it)
+        still = np.ptp(demo, axis=0) == 0.0
+        start[:, still] = demo[0, still]
     explored = stomp(start, cost, settings, rng, lower=lower, upper=upper).trajectory
     if not np.any(w):
         return explored

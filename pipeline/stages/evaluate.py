@@ -1,7 +1,9 @@
 """`mocap-ioc evaluate DIR3 DIR5 -o DIR6`: plan each held-out reach with the learned cost and baselines.
 
 For every held-out reach (``learn_metrics.json``) its full demonstration (cut 0) is replanned between the
-same ends, on the same time grid, in its own context (``pipeline.evaluation.replan``), by:
+same ends, on the same time grid, in its own context (``pipeline.evaluation.replan``), every method but
+``straight`` with the planner section's ``boundary`` (the end positions, or the person's end velocities too;
+``pipeline.planning.boundary``), by:
 
 * ``learned``: STOMP + ``polish`` under the learned weights;
 * weight baselines, planned the same way: ``uniform`` (equal weights on every identifiable feature),
@@ -9,8 +11,8 @@ same ends, on the same time grid, in its own context (``pipeline.evaluation.repl
   smoothness family, renormalised) and ``zero`` (no feature cost: the planner's control cost alone, i.e.
   minimum joint acceleration);
 * classic models, not planned: ``straight`` (the straight line in joint space), ``min_jerk_joint``
-  (minimum jerk in joint space) and ``min_jerk_hand`` (Flash & Hogan's straight minimum-jerk hand path,
-  through the IK with its posture prior).
+  (minimum jerk in joint space) and ``min_jerk_hand`` (Flash & Hogan's minimum-jerk hand path, straight
+  when rest-to-rest, through the IK with its posture prior).
 
 Per demo and method: DTW distance between joint-centre paths (pelvis, torso, shoulder, elbow, wrist),
 mean wrist error and goal error → ``evaluation.parquet``; the planned and human trajectories →

@@ -38,7 +38,7 @@ def test_a_plan_keeps_the_held_joints_and_moves_the_others():
     demo = _reach(torso_moves=False)
     w = np.zeros(len(FEATURE_NAMES))
     w[FEATURE_NAMES.index("smoothness/wrist-acceleration")] = 1.0
-    params = {**PLANNER_DEFAULTS, "stomp_iterations": 10, "polish_iterations": 20}
+    params = {**PLANNER_DEFAULTS, "stomp_iterations": 10, "polish_iterations": 20, "boundary": "ends"}
     plan = plan_reach(
         demo, w, np.ones(len(FEATURE_NAMES)), Context.without_partner(), 0.02, params, np.random.default_rng(0)
     )
@@ -51,7 +51,7 @@ def test_a_pelvis_measured_outside_the_model_s_bounds_is_kept_by_the_planner_and
     # a lab's origin on the table top: the pelvis 0.16 m below it, under the model's 0.3 m standing bound
     demo = _reach(torso_moves=False)
     demo[:, JOINT_INDEX["pelvis_tz"]] = -0.16
-    params = {**PLANNER_DEFAULTS, "stomp_iterations": 5, "polish_iterations": 5}
+    params = {**PLANNER_DEFAULTS, "stomp_iterations": 5, "polish_iterations": 5, "boundary": "fit"}
     plan = plan_reach(
         demo,
         np.zeros(len(FEATURE_NAMES)),

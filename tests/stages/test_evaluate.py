@@ -81,7 +81,9 @@ def _learn(path, held=(1, 2)):
 def test_every_method_appears_on_every_held_out_reach_with_finite_errors(tmp_path):
     _segment(tmp_path / "segment")
     _learn(tmp_path / "learn")
-    metrics = evaluate(tmp_path / "segment", tmp_path / "learn", tmp_path / "out", QUICK, progress=False)
+    # rest to rest: the demonstrations below are the classic rest-to-rest minimum-jerk reaches
+    params = {**QUICK, "boundary": "ends"}
+    metrics = evaluate(tmp_path / "segment", tmp_path / "learn", tmp_path / "out", params, progress=False)
     table = read_table(tmp_path / "out" / "evaluation.parquet", contract="evaluation").to_pandas()
     assert sorted(table["demo_id"].unique()) == [1, 2]  # the held-out reaches only
     assert table.groupby("demo_id")["method"].apply(list).map(lambda m: m == list(METHODS)).all()
