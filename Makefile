@@ -70,4 +70,4 @@ $(REAL)/sample/features.parquet: $(REAL)/segment/demos.parquet
 	$(UV) run mocap-ioc sample $(REAL)/segment -o $(REAL)/sample
 
 $(REAL)/people/people_summary.csv: $(REAL)/sample/features.parquet $(wildcard pipeline/ioc/*.py pipeline/planning/*.py pipeline/evaluation/*.py)
-	$(UV) run mocap-ioc experiment people $(REAL)/segment $(REAL)/sample --out $(REAL)/people --params params.yaml --boundary demo
+	$(UV) run mocap-ioc experiment people $(REAL)/segment $(REAL)/sample --out $(REAL)/people --params params.yaml

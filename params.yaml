@@ -79,7 +79,7 @@ planner:                   # learn's selection plans and evaluate's replanning: 
   stomp_sigma: 0.05        # exploration noise as a fraction of each joint's range
   control_weight: 1.0e-6   # ½ w ‖Aθ‖², so that "zero" weights still plan the smoothest reach
   polish_iterations: 200   # L-BFGS iterations of pipeline.planning.polish after STOMP
-  boundary: ends           # what every plan keeps of the person's ends: positions (ends), or velocities too (demo: as recorded; fit: see below)
+  boundary: fit            # what every plan keeps of the person's ends: positions (ends), or velocities too (demo: as recorded; fit: see below)
   boundary_window_s: 0.15  # fit: each end's state from a least-squares quadratic over this span (s); pipeline/planning/boundary.py
 evaluate:
   seed: 0

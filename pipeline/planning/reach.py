@@ -5,18 +5,19 @@ Used by ``evaluate`` (the learned weights against baselines on held-out reaches)
 training reaches best).
 
 ``boundary`` (the planner section's ``boundary``, ``pipeline.planning.boundary``) chooses what a plan keeps of
-the demonstration: "ends" (the default) its two end positions, from the uniformly timed straight line; "demo"
-and "fit" also its end velocities: the plan holds its first and last ``HELD`` (2) waypoints at the person's end
+the demonstration: "ends" its two end positions, from the uniformly timed straight line; "demo" and "fit" (the
+default) also its end velocities: the plan holds its first and last ``HELD`` (2) waypoints at the person's end
 states, as trajectory matching's plans x*(v, b) hold their boundary waypoints b, the rest started from the
 minimum-jerk reach between those states (``boundary.min_jerk``). "demo" holds the recorded waypoints, "fit" the
 states of a least-squares quadratic over each end's ``boundary_window_s``, which marker noise moves far less.
 The smoothness features are unpadded (a path at constant speed has no acceleration), so with "ends" nothing
 charges a plan that starts or ends moving, and from the line STOMP and ``polish`` keep its constant speed, where
-a segmented reach starts and ends nearly at rest. Measured (README "Real people: leave-one-person-out"): on the
-UE ADL set's held-out people "demo" plans are 0.0075 m median DTW from the people against 0.0142 m with "ends";
-on the fixtures, whose retargeted boundary waypoints are noisy (and whose generator held only the end
-positions), "demo" moves the training plans of the true minimum from 0.0075 to 0.0179 m and ``learn`` then
-chooses a wrong minimum. Held joints (the pelvis) follow the start.
+a segmented reach starts and ends nearly at rest. Measured (README "Real people: leave-one-person-out"), on the
+UE ADL set's held-out people, the minimum-jerk models given the same boundary: "fit" 0.0080 m median DTW
+(min_jerk_hand 0.0094), "demo" 0.0084 m (0.0095), "ends" 0.0142 m (rest-to-rest min_jerk_joint 0.0103). On the
+fixtures, whose retargeted boundary waypoints carry ~2 rad/s of velocity noise, "demo" makes ``learn`` choose a
+wrong minimum (cosine 0.24); "fit" keeps the minimum of "ends" (cosine 0.9999, learned 0.0060 m against the
+best baseline's 0.0075 m). Held joints (the pelvis) follow the start.
 
 A plan runs with BLAS single-threaded: its products are small (100 × 100 smoothing, 15-joint
 kinematics), and on this project's 2-core machine OpenBLAS's threads made a plan ~4× more CPU.

@@ -11,6 +11,6 @@ PLANNER_DEFAULTS = {
     "stomp_sigma": 0.05,  # exploration noise as a fraction of each joint's range
     "control_weight": 1e-6,  # ½ w ‖Aθ‖², so that "zero" weights still plan the smoothest reach
     "polish_iterations": 200,
-    "boundary": "ends",  # the ends' positions only (rest-to-rest); "demo"/"fit": the person's end velocities too
+    "boundary": "fit",  # the ends' positions only (rest-to-rest); "demo"/"fit": the person's end velocities too
     "boundary_window_s": 0.15,  # "fit": the span (s) of each end's least-squares quadratic
 }
