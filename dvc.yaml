@@ -164,7 +164,6 @@ stages:
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/human/mirror.py
-      - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/params_spec.py
@@ -180,7 +179,14 @@ stages:
       - pipeline/ioc/successive_elimination.py
       - pipeline/ioc/trajectory_matching.py
       - pipeline/parallel.py
-      - pipeline/planning
+      - pipeline/planning/__init__.py
+      - pipeline/planning/boundary.py
+      - pipeline/planning/finite_difference.py
+      - pipeline/planning/noise.py
+      - pipeline/planning/polish.py
+      - pipeline/planning/reach.py
+      - pipeline/planning/settings.py
+      - pipeline/planning/stomp.py
       - pipeline/retarget/__init__.py
       - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
@@ -226,7 +232,6 @@ stages:
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
       - pipeline/human/mirror.py
-      - pipeline/human/reach_goal.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py
       - pipeline/io/lineage.py
@@ -243,7 +248,14 @@ stages:
       - pipeline/ioc/successive_elimination.py
       - pipeline/ioc/trajectory_matching.py
       - pipeline/parallel.py
-      - pipeline/planning
+      - pipeline/planning/__init__.py
+      - pipeline/planning/boundary.py
+      - pipeline/planning/finite_difference.py
+      - pipeline/planning/noise.py
+      - pipeline/planning/polish.py
+      - pipeline/planning/reach.py
+      - pipeline/planning/settings.py
+      - pipeline/planning/stomp.py
       - pipeline/retarget/__init__.py
       - pipeline/retarget/settings.py
       - pipeline/segment/__init__.py
