@@ -172,6 +172,7 @@ stages:
       - pipeline/ioc/bootstrap.py
       - pipeline/ioc/difference_scale.py
       - pipeline/ioc/matching.py
+      - pipeline/ioc/matching_plan.py
       - pipeline/ioc/pi_irl.py
       - pipeline/ioc/quadratic_model.py
       - pipeline/ioc/sampling.py
@@ -233,6 +234,7 @@ stages:
       - pipeline/ioc/bootstrap.py
       - pipeline/ioc/difference_scale.py
       - pipeline/ioc/matching.py
+      - pipeline/ioc/matching_plan.py
       - pipeline/ioc/pi_irl.py
       - pipeline/ioc/quadratic_model.py
       - pipeline/ioc/sampling.py

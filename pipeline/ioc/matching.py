@@ -23,14 +23,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
-from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
+from numpy.linalg import LinAlgError
 from scipy.optimize import minimize
 
 from pipeline.errors import InputError
 from pipeline.features.context import Context
 from pipeline.human.joints import BODY_JOINTS
+from pipeline.ioc.matching_plan import adjoint_terms, plan_terms
 from pipeline.ioc.quadratic_model import (
+    BAND_ROWS,
     NB,
     joint_acceleration_model,
     quadratic_model_banded,
@@ -40,17 +41,50 @@ from pipeline.parallel import Executor, parallel_map
 
 @dataclass(frozen=True)
 class MatchingDemo:
-    """One demonstration's quadratic models over the features k: g (K, 9N), the free-free band of H
-    (K, BAND_ROWS, n_free) in LAPACK lower storage, H's free-boundary block on the free rows that
-    touch the boundary (K, len(coupling_rows), n_b) and those rows (indices into the free variables),
+    """One demonstration's quadratic models over the features k, held compactly (``matching_plan``): the
+    features its plan feels (indices into v) with g on the free values (K_d, n_free) and the rows
+    ``band_rows`` of each one's lower band of H_ff, transposed ``(n_free, rows)`` and flat in ``band`` from
+    ``band_start``; the features whose
+    H couples free and boundary values with that block on the free rows ``coupling_rows`` (K_c, rows, n_b);
     the data y = x − x₀ (9N,) and its subject's index."""
 
+    features: np.ndarray
     g: np.ndarray
     band: np.ndarray
+    band_start: np.ndarray
+    band_rows: np.ndarray
+    coupling_features: np.ndarray
     coupling: np.ndarray
     coupling_rows: np.ndarray
     y: np.ndarray
     subject: int
+    n_features: int
+
+    @classmethod
+    def pack(
+        cls, g: np.ndarray, ff: np.ndarray, coupling: np.ndarray, rows: np.ndarray, y: np.ndarray, subject: int
+    ) -> MatchingDemo:
+        """The compact models of g on the free values ``(K, n_free)``, free-free bands ``(K, BAND_ROWS, n_free)``
+        and coupling blocks ``(K, rows, n_b)`` (``_split_band``): a feature with g and H zero is dropped, a band
+        keeps its rows up to its last nonzero one, a coupling block only when nonzero."""
+        nonzero_rows = np.abs(ff).max(axis=2) > 0  # (K, BAND_ROWS)
+        n_rows = np.where(nonzero_rows.any(axis=1), ff.shape[1] - np.argmax(nonzero_rows[:, ::-1], axis=1), 0)
+        felt = np.flatnonzero((n_rows > 0) | np.any(g != 0, axis=1))
+        coupled = np.flatnonzero(np.any(coupling != 0, axis=(1, 2)))
+        sizes = n_rows[felt] * ff.shape[2]
+        return cls(
+            features=felt,
+            g=np.ascontiguousarray(g[felt]),
+            band=np.concatenate([ff[k, : n_rows[k]].T.ravel() for k in felt]) if len(felt) else np.zeros(0),
+            band_start=np.r_[0, np.cumsum(sizes)[:-1]].astype(np.int64),
+            band_rows=n_rows[felt].astype(np.int64),
+            coupling_features=coupled,
+            coupling=np.ascontiguousarray(coupling[coupled]),
+            coupling_rows=rows.astype(np.int64),
+            y=y,
+            subject=subject,
+            n_features=len(g),
+        )
 
 
 @dataclass(frozen=True)
@@ -104,60 +138,28 @@ def _split_band(band: np.ndarray, boundary: np.ndarray, free: np.ndarray) -> tup
     return ff, coupling, rows
 
 
-def _cholesky(band: np.ndarray) -> np.ndarray:
-    """The banded Cholesky factor of H + εI, ε the smallest of 1e-12 … 1e-6 of H's largest diagonal
-    entry that makes it positive definite: the jerk terms' curvature spans ~16 decades, and the rounding
-    of the PSD-projected task blocks can leave a sum of PSD terms a little indefinite."""
-    diagonal = band[0]
-    band = band.copy()
-    for ridge in (1e-12, 1e-10, 1e-8, 1e-6):
-        band[0] = diagonal + ridge * diagonal.max()
-        try:
-            return cholesky_banded(band, lower=True)
-        except LinAlgError:
-            continue
-    raise LinAlgError("matching: a plan's Hessian is not positive definite even with a 1e-6 relative ridge")
-
-
-class _Plan:
-    """x*(v, ·) − x₀ for one demonstration: δ_f = c + A δ_b, and the data fit of δ_b."""
-
-    def __init__(
-        self,
-        band: np.ndarray,
-        coupling: np.ndarray,
-        g: np.ndarray,
-        boundary: np.ndarray,
-        free: np.ndarray,
-        s_b: np.ndarray,
-        s_f: np.ndarray,
-    ):
-        self.factor = (_cholesky(band), True)
-        # c and A in one banded solve: their right-hand sides share the factor
-        solved = cho_solve_banded(self.factor, np.column_stack([g[free], coupling]))
-        self.c, self.a = -solved[:, 0], -solved[:, 1:]
-        self.boundary, self.free, self.s_b, self.s_f = boundary, free, s_b, s_f
-        self.normal = np.diag(1 / s_b) + self.a.T @ (self.a / s_f[:, None])
-
-    @classmethod
-    def of(cls, v: np.ndarray, demo: MatchingDemo, boundary: np.ndarray, free: np.ndarray, s: np.ndarray) -> _Plan:
-        """The plan of the cost vᵀΦ's quadratic model for ``demo``."""
-        coupling = np.zeros((len(free), len(boundary)))
-        coupling[demo.coupling_rows] = np.tensordot(v, demo.coupling, 1)
-        return cls(np.tensordot(v, demo.band, 1), coupling, v @ demo.g, boundary, free, s[boundary], s[free])
-
-    def delta(self, y: np.ndarray, with_c: bool = True) -> np.ndarray:
-        """The plan's δ whose boundary best fits data y ``(n,)`` or ``(n, m)`` column by column (with
-        ``with_c`` False: the linear part only)."""
-        y2 = y.reshape(len(y), -1)
-        c = self.c[:, None] if with_c else 0.0
-        db = np.linalg.solve(
-            self.normal, y2[self.boundary] / self.s_b[:, None] + self.a.T @ ((y2[self.free] - c) / self.s_f[:, None])
-        )
-        out = np.empty_like(y2)
-        out[self.boundary] = db
-        out[self.free] = c + self.a @ db
-        return out.reshape(y.shape)
+def _plan(v: np.ndarray, demo: MatchingDemo, s: np.ndarray, n_b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The factor of H_ff(v), r₀ and R of ``demo`` (``matching_plan.plan_terms``)."""
+    ok, factor, r0, dr = plan_terms(
+        v,
+        demo.features,
+        demo.g,
+        demo.band,
+        demo.band_start,
+        demo.band_rows,
+        demo.coupling_features,
+        demo.coupling,
+        demo.coupling_rows,
+        demo.y,
+        s,
+        n_b,
+        BAND_ROWS,
+    )
+    if not ok:
+        # the jerk terms' curvature spans ~16 decades, and the rounding of the PSD-projected task blocks can
+        # leave a sum of PSD terms a little indefinite: RIDGES are tried first
+        raise LinAlgError("matching: a plan's Hessian is not positive definite even with a 1e-6 relative ridge")
+    return factor, r0, dr
 
 
 def build_demo(
@@ -182,32 +184,15 @@ def build_demo(
     s = np.tile(noise_var, n)
     g_acc, band_acc = joint_acceleration_model(q, dt, banded=True)
     ff, coupling, rows = _split_band(band_acc, boundary, free)
-    dense_coupling = np.zeros((len(free), len(boundary)))
-    dense_coupling[rows] = coupling
-    fit = _Plan(ff, dense_coupling, g_acc, boundary, free, s[boundary], s[free]).delta(np.zeros(n * NB))
+    smooth = MatchingDemo.pack(g_acc[None, free], ff[None], coupling[None], rows, np.zeros(n * NB), subject)
+    _, r0, _ = _plan(np.ones(1), smooth, s, len(boundary))
     x0 = q.copy()
-    x0[:, BODY_JOINTS] += fit.reshape(n, NB)
+    x0[:, BODY_JOINTS] -= r0.reshape(n, NB)  # r₀ = 0 − x*(0): the plan of no data
     g, band = quadratic_model_banded(x0, ctx, dt, kink_step=kink_step)
     ff, coupling, rows = _split_band(band[features] / scale[:, None, None], boundary, free)
-    return MatchingDemo(
-        g=g[features] / scale[:, None],
-        band=ff,
-        coupling=coupling,
-        coupling_rows=rows,
-        y=(q - x0)[:, BODY_JOINTS].ravel(),
-        subject=subject,
+    return MatchingDemo.pack(
+        g[features][:, free] / scale[:, None], ff, coupling, rows, (q - x0)[:, BODY_JOINTS].ravel(), subject
     )
-
-
-def _band_contraction(a: np.ndarray, x: np.ndarray, rows_in_band: int) -> np.ndarray:
-    """P ``(rows_in_band, n)`` with Σ_{u,i} band[u, i] P[u, i] = aᵀ H x for the symmetric H whose lower
-    band is ``band``: P[0] = a ⊙ x, P[u, i] = a_{i+u} x_i + a_i x_{i+u}."""
-    n = len(a)
-    shifted_a = sliding_window_view(np.r_[a, np.zeros(rows_in_band - 1)], rows_in_band)  # [i, u] = a_{i+u}
-    shifted_x = sliding_window_view(np.r_[x, np.zeros(rows_in_band - 1)], rows_in_band)
-    p = shifted_a * x[:, None] + a[:, None] * shifted_x
-    p[:, 0] = a * x
-    return np.ascontiguousarray(p[:n].T)
 
 
 def matching_loss(
@@ -229,40 +214,41 @@ def matching_loss(
     the gradient."""
     n = len(demos[0].y)
     n_waypoints = n // NB
-    boundary, free = _indices(n_waypoints, n_boundary)
+    n_b = 2 * n_boundary * NB
     s = np.tile(noise_var, n_waypoints)
-    e = np.tile(np.eye(NB), (n_waypoints, 1))
-    plans, r0, dr = [], [], []
-    for d in demos:
-        p = _Plan.of(v, d, boundary, free, s)
-        lin = p.delta(np.column_stack([d.y, e]), with_c=False)
-        lin[:, 0] += p.delta(np.zeros(n))  # the plan of y: its linear part plus that of c
-        plans.append(p)
-        r0.append(d.y - lin[:, 0])
-        dr.append(lin[:, 1:] - e)
+    v = np.asarray(v, dtype=np.float64)
+    plans = [_plan(v, d, s, n_b) for d in demos]
     counts = np.ones(len(demos)) if counts is None else np.asarray(counts, dtype=float)
     if offsets is None:
         normal = np.tile(np.eye(NB) / offset_std**2, (n_subjects, 1, 1))
         rhs = np.zeros((n_subjects, NB))
-        for d, r, m, c in zip(demos, r0, dr, counts):
+        for d, (_, r, m), c in zip(demos, plans, counts):
             normal[d.subject] += c * (m.T @ (m / s[:, None]))
             rhs[d.subject] -= c * (m.T @ (r / s))
         offsets = np.linalg.solve(normal, rhs[..., None])[..., 0]
     loss = float(np.sum(offsets**2) / offset_std**2)
     grad = np.zeros(len(v))
-    for d, p, r, m, c in zip(demos, plans, r0, dr, counts):
+    for d, (factor, r0, m), c in zip(demos, plans, counts):
         o = offsets[d.subject]
-        r = r + m @ o
-        delta = d.y - e @ o - r
-        loss += c * float(r @ (r / s))
-        a = cho_solve_banded(p.factor, r[free] / s[free])
-        k = len(v)
-        twice = 2 * c
-        grad += twice * (
-            d.band.reshape(k, -1) @ _band_contraction(a, delta[free], d.band.shape[1]).ravel()
-            + d.coupling.reshape(k, -1) @ np.outer(a[d.coupling_rows], delta[boundary]).ravel()
-            + d.g[:, free] @ a
+        loss_d, grad_d = adjoint_terms(
+            factor,
+            d.features,
+            d.g,
+            d.band,
+            d.band_start,
+            d.band_rows,
+            d.coupling_features,
+            d.coupling,
+            d.coupling_rows,
+            d.y,
+            s,
+            n_b,
+            r0 + m @ o,
+            o,
+            len(v),
         )
+        loss += c * loss_d
+        grad += c * grad_d
     return loss, grad, offsets
 
 
@@ -327,8 +313,8 @@ def search_starts(
         raise InputError("trajectory matching needs at least one demonstration")
     for name, v0 in starts.items():
         v0 = np.asarray(v0, dtype=float)
-        if v0.shape != demos[0].g.shape[:1] or np.any(v0 <= 0):
-            raise InputError(f"matching start {name!r}: expected {demos[0].g.shape[0]} positive weights")
+        if v0.shape != (demos[0].n_features,) or np.any(v0 <= 0):
+            raise InputError(f"matching start {name!r}: expected {demos[0].n_features} positive weights")
     args = (demos, noise_var, n_subjects, offset_std, max_iter)
     executor = workers if isinstance(workers, Executor) else Executor(workers=int(workers))
     tasks = [(name, np.asarray(v0, dtype=float)) for name, v0 in starts.items()]
