@@ -90,7 +90,8 @@ class MatchingDemo:
 @dataclass(frozen=True)
 class MatchingRun:
     """The L-BFGS search from one start: where it ended (weights on the simplex), J there, J per
-    iteration, and the norm of the gradient in log v at the end."""
+    iteration, the norm of the gradient in log v at the end, and how many joint values J summed (0: not
+    recorded)."""
 
     start: str
     weights: np.ndarray
@@ -98,6 +99,7 @@ class MatchingRun:
     history: np.ndarray
     grad_norm: float
     converged: bool
+    n_values: int = 0
 
 
 def freeze_pelvis(q: np.ndarray) -> np.ndarray:
@@ -293,6 +295,7 @@ def _search(
         history=np.asarray(history),
         grad_norm=float(np.linalg.norm(res.jac)),
         converged=bool(res.success),
+        n_values=int(sum(d.y.size * c for d, c in zip(demos, np.ones(len(demos)) if counts is None else counts))),
     )
 
 

@@ -8,8 +8,9 @@ reaches (and the held-out ones, for the NLL) to one set of weights on the simple
   The error variance S is the demonstrations' white-error estimate, floored at ``noise_floor_deg``.
 * Starts: uniform weights and each smoothness feature (nearly) alone; L-BFGS on log v from each
   (``matching.search_starts``). With more than ``start_reaches`` training reaches the starts search J
-  of a seeded choice of that many, and only the minima within ``select_tolerance`` there go on, from
-  where they ended, to J of all the reaches: the starts' cost stops growing with the reaches.
+  of a seeded choice of that many, their minima are compared there (below), and only the one chosen
+  goes on, from where it ended, to J of all the reaches: the starts' and the choice's cost stop growing
+  with the reaches, and the search on every reach is one, not one per compared minimum.
 * Choice: J has local minima within ~0.3 % of each other, some far from the demonstrators' weights.
   Of the minima within ``select_tolerance`` of the lowest J (``compared_minima``), the one whose plans
   (``pipeline.planning.reach``, the planner ``evaluate`` uses) come closest to the *training* reaches
@@ -113,7 +114,9 @@ class MatchingSettings:
 class MatchingResult:
     """weights ``(F,)`` on the simplex over FEATURE_NAMES in normalised units (0 where not identifiable),
     normaliser and identifiable ``(F,)`` (``difference_normaliser`` of the sampled features); runs: every
-    start's search; chosen: the start kept; planned_dtw: mean training-plan DTW (m) of each compared
+    start's search (with more than ``start_reaches`` training reaches: on the subset, but the chosen one
+    continued on every reach; each run's ``n_values`` says over how many joint values its J ran); chosen:
+    the start kept; planned_dtw: mean training-plan DTW (m) of each compared
     minimum planned, over the first planned_reaches[start] reaches (none planned when one minimum is
     compared); loss: J per joint value there; train/heldout/uniform NLL per joint value (None without
     reaches to score); noise_std ``(9,)`` rad; subjects and their offsets ``(S, 9)`` rad; n_train and
@@ -331,35 +334,40 @@ def _fit(
         for name in START_FEATURES
         if FEATURE_NAMES.index(name) in features
     }
+    # with more reaches than start_reaches the starts search J of a seeded subset, and their minima race there:
+    # the starts and the race then cost the same at any number of reaches, and only the winner sees them all
+    subset = None
     if len(demos) > settings.start_reaches:
-        pick = np.sort(np.random.default_rng(settings.seed).choice(len(demos), settings.start_reaches, replace=False))
-        on_subset = search_starts(
-            [demos[i] for i in pick],
-            noise_var,
-            len(subjects),
-            starts,
-            max_iter=settings.iterations,
-            offset_std=offset_std,
-            workers=settings.parallel,
-            progress=progress("starts on a subset", len(starts)),
-        )
-        # an L-BFGS end may underflow a weight to 0; a start must be positive
-        starts = {r.start: np.maximum(r.weights, 1e-300) for r in compared_minima(on_subset, settings.select_tolerance)}
+        subset = np.sort(np.random.default_rng(settings.seed).choice(len(demos), settings.start_reaches, replace=False))
     runs = search_starts(
-        demos,
+        demos if subset is None else [demos[i] for i in subset],
         noise_var,
         len(subjects),
         starts,
         max_iter=settings.iterations,
         offset_std=offset_std,
         workers=settings.parallel,
-        progress=progress("starts", len(starts)),
+        progress=progress("starts" if subset is None else "starts on a subset", len(starts)),
     )
     compared = compared_minima(runs, settings.select_tolerance)
     n_plans = len(compared) * min(len(train), settings.select_max_reaches) if len(compared) > 1 else 0
     chosen, dtw, n_planned = _planned_dtw(
         compared, train, normaliser, features, settings, pool, progress("plans", n_plans)
     )
+    if subset is not None:
+        winner = next(r for r in runs if r.start == chosen)
+        (refined,) = search_starts(
+            demos,
+            noise_var,
+            len(subjects),
+            # an L-BFGS end may underflow a weight to 0; a start must be positive
+            {chosen: np.maximum(winner.weights, 1e-300)},
+            max_iter=settings.iterations,
+            offset_std=offset_std,
+            workers=settings.parallel,
+            progress=progress("the chosen minimum on every reach", 1),
+        )
+        runs = [refined if r.start == chosen else r for r in runs]
     run = next(r for r in runs if r.start == chosen)
 
     n_train = sum(d.y.size for d in demos)

@@ -231,7 +231,7 @@ def _matching(
         "starts": [
             {
                 "start": r.start,
-                "loss": r.loss / result.n_values,
+                "loss": r.loss / (r.n_values or result.n_values),
                 "planned_dtw_m": result.planned_dtw.get(r.start),
                 "planned_reaches": result.planned_reaches.get(r.start, 0),
                 "chosen": r.start == result.chosen,

@@ -98,13 +98,14 @@ def test_the_learn_stage_planner_defaults_are_the_planners():
     assert {k: DEFAULTS[k] for k in PLANNER_KEYS} == PLANNER_DEFAULTS
 
 
-def test_beyond_start_reaches_only_the_subsets_compared_minima_go_on_to_all_reaches(fitted):
+def test_beyond_start_reaches_the_subsets_minima_race_and_only_the_chosen_goes_on_to_all_reaches():
     phi, train, heldout = _problem(3, 2)
-    settings = MatchingSettings(**{**SETTINGS.__dict__, "start_reaches": 2, "select_tolerance": 0.0})
-    r = fit_matching(phi, train, heldout, settings)
-    # a zero tolerance compares one minimum of the subset's J: it alone is refined on the three reaches
-    assert len(r.runs) == 1 and r.chosen == r.runs[0].start
-    assert r.n_train == 3 and np.isfinite(r.loss)
+    r = fit_matching(phi, train, heldout, MatchingSettings(**{**SETTINGS.__dict__, "start_reaches": 2}))
+    assert len(r.planned_dtw) > 1  # the subset's minima raced
+    values_per_reach = r.n_values // r.n_train
+    # every start searched J of the two subset reaches, the chosen one then J of all three
+    assert r.run.n_values == r.n_values == 3 * values_per_reach
+    assert {run.n_values for run in r.runs if run.start != r.chosen} == {2 * values_per_reach}
     assert r.run.loss / r.n_values == pytest.approx(r.loss)
     assert_allclose(r.weights.sum(), 1.0)
 
