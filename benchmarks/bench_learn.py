@@ -10,7 +10,9 @@ first run made in the same process. Target: time at most linear in the reaches, 
 
 ``--before`` first runs the smallest size with every compared minimum planned on every reach
 (``select_race_z`` infinite, the choice before the race), so the race's saving is a ratio of one run.
-Timings on a machine others load vary: read the CPU column and the ratios.
+Timings on a machine others load vary: read the CPU column and the ratios. To set this code against another
+commit's in the same session, run both at once from this worktree, the other from an export of it:
+``git archive main | tar -x -C /tmp/main && PYTHONPATH=/tmp/main uv run python /tmp/main/benchmarks/bench_learn.py``.
 
     uv run python benchmarks/bench_learn.py [--sizes 14,56,224] [--before] [--segment runs/fixtures/segment]
 """
