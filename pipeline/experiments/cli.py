@@ -1,10 +1,12 @@
-"""`mocap-ioc experiment recovery|acceptance|people|goals|curve`.
+"""`mocap-ioc experiment recovery|acceptance|people|goals|curve|predict-people`.
 
 recovery: Figures 2 and 3 of the paper, as CSV, PNG and a printed table. acceptance: the cosine of the
 learned to the true weights on the fixtures, input by input (``pipeline.experiments.acceptance``). people:
 leave-one-person-out against the classic models of reaching (``pipeline.experiments.people``). goals: goal
 inference from a reach's prefix against the hand's direction (``pipeline.experiments.goals``). curve: held-out
 DTW against the number of training reaches on the leave-one-person-out folds (``pipeline.experiments.curve``).
+predict-people: receding-horizon prediction of each person's reaches by the cost learned without them
+(``pipeline.experiments.predict_people``).
 """
 
 from __future__ import annotations
@@ -20,6 +22,17 @@ from pipeline.errors import InputError
 
 if TYPE_CHECKING:
     import pandas as pd
+
+
+def add_boundary_argument(parser: argparse.ArgumentParser) -> None:
+    """``--boundary``, one definition for every experiment that replans held-out reaches."""
+    parser.add_argument(
+        "--boundary",
+        choices=("ends", "demo"),
+        default="ends",
+        help="what a replanned reach keeps of the person's: its end positions (ends, default) or its first and "
+        "last two waypoints, start and end velocity too (demo); see pipeline/planning/reach.py",
+    )
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -82,13 +95,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         default="active",
         help="a person is the reaching person's name (active, default) or take/name (subject)",
     )
-    pp.add_argument(
-        "--boundary",
-        choices=("ends", "demo"),
-        default="ends",
-        help="what a replanned reach keeps of the person's: its end positions (ends, default) or its first and "
-        "last two waypoints, start and end velocity too (demo); see pipeline/planning/reach.py",
-    )
+    add_boundary_argument(pp)
     pp.set_defaults(_experiment=_run_people)
 
     g = sub.add_parser("goals", help="goal inference: a posterior over the candidate goals from 25/50/75 %% of a reach")
@@ -141,7 +148,31 @@ def configure(parser: argparse.ArgumentParser) -> None:
     c.add_argument("--repeats", type=int, default=3, help="random training subsets per size below all (default 3)")
     c.add_argument("--seed", type=int, default=0, help="of the training subsets")
     c.add_argument("--by", choices=("active", "subject"), default="active", help="as for `experiment people`")
+    add_boundary_argument(c)
     c.set_defaults(_experiment=_run_curve)
+
+    pr = sub.add_parser(
+        "predict-people", help="predict each person's reaches while they happen by a cost learned without them"
+    )
+    pr.add_argument("segment_dir", type=Path, help="segment output (demos, contexts, reaches) with >= 3 people")
+    pr.add_argument("sample_dir", type=Path, help="sample output of the same segment output (features.parquet)")
+    pr.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        help="output directory (predictions.parquet, predict_people_summary.csv, predict_people_costs.csv, "
+        "predict_people_metrics.json, predict_people.png)",
+    )
+    pr.add_argument("--params", type=Path, default=None, help="params.yaml (its learn, evaluate and predict sections)")
+    pr.add_argument("--by", choices=("active", "subject"), default="active", help="as for `experiment people`")
+    pr.add_argument(
+        "--costs",
+        type=Path,
+        default=None,
+        help="the costs learned without each person, from an earlier run (predict_people_costs.csv or goals' "
+        "goals_costs.csv of the same inputs): skips the learning",
+    )
+    pr.set_defaults(_experiment=_run_predict_people)
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -383,6 +414,7 @@ def _run_curve(args: argparse.Namespace) -> int:
         repeats=args.repeats,
         seed=args.seed,
         by=args.by,
+        boundary=args.boundary,
         sources=tuple(str(paths[n]) for n in ("demos", "contexts", "reaches")),
         progress=lambda done, rows: _curve_progress(done, rows, args.out),
     )
@@ -395,6 +427,7 @@ def _run_curve(args: argparse.Namespace) -> int:
         "repeats": args.repeats,
         "seed": args.seed,
         "by": args.by,
+        "boundary": args.boundary,
     }
     with publishing(args.out, run_params, list(paths.values())) as pub:
         # named for the experiment, not the contract (training_curve), as README and the tests know it
@@ -556,28 +589,13 @@ def _run_goals(args: argparse.Namespace) -> int:
         "calibration": args.calibration,
         "window": args.window,
     }
-    costs_frame = pd.concat(
-        [
-            pd.DataFrame(
-                {
-                    "person": p,
-                    "feature": list(FEATURE_NAMES),
-                    "weight": c.weights,
-                    "normaliser": c.normaliser,
-                    "identifiable": c.identifiable,
-                    "learn_s": c.learn_s,
-                }
-            )
-            for p, c in costs.items()
-        ],
-        ignore_index=True,
-    )
+    costs_frame = _costs_frame(costs)
     publish(
         args.out,
         {"goals": table},
         {
             "goals_summary.csv": summary.to_csv(index=False, float_format="%.6g"),
-            "goals_costs.csv": costs_frame.to_csv(index=False, float_format="%.17g"),
+            "goals_costs.csv": costs_frame,
             "goals_metrics.json": metrics,
         },
         params=run_params,
@@ -622,3 +640,126 @@ def _read_fold_costs(path: Path) -> dict:
         learn_s = float(g["learn_s"].iloc[0]) if "learn_s" in g else 0.0
         costs[str(person)] = FoldCost(w, s, g["identifiable"].to_numpy(dtype=bool), learn_s)
     return costs
+
+
+def _costs_frame(costs: dict) -> str:
+    """The costs per left-out person as CSV (person, feature, weight, normaliser, identifiable, learn_s), exact
+    to the last digit, as ``_read_fold_costs`` reads them back."""
+    import pandas as pd
+
+    from pipeline.features import FEATURE_NAMES
+
+    frame = pd.concat(
+        [
+            pd.DataFrame(
+                {
+                    "person": p,
+                    "feature": list(FEATURE_NAMES),
+                    "weight": c.weights,
+                    "normaliser": c.normaliser,
+                    "identifiable": c.identifiable,
+                    "learn_s": c.learn_s,
+                }
+            )
+            for p, c in costs.items()
+        ],
+        ignore_index=True,
+    )
+    return frame.to_csv(index=False, float_format="%.17g")
+
+
+def _run_predict_people(args: argparse.Namespace) -> int:
+    import io
+
+    import pandas as pd
+    from tqdm import tqdm
+
+    from pipeline.experiments.acceptance import stage_params
+    from pipeline.experiments.goals import fold_costs
+    from pipeline.experiments.predict_people import (
+        POOLED,
+        best_at,
+        people_summary,
+        predict_people,
+        predict_people_figure,
+        prediction_methods,
+    )
+    from pipeline.io.store import publish
+    from pipeline.prediction.summary import FRACTIONS
+    from pipeline.stages import predict as predict_stage
+    from pipeline.stages.params import resolve
+
+    paths, tables, features = _fold_inputs(args.segment_dir, args.sample_dir)
+    params = stage_params(args.params)
+    params["predict"] = resolve(predict_stage.DEFAULTS, args.params, "predict", [])
+    prediction_methods(params["predict"]["methods"])  # refused before any learning
+    sources = tuple(str(paths[n]) for n in ("demos", "contexts", "reaches"))
+    inputs = list(paths.values())
+    if args.costs is not None:
+        if not args.costs.is_file():
+            raise InputError(f"{args.costs}: not found (--costs: a predict_people_costs.csv or goals_costs.csv)")
+        inputs.append(args.costs)
+        costs = _read_fold_costs(args.costs)
+    else:
+        with tqdm(desc="predict-people: learn", unit="person", file=sys.stderr) as bar:
+            costs = fold_costs(
+                tables["demos"],
+                tables["contexts"],
+                tables["reaches"],
+                features,
+                params["learn"],
+                params["evaluate"],
+                by=args.by,
+                sources=sources,
+                progress=lambda p: bar.set_postfix_str(p) or bar.update(1),
+            )
+    with tqdm(desc="predict-people: predict", unit="reach", file=sys.stderr) as bar:
+        table = predict_people(
+            tables["demos"],
+            tables["contexts"],
+            tables["reaches"],
+            costs,
+            params["predict"],
+            by=args.by,
+            sources=sources,
+            progress=bar.update,
+        )
+    summary = people_summary(table)
+    half = best_at(summary, 0.5)
+    metrics = {
+        "reaches": {str(p): int(n) for p, n in table.groupby("person")["demo_id"].nunique().items()},
+        "predictions": int((table["method"] == "learned").sum()),
+        "learn_s": {p: c.learn_s for p, c in costs.items()},
+        "best_dtw_at": {f"{round(100 * f)}%": best_at(summary, f) for f in FRACTIONS},
+        "learned_best_at_50%": {p: m == "learned" for p, m in half.items()},
+    }
+    png = io.BytesIO()
+    predict_people_figure(table).savefig(png, format="png", dpi=110)
+    publish(
+        args.out,
+        {"predictions": table},
+        {
+            "predict_people_summary.csv": summary.to_csv(index=False, float_format="%.6g"),
+            "predict_people_costs.csv": _costs_frame(costs),
+            "predict_people_metrics.json": metrics,
+            "predict_people.png": png.getvalue(),
+        },
+        params={
+            "learn": params["learn"],
+            "evaluate": params["evaluate"],
+            "predict": params["predict"],
+            "by": args.by,
+            "costs": str(args.costs) if args.costs else None,
+        },
+        inputs=inputs,
+    )
+    grid = summary.pivot_table(index=["person", "observed"], columns="method", values="dtw_m", sort=False)
+    with pd.option_context("display.float_format", "{:.4f}".format, "display.width", 200):
+        print("median DTW (m) of the rest of the reach, per held-out person and fraction observed:")
+        print(grid.to_string())
+    print(f"best at 50 % observed: {', '.join(f'{p} {m}' for p, m in half.items())} ({POOLED}: all people)")
+    print(
+        f"wrote {args.out / 'predictions.parquet'}, predict_people_summary.csv, predict_people_costs.csv, "
+        "predict_people_metrics.json, predict_people.png"
+    )
+    return 0

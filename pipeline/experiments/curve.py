@@ -40,9 +40,9 @@ def training_sizes(sizes: tuple[int, ...], pool: int) -> list[int]:
     return sorted({n for n in sizes if n < pool} | {pool})
 
 
-def _plan_learned(demo_id, q, dt, ctx, w, normaliser, planner, seed) -> dict[str, float]:
+def _plan_learned(demo_id, q, dt, ctx, w, normaliser, planner, seed, boundary) -> dict[str, float]:
     rng = np.random.default_rng([int(seed), int(demo_id), STREAMS["learned"]])
-    return reach_errors(plan_reach(q, w, normaliser, ctx, float(dt), planner, rng), q, ctx.active_body)
+    return reach_errors(plan_reach(q, w, normaliser, ctx, float(dt), planner, rng, boundary), q, ctx.active_body)
 
 
 def _map(fn: Callable, tasks: list, workers: int) -> list:
@@ -65,12 +65,14 @@ def learning_curve(
     repeats: int = 3,
     seed: int = 0,
     by: str = "active",
+    boundary: str = "ends",
     sources: tuple[str, str, str] = ("demos", "contexts", "reaches"),
     progress: Callable[[dict, pd.DataFrame], None] | None = None,
 ) -> pd.DataFrame:
     """One row per fold (person), training size, repeat, held-out reach and method (``learned`` or a BASELINE):
     the ``training_curve`` table. ``features``: demo ids, reach ids and Φ of the sampled features; ``learn`` and
-    ``planner``: the learn and evaluate sections; ``progress`` is called after each learn with its summary and the rows so far."""
+    ``planner``: the learn and evaluate sections; ``boundary``: what a replanned reach keeps of the person's
+    (``plan_reach``; the untrained baselines are rest-to-rest whatever it is); ``progress`` is called after each learn with its summary and the rows so far."""
     if repeats < 1:
         raise InputError(f"--repeats: expected ≥ 1, got {repeats}")
     person, people = held_out_people(reaches, by, sources[2], "a learning curve over held-out people")
@@ -118,7 +120,7 @@ def learning_curve(
         errors = _map(
             _plan_learned,
             [
-                (d, q, dt, ctx, result.weights, result.normaliser, plan_params, plan_seed)
+                (d, q, dt, ctx, result.weights, result.normaliser, plan_params, plan_seed, boundary)
                 for (d, _), q, dt, ctx in zip(test_ids, test.q, test.dt, test.ctx)
             ],
             settings.workers,

@@ -78,3 +78,24 @@ def test_the_command_names_a_missing_input_and_a_bad_size(tmp_path, capsys):
     assert main([*args, "--sizes", "5,ten"]) == 2
     assert "--sizes" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_curve_and_people_share_one_boundary_option(tmp_path, capsys):
+    import argparse
+
+    from pipeline.experiments.cli import configure
+    from pipeline.planning.reach import BOUNDARIES
+
+    parser = argparse.ArgumentParser()
+    configure(parser)
+    base = [str(tmp_path / "segment"), str(tmp_path / "sample"), "--out", str(tmp_path / "o")]
+    for name in ("people", "curve"):
+        assert parser.parse_args([name, *base, "--boundary", "demo"]).boundary == "demo"
+        assert parser.parse_args([name, *base]).boundary == "ends"
+    (experiments,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    for name in ("people", "curve"):
+        (option,) = [a for a in experiments.choices[name]._actions if a.dest == "boundary"]
+        assert tuple(option.choices) == BOUNDARIES  # the planner's choices, no more, no fewer
+    with pytest.raises(SystemExit) as exit_:
+        main(["experiment", "curve", *base, "--boundary", "sideways"])
+    assert exit_.value.code == 2 and "--boundary" in capsys.readouterr().err
