@@ -685,6 +685,7 @@ def _run_predict_people(args: argparse.Namespace) -> int:
         prediction_methods,
     )
     from pipeline.io.store import publish
+    from pipeline.parallel import Executor
     from pipeline.prediction.summary import FRACTIONS
     from pipeline.stages import predict as predict_stage
     from pipeline.stages.params import resolve
@@ -722,6 +723,7 @@ def _run_predict_people(args: argparse.Namespace) -> int:
             params["predict"],
             by=args.by,
             sources=sources,
+            executor=Executor.from_params(params["evaluate"]),
             progress=bar.update,
         )
     summary = people_summary(table)

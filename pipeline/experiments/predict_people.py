@@ -18,6 +18,7 @@ import pandas as pd
 
 from pipeline.errors import InputError
 from pipeline.experiments.people import held_out_people
+from pipeline.parallel import Executor, parallel_map
 from pipeline.prediction.forecast import forecast_reaches
 from pipeline.prediction.methods import METHODS
 from pipeline.prediction.scoring import HORIZONS_S, horizon_column
@@ -49,12 +50,14 @@ def predict_people(
     params: dict,
     by: str = "active",
     sources: tuple[str, str, str] = ("demos", "contexts", "reaches"),
+    executor: Executor | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> pd.DataFrame:
     """The ``predictions`` rows (plus ``person``) of every held-out person's whole reaches (cut 0, with a
     context; at most ``params["max_reaches"]`` per person), each predicted with ``costs[person]`` (a
-    ``goals.FoldCost``: the cost learned without them). ``params``: the predict section; ``progress`` is called
-    with 1 after each reach."""
+    ``goals.FoldCost``: the cost learned without them). ``params``: the predict section; the reaches are
+    predicted one task each on ``executor`` (a reach's random streams are its own, so the rows do not depend on
+    where it ran); ``progress`` is called with 1 after each reach."""
     person, people = held_out_people(reaches, by, sources[2], "prediction of held-out people")
     missing = [p for p in people if p not in costs]
     if missing:
@@ -62,7 +65,7 @@ def predict_people(
     methods = prediction_methods(params["methods"])
     whole = demos[demos["cut"] == 0].sort_values(["demo_id", "i"])
     ctx = contexts_by_demo(contexts, sources[1])
-    rows = []
+    tasks, who = [], []
     for p in people:
         mine = whole[whole["reach_id"].isin(person.index[person == p])]
         if mine.empty:
@@ -70,22 +73,24 @@ def predict_people(
         ids, reach, q, dt = demo_arrays(mine, sources[0])
         stamps = mine["time_ns"].to_numpy(dtype=np.int64).reshape(len(ids), -1)
         keep = [i for i, d in enumerate(ids) if ctx.get(int(d)) is not None][: int(params["max_reaches"])]
-        cost = costs[p]
-        forecast = forecast_reaches(
-            ids[keep],
-            reach[keep],
-            q[keep],
-            stamps[keep],
-            dt[keep],
-            [ctx[int(ids[i])] for i in keep],
-            cost.weights,
-            cost.identifiable,
-            cost.normaliser,
-            {**params, "methods": methods},
-            progress=progress,
-        )
-        rows += [{**r, "person": p} for r in forecast.rows]
+        cost = (costs[p].weights, costs[p].identifiable, costs[p].normaliser)
+        tasks += [(*cost, ids[i], reach[i], q[i], stamps[i], dt[i], ctx[int(ids[i])]) for i in keep]
+        who += [p] * len(keep)
+    rows = []
+    shared = ({**params, "methods": methods},)
+    for p, forecast in zip(who, parallel_map(_forecast, tasks, executor, shared=shared, single_threaded=True)):
+        rows += [{**r, "person": p} for r in forecast]
+        if progress is not None:
+            progress(1)
     return pd.DataFrame(rows).sort_values(["demo_id", "i_observed", "method"], kind="stable", ignore_index=True)
+
+
+def _forecast(params, weights, identifiable, normaliser, demo_id, reach_id, q, stamps, dt, ctx) -> list[dict]:
+    """One reach's ``forecast_reaches`` rows."""
+    ids, reaches, steps = np.array([demo_id]), np.array([reach_id]), np.array([dt])
+    return forecast_reaches(
+        ids, reaches, q[None], stamps[None], steps, [ctx], weights, identifiable, normaliser, params
+    ).rows
 
 
 def people_summary(table: pd.DataFrame, fractions: tuple[float, ...] = FRACTIONS) -> pd.DataFrame:

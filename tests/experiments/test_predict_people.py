@@ -198,3 +198,11 @@ def test_the_command_predicts_with_given_costs_and_names_bad_inputs(tmp_path, ca
     assert main([*common, str(tmp_path / "bad.yaml")]) == 2
     assert "predict.methods" in capsys.readouterr().err
     assert (out / "predictions.parquet").read_bytes() == before  # the earlier output stays
+
+
+def test_the_rows_do_not_depend_on_where_the_reaches_ran(predicted):
+    from pipeline.parallel import Executor
+
+    (demos, contexts, reaches), table = predicted
+    pooled = predict_people(demos, contexts, reaches, _costs(), QUICK, executor=Executor(workers=2))
+    pd.testing.assert_frame_equal(pooled, table)
