@@ -756,6 +756,7 @@ def _run_predict_people(args: argparse.Namespace) -> int:
         inputs=inputs,
     )
     grid = summary.pivot_table(index=["person", "observed"], columns="method", values="dtw_m", sort=False)
+    grid = grid[list(dict.fromkeys(summary["method"]))]
     with pd.option_context("display.float_format", "{:.4f}".format, "display.width", 200):
         print("median DTW (m) of the rest of the reach, per held-out person and fraction observed:")
         print(grid.to_string())
