@@ -65,15 +65,19 @@ def learning_curve(
     repeats: int = 3,
     seed: int = 0,
     by: str = "active",
+    boundary: str | None = None,
     sources: tuple[str, str, str] = ("demos", "contexts", "reaches"),
     progress: Callable[[dict, pd.DataFrame], None] | None = None,
 ) -> pd.DataFrame:
     """One row per fold (person), training size, repeat, held-out reach and method (``learned`` or a BASELINE):
     the ``training_curve`` table. ``features``: demo ids, reach ids and Φ of the sampled features; ``learn`` and
-    ``planner``: the learn and evaluate sections; ``progress`` is called after each learn with its summary and the rows so far."""
+    ``planner``: the learn and evaluate sections; ``boundary``: what every plan keeps of the person's, learn's
+    selection plans and the minimum-jerk baselines included (``plan_reach``; None: the planner section's); ``progress`` is called after each learn with its summary and the rows so far."""
     if repeats < 1:
         raise InputError(f"--repeats: expected ≥ 1, got {repeats}")
     person, people = held_out_people(reaches, by, sources[2], "a learning curve over held-out people")
+    if boundary is not None:
+        planner = {**planner, "boundary": boundary}
     _, feature_reach, phi = features
     settings = matching_settings(learn, planner)
     plan_params = {k: planner.get(k, v) for k, v in PLANNER_DEFAULTS.items()}

@@ -36,11 +36,15 @@ def check_made_from(
 ) -> None:
     """Raise an InputError naming both folders and the differing table unless each of the tables ``given``
     that ``table_path``'s provenance records (by file name) is one of the recorded files, byte for byte."""
-    from pipeline.io.store import table_metadata
+    from pipeline.io.store import NotRecorded, table_metadata
 
     table_path = Path(table_path)
+    try:
+        record = table_metadata(table_path)
+    except NotRecorded:
+        return  # a table made by hand records no sources to compare
     by_name: dict[str, list[tuple[str, str]]] = {}
-    for path, digest in recorded_sources(table_metadata(table_path)).items():
+    for path, digest in recorded_sources(record).items():
         by_name.setdefault(Path(path).name, []).append((path, digest))
     for path in map(Path, given):
         recorded = by_name.get(path.name)

@@ -78,6 +78,7 @@ __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages
     "Publication",
     "NOT_RECORDED",
     "PartitionBy",
+    "NotRecorded",
     "check_columns",
     "check_output_dir",
     "clean_stale",
@@ -122,6 +123,10 @@ _TEMP = re.compile(r"^\..+\.pid(\d+)\.[0-9a-f]+\.tmp$")
 #: the staging folders ``.PREFIX-XXXXXXXX``): no live writer uses them any more
 _LEGACY = re.compile(r"^\.(?:[^.].*\.(?:[a-z0-9_]{8}\.)?tmp|(?:ingest|retarget|segment)-[a-z0-9_]{8})$")
 _NO_SPACE = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EFBIG)
+
+
+class NotRecorded(InputError):
+    """A Parquet file with no mocap-ioc provenance: made by hand or by another tool."""
 
 
 class ContractError(InputError):
@@ -919,7 +924,7 @@ def _lineage(schema: pa.Schema) -> dict[str, str]:
 def _metadata_of(schema: pa.Schema, path: str | os.PathLike) -> dict:
     raw = (schema.metadata or {}).get(METADATA_KEY)
     if raw is None:
-        raise InputError(f"{path}: not a mocap-ioc table (no {METADATA_KEY.decode()!r} schema metadata)")
+        raise NotRecorded(f"{path}: not a mocap-ioc table (no {METADATA_KEY.decode()!r} schema metadata)")
     try:
         meta = json.loads(raw)
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
