@@ -73,8 +73,8 @@ def test_the_replan_starts_in_the_state_and_ends_at_the_goal():
 @pytest.mark.slow
 def test_replanning_under_the_true_cost_continues_the_true_reach():
     ctx, w = Context.without_partner(), _weights()
-    truth = plan_reach(
-        min_jerk_joint(REST, GOAL, N), w, np.ones(NF), ctx, DT, PLANNER_DEFAULTS, np.random.default_rng(0)
+    truth = plan_reach(  # rest at the goal, as replan_rest holds it (the default boundary "fit" need not stop)
+        min_jerk_joint(REST, GOAL, N), w, np.ones(NF), ctx, DT, PLANNER_DEFAULTS, np.random.default_rng(0), "ends"
     )
     i = N // 2
     state = current_state(truth[: i + 1], DT, window=2)
