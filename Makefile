@@ -34,10 +34,10 @@ acceptance: run
 	$(UV) run mocap-ioc experiment acceptance --out out/acceptance --params params.yaml
 
 test: setup
-	$(UV) run pytest -q
+	$(UV) run pytest -q -n 2 --dist loadfile
 
 test-fast: setup
-	$(UV) run pytest -q -m "not slow"
+	$(UV) run pytest -q -n 2 --dist loadfile -m "not slow"
 
 bench: setup
 	for b in benchmarks/bench_*.py; do $(UV) run python $$b || exit 1; done
