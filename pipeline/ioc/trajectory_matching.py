@@ -32,7 +32,6 @@ products, which a multi-threaded BLAS slows down by several times on a loaded or
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -122,7 +121,7 @@ class MatchingResult:
     reaches to score); noise_std ``(9,)`` rad; subjects and their offsets ``(S, 9)`` rad; n_train and
     n_heldout reaches, n_values training joint values (J / n_values is ``loss``); with a bootstrap, the
     interval weight_lo, weight_hi ``(F,)`` (0 where not identifiable), its unit ("reach" or "person") and
-    the resamples' weights ``(B, F)``, the wall seconds they took and their searches."""
+    the resamples' weights ``(B, F)``, and their searches."""
 
     weights: np.ndarray
     normaliser: np.ndarray
@@ -145,7 +144,6 @@ class MatchingResult:
     weight_hi: np.ndarray | None = None
     bootstrap_unit: str | None = None
     bootstrap_weights: np.ndarray | None = None
-    bootstrap_seconds: float | None = None
     bootstrap_runs: list[MatchingRun] | None = None
 
     @property
@@ -384,7 +382,6 @@ def _fit(
     weights[features] = run.weights
     interval: dict[str, Any] = {}
     if settings.bootstrap > 0:
-        t0 = time.perf_counter()
         unit = resampling_unit(np.array([active for _, active in train.subject]), settings.bootstrap_unit)
         groups = [active for _, active in train.subject] if unit == "person" else np.arange(len(demos))
         resamples = resample_groups(
@@ -409,7 +406,6 @@ def _fit(
             weight_hi=hi,
             bootstrap_unit=unit,
             bootstrap_weights=draws,
-            bootstrap_seconds=time.perf_counter() - t0,
             bootstrap_runs=refits,
         )
     return MatchingResult(

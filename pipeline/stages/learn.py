@@ -223,7 +223,6 @@ def _matching(
             "resamples": int(params["bootstrap"]),
             "level": float(params["bootstrap_level"]),
             "unit": result.bootstrap_unit,
-            "seconds": result.bootstrap_seconds,
             "iterations": [len(r.history) for r in result.bootstrap_runs or []],
             "converged": sum(r.converged for r in result.bootstrap_runs or []),
         },
