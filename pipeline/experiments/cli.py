@@ -314,6 +314,26 @@ def _fold_inputs(segment_dir: Path, sample_dir: Path):
     return paths, tables, features_array(tables.pop("features"), str(paths["features"]))
 
 
+def _learn_fold_costs(tables: dict, features, params: dict, by: str, sources, desc: str) -> dict:
+    """``goals.fold_costs`` on the fold inputs, a progress bar per person learned."""
+    from tqdm import tqdm
+
+    from pipeline.experiments.goals import fold_costs
+
+    with tqdm(desc=desc, unit="person", file=sys.stderr) as bar:
+        return fold_costs(
+            tables["demos"],
+            tables["contexts"],
+            tables["reaches"],
+            features,
+            params["learn"],
+            params["evaluate"],
+            by=by,
+            sources=sources,
+            progress=lambda p: bar.set_postfix_str(p) or bar.update(1),
+        )
+
+
 def _run_people(args: argparse.Namespace) -> int:
     import io
 
@@ -519,7 +539,7 @@ def _run_goals(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from pipeline.experiments.acceptance import stage_params
-    from pipeline.experiments.goals import FoldCost, fold_costs, goal_experiment
+    from pipeline.experiments.goals import FoldCost, goal_experiment
     from pipeline.features import FEATURE_NAMES
     from pipeline.io.lineage import check_made_from
     from pipeline.io.store import check_output_dir, publish, read_json, read_table
@@ -556,18 +576,7 @@ def _run_goals(args: argparse.Namespace) -> int:
         inputs.append(features_path)
         features = features_array(read_table(features_path).to_pandas(), str(features_path))
         check_made_from(features_path, [paths["demos"], paths["contexts"]], made="sampled", role="SAMPLE_DIR")
-        with tqdm(desc="goals: learn", unit="person", file=sys.stderr) as bar:
-            costs = fold_costs(
-                tables["demos"],
-                tables["contexts"],
-                tables["reaches"],
-                features,
-                params["learn"],
-                params["evaluate"],
-                by=args.by,
-                sources=sources,
-                progress=lambda p: bar.set_postfix_str(p) or bar.update(1),
-            )
+        costs = _learn_fold_costs(tables, features, params, args.by, sources, "goals: learn")
     elif (args.learn_dir / "goals_costs.csv").is_file():
         costs_path = args.learn_dir / "goals_costs.csv"
         if (args.learn_dir / "goals.parquet").is_file():  # its provenance says what the costs were learned from
@@ -716,7 +725,6 @@ def _run_predict_people(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from pipeline.experiments.acceptance import stage_params
-    from pipeline.experiments.goals import fold_costs
     from pipeline.experiments.predict_people import (
         POOLED,
         best_at,
@@ -743,18 +751,7 @@ def _run_predict_people(args: argparse.Namespace) -> int:
         inputs.append(args.costs)
         costs = _read_fold_costs(args.costs)
     else:
-        with tqdm(desc="predict-people: learn", unit="person", file=sys.stderr) as bar:
-            costs = fold_costs(
-                tables["demos"],
-                tables["contexts"],
-                tables["reaches"],
-                features,
-                params["learn"],
-                params["evaluate"],
-                by=args.by,
-                sources=sources,
-                progress=lambda p: bar.set_postfix_str(p) or bar.update(1),
-            )
+        costs = _learn_fold_costs(tables, features, params, args.by, sources, "predict-people: learn")
     with tqdm(desc="predict-people: predict", unit="reach", file=sys.stderr) as bar:
         table = predict_people(
             tables["demos"],
