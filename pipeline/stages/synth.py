@@ -45,6 +45,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="L-BFGS iterations that take each STOMP plan to a stationary point of its cost "
         "(the main cost of a session; 0 for STOMP only; default SessionSettings')",
     )
+    parser.add_argument(
+        "--max-cross-body",
+        type=float,
+        default=None,
+        metavar="M",
+        help="the right hand reaches only objects at most M metres to the person's left of their pelvis "
+        "(0: none across the body's midline; default: any object)",
+    )
     parser.add_argument("--take", help="take name (default synth_<seed>)")
 
 
@@ -60,7 +68,12 @@ def run(args: argparse.Namespace) -> int:
     markerset = model_point_markers() if args.markerset == "model" else load_markerset(args.markerset)
     if args.reaches < 1:
         raise ValueError(f"--reaches {args.reaches}: need at least one reach")
-    settings = SessionSettings(n_reaches=args.reaches, rate_hz=args.rate, polish_iterations=args.polish)
+    settings = SessionSettings(
+        n_reaches=args.reaches,
+        rate_hz=args.rate,
+        polish_iterations=args.polish,
+        max_cross_body_m=args.max_cross_body,
+    )
     session = generate_session(args.seed, settings, markerset, take=args.take)
     log = Path(args.output)
     log.parent.mkdir(parents=True, exist_ok=True)
@@ -84,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
             "markerset": markerset.name,
             "rate_hz": args.rate,
             "polish": args.polish,
+            "max_cross_body_m": args.max_cross_body,
         },
         inputs=[],
     )

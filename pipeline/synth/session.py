@@ -86,6 +86,9 @@ class SessionSettings:
     n_waypoints: int = 100
     separation_m: tuple[float, float] = (1.0, 1.4)  # pelvis to pelvis, across the table
     n_objects: tuple[int, int] = (3, 5)
+    #: the right hand reaches only objects at most this far to the person's left of their pelvis (None: any
+    #: object); people take what lies on their left with their left hand, a reach the model does not plan
+    max_cross_body_m: float | None = None
     stature_m: tuple[float, float] = (1.6, 1.9)
     table_height_m: float = 0.72
     object_height_m: float = 0.05  # the grasp point above the table top
@@ -263,6 +266,7 @@ class Session:
             },
             "subjects": {p: b.as_dict() for p, b in self.bodies.items()},
             "objects": {o: [float(v) for v in xyz] for o, xyz in self.objects.items()},
+            "max_cross_body_m": self.settings.max_cross_body_m,
             "markerset": self.markerset,
             "marker_noise_m": self.settings.marker_noise_m,
             "reaches": [
@@ -394,6 +398,15 @@ def _people(rng: np.random.Generator, settings: SessionSettings) -> tuple[dict[s
     return bodies, base
 
 
+def _on_reaching_side(target: np.ndarray, base: np.ndarray, settings: SessionSettings) -> bool:
+    """Whether the right hand of a person standing at ``base`` (pelvis x, y, yaw) reaches for ``target``:
+    it lies at most ``settings.max_cross_body_m`` to their left (any target when that is None)."""
+    if settings.max_cross_body_m is None:
+        return True
+    left = np.array([-np.sin(base[3]), np.cos(base[3])])
+    return float((target[:2] - base[:2]) @ left) <= settings.max_cross_body_m
+
+
 def _schedule(rng, settings, bodies, base, objects) -> tuple[list[_Turn], dict[str, np.ndarray], int]:
     """Draw who reaches for what and when, and lay down each person's configurations with the reaches
     as straight-line placeholders (STOMP fills them in once the partner's sway is known)."""
@@ -409,7 +422,8 @@ def _schedule(rng, settings, bodies, base, objects) -> tuple[list[_Turn], dict[s
         q_start = rest[active]
         goal, target, ik_err = None, -1, np.inf
         order = [j for j in rng.permutation(len(objects)) if j != last_object[active]] + [last_object[active]]
-        for j in order[: len(objects)]:
+        order = [j for j in order[: len(objects)] if _on_reaching_side(objects[j], base[active], settings)]
+        for j in order:
             q_goal, err = reach_configuration(objects[j], q_start, bodies[active])
             if err < 0.005:
                 goal, target, ik_err = q_goal, int(j), err

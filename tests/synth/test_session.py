@@ -1,4 +1,5 @@
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -78,3 +79,21 @@ def test_fixtures_are_small_and_planned_under_the_known_weights():
         assert max(r["grad_norm"] for r in truth["reaches"]) < 0.05
         assert max(r["limit_excess"] for r in truth["reaches"]) <= 0.0
         assert log.with_name(log.stem + ".plans.parquet").is_file()
+
+
+def test_the_right_hand_keeps_to_its_side_when_asked():
+    """max_cross_body_m = 0: every reach is to an object on the reacher's right of their pelvis (alice faces +x,
+    bob −x), and the truth records the rule; a bound no object reaches draws the same session as none."""
+    settings = SessionSettings(n_reaches=4, stomp=StompSettings(n_iterations=2), polish_iterations=0, ablation=False)
+    free = generate_session(2, settings, model_point_markers())
+    kept = generate_session(2, replace(settings, max_cross_body_m=0.0), model_point_markers())
+    for r in kept.reaches:
+        pelvis = kept.q[r.active][r.frame_start]
+        left = np.array([-np.sin(pelvis[3]), np.cos(pelvis[3])])
+        assert (kept.objects[r.object][:2] - pelvis[:2]) @ left <= 0.0, r
+    assert kept.truth()["max_cross_body_m"] == 0.0 and free.truth()["max_cross_body_m"] is None
+    # seed 2 puts objects across alice's body, and she reaches for one of them unless told not to
+    assert [r.object for r in kept.reaches] != [r.object for r in free.reaches]
+    wide = generate_session(2, replace(settings, max_cross_body_m=10.0), model_point_markers())
+    for p in free.q:
+        assert_array_equal(wide.q[p], free.q[p])
