@@ -13,6 +13,7 @@ from numpy.testing import assert_allclose
 
 from pipeline.evaluation.metrics import reach_errors
 from pipeline.evaluation.truth import family_shares, normalised_truth
+from pipeline.experiments.acceptance import read_truth
 from pipeline.features import FAMILIES, FEATURE_NAMES, Context
 from pipeline.human.body import Body
 from pipeline.human.joints import JOINT_NAMES
@@ -48,16 +49,35 @@ def _reaches(take: str):
     return meta, thetas, contexts, durations
 
 
-#: measured at generation: session_b's visibility terms carry 6 % (session_a's 14 %), so its human-aware share is
-#: 24.6 %; pooled over both takes (the acceptance's units) 26.2 %. Regenerating it is issue 12 item 6's open part.
-SHORT_OF_30 = pytest.mark.xfail(strict=True, reason="session_b: distance + visibility 24.6 % of the truth (< 30 %)")
-
-
-@pytest.mark.parametrize("take", [TAKES[0], pytest.param(TAKES[1], marks=SHORT_OF_30)])
+@pytest.mark.parametrize("take", TAKES)
 def test_the_human_aware_families_carry_30_percent_of_the_truth_in_its_units(take):
     meta = json.loads((FIXTURES / f"{take}.truth.json").read_text())
     shares = meta["family_shares"]
     assert shares["distance"] + shares["visibility"] >= 0.3, shares
+
+
+def test_the_human_aware_families_carry_30_percent_of_the_pooled_truth():
+    """In the acceptance's units: the two takes' normalisers pooled by RMS (``read_truth``)."""
+    truth = read_truth(FIXTURES, list(TAKES))
+    shares = family_shares(normalised_truth(truth.weights, *truth.normaliser), FAMILIES)
+    assert shares["distance"] + shares["visibility"] >= 0.3, shares
+
+
+def test_the_right_hand_reaches_only_objects_on_its_side_where_the_truth_says_so():
+    """session_b was drawn with ``max_cross_body_m`` 0: no reach crosses the reacher's midline; session_a, made
+    before the setting, with any object (and it has such reaches)."""
+    crossing = {}
+    for take in TAKES:
+        meta = json.loads((FIXTURES / f"{take}.truth.json").read_text())
+        truth = pd.read_parquet(FIXTURES / f"{take}.truth.parquet")
+        across = []
+        for reach in meta["reaches"]:
+            row = truth[(truth["subject"] == reach["active"]) & (truth["frame"] == reach["frame_start"])]
+            x, y, yaw = row[["pelvis_tx", "pelvis_ty", "pelvis_yaw"]].to_numpy()[0]
+            across.append((np.array(meta["objects"][reach["object"]][:2]) - (x, y)) @ (-np.sin(yaw), np.cos(yaw)))
+        crossing[take] = (meta.get("max_cross_body_m"), max(across))
+    assert crossing["session_b"][0] == 0.0 and crossing["session_b"][1] <= 0.0, crossing
+    assert crossing["session_a"][0] is None and crossing["session_a"][1] > 0.0, crossing
 
 
 @pytest.mark.parametrize("take", TAKES)
