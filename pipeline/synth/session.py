@@ -429,7 +429,9 @@ def _schedule(rng, settings, bodies, base, objects) -> tuple[list[_Turn], dict[s
                 goal, target, ik_err = q_goal, int(j), err
                 break
         if goal is None:
-            raise RuntimeError(f"{active} can reach none of the objects {objects.tolist()}")
+            bound = settings.max_cross_body_m
+            side = "" if bound is None else f" at most {bound} m to their left (max_cross_body_m)"
+            raise RuntimeError(f"{active} can reach none of the objects {objects.tolist()}{side}")
         last_object[active] = target
         n_reach = int(round(rng.uniform(*settings.reach_s) * rate)) + 1
         n_hold = int(round(rng.uniform(*settings.hold_s) * rate))
