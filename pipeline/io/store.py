@@ -83,6 +83,7 @@ __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages
     "check_output_dir",
     "clean_stale",
     "code_sha256",
+    "column_values",
     "combine_digests",
     "contract_check",
     "contract_version",
@@ -98,12 +99,14 @@ __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages
     "publish",
     "publishing",
     "read_as_current",
+    "read_take",
     "read_bytes",
     "read_json",
     "read_sha256",
     "read_table",
     "read_text",
     "record_read",
+    "record_table",
     "scan_table",
     "table_metadata",
     "table_rows",
@@ -961,6 +964,86 @@ def read_table(
     table = _parquet(path)
     if contract is not None:
         meta = _metadata_of(table.schema, path)
+        if meta["contract"] != contract:
+            raise ContractError(f"{path}: holds table {meta['contract']!r}, expected {contract!r}")
+        table = read_as_current(table, contract, meta.get("version"), str(path))
+        contract_check(table, contract, str(path))
+    return table
+
+
+# -- one take at a time -------------------------------------------------------------------------------------
+#
+# A stage whose tasks each need one take's rows (retarget's markers) notes the whole table as read once, in the
+# process that publishes (:func:`record_table`: the same hash and lineage as :func:`read_table`, streamed, no
+# row loaded), lists its takes (:func:`column_values`), and lets each task read its own take (:func:`read_take`):
+# one partition file, or the row groups of the one file that hold the take.
+
+
+def record_table(path: str | os.PathLike) -> None:
+    """Note the stored table ``path`` (a file or a dataset) as read by this process, with the hash and lineage
+    :func:`read_table` would record, without reading its rows (the files are hashed in blocks)."""
+    path = Path(path)
+    if not is_dataset(path):
+        digest = file_sha256(path)
+        try:
+            schema = pq.read_schema(path)
+        except (pa.ArrowException, OSError) as exc:
+            raise InputError(f"{path}: cannot read Parquet table: {exc}") from exc
+        record_read(path, digest, _lineage(schema))
+        return
+    digests, lineage = [], {}
+    for _, _, file in _partitions(path):
+        record_table(file)
+        lineage = {**_lineage(pq.read_schema(file)), **lineage}
+        digests.append(f"{file.relative_to(path)}:{read_sha256(file)}")
+    record_read(path, hashlib.sha256("\n".join(digests).encode()).hexdigest(), lineage)
+
+
+def column_values(path: str | os.PathLike, column: str = "take") -> list:
+    """The distinct values of ``column`` in the stored table ``path``, sorted: of a dataset's partition column,
+    its partitions; otherwise read one row group of one file at a time, so no more is held than a row group's
+    column and the values."""
+    path = Path(path)
+    parts = _partitions(path) if is_dataset(path) else []
+    if parts and parts[0][0] == column:
+        return [value for _, value, _ in parts]
+    values: set = set()
+    try:
+        for file in [f for _, _, f in parts] or [path]:
+            reader = pq.ParquetFile(file)
+            if column not in reader.schema_arrow.names:
+                raise ContractError(f"{file}: table has no column {column!r}")
+            for group in range(reader.num_row_groups):
+                values.update(
+                    pa.compute.unique(reader.read_row_group(group, columns=[column]).column(column)).to_pylist()
+                )
+    except (pa.ArrowException, OSError) as exc:
+        raise InputError(f"{path}: cannot read Parquet table: {exc}") from exc
+    return sorted(values)
+
+
+def read_take(path: str | os.PathLike, take: str, contract: str | None = None, *, by: str = "take") -> pa.Table:
+    """The rows of ``path`` (a file or a dataset) whose ``by`` is ``take``, in the order :func:`read_table` reads
+    them, checked as it checks them (none: an empty table of its columns). Not hashed: the process that records
+    the provenance notes the whole table once (:func:`record_table`)."""
+    path = Path(path)
+    try:
+        if is_dataset(path):
+            parts = [(b, v, f) for b, v, f in _partitions(path) if v == str(take)]
+            if not parts:
+                table, meta = table_schema(path).empty_table(), table_metadata(path)
+            else:
+                column, value, file = parts[0]
+                table = pq.read_table(file)
+                meta = _metadata_of(table.schema, file)
+                kind = pa.type_for_alias(_field_types(meta["contract"]).get(column, "string"))
+                table = _partition_column(table, column, value, meta, kind)
+        else:
+            table = pq.read_table(path, filters=[(by, "==", str(take))])
+            meta = _metadata_of(table.schema, path)
+    except (pa.ArrowException, OSError) as exc:
+        raise InputError(f"{path}: cannot read Parquet table: {exc}") from exc
+    if contract is not None:
         if meta["contract"] != contract:
             raise ContractError(f"{path}: holds table {meta['contract']!r}, expected {contract!r}")
         table = read_as_current(table, contract, meta.get("version"), str(path))

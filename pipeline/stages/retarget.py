@@ -117,11 +117,50 @@ def _stored_take_manifests(markers_path: Path) -> dict[str, Manifest]:
     }
 
 
-def _retarget_one(task):
+@dataclass(frozen=True)
+class TakeSources:
+    """Where a take's rows are: the markers table, and the bodies and static trials tables if there are any.
+    A task reads its own take from them (``pipeline.io.store.read_take``), so no process holds every take."""
+
+    markers: Path
+    bodies: Path | None
+    static: Path | None
+
+    def read(self, take: str) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+        """The markers, bodies and static trials of ``take``, with the columns of the whole tables."""
+        import pandas as pd
+
+        from pipeline.io.store import read_take, table_schema
+
+        markers = read_take(self.markers, take, contract="markers").to_pandas()
+        bodies = (
+            read_take(self.bodies, take, contract="bodies").to_pandas()
+            if self.bodies is not None
+            else pd.DataFrame(columns=["take", "time_ns", "subject", "body", "x", "y", "z", "qx", "qy", "qz", "qw"])
+        )
+        static = (
+            read_take(self.static, take, contract="static_markers").to_pandas()
+            if self.static is not None
+            else table_schema(self.markers).empty_table().to_pandas()
+        )
+        return markers, bodies, static
+
+
+def _present(specs: dict[str, SubjectSpec], markers: pd.DataFrame, bodies: pd.DataFrame) -> dict[str, SubjectSpec]:
+    """The specs of the subjects seen in a take's markers or bodies."""
+    seen = set(markers["subject"]) | set(bodies["subject"])
+    return {k: v for k, v in specs.items() if k in seen}
+
+
+def _retarget_one(
+    sources: TakeSources, take: str, specs: dict[str, SubjectSpec], params: RetargetParams, progress=None
+):
+    """One take: its rows read here, in the task, and retargeted with the specs of its subjects."""
     from pipeline.retarget.take import retarget_take
 
-    markers, bodies, specs, params, static = task
-    return retarget_take(markers, bodies, specs, params, static=static)
+    markers, bodies, static = sources.read(take)
+    here = _present(specs, markers, bodies)
+    return retarget_take(markers, bodies, here, params, static=static, progress=progress)
 
 
 def retarget_dir(
@@ -164,47 +203,47 @@ def retarget_takes(
     import pandas as pd
     from tqdm import tqdm
 
-    from pipeline.io.store import combine_digests, partition_digests, read_table
-    from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS, retarget_take
+    from pipeline.io.store import column_values, combine_digests, partition_digests, record_table
+    from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS
 
-    markers = read_table(in_dir / "markers.parquet", contract="markers").to_pandas()
-    bodies_path = in_dir / "bodies.parquet"
-    bodies = (
-        read_table(bodies_path, contract="bodies").to_pandas()
-        if bodies_path.exists()
-        else pd.DataFrame(columns=["take", "time_ns", "subject", "body", "x", "y", "z", "qx", "qy", "qz", "qw"])
+    in_dir = Path(in_dir).absolute()  # the tasks may run in other processes, on other machines
+    bodies_path, static_path = in_dir / "bodies.parquet", in_dir / "static_markers.parquet"
+    sources = TakeSources(
+        in_dir / "markers.parquet",
+        bodies_path if bodies_path.exists() else None,
+        static_path if static_path.exists() else None,
     )
-    static_path = in_dir / "static_markers.parquet"
-    static = (
-        read_table(static_path, contract="static_markers").to_pandas() if static_path.exists() else markers.iloc[:0]
-    )
-    takes = sorted(set(markers["take"]) | set(bodies["take"]))
-    subjects, joints = [], []
-    tasks, spec_digests = [], {}
-    for take in takes:
-        m, b = markers[markers["take"] == take], bodies[bodies["take"] == take]
-        own = (take_specs or {}).get(take, specs)
-        here = {k: v for k, v in own.items() if k in set(m["subject"]) | set(b["subject"])}
-        tasks.append((m, b, here, params, static[static["take"] == take]))
-        spec_digests[str(take)] = hashlib.sha256(repr(sorted(here.items())).encode()).hexdigest()
+    tables = [p for p in (sources.markers, sources.bodies, sources.static) if p is not None]
+    for path in tables:  # hashed for the provenance once here; the tasks read their takes
+        record_table(path)
+    takes = sorted(set(column_values(sources.markers)) | set(column_values(sources.bodies) if sources.bodies else ()))
+    own = {take: (take_specs or {}).get(take, specs) for take in takes}
     digests, kept = {}, set()
-    if current is not None:
-        digests = combine_digests(
-            *(partition_digests(t, t["take"].astype(str)) for t in (markers, bodies, static)), spec_digests
-        )
+    if current is not None:  # each take's rows read once more, one take at a time, for its digest
+        per_table: list[dict[str, str]] = [{}, {}, {}]
+        spec_digests = {}
+        for take in takes:
+            rows = sources.read(take)
+            for digest, t in zip(per_table, rows):
+                digest.update(partition_digests(t, t["take"].astype(str)))
+            here = _present(own[take], rows[0], rows[1])
+            spec_digests[take] = hashlib.sha256(repr(sorted(here.items())).encode()).hexdigest()
+        digests = combine_digests(*per_table, spec_digests)
         kept = current(digests)
-        takes, tasks = [t for t in takes if str(t) not in kept], [x for t, x in zip(takes, tasks) if str(t) not in kept]
+        takes = [t for t in takes if t not in kept]
+    subjects, joints = [], []
     bar = tqdm(total=len(takes), desc="retarget", unit="take", file=sys.stderr, disable=not progress)
     executor = workers if isinstance(workers, Executor) else Executor(workers=int(workers))
-    if executor.executor == "dask" or (executor.workers > 1 and len(tasks) > 1):
-        for s, j in parallel_map(_retarget_one, [(t,) for t in tasks], executor):  # in take order
+    if executor.executor == "dask" or (executor.workers > 1 and len(takes) > 1):
+        tasks = [(take, own[take], params) for take in takes]
+        for s, j in parallel_map(_retarget_one, tasks, executor, shared=(sources,)):  # in take order
             subjects.append(s)
             joints.append(j)
             bar.update()
     else:
-        for take, (m, b, here, _, st) in zip(takes, tasks):
-            s, j = retarget_take(
-                m, b, here, params, progress=lambda name, take=take: bar.set_postfix_str(f"{take}/{name}"), static=st
+        for take in takes:
+            s, j = _retarget_one(
+                sources, take, own[take], params, lambda name, take=take: bar.set_postfix_str(f"{take}/{name}")
             )
             subjects.append(s)
             joints.append(j)

@@ -535,3 +535,30 @@ def test_good_subject_options_are_applied():
 
 def test_without_a_manifest_any_subject_name_is_taken():
     assert subject_specs(None, _args(side=["carol=right"]))["carol"].side == "right"
+
+
+@pytest.mark.parametrize("partitioned", [False, True])
+def test_each_task_reads_its_own_take_and_gets_the_tables_of_the_whole_table_path(tmp_path, partitioned):
+    from pipeline.io.store import write_dataset
+    from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS
+    from pipeline.stages.retarget import DEFAULTS, retarget_dir, retarget_params
+
+    rng = np.random.default_rng(12)
+    q = reach_session(rng, n_reaches=1)
+    second = marker_table(q)
+    second["take"] = "second"
+    markers = pd.concat([second, marker_table(q)], ignore_index=True)  # not in take order
+    _write_inputs(tmp_path, markers)
+    if partitioned:  # markers as ingest writes them with parallel.partitioned: a dataset by take
+        (tmp_path / "markers.parquet").unlink()
+        write_dataset(markers, tmp_path / "markers.parquet", contract="markers", params={}, inputs=[])
+    specs = {"alice": SubjectSpec("alice", markerset="plugin_gait_upper", side="right")}
+    params = retarget_params(DEFAULTS)
+    subjects, joints = retarget_dir(tmp_path, specs, params, progress=False, workers=1)
+    # the tables retargeted from the whole markers table in memory, take by take (what the stage did before)
+    whole = [
+        retarget_take(markers[markers["take"] == take], no_bodies(), specs, params, static=markers.iloc[:0])
+        for take in sorted(markers["take"].unique())
+    ]
+    pd.testing.assert_frame_equal(subjects, pd.concat([s for s, _ in whole], ignore_index=True)[SUBJECT_COLUMNS])
+    pd.testing.assert_frame_equal(joints, pd.concat([j for _, j in whole], ignore_index=True)[JOINTS_TABLE_COLUMNS])
