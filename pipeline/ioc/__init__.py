@@ -1,7 +1,7 @@
 """Inverse optimal control: learn linear cost weights from demonstrations, by trajectory matching (the default,
 ``fit_matching``) or by PI-IRL from their sampled perturbations (``pi_irl``)."""
 
-from pipeline.ioc.difference_scale import difference_normaliser
+from pipeline.ioc.difference_scale import DifferenceMoments, difference_moments, difference_normaliser
 from pipeline.ioc.pi_irl import (
     DEFAULT_LAM,
     IrlResult,
@@ -22,11 +22,13 @@ from pipeline.ioc.trajectory_matching import (
 
 __all__ = [
     "DEFAULT_LAM",
+    "DifferenceMoments",
     "IrlResult",
     "LambdaSelection",
     "MatchingResult",
     "MatchingSettings",
     "Reaches",
+    "difference_moments",
     "difference_normaliser",
     "feature_differences",
     "fit_matching",

@@ -46,7 +46,7 @@ from pipeline.evaluation import reach_errors
 from pipeline.features import FEATURE_NAMES, PARTNER_FEATURES
 from pipeline.features.context import Context
 from pipeline.ioc.bootstrap import percentile_interval, resample_groups, resampling_unit
-from pipeline.ioc.difference_scale import difference_normaliser
+from pipeline.ioc.difference_scale import DifferenceMoments, difference_moments
 from pipeline.ioc.matching import (
     MatchingRun,
     build_demo,
@@ -56,7 +56,6 @@ from pipeline.ioc.matching import (
     refit_resamples,
     search_starts,
 )
-from pipeline.ioc.pi_irl import feature_differences
 from pipeline.ioc.plan_refinement import Refinement, plan_task, refine_on_plans
 from pipeline.ioc.successive_elimination import successive_elimination
 from pipeline.parallel import Executor, exit_with_parent, parallel_map
@@ -274,14 +273,15 @@ def _planned_dtw(
 
 
 def fit_matching(
-    phi_train: np.ndarray,
+    phi_train: np.ndarray | DifferenceMoments,
     train: Reaches,
     heldout: Reaches,
     settings: MatchingSettings,
     progress: Callable[[str, int], Callable | None] | None = None,
 ) -> MatchingResult:
     """Weights by trajectory matching on the whole reaches ``train``, with the normaliser and identifiable
-    features of the sampled features ``phi_train`` ``(D, K+1, F)`` of the training demonstrations;
+    features of the sampled features ``phi_train`` ``(D, K+1, F)`` of the training demonstrations (or
+    their :class:`DifferenceMoments`, summed take by take, which are all the fit needs of them);
     ``heldout`` (may be empty) is only scored. ``progress(stage, total)`` may return a per-item callback
     for the stages "models", "starts" and "plans"."""
     if not len(train):
@@ -309,10 +309,8 @@ def _fit(
     pool: ProcessPoolExecutor | Executor | None,
     progress,
 ) -> MatchingResult:
-    normaliser, identifiable = difference_normaliser(
-        feature_differences(phi_train),
-        magnitude=np.sqrt(np.mean(phi_train.reshape(-1, phi_train.shape[-1]) ** 2, axis=0)),
-    )
+    moments = phi_train if isinstance(phi_train, DifferenceMoments) else difference_moments(phi_train)
+    normaliser, identifiable = moments.normaliser()
     features = np.flatnonzero(identifiable)
     first, last = settings.trim
     windows = {

@@ -54,7 +54,7 @@ def learn(
 ) -> dict:
     """Read the tables, learn by ``params["method"]``, then publish weights, curve and metrics together."""
     from pipeline.io.lineage import check_made_from
-    from pipeline.io.store import publish, read_table
+    from pipeline.io.store import column_values, publish, read_table
     from pipeline.ioc.sampling import features_array
 
     params = {**params, **check_section("learn", params)}  # also when called with a hand-made mapping
@@ -67,21 +67,27 @@ def learn(
     for p in inputs:
         if not p.exists():
             raise InputError(f"{p}: not found (run `mocap-ioc {'sample' if p == features_path else 'segment'}` first)")
-    _, reach, phi = features_array(read_table(features_path, contract="features").to_pandas(), str(features_path))
-    held = split_reaches(reach, float(params["holdout"]), int(params["seed"]))
-    test = np.isin(reach, held)
-    if not (~test).any():
-        raise InputError(f"{features_path}: no demonstration left to learn from")
-    if method == "pi_irl":
+    if method == "pi_irl":  # its likelihood sums over every ΔΦ at each iteration: the whole table is read
+        _, reach, phi = features_array(read_table(features_path, contract="features").to_pandas(), str(features_path))
+        held = split_reaches(reach, float(params["holdout"]), int(params["seed"]))
+        test = np.isin(reach, held)
+        if not (~test).any():
+            raise InputError(f"{features_path}: no demonstration left to learn from")
         weights, curve, metrics = _pi_irl(phi, test, params)
     else:
+        held = split_reaches(
+            np.asarray(column_values(features_path, "reach_id"), dtype=np.int64),
+            float(params["holdout"]),
+            int(params["seed"]),
+        )
+        moments = training_moments(features_path, held)
         tables = {
             name: read_table(segment_dir / f"{name}.parquet", contract=name).to_pandas()
             for name in ("demos", "contexts", "reaches")
         }
         segment = [segment_dir / "demos.parquet", segment_dir / "contexts.parquet"]
         check_made_from(features_path, segment, made="sampled", role="SAMPLE_DIR")
-        weights, curve, metrics = _matching(phi[~test], held, tables, segment_dir, params, progress)
+        weights, curve, metrics = _matching(moments, held, tables, segment_dir, params, progress)
     metrics |= {
         "method": method,
         "heldout_reaches": [int(r) for r in held],
@@ -96,6 +102,37 @@ def learn(
         inputs=inputs,
     )
     return metrics
+
+
+def training_moments(features_path: Path, held: np.ndarray):
+    """The :class:`~pipeline.ioc.DifferenceMoments` of the features table's training demonstrations (those of
+    the reaches not ``held``), read one take at a time: in demo id order, the whole table's, the sums are its
+    bits. A table whose takes' demo ids interleave, or that has no take, is read whole."""
+    from pipeline.io.store import column_values, read_table, read_take, record_table
+    from pipeline.ioc import difference_moments
+    from pipeline.ioc.sampling import features_array
+
+    record_table(features_path)
+    moments, first, last, in_order = None, None, None, True
+    for take in column_values(features_path, "take"):
+        table = read_take(features_path, take, contract="features").to_pandas()
+        ids, reach, phi = features_array(table, f"{features_path} (take {take})")
+        if last is not None and ids[0] <= last:
+            in_order = False
+            break
+        if first is not None and phi.shape[1] != first[1]:
+            raise InputError(f"{features_path}: demo {ids[0]} has {phi.shape[1]} samples, demo {first[0]} {first[1]}")
+        first, last = first or (ids[0], phi.shape[1]), ids[-1]
+        train = ~np.isin(reach, held)
+        if train.any():
+            moments = difference_moments(phi[train], moments)
+    if last is None or not in_order:
+        _, reach, phi = features_array(read_table(features_path, contract="features").to_pandas(), str(features_path))
+        train = ~np.isin(reach, held)
+        moments = difference_moments(phi[train]) if train.any() else None
+    if moments is None:
+        raise InputError(f"{features_path}: no demonstration left to learn from")
+    return moments
 
 
 def _pi_irl(phi: np.ndarray, test: np.ndarray, params: dict) -> tuple:
@@ -140,9 +177,7 @@ def _pi_irl(phi: np.ndarray, test: np.ndarray, params: dict) -> tuple:
     return weights, curve, metrics
 
 
-def _matching(
-    phi_train: np.ndarray, held: np.ndarray, tables: dict, segment_dir: Path, params: dict, progress: bool
-) -> tuple:
+def _matching(phi_train, held: np.ndarray, tables: dict, segment_dir: Path, params: dict, progress: bool) -> tuple:
     import sys
 
     import pandas as pd

@@ -92,3 +92,53 @@ def test_a_race_parameter_out_of_range_is_refused_by_name(key, value):
 
     with pytest.raises(InputError, match=f"learn.{key}"):
         params_spec.check_value("learn", key, value)
+
+
+def _features(path, phi, reach, takes, ids=None, partitioned=False):
+    """A features table of Φ (D, K+1, F) for demos ``ids`` (default 0..D-1), as the sample stage lays it out."""
+    import pyarrow as pa
+
+    from pipeline.io import store
+    from pipeline.stages.sample import _features_batch
+
+    ids = np.arange(len(phi)) if ids is None else np.asarray(ids)
+    table = pa.Table.from_batches([_features_batch(ids, reach, np.asarray(takes), phi)])
+    write = store.write_dataset if partitioned else store.write_table
+    return write(table, path, contract="features", params={}, inputs=[])
+
+
+@pytest.mark.parametrize("partitioned", [False, True])
+@pytest.mark.parametrize("ids", [None, [4, 5, 0, 1, 2, 3]])
+def test_the_training_moments_read_take_by_take_are_the_whole_tables_to_the_bit(tmp_path, partitioned, ids):
+    from pipeline.features import FEATURE_NAMES
+    from pipeline.ioc import difference_moments
+    from pipeline.stages.learn import training_moments
+
+    rng = np.random.default_rng(3)
+    phi = rng.standard_normal((6, 5, len(FEATURE_NAMES))) * rng.uniform(1e-3, 1e3, len(FEATURE_NAMES))
+    reach, takes = np.array([0, 0, 1, 2, 2, 3]), ["a", "a", "a", "b", "b", "c"]
+    # ids [4, 5, 0, ...]: take a's demos come after take b's and c's, so the takes are read whole instead
+    path = _features(tmp_path / "features.parquet", phi, reach, takes, ids, partitioned)
+    held = np.array([1])
+    got = training_moments(path, held)
+    order = np.argsort(np.arange(6) if ids is None else ids, kind="stable")  # the whole table's demo order
+    train = order[~np.isin(reach[order], held)]
+    want = difference_moments(phi[train])
+    assert (got.differences, got.values) == (want.differences, want.values)
+    np.testing.assert_array_equal(got.difference_squares, want.difference_squares)
+    np.testing.assert_array_equal(got.value_squares, want.value_squares)
+
+
+def test_training_moments_refuse_takes_of_unequal_samples_and_no_training_demo(tmp_path):
+    from pipeline.features import FEATURE_NAMES
+    from pipeline.stages.learn import training_moments
+
+    f = len(FEATURE_NAMES)
+    a = _features(tmp_path / "a.parquet", np.ones((2, 4, f)), np.array([0, 1]), ["a", "a"])
+    with pytest.raises(InputError, match="no demonstration left"):
+        training_moments(a, np.array([0, 1]))
+    b = _features(tmp_path / "b" / "features.parquet", np.ones((2, 4, f)), np.array([0, 1]), ["a", "b"], None, True)
+    short = _features(tmp_path / "s" / "features.parquet", np.ones((1, 3, f)), np.array([1]), ["b"], [1], True)
+    (b / "take=b" / "part.parquet").write_bytes((short / "take=b" / "part.parquet").read_bytes())
+    with pytest.raises(InputError, match="demo 1 has 3 samples, demo 0 4"):
+        training_moments(b, np.array([], dtype=np.int64))
