@@ -1022,6 +1022,25 @@ def column_values(path: str | os.PathLike, column: str = "take") -> list:
     return sorted(values)
 
 
+def _rows_of(path: Path, by: str, value: str) -> pa.Table:
+    """The rows of ``file`` whose ``by`` is ``value``: the row groups whose statistics may hold it, read in
+    batches, each filtered as it comes (a whole row group decoded at once is the size of many takes)."""
+    file = pq.ParquetFile(path)
+    index = file.schema_arrow.get_field_index(by)
+    if index < 0:
+        raise ContractError(f"{path}: table has no column {by!r}")
+    groups = []
+    for group in range(file.num_row_groups):
+        stats = file.metadata.row_group(group).column(index).statistics
+        if stats is None or not stats.has_min_max or stats.min <= value <= stats.max:
+            groups.append(group)
+    batches = [
+        batch.filter(pa.compute.equal(batch.column(by), value))
+        for batch in file.iter_batches(batch_size=1 << 16, row_groups=groups)
+    ]
+    return pa.Table.from_batches(batches, schema=file.schema_arrow)
+
+
 def read_take(path: str | os.PathLike, take: str, contract: str | None = None, *, by: str = "take") -> pa.Table:
     """The rows of ``path`` (a file or a dataset) whose ``by`` is ``take``, in the order :func:`read_table` reads
     them, checked as it checks them (none: an empty table of its columns). Not hashed: the process that records
@@ -1039,7 +1058,7 @@ def read_take(path: str | os.PathLike, take: str, contract: str | None = None, *
                 kind = pa.type_for_alias(_field_types(meta["contract"]).get(column, "string"))
                 table = _partition_column(table, column, value, meta, kind)
         else:
-            table = pq.read_table(path, filters=[(by, "==", str(take))])
+            table = _rows_of(path, by, str(take))
             meta = _metadata_of(table.schema, path)
     except (pa.ArrowException, OSError) as exc:
         raise InputError(f"{path}: cannot read Parquet table: {exc}") from exc

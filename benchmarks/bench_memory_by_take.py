@@ -1,0 +1,158 @@
+"""Peak memory of the process that runs retarget and learn, reading their largest input whole or take by take.
+
+Synthetic tables with the fixtures' contracts, of ``--takes`` takes (default 20) and of one take, the same rows
+per take: ``markers`` (``--marker-rows`` per take, default 250,000: ~35 s of two people's 40 markers at
+100 Hz) and ``features`` (``--demos`` per take × K + 1 = 301 samples, default 50), each as one file sorted by
+take (the features in sample's row groups of 32 demos, the markers in pyarrow's default of 2^20 rows) and
+as a dataset by take. Each read runs in a fresh process, whose peak resident set (VmHWM) is printed
+over that of a process that only imports the store and pandas:
+
+* retarget's parent, before: the whole markers table read, and each take's rows cut from it for its task (what
+  ``retarget_takes`` did); now: the table hashed and its takes listed (``record_table``, ``column_values``);
+  and one task now, which reads its own take (``read_take``);
+* learn's parent (matching), before: the whole features table read into Φ and the training rows taken from it;
+  now: the reach ids listed and the normaliser's moments summed take by take (``training_moments``).
+
+The ratio "N takes / 1 take" says whether the peak grows with the study; "by take / whole" what the per-take
+reads save.
+
+    uv run python benchmarks/bench_memory_by_take.py [--takes 20] [--marker-rows 250000] [--demos 50]
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+#: one case in a fresh process: VmHWM, which exec resets (ru_maxrss would carry this process's peak over)
+_CASE = """
+import re, sys
+import numpy as np
+import pandas as pd
+from pipeline.io import store
+case, path = sys.argv[1:3]
+if case == "retarget_whole":  # the parent before: every take's markers, and each task's rows cut from them
+    markers = store.read_table(path, contract="markers").to_pandas()
+    tasks = [markers[markers["take"] == take] for take in sorted(set(markers["take"]))]
+elif case == "retarget_parent":  # the parent now: the hash for the provenance and the take list
+    store.record_table(path)
+    tasks = store.column_values(path)
+elif case == "retarget_task":  # one task now: its own take
+    tasks = store.read_take(path, store.column_values(path)[0], contract="markers").to_pandas()
+elif case == "learn_whole":  # learn before: the whole Φ, then its training rows
+    from pipeline.ioc.sampling import features_array
+    _, reach, phi = features_array(store.read_table(path, contract="features").to_pandas(), path)
+    train = phi[~np.isin(reach, [-1])]  # nothing held out
+elif case == "learn_by_take":  # learn now: the reach ids, then the moments take by take
+    from pathlib import Path
+    from pipeline.stages.learn import training_moments
+    reaches = np.asarray(store.column_values(path, "reach_id"), dtype=np.int64)
+    moments = training_moments(Path(path), np.array([-1]))
+print(int(re.search(r"VmHWM:\\s+(\\d+) kB", open("/proc/self/status").read()).group(1)) / 1024)
+"""
+
+
+def _peak(case: str, path: Path | str) -> float:
+    out = subprocess.run([sys.executable, "-c", _CASE, case, str(path)], capture_output=True, text=True, check=True)
+    return float(out.stdout.split()[-1])
+
+
+def _markers(takes: int, rows: int, rng: np.random.Generator) -> pd.DataFrame:
+    names = [f"M{i:02d}" for i in range(40)]
+    per_frame = 2 * len(names)
+    frames = rows // per_frame
+    frame = np.repeat(np.arange(frames, dtype=np.int64), per_frame)
+    one = pd.DataFrame(
+        {
+            "time_ns": frame * 10_000_000,
+            "frame": frame,
+            "subject": np.tile(np.repeat(["alice", "bob"], len(names)), frames),
+            "marker": np.tile(names * 2, frames),
+        }
+    )
+    parts = []
+    for t in range(takes):
+        part = one.copy()
+        part.insert(0, "take", f"take{t:03d}")
+        for axis in "xyz":
+            part[axis] = rng.standard_normal(len(part))
+        part["occluded"] = False
+        parts.append(part)
+    return pd.concat(parts, ignore_index=True)
+
+
+def _features(takes: int, demos: int, k: int, rng: np.random.Generator):
+    import pyarrow as pa
+
+    from pipeline.features import FEATURE_NAMES
+    from pipeline.stages.sample import _features_batch
+
+    batches = []
+    for t in range(takes):
+        ids = np.arange(t * demos, (t + 1) * demos)
+        phi = rng.standard_normal((demos, k + 1, len(FEATURE_NAMES)))
+        batches.append(_features_batch(ids, ids // 5, np.full(demos, f"take{t:03d}"), phi))
+    return pa.Table.from_batches(batches)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--takes", type=int, default=20)
+    parser.add_argument("--marker-rows", type=int, default=250_000)
+    parser.add_argument("--demos", type=int, default=50)
+    args = parser.parse_args(argv)
+
+    import pyarrow.parquet as pq
+
+    from pipeline.io import store
+
+    rng = np.random.default_rng(0)
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        paths = {}
+        for n in (1, args.takes):
+            for name, table in (
+                ("markers", _markers(n, args.marker_rows, rng)),
+                ("features", _features(n, args.demos, 300, rng)),
+            ):
+                file = store.write_table(table, tmp / f"{n}" / f"{name}.parquet", contract=name, params={}, inputs=[])
+                if name == "features":  # as sample writes it: a row group per task of 32 demos
+                    pq.write_table(pq.read_table(file), file, row_group_size=32 * 301)
+                dataset = tmp / f"{n}" / "by_take" / f"{name}.parquet"
+                store.write_dataset(table, dataset, contract=name, params={}, inputs=[])
+                paths[name, n, "file"], paths[name, n, "dataset"] = file, dataset
+                del table
+        base = _peak("none", tmp)
+        size = {
+            k: sum(f.stat().st_size for f in Path(p).rglob("*.parquet")) if Path(p).is_dir() else p.stat().st_size
+            for k, p in paths.items()
+        }
+        print(
+            f"peak resident set over a process that only imports the store and pandas ({base:.0f} MB); "
+            f"{args.takes} takes of {args.marker_rows:,} marker rows and {args.demos} demos × 301 samples each"
+        )
+        for name, cases in (
+            ("markers", ("retarget_whole", "retarget_parent", "retarget_task")),
+            ("features", ("learn_whole", "learn_by_take")),
+        ):
+            for layout in ("file", "dataset"):
+                big = size[name, args.takes, layout] / 2**20
+                print(f"\n{name} as one {layout} ({big:.0f} MB on disk for {args.takes} takes)")
+                peaks = {(c, n): _peak(c, paths[name, n, layout]) - base for c in cases for n in (1, args.takes)}
+                whole = peaks[cases[0], args.takes]
+                for case in cases:
+                    one, many = peaks[case, 1], peaks[case, args.takes]
+                    print(
+                        f"  {case:16s} 1 take {one:7.0f} MB   {args.takes} takes {many:7.0f} MB"
+                        f"   -> {args.takes} / 1: {many / max(one, 1):5.2f}×   vs whole read: {many / whole:5.3f}×"
+                    )
+
+
+if __name__ == "__main__":
+    main()
