@@ -1058,11 +1058,11 @@ def read_take(path: str | os.PathLike, take: str, contract: str | None = None, *
                 kind = pa.type_for_alias(_field_types(meta["contract"]).get(column, "string"))
                 table = _partition_column(table, column, value, meta, kind)
         else:
-            table = _rows_of(path, by, str(take))
-            meta = _metadata_of(table.schema, path)
+            table, meta = _rows_of(path, by, str(take)), None  # a file's provenance is needed for a contract only
     except (pa.ArrowException, OSError) as exc:
         raise InputError(f"{path}: cannot read Parquet table: {exc}") from exc
     if contract is not None:
+        meta = meta or _metadata_of(table.schema, path)
         if meta["contract"] != contract:
             raise ContractError(f"{path}: holds table {meta['contract']!r}, expected {contract!r}")
         table = read_as_current(table, contract, meta.get("version"), str(path))

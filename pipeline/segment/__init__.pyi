@@ -7,12 +7,13 @@ from .receding import cut_offsets, resample
 from .reference import Alignment, align_reference, boundary_errors
 from .settings import DetectionSettings, SegmentSettings
 from .splits import validate_splits
-from .tables import demo_arrays, segment
+from .tables import SegmentRows, demo_arrays, segment, segment_take
 
 __all__ = [
     "Alignment",
     "DetectionSettings",
     "Movement",
+    "SegmentRows",
     "SegmentSettings",
     "align_reference",
     "boundary_errors",
@@ -30,5 +31,6 @@ __all__ = [
     "relative_boundaries",
     "resample",
     "segment",
+    "segment_take",
     "validate_splits",
 ]

@@ -12,7 +12,7 @@ a reach that contains one is left out, since its demonstration would be made up.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -151,6 +151,34 @@ def marker_track(markers: pd.DataFrame, take: str, person: Person, name: str) ->
     return track
 
 
+@dataclass
+class SegmentRows:
+    """The rows of the reaches, demos and contexts tables, gathered take after take: a take's reach and demo ids
+    start at the counts of the takes before it, so the takes can be segmented one at a time, in take order."""
+
+    reaches: list[dict] = field(default_factory=list)
+    demos: list[pd.DataFrame] = field(default_factory=list)
+    contexts: list[dict] = field(default_factory=list)
+
+    def tables(self, n_waypoints: int) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+        """Reaches, demos and contexts (the contracts of DESIGN.md)."""
+        return _reach_table(self.reaches), _demo_table(self.demos, n_waypoints), _context_table(self.contexts)
+
+
+def _check_inputs(
+    joints: pd.DataFrame,
+    subjects: pd.DataFrame,
+    bodies: pd.DataFrame,
+    settings: SegmentSettings,
+    markers: pd.DataFrame | None,
+) -> None:
+    if settings.speed_marker and markers is None:
+        raise InputError(f"segment.speed_marker={settings.speed_marker!r} needs the markers table")
+    require_columns(joints, JOINT_COLUMNS, "joints")
+    require_columns(subjects, SUBJECT_COLUMNS, "subjects")
+    require_columns(bodies, BODY_COLUMNS, "bodies")
+
+
 def segment(
     joints: pd.DataFrame,
     subjects: pd.DataFrame,
@@ -159,102 +187,112 @@ def segment(
     settings: SegmentSettings = SegmentSettings(),
     markers: pd.DataFrame | None = None,
 ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
-    """Reaches, demos and contexts (the contracts of DESIGN.md) of every take in ``joints``.
+    """Reaches, demos and contexts (the contracts of DESIGN.md) of every take in ``joints``: each take in turn
+    (:func:`segment_take`).
 
     Takes (and subjects) named in ``splits`` use its boundaries (method ``"splits"``); the others are
     detected by speed (method ``"speed"``), of ``settings.speed_marker`` in ``markers`` when it is set.
     """
-    if settings.speed_marker and markers is None:
-        raise InputError(f"segment.speed_marker={settings.speed_marker!r} needs the markers table")
-    require_columns(joints, JOINT_COLUMNS, "joints")
-    require_columns(subjects, SUBJECT_COLUMNS, "subjects")
-    require_columns(bodies, BODY_COLUMNS, "bodies")
-    reach_rows: list[dict] = []
-    demo_blocks: list[pd.DataFrame] = []
-    context_rows: list[dict] = []
+    _check_inputs(joints, subjects, bodies, settings, markers)
+    rows = SegmentRows()
     for take in sorted(joints["take"].unique()):
-        take = str(take)
-        people = _people(joints, subjects, take)
-        take_bodies = bodies[bodies["take"] == take]
-        found = []  # (t_start, person, partner, partner rows, object names, objects, start, end, target, method)
-        for person in people.values():
-            partner = _partner(person, [p for p in people.values() if p is not person])
-            names, objects = object_tracks(take_bodies, set(people), person.time_ns)
-            if partner is not None:
-                partner_rows = _at_times(partner, person.time_ns)
-                partner_hand = partner.points[partner_rows, POINT_INDEX["hand_r"]][:, None]
-            else:
-                partner_rows = None
-                partner_hand = np.full((len(person.time_ns), 1, 3), np.nan)
-            targets = np.concatenate([objects, partner_hand], axis=1)
-            speed_track = (
-                marker_track(markers, take, person, side_marker(settings.speed_marker, person.left))
-                if settings.speed_marker
-                else None
-            )
-            for start, end, target, method in _reach_bounds(person, targets, take, splits, settings, speed_track):
-                if person.valid[start : end + 1].all():
-                    object_name = [*names, PARTNER_HAND][target] if target >= 0 else ""
-                    found.append(
-                        (
-                            int(person.time_ns[start]),
-                            person.name,
-                            partner,
-                            partner_rows,
-                            names,
-                            objects,
-                            start,
-                            end,
-                            object_name,
-                            method,
-                        )
+        segment_take(rows, str(take), joints, subjects, bodies, splits, settings, markers)
+    return rows.tables(settings.n_waypoints)
+
+
+def segment_take(
+    rows: SegmentRows,
+    take: str,
+    joints: pd.DataFrame,
+    subjects: pd.DataFrame,
+    bodies: pd.DataFrame,
+    splits: pd.DataFrame | None = None,
+    settings: SegmentSettings = SegmentSettings(),
+    markers: pd.DataFrame | None = None,
+) -> None:
+    """Add to ``rows`` the reaches, demos and contexts of ``take``, the takes before it already added; the
+    tables may hold that take's rows only, or more."""
+    _check_inputs(joints, subjects, bodies, settings, markers)
+    people = _people(joints, subjects, take)
+    take_bodies = bodies[bodies["take"] == take]
+    found = []  # (t_start, person, partner, partner rows, object names, objects, start, end, target, method)
+    for person in people.values():
+        partner = _partner(person, [p for p in people.values() if p is not person])
+        names, objects = object_tracks(take_bodies, set(people), person.time_ns)
+        if partner is not None:
+            partner_rows = _at_times(partner, person.time_ns)
+            partner_hand = partner.points[partner_rows, POINT_INDEX["hand_r"]][:, None]
+        else:
+            partner_rows = None
+            partner_hand = np.full((len(person.time_ns), 1, 3), np.nan)
+        targets = np.concatenate([objects, partner_hand], axis=1)
+        speed_track = (
+            marker_track(markers, take, person, side_marker(settings.speed_marker, person.left))
+            if settings.speed_marker
+            else None
+        )
+        for start, end, target, method in _reach_bounds(person, targets, take, splits, settings, speed_track):
+            if person.valid[start : end + 1].all():
+                object_name = [*names, PARTNER_HAND][target] if target >= 0 else ""
+                found.append(
+                    (
+                        int(person.time_ns[start]),
+                        person.name,
+                        partner,
+                        partner_rows,
+                        names,
+                        objects,
+                        start,
+                        end,
+                        object_name,
+                        method,
                     )
-        for t_start, name, partner, partner_rows, names, objects, start, end, object_name, method in sorted(
-            found, key=lambda f: (f[0], f[1])
-        ):
-            person = people[name]
-            reach_id = len(reach_rows)
-            reach_rows.append(
-                {
-                    "reach_id": reach_id,
-                    "take": take,
-                    "active": person.name,
-                    "passive": partner.name if partner else "",
-                    "object": object_name,
-                    "frame_start": int(person.frame[start]),
-                    "frame_end": int(person.frame[end]),
-                    "t_start": t_start,
-                    "t_end": int(person.time_ns[end]),
-                    "method": method,
-                }
-            )
-            for cut in cut_offsets(end - start + 1, settings.step, settings.min_remaining):
-                demo_id = len(context_rows)
-                first = start + int(cut)
-                time_w, q_w = resample(person.time_ns[first : end + 1], person.q[first : end + 1], settings.n_waypoints)
-                block = pd.DataFrame(q_w, columns=list(JOINT_NAMES))
-                block.insert(0, "time_ns", time_w)
-                block.insert(0, "i", np.arange(settings.n_waypoints, dtype=np.int64))
-                block.insert(0, "cut", np.int64(cut))
-                block.insert(0, "reach_id", np.int64(reach_id))
-                block.insert(0, "demo_id", np.int64(demo_id))
-                demo_blocks.append(block)
-                # the context in the active person's model world (mirrored for a left-arm reach)
-                passive_q = None
-                if partner is not None and partner_rows is not None:
-                    passive_q = partner.q[partner_rows[first]]
-                    if partner.left != person.left:
-                        passive_q = mirror_configuration(passive_q)
-                here = mirror_points(objects[first]) if person.left else objects[first]
-                row: dict[str, object] = {
-                    "demo_id": demo_id,
-                    "reach_id": reach_id,
-                    "time_ns": int(person.time_ns[first]),
-                    "mirrored": person.left,
-                }
-                row.update(context_row(passive_q, here, names, person.body, partner.body if partner else None))
-                context_rows.append(row)
-    return _reach_table(reach_rows), _demo_table(demo_blocks, settings.n_waypoints), _context_table(context_rows)
+                )
+    for t_start, name, partner, partner_rows, names, objects, start, end, object_name, method in sorted(
+        found, key=lambda f: (f[0], f[1])
+    ):
+        person = people[name]
+        reach_id = len(rows.reaches)
+        rows.reaches.append(
+            {
+                "reach_id": reach_id,
+                "take": take,
+                "active": person.name,
+                "passive": partner.name if partner else "",
+                "object": object_name,
+                "frame_start": int(person.frame[start]),
+                "frame_end": int(person.frame[end]),
+                "t_start": t_start,
+                "t_end": int(person.time_ns[end]),
+                "method": method,
+            }
+        )
+        for cut in cut_offsets(end - start + 1, settings.step, settings.min_remaining):
+            demo_id = len(rows.contexts)
+            first = start + int(cut)
+            time_w, q_w = resample(person.time_ns[first : end + 1], person.q[first : end + 1], settings.n_waypoints)
+            block = pd.DataFrame(q_w, columns=list(JOINT_NAMES))
+            block.insert(0, "time_ns", time_w)
+            block.insert(0, "i", np.arange(settings.n_waypoints, dtype=np.int64))
+            block.insert(0, "cut", np.int64(cut))
+            block.insert(0, "reach_id", np.int64(reach_id))
+            block.insert(0, "demo_id", np.int64(demo_id))
+            rows.demos.append(block)
+            # the context in the active person's model world (mirrored for a left-arm reach)
+            passive_q = None
+            if partner is not None and partner_rows is not None:
+                passive_q = partner.q[partner_rows[first]]
+                if partner.left != person.left:
+                    passive_q = mirror_configuration(passive_q)
+            here = mirror_points(objects[first]) if person.left else objects[first]
+            row: dict[str, object] = {
+                "demo_id": demo_id,
+                "reach_id": reach_id,
+                "time_ns": int(person.time_ns[first]),
+                "mirrored": person.left,
+            }
+            row.update(context_row(passive_q, here, names, person.body, partner.body if partner else None))
+            rows.contexts.append(row)
 
 
 _INT = "int64"

@@ -63,6 +63,39 @@ def _read_splits(path: Path) -> pd.DataFrame:
     return validate_splits(table, str(path))
 
 
+def _segment_by_take(
+    joints_path: Path,
+    subjects: pd.DataFrame,
+    bodies_path: Path,
+    markers_path: Path,
+    splits: pd.DataFrame | None,
+    settings: SegmentSettings,
+) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """The three tables, each take's joints, bodies and markers read and segmented in turn (in take order, which
+    numbers the reaches and demos), so no more than one take's rows are held (the subjects, one row a person
+    and take, are read whole)."""
+    import pandas as pd
+
+    from pipeline.io.store import column_values, read_take, record_table, table_schema
+    from pipeline.segment.context_table import marker_centroids
+    from pipeline.segment.tables import JOINT_COLUMNS, SegmentRows, require_columns, segment_take
+
+    tables = [p for p in (joints_path, bodies_path, markers_path) if p.exists()]
+    for path in tables:  # hashed for the provenance once; their rows are read take by take
+        record_table(path)
+    require_columns(table_schema(joints_path).empty_table().to_pandas(), JOINT_COLUMNS, "joints")
+    people = {str(s) for s in column_values(joints_path, "subject")}
+    rows = SegmentRows()
+    for take in column_values(joints_path, "take"):
+        joints = read_take(joints_path, take).to_pandas()
+        objects = [read_take(bodies_path, take).to_pandas()] if bodies_path.exists() else []
+        markers = read_take(markers_path, take).to_pandas() if markers_path.exists() else None
+        if markers is not None:
+            objects.append(marker_centroids(markers, people, str(markers_path)))
+        segment_take(rows, take, joints, subjects, pd.concat(objects, ignore_index=True), splits, settings, markers)
+    return rows.tables(settings.n_waypoints)
+
+
 def write_outputs(
     reaches: pd.DataFrame,
     demos: pd.DataFrame,
@@ -117,11 +150,6 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import pandas as pd
-
-    from pipeline.segment.context_table import marker_centroids
-    from pipeline.segment.tables import segment
-
     section = params_from_args(args, DEFAULTS, "segment")
     settings = settings_from_params(section)
     joints_path, subjects_path = args.input / "joints.parquet", args.input / "subjects.parquet"
@@ -137,19 +165,13 @@ def run(args: argparse.Namespace) -> int:
             "(give ingest's output with --bodies FILE or --markers FILE)"
         )
     splits = _read_splits(args.splits) if args.splits else None
-    joints, subjects = _read(joints_path), _read(subjects_path)
-    people = set(joints["subject"].astype(str)) if "subject" in joints.columns else set()
-    objects = []
-    if bodies_path.exists():
-        objects.append(_read(bodies_path))
-    marker_rows = _read(markers_path) if markers_path.exists() else None
-    if marker_rows is not None:
-        objects.append(marker_centroids(marker_rows, people, str(markers_path)))
-    bodies = pd.concat(objects, ignore_index=True)
-    if settings.speed_marker and marker_rows is None:
+    if settings.speed_marker and not markers_path.exists():
         raise InputError(f"{markers_path}: no markers table, needed for segment.speed_marker (give --markers FILE)")
+    if not joints_path.exists():
+        raise InputError(f"{joints_path}: no such table")
+    subjects = _read(subjects_path)
     try:
-        reaches, demos, contexts = segment(joints, subjects, bodies, splits, settings, marker_rows)
+        reaches, demos, contexts = _segment_by_take(joints_path, subjects, bodies_path, markers_path, splits, settings)
     except InputError as exc:
         raise InputError(f"{args.input}: {exc}") from exc
     inputs = [joints_path, subjects_path, *object_sources, *([args.splits] if args.splits else [])]

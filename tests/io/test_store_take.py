@@ -101,3 +101,12 @@ def test_a_file_that_is_not_parquet_is_an_input_error_naming_it(tmp_path):
 def test_a_take_read_from_a_file_is_the_file_schema_even_with_no_row(tmp_path):
     path = _tables(tmp_path)[0]
     assert store.read_take(path, "z").schema == pa.schema(pq.read_schema(path))
+
+
+def test_a_take_of_a_file_with_no_provenance_is_read_when_no_contract_is_asked(tmp_path):
+    path = tmp_path / "plain.parquet"
+    pq.write_table(pa.Table.from_pandas(ROWS, preserve_index=False), path)
+    rows = store.read_take(path, "a").to_pandas()
+    pd.testing.assert_frame_equal(rows, ROWS[ROWS["take"] == "a"].reset_index(drop=True))
+    with pytest.raises(store.NotRecorded, match="plain.parquet"):
+        store.read_take(path, "a", contract="bodies")

@@ -202,3 +202,31 @@ def test_no_reaches_gives_typed_empty_tables(sessions):
     reaches, demos, contexts = segment(still, subjects, bodies)
     assert len(reaches) == len(demos) == len(contexts) == 0
     assert reaches["frame_start"].dtype == "int64" and demos["elbow_flexion"].dtype == float
+
+
+@pytest.mark.parametrize("partitioned", [False, True])
+def test_the_stage_segments_take_by_take_and_numbers_as_the_whole_tables_do(sessions, tmp_path, partitioned):
+    from pipeline.io.store import load_contract, write_dataset, write_table
+
+    # two takes, the later one's rows first: the numbering follows the take order, not the rows'
+    first, second = _tables(sessions[2]), _tables(sessions[3])
+    joints, subjects, bodies = (
+        pd.concat([b.assign(take="t2"), a.assign(take="t1")], ignore_index=True) for a, b in zip(first, second)
+    )
+    for field in load_contract("joints")["fields"]:  # retarget's columns the segmenter does not read
+        if field["name"] not in joints:
+            joints[field["name"]] = True if field["type"] == "bool" else np.nan
+    write = write_dataset if partitioned else write_table
+    for name, table in (("joints", joints), ("bodies", bodies)):
+        write(table, tmp_path / "in" / f"{name}.parquet", contract=name, params={}, inputs=[])
+    pq.write_table(pa.Table.from_pandas(subjects, preserve_index=False), tmp_path / "in" / "subjects.parquet")
+    assert main(["segment", str(tmp_path / "in"), "-o", str(tmp_path / "out")]) == 0
+    whole = segment(joints, subjects, bodies)
+    for name, expected in zip(("reaches", "demos", "contexts"), whole):
+        got = pd.read_parquet(tmp_path / "out" / f"{name}.parquet")
+        pd.testing.assert_frame_equal(got, expected, check_dtype=False)
+    reaches = whole[0]
+    assert reaches["take"].tolist() == sorted(reaches["take"]) and reaches["reach_id"].tolist() == list(
+        range(len(reaches))
+    )
+    assert set(reaches["take"]) == {"t1", "t2"}
