@@ -10,13 +10,16 @@ over that of a process that only imports the store and pandas:
 * retarget's parent, before: the whole markers table read, and each take's rows cut from it for its task (what
   ``retarget_takes`` did); now: the table hashed and its takes listed (``record_table``, ``column_values``);
   and one task now, which reads its own take (``read_take``);
+* segment's process, before: the whole joints table (``--frames`` per take and person, default 30,000: 5 min at
+  100 Hz, two people); now: one take's joints after another (what ``segment`` reads; its outputs, a few rows a
+  demo, are not counted);
 * learn's parent (matching), before: the whole features table read into Φ and the training rows taken from it;
   now: the reach ids listed and the normaliser's moments summed take by take (``training_moments``).
 
 The ratio "N takes / 1 take" says whether the peak grows with the study; "by take / whole" what the per-take
 reads save.
 
-    uv run python benchmarks/bench_memory_by_take.py [--takes 20] [--marker-rows 250000] [--demos 50]
+    uv run python benchmarks/bench_memory_by_take.py [--takes 20] [--marker-rows 250000] [--demos 50] [--frames 30000]
 """
 
 from __future__ import annotations
@@ -45,6 +48,12 @@ elif case == "retarget_parent":  # the parent now: the hash for the provenance a
     tasks = store.column_values(path)
 elif case == "retarget_task":  # one task now: its own take
     tasks = store.read_take(path, store.column_values(path)[0], contract="markers").to_pandas()
+elif case == "segment_whole":  # segment before: every take's joints
+    joints = store.read_table(path).to_pandas()
+elif case == "segment_by_take":  # segment now: one take's joints after another (its outputs are a few rows a demo)
+    for take in store.column_values(path):
+        joints = store.read_take(path, take).to_pandas()
+        del joints
 elif case == "learn_whole":  # learn before: the whole Φ, then its training rows
     from pipeline.ioc.sampling import features_array
     _, reach, phi = features_array(store.read_table(path, contract="features").to_pandas(), path)
@@ -87,6 +96,21 @@ def _markers(takes: int, rows: int, rng: np.random.Generator) -> pd.DataFrame:
     return pd.concat(parts, ignore_index=True)
 
 
+def _joints(takes: int, frames: int, rng: np.random.Generator) -> pd.DataFrame:
+    from pipeline.io.store import load_contract
+
+    n = 2 * frames
+    parts = []
+    for t in range(takes):
+        part = {"take": f"take{t:03d}", "time_ns": np.tile(np.arange(frames, dtype=np.int64) * 10_000_000, 2)}
+        part |= {"frame": np.tile(np.arange(frames, dtype=np.int64), 2), "subject": np.repeat(["alice", "bob"], frames)}
+        for field in load_contract("joints")["fields"]:
+            if field["name"] not in part:
+                part[field["name"]] = np.ones(n, bool) if field["type"] == "bool" else rng.standard_normal(n)
+        parts.append(pd.DataFrame(part))
+    return pd.concat(parts, ignore_index=True)
+
+
 def _features(takes: int, demos: int, k: int, rng: np.random.Generator):
     import pyarrow as pa
 
@@ -106,6 +130,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--takes", type=int, default=20)
     parser.add_argument("--marker-rows", type=int, default=250_000)
     parser.add_argument("--demos", type=int, default=50)
+    parser.add_argument("--frames", type=int, default=30_000)
     args = parser.parse_args(argv)
 
     import pyarrow.parquet as pq
@@ -119,6 +144,7 @@ def main(argv: list[str] | None = None) -> None:
         for n in (1, args.takes):
             for name, table in (
                 ("markers", _markers(n, args.marker_rows, rng)),
+                ("joints", _joints(n, args.frames, rng)),
                 ("features", _features(n, args.demos, 300, rng)),
             ):
                 file = store.write_table(table, tmp / f"{n}" / f"{name}.parquet", contract=name, params={}, inputs=[])
@@ -139,6 +165,7 @@ def main(argv: list[str] | None = None) -> None:
         )
         for name, cases in (
             ("markers", ("retarget_whole", "retarget_parent", "retarget_task")),
+            ("joints", ("segment_whole", "segment_by_take")),
             ("features", ("learn_whole", "learn_by_take")),
         ):
             for layout in ("file", "dataset"):

@@ -1024,8 +1024,9 @@ def column_values(path: str | os.PathLike, column: str = "take") -> list:
 
 def _rows_of(path: Path, by: str, value: str) -> pa.Table:
     """The rows of ``file`` whose ``by`` is ``value``: the row groups whose statistics may hold it, read in
-    batches, each filtered as it comes (a whole row group decoded at once is the size of many takes)."""
-    file = pq.ParquetFile(path)
+    batches, each filtered as it comes (a whole row group decoded at once is the size of many takes), from a
+    buffered stream rather than whole column chunks (bench_memory_by_take.py)."""
+    file = pq.ParquetFile(path, buffer_size=1 << 20, pre_buffer=False)
     index = file.schema_arrow.get_field_index(by)
     if index < 0:
         raise ContractError(f"{path}: table has no column {by!r}")
@@ -1036,7 +1037,7 @@ def _rows_of(path: Path, by: str, value: str) -> pa.Table:
             groups.append(group)
     batches = [
         batch.filter(pa.compute.equal(batch.column(by), value))
-        for batch in file.iter_batches(batch_size=1 << 16, row_groups=groups)
+        for batch in file.iter_batches(batch_size=1 << 14, row_groups=groups)
     ]
     return pa.Table.from_batches(batches, schema=file.schema_arrow)
 

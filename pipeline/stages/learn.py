@@ -5,7 +5,8 @@ Demonstrations are split by reach (sub-demonstrations of one reach are not indep
 learned on the rest. The split is drawn from ``seed`` alone. Both learners report weights on the
 simplex over features normalised by the spread of their sampled differences (the `features` table).
 
-* ``method: matching`` (default): trajectory matching on the segment output's whole training reaches,
+* ``method: matching`` (default): trajectory matching on the segment output's whole training reaches
+  (of the features it needs only the normaliser's moments, summed as it reads them take by take),
   ``pipeline.ioc.trajectory_matching.fit_matching``: a multi-start search of J, and of the minima
   within ``select_tolerance`` of the lowest J the one whose plans come closest to the training reaches
   (a race: a minimum whose plans are ``select_race_z`` standard errors worse is planned no more).
@@ -22,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -29,6 +31,9 @@ from pipeline.errors import InputError
 from pipeline.io.params_spec import check_section, stage_defaults
 from pipeline.planning.settings import PLANNER_DEFAULTS
 from pipeline.stages.params import add_params_arguments, params_from_args
+
+if TYPE_CHECKING:
+    from pipeline.ioc import DifferenceMoments
 
 #: learn's section and the shared planner section (the selection's plans), as pipeline.io.params_spec states them
 DEFAULTS = stage_defaults("learn")
@@ -104,7 +109,7 @@ def learn(
     return metrics
 
 
-def training_moments(features_path: Path, held: np.ndarray):
+def training_moments(features_path: Path, held: np.ndarray) -> DifferenceMoments:
     """The :class:`~pipeline.ioc.DifferenceMoments` of the features table's training demonstrations (those of
     the reaches not ``held``), read one take at a time: in demo id order, the whole table's, the sums are its
     bits. A table whose takes' demo ids interleave, or that has no take, is read whole."""
@@ -177,7 +182,9 @@ def _pi_irl(phi: np.ndarray, test: np.ndarray, params: dict) -> tuple:
     return weights, curve, metrics
 
 
-def _matching(phi_train, held: np.ndarray, tables: dict, segment_dir: Path, params: dict, progress: bool) -> tuple:
+def _matching(
+    moments: DifferenceMoments, held: np.ndarray, tables: dict, segment_dir: Path, params: dict, progress: bool
+) -> tuple:
     import sys
 
     import pandas as pd
@@ -228,7 +235,7 @@ def _matching(phi_train, held: np.ndarray, tables: dict, segment_dir: Path, para
         return lambda _: bars[-1].update(1)
 
     try:
-        result = fit_matching(phi_train, train, heldout, settings, progress=bar)
+        result = fit_matching(moments, train, heldout, settings, progress=bar)
     finally:
         for b in bars:
             b.close()

@@ -7,6 +7,7 @@ set the names fit best). Per-subject overrides on the command line: ``--side``, 
 cluster marker sets calibrate on. Prints one summary line per subject (calibration and motion RMS, valid
 fraction, segment lengths, segments without markers) and a warning for each over-fit calibration.
 Parameters: the ``retarget`` section of ``--params params.yaml``, with ``--set KEY=VALUE`` overrides.
+Each take is retargeted by a task that reads that take's rows alone (no process holds every take's markers).
 Both tables are staged and moved into place together; a failed run leaves earlier outputs as they were. With
 ``partitioned`` (section ``parallel``) each is a dataset by take, and a rerun retargets only the takes whose
 markers, bodies, static trials or subject specs changed, keeping the others' files as they are.
@@ -153,7 +154,11 @@ def _present(specs: dict[str, SubjectSpec], markers: pd.DataFrame, bodies: pd.Da
 
 
 def _retarget_one(
-    sources: TakeSources, take: str, specs: dict[str, SubjectSpec], params: RetargetParams, progress=None
+    sources: TakeSources,
+    take: str,
+    specs: dict[str, SubjectSpec],
+    params: RetargetParams,
+    progress: Callable[[str], None] | None = None,
 ):
     """One take: its rows read here, in the task, and retargeted with the specs of its subjects."""
     from pipeline.retarget.take import retarget_take
