@@ -125,6 +125,8 @@ _TEMP = re.compile(r"^\..+\.pid(\d+)\.[0-9a-f]+\.tmp$")
 #: the fixed or unmarked temp names of earlier versions (mkstemp ``.NAME.XXXXXXXX.tmp``, ``.learn_curve.csv.tmp``,
 #: the staging folders ``.PREFIX-XXXXXXXX``): no live writer uses them any more
 _LEGACY = re.compile(r"^\.(?:[^.].*\.(?:[a-z0-9_]{8}\.)?tmp|(?:ingest|retarget|segment)-[a-z0-9_]{8})$")
+#: the row group length pq.write_table cuts a table into (parquet's DEFAULT_MAX_ROW_GROUP_LENGTH)
+_ROW_GROUP = 1 << 20
 _NO_SPACE = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EFBIG)
 
 
@@ -503,6 +505,78 @@ class Publication:
                 writer.write_table(table.cast(schema))
 
             yield write
+
+    @contextmanager
+    def parts(
+        self,
+        contract: str,
+        empty: pa.Table | pd.DataFrame,
+        *,
+        by: str | None = None,
+        digests: Mapping[str, str] | None = None,
+        keep: Iterable[str] | None = None,
+    ) -> Iterator[Callable[[pa.Table | pd.DataFrame], None]]:
+        """Stage ``<contract>.parquet`` from its rows in parts, given in the table's order (a take's rows after
+        another's): yields ``add(part)``, each part checked against the contract as it comes. One file: the
+        bytes :meth:`table` writes of the parts' concatenation (pyarrow's row groups of 2^20 rows, each written
+        whole once its rows are in), so no more than a row group's rows are held here. Partitioned (publishing
+        ``partitioned`` with ``by``, or ``digests`` or ``keep`` given: :meth:`dataset`): each part's takes are
+        written as it comes, the files :meth:`dataset` writes. ``empty``: the table staged if no part has rows."""
+        path = self.staging / f"{contract}.parquet"
+        where = str(self.out_dir / path.name)
+        as_dataset = (self.partitioned and by is not None) or digests is not None or keep is not None
+        provenance = _provenance(contract, None, self.params, self.inputs)
+        pending: list[pa.Table] = []
+        state: dict = {"writer": None, "rows": 0}
+
+        def write_groups(final: bool) -> None:  # whole row groups, as pq.write_table cuts them
+            held = pa.concat_tables(pending)
+            pending.clear()
+            while held.num_rows >= _ROW_GROUP or (final and held.num_rows):
+                state["writer"].write_table(held.slice(0, _ROW_GROUP))
+                held = held.slice(_ROW_GROUP)
+            if held.num_rows:
+                pending.append(held)
+
+        def add(part: pa.Table | pd.DataFrame) -> None:
+            if not len(part):
+                return
+            part = _arrow(part)
+            contract_check(part, contract, where)
+            state["rows"] += part.num_rows
+            if as_dataset:
+                write_dataset(
+                    part, path, contract=contract, by=by or "take", digests=digests, params=self.params,
+                    inputs=self.inputs,
+                )  # fmt: skip
+                return
+            if state["writer"] is None:  # the first part's columns and types are the file's
+                schema = _with_provenance(part.schema, provenance)
+                state["schema"], state["writer"] = schema, pq.ParquetWriter(path, schema)
+            try:
+                part = part.cast(state["schema"])
+            except (pa.ArrowException, ValueError) as exc:
+                raise ContractError(
+                    f"{where}: table {contract!r}: a part's columns {part.schema.names} or their types are not the "
+                    f"first part's ({exc})"
+                ) from exc
+            pending.append(part)
+            if sum(t.num_rows for t in pending) >= _ROW_GROUP:
+                write_groups(final=False)
+
+        try:
+            yield add
+            if state["writer"] is not None:
+                write_groups(final=True)
+        finally:
+            if state["writer"] is not None:
+                state["writer"].close()
+        if not state["rows"] and not keep:  # no take to partition by, none kept: one file
+            self.table(contract, empty)
+        elif as_dataset:
+            path.mkdir(exist_ok=True)
+            if keep is not None:
+                (path / _KEEP).write_text(json.dumps(sorted(map(str, keep))))
 
     @contextmanager
     def stream_dataset(

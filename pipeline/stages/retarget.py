@@ -8,7 +8,9 @@ cluster marker sets calibrate on. Prints one summary line per subject (calibrati
 fraction, segment lengths, segments without markers) and a warning for each over-fit calibration.
 Parameters: the ``retarget`` section of ``--params params.yaml``, with ``--set KEY=VALUE`` overrides.
 Each take is retargeted by a task that reads that take's rows alone (no process holds every take's markers).
-Both tables are staged and moved into place together; a failed run leaves earlier outputs as they were. With
+Each take's subjects and joints are written as the take is done, in take order (the bytes of the whole
+tables: no process holds every take's joints); both tables are staged and moved into place together, and a
+failed run leaves earlier outputs as they were. With
 ``partitioned`` (section ``parallel``) each is a dataset by take, and a rerun retargets only the takes whose
 markers, bodies, static trials or subject specs changed, keeping the others' files as they are.
 """
@@ -17,7 +19,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -192,24 +194,29 @@ class RetargetRun:
     kept: set[str]
 
 
-def retarget_takes(
+@dataclass(frozen=True)
+class TakePlan:
+    """The takes to retarget, in take order, with where their rows are and each one's subject specs; each
+    take's input digest, and the takes kept as they were published."""
+
+    sources: TakeSources
+    takes: list[str]
+    specs: dict[str, dict[str, SubjectSpec]]
+    digests: dict[str, str]
+    kept: set[str]
+
+
+def plan_takes(
     in_dir: Path,
     specs: dict[str, SubjectSpec],
-    params: RetargetParams,
-    progress: bool = True,
-    workers: int | Executor = 1,
     take_specs: dict[str, dict[str, SubjectSpec]] | None = None,
     current: Callable[[dict[str, str]], set[str]] | None = None,
-) -> RetargetRun:
-    """As :func:`retarget_dir`; ``current`` (each take's digest of its markers, bodies, static trials and
+) -> TakePlan:
+    """The takes of ``in_dir``; ``current`` (each take's digest of its markers, bodies, static trials and
     subject specs → the takes whose published tables are current) names the takes not retargeted again."""
     import hashlib
 
-    import pandas as pd
-    from tqdm import tqdm
-
     from pipeline.io.store import column_values, combine_digests, partition_digests, record_table
-    from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS
 
     in_dir = Path(in_dir).absolute()  # the tasks may run in other processes, on other machines
     bodies_path, static_path = in_dir / "bodies.parquet", in_dir / "static_markers.parquet"
@@ -236,31 +243,69 @@ def retarget_takes(
         digests = combine_digests(*per_table, spec_digests)
         kept = current(digests)
         takes = [t for t in takes if t not in kept]
-    subjects, joints = [], []
-    bar = tqdm(total=len(takes), desc="retarget", unit="take", file=sys.stderr, disable=not progress)
+    return TakePlan(sources, takes, own, digests, kept)
+
+
+def retarget_each(
+    plan: TakePlan, params: RetargetParams, progress: bool = True, workers: int | Executor = 1
+) -> Iterator[tuple[pd.DataFrame, pd.DataFrame]]:
+    """Each planned take's subjects and joints, sorted by subject (and frame), in take order as they are done
+    (the whole tables' order, sorted by take first), on the executor ``workers``."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(plan.takes), desc="retarget", unit="take", file=sys.stderr, disable=not progress)
     executor = workers if isinstance(workers, Executor) else Executor(workers=int(workers))
-    if executor.executor == "dask" or (executor.workers > 1 and len(takes) > 1):
-        tasks = [(take, own[take], params) for take in takes]
-        for s, j in parallel_map(_retarget_one, tasks, executor, shared=(sources,)):  # in take order
-            subjects.append(s)
-            joints.append(j)
-            bar.update()
+    if executor.executor == "dask" or (executor.workers > 1 and len(plan.takes) > 1):
+        tasks = [(take, plan.specs[take], params) for take in plan.takes]
+        results = parallel_map(_retarget_one, tasks, executor, shared=(plan.sources,))  # in take order
     else:
-        for take in takes:
-            s, j = _retarget_one(
-                sources, take, own[take], params, lambda name, take=take: bar.set_postfix_str(f"{take}/{name}")
+        results = (
+            _retarget_one(
+                plan.sources,
+                take,
+                plan.specs[take],
+                params,
+                lambda name, take=take: bar.set_postfix_str(f"{take}/{name}"),
             )
-            subjects.append(s)
-            joints.append(j)
+            for take in plan.takes
+        )
+    try:
+        for s, j in results:
             bar.update()
-    bar.close()
+            yield (
+                s.sort_values("subject", kind="stable", ignore_index=True),
+                j.sort_values(["subject", "frame"], ignore_index=True),
+            )
+    finally:
+        bar.close()
+
+
+def retarget_takes(
+    in_dir: Path,
+    specs: dict[str, SubjectSpec],
+    params: RetargetParams,
+    progress: bool = True,
+    workers: int | Executor = 1,
+    take_specs: dict[str, dict[str, SubjectSpec]] | None = None,
+    current: Callable[[dict[str, str]], set[str]] | None = None,
+) -> RetargetRun:
+    """As :func:`retarget_dir`, the tables collected (:func:`plan_takes` for ``current``)."""
+    import pandas as pd
+
+    from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS
+
+    plan = plan_takes(in_dir, specs, take_specs, current)
+    subjects, joints = [], []
+    for s, j in retarget_each(plan, params, progress, workers):
+        subjects.append(s)
+        joints.append(j)
     subjects_df = pd.concat(subjects, ignore_index=True) if subjects else pd.DataFrame(columns=SUBJECT_COLUMNS)
     joints_df = pd.concat(joints, ignore_index=True) if joints else pd.DataFrame(columns=JOINTS_TABLE_COLUMNS)
     return RetargetRun(
         subjects_df.sort_values(["take", "subject"], ignore_index=True),
         joints_df.sort_values(["take", "subject", "frame"], ignore_index=True),
-        digests,
-        kept,
+        plan.digests,
+        plan.kept,
     )
 
 
@@ -306,6 +351,51 @@ def write_outputs(
         return publish(out_dir, tables, params=params, inputs=inputs, partitioned=partitioned, by=by)
     with publishing(out_dir, params, inputs, partitioned=True) as pub:
         return [out_dir / pub.dataset(n, t, digests=digests, keep=kept or set()).name for n, t in tables.items()]
+
+
+@dataclass(frozen=True)
+class Published:
+    """What a streamed publication wrote: the subjects (a row a person), and the joint rows and valid ones."""
+
+    subjects: pd.DataFrame
+    joint_rows: int
+    valid_rows: int
+
+
+def publish_takes(
+    results: Iterable[tuple[pd.DataFrame, pd.DataFrame]],
+    out_dir: Path,
+    *,
+    params: dict,
+    inputs: list[Path],
+    partitioned: bool = False,
+    digests: dict[str, str] | None = None,
+    kept: set[str] | None = None,
+) -> Published:
+    """As :func:`write_outputs`, from each take's subjects and joints in take order (:func:`retarget_each`),
+    each take's rows written as they arrive (the same bytes): the parent holds no more than a row group of the
+    joints. A take that fails leaves the published tables as they were."""
+    import pandas as pd
+
+    from pipeline.io.store import publishing
+    from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS
+
+    by, keep = ("take", kept or set()) if partitioned and digests is not None else ("take", None)
+    digests = digests if partitioned else None
+    subjects, rows, valid = [], 0, 0
+    with (
+        publishing(out_dir, params, inputs, partitioned=partitioned) as pub,
+        pub.parts("subjects", pd.DataFrame(columns=SUBJECT_COLUMNS), by=by, digests=digests, keep=keep) as add_s,
+        pub.parts("joints", pd.DataFrame(columns=JOINTS_TABLE_COLUMNS), by=by, digests=digests, keep=keep) as add_j,
+    ):
+        for s, j in results:
+            add_s(s)
+            add_j(j)
+            subjects.append(s)
+            rows += len(j)
+            valid += int(j["valid"].sum()) if len(j) else 0
+    frame = pd.concat(subjects, ignore_index=True) if subjects else pd.DataFrame(columns=SUBJECT_COLUMNS)
+    return Published(frame, rows, valid)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -366,38 +456,28 @@ def run(args: argparse.Namespace) -> int:
         joints_kept = current_partitions(args.output / "joints.parquet", "joints", record, digests)
         return joints_kept & current_partitions(args.output / "subjects.parquet", "subjects", record, digests)
 
-    run = retarget_takes(
-        args.input,
-        specs,
-        params,
-        progress=not args.quiet,
-        workers=Executor.from_params(section),
-        take_specs=per_take,
-        current=current if section["partitioned"] else None,
-    )
-    subjects, joints = run.subjects, run.joints
+    plan = plan_takes(args.input, specs, per_take, current if section["partitioned"] else None)
     inputs = [
         p
         for p in (markers_path, args.input / "bodies.parquet", args.input / "static_markers.parquet", args.manifest)
         if p and Path(p).exists()
     ]
-    write_outputs(
-        subjects,
-        joints,
+    done = publish_takes(
+        retarget_each(plan, params, progress=not args.quiet, workers=Executor.from_params(section)),
         args.output,
         params=record,
         inputs=inputs,
         partitioned=section["partitioned"],
-        digests=run.digests if section["partitioned"] else None,
-        kept=run.kept,
+        digests=plan.digests if section["partitioned"] else None,
+        kept=plan.kept,
     )
-    if run.kept:
-        print(f"  {len(run.kept)} takes kept as they were: their inputs did not change", file=sys.stderr)
-    for line in summary_lines(subjects):
+    if plan.kept:
+        print(f"  {len(plan.kept)} takes kept as they were: their inputs did not change", file=sys.stderr)
+    for line in summary_lines(done.subjects):
         print(line, file=sys.stderr)
     print(
-        f"mocap-ioc retarget: {len(subjects)} subjects, {len(joints)} joint rows "
-        f"({joints['valid'].mean() if len(joints) else 0:.1%} valid) → {args.output}",
+        f"mocap-ioc retarget: {len(done.subjects)} subjects, {done.joint_rows} joint rows "
+        f"({done.valid_rows / done.joint_rows if done.joint_rows else 0:.1%} valid) → {args.output}",
         file=sys.stderr,
     )
     return 0

@@ -25,6 +25,7 @@ from pipeline.retarget.frames import frame_points
 from pipeline.retarget.gaps import bridge_gaps
 from pipeline.retarget.take import JOINT_COLUMNS, RetargetParams, SubjectSpec, retarget_take
 from pipeline.retarget.virtual_markers import AXIS_LENGTH, body_points, point_model
+from pipeline.stages import retarget as retarget_stage
 from pipeline.stages.retarget import subject_specs
 from tests.conftest import SHARED_REAL
 
@@ -562,3 +563,53 @@ def test_each_task_reads_its_own_take_and_gets_the_tables_of_the_whole_table_pat
     ]
     pd.testing.assert_frame_equal(subjects, pd.concat([s for s, _ in whole], ignore_index=True)[SUBJECT_COLUMNS])
     pd.testing.assert_frame_equal(joints, pd.concat([j for _, j in whole], ignore_index=True)[JOINTS_TABLE_COLUMNS])
+
+
+@pytest.fixture(scope="module")
+def two_takes(tmp_path_factory):
+    """The inputs of two takes, and their tables retargeted and collected whole."""
+    rng = np.random.default_rng(5)
+    markers = pd.concat(
+        [marker_table(reach_session(rng, n_reaches=1), take=take) for take in ("t2", "t1")], ignore_index=True
+    )
+    inp = tmp_path_factory.mktemp("two_takes")
+    _write_inputs(inp, markers)
+    specs = {"alice": SubjectSpec("alice")}
+    return inp, specs, retarget_stage.retarget_takes(inp, specs, RetargetParams(), progress=False)
+
+
+@pytest.mark.parametrize("partitioned", [False, True])
+def test_stage_publishes_take_by_take_the_bytes_of_the_whole_tables(tmp_path, two_takes, partitioned):
+    inp, specs, run = two_takes
+    whole, parts = tmp_path / "whole", tmp_path / "parts"
+    digests = {"t1": "a", "t2": "b"} if partitioned else None
+    retarget_stage.write_outputs(
+        run.subjects, run.joints, whole, params={}, inputs=[], partitioned=partitioned, digests=digests
+    )
+    plan = retarget_stage.plan_takes(inp, specs)
+    assert plan.takes == ["t1", "t2"]
+    results = retarget_stage.retarget_each(plan, RetargetParams(), progress=False)
+    done = retarget_stage.publish_takes(results, parts, params={}, inputs=[], partitioned=partitioned, digests=digests)
+    assert done.joint_rows == len(run.joints) and done.valid_rows == run.joints["valid"].sum()
+    pd.testing.assert_frame_equal(done.subjects, run.subjects)
+    files = sorted(p.relative_to(whole) for p in whole.rglob("*") if p.is_file())
+    assert len(files) == (4 if partitioned else 2)
+    assert sorted(p.relative_to(parts) for p in parts.rglob("*") if p.is_file()) == files
+    for file in files:
+        assert (parts / file).read_bytes() == (whole / file).read_bytes(), file
+
+
+def test_stage_take_failing_mid_stream_leaves_the_published_tables(tmp_path, two_takes):
+    inp, specs, run = two_takes
+    out = tmp_path / "out"
+    retarget_stage.write_outputs(run.subjects, run.joints, out, params={}, inputs=[])
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+    def failing():
+        results = retarget_stage.retarget_each(retarget_stage.plan_takes(inp, specs), RetargetParams(), progress=False)
+        yield next(results)
+        raise InputError("take t2: no markers")
+
+    with pytest.raises(InputError, match="take t2"):
+        retarget_stage.publish_takes(failing(), out, params={"other": 1}, inputs=[])
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before

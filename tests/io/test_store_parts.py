@@ -1,0 +1,131 @@
+"""A table published in parts, a take's rows after another's (``Publication.parts``): the very bytes of the
+whole table published at once, one file (cut into pyarrow's row groups across the parts) or a dataset by take;
+each part checked against its contract; a failure mid-stream leaves the published table as it was."""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from pipeline.io import store
+
+
+def _markers(rows_per_take: list[int]) -> pd.DataFrame:
+    """A markers table of one take per entry, sorted by take as the stages sort it."""
+    rng = np.random.default_rng(0)
+    parts = []
+    for t, n in enumerate(rows_per_take):
+        frame = np.arange(n, dtype=np.int64)
+        parts.append(
+            pd.DataFrame(
+                {
+                    "take": f"take{t:02d}",
+                    "time_ns": frame * 10_000_000,
+                    "frame": frame,
+                    "subject": "alice",
+                    "marker": np.array(["LSHO", "RSHO", "LELB"])[frame % 3],
+                    "x": rng.standard_normal(n),
+                    "y": rng.standard_normal(n),
+                    "z": rng.standard_normal(n),
+                    "occluded": frame % 7 == 0,
+                }
+            )
+        )
+    return pd.concat(parts, ignore_index=True)
+
+
+def _takes(table: pd.DataFrame) -> list[pd.DataFrame]:
+    return [rows.reset_index(drop=True) for _, rows in table.groupby("take", sort=True)]
+
+
+def _digest(path) -> str:
+    files = sorted(p for p in path.rglob("*") if p.is_file()) if path.is_dir() else [path]
+    return hashlib.sha256(b"".join(f.name.encode() + f.read_bytes() for f in files)).hexdigest()
+
+
+def _in_parts(out, parts, *, partitioned=False, by=None, digests=None, keep=None, empty=None):
+    with store.publishing(out, {"k": 1}, [], partitioned=partitioned) as pub:
+        with pub.parts("markers", parts[0][:0] if empty is None else empty, by=by, digests=digests, keep=keep) as add:
+            for part in parts:
+                add(part)
+
+
+# takes of 0.6, 0.7 and 0.9 × 2^20 rows: the row groups of 2^20 rows end inside a take
+@pytest.mark.parametrize("rows", [[5, 3, 8], [629_146, 734_003, 943_718]])
+def test_one_file_in_parts_is_the_whole_table_s_bytes(tmp_path, rows):
+    table = _markers(rows)
+    store.publish(tmp_path / "whole", {"markers": table}, params={"k": 1}, inputs=[])
+    _in_parts(tmp_path / "parts", _takes(table))
+    whole, parts = tmp_path / "whole" / "markers.parquet", tmp_path / "parts" / "markers.parquet"
+    assert parts.read_bytes() == whole.read_bytes()
+    assert pq.ParquetFile(parts).num_row_groups == -(-sum(rows) // 2**20)
+
+
+def test_a_dataset_in_parts_is_the_whole_dataset_s_files(tmp_path):
+    table = _markers([4, 6, 5])
+    store.publish(
+        tmp_path / "whole", {"markers": table}, params={"k": 1}, inputs=[], partitioned=True, by={"markers": "take"}
+    )
+    _in_parts(tmp_path / "parts", _takes(table), partitioned=True, by="take")
+    assert store.dataset_partitions(tmp_path / "parts" / "markers.parquet") == ["take00", "take01", "take02"]
+    assert _digest(tmp_path / "parts" / "markers.parquet") == _digest(tmp_path / "whole" / "markers.parquet")
+
+
+def test_a_rerun_in_parts_replaces_its_takes_and_keeps_the_others(tmp_path):
+    table = _markers([4, 6, 5])
+    digests = {f"take{t:02d}": f"d{t}" for t in range(3)}
+    with store.publishing(tmp_path / "whole", {"k": 1}, [], partitioned=True) as pub:
+        pub.dataset("markers", table, digests=digests, keep=set())
+    _in_parts(tmp_path / "parts", _takes(table), digests=digests, keep=set())
+    assert _digest(tmp_path / "parts" / "markers.parquet") == _digest(tmp_path / "whole" / "markers.parquet")
+    kept = tmp_path / "parts" / "markers.parquet" / "take=take00" / "part.parquet"
+    before = kept.read_bytes()
+    again = table[table["take"] != "take00"].copy()
+    again.loc[again["take"] == "take01", "x"] += 1.0
+    _in_parts(tmp_path / "parts", _takes(again), digests=digests, keep={"take00"})
+    assert kept.read_bytes() == before
+    read = store.read_table(tmp_path / "parts" / "markers.parquet", contract="markers").to_pandas()
+    np.testing.assert_array_equal(
+        read.loc[read["take"] == "take01", "x"], table.loc[table["take"] == "take01", "x"] + 1
+    )
+
+
+def test_no_rows_publish_the_empty_table_as_one_file(tmp_path):
+    empty = _markers([3])[:0]
+    store.publish(tmp_path / "whole", {"markers": empty}, params={"k": 1}, inputs=[])
+    for partitioned in (False, True):
+        _in_parts(tmp_path / f"parts{partitioned}", [empty], partitioned=partitioned, by="take", empty=empty)
+        out = tmp_path / f"parts{partitioned}" / "markers.parquet"
+        assert out.is_file()
+        assert out.read_bytes() == (tmp_path / "whole" / "markers.parquet").read_bytes()
+
+
+@pytest.mark.parametrize("partitioned", [False, True])
+def test_a_failure_mid_stream_leaves_the_published_table_as_it_was(tmp_path, partitioned):
+    table = _markers([4, 6, 5])
+    _in_parts(tmp_path, _takes(table), partitioned=partitioned, by="take")
+    before = _digest(tmp_path / "markers.parquet")
+    newer = _takes(_markers([9, 9, 9]))
+    with pytest.raises(RuntimeError, match="take 2 failed"):
+        with store.publishing(tmp_path, {"k": 2}, [], partitioned=partitioned) as pub:
+            with pub.parts("markers", newer[0][:0], by="take") as add:
+                add(newer[0])
+                add(newer[1])
+                raise RuntimeError("take 2 failed")
+    assert _digest(tmp_path / "markers.parquet") == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["markers.parquet"]
+
+
+@pytest.mark.parametrize("partitioned", [False, True])
+def test_each_part_is_checked_against_the_contract(tmp_path, partitioned):
+    table = _markers([4, 6])
+    _in_parts(tmp_path, _takes(table), partitioned=partitioned, by="take")
+    before = _digest(tmp_path / "markers.parquet")
+    first, second = _takes(table)
+    with pytest.raises(store.ContractError, match="markers.*lacks field 'occluded'"):
+        _in_parts(tmp_path, [first, second.drop(columns="occluded")], partitioned=partitioned, by="take")
+    assert _digest(tmp_path / "markers.parquet") == before
