@@ -13,6 +13,10 @@ over that of a process that only imports the store and pandas:
 * segment's process, before: the whole joints table (``--frames`` per take and person, default 30,000: 5 min at
   100 Hz, two people); now: one take's joints after another (what ``segment`` reads; its outputs, a few rows a
   demo, are not counted);
+* retarget's parent publishing its joints (the joints table's takes standing for the tasks' results, read one
+  after another), before: every take's joints collected, sorted and published as one table (``write_outputs``);
+  now: each take's joints written as it arrives (``publish_takes``, ``Publication.parts``: the same bytes, so
+  up to a row group of 2^20 rows held); and, for reference, a row group per take (other bytes than today's);
 * learn's parent (matching), before: the whole features table read into Φ and the training rows taken from it;
   now: the reach ids listed and the normaliser's moments summed take by take (``training_moments``).
 
@@ -20,6 +24,7 @@ The ratio "N takes / 1 take" says whether the peak grows with the study; "by tak
 reads save.
 
     uv run python benchmarks/bench_memory_by_take.py [--takes 20] [--marker-rows 250000] [--demos 50] [--frames 30000]
+        [--only PREFIX]
 """
 
 from __future__ import annotations
@@ -54,6 +59,22 @@ elif case == "segment_by_take":  # segment now: one take's joints after another 
     for take in store.column_values(path):
         joints = store.read_take(path, take).to_pandas()
         del joints
+elif case == "publish_whole":  # retarget's parent before: every take's joints collected, sorted, then published
+    joints = [store.read_take(path, take).to_pandas() for take in store.column_values(path)]
+    joints = pd.concat(joints, ignore_index=True).sort_values(["take", "subject", "frame"], ignore_index=True)
+    store.publish(sys.argv[3], {"joints": joints}, params={}, inputs=[])
+elif case == "publish_by_take":  # retarget's parent now: each take's joints written as it arrives
+    with store.publishing(sys.argv[3], {}, []) as pub:
+        with pub.parts("joints", store.table_schema(path).empty_table()) as add:
+            for take in store.column_values(path):
+                add(store.read_take(path, take).to_pandas())
+elif case == "publish_group_per_take":  # for reference, other bytes: a row group per take, none held
+    import pyarrow.parquet as pq
+    from pathlib import Path
+    Path(sys.argv[3]).mkdir(exist_ok=True)
+    with pq.ParquetWriter(Path(sys.argv[3]) / "joints.parquet", store.table_schema(path)) as writer:
+        for take in store.column_values(path):
+            writer.write_table(store.read_take(path, take))
 elif case == "learn_whole":  # learn before: the whole Φ, then its training rows
     from pipeline.ioc.sampling import features_array
     _, reach, phi = features_array(store.read_table(path, contract="features").to_pandas(), path)
@@ -68,7 +89,9 @@ print(int(re.search(r"VmHWM:\\s+(\\d+) kB", open("/proc/self/status").read()).gr
 
 
 def _peak(case: str, path: Path | str) -> float:
-    out = subprocess.run([sys.executable, "-c", _CASE, case, str(path)], capture_output=True, text=True, check=True)
+    out_dir = Path(path).parent / f"out_{case}"  # where a publishing case writes
+    run = [sys.executable, "-c", _CASE, case, str(path), str(out_dir)]
+    out = subprocess.run(run, capture_output=True, text=True, check=True)
     return float(out.stdout.split()[-1])
 
 
@@ -131,6 +154,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--marker-rows", type=int, default=250_000)
     parser.add_argument("--demos", type=int, default=50)
     parser.add_argument("--frames", type=int, default=30_000)
+    parser.add_argument("--only", default="", metavar="PREFIX", help="only the cases named so (e.g. publish)")
     args = parser.parse_args(argv)
 
     import pyarrow.parquet as pq
@@ -166,8 +190,11 @@ def main(argv: list[str] | None = None) -> None:
         for name, cases in (
             ("markers", ("retarget_whole", "retarget_parent", "retarget_task")),
             ("joints", ("segment_whole", "segment_by_take")),
+            ("joints", ("publish_whole", "publish_by_take", "publish_group_per_take")),
             ("features", ("learn_whole", "learn_by_take")),
         ):
+            if args.only and not any(c.startswith(args.only) for c in cases):
+                continue
             for layout in ("file", "dataset"):
                 big = size[name, args.takes, layout] / 2**20
                 print(f"\n{name} as one {layout} ({big:.0f} MB on disk for {args.takes} takes)")
@@ -176,7 +203,7 @@ def main(argv: list[str] | None = None) -> None:
                 for case in cases:
                     one, many = peaks[case, 1], peaks[case, args.takes]
                     print(
-                        f"  {case:16s} 1 take {one:7.0f} MB   {args.takes} takes {many:7.0f} MB"
+                        f"  {case:22s} 1 take {one:7.0f} MB   {args.takes} takes {many:7.0f} MB"
                         f"   -> {args.takes} / 1: {many / max(one, 1):5.2f}×   vs whole read: {many / whole:5.3f}×"
                     )
 
