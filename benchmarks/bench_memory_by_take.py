@@ -1,4 +1,4 @@
-"""Peak memory of the process that runs retarget and learn, reading their largest input whole or take by take.
+"""Peak memory of the processes of ingest, retarget, segment and learn, holding their largest table whole or by take.
 
 Synthetic tables with the fixtures' contracts, of ``--takes`` takes (default 20) and of one take, the same rows
 per take: ``markers`` (``--marker-rows`` per take, default 250,000: ~35 s of two people's 40 markers at
@@ -17,6 +17,9 @@ over that of a process that only imports the store and pandas:
   after another), before: every take's joints collected, sorted and published as one table (``write_outputs``);
   now: each take's joints written as it arrives (``publish_takes``, ``Publication.parts``: the same bytes, so
   up to a row group of 2^20 rows held); and, for reference, a row group per take (other bytes than today's);
+* ingest, on ``--takes`` copies of one MCAP log of ``--marker-rows`` rows (two people's 40 markers at 100 Hz),
+  before: every log's tables held, then published (``ingest``, ``write_outputs``); now: the stage, each log's
+  rows written to a scratch file as it is read and published one log after another (``publish_takes``);
 * learn's parent (matching), before: the whole features table read into Φ and the training rows taken from it;
   now: the reach ids listed and the normaliser's moments summed take by take (``training_moments``).
 
@@ -30,6 +33,7 @@ reads save.
 from __future__ import annotations
 
 import argparse
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -75,6 +79,19 @@ elif case == "publish_group_per_take":  # for reference, other bytes: a row grou
     with pq.ParquetWriter(Path(sys.argv[3]) / "joints.parquet", store.table_schema(path)) as writer:
         for take in store.column_values(path):
             writer.write_table(store.read_take(path, take))
+elif case in ("ingest_whole", "ingest_by_log"):  # ingest, before: every log's rows held; now: each on disk
+    from pathlib import Path
+    from pipeline.cli import main
+    from pipeline.io.manifest import load_manifest
+    from pipeline.stages.ingest import ingest, write_outputs
+    logs = sorted(str(p) for p in Path(path).glob("*.mcap"))
+    manifest = str(Path(path) / "take.yaml")
+    if case == "ingest_whole":
+        result = ingest(logs, load_manifest(manifest))
+        params = {"manifest": load_manifest(manifest).raw, "manifests": result.manifests}
+        write_outputs(result, Path(sys.argv[3]), params=params, inputs=[*logs, manifest])
+    else:
+        assert main(["ingest", *logs, "--manifest", manifest, "-o", sys.argv[3], "--quiet"]) == 0
 elif case == "learn_whole":  # learn before: the whole Φ, then its training rows
     from pipeline.ioc.sampling import features_array
     _, reach, phi = features_array(store.read_table(path, contract="features").to_pandas(), path)
@@ -117,6 +134,22 @@ def _markers(takes: int, rows: int, rng: np.random.Generator) -> pd.DataFrame:
         part["occluded"] = False
         parts.append(part)
     return pd.concat(parts, ignore_index=True)
+
+
+def _log(path: Path, rows: int) -> None:
+    """An MCAP log of two people's 40 markers at 100 Hz, ``rows`` marker rows, 5 % occluded."""
+    from pipeline.io.lab_recording import MarkerStream, Recording
+    from pipeline.io.mcap_writer import write_recording
+
+    rng = np.random.default_rng(0)
+    frames = rows // 80
+    t = np.arange(frames, dtype=np.int64) * 10_000_000
+    streams = []
+    for k, who in enumerate(("alice", "bob")):
+        xyz = rng.normal(scale=0.3, size=(frames, 40, 3)) + [k, 0.0, 1.0]
+        xyz[rng.random((frames, 40)) < 0.05] = np.nan
+        streams.append(MarkerStream(who, [f"M{i:02d}" for i in range(40)], t, xyz))
+    write_recording(Recording("bench", markers=streams), path, start_ns=1_700_000_000 * 10**9)
 
 
 def _joints(takes: int, frames: int, rng: np.random.Generator) -> pd.DataFrame:
@@ -178,9 +211,23 @@ def main(argv: list[str] | None = None) -> None:
                 store.write_dataset(table, dataset, contract=name, params={}, inputs=[])
                 paths[name, n, "file"], paths[name, n, "dataset"] = file, dataset
                 del table
+            if not args.only or "ingest".startswith(args.only):  # the same log as each take
+                logs = tmp / f"{n}" / "logs"
+                logs.mkdir()
+                if n == 1:
+                    _log(logs / "take000.mcap", args.marker_rows)
+                else:
+                    for t in range(n):
+                        shutil.copy(tmp / "1" / "logs" / "take000.mcap", logs / f"take{t:03d}.mcap")
+                (logs / "take.yaml").write_text(
+                    "subjects:\n  - {name: alice, role: object}\n  - {name: bob, role: object}\n"
+                )
+                paths["logs", n, "file"] = logs
         base = _peak("none", tmp)
         size = {
-            k: sum(f.stat().st_size for f in Path(p).rglob("*.parquet")) if Path(p).is_dir() else p.stat().st_size
+            k: sum(f.stat().st_size for f in Path(p).rglob("*") if f.is_file())
+            if Path(p).is_dir()
+            else p.stat().st_size
             for k, p in paths.items()
         }
         print(
@@ -192,12 +239,16 @@ def main(argv: list[str] | None = None) -> None:
             ("joints", ("segment_whole", "segment_by_take")),
             ("joints", ("publish_whole", "publish_by_take", "publish_group_per_take")),
             ("features", ("learn_whole", "learn_by_take")),
+            ("logs", ("ingest_whole", "ingest_by_log")),
         ):
             if args.only and not any(c.startswith(args.only) for c in cases):
                 continue
             for layout in ("file", "dataset"):
+                if (name, args.takes, layout) not in paths:
+                    continue
                 big = size[name, args.takes, layout] / 2**20
-                print(f"\n{name} as one {layout} ({big:.0f} MB on disk for {args.takes} takes)")
+                what = f"{name}, an MCAP log a take" if name == "logs" else f"{name} as one {layout}"
+                print(f"\n{what} ({big:.0f} MB on disk for {args.takes} takes)")
                 peaks = {(c, n): _peak(c, paths[name, n, layout]) - base for c in cases for n in (1, args.takes)}
                 whole = peaks[cases[0], args.takes]
                 for case in cases:

@@ -13,6 +13,10 @@ body at a given time is kept), normalised to metres and z up, and checked for pl
 Markers are made dense: every marker of the take has a row in every frame, ``occluded`` where it was missing
 from the frame's message or NaN. What was lost, skipped, dropped or sorted is counted in the report.
 
+The stage holds one log's samples at a time: each log's rows wait in a scratch file until every log is read
+(the tables' provenance records every log's manifest), then are written one log after another, the bytes of
+the whole tables.
+
 y-up logs are turned z-up by R = rotation of +90° about x: (x, y, z) → (x, −z, y), and q ← q_R ⊗ q.
 """
 
@@ -22,6 +26,7 @@ import argparse
 import re
 import sys
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -607,6 +612,25 @@ def read_static(path: Path, take: str, manifest: Manifest | None, where: str) ->
     )
 
 
+@dataclass
+class IngestRun:
+    """What :func:`ingest_takes` read: per take kept, in the order of the logs, a way to get its markers and
+    bodies rows back (:func:`ingest_takes`'s ``hold``); the static trials, the report and each log's manifest."""
+
+    markers: list[Callable[[], pa.Table]]
+    bodies: list[Callable[[], pa.Table]]
+    report: dict
+    static_markers: pa.Table
+    manifests: dict[str, dict]
+    marker_rows: int
+    body_rows: int
+    schemas: dict[str, pa.Schema]  # of the markers and bodies tables: an empty table's when no log has rows
+
+
+def _in_memory(kind: str, index: int, table: pa.Table) -> Callable[[], pa.Table]:
+    return lambda: table
+
+
 def ingest(
     logs: list[Path], manifest: Manifest | None, *, progress: bool = False, static: Path | None = None
 ) -> IngestResult:
@@ -615,13 +639,35 @@ def ingest(
     ``static`` is the static trial of every log (overriding their manifests')."""
     import pyarrow as pa
 
+    run = ingest_takes(logs, manifest, progress=progress, static=static)
+    return IngestResult(
+        pa.concat_tables([rows() for rows in run.markers]),
+        pa.concat_tables([rows() for rows in run.bodies]),
+        run.report,
+        run.static_markers,
+        run.manifests,
+    )
+
+
+def ingest_takes(
+    logs: list[Path],
+    manifest: Manifest | None,
+    *,
+    progress: bool = False,
+    static: Path | None = None,
+    hold: Callable[[str, int, pa.Table], Callable[[], pa.Table]] = _in_memory,
+) -> IngestRun:
+    """As :func:`ingest`, each log's markers and bodies handed to ``hold(kind, index, table)`` as it is read,
+    which returns how to get them back (kept in memory by default; written to a scratch file by the stage, so
+    that no more than one log's rows are held)."""
     from pipeline.io.mcap_reader import read_log
 
     if not logs:
         raise InputError("ingest: no logs given")
-    takes_read = []  # (path, take, markers, bodies, report, notes, static path)
+    takes_read = []  # (path, take, markers, bodies, report, notes, static path, manifest)
     takes: dict[str, Path] = {}
-    for path in map(Path, logs):
+    marker_rows, body_rows = {}, {}
+    for index, path in enumerate(map(Path, logs)):
         content = read_log(path, progress=progress)
         log_manifest, origin = _log_manifest(content, manifest)
         own_take = log_manifest is not None and log_manifest.take and (origin == "embedded" or len(logs) == 1)
@@ -630,6 +676,11 @@ def ingest(
             raise InputError(f"{path}: take {take!r} is also the take of {takes[take]}; rename one of the logs")
         takes[take] = path
         markers, bodies, report, log_warnings = _ingest_log(content, log_manifest, take, str(path))
+        content_report, content_warnings = content.report, content.report["warnings"]
+        del content  # one log's samples at a time
+        marker_rows[take], body_rows[take] = markers.num_rows, bodies.num_rows
+        schemas = {"markers": markers.schema, "bodies": bodies.schema}
+        markers, bodies = hold("markers", index, markers), hold("bodies", index, bodies)
         static_path = static
         if static_path is None and log_manifest is not None:
             static_path = log_manifest.static_path(Path(log_manifest.source) if origin == "given" else path)
@@ -639,14 +690,16 @@ def ingest(
                 take,
                 markers,
                 bodies,
-                {"log": str(path), "manifest": origin and log_manifest.source, **report, "read": content.report},
-                content.report["warnings"] + log_warnings,
+                {"log": str(path), "manifest": origin and log_manifest.source, **report, "read": content_report},
+                content_warnings + log_warnings,
                 static_path,
                 log_manifest,
             )
         )
+    import pyarrow as pa
+
     statics = {p.resolve() for *_, p, _ in takes_read if p is not None}
-    marker_tables, body_tables, static_tables, log_reports, notes = [], [], [], [], []
+    marker_tables, body_tables, static_tables, log_reports, notes, kept = [], [], [], [], [], []
     manifests: dict[str, dict] = {}
     for path, take, markers, bodies, report, log_notes, static_path, log_manifest in takes_read:
         if path.resolve() in statics:
@@ -662,16 +715,20 @@ def ingest(
             report["static"] = None
         marker_tables.append(markers)
         body_tables.append(bodies)
+        kept.append(take)
         log_reports.append(report)
         notes += log_notes
     if not marker_tables:
         raise InputError("ingest: every log given is the static trial of another; no takes left")
-    return IngestResult(
-        pa.concat_tables(marker_tables),
-        pa.concat_tables(body_tables),
+    return IngestRun(
+        marker_tables,
+        body_tables,
         {"logs": log_reports, "warnings": notes},
         pa.concat_tables(static_tables) if static_tables else _empty_markers(),
         manifests,
+        sum(marker_rows[t] for t in kept),
+        sum(body_rows[t] for t in kept),
+        schemas,
     )
 
 
@@ -720,21 +777,58 @@ def configure(parser: argparse.ArgumentParser) -> None:
     add_params_arguments(parser)
 
 
+def _spill(folder: Path) -> Callable[[str, int, pa.Table], Callable[[], pa.Table]]:
+    """A ``hold`` for :func:`ingest_takes` that writes each log's table to a file in ``folder`` and reads it
+    back when it is published."""
+    import pyarrow.parquet as pq
+
+    def hold(kind: str, index: int, table: pa.Table) -> Callable[[], pa.Table]:
+        path = folder / f"{index}.{kind}.parquet"
+        pq.write_table(table, path)
+        return lambda: pq.read_table(path)
+
+    return hold
+
+
+def publish_takes(run: IngestRun, out_dir: Path, *, params: dict, inputs: list[Path]) -> list[Path]:
+    """As :func:`write_outputs`, the markers and bodies written one log's rows after another (the same bytes
+    as the whole tables: ``Publication.parts``), all or nothing."""
+    from pipeline.io.store import publishing
+
+    names = []
+    with publishing(out_dir, params, inputs) as pub:
+        for contract, parts in (("markers", run.markers), ("bodies", run.bodies)):
+            with pub.parts(contract, run.schemas[contract].empty_table()) as add:
+                for rows in parts:
+                    add(rows())
+            names.append(f"{contract}.parquet")
+        names.append(pub.table("static_markers", run.static_markers).name)
+        names.append(pub.file("ingest_report.json", run.report).name)
+    return [Path(out_dir) / name for name in names]
+
+
 def run(args: argparse.Namespace) -> int:
+    import tempfile
+
     params_from_args(args, {}, "ingest")  # ingest has no parameters yet; refuse unknown ones
     manifest = load_manifest(args.manifest) if args.manifest else None
-    result = ingest(args.logs, manifest, progress=not args.quiet, static=args.static)
-    for warning in result.report["warnings"]:
-        print(f"mocap-ioc ingest: warning: {warning}", file=sys.stderr)
-    # retarget reads each take's own manifest from here (stature, mass, measured lengths, marker set)
-    params = {"manifest": manifest.raw if manifest else None, "manifests": result.manifests}
-    statics = sorted({r["static"]["path"] for r in result.report["logs"] if r["static"]})
-    inputs = [*args.logs, *([args.manifest] if args.manifest else []), *statics]
-    write_outputs(result, args.output, params=params, inputs=inputs)
+    # each log's rows wait on disk, not in memory, until every log is read: the tables' provenance records
+    # every log's manifest, so none can be written before the last log is read
+    with tempfile.TemporaryDirectory(prefix="mocap-ioc-ingest-") as scratch:
+        result = ingest_takes(
+            args.logs, manifest, progress=not args.quiet, static=args.static, hold=_spill(Path(scratch))
+        )
+        for warning in result.report["warnings"]:
+            print(f"mocap-ioc ingest: warning: {warning}", file=sys.stderr)
+        # retarget reads each take's own manifest from here (stature, mass, measured lengths, marker set)
+        params = {"manifest": manifest.raw if manifest else None, "manifests": result.manifests}
+        statics = sorted({r["static"]["path"] for r in result.report["logs"] if r["static"]})
+        inputs = [*args.logs, *([args.manifest] if args.manifest else []), *statics]
+        publish_takes(result, args.output, params=params, inputs=inputs)
     report = result.report["logs"]
     print(
-        f"mocap-ioc ingest: {len(report)} takes, {result.markers.num_rows} marker rows, "
-        f"{result.bodies.num_rows} body rows, {result.static_markers.num_rows} static marker rows "
+        f"mocap-ioc ingest: {len(report)} takes, {result.marker_rows} marker rows, "
+        f"{result.body_rows} body rows, {result.static_markers.num_rows} static marker rows "
         f"({len(statics)} static trials) -> {args.output}",
         file=sys.stderr,
     )

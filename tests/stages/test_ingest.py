@@ -452,3 +452,47 @@ def test_each_logs_own_manifest_reaches_retarget_through_the_markers_table(tmp_p
         (person,) = [s for s in raw["subjects"] if s.get("role", "person") == "person"]
         assert person["stature_m"] == pytest.approx(1.702)
         assert person["mass_kg"] == pytest.approx(96.0)
+
+
+def _two_takes(tmp_path):
+    return _log(tmp_path, "a.mcap", embed=_manifest(take="one")), _log(tmp_path, "b.mcap", embed=_manifest(take="two"))
+
+
+def test_cli_writes_log_by_log_the_bytes_of_the_whole_tables(tmp_path, monkeypatch):
+    import tempfile
+
+    from pipeline.stages.ingest import write_outputs
+
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))  # where the logs' rows wait
+    logs = _two_takes(tmp_path)
+    assert main(["ingest", *map(str, logs), "-o", str(tmp_path / "by_log"), "--quiet"]) == 0
+    result = ingest(list(logs), None)
+    params = {"manifest": None, "manifests": result.manifests}
+    write_outputs(result, tmp_path / "whole", params=params, inputs=list(logs))
+    names = sorted(p.name for p in (tmp_path / "whole").iterdir())
+    assert len(names) == 4 and sorted(p.name for p in (tmp_path / "by_log").iterdir()) == names
+    for name in names:
+        assert (tmp_path / "by_log" / name).read_bytes() == (tmp_path / "whole" / name).read_bytes(), name
+    assert list(scratch.iterdir()) == []
+
+
+def test_a_failure_after_the_first_log_s_rows_leaves_earlier_outputs_untouched(tmp_path, monkeypatch):
+    from pipeline.io import store
+
+    out = tmp_path / "out"
+    log, manifest = _log(tmp_path), _write_manifest(tmp_path, _manifest())
+    assert main(["ingest", str(log), "--manifest", manifest, "-o", str(out), "--quiet"]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    checked = []
+
+    def second_markers_part_fails(table, contract, where):
+        checked.append(contract)
+        if checked.count("markers") == 2:
+            raise store.ContractError(f"{where}: take two: broken")
+
+    monkeypatch.setattr(store, "contract_check", second_markers_part_fails)
+    assert main(["ingest", *map(str, _two_takes(tmp_path)), "-o", str(out), "--quiet"]) == 2
+    assert checked == ["markers", "markers"]
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
