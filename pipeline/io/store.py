@@ -530,6 +530,8 @@ class Publication:
         state: dict = {"writer": None, "rows": 0}
 
         def write_groups(final: bool) -> None:  # whole row groups, as pq.write_table cuts them
+            if not pending:  # the rows so far filled their row groups exactly
+                return
             held = pa.concat_tables(pending)
             pending.clear()
             while held.num_rows >= _ROW_GROUP or (final and held.num_rows):
@@ -629,8 +631,8 @@ class Publication:
 def publishing(
     out_dir: str | os.PathLike, params: dict, inputs: Iterable[str | os.PathLike], *, partitioned: bool = False
 ) -> Iterator[Publication]:
-    """Stage a stage's outputs (``pub.table``, ``pub.file``, ``pub.stream``) and move them into ``out_dir``
-    together when the block ends without an error; otherwise drop them, leaving every earlier output.
+    """Stage a stage's outputs (``pub.table``, ``pub.file``, ``pub.stream``, ``pub.parts``) and move them into
+    ``out_dir`` together when the block ends without an error; otherwise drop them, leaving every earlier output.
     ``partitioned``: the tables staged with a partition (``by``) become datasets partitioned by take."""
     out_dir = prepare_output_dir(out_dir)
     inputs = list(inputs)

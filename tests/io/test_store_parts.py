@@ -10,6 +10,8 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
+from hypothesis import HealthCheck, example, given, settings
+from hypothesis import strategies as st
 
 from pipeline.io import store
 
@@ -63,6 +65,23 @@ def test_one_file_in_parts_is_the_whole_table_s_bytes(tmp_path, rows):
     whole, parts = tmp_path / "whole" / "markers.parquet", tmp_path / "parts" / "markers.parquet"
     assert parts.read_bytes() == whole.read_bytes()
     assert pq.ParquetFile(parts).num_row_groups == -(-sum(rows) // 2**20)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(rows=st.lists(st.integers(0, 12), min_size=1, max_size=6), group=st.integers(1, 9))
+@example(rows=[2, 2], group=2)  # the parts fill their row groups exactly: nothing left for the last write
+def test_parts_of_any_sizes_are_cut_into_the_row_groups_of_the_whole_table(tmp_path_factory, rows, group):
+    # a small row group so that parts end before, at and after its boundaries: the file pq.write_table makes
+    tmp = tmp_path_factory.mktemp("groups")
+    table = _markers(rows)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(store, "_ROW_GROUP", group)
+        _in_parts(tmp / "parts", _takes(table), empty=table[:0])
+    written = tmp / "parts" / "markers.parquet"
+    whole = pq.read_table(written)
+    pq.write_table(whole, tmp / "whole.parquet", row_group_size=group)
+    assert written.read_bytes() == (tmp / "whole.parquet").read_bytes()
+    assert pq.ParquetFile(written).num_row_groups == max(1, -(-sum(rows) // group))
 
 
 def test_a_dataset_in_parts_is_the_whole_dataset_s_files(tmp_path):
