@@ -138,9 +138,10 @@ def _pool_map(fn, tasks, workers: int, shared: tuple, single_threaded: bool) -> 
 
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_init_worker, initargs=(shared, single_threaded))
     try:
-        futures = [pool.submit(_call_in_worker, fn, task) for task in tasks]
-        for future in futures:
+        futures: list = [pool.submit(_call_in_worker, fn, task) for task in tasks]
+        for i, future in enumerate(futures):
             yield future.result()
+            futures[i] = None  # the result is the consumer's now: a stage that publishes as results come holds one
     finally:  # a failed or abandoned map stops its workers instead of leaving them to finish the queue
         pool.shutdown(cancel_futures=True)
 
