@@ -17,6 +17,7 @@ over that of a process that only imports the store and pandas:
   after another), before: every take's joints collected, sorted and published as one table (``write_outputs``);
   now: each take's joints written as it arrives (``publish_takes``, ``Publication.parts``: the same bytes, so
   up to a row group of 2^20 rows held); and, for reference, a row group per take (other bytes than today's);
+  the same with the takes read by a local pool of 2 processes (``parallel_map``), the parent's peak only;
 * ingest, on ``--takes`` copies of one MCAP log of ``--marker-rows`` rows (two people's 40 markers at 100 Hz),
   before: every log's tables held, then published (``ingest``, ``write_outputs``); now: the stage, each log's
   rows written to a scratch file as it is read and published one log after another (``publish_takes``);
@@ -47,6 +48,7 @@ _CASE = """
 import re, sys
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 from pipeline.io import store
 case, path = sys.argv[1:3]
 if case == "retarget_whole":  # the parent before: every take's markers, and each task's rows cut from them
@@ -72,6 +74,18 @@ elif case == "publish_by_take":  # retarget's parent now: each take's joints wri
         with pub.parts("joints", store.table_schema(path).empty_table()) as add:
             for take in store.column_values(path):
                 add(store.read_take(path, take).to_pandas())
+elif case in ("publish_pool_whole", "publish_pool_by_take"):  # the same, the takes from a pool of 2 processes
+    from pipeline.parallel import Executor, parallel_map
+    takes = [(take,) for take in store.column_values(path)]
+    results = parallel_map(store.read_take, takes, Executor(workers=2), shared=(path,))
+    if case == "publish_pool_whole":
+        joints = pa.concat_tables(list(results)).to_pandas()
+        store.publish(sys.argv[3], {"joints": joints}, params={}, inputs=[])
+    else:
+        with store.publishing(sys.argv[3], {}, []) as pub:
+            with pub.parts("joints", store.table_schema(path).empty_table()) as add:
+                for rows in results:
+                    add(rows)
 elif case == "publish_group_per_take":  # for reference, other bytes: a row group per take, none held
     import pyarrow.parquet as pq
     from pathlib import Path
@@ -238,6 +252,7 @@ def main(argv: list[str] | None = None) -> None:
             ("markers", ("retarget_whole", "retarget_parent", "retarget_task")),
             ("joints", ("segment_whole", "segment_by_take")),
             ("joints", ("publish_whole", "publish_by_take", "publish_group_per_take")),
+            ("joints", ("publish_pool_whole", "publish_pool_by_take")),
             ("features", ("learn_whole", "learn_by_take")),
             ("logs", ("ingest_whole", "ingest_by_log")),
         ):
