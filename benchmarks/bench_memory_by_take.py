@@ -1,4 +1,4 @@
-"""Peak memory of the process that runs retarget and learn, reading their largest input whole or take by take.
+"""Peak memory of the processes of ingest, retarget, segment and learn, holding their largest table whole or by take.
 
 Synthetic tables with the fixtures' contracts, of ``--takes`` takes (default 20) and of one take, the same rows
 per take: ``markers`` (``--marker-rows`` per take, default 250,000: ~35 s of two people's 40 markers at
@@ -13,6 +13,14 @@ over that of a process that only imports the store and pandas:
 * segment's process, before: the whole joints table (``--frames`` per take and person, default 30,000: 5 min at
   100 Hz, two people); now: one take's joints after another (what ``segment`` reads; its outputs, a few rows a
   demo, are not counted);
+* retarget's parent publishing its joints (the joints table's takes standing for the tasks' results, read one
+  after another), before: every take's joints collected, sorted and published as one table (``write_outputs``);
+  now: each take's joints written as it arrives (``publish_takes``, ``Publication.parts``: the same bytes, so
+  up to a row group of 2^20 rows held); and, for reference, a row group per take (other bytes than today's);
+  the same with the takes read by a local pool of 2 processes (``parallel_map``), the parent's peak only;
+* ingest, on ``--takes`` copies of one MCAP log of ``--marker-rows`` rows (two people's 40 markers at 100 Hz),
+  before: every log's tables held, then published (``ingest``, ``write_outputs``); now: the stage, each log's
+  rows written to a scratch file as it is read and published one log after another (``publish_takes``);
 * learn's parent (matching), before: the whole features table read into Φ and the training rows taken from it;
   now: the reach ids listed and the normaliser's moments summed take by take (``training_moments``).
 
@@ -20,11 +28,13 @@ The ratio "N takes / 1 take" says whether the peak grows with the study; "by tak
 reads save.
 
     uv run python benchmarks/bench_memory_by_take.py [--takes 20] [--marker-rows 250000] [--demos 50] [--frames 30000]
+        [--only PREFIX]
 """
 
 from __future__ import annotations
 
 import argparse
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -38,6 +48,7 @@ _CASE = """
 import re, sys
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 from pipeline.io import store
 case, path = sys.argv[1:3]
 if case == "retarget_whole":  # the parent before: every take's markers, and each task's rows cut from them
@@ -54,6 +65,47 @@ elif case == "segment_by_take":  # segment now: one take's joints after another 
     for take in store.column_values(path):
         joints = store.read_take(path, take).to_pandas()
         del joints
+elif case == "publish_whole":  # retarget's parent before: every take's joints collected, sorted, then published
+    joints = [store.read_take(path, take).to_pandas() for take in store.column_values(path)]
+    joints = pd.concat(joints, ignore_index=True).sort_values(["take", "subject", "frame"], ignore_index=True)
+    store.publish(sys.argv[3], {"joints": joints}, params={}, inputs=[])
+elif case == "publish_by_take":  # retarget's parent now: each take's joints written as it arrives
+    with store.publishing(sys.argv[3], {}, []) as pub:
+        with pub.parts("joints", store.table_schema(path).empty_table()) as add:
+            for take in store.column_values(path):
+                add(store.read_take(path, take).to_pandas())
+elif case in ("publish_pool_whole", "publish_pool_by_take"):  # the same, the takes from a pool of 2 processes
+    from pipeline.parallel import Executor, parallel_map
+    takes = [(take,) for take in store.column_values(path)]
+    results = parallel_map(store.read_take, takes, Executor(workers=2), shared=(path,))
+    if case == "publish_pool_whole":
+        joints = pa.concat_tables(list(results)).to_pandas()
+        store.publish(sys.argv[3], {"joints": joints}, params={}, inputs=[])
+    else:
+        with store.publishing(sys.argv[3], {}, []) as pub:
+            with pub.parts("joints", store.table_schema(path).empty_table()) as add:
+                for rows in results:
+                    add(rows)
+elif case == "publish_group_per_take":  # for reference, other bytes: a row group per take, none held
+    import pyarrow.parquet as pq
+    from pathlib import Path
+    Path(sys.argv[3]).mkdir(exist_ok=True)
+    with pq.ParquetWriter(Path(sys.argv[3]) / "joints.parquet", store.table_schema(path)) as writer:
+        for take in store.column_values(path):
+            writer.write_table(store.read_take(path, take))
+elif case in ("ingest_whole", "ingest_by_log"):  # ingest, before: every log's rows held; now: each on disk
+    from pathlib import Path
+    from pipeline.cli import main
+    from pipeline.io.manifest import load_manifest
+    from pipeline.stages.ingest import ingest, write_outputs
+    logs = sorted(str(p) for p in Path(path).glob("*.mcap"))
+    manifest = str(Path(path) / "take.yaml")
+    if case == "ingest_whole":
+        result = ingest(logs, load_manifest(manifest))
+        params = {"manifest": load_manifest(manifest).raw, "manifests": result.manifests}
+        write_outputs(result, Path(sys.argv[3]), params=params, inputs=[*logs, manifest])
+    else:
+        assert main(["ingest", *logs, "--manifest", manifest, "-o", sys.argv[3], "--quiet"]) == 0
 elif case == "learn_whole":  # learn before: the whole Φ, then its training rows
     from pipeline.ioc.sampling import features_array
     _, reach, phi = features_array(store.read_table(path, contract="features").to_pandas(), path)
@@ -68,7 +120,9 @@ print(int(re.search(r"VmHWM:\\s+(\\d+) kB", open("/proc/self/status").read()).gr
 
 
 def _peak(case: str, path: Path | str) -> float:
-    out = subprocess.run([sys.executable, "-c", _CASE, case, str(path)], capture_output=True, text=True, check=True)
+    out_dir = Path(path).parent / f"out_{case}"  # where a publishing case writes
+    run = [sys.executable, "-c", _CASE, case, str(path), str(out_dir)]
+    out = subprocess.run(run, capture_output=True, text=True, check=True)
     return float(out.stdout.split()[-1])
 
 
@@ -94,6 +148,22 @@ def _markers(takes: int, rows: int, rng: np.random.Generator) -> pd.DataFrame:
         part["occluded"] = False
         parts.append(part)
     return pd.concat(parts, ignore_index=True)
+
+
+def _log(path: Path, rows: int) -> None:
+    """An MCAP log of two people's 40 markers at 100 Hz, ``rows`` marker rows, 5 % occluded."""
+    from pipeline.io.lab_recording import MarkerStream, Recording
+    from pipeline.io.mcap_writer import write_recording
+
+    rng = np.random.default_rng(0)
+    frames = rows // 80
+    t = np.arange(frames, dtype=np.int64) * 10_000_000
+    streams = []
+    for k, who in enumerate(("alice", "bob")):
+        xyz = rng.normal(scale=0.3, size=(frames, 40, 3)) + [k, 0.0, 1.0]
+        xyz[rng.random((frames, 40)) < 0.05] = np.nan
+        streams.append(MarkerStream(who, [f"M{i:02d}" for i in range(40)], t, xyz))
+    write_recording(Recording("bench", markers=streams), path, start_ns=1_700_000_000 * 10**9)
 
 
 def _joints(takes: int, frames: int, rng: np.random.Generator) -> pd.DataFrame:
@@ -131,6 +201,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--marker-rows", type=int, default=250_000)
     parser.add_argument("--demos", type=int, default=50)
     parser.add_argument("--frames", type=int, default=30_000)
+    parser.add_argument("--only", default="", metavar="PREFIX", help="only the cases named so (e.g. publish)")
     args = parser.parse_args(argv)
 
     import pyarrow.parquet as pq
@@ -154,9 +225,23 @@ def main(argv: list[str] | None = None) -> None:
                 store.write_dataset(table, dataset, contract=name, params={}, inputs=[])
                 paths[name, n, "file"], paths[name, n, "dataset"] = file, dataset
                 del table
+            if not args.only or "ingest".startswith(args.only):  # the same log as each take
+                logs = tmp / f"{n}" / "logs"
+                logs.mkdir()
+                if n == 1:
+                    _log(logs / "take000.mcap", args.marker_rows)
+                else:
+                    for t in range(n):
+                        shutil.copy(tmp / "1" / "logs" / "take000.mcap", logs / f"take{t:03d}.mcap")
+                (logs / "take.yaml").write_text(
+                    "subjects:\n  - {name: alice, role: object}\n  - {name: bob, role: object}\n"
+                )
+                paths["logs", n, "file"] = logs
         base = _peak("none", tmp)
         size = {
-            k: sum(f.stat().st_size for f in Path(p).rglob("*.parquet")) if Path(p).is_dir() else p.stat().st_size
+            k: sum(f.stat().st_size for f in Path(p).rglob("*") if f.is_file())
+            if Path(p).is_dir()
+            else p.stat().st_size
             for k, p in paths.items()
         }
         print(
@@ -166,17 +251,25 @@ def main(argv: list[str] | None = None) -> None:
         for name, cases in (
             ("markers", ("retarget_whole", "retarget_parent", "retarget_task")),
             ("joints", ("segment_whole", "segment_by_take")),
+            ("joints", ("publish_whole", "publish_by_take", "publish_group_per_take")),
+            ("joints", ("publish_pool_whole", "publish_pool_by_take")),
             ("features", ("learn_whole", "learn_by_take")),
+            ("logs", ("ingest_whole", "ingest_by_log")),
         ):
+            if args.only and not any(c.startswith(args.only) for c in cases):
+                continue
             for layout in ("file", "dataset"):
+                if (name, args.takes, layout) not in paths:
+                    continue
                 big = size[name, args.takes, layout] / 2**20
-                print(f"\n{name} as one {layout} ({big:.0f} MB on disk for {args.takes} takes)")
+                what = f"{name}, an MCAP log a take" if name == "logs" else f"{name} as one {layout}"
+                print(f"\n{what} ({big:.0f} MB on disk for {args.takes} takes)")
                 peaks = {(c, n): _peak(c, paths[name, n, layout]) - base for c in cases for n in (1, args.takes)}
                 whole = peaks[cases[0], args.takes]
                 for case in cases:
                     one, many = peaks[case, 1], peaks[case, args.takes]
                     print(
-                        f"  {case:16s} 1 take {one:7.0f} MB   {args.takes} takes {many:7.0f} MB"
+                        f"  {case:22s} 1 take {one:7.0f} MB   {args.takes} takes {many:7.0f} MB"
                         f"   -> {args.takes} / 1: {many / max(one, 1):5.2f}×   vs whole read: {many / whole:5.3f}×"
                     )
 
