@@ -34,6 +34,7 @@ pyarrow: pandas' ``read_parquet`` drops field metadata.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import functools
 import hashlib
@@ -634,9 +635,13 @@ def publishing(
     """Stage a stage's outputs (``pub.table``, ``pub.file``, ``pub.stream``, ``pub.parts``) and move them into
     ``out_dir`` together when the block ends without an error; otherwise drop them, leaving every earlier output.
     ``partitioned``: the tables staged with a partition (``by``) become datasets partitioned by take."""
+    # a stage that streams its outputs opens this before it has read its inputs: a run that fails must not leave
+    # behind a folder that was not there, so that "nothing written" stays true
+    created = not Path(out_dir).exists()
     out_dir = prepare_output_dir(out_dir)
     inputs = list(inputs)
     staging = out_dir / f".publish.pid{os.getpid()}.{_token()}"
+    published = False
     try:
         try:
             staging.mkdir()
@@ -657,6 +662,7 @@ def publishing(
                         os.replace(out_dir / src.name, staging / f"old.{src.name}")
                     os.replace(src, out_dir / src.name)
                 _forget(out_dir / src.name)
+            published = True
         except OSError as exc:
             error = _output_error(exc, out_dir)
             if error is None:
@@ -664,6 +670,9 @@ def publishing(
             raise error from exc
     finally:
         shutil.rmtree(staging, ignore_errors=True)
+        if created and not published:
+            with contextlib.suppress(OSError):
+                out_dir.rmdir()
 
 
 def publish(

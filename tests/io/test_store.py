@@ -94,6 +94,19 @@ def test_a_failure_inside_a_stream_leaves_the_earlier_output(tmp_path):
     assert os.listdir(out) == ["bodies.parquet"]
 
 
+def test_a_failed_first_run_leaves_no_output_folder_but_keeps_one_that_was_there(tmp_path):
+    new = tmp_path / "new" / "out"
+    with pytest.raises(RuntimeError), publishing(new, {}, []) as pub:
+        pub.table("bodies", _bodies(2))
+        raise RuntimeError("bad input found while streaming")
+    assert not new.exists()
+    kept = tmp_path / "kept"
+    kept.mkdir()
+    with pytest.raises(RuntimeError), publishing(kept, {}, []):
+        raise RuntimeError("bad input")
+    assert kept.is_dir() and os.listdir(kept) == []
+
+
 def test_a_stream_is_written_in_row_groups_and_checked_against_its_contract(tmp_path):
     with publishing(tmp_path, {"k": 3}, []) as pub, pub.stream("bodies", _bodies_schema()) as write:
         write(_bodies(3))
