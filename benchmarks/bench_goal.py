@@ -9,10 +9,12 @@ reach's context), the posterior is updated at every 0.1 s of observed motion, as
   iterations per goal (``pipeline.prediction.goal.infer_goal(warm=...)``);
 * ``restart``: as streamed, and each goal's quintic polished as many times too, the cheaper completion kept
   (``infer_goal(restart=True)``), its own stream of warm starts;
-* ``fresh``: every update from the quintic, 50 polish iterations per goal (the inference of last session):
+* ``fresh``: every update from the quintic, 50 polish iterations per goal (the inference of session 18):
   the baseline.
 
-V_g(ξ_0), the start's cost-to-go (once per reach, shared by both), is timed apart. Prints the median wall and
+The streams' first update starts from V_g(ξ_0)'s plans and from the quintic, 50 iterations each. V_g(ξ_0), the
+start's cost-to-go with its plans (STOMP's ``EXPLORE_ITERATIONS``, then the polish; once per reach, shared by
+all three), is timed apart. Prints the median wall and
 CPU seconds of one update, the ratios streamed / fresh and restart / streamed, how often each picks the fresh
 inference's goal, the median |Δ regret| against it, and the medians against the 0.1 s budget.
 
@@ -30,7 +32,14 @@ import numpy as np
 
 from pipeline.features import FEATURE_NAMES
 from pipeline.io.store import read_table
-from pipeline.prediction.goal import WARM_ITERATIONS, goal_configurations, held_in, infer_goal, start_values
+from pipeline.prediction.goal import (
+    EXPLORE_ITERATIONS,
+    WARM_ITERATIONS,
+    goal_configurations,
+    held_in,
+    infer_goal,
+    start_plans,
+)
 from pipeline.prediction.receding import prediction_waypoints
 from pipeline.segment.context_table import context_objects, contexts_by_demo
 from pipeline.segment.tables import demo_arrays
@@ -75,19 +84,22 @@ def main() -> None:
     for q, dt, ctx, goals, held in reaches:
         n = len(q)
         c0 = time.process_time()
-        v0 = start_values(q[0], goals, n, w, ctx, dt, held, FRESH_ITERATIONS)
+        v0, plans = start_plans(
+            q[0], goals, n, w, ctx, dt, held, FRESH_ITERATIONS, free_start=True, explore=EXPLORE_ITERATIONS
+        )
         start_cpu.append(time.process_time() - c0)
         n_goals.append(len(goals))
-        warm = {name: None for name in names[:2]}
-        for i in prediction_waypoints(n, dt, args.every_s):
+        warm = {name: plans for name in names[:2]}
+        for k, i in enumerate(prediction_waypoints(n, dt, args.every_s)):
             out = {}
             for name in names:
                 previous = warm.get(name)
-                iterations = WARM_ITERATIONS if previous is not None else FRESH_ITERATIONS
+                # the first update starts from V_g(ξ_0)'s plans and the quintic, as infer_reach and predict do
+                iterations = FRESH_ITERATIONS if k == 0 or previous is None else WARM_ITERATIONS
                 t0, c0 = time.perf_counter(), time.process_time()
                 out[name] = infer_goal(
                     q[: i + 1], goals, n, w, ctx, dt, iterations=iterations, v_start=v0, held=held,
-                    warm=previous, restart=name == "restart",
+                    warm=previous, restart=name == "restart" or (k == 0 and previous is not None),
                 )  # fmt: skip
                 times[name][0].append(time.perf_counter() - t0)
                 times[name][1].append(time.process_time() - c0)

@@ -12,7 +12,9 @@ the observed prefix q_0 … q_i (``receding.current_state``) and the rest i … 
 The time left to the goal is the demonstrated one. The goal is the demonstrated end (``goal: known``) or,
 with ``goal: inferred``, the MAP goal of the posterior over the reach's candidate goals (their IK
 configurations, ``goal.goal_configurations``) under the learned cost, updated at every prediction time from
-the observed prefix (``goal.infer_goal``, each update warm-started from the previous one); every method then
+the observed prefix (``goal.infer_goal``, each update warm-started from the previous one, the first from the
+plans of V_g(ξ_0), the cheapest whole reaches from the start, which STOMP explores before their polish:
+``goal.start_plans``); every method then
 plans to that goal, and the rows record it and its probability.
 """
 
@@ -26,7 +28,7 @@ import numpy as np
 from pipeline.parallel import Executor, parallel_map
 from pipeline.planning.baselines import weight_baselines
 from pipeline.prediction.extrapolation import constant_velocity, min_jerk_from_state
-from pipeline.prediction.goal import goal_configurations, held_in, infer_goal, start_values
+from pipeline.prediction.goal import EXPLORE_ITERATIONS, goal_configurations, held_in, infer_goal, start_plans
 from pipeline.prediction.methods import METHODS, STREAMS
 from pipeline.prediction.receding import current_state, prediction_waypoints, replan_rest
 from pipeline.prediction.scoring import prediction_errors
@@ -123,16 +125,20 @@ def forecast_reach(
         held = held_in(demo)
         goal_q, _ = goal_configurations(targets, demo[0], ctx.active_body, held)
         fresh = int(params["goal_iterations"])
-        v_start = start_values(demo[0], goal_q, n, w_goal, ctx, step, held, fresh)
-        completions = None
+        # V_g(ξ_0)'s plans, explored by STOMP, are the first update's warm starts (with the quintic's)
+        v_start, completions = start_plans(
+            demo[0], goal_q, n, w_goal, ctx, step, held, fresh, free_start=True, explore=EXPLORE_ITERATIONS,
+            seed=int(params["seed"]),
+        )  # fmt: skip
+        first = True
     for i in prediction_waypoints(n, step, float(params["every_s"])):
         if inferred:
             belief = infer_goal(
                 demo[: i + 1], goal_q, n, w_goal, ctx, step, temperature=float(params["goal_temperature"]),
-                iterations=fresh if completions is None else int(params["goal_warm_iterations"]),
-                v_start=v_start, held=held, warm=completions,
+                iterations=fresh if first else int(params["goal_warm_iterations"]),
+                v_start=v_start, held=held, warm=completions, restart=first,
             )  # fmt: skip
-            completions, goal = belief.completions, goal_q[belief.best]
+            completions, goal, first = belief.completions, goal_q[belief.best], False
             goal_row = {"goal": str(names[belief.best]), "goal_probability": float(belief.posterior[belief.best])}
             out.posteriors[(int(demo_id), int(i))] = dict(zip(map(str, names), map(float, belief.posterior)))
         state = current_state(demo[: i + 1], step, window)

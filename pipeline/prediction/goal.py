@@ -13,7 +13,9 @@ The cost has smoothness terms (velocity, acceleration, jerk) whose stencils span
 V_g(ξ_t) is not the cost of a plan from rest at ξ_t: it is the cost of the completion ξ*_t→g that leaves
 ξ_t with the person's velocity and acceleration (``cost_to_go``), and a prefix moving away from g pays what
 turning towards g costs. That state is fitted to the prefix's last waypoints (``junction``): the raw
-differences of measured joints are noise, and a jerk cost amplifies it by δt⁻⁵. V_g(ξ_0) leaves ξ_0 at rest.
+differences of measured joints are noise, and a jerk cost amplifies it by δt⁻⁵. V_g(ξ_0) leaves ξ_0 at rest, or
+with ``free_start`` (what ``experiment goals`` and ``predict`` take) its start velocity free, as the cost's
+unpadded features leave it and as the fixtures' generator plans (its reaches leave rest moving).
 The completion runs on the reach's time grid to its last waypoint (the reach's duration is known, as when
 "50 % observed" is); a goal is a configuration, the IK of a hand target with a posture prior
 (``goal_configurations``). ``cost_to_go`` minimises the cost by ``pipeline.planning.polish`` (L-BFGS-B in
@@ -30,7 +32,11 @@ old state there to the new junction state and fades to nothing at the goal), and
 (``WARM_ITERATIONS``) take it back to the optimum, which moves little in 0.1 s (on the fixtures the answers equal
 the fresh ones; under the real set's wrist-jerk costs the stream stays in a costlier local optimum than the
 quintic's polish finds, README). V_g(ξ_0) depends on the start and the goals alone: it is computed once per reach
-(``start_values``).
+(``start_plans``). Its plans are the first update's warm starts. The partner's distance and visibility terms make
+the cost multi-modal, and a polish from the quintic stays in the basin it starts in: on the fixtures' exact plans
+under the true weights, V_g(ξ_0) of the object next to the partner came out at 12.0 where the person's own plan
+costs 7.9, and that goal won every reach of that person. So STOMP explores each plan of V_g(ξ_0) first
+(``explore``, ``EXPLORE_ITERATIONS``) and the cheaper of its polish and the quintic's is kept.
 
 The baseline (``direction_scores``) picks the goal whose direction from the start best matches the hand's
 displacement so far (cosine), or, with ``velocity``, whose direction from the hand now best matches its
@@ -44,11 +50,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.features import waypoint_cost
-from pipeline.human.joints import MOTION_RANGE, NQ
+from pipeline.human.joints import LOWER, MOTION_RANGE, NQ, UPPER
 from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
 from pipeline.human.reach_goal import reach_configuration
 from pipeline.planning.boundary import HELD
 from pipeline.planning.polish import polish
+from pipeline.planning.stomp import StompSettings, stomp
 
 #: the body point put on a goal (the fixtures' hand ends within 5 mm of its object)
 GOAL_POINT = "hand_r"
@@ -64,6 +71,13 @@ WINDOW = 40
 #: not the fixtures (seeds 3, 4; 20 reaches, the fixtures' learned cost): right at 50 % on 19 of 20 with 3, 18 with
 #: 5 and 18 with 50 fresh iterations per update
 WARM_ITERATIONS = 3
+#: STOMP iterations that explore each goal's plan from the start before its polish (``start_plans``). The
+#: partner's distance and visibility terms make the cost multi-modal: on the fixtures' exact plans under the
+#: true weights, the quintic's polish from rest to the object next to the partner ended at a cost of 12.0
+#: (300 iterations: 11.5), the person's own plan costs 7.9, and STOMP then polish found 7.9 (README)
+EXPLORE_ITERATIONS = 60
+#: STOMP's exploration noise, a fraction of each joint's range (the planner section's ``stomp_sigma``)
+EXPLORE_SIGMA = 0.05
 
 
 @dataclass(frozen=True)
@@ -176,6 +190,8 @@ def cost_to_go(
     rest: bool = False,
     state: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     free_start: bool = False,
+    explore: int = 0,
+    seed: int = 0,
 ) -> tuple[float, np.ndarray]:
     """V_g(ξ_t) and ξ*_t→g ``(N − t, 15)``: the completion of the observed ``prefix`` (t + 1, 15) to ``q_goal``
     on a reach of ``n_total`` waypoints every ``dt`` s that minimises the cost under the weights ``w`` (34,)
@@ -186,7 +202,10 @@ def cost_to_go(
     quintic; with ``restart`` the quintic is polished as many times too, and the cheaper completion kept.
     ``state``: the (history (3, 15), ξ_t, rate (2, 15)) the completion leaves from instead of the prefix's
     ``junction`` (``start_state``); ``free_start``: no history, the completion's cost that of a whole reach (its
-    features unpadded at ξ_t, its velocity there free)."""
+    features unpadded at ξ_t, its velocity there free). ``explore`` > 0: STOMP also explores from the quintic
+    for that many iterations (noise ``EXPLORE_SIGMA`` of each joint's range, seeded by ``seed``) and its plan
+    is polished too; the cheapest of the polished guesses is kept (a local descent from the quintic stays in the
+    basin it starts in)."""
     prefix = np.asarray(prefix, dtype=float)
     held = held_in(prefix) if held is None else np.asarray(held, dtype=bool)
     n = n_total - len(prefix) + 1
@@ -228,8 +247,23 @@ def cost_to_go(
         head = polish(guess[:-1], before_rest, scale=MOTION_RANGE, active=~held, max_iter=iterations).trajectory
         return np.concatenate([head, goal[None]])
 
+    if explore > 0 and n >= 3:
+        guesses.append(_explored(quintic_completion(x0, rate, goal, n, dt), cost, held, explore, seed))
+        if rest:
+            guesses[-1][-HELD:] = goal
     values = [(float(cost(xi[None]).sum()), xi) for xi in map(polished, guesses)]
     return min(values, key=lambda v: v[0])
+
+
+def _explored(guess: np.ndarray, cost, held: np.ndarray, iterations: int, seed: int) -> np.ndarray:
+    """STOMP's plan from ``guess`` (n, 15) under the per-waypoint ``cost``, its ends and the ``held`` joints
+    fixed, within the joint limits (a held joint at its measured value, within them or not)."""
+    sigma = EXPLORE_SIGMA * MOTION_RANGE
+    sigma[held] = 0.0
+    lower, upper = LOWER.copy(), UPPER.copy()
+    lower[held], upper[held] = -np.inf, np.inf
+    settings = StompSettings(n_rollouts=15, n_iterations=iterations, sigma=sigma)
+    return stomp(guess, cost, settings, np.random.default_rng(seed), lower=lower, upper=upper).trajectory
 
 
 def infer_goal(
@@ -303,26 +337,51 @@ def start_values(
     rest: bool = False,
     start_window: int = 0,
     free_start: bool = False,
+    explore: int = 0,
+    seed: int = 0,
 ) -> np.ndarray:
-    """V_g(ξ_0) ``(G,)``: the cost of the optimal reach from rest at ``start`` (15,) to each goal (G, 15) (with
-    ``rest``, to rest there); given a prefix ``start`` (s + 1, 15), V_g(ξ_s) from its last state instead (the
-    anchor of the regret, ``infer_goal``'s ``v_start``); with ``start_window`` > 0, V_g(ξ_0) from the state
-    the first ``start_window`` waypoints of the prefix ``start`` show at ξ_0 (``start_state``: the velocity and
-    acceleration a reach that does not leave rest leaves with), the completions' boundary at the goal.; with
-    ``free_start``, V_g(ξ_0) is the cheapest whole reach from ξ_0 under the cost's unpadded features, its start
-    velocity free (``cost_to_go``)"""
+    """V_g(ξ_0) ``(G,)``: the values of ``start_plans`` (the same arguments), without the plans."""
+    return start_plans(
+        start, goals, n_total, w, ctx, dt, held, iterations, rest, start_window, free_start, explore, seed
+    )[0]
+
+
+def start_plans(
+    start: np.ndarray,
+    goals: np.ndarray,
+    n_total: int,
+    w: np.ndarray,
+    ctx,
+    dt: float,
+    held: np.ndarray,
+    iterations: int = 50,
+    rest: bool = False,
+    start_window: int = 0,
+    free_start: bool = False,
+    explore: int = 0,
+    seed: int = 0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """V_g(ξ_0) ``(G,)`` and its plans ``(G, N, 15)``: the cost of the optimal reach from rest at ``start`` (15,)
+    to each goal (G, 15) (with ``rest``, to rest there); given a prefix ``start`` (s + 1, 15), V_g(ξ_s) from its
+    last state instead (the anchor of the regret, ``infer_goal``'s ``v_start``); with ``start_window`` > 0,
+    V_g(ξ_0) from the state the first ``start_window`` waypoints of the prefix ``start`` show at ξ_0
+    (``start_state``: the velocity and acceleration a reach that does not leave rest leaves with), the
+    completions' boundary at the goal; with ``free_start``, V_g(ξ_0) is the cheapest whole reach from ξ_0 under
+    the cost's unpadded features, its start velocity free (``cost_to_go``); ``explore``: STOMP iterations
+    before each plan's polish (``EXPLORE_ITERATIONS``), goal g's seeded by ``seed`` + g. The plans are the first
+    update's warm starts (``infer_goal``'s ``warm``)."""
     prefix = np.atleast_2d(np.asarray(start, dtype=float))
     state = None
     if start_window > 0:
         state, prefix = start_state(prefix, dt, start_window), prefix[:1]
-    return np.array(
-        [
-            cost_to_go(prefix, g, n_total, w, ctx, dt, held, iterations, rest=rest, state=state, free_start=free_start)[
-                0
-            ]
-            for g in goals
-        ]
-    )
+    out = [
+        cost_to_go(
+            prefix, g, n_total, w, ctx, dt, held, iterations, rest=rest, state=state, free_start=free_start,
+            explore=explore, seed=seed + k,
+        )
+        for k, g in enumerate(goals)
+    ]  # fmt: skip
+    return np.array([v for v, _ in out]), np.array([xi for _, xi in out])
 
 
 def goal_posterior(regret: np.ndarray, temperature: float = 1.0, prior: np.ndarray | None = None) -> np.ndarray:
@@ -368,8 +427,10 @@ __all__ = [
     "held_in",
     "infer_goal",
     "junction",
+    "start_plans",
     "start_state",
     "start_values",
+    "EXPLORE_ITERATIONS",
     "quintic_completion",
     "warm_completion",
     "WARM_ITERATIONS",
