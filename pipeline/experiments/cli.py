@@ -173,8 +173,17 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--free-start",
-        action="store_true",
-        help="V_g(ξ_0) is the cheapest whole reach from the start, its start velocity free (default: from rest)",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="V_g(ξ_0) is the cheapest whole reach from the start, its start velocity free (the default unless "
+        "--start-s or --anchor-s is given; --no-free-start: from rest, as until session 21)",
+    )
+    g.add_argument(
+        "--explore",
+        type=int,
+        default=None,
+        help="STOMP iterations exploring each V_g(ξ_0) plan before its polish (0: the quintic's polish alone; "
+        "default pipeline.prediction.goal.EXPLORE_ITERATIONS, 60)",
     )
     g.add_argument("--workers", type=int, default=1, help="processes sharing the reaches (default 1)")
     g.set_defaults(_experiment=_run_goals)
@@ -581,6 +590,12 @@ def _run_goals(args: argparse.Namespace) -> int:
         raise InputError(f"--fractions: every fraction must lie in (0, 1), got {args.fractions!r}")
     if args.iterations < 0 or args.calibration < 0:
         raise InputError("--iterations and --calibration must be ≥ 0")
+    if args.explore is None:
+        from pipeline.prediction.goal import EXPLORE_ITERATIONS
+
+        args.explore = EXPLORE_ITERATIONS
+    if args.explore < 0:
+        raise InputError("--explore must be ≥ 0")
     if args.window < 3 or args.workers < 1:
         raise InputError("--window must be ≥ 3 and --workers ≥ 1")
     if not args.every_s >= 0 or args.warm_iterations < 0 or not args.anchor_s >= 0:
@@ -589,6 +604,8 @@ def _run_goals(args: argparse.Namespace) -> int:
         raise InputError("--start-s must be ≥ 0, and --start-s and --anchor-s cannot both be given")
     if args.free_start and (args.start_s > 0 or args.anchor_s > 0):
         raise InputError("--free-start cannot be given with --start-s or --anchor-s")
+    if args.free_start is None:
+        args.free_start = not (args.start_s > 0 or args.anchor_s > 0)
     if (args.learn_dir is None) == (args.by_person is None):
         raise InputError("experiment goals: give LEARN_DIR or --by-person SAMPLE_DIR (one of them)")
     check_output_dir(args.out)  # before the work, not after it
@@ -650,6 +667,7 @@ def _run_goals(args: argparse.Namespace) -> int:
             anchor_s=args.anchor_s,
             start_s=args.start_s,
             free_start=args.free_start,
+            explore=args.explore,
             workers=args.workers,
             sources=sources,
             progress=bar.update,
@@ -680,6 +698,7 @@ def _run_goals(args: argparse.Namespace) -> int:
         "anchor_s": args.anchor_s,
         "start_s": args.start_s,
         "free_start": args.free_start,
+        "explore": args.explore,
     }
     costs_frame = _costs_frame(costs)
     publish(

@@ -110,12 +110,17 @@ def end_candidates(start: np.ndarray, task: str, mirrored: bool, training: pd.Da
 
 def temperature_fit(regrets: list[np.ndarray], truths: list[int], grid: np.ndarray | None = None) -> float:
     """T maximising Σ log P(true goal) over the inferences ``regrets`` (each (G,)) with true goals ``truths``
-    (the posterior's scale; the argmax does not depend on it): the best of a log-spaced grid."""
+    (the posterior's scale; the argmax does not depend on it): the best of a log-spaced grid, by default
+    10⁻³ … 10³ times the regrets' median spread (max − min): the regrets are in the cost's units, which a
+    learned normaliser sets (the fixtures' learned cost puts them in the thousands, and a fixed grid to 10⁴
+    ended at its edge)."""
     from pipeline.prediction.goal import goal_posterior
 
     if not regrets:
         return 1.0
-    grid = np.logspace(-2, 4, 61) if grid is None else grid
+    if grid is None:
+        spread = float(np.median([np.ptp(r) for r in regrets]))
+        grid = (spread if spread > 0 else 1.0) * np.logspace(-3, 3, 61)
     loglik = [sum(np.log(max(goal_posterior(r, t)[k], 1e-300)) for r, k in zip(regrets, truths)) for t in grid]
     return float(grid[int(np.argmax(loglik))])
 
@@ -136,6 +141,7 @@ def infer_reach(
     anchor_s: float = 0.0,
     start_s: float = 0.0,
     free_start: bool = False,
+    explore: int = 0,
 ) -> list[dict]:
     """Rows (one per fraction and candidate) of one reach ``q`` (N, 15): the regret of the learned cost, the
     direction baselines' cosines and the seconds each inference took (V_g(ξ_0), computed once, apart).
@@ -145,15 +151,17 @@ def infer_reach(
     to that fraction; ``restart``: each update also polishes the quintic ``warm_iterations`` times and keeps the
     cheaper completion (``infer_goal``); ``rest``: the completions end at rest at their goals; ``anchor_s``: the
     regret is V_g(ξ_t) − V_g(ξ_s) from the state s ≈ ``anchor_s`` s into the reach (0: from rest at ξ_0);
-    ``start_s`` > 0: V_g(ξ_0) leaves ξ_0 with the state the reach's first ``start_s`` s show (``start_state``); ``free_start``: V_g(ξ_0) is the cheapest whole reach from ξ_0, its start velocity free. With
-    ``every_s`` 0, each fraction is inferred afresh, ``iterations`` times."""
+    ``start_s`` > 0: V_g(ξ_0) leaves ξ_0 with the state the reach's first ``start_s`` s show (``start_state``); ``free_start``: V_g(ξ_0) is the cheapest whole reach from ξ_0, its start velocity free; ``explore``: STOMP
+    iterations before the polish of each V_g(ξ_0) plan (``start_plans``). The first update (each fraction's,
+    with ``every_s`` 0) starts from both the V_g(ξ_0) plans and the quintic, and keeps the cheaper completion.
+    With ``every_s`` 0, each fraction is inferred afresh, ``iterations`` times."""
     from pipeline.prediction.goal import (
         direction_scores,
         goal_configurations,
         hand_path,
         held_in,
         infer_goal,
-        start_values,
+        start_plans,
     )
     from pipeline.prediction.receding import prediction_waypoints
 
@@ -164,31 +172,32 @@ def infer_reach(
     anchor = min(int(round(anchor_s / dt)), n - 2)
     if start_s > 0:
         m = min(max(3, int(round(start_s / dt)) + 1), n - 1)
-        v0 = start_values(q[:m], goals, n, w, ctx, dt, held, iterations, rest, start_window=m)
+        v0, plans = start_plans(q[:m], goals, n, w, ctx, dt, held, iterations, rest, start_window=m, explore=explore)
     elif free_start:
-        v0 = start_values(q[0], goals, n, w, ctx, dt, held, iterations, rest, free_start=True)
+        v0, plans = start_plans(q[0], goals, n, w, ctx, dt, held, iterations, rest, free_start=True, explore=explore)
     else:
-        v0 = start_values(q[: anchor + 1], goals, n, w, ctx, dt, held, iterations, rest)
+        v0, plans = start_plans(q[: anchor + 1], goals, n, w, ctx, dt, held, iterations, rest, explore=explore)
     start_s = time.perf_counter() - t0
     hand = hand_path(q, ctx.active_body)
     at = {f: int(round(f * (n - 1))) for f in fractions}
     results, update_s = {}, {}
     if every_s > 0:
-        last, warm = max(at.values()), None
+        last, warm, first = max(at.values()), plans, True
         schedule = sorted({int(i) for i in prediction_waypoints(n, dt, every_s) if i <= last} | set(at.values()))
         for t in schedule:
             t0 = time.perf_counter()
             result = infer_goal(
-                q[: t + 1], goals, n, w, ctx, dt, iterations=iterations if warm is None else warm_iterations,
-                v_start=v0, held=held, window=window, warm=warm, restart=restart, rest=rest,
+                q[: t + 1], goals, n, w, ctx, dt, iterations=iterations if first else warm_iterations,
+                v_start=v0, held=held, window=window, warm=warm, restart=restart or first, rest=rest,
             )  # fmt: skip
-            update_s[t], results[t], warm = time.perf_counter() - t0, result, result.completions
+            update_s[t], results[t], warm, first = time.perf_counter() - t0, result, result.completions, False
     else:
         for t in sorted(set(at.values())):
             t0 = time.perf_counter()
             results[t] = infer_goal(
-                q[: t + 1], goals, n, w, ctx, dt, iterations=iterations, v_start=v0, held=held, window=window, rest=rest
-            )
+                q[: t + 1], goals, n, w, ctx, dt, iterations=iterations, v_start=v0, held=held, window=window,
+                warm=plans, restart=True, rest=rest,
+            )  # fmt: skip
             update_s[t] = time.perf_counter() - t0
     rows = []
     for f in fractions:
@@ -293,6 +302,7 @@ def goal_experiment(
     anchor_s: float = 0.0,
     start_s: float = 0.0,
     free_start: bool = False,
+    explore: int = 0,
     workers: int = 1,
     sources: tuple[str, str, str] = ("demos", "contexts", "reaches"),
     progress: Callable[[int], None] | None = None,
@@ -302,7 +312,7 @@ def goal_experiment(
     each person's reaches are held out, up to ``calibration`` of the others' are its training rows). The
     temperature of each fold is fitted on its training rows only; candidates as the module says. ``workers``
     processes share the reaches (the result does not depend on how many); ``every_s``, ``warm_iterations``, ``restart``,
-    ``rest``, ``anchor_s``, ``start_s``, ``free_start``: the inference of ``infer_reach`` (``every_s`` 0: each fraction afresh)."""
+    ``rest``, ``anchor_s``, ``start_s``, ``free_start``, ``explore``: the inference of ``infer_reach`` (``every_s`` 0: each fraction afresh)."""
     from pipeline.prediction.goal import goal_posterior, hand_path
     from pipeline.segment.context_table import context_objects, contexts_by_demo
     from pipeline.segment.tables import demo_arrays
@@ -349,6 +359,7 @@ def goal_experiment(
         "anchor_s": anchor_s,
         "start_s": start_s,
         "free_start": free_start,
+        "explore": explore,
     }
     rows, temperatures = [], {}
     for fold, (evaluated, training) in folds.items():

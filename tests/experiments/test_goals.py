@@ -57,6 +57,17 @@ def test_the_temperature_is_small_when_the_regrets_separate_and_large_when_they_
     assert temperature_fit([], []) == 1.0
 
 
+def test_the_temperature_scales_with_the_regrets_units():
+    # a learned normaliser sets the cost's units: the same inferences in units 1000 times smaller fit T 1000 times
+    # larger, and the posterior, a function of regret / T, stays the same
+    rng = np.random.default_rng(1)
+    regrets = [np.array([0.0, 1.0, 1.5]) + rng.normal(scale=0.5, size=3) for _ in range(30)]
+    truths = [0] * 30
+    t = temperature_fit(regrets, truths)
+    assert 0.05 < t < 20.0  # inside the grid, not at an edge
+    assert_allclose(temperature_fit([1000.0 * r for r in regrets], truths), 1000.0 * t, rtol=1e-9)
+
+
 def _rows(reach, fraction, truth, posterior, direction, velocity, role="heldout"):
     return [
         {
@@ -110,6 +121,7 @@ def test_a_training_reach_that_calibrates_two_folds_counts_once_in_each():
         (["LEARN", "--start-s", "-0.1"], "--start-s must be ≥ 0"),
         (["LEARN", "--start-s", "0.1", "--anchor-s", "0.1"], "cannot both be given"),
         (["LEARN", "--free-start", "--start-s", "0.1"], "--free-start cannot be given with"),
+        (["LEARN", "--explore", "-1"], "--explore must be ≥ 0"),
     ],
 )
 def test_bad_arguments_exit_2_with_a_one_line_error(tmp_path, capsys, extra, message):
