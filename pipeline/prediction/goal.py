@@ -212,14 +212,17 @@ def cost_to_go(
     if n < 2:
         raise ValueError(f"the prefix ({len(prefix)} waypoints) leaves nothing of a {n_total}-waypoint reach")
     history, x0, rate = junction(prefix, dt, window) if state is None else tuple(np.array(v) for v in state)
-    history[:, held], x0 = prefix[-1, held], np.where(held, prefix[-1], x0)
+    # a held joint is held at the reach's start, where the goals' IK holds it: the retarget's pelvis wanders
+    # 2-4° within a fixture reach (the truth's is fixed), and holding it at ξ_t made each goal's completion
+    # start from another body pose than V_g(ξ_0) and the goal configuration (README)
+    history[:, held], x0 = prefix[0, held], np.where(held, prefix[0], x0)
     rate[:, held] = 0.0
-    goal = np.where(held, prefix[-1], q_goal)
+    goal = np.where(held, prefix[0], q_goal)
     guesses = [] if warm is None else [warm_completion(warm, x0, rate, n, dt)]
     if warm is None or restart:
         guesses.append(quintic_completion(x0, rate, goal, n, dt))
     for guess in guesses:
-        guess[:, held], guess[-1] = prefix[-1, held], goal
+        guess[:, held], guess[-1] = prefix[0, held], goal
         if rest and n >= 3:
             guess[-HELD:] = goal
     rate_fn = waypoint_cost(w, ctx, dt)
