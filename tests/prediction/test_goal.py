@@ -151,3 +151,17 @@ def test_the_docstring_example_of_infer_goal_runs():
     result = doctest.testmod(pipeline.prediction.goal, verbose=False)
     assert result.attempted > 0
     assert result.failed == 0
+
+
+def test_a_held_joint_is_held_at_the_start_where_the_prefix_moves_it():
+    # a retargeted pelvis wanders within a reach: every completion holds it where V_g(ξ_0) and the goals' IK do
+    cost = Cost.uniform()
+    w, ctx = cost.original_weights, cost.context()
+    goal = _goals()[0]
+    prefix = REST + np.linspace(0, 0.4, 15)[:, None] * (goal - REST)
+    prefix[:, JOINT_INDEX["pelvis_pitch"]] += np.linspace(0.0, 0.05, 15)  # 3° of drift
+    held = held_in(prefix)
+    assert held[JOINT_INDEX["pelvis_pitch"]]
+    _, xi = cost_to_go(prefix, goal, N, w, ctx, DT, held=held, iterations=5)
+    assert_allclose(xi[:, held], np.broadcast_to(prefix[0, held], (len(xi), held.sum())))
+    assert_allclose(xi[-1, ~held], goal[~held])
