@@ -138,9 +138,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--every-s",
         type=float,
-        default=0.1,
+        default=0.0,
         help="stream the inference as predict does: an update every EVERY_S s of the reach, each warm-started from "
-        "the previous one (0: infer each fraction afresh; default 0.1)",
+        "the previous one (default 0: infer each fraction afresh, the accurate inference; 0.1 is predict's 10 Hz)",
     )
     g.add_argument(
         "--warm-iterations",
