@@ -51,6 +51,7 @@ REAL_PEOPLE := ADL001 ADL002 ADL003
 real: $(REAL)/people/people_summary.csv
 
 $(REAL)/logs/.done:
+	@mkdir -p $(REAL)
 	for p in $(REAL_PEOPLE); do \
 	  $(UV) run mocap-ioc import $(REAL_DATA)/$$p -o $(REAL)/logs --up z --participants $(REAL_DATA)/participants.csv \
 	    > $(REAL)/import_$$p.log || exit 1; done
