@@ -57,6 +57,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from pipeline.errors import InputError
     from pipeline.human.markersets import load_markerset
     from pipeline.io.mcap_writer import write_recording
     from pipeline.io.store import write_json_atomic, write_table
@@ -67,7 +68,9 @@ def run(args: argparse.Namespace) -> int:
         args.polish = SessionSettings().polish_iterations
     markerset = model_point_markers() if args.markerset == "model" else load_markerset(args.markerset)
     if args.reaches < 1:
-        raise ValueError(f"--reaches {args.reaches}: need at least one reach")
+        raise InputError(f"--reaches {args.reaches}: need at least one reach")
+    if not args.rate > 0 or args.polish < 0:
+        raise InputError(f"--rate {args.rate} must be > 0 and --polish {args.polish} ≥ 0")
     settings = SessionSettings(
         n_reaches=args.reaches,
         rate_hz=args.rate,

@@ -22,6 +22,7 @@ import pandas as pd
 from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation
 
+from pipeline.errors import InputError
 from pipeline.evaluation.truth import family_shares, normalised_truth
 from pipeline.features import FAMILIES, FEATURE_NAMES, Context, waypoint_cost
 from pipeline.human.body import Body
@@ -431,7 +432,9 @@ def _schedule(rng, settings, bodies, base, objects) -> tuple[list[_Turn], dict[s
         if goal is None:
             bound = settings.max_cross_body_m
             side = "" if bound is None else f" at most {bound} m to their left (max_cross_body_m)"
-            raise RuntimeError(f"{active} can reach none of the objects {objects.tolist()}{side}")
+            # with a side bound a user's setting can leave nothing to reach: bad input, not an internal error
+            error = RuntimeError if bound is None else InputError
+            raise error(f"{active} can reach none of the objects {objects.tolist()}{side}")
         last_object[active] = target
         n_reach = int(round(rng.uniform(*settings.reach_s) * rate)) + 1
         n_hold = int(round(rng.uniform(*settings.hold_s) * rate))

@@ -81,6 +81,21 @@ def test_fixtures_are_small_and_planned_under_the_known_weights():
         assert log.with_name(log.stem + ".plans.parquet").is_file()
 
 
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--reaches", "0"], "--reaches 0"),
+        (["--rate", "0"], "--rate 0.0"),
+        (["--max-cross-body", "-5", "--polish", "0"], "max_cross_body_m"),
+    ],
+)
+def test_cli_bad_parameters_exit_2_naming_them(tmp_path, capsys, extra, message):
+    log = tmp_path / "s.mcap"
+    assert main(["synth", "-o", str(log), "--seed", "2", "--reaches", "1", *extra]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and not log.exists()
+
+
 def test_the_right_hand_keeps_to_its_side_when_asked():
     """max_cross_body_m = 0: every reach is to an object on the reacher's right of their pelvis (alice faces +x,
     bob −x), and the truth records the rule; a bound no object reaches draws the same session as none."""
