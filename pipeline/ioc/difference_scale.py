@@ -41,7 +41,11 @@ def difference_normaliser(
     if delta_phi.shape[0] * delta_phi.shape[1] == 0:
         raise InputError(f"delta_phi: no demonstrations or no samples, shape {delta_phi.shape}")
     flat = delta_phi.reshape(-1, delta_phi.shape[2])
-    rms = np.sqrt(np.einsum("nf,nf->f", flat, flat) / flat.shape[0])
+    return _scale(np.sqrt(np.einsum("nf,nf->f", flat, flat) / flat.shape[0]), magnitude, rtol)
+
+
+def _scale(rms: np.ndarray, magnitude: np.ndarray | None, rtol: float) -> tuple[np.ndarray, np.ndarray]:
+    """n_f = ``rms`` where it exceeds rtol · |magnitude_f| (or 0 without a magnitude), else 1; and that test."""
     floor = 0.0 if magnitude is None else rtol * np.abs(np.asarray(magnitude, dtype=np.float64))
     identifiable = rms > floor
     return np.where(identifiable, rms, 1.0), identifiable
@@ -64,8 +68,7 @@ class DifferenceMoments:
         if self.differences == 0:
             raise InputError("delta_phi: no demonstrations or no samples")
         rms = np.sqrt(self.difference_squares / self.differences)
-        identifiable = rms > rtol * np.abs(np.sqrt(self.value_squares / self.values))
-        return np.where(identifiable, rms, 1.0), identifiable
+        return _scale(rms, np.sqrt(self.value_squares / self.values), rtol)
 
 
 def _running_sum(before: np.ndarray | None, rows: np.ndarray) -> np.ndarray:

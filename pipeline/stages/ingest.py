@@ -660,6 +660,8 @@ def ingest_takes(
     """As :func:`ingest`, each log's markers and bodies handed to ``hold(kind, index, table)`` as it is read,
     which returns how to get them back (kept in memory by default; written to a scratch file by the stage, so
     that no more than one log's rows are held)."""
+    import pyarrow as pa
+
     from pipeline.io.mcap_reader import read_log
 
     if not logs:
@@ -696,8 +698,6 @@ def ingest_takes(
                 log_manifest,
             )
         )
-    import pyarrow as pa
-
     statics = {p.resolve() for *_, p, _ in takes_read if p is not None}
     marker_tables, body_tables, static_tables, log_reports, notes, kept = [], [], [], [], [], []
     manifests: dict[str, dict] = {}
