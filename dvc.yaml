@@ -250,6 +250,7 @@ stages:
       - pipeline/io/yaml_safe.py
       - pipeline/ioc/__init__.py
       - pipeline/ioc/bootstrap.py
+      - pipeline/ioc/difference_file.py
       - pipeline/ioc/difference_scale.py
       - pipeline/ioc/matching.py
       - pipeline/ioc/matching_plan.py

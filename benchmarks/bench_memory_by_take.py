@@ -22,7 +22,12 @@ over that of a process that only imports the store and pandas:
   before: every log's tables held, then published (``ingest``, ``write_outputs``); now: the stage, each log's
   rows written to a scratch file as it is read and published one log after another (``publish_takes``);
 * learn's parent (matching), before: the whole features table read into Φ and the training rows taken from it;
-  now: the reach ids listed and the normaliser's moments summed take by take (``training_moments``).
+  now: the reach ids listed and the normaliser's moments summed take by take (``training_moments``);
+* learn with method pi_irl (its defaults: a quarter of the reaches held out), before: the whole Φ, split in
+  memory, the fit and the likelihoods on ΔΦ in memory; now: the stage, its training and held-out ΔΦ written take
+  by take to two files and memory-mapped (``heldout_differences``). Printed with the peak of the anonymous
+  resident set (RssAnon, polled every millisecond), since the mapped files' pages are the page cache's and
+  VmHWM counts them too.
 
 The ratio "N takes / 1 take" says whether the peak grows with the study; "by take / whole" what the per-take
 reads save.
@@ -38,6 +43,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -115,6 +121,19 @@ elif case == "learn_by_take":  # learn now: the reach ids, then the moments take
     from pipeline.stages.learn import training_moments
     reaches = np.asarray(store.column_values(path, "reach_id"), dtype=np.int64)
     moments = training_moments(Path(path), np.array([-1]))
+elif case == "pi_irl_whole":  # learn's pi_irl before: the whole Φ, split in memory, fitted on ΔΦ in memory
+    from pipeline.ioc import feature_differences, negative_log_likelihood, pi_irl
+    from pipeline.ioc.sampling import features_array
+    from pipeline.stages.learn import DEFAULTS, split_reaches
+    _, reach, phi = features_array(store.read_table(path, contract="features").to_pandas(), path)
+    test = np.isin(reach, split_reaches(reach, DEFAULTS["holdout"], DEFAULTS["seed"]))
+    result = pi_irl(phi[~test], lam=DEFAULTS["lam"], max_iter=DEFAULTS["max_iter"])
+    w = result.temperature * result.weights_original
+    nll = negative_log_likelihood(w, feature_differences(phi[test])), negative_log_likelihood(w, feature_differences(phi[~test]))
+elif case == "pi_irl_by_take":  # learn's pi_irl now: the stage, ΔΦ written take by take and memory-mapped
+    from pathlib import Path
+    from pipeline.stages.learn import DEFAULTS, learn
+    learn(Path(path), Path(sys.argv[3]), {**DEFAULTS, "method": "pi_irl"})
 print(int(re.search(r"VmHWM:\\s+(\\d+) kB", open("/proc/self/status").read()).group(1)) / 1024)
 """
 
@@ -124,6 +143,29 @@ def _peak(case: str, path: Path | str) -> float:
     run = [sys.executable, "-c", _CASE, case, str(path), str(out_dir)]
     out = subprocess.run(run, capture_output=True, text=True, check=True)
     return float(out.stdout.split()[-1])
+
+
+def _peaks(case: str, path: Path | str) -> tuple[float, float, float]:
+    """VmHWM and the peak of RssAnon, polled every millisecond from here: a memory-mapped file's pages are in
+    the resident set (RssFile) as they are read, but they are the page cache's, which the kernel drops under
+    pressure and rereads; the process's own memory is its anonymous pages (RssAnon). And the process's time."""
+    out_dir = Path(path).parent / f"out_{case}"
+    t0 = time.perf_counter()
+    child = subprocess.Popen(
+        [sys.executable, "-c", _CASE, case, str(path), str(out_dir)], stdout=subprocess.PIPE, text=True
+    )
+    anon = 0
+    while child.poll() is None:
+        try:
+            status = Path(f"/proc/{child.pid}/status").read_text()
+        except OSError:  # ended between poll and read
+            break
+        anon = max(anon, int(status.split("RssAnon:")[1].split()[0]) if "RssAnon:" in status else 0)
+        time.sleep(0.001)
+    out, _ = child.communicate()
+    if child.returncode:
+        raise subprocess.CalledProcessError(child.returncode, case)
+    return float(out.split()[-1]), anon / 1024, time.perf_counter() - t0
 
 
 def _markers(takes: int, rows: int, rng: np.random.Generator) -> pd.DataFrame:
@@ -248,6 +290,8 @@ def main(argv: list[str] | None = None) -> None:
             f"peak resident set over a process that only imports the store and pandas ({base:.0f} MB); "
             f"{args.takes} takes of {args.marker_rows:,} marker rows and {args.demos} demos × 301 samples each"
         )
+        if not args.only or any(c.startswith(args.only) for c in ("pi_irl_whole", "pi_irl_by_take")):
+            _print_pi_irl(paths, size, args.takes)
         for name, cases in (
             ("markers", ("retarget_whole", "retarget_parent", "retarget_task")),
             ("joints", ("segment_whole", "segment_by_take")),
@@ -272,6 +316,31 @@ def main(argv: list[str] | None = None) -> None:
                         f"  {case:22s} 1 take {one:7.0f} MB   {args.takes} takes {many:7.0f} MB"
                         f"   -> {args.takes} / 1: {many / max(one, 1):5.2f}×   vs whole read: {many / whole:5.3f}×"
                     )
+
+
+def _print_pi_irl(paths: dict, size: dict, takes: int) -> None:
+    """learn's pi_irl, before and now: the peak resident set and the peak of the anonymous part of it."""
+    base = _peaks("none", next(iter(paths.values())))
+    print(
+        f"\nlearn, method pi_irl (learn's defaults: a quarter of the reaches held out); over the import-only "
+        f"process's VmHWM {base[0]:.0f} MB / RssAnon {base[1]:.0f} MB"
+    )
+    for layout in ("file", "dataset"):
+        big = size["features", takes, layout] / 2**20
+        print(f"features as one {layout} ({big:.0f} MB on disk for {takes} takes)")
+        peaks = {
+            (c, n): np.subtract(_peaks(c, paths["features", n, layout]), base)
+            for c in ("pi_irl_whole", "pi_irl_by_take")
+            for n in (1, takes)
+        }
+        for case in ("pi_irl_whole", "pi_irl_by_take"):
+            (hwm1, anon1, _), (hwm, anon, seconds) = peaks[case, 1], peaks[case, takes]
+            whole = peaks["pi_irl_whole", takes][1]
+            print(
+                f"  {case:16s} VmHWM 1 take {hwm1:6.0f} MB, {takes} takes {hwm:6.0f} MB;   RssAnon 1 take {anon1:6.0f} MB,"
+                f" {takes} takes {anon:6.0f} MB -> {takes} / 1: {anon / max(anon1, 1):5.2f}×   vs whole: {anon / whole:5.3f}×;"
+                f"   {takes} takes: {seconds:.1f} s over the import-only process"
+            )
 
 
 if __name__ == "__main__":

@@ -43,6 +43,7 @@ import os
 import re
 import secrets
 import shutil
+import tempfile
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -491,6 +492,17 @@ class Publication:
         path = self.staging / name
         _write_file(obj, path)
         return path
+
+    @contextmanager
+    def scratch(self) -> Iterator[Path]:
+        """A new folder for the stage's working files (an array too large for memory, memory-mapped), never
+        published: removed when the block ends, with the staging area if the run fails, and by the next run's
+        :func:`clean_stale` if it is killed."""
+        folder = Path(tempfile.mkdtemp(prefix="scratch.", dir=self.staging))
+        try:
+            yield folder
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
 
     @contextmanager
     def stream(self, contract: str, schema: pa.Schema) -> Iterator[Callable[[pa.Table | pa.RecordBatch], None]]:

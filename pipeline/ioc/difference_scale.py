@@ -71,7 +71,7 @@ class DifferenceMoments:
         return _scale(rms, np.sqrt(self.value_squares / self.values), rtol)
 
 
-def _running_sum(before: np.ndarray | None, rows: np.ndarray) -> np.ndarray:
+def running_sum(before: np.ndarray | None, rows: np.ndarray) -> np.ndarray:
     """Σ over the rows (n, F) after ``before``, added row after row as numpy's reduction over the first axis of
     one array adds them: blocks summed so, in order, give the bits of the whole array's sum."""
     return np.add.reduce(rows if before is None else np.concatenate([before[None], rows]), axis=0)
@@ -90,8 +90,8 @@ def difference_moments(phi: np.ndarray, before: DifferenceMoments | None = None)
     delta = (phi[:, 1:, :] - phi[:, :1, :]).reshape(-1, f)
     values = phi.reshape(-1, f)
     return DifferenceMoments(
-        _running_sum(None if before is None else before.difference_squares, delta * delta),
+        running_sum(None if before is None else before.difference_squares, delta * delta),
         (0 if before is None else before.differences) + delta.shape[0],
-        _running_sum(None if before is None else before.value_squares, values**2),
+        running_sum(None if before is None else before.value_squares, values**2),
         (0 if before is None else before.values) + values.shape[0],
     )

@@ -408,9 +408,13 @@ def _check_delta_phi(delta_phi: np.ndarray) -> np.ndarray:
 
 
 def _check_finite(array: np.ndarray, name: str) -> None:
-    if not np.isfinite(array).all():
-        d, k, f = np.argwhere(~np.isfinite(array))[0]
-        raise InputError(f"{name}: non-finite value at demonstration {d}, sample {k}, feature {f}")
+    # by blocks of demonstrations: a mask of the whole of a memory-mapped ΔΦ would be an eighth of it in memory
+    per_block = max(1, _BLOCK_BYTES // max(array[0].nbytes, 1))
+    for start in range(0, len(array), per_block):
+        block = array[start : start + per_block]
+        if not np.isfinite(block).all():
+            d, k, f = np.argwhere(~np.isfinite(block))[0]
+            raise InputError(f"{name}: non-finite value at demonstration {start + d}, sample {k}, feature {f}")
 
 
 def _check_lams(lam: float | Sequence[float]) -> np.ndarray:

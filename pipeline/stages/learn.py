@@ -13,8 +13,9 @@ simplex over features normalised by the spread of their sampled differences (the
   With ``bootstrap: B`` > 0, J is minimised again on B resamples of the training reaches (of the people
   when there are ≥ 3), each from the chosen minimum: the weights table gets the percentile interval
   ``weight_lo``/``weight_hi`` at ``bootstrap_level`` (``pipeline.ioc.bootstrap``).
-* ``method: pi_irl``: PI-IRL on the sampled features (``pipeline.ioc.pi_irl``); it needs demonstrations
-  stationary to ~0.01°, which retargeted ones are not (README, results).
+* ``method: pi_irl``: PI-IRL on the sampled features (``pipeline.ioc.pi_irl``), fitted on their ΔΦ written
+  take by take to files and memory-mapped (``heldout_differences``); it needs demonstrations stationary to
+  ~0.01°, which retargeted ones are not (README, results).
 
 The science is imported when the stage runs, so ``mocap-ioc learn --help`` starts at once.
 """
@@ -22,8 +23,9 @@ The science is imported when the stage runs, so ``mocap-ioc learn --help`` start
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol, TypeVar
 
 import numpy as np
 
@@ -59,8 +61,7 @@ def learn(
 ) -> dict:
     """Read the tables, learn by ``params["method"]``, then publish weights, curve and metrics together."""
     from pipeline.io.lineage import check_made_from
-    from pipeline.io.store import column_values, publish, read_table
-    from pipeline.ioc.sampling import features_array
+    from pipeline.io.store import column_values, publishing, read_table
 
     params = {**params, **check_section("learn", params)}  # also when called with a hand-made mapping
     method = params["method"]
@@ -72,84 +73,135 @@ def learn(
     for p in inputs:
         if not p.exists():
             raise InputError(f"{p}: not found (run `mocap-ioc {'sample' if p == features_path else 'segment'}` first)")
-    if method == "pi_irl":  # its likelihood sums over every ΔΦ at each iteration: the whole table is read
-        _, reach, phi = features_array(read_table(features_path, contract="features").to_pandas(), str(features_path))
-        held = split_reaches(reach, float(params["holdout"]), int(params["seed"]))
-        test = np.isin(reach, held)
-        if not (~test).any():
-            raise InputError(f"{features_path}: no demonstration left to learn from")
-        weights, curve, metrics = _pi_irl(phi, test, params)
-    else:
-        held = split_reaches(
-            np.asarray(column_values(features_path, "reach_id"), dtype=np.int64),
-            float(params["holdout"]),
-            int(params["seed"]),
-        )
-        moments = training_moments(features_path, held)
-        tables = {
-            name: read_table(segment_dir / f"{name}.parquet", contract=name).to_pandas()
-            for name in ("demos", "contexts", "reaches")
-        }
-        segment = [segment_dir / "demos.parquet", segment_dir / "contexts.parquet"]
-        check_made_from(features_path, segment, made="sampled", role="SAMPLE_DIR")
-        weights, curve, metrics = _matching(moments, held, tables, segment_dir, params, progress)
-    metrics |= {
-        "method": method,
-        "heldout_reaches": [int(r) for r in held],
-        "identifiable": [n for n, ok in zip(weights["feature"], weights["identifiable"]) if ok],
-        "not_identifiable": [n for n, ok in zip(weights["feature"], weights["identifiable"]) if not ok],
-    }
-    publish(
-        out_dir,
-        {"weights": weights, "learn_curve": curve},
-        {"learn_curve.csv": curve, "learn_metrics.json": metrics},  # the CSV for `dvc plots`, which reads CSV
-        params=params,
-        inputs=inputs,
+    held = split_reaches(
+        np.asarray(column_values(features_path, "reach_id"), dtype=np.int64),
+        float(params["holdout"]),
+        int(params["seed"]),
     )
+    with publishing(out_dir, params, inputs) as pub:
+        if method == "pi_irl":
+            # its likelihood sums over every ΔΦ at each evaluation: they wait memory-mapped in the staging area,
+            # which a killed run's next one removes
+            with pub.scratch() as scratch:
+                weights, curve, metrics = _pi_irl(heldout_differences(features_path, held, scratch), params)
+        else:
+            moments = training_moments(features_path, held)
+            tables = {
+                name: read_table(segment_dir / f"{name}.parquet", contract=name).to_pandas()
+                for name in ("demos", "contexts", "reaches")
+            }
+            segment = [segment_dir / "demos.parquet", segment_dir / "contexts.parquet"]
+            check_made_from(features_path, segment, made="sampled", role="SAMPLE_DIR")
+            weights, curve, metrics = _matching(moments, held, tables, segment_dir, params, progress)
+        metrics |= {
+            "method": method,
+            "heldout_reaches": [int(r) for r in held],
+            "identifiable": [n for n, ok in zip(weights["feature"], weights["identifiable"]) if ok],
+            "not_identifiable": [n for n, ok in zip(weights["feature"], weights["identifiable"]) if not ok],
+        }
+        pub.table("weights", weights)
+        pub.table("learn_curve", curve)
+        pub.file("learn_curve.csv", curve)  # for `dvc plots`, which reads CSV
+        pub.file("learn_metrics.json", metrics)
     return metrics
 
 
-def training_moments(features_path: Path, held: np.ndarray) -> DifferenceMoments:
-    """The :class:`~pipeline.ioc.DifferenceMoments` of the features table's training demonstrations (those of
-    the reaches not ``held``), read one take at a time: in demo id order, the whole table's, the sums are its
-    bits. A table whose takes' demo ids interleave, or that has no take, is read whole."""
+class _Blocks(Protocol):
+    def add(self, reach: np.ndarray, phi: np.ndarray) -> None: ...
+
+
+_B = TypeVar("_B", bound=_Blocks)
+
+
+def demos_in_order(features_path: Path, start: Callable[[], _B]) -> _B:
+    """Give the features table's demonstrations, in its demo id order, to ``add(reach, phi)`` of ``start()``, one
+    take at a time (reach ids (D,), Φ (D, K+1, F)), and return that ``start()``. A table whose takes' demo ids
+    interleave, or that has no take, is read whole, and given to a fresh ``start()`` in one block."""
     from pipeline.io.store import column_values, read_table, read_take, record_table
-    from pipeline.ioc import difference_moments
     from pipeline.ioc.sampling import features_array
 
     record_table(features_path)
-    moments, first, last, in_order = None, None, None, True
+    blocks, first, last = start(), None, None
     for take in column_values(features_path, "take"):
         table = read_take(features_path, take, contract="features").to_pandas()
         ids, reach, phi = features_array(table, f"{features_path} (take {take})")
         if last is not None and ids[0] <= last:
-            in_order = False
             break
         if first is not None and phi.shape[1] != first[1]:
             raise InputError(f"{features_path}: demo {ids[0]} has {phi.shape[1]} samples, demo {first[0]} {first[1]}")
         first, last = first or (ids[0], phi.shape[1]), ids[-1]
-        train = ~np.isin(reach, held)
+        blocks.add(reach, phi)
+    else:
+        if last is not None:
+            return blocks
+    _, reach, phi = features_array(read_table(features_path, contract="features").to_pandas(), str(features_path))
+    blocks = start()
+    blocks.add(reach, phi)
+    return blocks
+
+
+class _TrainingMoments:
+    def __init__(self, held: np.ndarray) -> None:
+        self.held, self.moments = held, None
+
+    def add(self, reach: np.ndarray, phi: np.ndarray) -> None:
+        from pipeline.ioc import difference_moments
+
+        train = ~np.isin(reach, self.held)
         if train.any():
-            moments = difference_moments(phi[train], moments)
-    if last is None or not in_order:
-        _, reach, phi = features_array(read_table(features_path, contract="features").to_pandas(), str(features_path))
-        train = ~np.isin(reach, held)
-        moments = difference_moments(phi[train]) if train.any() else None
+            self.moments = difference_moments(phi[train], self.moments)
+
+
+def training_moments(features_path: Path, held: np.ndarray) -> DifferenceMoments:
+    """The :class:`~pipeline.ioc.DifferenceMoments` of the features table's training demonstrations (those of
+    the reaches not ``held``), read one take at a time (:func:`demos_in_order`): in demo id order, the whole
+    table's, the sums are its bits."""
+    moments = demos_in_order(features_path, lambda: _TrainingMoments(held)).moments
     if moments is None:
         raise InputError(f"{features_path}: no demonstration left to learn from")
     return moments
 
 
-def _pi_irl(phi: np.ndarray, test: np.ndarray, params: dict) -> tuple:
+class _SplitDifferences:
+    """ΔΦ of the training and of the held-out demonstrations, each in its own file: the split then copies no
+    more than a take (``phi[train]`` of the whole table would be a copy of it)."""
+
+    def __init__(self, held: np.ndarray, folder: Path) -> None:
+        from pipeline.ioc.difference_file import DifferenceFile
+
+        self.held = held
+        self.train, self.heldout = DifferenceFile(folder), DifferenceFile(folder)
+
+    def add(self, reach: np.ndarray, phi: np.ndarray) -> None:
+        out = np.isin(reach, self.held)
+        self.train.add(phi[~out])
+        self.heldout.add(phi[out])
+
+
+def heldout_differences(features_path: Path, held: np.ndarray, folder: Path) -> _SplitDifferences:
+    """The features table's ΔΦ, split into the training demonstrations and those of the ``held`` reaches, read
+    one take at a time (:func:`demos_in_order`) into files in ``folder``: in demo id order, the bytes of the
+    whole table's."""
+    split = demos_in_order(features_path, lambda: _SplitDifferences(held, folder))
+    if not split.train.demos:
+        raise InputError(f"{features_path}: no demonstration left to learn from")
+    return split
+
+
+def _pi_irl(split: _SplitDifferences, params: dict) -> tuple:
     import pandas as pd
 
     from pipeline.features import FEATURE_NAMES
-    from pipeline.ioc import feature_differences, negative_log_likelihood, pi_irl
+    from pipeline.ioc import negative_log_likelihood, pi_irl_from_differences
 
-    result = pi_irl(phi[~test], lam=float(params["lam"]), max_iter=int(params["max_iter"]))
+    train, heldout = split.train.array(), split.heldout.array()
+    assert train is not None  # heldout_differences refuses a split without training demonstrations
+    result = pi_irl_from_differences(
+        train, lam=float(params["lam"]), max_iter=int(params["max_iter"]), magnitude=split.train.magnitude()
+    )
     w_fit = result.temperature * result.weights_original  # the fitted w in the features' own units
-    heldout_nll = float(negative_log_likelihood(w_fit, feature_differences(phi[test]))) if test.any() else None
-    k = phi.shape[1] - 1
+    heldout_nll = None if heldout is None else float(negative_log_likelihood(w_fit, heldout))
+    k = train.shape[1]
     weights = pd.DataFrame(
         {
             "feature": list(FEATURE_NAMES),
@@ -171,10 +223,10 @@ def _pi_irl(phi: np.ndarray, test: np.ndarray, params: dict) -> tuple:
         "message": result.message,
         "temperature": result.temperature,
         "lam": result.lam,
-        "demos_train": int((~test).sum()),
-        "demos_heldout": int(test.sum()),
+        "demos_train": len(train),
+        "demos_heldout": 0 if heldout is None else len(heldout),
         "samples_per_demo": k,
-        "train_nll": float(negative_log_likelihood(w_fit, feature_differences(phi[~test]))),
+        "train_nll": float(negative_log_likelihood(w_fit, train)),
         "heldout_nll": heldout_nll,
         # the reference: w = 0 gives every sample, the demonstration included, the same probability
         "uniform_nll": float(np.log(k + 1)),

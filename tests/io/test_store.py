@@ -375,3 +375,17 @@ def test_a_file_that_is_not_parquet_is_an_input_error(tmp_path):
     bad.write_text("nope")
     with pytest.raises(pipeline.errors.InputError, match="x.parquet"):
         read_table(bad)
+
+
+def test_a_scratch_folder_is_in_the_staging_area_and_never_published(tmp_path):
+    out = tmp_path / "out"
+    with publishing(out, {}, []) as pub:
+        with pub.scratch() as scratch:
+            (scratch / "big.f8").write_bytes(b"x" * 64)
+            assert scratch.parent == pub.staging
+        assert not scratch.exists()
+        pub.table("bodies", _bodies(2))
+    assert os.listdir(out) == ["bodies.parquet"]
+    with pytest.raises(RuntimeError), publishing(out, {}, []) as pub, pub.scratch() as scratch:
+        raise RuntimeError("stage failed mid-fit")
+    assert not scratch.exists() and os.listdir(out) == ["bodies.parquet"]

@@ -225,6 +225,10 @@ def test_bad_input_names_the_field():
     phi[1, 2, 0] = np.nan
     with pytest.raises(InputError, match="demonstration 1, sample 2, feature 0"):
         pi_irl(phi)
+    delta_phi = np.ones((30, 300, 34))  # the check runs by blocks of 24 such demonstrations
+    delta_phi[27, 5, 33] = np.inf
+    with pytest.raises(InputError, match="delta_phi: non-finite value at demonstration 27, sample 5, feature 33"):
+        pi_irl_from_differences(delta_phi)
     with pytest.raises(InputError, match="lam"):
         pi_irl(np.ones((2, 4, 3)), lam=-1.0)
     with pytest.raises(InputError, match="scale"):

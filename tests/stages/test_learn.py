@@ -142,3 +142,64 @@ def test_training_moments_refuse_takes_of_unequal_samples_and_no_training_demo(t
     (b / "take=b" / "part.parquet").write_bytes((short / "take=b" / "part.parquet").read_bytes())
     with pytest.raises(InputError, match="demo 1 has 3 samples, demo 0 4"):
         training_moments(b, np.array([], dtype=np.int64))
+
+
+@pytest.mark.parametrize("partitioned", [False, True])
+@pytest.mark.parametrize("ids", [None, [9, 10, 11, 0, 1, 2, 3, 4, 5, 6, 7, 8]])
+@pytest.mark.parametrize("holdout", [0.0, 0.4])
+def test_pi_irl_on_differences_read_take_by_take_learns_what_the_whole_table_in_memory_does(
+    tmp_path, partitioned, ids, holdout
+):
+    """Today's ΔΦ on disk, memory-mapped, against the stage's former path: Φ of the whole table, split in memory."""
+    from pipeline.features import FEATURE_NAMES
+    from pipeline.io.store import read_table
+    from pipeline.ioc import negative_log_likelihood, pi_irl
+    from pipeline.ioc.sampling import features_array
+    from pipeline.stages.learn import split_reaches
+
+    rng = np.random.default_rng(5)
+    scale = rng.uniform(1e-3, 1e3, len(FEATURE_NAMES))
+    phi = rng.standard_normal((12, 21, len(FEATURE_NAMES))) * scale
+    phi[:, 1:] += np.abs(rng.standard_normal((12, 20, len(FEATURE_NAMES)))) * scale  # samples cost more
+    reach = np.repeat(np.arange(6), 2)
+    takes = ["a"] * 4 + ["b"] * 6 + ["c"] * 2
+    path = _features(tmp_path / "features.parquet", phi, reach, takes, ids, partitioned)
+    params = {**DEFAULTS, "method": "pi_irl", "holdout": holdout, "seed": 2}
+    metrics = learn(path, tmp_path / "out", params)
+
+    _, reach_w, phi_w = features_array(read_table(path, contract="features").to_pandas(), str(path))
+    test = np.isin(reach_w, split_reaches(reach_w, holdout, 2))
+    want = pi_irl(phi_w[~test], lam=float(params["lam"]), max_iter=int(params["max_iter"]))
+    w_fit = want.temperature * want.weights_original
+    got = read_table(tmp_path / "out" / "weights.parquet").to_pandas()
+    np.testing.assert_array_equal(got["weight"], want.weights)
+    np.testing.assert_array_equal(got["normaliser"], want.normaliser)
+    np.testing.assert_array_equal(got["identifiable"], want.identifiable)
+    np.testing.assert_array_equal(read_table(tmp_path / "out" / "learn_curve.parquet")["loss"], want.loss_history)
+    assert (metrics["loss"], metrics["iterations"], metrics["temperature"]) == (
+        want.loss,
+        want.n_iterations,
+        want.temperature,
+    )
+    assert (metrics["demos_train"], metrics["demos_heldout"]) == ((~test).sum(), test.sum())
+    assert metrics["train_nll"] == negative_log_likelihood(w_fit, phi_w[~test, 1:] - phi_w[~test, :1])
+    if holdout:
+        assert metrics["heldout_nll"] == negative_log_likelihood(w_fit, phi_w[test, 1:] - phi_w[test, :1])
+    else:
+        assert metrics["heldout_nll"] is None
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
+        "learn_curve.csv",
+        "learn_curve.parquet",
+        "learn_metrics.json",
+        "weights.parquet",
+    ]  # the scratch files of ΔΦ are gone
+
+
+def test_pi_irl_refuses_a_split_with_no_training_demonstration_and_leaves_no_output(tmp_path):
+    from pipeline.features import FEATURE_NAMES
+
+    # one reach: a held-out fraction that rounds to one reach holds out every demonstration
+    path = _features(tmp_path / "features.parquet", np.ones((2, 4, len(FEATURE_NAMES))), np.array([0, 0]), ["a", "a"])
+    with pytest.raises(InputError, match="features.parquet: no demonstration left to learn from"):
+        learn(path, tmp_path / "out", {**DEFAULTS, "method": "pi_irl", "holdout": 0.6}, None)
+    assert not (tmp_path / "out").exists()
