@@ -4,19 +4,20 @@ Synthetic tables with the fixtures' contracts, of ``--takes`` takes (default 20)
 per take: ``markers`` (``--marker-rows`` per take, default 250,000: ~35 s of two people's 40 markers at
 100 Hz) and ``features`` (``--demos`` per take × K + 1 = 301 samples, default 50), each as one file sorted by
 take (the features in sample's row groups of 32 demos, the markers in pyarrow's default of 2^20 rows) and
-as a dataset by take. Each read runs in a fresh process, whose peak resident set (VmHWM) is printed
-over that of a process that only imports the store and pandas:
+as a dataset by take; the joints also as one file of a row group per take, as retarget writes them. Each read
+runs in a fresh process, whose peak resident set (VmHWM) is printed over that of a process that only imports
+the store and pandas, with the process's time at ``--takes`` takes:
 
 * retarget's parent, before: the whole markers table read, and each take's rows cut from it for its task (what
   ``retarget_takes`` did); now: the table hashed and its takes listed (``record_table``, ``column_values``);
   and one task now, which reads its own take (``read_take``);
 * segment's process, before: the whole joints table (``--frames`` per take and person, default 30,000: 5 min at
   100 Hz, two people); now: one take's joints after another (what ``segment`` reads; its outputs, a few rows a
-  demo, are not counted);
+  demo, are not counted); and one take's joints alone (``read_take``);
 * retarget's parent publishing its joints (the joints table's takes standing for the tasks' results, read one
   after another), before: every take's joints collected, sorted and published as one table (``write_outputs``);
-  now: each take's joints written as it arrives (``publish_takes``, ``Publication.parts``: the same bytes, so
-  up to a row group of 2^20 rows held); and, for reference, a row group per take (other bytes than today's);
+  by take, in row groups of 2^20 rows across takes (``publish_by_take``, session 21: up to a row group held);
+  now, a row group per take (``publish_group_per_take``, ``Publication.parts`` with ``group_by``: a take held);
   the same with the takes read by a local pool of 2 processes (``parallel_map``), the parent's peak only;
 * ingest, on ``--takes`` copies of one MCAP log of ``--marker-rows`` rows (two people's 40 markers at 100 Hz),
   before: every log's tables held, then published (``ingest``, ``write_outputs``); now: the stage, each log's
@@ -71,13 +72,21 @@ elif case == "segment_by_take":  # segment now: one take's joints after another 
     for take in store.column_values(path):
         joints = store.read_take(path, take).to_pandas()
         del joints
+elif case == "segment_one_take":  # a reader of one take (the middle one) of the joints
+    takes = store.column_values(path)
+    joints = store.read_take(path, takes[len(takes) // 2], contract="joints").to_pandas()
 elif case == "publish_whole":  # retarget's parent before: every take's joints collected, sorted, then published
     joints = [store.read_take(path, take).to_pandas() for take in store.column_values(path)]
     joints = pd.concat(joints, ignore_index=True).sort_values(["take", "subject", "frame"], ignore_index=True)
     store.publish(sys.argv[3], {"joints": joints}, params={}, inputs=[])
-elif case == "publish_by_take":  # retarget's parent now: each take's joints written as it arrives
+elif case == "publish_by_take":  # retarget's parent, session 21: each take's joints written as it arrives
     with store.publishing(sys.argv[3], {}, []) as pub:
         with pub.parts("joints", store.table_schema(path).empty_table()) as add:
+            for take in store.column_values(path):
+                add(store.read_take(path, take).to_pandas())
+elif case == "publish_group_per_take":  # retarget's parent now: the same, a row group per take
+    with store.publishing(sys.argv[3], {}, []) as pub:
+        with pub.parts("joints", store.table_schema(path).empty_table(), group_by="take") as add:
             for take in store.column_values(path):
                 add(store.read_take(path, take).to_pandas())
 elif case in ("publish_pool_whole", "publish_pool_by_take"):  # the same, the takes from a pool of 2 processes
@@ -89,16 +98,9 @@ elif case in ("publish_pool_whole", "publish_pool_by_take"):  # the same, the ta
         store.publish(sys.argv[3], {"joints": joints}, params={}, inputs=[])
     else:
         with store.publishing(sys.argv[3], {}, []) as pub:
-            with pub.parts("joints", store.table_schema(path).empty_table()) as add:
+            with pub.parts("joints", store.table_schema(path).empty_table(), group_by="take") as add:
                 for rows in results:
                     add(rows)
-elif case == "publish_group_per_take":  # for reference, other bytes: a row group per take, none held
-    import pyarrow.parquet as pq
-    from pathlib import Path
-    Path(sys.argv[3]).mkdir(exist_ok=True)
-    with pq.ParquetWriter(Path(sys.argv[3]) / "joints.parquet", store.table_schema(path)) as writer:
-        for take in store.column_values(path):
-            writer.write_table(store.read_take(path, take))
 elif case in ("ingest_whole", "ingest_by_log"):  # ingest, before: every log's rows held; now: each on disk
     from pathlib import Path
     from pipeline.cli import main
@@ -139,10 +141,16 @@ print(int(re.search(r"VmHWM:\\s+(\\d+) kB", open("/proc/self/status").read()).gr
 
 
 def _peak(case: str, path: Path | str) -> float:
+    return _timed_peak(case, path)[0]
+
+
+def _timed_peak(case: str, path: Path | str) -> tuple[float, float]:
+    """VmHWM of the case's process, and its time."""
     out_dir = Path(path).parent / f"out_{case}"  # where a publishing case writes
     run = [sys.executable, "-c", _CASE, case, str(path), str(out_dir)]
+    t0 = time.perf_counter()
     out = subprocess.run(run, capture_output=True, text=True, check=True)
-    return float(out.stdout.split()[-1])
+    return float(out.stdout.split()[-1]), time.perf_counter() - t0
 
 
 def _peaks(case: str, path: Path | str) -> tuple[float, float, float]:
@@ -266,6 +274,10 @@ def main(argv: list[str] | None = None) -> None:
                 dataset = tmp / f"{n}" / "by_take" / f"{name}.parquet"
                 store.write_dataset(table, dataset, contract=name, params={}, inputs=[])
                 paths[name, n, "file"], paths[name, n, "dataset"] = file, dataset
+                if name == "joints":  # as retarget writes them now: a row group per take
+                    grouped = tmp / f"{n}" / "grouped" / f"{name}.parquet"
+                    store.write_table(table, grouped, contract=name, params={}, inputs=[], group_by="take")
+                    paths[name, n, "grouped"] = grouped
                 del table
             if not args.only or "ingest".startswith(args.only):  # the same log as each take
                 logs = tmp / f"{n}" / "logs"
@@ -294,7 +306,7 @@ def main(argv: list[str] | None = None) -> None:
             _print_pi_irl(paths, size, args.takes)
         for name, cases in (
             ("markers", ("retarget_whole", "retarget_parent", "retarget_task")),
-            ("joints", ("segment_whole", "segment_by_take")),
+            ("joints", ("segment_whole", "segment_by_take", "segment_one_take")),
             ("joints", ("publish_whole", "publish_by_take", "publish_group_per_take")),
             ("joints", ("publish_pool_whole", "publish_pool_by_take")),
             ("features", ("learn_whole", "learn_by_take")),
@@ -302,19 +314,23 @@ def main(argv: list[str] | None = None) -> None:
         ):
             if args.only and not any(c.startswith(args.only) for c in cases):
                 continue
-            for layout in ("file", "dataset"):
-                if (name, args.takes, layout) not in paths:
+            for layout in ("file", "grouped", "dataset"):
+                if (name, args.takes, layout) not in paths or (layout == "grouped" and cases[0] != "segment_whole"):
                     continue
                 big = size[name, args.takes, layout] / 2**20
                 what = f"{name}, an MCAP log a take" if name == "logs" else f"{name} as one {layout}"
+                if layout == "grouped":
+                    what = f"{name} as one file, a row group per take"
                 print(f"\n{what} ({big:.0f} MB on disk for {args.takes} takes)")
-                peaks = {(c, n): _peak(c, paths[name, n, layout]) - base for c in cases for n in (1, args.takes)}
-                whole = peaks[cases[0], args.takes]
+                peaks = {(c, n): _timed_peak(c, paths[name, n, layout]) for c in cases for n in (1, args.takes)}
+                whole = peaks[cases[0], args.takes][0] - base
                 for case in cases:
-                    one, many = peaks[case, 1], peaks[case, args.takes]
+                    one, (many, seconds) = peaks[case, 1][0] - base, peaks[case, args.takes]
+                    many -= base
                     print(
                         f"  {case:22s} 1 take {one:7.0f} MB   {args.takes} takes {many:7.0f} MB"
                         f"   -> {args.takes} / 1: {many / max(one, 1):5.2f}×   vs whole read: {many / whole:5.3f}×"
+                        f"   ({args.takes} takes: {seconds:.1f} s)"
                     )
 
 

@@ -386,10 +386,12 @@ def write_table(
     params: dict,
     inputs: Iterable[str | os.PathLike],
     version: str | None = None,
+    group_by: str | None = None,
 ) -> Path:
     """Write ``table`` to ``path`` atomically with its provenance in the schema metadata; return the path.
 
-    ``version`` defaults to the contract's; a table without a contract file needs one."""
+    ``version`` defaults to the contract's; a table without a contract file needs one. ``group_by``: a column
+    (a take) whose every run of equal values starts a row group (see :class:`_RowGroups`)."""
     path = Path(path)
     table = _arrow(table)
     contract_check(table, contract, str(path))
@@ -397,8 +399,58 @@ def write_table(
         _with_provenance(table.schema, _provenance(contract, version, params, inputs)).metadata
     )
     with _atomic(path) as tmp:
-        pq.write_table(table, tmp)
+        if group_by is None or not table.num_rows:  # no rows: pq.write_table's empty row group either way
+            pq.write_table(table, tmp)
+        else:
+            with pq.ParquetWriter(tmp, table.schema) as writer:
+                groups = _RowGroups(writer, group_by)
+                groups.add(table)
+                groups.close()
     return path
+
+
+class _RowGroups:
+    """Rows given in order, written in row groups of at most 2^20 rows (pq.write_table's): cut across the rows
+    as pq.write_table cuts them; or, with ``group_by`` (a take), also where its value changes, so a reader of
+    one take (:func:`read_take`) decodes its own rows only, and a writer holds no more than a take's."""
+
+    def __init__(self, writer: pq.ParquetWriter, group_by: str | None = None) -> None:
+        self.writer, self.group_by = writer, group_by
+        self.pending: list[pa.Table] = []
+        self.rows, self.value = 0, None
+
+    def add(self, part: pa.Table) -> None:
+        if self.group_by is None:
+            self._append(part)
+            return
+        column = part.column(self.group_by).to_numpy(zero_copy_only=False)
+        starts = [0, *(np.flatnonzero(column[1:] != column[:-1]) + 1)] if len(column) else []
+        for start, stop in zip(starts, [*starts[1:], len(column)]):
+            if self.pending and column[start] != self.value:
+                self._write(final=True)
+            self.value = column[start]
+            self._append(part.slice(start, stop - start))
+
+    def close(self) -> None:
+        self._write(final=True)
+
+    def _append(self, part: pa.Table) -> None:
+        self.pending.append(part)
+        self.rows += part.num_rows
+        if self.rows >= _ROW_GROUP:
+            self._write(final=False)
+
+    def _write(self, final: bool) -> None:  # whole row groups, as pq.write_table cuts them
+        if not self.pending:  # the rows so far filled their row groups exactly
+            return
+        held = pa.concat_tables(self.pending)
+        self.pending.clear()
+        while held.num_rows >= _ROW_GROUP or (final and held.num_rows):
+            self.writer.write_table(held.slice(0, _ROW_GROUP))
+            held = held.slice(_ROW_GROUP)
+        if held.num_rows:
+            self.pending.append(held)
+        self.rows = held.num_rows
 
 
 def _write_file(obj: object, path: Path) -> None:
@@ -441,9 +493,11 @@ class Publication:
         *,
         version: str | None = None,
         by: PartitionBy | None = None,
+        group_by: str | None = None,
     ) -> Path:
-        """Stage ``table`` as ``<contract>.parquet``: one file; or, publishing ``partitioned`` with ``by`` given
-        (a column, or each row's take), the dataset :meth:`dataset`. An empty table has no partition: one file."""
+        """Stage ``table`` as ``<contract>.parquet``: one file (``group_by``: a row group per take, see
+        :func:`write_table`); or, publishing ``partitioned`` with ``by`` given (a column, or each row's take), the
+        dataset :meth:`dataset`. An empty table has no partition: one file."""
         if self.partitioned and by is not None and len(table):
             return self.dataset(contract, table, by=by, version=version)
         return write_table(
@@ -453,6 +507,7 @@ class Publication:
             version=version,
             params=self.params,
             inputs=self.inputs,
+            group_by=group_by,
         )
 
     def dataset(
@@ -528,30 +583,20 @@ class Publication:
         by: str | None = None,
         digests: Mapping[str, str] | None = None,
         keep: Iterable[str] | None = None,
+        group_by: str | None = None,
     ) -> Iterator[Callable[[pa.Table | pd.DataFrame], None]]:
         """Stage ``<contract>.parquet`` from its rows in parts, given in the table's order (a take's rows after
         another's): yields ``add(part)``, each part checked against the contract as it comes. One file: the
-        bytes :meth:`table` writes of the parts' concatenation (pyarrow's row groups of 2^20 rows, each written
-        whole once its rows are in), so no more than a row group's rows are held here. Partitioned (publishing
-        ``partitioned`` with ``by``, or ``digests`` or ``keep`` given: :meth:`dataset`): each part's takes are
-        written as it comes, the files :meth:`dataset` writes. ``empty``: the table staged if no part has rows."""
+        bytes :meth:`table` writes of the parts' concatenation (with the same ``group_by``), each row group
+        written whole once its rows are in, so no more than a row group's rows are held here: up to 2^20 rows
+        across takes, or with ``group_by`` a take's (at most 2^20). Partitioned (publishing ``partitioned`` with
+        ``by``, or ``digests`` or ``keep`` given: :meth:`dataset`): each part's takes are written as it comes,
+        the files :meth:`dataset` writes. ``empty``: the table staged if no part has rows."""
         path = self.staging / f"{contract}.parquet"
         where = str(self.out_dir / path.name)
         as_dataset = (self.partitioned and by is not None) or digests is not None or keep is not None
         provenance = _provenance(contract, None, self.params, self.inputs)
-        pending: list[pa.Table] = []
-        state: dict = {"writer": None, "rows": 0}
-
-        def write_groups(final: bool) -> None:  # whole row groups, as pq.write_table cuts them
-            if not pending:  # the rows so far filled their row groups exactly
-                return
-            held = pa.concat_tables(pending)
-            pending.clear()
-            while held.num_rows >= _ROW_GROUP or (final and held.num_rows):
-                state["writer"].write_table(held.slice(0, _ROW_GROUP))
-                held = held.slice(_ROW_GROUP)
-            if held.num_rows:
-                pending.append(held)
+        state: dict = {"writer": None, "groups": None, "rows": 0}
 
         def add(part: pa.Table | pd.DataFrame) -> None:
             if not len(part):
@@ -568,6 +613,7 @@ class Publication:
             if state["writer"] is None:  # the first part's columns and types are the file's
                 schema = _with_provenance(part.schema, provenance)
                 state["schema"], state["writer"] = schema, pq.ParquetWriter(path, schema)
+                state["groups"] = _RowGroups(state["writer"], group_by)
             try:
                 part = part.cast(state["schema"])
             except (pa.ArrowException, ValueError) as exc:
@@ -575,19 +621,17 @@ class Publication:
                     f"{where}: table {contract!r}: a part's columns {part.schema.names} or their types are not the "
                     f"first part's ({exc})"
                 ) from exc
-            pending.append(part)
-            if sum(t.num_rows for t in pending) >= _ROW_GROUP:
-                write_groups(final=False)
+            state["groups"].add(part)
 
         try:
             yield add
             if state["writer"] is not None:
-                write_groups(final=True)
+                state["groups"].close()
         finally:
             if state["writer"] is not None:
                 state["writer"].close()
         if not state["rows"] and not keep:  # no take to partition by, none kept: one file
-            self.table(contract, empty)
+            self.table(contract, empty, group_by=group_by)
         elif as_dataset:
             path.mkdir(exist_ok=True)
             if keep is not None:
@@ -696,12 +740,17 @@ def publish(
     inputs: Iterable[str | os.PathLike],
     partitioned: bool = False,
     by: Mapping[str, PartitionBy] | None = None,
+    group_by: Mapping[str, str] | None = None,
 ) -> list[Path]:
     """Write ``tables`` (contract → table, as ``<contract>.parquet``) and ``files`` (name → content, see
     :meth:`Publication.file`) into ``out_dir``, all or nothing; return the published paths. ``partitioned``:
-    the tables named in ``by`` (contract → its take column, or each row's take) as datasets partitioned by take."""
+    the tables named in ``by`` (contract → its take column, or each row's take) as datasets partitioned by take.
+    ``group_by``: the one-file tables (contract → a take column) written a row group per take."""
     with publishing(out_dir, params, inputs, partitioned=partitioned) as pub:
-        names = [pub.table(contract, table, by=(by or {}).get(contract)).name for contract, table in tables.items()]
+        names = [
+            pub.table(contract, table, by=(by or {}).get(contract), group_by=(group_by or {}).get(contract)).name
+            for contract, table in tables.items()
+        ]
         names += [pub.file(name, obj).name for name, obj in (files or {}).items()]
     return [Path(out_dir) / name for name in names]
 

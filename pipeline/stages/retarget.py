@@ -342,13 +342,17 @@ def write_outputs(
     kept: set[str] | None = None,
 ) -> list[Path]:
     """Write subjects.parquet and joints.parquet into ``out_dir``, both or neither (``partitioned``: each a
-    dataset by take, recording each take's input ``digests``, the published takes ``kept`` left as they are)."""
+    dataset by take, recording each take's input ``digests``, the published takes ``kept`` left as they are).
+    As one file, the joints are a row group per take (of at most 2^20 rows): a reader of one take decodes its
+    rows only, and :func:`publish_takes` holds no more than a take's."""
     from pipeline.io.store import publish, publishing
 
     tables = {"subjects": subjects, "joints": joints}
     if not partitioned or digests is None:
         by = {"subjects": "take", "joints": "take"}
-        return publish(out_dir, tables, params=params, inputs=inputs, partitioned=partitioned, by=by)
+        return publish(
+            out_dir, tables, params=params, inputs=inputs, partitioned=partitioned, by=by, group_by={"joints": "take"}
+        )
     with publishing(out_dir, params, inputs, partitioned=True) as pub:
         return [out_dir / pub.dataset(n, t, digests=digests, keep=kept or set()).name for n, t in tables.items()]
 
@@ -373,8 +377,8 @@ def publish_takes(
     kept: set[str] | None = None,
 ) -> Published:
     """As :func:`write_outputs`, from each take's subjects and joints in take order (:func:`retarget_each`),
-    each take's rows written as they arrive (the same bytes): the parent holds no more than a row group of the
-    joints. A take that fails leaves the published tables as they were."""
+    each take's rows written as they arrive (the same bytes): the parent holds no more of the joints than the last
+    take's, until the next take's arrive. A take that fails leaves the published tables as they were."""
     import pandas as pd
 
     from pipeline.io.store import publishing
@@ -386,7 +390,9 @@ def publish_takes(
     with (
         publishing(out_dir, params, inputs, partitioned=partitioned) as pub,
         pub.parts("subjects", pd.DataFrame(columns=SUBJECT_COLUMNS), by=by, digests=digests, keep=keep) as add_s,
-        pub.parts("joints", pd.DataFrame(columns=JOINTS_TABLE_COLUMNS), by=by, digests=digests, keep=keep) as add_j,
+        pub.parts(
+            "joints", pd.DataFrame(columns=JOINTS_TABLE_COLUMNS), by=by, digests=digests, keep=keep, group_by="take"
+        ) as add_j,
     ):
         for s, j in results:
             add_s(s)

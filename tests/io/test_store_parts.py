@@ -1,5 +1,6 @@
 """A table published in parts, a take's rows after another's (``Publication.parts``): the very bytes of the
-whole table published at once, one file (cut into pyarrow's row groups across the parts) or a dataset by take;
+whole table published at once, one file (cut into pyarrow's row groups across the parts, or a row group per
+take) or a dataset by take;
 each part checked against its contract; a failure mid-stream leaves the published table as it was."""
 
 from __future__ import annotations
@@ -49,9 +50,10 @@ def _digest(path) -> str:
     return hashlib.sha256(b"".join(f.name.encode() + f.read_bytes() for f in files)).hexdigest()
 
 
-def _in_parts(out, parts, *, partitioned=False, by=None, digests=None, keep=None, empty=None):
+def _in_parts(out, parts, *, partitioned=False, by=None, digests=None, keep=None, empty=None, group_by=None):
     with store.publishing(out, {"k": 1}, [], partitioned=partitioned) as pub:
-        with pub.parts("markers", parts[0][:0] if empty is None else empty, by=by, digests=digests, keep=keep) as add:
+        empty = parts[0][:0] if empty is None else empty
+        with pub.parts("markers", empty, by=by, digests=digests, keep=keep, group_by=group_by) as add:
             for part in parts:
                 add(part)
 
@@ -82,6 +84,41 @@ def test_parts_of_any_sizes_are_cut_into_the_row_groups_of_the_whole_table(tmp_p
     pq.write_table(whole, tmp / "whole.parquet", row_group_size=group)
     assert written.read_bytes() == (tmp / "whole.parquet").read_bytes()
     assert pq.ParquetFile(written).num_row_groups == max(1, -(-sum(rows) // group))
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(
+    rows=st.lists(st.integers(0, 12), min_size=1, max_size=6),
+    group=st.integers(1, 9),
+    cuts=st.lists(st.integers(0, 60), max_size=4),
+)
+@example(rows=[5, 3, 8], group=100, cuts=[])  # every take fits: one row group each
+def test_a_row_group_per_take_is_the_same_file_in_parts_of_any_sizes(tmp_path_factory, rows, group, cuts):
+    """Parts cut anywhere (within and across takes) give the bytes of the whole table written with group_by:
+    a row group per take, and a take longer than a row group cut into as many as pq.write_table would."""
+    tmp = tmp_path_factory.mktemp("per_take")
+    table = _markers(rows)
+    bounds = [0, *sorted(c for c in cuts if c < len(table)), len(table)]
+    parts = [table[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(store, "_ROW_GROUP", group)
+        store.publish(tmp / "whole", {"markers": table}, params={"k": 1}, inputs=[], group_by={"markers": "take"})
+        _in_parts(tmp / "parts", parts, empty=table[:0], group_by="take")
+    written, whole = tmp / "parts" / "markers.parquet", tmp / "whole" / "markers.parquet"
+    assert written.read_bytes() == whole.read_bytes()
+    file = pq.ParquetFile(written)
+    groups = [file.read_row_group(g).column("take").unique().to_pylist() for g in range(file.num_row_groups)]
+    assert all(len(takes) == 1 for takes in groups if takes)  # no row group holds two takes
+    assert file.num_row_groups == max(1, sum(-(-n // group) for n in rows))
+    pd.testing.assert_frame_equal(pq.read_table(written).to_pandas(), table.reset_index(drop=True))
+
+
+def test_a_take_is_read_from_its_own_row_group(tmp_path):
+    table = _markers([5, 3, 8])
+    path = store.write_table(table, tmp_path / "m.parquet", contract="markers", params={}, inputs=[], group_by="take")
+    assert pq.ParquetFile(path).num_row_groups == 3
+    for take, rows in zip(["take00", "take01", "take02"], _takes(table)):
+        pd.testing.assert_frame_equal(store.read_take(path, take, contract="markers").to_pandas(), rows)
 
 
 def test_a_dataset_in_parts_is_the_whole_dataset_s_files(tmp_path):
