@@ -175,6 +175,11 @@ def pi_irl_from_differences(
         raise InputError(f"scale: expected 'simplex' or 'l1', got {scale!r}")
     lams = _check_lams(lam)
     normaliser, identifiable = _normaliser(delta_phi, normalise, magnitude)
+    if not identifiable.any():  # every weight pinned to 0: nothing to fit (and L-BFGS-B would not run)
+        raise InputError(
+            "delta_phi: no feature changes across the samples (every difference is 0 or within round-off of the "
+            "feature's size): nothing to learn from"
+        )
 
     heldout_nll = None
     if holdout is not None or len(lams) > 1:

@@ -83,7 +83,11 @@ def learn(
             # its likelihood sums over every ΔΦ at each evaluation: they wait memory-mapped in the staging area,
             # which a killed run's next one removes
             with pub.scratch() as scratch:
-                weights, curve, metrics = _pi_irl(heldout_differences(features_path, held, scratch), params)
+                split = heldout_differences(features_path, held, scratch)
+                try:
+                    weights, curve, metrics = _pi_irl(split, params)
+                except InputError as exc:  # what in the differences is wrong: name the table they came from
+                    raise InputError(f"{features_path}: {exc}") from exc
         else:
             moments = training_moments(features_path, held)
             tables = {

@@ -229,12 +229,14 @@ def test_bad_input_names_the_field():
     delta_phi[27, 5, 33] = np.inf
     with pytest.raises(InputError, match="delta_phi: non-finite value at demonstration 27, sample 5, feature 33"):
         pi_irl_from_differences(delta_phi)
+    with pytest.raises(InputError, match="delta_phi: no feature changes across the samples"):
+        pi_irl(np.ones((2, 4, 3)))  # every sample is its demonstration
     with pytest.raises(InputError, match="lam"):
         pi_irl(np.ones((2, 4, 3)), lam=-1.0)
     with pytest.raises(InputError, match="scale"):
         pi_irl(np.ones((2, 4, 3)), scale="sphere")
     with pytest.raises(InputError, match="holdout"):
-        pi_irl(np.ones((2, 4, 3)), holdout=0.1)
+        pi_irl(np.arange(24.0).reshape(2, 4, 3), holdout=0.1)  # features that change: the split is what is refused
 
 
 def test_identifiability_is_judged_per_feature_not_against_other_units():

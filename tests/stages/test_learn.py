@@ -203,3 +203,7 @@ def test_pi_irl_refuses_a_split_with_no_training_demonstration_and_leaves_no_out
     with pytest.raises(InputError, match="features.parquet: no demonstration left to learn from"):
         learn(path, tmp_path / "out", {**DEFAULTS, "method": "pi_irl", "holdout": 0.6}, None)
     assert not (tmp_path / "out").exists()
+    # every sample is its demonstration: no feature to weigh (L-BFGS-B, all bounds fixed, had raised AttributeError)
+    with pytest.raises(InputError, match="features.parquet: delta_phi: no feature changes across the samples"):
+        learn(path, tmp_path / "out", {**DEFAULTS, "method": "pi_irl", "holdout": 0.0}, None)
+    assert not (tmp_path / "out").exists()
