@@ -13,7 +13,8 @@ Publishing (:func:`publish`, :func:`publishing`): every output of a stage is wri
 inside the output folder, named with the writer's pid; only when all of them are written are they renamed
 into place, so a failed or killed stage leaves the previous outputs as they were. The staging folders and
 temp files of a run that was killed are removed by the next publish into the same folder. Outputs get the
-modes of the umask (files 0666 & ~umask), as any file a user creates.
+modes of the umask (files 0666 & ~umask), as any file a user creates. Files that are not tables (an import's
+MCAP logs) are published the same way by :func:`publishing_files`.
 
 Provenance: the I/O helpers here (:func:`read_table`, :func:`read_json`, :func:`read_bytes`) hash the bytes
 they read and keep the hash in a per-process registry; provenance records that hash, so a file replaced
@@ -99,6 +100,7 @@ __all__ = [  # the reading helpers of pipeline.io.inputs are re-exported: stages
     "prepare_output_dir",
     "publish",
     "publishing",
+    "publishing_files",
     "read_as_current",
     "read_take",
     "read_bytes",
@@ -629,39 +631,20 @@ class Publication:
 
 
 @contextmanager
-def publishing(
-    out_dir: str | os.PathLike, params: dict, inputs: Iterable[str | os.PathLike], *, partitioned: bool = False
-) -> Iterator[Publication]:
-    """Stage a stage's outputs (``pub.table``, ``pub.file``, ``pub.stream``, ``pub.parts``) and move them into
-    ``out_dir`` together when the block ends without an error; otherwise drop them, leaving every earlier output.
-    ``partitioned``: the tables staged with a partition (``by``) become datasets partitioned by take."""
+def _staged(out_dir: str | os.PathLike) -> Iterator[tuple[Path, Path]]:
+    """``out_dir`` (created if needed) and a staging folder inside it, for the block to fill and move from;
+    the staging folder is removed when the block ends, and ``out_dir`` too if it was created and the block
+    failed. An OSError about the output's place is an InputError naming it."""
     # a stage that streams its outputs opens this before it has read its inputs: a run that fails must not leave
     # behind a folder that was not there, so that "nothing written" stays true
     created = not Path(out_dir).exists()
     out_dir = prepare_output_dir(out_dir)
-    inputs = list(inputs)
     staging = out_dir / f".publish.pid{os.getpid()}.{_token()}"
     published = False
     try:
         try:
             staging.mkdir()
-            yield Publication(staging, out_dir, params, inputs, partitioned)
-            mode = _file_mode()
-            for src in sorted(staging.iterdir()):
-                if src.is_dir():
-                    for part in src.rglob("*"):
-                        os.chmod(part, mode | (0o111 & ~_umask()) if part.is_dir() else mode)
-                    os.chmod(src, mode | (0o111 & ~_umask()))
-                else:
-                    os.chmod(src, mode)
-            for src in sorted(staging.iterdir()):
-                if src.is_dir():
-                    _move_dataset(src, out_dir / src.name, staging)
-                else:
-                    if (out_dir / src.name).is_dir():  # a dataset folder becomes one file again
-                        os.replace(out_dir / src.name, staging / f"old.{src.name}")
-                    os.replace(src, out_dir / src.name)
-                _forget(out_dir / src.name)
+            yield out_dir, staging
             published = True
         except OSError as exc:
             error = _output_error(exc, out_dir)
@@ -673,6 +656,60 @@ def publishing(
         if created and not published:
             with contextlib.suppress(OSError):
                 out_dir.rmdir()
+
+
+def _set_modes(staging: Path) -> None:
+    """The umask's modes on everything staged (a writer's temp file may be private)."""
+    mode = _file_mode()
+    for src in sorted(staging.iterdir()):
+        if src.is_dir():
+            for part in src.rglob("*"):
+                os.chmod(part, mode | (0o111 & ~_umask()) if part.is_dir() else mode)
+            os.chmod(src, mode | (0o111 & ~_umask()))
+        else:
+            os.chmod(src, mode)
+
+
+@contextmanager
+def publishing(
+    out_dir: str | os.PathLike, params: dict, inputs: Iterable[str | os.PathLike], *, partitioned: bool = False
+) -> Iterator[Publication]:
+    """Stage a stage's outputs (``pub.table``, ``pub.file``, ``pub.stream``, ``pub.parts``) and move them into
+    ``out_dir`` together when the block ends without an error; otherwise drop them, leaving every earlier output.
+    ``partitioned``: the tables staged with a partition (``by``) become datasets partitioned by take."""
+    inputs = list(inputs)
+    with _staged(out_dir) as (out_dir, staging):
+        yield Publication(staging, out_dir, params, inputs, partitioned)
+        _set_modes(staging)
+        for src in sorted(staging.iterdir()):
+            if src.is_dir():
+                _move_dataset(src, out_dir / src.name, staging)
+            else:
+                if (out_dir / src.name).is_dir():  # a dataset folder becomes one file again
+                    os.replace(out_dir / src.name, staging / f"old.{src.name}")
+                os.replace(src, out_dir / src.name)
+            _forget(out_dir / src.name)
+
+
+@contextmanager
+def publishing_files(out_dir: str | os.PathLike) -> Iterator[Path]:
+    """A staging folder for files that are not tables (an import's MCAP logs), written there by their own
+    writer; when the block ends without an error they are moved into ``out_dir`` at the same relative paths,
+    its sub-folders merged (a file of the same name replaced, the others kept); otherwise dropped, leaving
+    ``out_dir`` as it was (or absent, if it was)."""
+    with _staged(out_dir) as (out_dir, staging):
+        yield staging
+        _set_modes(staging)
+        moves = [(src, out_dir / src.relative_to(staging)) for src in sorted(staging.rglob("*")) if not src.is_dir()]
+        for _, dst in moves:  # refused before anything moves, so that a refusal leaves out_dir as it was
+            if dst.is_dir():
+                raise InputError(f"{dst}: is a folder, cannot be replaced by a file")
+            for parent in dst.relative_to(out_dir).parents:
+                if (out_dir / parent).exists() and not (out_dir / parent).is_dir():
+                    raise InputError(f"{dst}: cannot write: {out_dir / parent} is a file")
+        for src, dst in moves:
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(src, dst)
 
 
 def publish(

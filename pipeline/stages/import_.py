@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import argparse
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cache
 from pathlib import Path
 
@@ -259,6 +259,11 @@ class ImportResult:
     manifest: dict
     output: Path
     static: ImportResult | None = None
+
+    def moved(self, staging: Path, out_dir: Path) -> ImportResult:
+        """This result with its outputs where publishing moved them from ``staging``."""
+        static = self.static.moved(staging, out_dir) if self.static is not None else None
+        return replace(self, output=out_dir / self.output.relative_to(staging), static=static)
 
 
 def _prepare(recording: Recording, up_axis: str | None, subject: str) -> tuple[dict[str, str], str]:
@@ -488,6 +493,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from pipeline.io.participants import parse_mapping, read_participants
+    from pipeline.io.store import publishing_files
 
     participants = None
     if args.participants is not None:
@@ -509,12 +515,24 @@ def run(args: argparse.Namespace) -> int:
         "participants": participants,
         "participants_source": str(args.participants),
     }
-    if args.file.is_dir() and nexus_csvs(args.file)[0]:
-        if args.take:
-            raise InputError("--take: a folder of trials names each take by its file")
-        results, other = import_nexus_folder(args.file, args.output, **options)
-        for result in results:
-            print(summary(result))
+    folder = args.file.is_dir() and bool(nexus_csvs(args.file)[0])
+    if folder and args.take:
+        raise InputError("--take: a folder of trials names each take by its file")
+    if folder and args.output.exists() and not args.output.is_dir():
+        raise InputError(f"{args.output}: not a folder (a folder of Nexus CSVs imports into a folder)")
+    if not folder and not args.output.parent.is_dir():
+        raise InputError(f"{args.output}: the folder {args.output.parent} does not exist")
+    # every log (and static trial) of the run is staged and moved into place together: a trial that fails
+    # leaves the earlier output as it was
+    out_dir = args.output if folder else args.output.parent
+    with publishing_files(out_dir) as staging:
+        if folder:
+            results, other = import_nexus_folder(args.file, staging, **options)
+        else:
+            results, other = [import_file(args.file, staging / args.output.name, take=args.take, **options)], []
+    for result in results:
+        print(summary(result.moved(staging, out_dir)))
+    if folder:
         if other:
             print(
                 f"left out {len(other)} CSV files that are not Nexus exports: "
@@ -522,7 +540,4 @@ def run(args: argparse.Namespace) -> int:
                 + (" …" if len(other) > 6 else "")
             )
         print(f"{len(results)} takes -> {args.output}")
-        return 0
-    result = import_file(args.file, args.output, take=args.take, **options)
-    print(summary(result))
     return 0

@@ -9,7 +9,7 @@ from pipeline.io.mcap_reader import read_log
 from pipeline.io.nexus_csv import parse_trajectories, read_nexus_csv
 from pipeline.io.participants import participants_from_table, read_participants
 from pipeline.stages.import_ import find_static
-from tests.conftest import UE_ADL, needs_shared
+from tests.conftest import UE_ADL, needs_shared, nexus_person_csv
 
 ADL = UE_ADL
 needs_adl = needs_shared(UE_ADL)
@@ -91,26 +91,12 @@ def test_cli_bad_csv_exits_2_naming_file_line_and_column(tmp_path, capsys):
     assert not (tmp_path / "out.mcap").exists()
 
 
-def _person_csv(n=60, subject="P1", first=1):
-    names = ["RSHO1", "STRN", "RFTP"]
-    head = (
-        f"Trajectories\n100\n,,{',,,'.join(f'{subject}:{m}' for m in names)},,\n"
-        "Frame,Sub Frame," + ",".join(["X,Y,Z"] * 3) + "\n,," + ",".join(["mm"] * 9) + "\n"
-    )
-    rows = []
-    for f in range(n):
-        reach = 300 * np.sin(np.pi * f / n) ** 2
-        xyz = [150, -300, 380, 0, -250, 350, 140, -100 + reach, 20]
-        rows.append(f"{f + first},0," + ",".join(f"{v:.3f}" for v in xyz))
-    return head + "\n".join(rows) + "\n"
-
-
 def test_static_trial_beside_is_imported_and_named_in_the_manifest(tmp_path, capsys):
     trials = tmp_path / "lab"
     trials.mkdir()
-    _csv(trials, _person_csv(), "P1FL1.csv")
-    _csv(trials, _person_csv(20, first=41), "P1_static.csv")
-    _csv(trials, _person_csv(20, subject="P2"), "P2_static.csv")
+    _csv(trials, nexus_person_csv(), "P1FL1.csv")
+    _csv(trials, nexus_person_csv(20, first=41), "P1_static.csv")
+    _csv(trials, nexus_person_csv(20, subject="P2"), "P2_static.csv")
     _csv(trials, "Finger Velocity,elbow\n1,2\n", "P1FL1angles.csv")
     (trials / "participants.csv").write_text(
         "Participant,Age,height_m,weight_kg,right_upper_arm_mm,left_lower_arm_mm\nP1,30,1.70,60,310,250\n"

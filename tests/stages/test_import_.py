@@ -14,7 +14,7 @@ from pipeline.io.c3d import read_c3d
 from pipeline.io.lab_recording import MarkerStream, PoseStream, Recording
 from pipeline.io.manifest import manifest_from_dict
 from pipeline.stages.import_ import detect_up_axis, import_file, subject_roles
-from tests.conftest import SHARED_REAL, needs_shared
+from tests.conftest import SHARED_REAL, needs_shared, nexus_person_csv
 
 SEGMENTS = {"hip", "ab", "chest", "neck", "head"} | {
     f"{s}{p}" for s in "LR" for p in ("Shoulder", "UArm", "FArm", "Hand")
@@ -293,3 +293,64 @@ def test_ingest_of_the_imported_log(tmp_path, name, marker_rows, occluded, body_
     above = {"STER": "ASISr", "C7": "LASI", "centijc7": "centpxt8", "head": "hip"}
     pairs = [(a, b) for a, b in above.items() if a in heights and b in heights]
     assert pairs and all(heights[a] > heights[b] + 0.1 for a, b in pairs)
+
+
+def _lab(tmp_path, bad_second=True):
+    lab = tmp_path / "lab"
+    lab.mkdir()
+    (lab / "P1FL1.csv").write_text(nexus_person_csv())
+    (lab / "P1FL2.csv").write_text(nexus_person_csv(bad_row=3 if bad_second else None))
+    (lab / "P1_static.csv").write_text(nexus_person_csv(20, first=41))
+    return lab
+
+
+def _tree(folder):
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_folder_import_with_a_bad_trial_leaves_no_output(tmp_path, capsys):
+    lab, out = _lab(tmp_path), tmp_path / "logs"
+    assert main(["import", str(lab), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"{lab / 'P1FL2.csv'}: line 9" in err and "Traceback" not in err
+    assert not out.exists()  # not even the first trial's log, nor the static trial's
+
+
+def test_folder_import_with_a_bad_trial_leaves_the_previous_output_as_it_was(tmp_path, capsys):
+    good, out = tmp_path / "good", tmp_path / "logs"
+    good.mkdir()
+    (good / "P1FL1.csv").write_text(nexus_person_csv(30))
+    (good / "P1_static.csv").write_text(nexus_person_csv(10, first=41))
+    assert main(["import", str(good), "-o", str(out)]) == 0
+    (out / "notes.txt").write_text("kept")
+    before = _tree(out)
+    assert set(before) == {"P1FL1.mcap", "static/P1_static.mcap", "notes.txt"}
+    capsys.readouterr()
+
+    assert main(["import", str(_lab(tmp_path)), "-o", str(out)]) == 2
+    assert "P1FL2.csv" in capsys.readouterr().err
+    assert _tree(out) == before  # the same files, byte for byte, and no staging folder or temp file
+    assert sorted(p.name for p in out.iterdir()) == ["P1FL1.mcap", "notes.txt", "static"]
+
+
+def test_folder_import_adds_to_an_output_folder_and_prints_the_published_paths(tmp_path, capsys):
+    out = tmp_path / "logs"
+    out.mkdir()
+    (out / "static").mkdir()
+    (out / "static" / "P9_static.mcap").write_bytes(b"another person's")
+    assert main(["import", str(_lab(tmp_path, bad_second=False)), "-o", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert set(_tree(out)) == {"P1FL1.mcap", "P1FL2.mcap", "static/P1_static.mcap", "static/P9_static.mcap"}
+    assert (out / "static" / "P9_static.mcap").read_bytes() == b"another person's"
+    assert f"-> {out / 'P1FL2.mcap'}" in printed and f"-> {out / 'static' / 'P1_static.mcap'}" in printed
+    assert ".publish" not in printed
+
+
+def test_single_file_import_that_fails_after_its_static_trial_writes_nothing(tmp_path, capsys):
+    lab, out = _lab(tmp_path), tmp_path / "logs"
+    (out / "P1FL1.mcap").mkdir(parents=True)  # the log's place is taken by a folder: its write fails last
+    assert main(["import", str(lab / "P1FL1.csv"), "-o", str(out / "P1FL1.mcap")]) == 2
+    err = capsys.readouterr().err
+    assert f"{out / 'P1FL1.mcap'}: is a folder" in err and "Traceback" not in err
+    assert sorted(p.name for p in out.iterdir()) == ["P1FL1.mcap"]  # no static/ and no staging folder
+    assert not any((out / "P1FL1.mcap").iterdir())
