@@ -19,8 +19,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from pipeline.io.lab_import import import_nexus_folder
 from pipeline.io.nexus_csv import read_nexus_csv
-from pipeline.stages.import_ import import_nexus_folder
 
 HERE = Path(__file__).resolve().parent
 

@@ -8,7 +8,6 @@ from pipeline.errors import InputError
 from pipeline.io.mcap_reader import read_log
 from pipeline.io.nexus_csv import parse_trajectories, read_nexus_csv
 from pipeline.io.participants import participants_from_table, read_participants
-from pipeline.stages.import_ import find_static
 from tests.conftest import UE_ADL, needs_shared, nexus_person_csv
 
 ADL = UE_ADL
@@ -116,14 +115,6 @@ def test_static_trial_beside_is_imported_and_named_in_the_manifest(tmp_path, cap
     assert subject["segment_lengths"] == {"upper_arm": 0.31, "forearm_left": 0.25}
     static = read_log(out / "static" / "P1_static.mcap")
     assert len(np.unique(static.markers.message_time)) == 20
-
-
-def test_find_static_prefers_the_one_named_like_the_trial(tmp_path):
-    for name in ("ADL001_static.csv", "ADL002_static.csv", "ADL001FL1.csv"):
-        (tmp_path / name).write_text("")
-    assert find_static(tmp_path / "ADL001FL1.csv", {"ADL001"}).name == "ADL001_static.csv"
-    assert find_static(tmp_path / "X.csv", {"ADL002"}).name == "ADL002_static.csv"
-    assert find_static(tmp_path / "X.csv", {"nobody"}) is None
 
 
 def test_participants_columns_units_and_bad_values():
