@@ -24,10 +24,14 @@ stages:
       - pipeline/human/body.py
       - pipeline/human/joints.py
       - pipeline/human/kinematics.py
+      - pipeline/human/person_check.py
       - pipeline/io/__init__.py
       - pipeline/io/c3d.py
       - pipeline/io/inputs.py
       - pipeline/io/lab_recording.py
+      - pipeline/io/log_frame.py
+      - pipeline/io/log_ingest.py
+      - pipeline/io/log_tables.py
       - pipeline/io/manifest.py
       - pipeline/io/marker_grid.py
       - pipeline/io/markers_cdr.py

@@ -19,10 +19,10 @@ import numpy as np
 from mcap.reader import make_reader
 
 from pipeline.io.lab_recording import MarkerStream, Recording
+from pipeline.io.log_ingest import ingest
 from pipeline.io.manifest import manifest_from_dict
 from pipeline.io.mcap_reader import read_log
 from pipeline.io.mcap_writer import write_recording
-from pipeline.stages.ingest import ingest
 
 
 def make_log(path: Path, frames: int, persons: int = 2, markers: int = 25) -> int:

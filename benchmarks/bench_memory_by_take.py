@@ -97,7 +97,8 @@ elif case in ("ingest_whole", "ingest_by_log"):  # ingest, before: every log's r
     from pathlib import Path
     from pipeline.cli import main
     from pipeline.io.manifest import load_manifest
-    from pipeline.stages.ingest import ingest, write_outputs
+    from pipeline.io.log_ingest import ingest
+    from pipeline.stages.ingest import write_outputs
     logs = sorted(str(p) for p in Path(path).glob("*.mcap"))
     manifest = str(Path(path) / "take.yaml")
     if case == "ingest_whole":

@@ -1,6 +1,6 @@
 """Marker samples as they arrived → a dense frame × series grid, the first sample of a cell kept.
 
-A numba kernel, in a module of its own so that ``pipeline.stages.ingest`` loads numba only when it runs.
+A numba kernel, in a module of its own so that ``pipeline.io.log_tables`` loads numba only when a log is read.
 """
 
 from __future__ import annotations

@@ -198,7 +198,7 @@ def test_truncated_trc_gets_the_same_marker_names_as_its_c3d(tmp_path):
     ],
 )
 def test_ingest_of_the_imported_log(tmp_path, name, marker_rows, occluded, body_rows, subjects):
-    ingest = pytest.importorskip("pipeline.stages.ingest").ingest
+    ingest = pytest.importorskip("pipeline.io.log_ingest").ingest
     import_file(SHARED_REAL / name, tmp_path / "take.mcap")
     result = ingest([tmp_path / "take.mcap"], None)
     markers, bodies = result.markers.to_pandas(), result.bodies.to_pandas()

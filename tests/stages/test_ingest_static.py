@@ -5,10 +5,9 @@ import pytest
 
 from pipeline.cli import main
 from pipeline.errors import InputError
-from pipeline.human.markersets import available_markersets, load_markerset
+from pipeline.io.log_ingest import ingest
 from pipeline.io.manifest import manifest_from_dict
 from pipeline.io.store import read_table
-from pipeline.stages.ingest import check_person, ingest, landmark_levels
 from tests.conftest import FIXTURES
 
 
@@ -81,15 +80,6 @@ def test_missing_static_trial_exits_2_naming_it(imported, capsys):
     assert "static trial" in capsys.readouterr().err and not (imported / "out").exists()
 
 
-def test_shoulders_and_a_high_sternum_marker_pass_and_an_upside_down_person_fails():
-    # a seated person of the UE ADL set: the sternum marker 2 cm below the shoulder clusters
-    points = np.array([[[0.15, -0.33, 0.38], [-0.14, -0.33, 0.39], [0.0, -0.27, 0.36]]] * 5)
-    labels = ["RSHO1", "LSHO1", "STRN"]
-    assert check_person("t", "p", labels, points, "m", "z") is None
-    with pytest.raises(InputError, match="not upright"):
-        check_person("t", "p", labels, points * [1, 1, -1], "m", "z")
-
-
 @pytest.mark.skipif(not (FIXTURES / "session_a.mcap").is_file(), reason="fixtures not present")
 def test_the_fixtures_up_axis_is_checked():
     result = ingest([FIXTURES / "session_a.mcap"], None)
@@ -121,10 +111,3 @@ def test_manifest_body_fields_are_validated():
     raw["subjects"][0]["segment_lengths"] = {"femur": 0.4}
     with pytest.raises(InputError, match=r"segment_lengths.femur: unknown segment"):
         manifest_from_dict(raw, "m.yaml")
-
-
-@pytest.mark.parametrize("name", available_markersets())
-def test_every_marker_set_names_two_levels_of_landmarks(name):
-    markerset = load_markerset(name)
-    names = [*markerset.marker_names, *markerset.body_names]
-    assert len(landmark_levels(names)) >= 2, f"{name}: the up axis would not be checked"

@@ -19,7 +19,7 @@ from pipeline.cli import main
 from pipeline.errors import InputError
 from pipeline.human import DEFAULT_BODY, JOINT_NAMES, POINT_INDEX, REST, Body, forward_kinematics
 from pipeline.io.lab_import import import_file
-from pipeline.stages.ingest import ingest
+from pipeline.io.log_ingest import ingest
 from pipeline.viz import log, log_stage_dir, new_recording, save_stage_rrd, table_kind
 from pipeline.viz.log import SKELETON
 from tests.conftest import SHARED_REAL, needs_shared
