@@ -294,8 +294,10 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def clean_stale(out_dir: str | os.PathLike) -> list[str]:
-    """Remove the staging folders and temp files that killed writers left in ``out_dir``; return their names."""
+def clean_stale(out_dir: str | os.PathLike, *, legacy: bool = True) -> list[str]:
+    """Remove the staging folders and temp files that killed writers left in ``out_dir``; return their names.
+    ``legacy``: also the unmarked names of earlier versions, which only a stage's own output folder may hold
+    (in a folder of the user's, ``.notes.tmp`` is theirs)."""
     removed = []
     try:
         entries = list(os.scandir(out_dir))
@@ -305,7 +307,7 @@ def clean_stale(out_dir: str | os.PathLike) -> list[str]:
         match = _STAGING.match(entry.name) or _TEMP.match(entry.name)
         if match and _alive(int(match.group(1))):
             continue
-        if not match and not _LEGACY.match(entry.name):
+        if not match and not (legacy and _LEGACY.match(entry.name)):
             continue
         if entry.is_dir(follow_symlinks=False):
             shutil.rmtree(entry.path, ignore_errors=True)
@@ -322,9 +324,9 @@ def _output_error(exc: OSError, path: Path) -> InputError | None:
     return None
 
 
-def prepare_output_dir(out_dir: str | os.PathLike) -> Path:
-    """``out_dir``, created if needed, cleaned of a killed run's leftovers; one that cannot hold outputs is an
-    InputError naming it."""
+def prepare_output_dir(out_dir: str | os.PathLike, *, legacy: bool = True) -> Path:
+    """``out_dir``, created if needed, cleaned of a killed run's leftovers (``legacy`` as :func:`clean_stale`);
+    one that cannot hold outputs is an InputError naming it."""
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise InputError(f"{out_dir}: output folder is an existing file")
@@ -336,7 +338,7 @@ def prepare_output_dir(out_dir: str | os.PathLike) -> Path:
         raise InputError(f"{out_dir}: cannot create output folder: {exc.strerror or exc}") from exc
     if not os.access(out_dir, os.W_OK | os.X_OK):
         raise InputError(f"{out_dir}: output folder is not writable")
-    clean_stale(out_dir)
+    clean_stale(out_dir, legacy=legacy)
     return out_dir
 
 
@@ -631,14 +633,14 @@ class Publication:
 
 
 @contextmanager
-def _staged(out_dir: str | os.PathLike) -> Iterator[tuple[Path, Path]]:
+def _staged(out_dir: str | os.PathLike, legacy: bool = True) -> Iterator[tuple[Path, Path]]:
     """``out_dir`` (created if needed) and a staging folder inside it, for the block to fill and move from;
     the staging folder is removed when the block ends, and ``out_dir`` too if it was created and the block
     failed. An OSError about the output's place is an InputError naming it."""
     # a stage that streams its outputs opens this before it has read its inputs: a run that fails must not leave
     # behind a folder that was not there, so that "nothing written" stays true
     created = not Path(out_dir).exists()
-    out_dir = prepare_output_dir(out_dir)
+    out_dir = prepare_output_dir(out_dir, legacy=legacy)
     staging = out_dir / f".publish.pid{os.getpid()}.{_token()}"
     published = False
     try:
@@ -692,12 +694,13 @@ def publishing(
 
 
 @contextmanager
-def publishing_files(out_dir: str | os.PathLike) -> Iterator[Path]:
+def publishing_files(out_dir: str | os.PathLike, *, own: bool = True) -> Iterator[Path]:
     """A staging folder for files that are not tables (an import's MCAP logs), written there by their own
     writer; when the block ends without an error they are moved into ``out_dir`` at the same relative paths,
     its sub-folders merged (a file of the same name replaced, the others kept); otherwise dropped, leaving
-    ``out_dir`` as it was (or absent, if it was)."""
-    with _staged(out_dir) as (out_dir, staging):
+    ``out_dir`` as it was (or absent, if it was). ``own``: ``out_dir`` holds only this program's outputs; a
+    folder of the user's (a single log's) is cleaned of this program's pid-marked leftovers only."""
+    with _staged(out_dir, legacy=own) as (out_dir, staging):
         yield staging
         _set_modes(staging)
         moves = [(src, out_dir / src.relative_to(staging)) for src in sorted(staging.rglob("*")) if not src.is_dir()]

@@ -131,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
     if not folder and not args.output.parent.is_dir():
         raise InputError(f"{args.output}: the folder {args.output.parent} does not exist")
     out_dir = args.output if folder else args.output.parent
-    with publishing_files(out_dir) as staging:
+    with publishing_files(out_dir, own=folder) as staging:
         results, other = import_lab(
             args.file, staging / args.output.name if not folder else staging, take=args.take, **options
         )

@@ -112,3 +112,15 @@ def test_single_file_import_that_fails_after_its_static_trial_writes_nothing(tmp
     assert f"{out / 'P1FL1.mcap'}: is a folder" in err and "Traceback" not in err
     assert sorted(p.name for p in out.iterdir()) == ["P1FL1.mcap"]  # no static/ and no staging folder
     assert not any((out / "P1FL1.mcap").iterdir())
+
+
+def test_single_file_import_leaves_the_users_own_temp_files_in_its_folder(tmp_path, capsys):
+    lab, out = _lab(tmp_path, bad_second=False), tmp_path / "mine"
+    out.mkdir()
+    (out / ".draft.tmp").write_text("the user's")  # an unmarked temp name: a stage's folder would be cleaned of it
+    dead = out / ".P1FL1.mcap.pid999999999.0a1b.tmp"  # this program's, its writer long gone
+    dead.write_text("left by a killed import")
+    assert main(["import", str(lab / "P1FL1.csv"), "-o", str(out / "P1FL1.mcap")]) == 0
+    assert (out / ".draft.tmp").read_text() == "the user's"
+    assert not dead.exists()
+    assert (out / "P1FL1.mcap").is_file()
