@@ -106,8 +106,9 @@ elif case in ("ingest_whole", "ingest_by_log", "ingest_by_log_ipc"):  # before: 
     from pathlib import Path
     from pipeline.cli import main
     from pipeline.io.manifest import load_manifest
+    from pipeline.io.log_ingest import ingest
     from pipeline.stages import ingest as ingest_stage
-    from pipeline.stages.ingest import ingest, write_outputs
+    from pipeline.stages.ingest import write_outputs
     logs = sorted(str(p) for p in Path(path).glob("*.mcap"))
     manifest = str(Path(path) / "take.yaml")
     if case == "ingest_by_log_ipc":  # for reference, not the stage's: the scratch as Arrow IPC, mapped back
