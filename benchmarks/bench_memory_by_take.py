@@ -4,25 +4,32 @@ Synthetic tables with the fixtures' contracts, of ``--takes`` takes (default 20)
 per take: ``markers`` (``--marker-rows`` per take, default 250,000: ~35 s of two people's 40 markers at
 100 Hz) and ``features`` (``--demos`` per take × K + 1 = 301 samples, default 50), each as one file sorted by
 take (the features in sample's row groups of 32 demos, the markers in pyarrow's default of 2^20 rows) and
-as a dataset by take. Each read runs in a fresh process, whose peak resident set (VmHWM) is printed
-over that of a process that only imports the store and pandas:
+as a dataset by take; the joints also as one file of a row group per take, as retarget writes them. Each read
+runs in a fresh process, whose peak resident set (VmHWM) is printed over that of a process that only imports
+the store and pandas, with the process's time at ``--takes`` takes:
 
 * retarget's parent, before: the whole markers table read, and each take's rows cut from it for its task (what
   ``retarget_takes`` did); now: the table hashed and its takes listed (``record_table``, ``column_values``);
   and one task now, which reads its own take (``read_take``);
 * segment's process, before: the whole joints table (``--frames`` per take and person, default 30,000: 5 min at
   100 Hz, two people); now: one take's joints after another (what ``segment`` reads; its outputs, a few rows a
-  demo, are not counted);
+  demo, are not counted); and one take's joints alone (``read_take``);
 * retarget's parent publishing its joints (the joints table's takes standing for the tasks' results, read one
   after another), before: every take's joints collected, sorted and published as one table (``write_outputs``);
-  now: each take's joints written as it arrives (``publish_takes``, ``Publication.parts``: the same bytes, so
-  up to a row group of 2^20 rows held); and, for reference, a row group per take (other bytes than today's);
+  by take, in row groups of 2^20 rows across takes (``publish_by_take``, session 21: up to a row group held);
+  now, a row group per take (``publish_group_per_take``, ``Publication.parts`` with ``group_by``: a take held);
   the same with the takes read by a local pool of 2 processes (``parallel_map``), the parent's peak only;
 * ingest, on ``--takes`` copies of one MCAP log of ``--marker-rows`` rows (two people's 40 markers at 100 Hz),
   before: every log's tables held, then published (``ingest``, ``write_outputs``); now: the stage, each log's
-  rows written to a scratch file as it is read and published one log after another (``publish_takes``);
+  rows written to a scratch file as it is read and published one log after another (``publish_takes``); and,
+  for reference, the stage with that scratch in Arrow IPC read back memory-mapped (``ingest_by_log_ipc``);
 * learn's parent (matching), before: the whole features table read into Φ and the training rows taken from it;
-  now: the reach ids listed and the normaliser's moments summed take by take (``training_moments``).
+  now: the reach ids listed and the normaliser's moments summed take by take (``training_moments``);
+* learn with method pi_irl (its defaults: a quarter of the reaches held out), before: the whole Φ, split in
+  memory, the fit and the likelihoods on ΔΦ in memory; now: the stage, its training and held-out ΔΦ written take
+  by take to two files and memory-mapped (``heldout_differences``). Printed with the peak of the anonymous
+  resident set (RssAnon, polled every millisecond), since the mapped files' pages are the page cache's and
+  VmHWM counts them too.
 
 The ratio "N takes / 1 take" says whether the peak grows with the study; "by take / whole" what the per-take
 reads save.
@@ -38,6 +45,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -65,13 +73,21 @@ elif case == "segment_by_take":  # segment now: one take's joints after another 
     for take in store.column_values(path):
         joints = store.read_take(path, take).to_pandas()
         del joints
+elif case == "segment_one_take":  # a reader of one take (the middle one) of the joints
+    takes = store.column_values(path)
+    joints = store.read_take(path, takes[len(takes) // 2], contract="joints").to_pandas()
 elif case == "publish_whole":  # retarget's parent before: every take's joints collected, sorted, then published
     joints = [store.read_take(path, take).to_pandas() for take in store.column_values(path)]
     joints = pd.concat(joints, ignore_index=True).sort_values(["take", "subject", "frame"], ignore_index=True)
     store.publish(sys.argv[3], {"joints": joints}, params={}, inputs=[])
-elif case == "publish_by_take":  # retarget's parent now: each take's joints written as it arrives
+elif case == "publish_by_take":  # retarget's parent, session 21: each take's joints written as it arrives
     with store.publishing(sys.argv[3], {}, []) as pub:
         with pub.parts("joints", store.table_schema(path).empty_table()) as add:
+            for take in store.column_values(path):
+                add(store.read_take(path, take).to_pandas())
+elif case == "publish_group_per_take":  # retarget's parent now: the same, a row group per take
+    with store.publishing(sys.argv[3], {}, []) as pub:
+        with pub.parts("joints", store.table_schema(path).empty_table(), group_by="take") as add:
             for take in store.column_values(path):
                 add(store.read_take(path, take).to_pandas())
 elif case in ("publish_pool_whole", "publish_pool_by_take"):  # the same, the takes from a pool of 2 processes
@@ -83,24 +99,27 @@ elif case in ("publish_pool_whole", "publish_pool_by_take"):  # the same, the ta
         store.publish(sys.argv[3], {"joints": joints}, params={}, inputs=[])
     else:
         with store.publishing(sys.argv[3], {}, []) as pub:
-            with pub.parts("joints", store.table_schema(path).empty_table()) as add:
+            with pub.parts("joints", store.table_schema(path).empty_table(), group_by="take") as add:
                 for rows in results:
                     add(rows)
-elif case == "publish_group_per_take":  # for reference, other bytes: a row group per take, none held
-    import pyarrow.parquet as pq
-    from pathlib import Path
-    Path(sys.argv[3]).mkdir(exist_ok=True)
-    with pq.ParquetWriter(Path(sys.argv[3]) / "joints.parquet", store.table_schema(path)) as writer:
-        for take in store.column_values(path):
-            writer.write_table(store.read_take(path, take))
-elif case in ("ingest_whole", "ingest_by_log"):  # ingest, before: every log's rows held; now: each on disk
+elif case in ("ingest_whole", "ingest_by_log", "ingest_by_log_ipc"):  # before: every log held; now: on disk
     from pathlib import Path
     from pipeline.cli import main
     from pipeline.io.manifest import load_manifest
     from pipeline.io.log_ingest import ingest
+    from pipeline.stages import ingest as ingest_stage
     from pipeline.stages.ingest import write_outputs
     logs = sorted(str(p) for p in Path(path).glob("*.mcap"))
     manifest = str(Path(path) / "take.yaml")
+    if case == "ingest_by_log_ipc":  # for reference, not the stage's: the scratch as Arrow IPC, mapped back
+        def _spill_ipc(folder):
+            def hold(kind, index, table):
+                file = folder / f"{index}.{kind}.arrow"
+                with pa.OSFile(str(file), "wb") as sink, pa.ipc.new_file(sink, table.schema) as writer:
+                    writer.write_table(table)
+                return lambda: pa.ipc.open_file(pa.memory_map(str(file), "r")).read_all()
+            return hold
+        ingest_stage._spill = _spill_ipc
     if case == "ingest_whole":
         result = ingest(logs, load_manifest(manifest))
         params = {"manifest": load_manifest(manifest).raw, "manifests": result.manifests}
@@ -116,15 +135,57 @@ elif case == "learn_by_take":  # learn now: the reach ids, then the moments take
     from pipeline.stages.learn import training_moments
     reaches = np.asarray(store.column_values(path, "reach_id"), dtype=np.int64)
     moments = training_moments(Path(path), np.array([-1]))
+elif case == "pi_irl_whole":  # learn's pi_irl before: the whole Φ, split in memory, fitted on ΔΦ in memory
+    from pipeline.ioc import feature_differences, negative_log_likelihood, pi_irl
+    from pipeline.ioc.sampling import features_array
+    from pipeline.stages.learn import DEFAULTS, split_reaches
+    _, reach, phi = features_array(store.read_table(path, contract="features").to_pandas(), path)
+    test = np.isin(reach, split_reaches(reach, DEFAULTS["holdout"], DEFAULTS["seed"]))
+    result = pi_irl(phi[~test], lam=DEFAULTS["lam"], max_iter=DEFAULTS["max_iter"])
+    w = result.temperature * result.weights_original
+    nll = negative_log_likelihood(w, feature_differences(phi[test])), negative_log_likelihood(w, feature_differences(phi[~test]))
+elif case == "pi_irl_by_take":  # learn's pi_irl now: the stage, ΔΦ written take by take and memory-mapped
+    from pathlib import Path
+    from pipeline.stages.learn import DEFAULTS, learn
+    learn(Path(path), Path(sys.argv[3]), {**DEFAULTS, "method": "pi_irl"})
 print(int(re.search(r"VmHWM:\\s+(\\d+) kB", open("/proc/self/status").read()).group(1)) / 1024)
 """
 
 
 def _peak(case: str, path: Path | str) -> float:
+    return _timed_peak(case, path)[0]
+
+
+def _timed_peak(case: str, path: Path | str) -> tuple[float, float]:
+    """VmHWM of the case's process, and its time."""
     out_dir = Path(path).parent / f"out_{case}"  # where a publishing case writes
     run = [sys.executable, "-c", _CASE, case, str(path), str(out_dir)]
+    t0 = time.perf_counter()
     out = subprocess.run(run, capture_output=True, text=True, check=True)
-    return float(out.stdout.split()[-1])
+    return float(out.stdout.split()[-1]), time.perf_counter() - t0
+
+
+def _peaks(case: str, path: Path | str) -> tuple[float, float, float]:
+    """VmHWM and the peak of RssAnon, polled every millisecond from here: a memory-mapped file's pages are in
+    the resident set (RssFile) as they are read, but they are the page cache's, which the kernel drops under
+    pressure and rereads; the process's own memory is its anonymous pages (RssAnon). And the process's time."""
+    out_dir = Path(path).parent / f"out_{case}"
+    t0 = time.perf_counter()
+    child = subprocess.Popen(
+        [sys.executable, "-c", _CASE, case, str(path), str(out_dir)], stdout=subprocess.PIPE, text=True
+    )
+    anon = 0
+    while child.poll() is None:
+        try:
+            status = Path(f"/proc/{child.pid}/status").read_text()
+        except OSError:  # ended between poll and read
+            break
+        anon = max(anon, int(status.split("RssAnon:")[1].split()[0]) if "RssAnon:" in status else 0)
+        time.sleep(0.001)
+    out, _ = child.communicate()
+    if child.returncode:
+        raise subprocess.CalledProcessError(child.returncode, case)
+    return float(out.split()[-1]), anon / 1024, time.perf_counter() - t0
 
 
 def _markers(takes: int, rows: int, rng: np.random.Generator) -> pd.DataFrame:
@@ -225,6 +286,10 @@ def main(argv: list[str] | None = None) -> None:
                 dataset = tmp / f"{n}" / "by_take" / f"{name}.parquet"
                 store.write_dataset(table, dataset, contract=name, params={}, inputs=[])
                 paths[name, n, "file"], paths[name, n, "dataset"] = file, dataset
+                if name == "joints":  # as retarget writes them now: a row group per take
+                    grouped = tmp / f"{n}" / "grouped" / f"{name}.parquet"
+                    store.write_table(table, grouped, contract=name, params={}, inputs=[], group_by="take")
+                    paths[name, n, "grouped"] = grouped
                 del table
             if not args.only or "ingest".startswith(args.only):  # the same log as each take
                 logs = tmp / f"{n}" / "logs"
@@ -249,30 +314,61 @@ def main(argv: list[str] | None = None) -> None:
             f"peak resident set over a process that only imports the store and pandas ({base:.0f} MB); "
             f"{args.takes} takes of {args.marker_rows:,} marker rows and {args.demos} demos × 301 samples each"
         )
+        if not args.only or any(c.startswith(args.only) for c in ("pi_irl_whole", "pi_irl_by_take")):
+            _print_pi_irl(paths, size, args.takes)
         for name, cases in (
             ("markers", ("retarget_whole", "retarget_parent", "retarget_task")),
-            ("joints", ("segment_whole", "segment_by_take")),
+            ("joints", ("segment_whole", "segment_by_take", "segment_one_take")),
             ("joints", ("publish_whole", "publish_by_take", "publish_group_per_take")),
             ("joints", ("publish_pool_whole", "publish_pool_by_take")),
             ("features", ("learn_whole", "learn_by_take")),
-            ("logs", ("ingest_whole", "ingest_by_log")),
+            ("logs", ("ingest_whole", "ingest_by_log", "ingest_by_log_ipc")),
         ):
             if args.only and not any(c.startswith(args.only) for c in cases):
                 continue
-            for layout in ("file", "dataset"):
-                if (name, args.takes, layout) not in paths:
+            for layout in ("file", "grouped", "dataset"):
+                if (name, args.takes, layout) not in paths or (layout == "grouped" and cases[0] != "segment_whole"):
                     continue
                 big = size[name, args.takes, layout] / 2**20
                 what = f"{name}, an MCAP log a take" if name == "logs" else f"{name} as one {layout}"
+                if layout == "grouped":
+                    what = f"{name} as one file, a row group per take"
                 print(f"\n{what} ({big:.0f} MB on disk for {args.takes} takes)")
-                peaks = {(c, n): _peak(c, paths[name, n, layout]) - base for c in cases for n in (1, args.takes)}
-                whole = peaks[cases[0], args.takes]
+                peaks = {(c, n): _timed_peak(c, paths[name, n, layout]) for c in cases for n in (1, args.takes)}
+                whole = peaks[cases[0], args.takes][0] - base
                 for case in cases:
-                    one, many = peaks[case, 1], peaks[case, args.takes]
+                    one, (many, seconds) = peaks[case, 1][0] - base, peaks[case, args.takes]
+                    many -= base
                     print(
                         f"  {case:22s} 1 take {one:7.0f} MB   {args.takes} takes {many:7.0f} MB"
                         f"   -> {args.takes} / 1: {many / max(one, 1):5.2f}×   vs whole read: {many / whole:5.3f}×"
+                        f"   ({args.takes} takes: {seconds:.1f} s)"
                     )
+
+
+def _print_pi_irl(paths: dict, size: dict, takes: int) -> None:
+    """learn's pi_irl, before and now: the peak resident set and the peak of the anonymous part of it."""
+    base = _peaks("none", next(iter(paths.values())))
+    print(
+        f"\nlearn, method pi_irl (learn's defaults: a quarter of the reaches held out); over the import-only "
+        f"process's VmHWM {base[0]:.0f} MB / RssAnon {base[1]:.0f} MB"
+    )
+    for layout in ("file", "dataset"):
+        big = size["features", takes, layout] / 2**20
+        print(f"features as one {layout} ({big:.0f} MB on disk for {takes} takes)")
+        peaks = {
+            (c, n): np.subtract(_peaks(c, paths["features", n, layout]), base)
+            for c in ("pi_irl_whole", "pi_irl_by_take")
+            for n in (1, takes)
+        }
+        for case in ("pi_irl_whole", "pi_irl_by_take"):
+            (hwm1, anon1, _), (hwm, anon, seconds) = peaks[case, 1], peaks[case, takes]
+            whole = peaks["pi_irl_whole", takes][1]
+            print(
+                f"  {case:16s} VmHWM 1 take {hwm1:6.0f} MB, {takes} takes {hwm:6.0f} MB;   RssAnon 1 take {anon1:6.0f} MB,"
+                f" {takes} takes {anon:6.0f} MB -> {takes} / 1: {anon / max(anon1, 1):5.2f}×   vs whole: {anon / whole:5.3f}×;"
+                f"   {takes} takes: {seconds:.1f} s over the import-only process"
+            )
 
 
 if __name__ == "__main__":

@@ -175,6 +175,11 @@ def pi_irl_from_differences(
         raise InputError(f"scale: expected 'simplex' or 'l1', got {scale!r}")
     lams = _check_lams(lam)
     normaliser, identifiable = _normaliser(delta_phi, normalise, magnitude)
+    if not identifiable.any():  # every weight pinned to 0: nothing to fit (and L-BFGS-B would not run)
+        raise InputError(
+            "delta_phi: no feature changes across the samples (every difference is 0 or within round-off of the "
+            "feature's size): nothing to learn from"
+        )
 
     heldout_nll = None
     if holdout is not None or len(lams) > 1:
@@ -408,9 +413,13 @@ def _check_delta_phi(delta_phi: np.ndarray) -> np.ndarray:
 
 
 def _check_finite(array: np.ndarray, name: str) -> None:
-    if not np.isfinite(array).all():
-        d, k, f = np.argwhere(~np.isfinite(array))[0]
-        raise InputError(f"{name}: non-finite value at demonstration {d}, sample {k}, feature {f}")
+    # by blocks of demonstrations: a mask of the whole of a memory-mapped ΔΦ would be an eighth of it in memory
+    per_block = max(1, _BLOCK_BYTES // max(array[0].nbytes, 1))
+    for start in range(0, len(array), per_block):
+        block = array[start : start + per_block]
+        if not np.isfinite(block).all():
+            d, k, f = np.argwhere(~np.isfinite(block))[0]
+            raise InputError(f"{name}: non-finite value at demonstration {start + d}, sample {k}, feature {f}")
 
 
 def _check_lams(lam: float | Sequence[float]) -> np.ndarray:
