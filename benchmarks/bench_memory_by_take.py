@@ -21,8 +21,8 @@ the store and pandas, with the process's time at ``--takes`` takes:
   the same with the takes read by a local pool of 2 processes (``parallel_map``), the parent's peak only;
 * ingest, on ``--takes`` copies of one MCAP log of ``--marker-rows`` rows (two people's 40 markers at 100 Hz),
   before: every log's tables held, then published (``ingest``, ``write_outputs``); now: the stage, each log's
-  rows written to a scratch file as it is read and published one log after another (``publish_takes``); and,
-  for reference, the stage with that scratch in Arrow IPC read back memory-mapped (``ingest_by_log_ipc``);
+  rows written to an Arrow IPC scratch file as it is read, mapped back and published one log after another
+  (``publish_takes``);
 * learn's parent (matching), before: the whole features table read into Φ and the training rows taken from it;
   now: the reach ids listed and the normaliser's moments summed take by take (``training_moments``);
 * learn with method pi_irl (its defaults: a quarter of the reaches held out), before: the whole Φ, split in
@@ -102,24 +102,14 @@ elif case in ("publish_pool_whole", "publish_pool_by_take"):  # the same, the ta
             with pub.parts("joints", store.table_schema(path).empty_table(), group_by="take") as add:
                 for rows in results:
                     add(rows)
-elif case in ("ingest_whole", "ingest_by_log", "ingest_by_log_ipc"):  # before: every log held; now: on disk
+elif case in ("ingest_whole", "ingest_by_log"):  # before: every log held; now: on disk
     from pathlib import Path
     from pipeline.cli import main
     from pipeline.io.manifest import load_manifest
     from pipeline.io.log_ingest import ingest
-    from pipeline.stages import ingest as ingest_stage
     from pipeline.stages.ingest import write_outputs
     logs = sorted(str(p) for p in Path(path).glob("*.mcap"))
     manifest = str(Path(path) / "take.yaml")
-    if case == "ingest_by_log_ipc":  # for reference, not the stage's: the scratch as Arrow IPC, mapped back
-        def _spill_ipc(folder):
-            def hold(kind, index, table):
-                file = folder / f"{index}.{kind}.arrow"
-                with pa.OSFile(str(file), "wb") as sink, pa.ipc.new_file(sink, table.schema) as writer:
-                    writer.write_table(table)
-                return lambda: pa.ipc.open_file(pa.memory_map(str(file), "r")).read_all()
-            return hold
-        ingest_stage._spill = _spill_ipc
     if case == "ingest_whole":
         result = ingest(logs, load_manifest(manifest))
         params = {"manifest": load_manifest(manifest).raw, "manifests": result.manifests}
@@ -322,7 +312,7 @@ def main(argv: list[str] | None = None) -> None:
             ("joints", ("publish_whole", "publish_by_take", "publish_group_per_take")),
             ("joints", ("publish_pool_whole", "publish_pool_by_take")),
             ("features", ("learn_whole", "learn_by_take")),
-            ("logs", ("ingest_whole", "ingest_by_log", "ingest_by_log_ipc")),
+            ("logs", ("ingest_whole", "ingest_by_log")),
         ):
             if args.only and not any(c.startswith(args.only) for c in cases):
                 continue

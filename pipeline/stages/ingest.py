@@ -66,14 +66,18 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def _spill(folder: Path) -> Callable[[str, int, pa.Table], Callable[[], pa.Table]]:
-    """A ``hold`` for :func:`ingest_takes` that writes each log's table to a file in ``folder`` and reads it
-    back when it is published."""
-    import pyarrow.parquet as pq
+    """A ``hold`` for :func:`ingest_takes` that writes each log's table to an Arrow IPC file in ``folder`` and
+    maps it back when it is published."""
+    import pyarrow as pa
 
+    # IPC keeps the table's chunks as they were read (a Parquet scratch re-chunks them, and where pyarrow's
+    # dictionary encoding of a float column falls back depends on the chunks: other bytes on a large log), and
+    # the mapped read costs no copy
     def hold(kind: str, index: int, table: pa.Table) -> Callable[[], pa.Table]:
-        path = folder / f"{index}.{kind}.parquet"
-        pq.write_table(table, path)
-        return lambda: pq.read_table(path)
+        path = folder / f"{index}.{kind}.arrow"
+        with pa.OSFile(str(path), "wb") as sink, pa.ipc.new_file(sink, table.schema) as writer:
+            writer.write_table(table)
+        return lambda: pa.ipc.open_file(pa.memory_map(str(path), "r")).read_all()
 
     return hold
 
