@@ -74,7 +74,8 @@ learn:
   bootstrap_level: 0.9     # matching: the intervals' level
   bootstrap_unit: auto     # matching: resample "reach", "person", or "auto" (people when there are >= 3)
   refine: auto             # matching: "plans": refine the chosen minimum by Gauss-Newton on the planner's plans (pipeline/ioc/plan_refinement.py); auto: when a partner feature is identifiable
-  refine_iterations: 2     # matching: ... steps per stage: the planner's boundary, then refine_boundary
+  refine_iterations: 2     # matching: ... steps of the first stage, with the planner's boundary
+  refine_boundary_iterations: 6   # matching: ... steps of the second stage: it starts where the first's linearisation stops holding (README)
   refine_boundary: ends    # matching: ... the second stage's boundary (ends: end velocities free, as the cost sets them)
   refine_polish: 60        # matching: ... polish iterations of its plans (instead of the planner's)
   workers: 2               # matching: processes for the models, the starts and the plans

@@ -150,18 +150,7 @@ def test_the_human_aware_families_are_recovered_and_the_learned_plans_lead(e2e):
     assert median["learned"] < min(v for m, v in median.items() if m != "learned"), median
 
 
-#: measured in session 21 with session_b drawn again (--max-cross-body 0): 0.9839 at FAST (K = 20, planner
-#: 20 + 20), 0.9922 at make run's defaults. The cosine is nearly all the split between wrist and joint
-#: acceleration (98 % of the truth in the learner's units), which the refinement on the plans moves (0.572/0.407
-#: true, 0.666/0.313 learned at FAST) while its loss barely sees it; matching alone gets the split (0.9981) and
-#: misses distance and visibility. Open: README, "Acceptance".
-SPLIT_OF_THE_ACCELERATIONS = pytest.mark.xfail(
-    strict=True, reason="cosine 0.9839 < 0.99 at FAST: the refinement moves the wrist/joint acceleration split"
-)
-
-
 @pytest.mark.slow
-@SPLIT_OF_THE_ACCELERATIONS
 def test_the_learned_weights_have_cosine_099_to_the_truth(e2e):
     truth = read_truth(FIXTURES, ["session_a", "session_b"])
     cosine = cosine_to_truth(e2e.weights, truth.weights)

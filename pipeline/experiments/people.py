@@ -112,6 +112,7 @@ def matching_settings(learn: dict, planner: dict) -> MatchingSettings:
         planner={k: planner.get(k, v) for k, v in PLANNER_DEFAULTS.items()},
         refine=str(learn.get("refine", "auto")),
         refine_iterations=int(learn.get("refine_iterations", 2)),
+        refine_boundary_iterations=int(learn.get("refine_boundary_iterations", 6)),
         refine_boundary=str(learn.get("refine_boundary", "ends")),
         refine_polish=int(learn.get("refine_polish", 60)),
     )

@@ -347,7 +347,8 @@ LearnParams = _section_class(
         "refine": spec(
             "auto", str, choices=("auto", "none", "plans")
         ),  # matching: refine the chosen minimum on the plans
-        "refine_iterations": spec(2, int, lo=1, hi=100),  # matching: Gauss-Newton steps per refinement stage
+        "refine_iterations": spec(2, int, lo=1, hi=100),  # matching: Gauss-Newton steps of the first refinement stage
+        "refine_boundary_iterations": spec(6, int, lo=1, hi=100),  # matching: ... steps of the second stage
         "refine_boundary": spec("ends", str, choices=("ends", "demo", "fit")),  # matching: the second stage's
         "refine_polish": spec(60, int, lo=0, hi=100_000),  # matching: polish iterations of the refinement's plans
         "workers": spec(2, int, lo=1, hi=256),  # matching: processes for the models, the starts and the plans

@@ -105,6 +105,7 @@ class MatchingSettings:
     refine: str = "auto"
     refine_iterations: int = 2
     refine_boundary: str = "ends"
+    refine_boundary_iterations: int = 6
     refine_polish: int = 60
 
     @property
@@ -473,13 +474,14 @@ def _refine(
     progress,
 ) -> Refinement:
     """The chosen minimum refined on the planner's plans of the training reaches (``plan_refinement``): first
-    with the planner's boundary, then with ``refine_boundary``, ``refine_iterations`` steps each."""
+    with the planner's boundary for ``refine_iterations`` steps, then with ``refine_boundary`` for
+    ``refine_boundary_iterations``."""
     # its own polish: 60 iterations cost 3.5x less than the planner's 200 and move a plan's DTW by <= 2.5 %
     planner = dict(settings.planner, polish_iterations=settings.refine_polish)
     first = str(planner.get("boundary", PLANNER_DEFAULTS["boundary"]))
     stages = [(first, settings.refine_iterations)]
     if settings.refine_boundary != first:
-        stages.append((settings.refine_boundary, settings.refine_iterations))
+        stages.append((settings.refine_boundary, settings.refine_boundary_iterations))
     tick = progress("refinement plans", 0)
 
     def plan_map(v, boundary, sensitivity):

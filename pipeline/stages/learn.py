@@ -225,6 +225,7 @@ def _matching(
         bootstrap_unit=str(params["bootstrap_unit"]),
         refine=str(params["refine"]),
         refine_iterations=int(params["refine_iterations"]),
+        refine_boundary_iterations=int(params["refine_boundary_iterations"]),
         refine_boundary=str(params["refine_boundary"]),
         refine_polish=int(params["refine_polish"]),
     )

@@ -117,11 +117,19 @@ def test_fit_matching_refines_its_chosen_minimum_on_the_plans():
     phi, train, heldout = _problem(3, 1)
     plain = fit_matching(phi, train, heldout, SETTINGS)
     refined = fit_matching(
-        phi, train, heldout, MatchingSettings(**{**SETTINGS.__dict__, "refine": "plans", "refine_iterations": 1})
+        phi,
+        train,
+        heldout,
+        MatchingSettings(
+            **{**SETTINGS.__dict__, "refine": "plans", "refine_iterations": 1, "refine_boundary_iterations": 2}
+        ),
     )
     assert plain.refinement is None and refined.chosen == plain.chosen
     r = refined.refinement
     assert list(r.start_loss) == [SETTINGS.planner["boundary"], "ends"]
+    # each stage its own number of steps: every step leaves at least one trial
+    assert {s.iteration for s in r.steps if s.boundary == "ends"} == {0, 1}
+    assert {s.iteration for s in r.steps if s.boundary != "ends"} == {0}
     assert_allclose(refined.weights[refined.identifiable], r.weights)
     for boundary, start in r.start_loss.items():
         taken = [s.loss for s in r.steps if s.boundary == boundary and s.accepted]
