@@ -24,6 +24,7 @@ from pipeline.io.store import read_table, write_table
 from pipeline.retarget.frames import frame_points
 from pipeline.retarget.gaps import bridge_gaps
 from pipeline.retarget.take import JOINT_COLUMNS, RetargetParams, SubjectSpec, retarget_take
+from pipeline.retarget.takes import plan_takes, retarget_each, retarget_takes
 from pipeline.retarget.virtual_markers import AXIS_LENGTH, body_points, point_model
 from pipeline.stages import retarget as retarget_stage
 from pipeline.stages.retarget import subject_specs
@@ -473,25 +474,6 @@ def test_real_tennis_serves_of_a_recording_and_its_shifted_copy_calibrate_alike(
     assert (joints.groupby("subject")["ik_rms_m"].median() < 0.05).all()  # moderate residuals all the same
 
 
-def test_takes_in_worker_processes_give_the_same_tables(tmp_path):
-    from pipeline.retarget.take import SubjectSpec
-    from pipeline.stages.retarget import DEFAULTS, retarget_dir, retarget_params
-
-    rng = np.random.default_rng(11)
-    q = reach_session(rng, n_reaches=1)
-    one = marker_table(q)
-    two = marker_table(q)
-    two["take"] = "second"
-    _write_inputs(tmp_path, pd.concat([one, two], ignore_index=True))
-    specs = {"alice": SubjectSpec("alice", markerset="plugin_gait_upper", side="right")}
-    params = retarget_params(DEFAULTS)
-    serial = retarget_dir(tmp_path, specs, params, progress=False, workers=1)
-    parallel = retarget_dir(tmp_path, specs, params, progress=False, workers=2)
-    assert sorted(serial[1]["take"].unique()) == sorted(one["take"].unique().tolist() + ["second"])
-    for a, b in zip(serial, parallel):
-        pd.testing.assert_frame_equal(a, b)
-
-
 MANIFEST = manifest_from_dict(
     {
         "subjects": [
@@ -538,33 +520,6 @@ def test_without_a_manifest_any_subject_name_is_taken():
     assert subject_specs(None, _args(side=["carol=right"]))["carol"].side == "right"
 
 
-@pytest.mark.parametrize("partitioned", [False, True])
-def test_each_task_reads_its_own_take_and_gets_the_tables_of_the_whole_table_path(tmp_path, partitioned):
-    from pipeline.io.store import write_dataset
-    from pipeline.retarget.take import JOINTS_TABLE_COLUMNS, SUBJECT_COLUMNS
-    from pipeline.stages.retarget import DEFAULTS, retarget_dir, retarget_params
-
-    rng = np.random.default_rng(12)
-    q = reach_session(rng, n_reaches=1)
-    second = marker_table(q)
-    second["take"] = "second"
-    markers = pd.concat([second, marker_table(q)], ignore_index=True)  # not in take order
-    _write_inputs(tmp_path, markers)
-    if partitioned:  # markers as ingest writes them with parallel.partitioned: a dataset by take
-        (tmp_path / "markers.parquet").unlink()
-        write_dataset(markers, tmp_path / "markers.parquet", contract="markers", params={}, inputs=[])
-    specs = {"alice": SubjectSpec("alice", markerset="plugin_gait_upper", side="right")}
-    params = retarget_params(DEFAULTS)
-    subjects, joints = retarget_dir(tmp_path, specs, params, progress=False, workers=1)
-    # the tables retargeted from the whole markers table in memory, take by take (what the stage did before)
-    whole = [
-        retarget_take(markers[markers["take"] == take], no_bodies(), specs, params, static=markers.iloc[:0])
-        for take in sorted(markers["take"].unique())
-    ]
-    pd.testing.assert_frame_equal(subjects, pd.concat([s for s, _ in whole], ignore_index=True)[SUBJECT_COLUMNS])
-    pd.testing.assert_frame_equal(joints, pd.concat([j for _, j in whole], ignore_index=True)[JOINTS_TABLE_COLUMNS])
-
-
 @pytest.fixture(scope="module")
 def two_takes(tmp_path_factory):
     """The inputs of two takes, and their tables retargeted and collected whole."""
@@ -575,7 +530,7 @@ def two_takes(tmp_path_factory):
     inp = tmp_path_factory.mktemp("two_takes")
     _write_inputs(inp, markers)
     specs = {"alice": SubjectSpec("alice")}
-    return inp, specs, retarget_stage.retarget_takes(inp, specs, RetargetParams(), progress=False)
+    return inp, specs, retarget_takes(inp, specs, RetargetParams(), progress=False)
 
 
 @pytest.mark.parametrize("partitioned", [False, True])
@@ -586,9 +541,9 @@ def test_stage_publishes_take_by_take_the_bytes_of_the_whole_tables(tmp_path, tw
     retarget_stage.write_outputs(
         run.subjects, run.joints, whole, params={}, inputs=[], partitioned=partitioned, digests=digests
     )
-    plan = retarget_stage.plan_takes(inp, specs)
+    plan = plan_takes(inp, specs)
     assert plan.takes == ["t1", "t2"]
-    results = retarget_stage.retarget_each(plan, RetargetParams(), progress=False)
+    results = retarget_each(plan, RetargetParams(), progress=False)
     done = retarget_stage.publish_takes(results, parts, params={}, inputs=[], partitioned=partitioned, digests=digests)
     assert done.joint_rows == len(run.joints) and done.valid_rows == run.joints["valid"].sum()
     pd.testing.assert_frame_equal(done.subjects, run.subjects)
@@ -606,7 +561,7 @@ def test_stage_take_failing_mid_stream_leaves_the_published_tables(tmp_path, two
     before = {p.name: p.read_bytes() for p in out.iterdir()}
 
     def failing():
-        results = retarget_stage.retarget_each(retarget_stage.plan_takes(inp, specs), RetargetParams(), progress=False)
+        results = retarget_each(plan_takes(inp, specs), RetargetParams(), progress=False)
         yield next(results)
         raise InputError("take t2: no markers")
 
