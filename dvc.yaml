@@ -593,6 +593,7 @@ stages:
       - pipeline/cli.py
       - pipeline/errors.py
       - pipeline/evaluation/__init__.py
+      - pipeline/evaluation/run_summary.py
       - pipeline/evaluation/truth.py
       - pipeline/io/__init__.py
       - pipeline/io/inputs.py

@@ -10,12 +10,12 @@ import pandas as pd
 import pytest
 
 from pipeline.cli import main
+from pipeline.evaluation.run_summary import method_medians
 from pipeline.features import FEATURE_NAMES, NF
 from pipeline.io import store
 from pipeline.planning import StompSettings
 from pipeline.stages import evaluate as evaluate_stage
 from pipeline.stages import retarget as retarget_stage
-from pipeline.stages.report import method_medians
 from pipeline.synth.markers import model_point_markers
 from pipeline.synth.session import SessionSettings, generate_session
 from pipeline.viz.stage_outputs import find_tables, save_stage_rrd

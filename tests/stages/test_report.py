@@ -216,7 +216,7 @@ def test_a_broken_predict_metrics_file_exits_2_naming_the_field(tmp_path, capsys
 def test_dvc_metrics_show_fits_in_100_columns(tmp_path):
     """The declared metrics file, as the report writes it with every figure present at its widest, rendered
     by DVC itself: a key added to it that widens the table past 100 columns fails here."""
-    from pipeline.stages.report import flat_metrics
+    from pipeline.evaluation.run_summary import flat_metrics
 
     declared = yaml.safe_load((REPO / "dvc.yaml").read_text())
     out = next(v for entry in declared["vars"] for k, v in entry.items() if k == "out")
