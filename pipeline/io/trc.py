@@ -47,8 +47,8 @@ def _number(path: Path, header: dict[str, str], key: str, kind: type) -> float |
         value = kind(header[key])
     except ValueError:
         raise InputError(f"{path}: line 3: header field {key}={header[key]!r} is not a number") from None
-    if value <= 0 and key != "NumFrames":
-        raise InputError(f"{path}: line 3: header field {key}={value} must be positive")
+    if not (np.isfinite(value) and value > 0) and key != "NumFrames":
+        raise InputError(f"{path}: line 3: header field {key}={value} must be a positive finite number")
     return value
 
 
@@ -76,6 +76,7 @@ def read_trc(path: str | Path, units: str | None = None) -> Recording:
     width = 2 + 3 * n_markers
     rows: list[list[float]] = []
     partial_rows = 0
+    row_lines: list[int] = []
     for number, line in enumerate(lines[5:], start=6):
         cells = _cells(line, sep)
         if not any(cells):
@@ -85,6 +86,7 @@ def read_trc(path: str | Path, units: str | None = None) -> Recording:
             continue
         try:
             rows.append([float(c) if c else np.nan for c in cells[:width]])
+            row_lines.append(number)
         except ValueError:
             bad = next(i for i, c in enumerate(cells[:width]) if c and not _is_float(c))
             raise InputError(f"{path}: line {number}, column {bad + 1}: {cells[bad]!r} is not a number") from None
@@ -94,7 +96,15 @@ def read_trc(path: str | Path, units: str | None = None) -> Recording:
     data = np.asarray(rows)
     time_s = data[:, 1]
     if np.isnan(time_s).any():
-        raise InputError(f"{path}: line {6 + int(np.argmax(np.isnan(time_s)))}: empty Time cell")
+        raise InputError(f"{path}: line {row_lines[int(np.argmax(np.isnan(time_s)))]}: empty Time cell")
+    # a time past what a log's int32 seconds hold would wrap when stamped; a repeated or earlier one would make
+    # two frames one (the second silently lost) or reorder them
+    elapsed = time_s - time_s[0]
+    bad = ~(np.abs(elapsed) < 2**31) | (np.diff(elapsed, prepend=-np.inf) <= 0)
+    if bad.any():
+        row = int(np.argmax(bad))
+        what = "is not after the previous row's" if np.abs(elapsed[row]) < 2**31 else "is out of range"
+        raise InputError(f"{path}: line {row_lines[row]}: Time {time_s[row]:g} {what}")
     time_ns = np.round((time_s - time_s[0]) * 1e9).astype(np.int64)
     xyz = data[:, 2:].reshape(len(rows), n_markers, 3) * scale
 

@@ -122,3 +122,34 @@ def test_broken_header_or_cell_names_file_and_line(tmp_path, edit, match):
     path.write_text("\n".join(lines) + "\n")
     with pytest.raises(InputError, match=r"broken\.trc: " + match):
         read_trc(path)
+
+
+@pytest.mark.parametrize(
+    ("times", "match"),
+    [
+        (["0", "0.01", "inf"], r"line 9: Time inf is out of range"),
+        (["0", "1e300"], r"line 8: Time 1e\+300 is out of range"),
+        (["0", "0.01", "0.01"], r"line 9: Time 0.01 is not after the previous row's"),
+        (["0", "0.02", "0.01"], r"line 9: Time 0.01 is not after the previous row's"),
+    ],
+)
+def test_time_column_must_be_finite_and_increasing(tmp_path, times, match):
+    """A repeated time made two frames one in the log (one silently lost); inf or 1e300 crashed the writer."""
+    lines = _trc_text(["a"], np.ones((len(times), 1, 3))).splitlines()
+    for k, t in enumerate(times):
+        cells = lines[6 + k].split("\t")
+        lines[6 + k] = "\t".join([cells[0], t, *cells[2:]])
+    path = tmp_path / "times.trc"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(InputError, match=r"times\.trc: " + match):
+        read_trc(path)
+
+
+@pytest.mark.parametrize("rate", ["nan", "inf"])
+def test_non_finite_data_rate_is_refused(tmp_path, rate):
+    lines = _trc_text(["a"], np.ones((2, 1, 3))).splitlines()
+    lines[2] = lines[2].replace("100", rate, 1)
+    path = tmp_path / "rate.trc"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(InputError, match=rf"rate\.trc: line 3: header field DataRate={rate} must be a positive finite"):
+        read_trc(path)
