@@ -71,8 +71,8 @@ def read_optitrack_folder(path: str | Path, rate_hz: float = 120.0, units: str =
     path = Path(path)
     if not path.is_dir():
         raise InputError(f"{path}: not a folder of OptiTrack pose CSVs")
-    if not rate_hz > 0:
-        raise InputError(f"{path}: rate {rate_hz} Hz, expected > 0")
+    if not 0 < rate_hz < np.inf:  # inf would stamp every frame at 0
+        raise InputError(f"{path}: rate {rate_hz} Hz, expected a finite number > 0")
     scale = metres_per_unit(units, f"{path}: units")
     recording = Recording(
         source=str(path), metadata={"format": "optitrack_csv", "rate_hz": f"{rate_hz:g}", "file_units": units}

@@ -104,6 +104,13 @@ def test_bad_folders_and_cells_name_the_file(tmp_path):
         read_optitrack_folder(tmp_path / "a_b_pose_saved.csv")
 
 
+@pytest.mark.parametrize("rate", [0.0, -5.0, float("nan"), float("inf")])
+def test_rate_must_be_finite_and_positive(tmp_path, rate):
+    _write_pose(tmp_path / "a_b_pose_saved.csv", [[0, 0, 0, 0, 0, 0, 1]])
+    with pytest.raises(InputError, match=r"rate .* Hz, expected a finite number > 0"):
+        read_optitrack_folder(tmp_path, rate_hz=rate)
+
+
 def test_split_pose_filename():
     assert split_pose_filename("giver_LFArm_pose_saved.csv") == ("giver", "LFArm")
     assert split_pose_filename("baton_pose_saved.csv") == ("baton", "baton")
