@@ -204,8 +204,28 @@ class _CdrEncoders:
         return encoder(msg)
 
 
-def _check_shapes(recording: Recording) -> None:
+# Header stamps hold int32 seconds.
+_LAST_STAMP_NS = (2**31 - 1) * 10**9
+
+
+def _check_times(recording: Recording, what: str, time_ns: np.ndarray, start_ns: int) -> None:
+    """Frames at one time would be written as one message (the others lost); a stamp out of range would wrap."""
+    t = np.asarray(time_ns, np.int64)
+    bad = (t < -start_ns) | (t > _LAST_STAMP_NS - start_ns)
+    bad[1:] |= t[1:] <= t[:-1]
+    if bad.any():
+        i = int(np.argmax(bad))
+        in_order = i == 0 or t[i] > t[i - 1]
+        problem = "is out of range" if in_order else "does not follow the frame before"
+        raise InputError(
+            f"{recording.source}: {what}: frame {i} at {t[i]} ns {problem} "
+            "(a time column or frame rate that is wrong or out of range)"
+        )
+
+
+def _check_shapes(recording: Recording, start_ns: int) -> None:
     for s in recording.markers:
+        _check_times(recording, f"markers of {s.subject!r}", s.time_ns, start_ns)
         f = len(s.time_ns)
         if np.shape(s.xyz) != (f, len(s.names), 3):
             raise InputError(
@@ -213,6 +233,7 @@ def _check_shapes(recording: Recording) -> None:
                 f"expected (frames, markers, 3) = ({f}, {len(s.names)}, 3)"
             )
     for s in recording.poses:
+        _check_times(recording, f"pose of {s.subject!r}/{s.body!r}", s.time_ns, start_ns)
         f = len(s.time_ns)
         if np.shape(s.position) != (f, 3) or np.shape(s.quaternion) != (f, 4):
             raise InputError(
@@ -237,7 +258,7 @@ def write_recording(
         raise ValueError(f"markers_as={markers_as!r}: expected one of {sorted(MARKERS_SCHEMA)}")
     if poses_as not in POSES_SCHEMA:
         raise ValueError(f"poses_as={poses_as!r}: expected one of {sorted(POSES_SCHEMA)}")
-    _check_shapes(recording)
+    _check_shapes(recording, start_ns)
     path = Path(path)
     encode = _CdrEncoders()
     sources: list[Iterator[_Event]] = [_marker_events(recording, MARKERS_SCHEMA[markers_as], start_ns)]

@@ -128,6 +128,7 @@ def test_failed_write_leaves_the_old_file_and_no_temp(tmp_path, monkeypatch):
     rec.poses[0].quaternion = rec.poses[0].quaternion[:3]
     with pytest.raises(InputError, match="'alice'/'pelvis'"):
         write_recording(rec, path)
+    assert path.read_bytes() == b"old"
     encode = MarkersEncoder.encode
 
     def fail_at_frame_10(self, stamp_ns, frame_number, xyz):
@@ -166,3 +167,30 @@ def test_fast_markers_encoder_matches_mcap_ros2_bytes(names, frame_id, stamp, fr
         ],
     }
     assert MarkersEncoder(names, frame_id).encode(stamp, frame, xyz) == reference(msg)
+
+
+@pytest.mark.parametrize(
+    ("edit", "match"),
+    [
+        (lambda t: t.__setitem__(5, t[4]), r"markers of 'alice': frame 5 at 40000000 ns does not follow"),
+        (lambda t: t.__setitem__(5, t[3]), r"markers of 'alice': frame 5 at 30000000 ns does not follow"),
+        (lambda t: t.__setitem__(29, 2**62), r"markers of 'alice': frame 29 at 4611686018427387904 ns is out of range"),
+        (lambda t: t.__setitem__(0, -1), r"markers of 'alice': frame 0 at -1 ns is out of range"),
+    ],
+)
+def test_frames_at_one_time_or_out_of_range_are_refused(tmp_path, edit, match):
+    """Two frames at one time were written as one message, the other silently lost; a huge time crashed the writer."""
+    rec = _recording()
+    edit(rec.markers[0].time_ns)  # the poses' times too (views of one array): the markers are checked first
+    path = tmp_path / "a.mcap"
+    with pytest.raises(InputError, match=r"^unit: " + match):
+        write_recording(rec, path)
+    assert not path.exists() and not list(tmp_path.iterdir())
+
+
+def test_pose_times_are_checked_too(tmp_path):
+    rec = _recording()
+    rec.poses[1].time_ns = rec.poses[1].time_ns.copy()  # a view of the markers' times
+    rec.poses[1].time_ns[3] = rec.poses[1].time_ns[2]
+    with pytest.raises(InputError, match=r"pose of 'box'/'box': frame 3 .* does not follow"):
+        write_recording(rec, tmp_path / "a.mcap")
