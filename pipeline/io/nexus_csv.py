@@ -88,8 +88,8 @@ def _rate(lines: list[str], i: int, source: str) -> float:
         rate = float(cell)
     except ValueError:
         raise InputError(f"{source}: line {i + 1}, column 1: rate {cell!r} is not a number") from None
-    if not rate > 0:
-        raise InputError(f"{source}: line {i + 1}, column 1: rate {rate:g} Hz, expected > 0")
+    if not 0 < rate < np.inf:  # inf would stamp every frame at 0
+        raise InputError(f"{source}: line {i + 1}, column 1: rate {rate:g} Hz, expected a finite number > 0")
     return rate
 
 

@@ -61,6 +61,8 @@ def test_a_cut_row_keeps_its_complete_markers_and_is_reported():
     "text, message",
     [
         (HEADER.replace("\n100\n", "\nabc\n"), "line 2, column 1: rate 'abc' is not a number"),
+        (HEADER.replace("\n100\n", "\ninf\n"), "line 2, column 1: rate inf Hz, expected a finite number > 0"),
+        (HEADER.replace("\n100\n", "\n0\n"), "line 2, column 1: rate 0 Hz, expected a finite number > 0"),
         ("Trajectories\n100\n", "line 3: the Trajectories section ends inside its 5-line header"),
         (HEADER + "1,0,1,2,x,4,5,6\n", "line 6, column 5: 'x' is not a number"),
         (HEADER + "1,0,1,2,3,4,5,6\n1,0,1,2,3,4,5,6\n", "line 7, column 1: frame 1 does not follow frame 1"),
