@@ -118,8 +118,13 @@ def context_passive(row: pd.Series | dict) -> tuple[np.ndarray, Body | None]:
 def contexts_by_demo(contexts: pd.DataFrame, source: str) -> dict[int, Context]:
     """Context per demo id; a demo without a partner gets :meth:`Context.without_partner` (its distance and
     visibility features are not identifiable and read 0)."""
-    if "demo_id" not in contexts.columns:
-        raise InputError(f"{source}: missing column demo_id")
+    lengths = [f for f in BODY_FIELDS if f != "mass"]  # a missing mass takes the default
+    required = ["demo_id", *(f"passive_{j}" for j in JOINT_NAMES)]
+    required += [f"{who}_body_{f}" for who in ("active", "passive") for f in lengths]
+    missing = [c for c in required if c not in contexts.columns]
+    if missing:
+        more = f" (and {len(missing) - 5} more)" if len(missing) > 5 else ""
+        raise InputError(f"{source}: missing column(s) {', '.join(missing[:5])}{more}")
     out: dict[int, Context] = {}
     for _, row in contexts.iterrows():
         passive_q, passive_body = context_passive(row)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import errno
 import os
+import shutil
 import sys
 from pathlib import Path
 
@@ -210,3 +211,18 @@ def test_outputs_are_readable_by_the_group_under_umask_022(inputs, tmp_path):
     finally:
         os.umask(old)
     assert {oct(p.stat().st_mode & 0o777) for p in tmp_path.iterdir()} == {"0o644"}
+
+
+@pytest.mark.parametrize("column", ["passive_pelvis_tx", "active_body_trunk", "passive_body_forearm"])
+def test_contexts_without_a_column_is_exit_2_naming_it_and_keeps_the_old_outputs(inputs, tmp_path, capsys, column):
+    """A contexts table with a column dropped was a KeyError traceback (exit 1)."""
+    bad = tmp_path / "bad"
+    shutil.copytree(inputs, bad)
+    table = pq.read_table(bad / "contexts.parquet")
+    pq.write_table(table.drop([column]), bad / "contexts.parquet")
+    out = tmp_path / "out"
+    assert _cli(inputs, out) == 0
+    before = _outputs(out)
+    assert _cli(bad, out) == 2
+    assert f"{bad / 'contexts.parquet'}: missing column(s) {column}" in capsys.readouterr().err
+    assert _outputs(out) == before
