@@ -331,6 +331,7 @@ stages:
       - pipeline/io/lineage.py
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
+      - pipeline/io/weights_table.py
       - pipeline/io/yaml_safe.py
       - pipeline/parallel.py
       - pipeline/planning
@@ -395,6 +396,7 @@ stages:
       - pipeline/io/params_spec.py
       - pipeline/io/prediction_mcap.py
       - pipeline/io/store.py
+      - pipeline/io/weights_table.py
       - pipeline/io/yaml_safe.py
       - pipeline/parallel.py
       - pipeline/planning

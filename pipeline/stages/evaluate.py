@@ -42,9 +42,9 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
 
     from pipeline.evaluation.figure import evaluation_figure, example_reaches, wrist_paths
     from pipeline.evaluation.replan import METHODS, paths_frame, replan_reaches
-    from pipeline.features import FEATURE_NAMES
     from pipeline.io.lineage import check_made_from
     from pipeline.io.store import publish, read_json, read_table
+    from pipeline.io.weights_table import weight_arrays
     from pipeline.parallel import Executor
     from pipeline.segment.context_table import contexts_by_demo
     from pipeline.segment.tables import demo_arrays
@@ -58,6 +58,8 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
     contexts = read_table(contexts_path).to_pandas()
     check_made_from(weights_path, [demos_path, contexts_path])  # before the held-out ids are looked up in demos
     held = read_json(metrics_path, "learn metrics file", expect=dict).get("heldout_reaches", [])
+    if not isinstance(held, list) or not all(isinstance(r, int) and not isinstance(r, bool) for r in held):
+        raise InputError(f"{metrics_path}: heldout_reaches: expected a list of reach ids, got {str(held)[:60]!r}")
     if not held:
         raise InputError(f"{metrics_path}: no held-out reaches to evaluate (learn.holdout is 0?)")
     demos = demos[demos["reach_id"].isin(held) & (demos["cut"] == 0)]
@@ -66,7 +68,9 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
     ids, reach, q, dt = demo_arrays(demos, str(demos_path))
     ctx = contexts_by_demo(contexts, str(contexts_path))
     keep = [i for i, d in enumerate(ids) if ctx.get(int(d)) is not None][: int(params["max_demos"])]
-    weights = read_table(weights_path, contract="weights").to_pandas().set_index("feature").loc[list(FEATURE_NAMES)]
+    weight, identifiable, normaliser = weight_arrays(
+        read_table(weights_path, contract="weights").to_pydict(), str(weights_path)
+    )
 
     bar = tqdm(total=len(keep), desc="evaluate", unit="reach", file=sys.stderr, disable=not progress)
     result = replan_reaches(
@@ -75,9 +79,9 @@ def evaluate(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pr
         q[keep],
         dt[keep],
         [ctx[int(ids[i])] for i in keep],
-        weights["weight"].to_numpy(dtype=float),
-        weights["identifiable"].to_numpy(dtype=bool),
-        weights["normaliser"].to_numpy(dtype=float),
+        weight,
+        identifiable,
+        normaliser,
         params,
         progress=bar.update,
         executor=Executor.from_params(params),

@@ -32,12 +32,12 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
     import pandas as pd
     from tqdm import tqdm
 
-    from pipeline.features import FEATURE_NAMES
     from pipeline.human.joints import JOINT_NAMES
     from pipeline.human.kinematics import POINT_INDEX, forward_kinematics
     from pipeline.io.lineage import check_made_from
     from pipeline.io.prediction_mcap import predictions_mcap
     from pipeline.io.store import publish, read_json, read_table
+    from pipeline.io.weights_table import weight_arrays
     from pipeline.parallel import Executor
     from pipeline.prediction.figure import prediction_figure
     from pipeline.prediction.forecast import forecast_reaches
@@ -56,6 +56,8 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
     contexts, reaches = read_table(contexts_path).to_pandas(), read_table(reaches_path).to_pandas()
     check_made_from(weights_path, [demos_path, contexts_path, reaches_path])  # before the held-out ids are used
     held = read_json(metrics_path, "learn metrics file", expect=dict).get("heldout_reaches", [])
+    if not isinstance(held, list) or not all(isinstance(r, int) and not isinstance(r, bool) for r in held):
+        raise InputError(f"{metrics_path}: heldout_reaches: expected a list of reach ids, got {str(held)[:60]!r}")
     if not held:
         raise InputError(f"{metrics_path}: no held-out reaches to predict (learn.holdout is 0?)")
     demos = demos[demos["reach_id"].isin(held) & (demos["cut"] == 0)].sort_values(["demo_id", "i"])
@@ -67,7 +69,9 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
     take_of = dict(zip(reaches["reach_id"].astype(int), reaches["take"].astype(str)))
     mirrored = dict(zip(contexts["demo_id"].astype(int), contexts["mirrored"].astype(bool)))
     keep = [i for i, d in enumerate(ids) if ctx.get(int(d)) is not None][: int(params["max_reaches"])]
-    weights = read_table(weights_path, contract="weights").to_pandas().set_index("feature").loc[list(FEATURE_NAMES)]
+    weight, identifiable, normaliser = weight_arrays(
+        read_table(weights_path, contract="weights").to_pydict(), str(weights_path)
+    )
     methods = _methods(params["methods"])
     objects = reaches["object"] if "object" in reaches else pd.Series("", index=reaches.index)
     object_of = dict(zip(reaches["reach_id"].astype(int), objects.fillna("").astype(str)))
@@ -90,9 +94,9 @@ def predict(segment_dir: Path, learn_dir: Path, out_dir: Path, params: dict, pro
         stamps[keep],
         dt[keep],
         [ctx[int(ids[i])] for i in keep],
-        weights["weight"].to_numpy(dtype=float),
-        weights["identifiable"].to_numpy(dtype=bool),
-        weights["normaliser"].to_numpy(dtype=float),
+        weight,
+        identifiable,
+        normaliser,
         {**params, "methods": methods},
         progress=bar.update,
         candidates=candidates,

@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pytest
 
 from pipeline.evaluation import METHODS
@@ -118,3 +119,45 @@ def test_defaults_are_the_planners_and_the_help_does_not_import_the_science():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def _edit_weights(path, edit):
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path / "weights.parquet")
+    pq.write_table(edit(table).replace_schema_metadata(table.schema.metadata), path / "weights.parquet")
+
+
+@pytest.mark.parametrize(
+    ("edit", "match"),
+    [
+        (
+            lambda t: t.set_column(1, "weight", pa.array([np.nan, *t["weight"].to_pylist()[1:]])),
+            rf"weights\.parquet: feature {FEATURE_NAMES[0]}: weight nan, expected a finite number ≥ 0",
+        ),
+        (lambda t: t.slice(0, 0), rf"weights\.parquet: missing feature\(s\) {FEATURE_NAMES[0]}"),
+        (lambda t: t.slice(1), rf"weights\.parquet: missing feature\(s\) {FEATURE_NAMES[0]}$"),
+    ],
+)
+def test_weights_that_are_nan_or_lack_features_are_refused_naming_the_feature(tmp_path, edit, match):
+    """NaN was a ValueError traceback in the planner, a table without rows a KeyError traceback."""
+    from pipeline.errors import InputError
+
+    _segment(tmp_path / "segment")
+    _learn(tmp_path / "learn")
+    _edit_weights(tmp_path / "learn", edit)
+    with pytest.raises(InputError, match=match):
+        evaluate(tmp_path / "segment", tmp_path / "learn", tmp_path / "out", QUICK, progress=False)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("held", ["abc", [1.5], [True], {"a": 1}])
+def test_held_out_reaches_that_are_not_a_list_of_ids_are_refused(tmp_path, held):
+    """A string was a TypeError traceback from pandas."""
+    from pipeline.errors import InputError
+
+    _segment(tmp_path / "segment")
+    _learn(tmp_path / "learn")
+    (tmp_path / "learn" / "learn_metrics.json").write_text(json.dumps({"heldout_reaches": held}))
+    with pytest.raises(InputError, match=r"learn_metrics\.json: heldout_reaches: expected a list of reach ids"):
+        evaluate(tmp_path / "segment", tmp_path / "learn", tmp_path / "out", QUICK, progress=False)

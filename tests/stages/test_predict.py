@@ -140,3 +140,25 @@ def test_unknown_methods_and_missing_inputs_are_refused(tmp_path):
         predict(tmp_path / "segment", tmp_path / "learn", tmp_path / "out", {**QUICK, "methods": "learned,kalman"})
     assert main(["predict", str(tmp_path / "segment"), str(tmp_path / "nowhere"), "-o", str(tmp_path / "out")]) == 2
     assert not (tmp_path / "out" / "predictions.parquet").exists()
+
+
+def test_nan_weights_and_held_out_reaches_that_are_not_ids_are_refused(tmp_path):
+    """NaN weights were a traceback in the planner, a string of held-out reaches a TypeError traceback."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    _segment(tmp_path / "segment")
+    _learn(tmp_path / "learn")
+    metrics = tmp_path / "learn" / "learn_metrics.json"
+    good = metrics.read_text()
+    metrics.write_text(json.dumps({"heldout_reaches": "abc"}))
+    with pytest.raises(InputError, match=r"learn_metrics\.json: heldout_reaches: expected a list of reach ids"):
+        predict(tmp_path / "segment", tmp_path / "learn", tmp_path / "out", QUICK)
+    metrics.write_text(good)
+    path = tmp_path / "learn" / "weights.parquet"
+    table = pq.read_table(path)
+    nan_first = pa.array([np.nan, *table["weight"].to_pylist()[1:]])
+    pq.write_table(table.set_column(1, "weight", nan_first).replace_schema_metadata(table.schema.metadata), path)
+    with pytest.raises(InputError, match=rf"weights\.parquet: feature {FEATURE_NAMES[0]}: weight nan"):
+        predict(tmp_path / "segment", tmp_path / "learn", tmp_path / "out", QUICK)
+    assert not (tmp_path / "out").exists()
