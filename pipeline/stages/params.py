@@ -13,7 +13,7 @@ from typing import Any
 
 from pipeline.errors import InputError
 from pipeline.io import yaml_safe
-from pipeline.io.params_spec import check_section, check_value, section_of, sections_of
+from pipeline.io.params_spec import SPECS, check_section, check_value, section_of, sections_of
 from pipeline.io.params_spec import defaults as defaults_of
 
 
@@ -52,6 +52,9 @@ def read_section(path: Path | None, section: str) -> dict[str, Any]:
     data = yaml_safe.load(path, "parameters file") or {}
     if not isinstance(data, dict):
         raise InputError(f"{path}: expected a mapping of stage sections")
+    unknown = sorted(str(k) for k in set(data) - set(SPECS))
+    if unknown:  # a misspelt section would otherwise be ignored, its stage run at the defaults
+        raise InputError(f"{path}: unknown section(s) {', '.join(unknown)}; known: {', '.join(SPECS)}")
     value = data.get(section, {}) or {}
     if not isinstance(value, dict):
         raise InputError(f"{path}: section {section!r} must be a mapping")
@@ -90,7 +93,7 @@ def resolve(defaults: dict[str, Any], path: Path | None, stage: str, overrides: 
         if unknown:
             raise InputError(
                 f"{source}: unknown parameter(s) {', '.join(unknown)} for {'stage' if section == stage else 'section'} "
-                f"{section!r}; known: {', '.join(sorted(known))}"
+                f"{section!r}; known: {', '.join(sorted(known)) or 'none, it has no parameters'}"
             )
         params.update({k: check_value(owner[k], k, v, source) for k, v in values.items()})
     checked: dict[str, Any] = {}
