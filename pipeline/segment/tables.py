@@ -32,6 +32,7 @@ PARTNER_HAND = "partner_hand"
 JOINT_COLUMNS = ("take", "time_ns", "frame", "subject", *JOINT_NAMES)
 SUBJECT_COLUMNS = ("take", "subject", *(f for f in BODY_FIELDS if f != "mass"))
 BODY_COLUMNS = ("take", "time_ns", "body", "x", "y", "z")
+NUMERIC_COLUMNS = frozenset({"time_ns", "frame", *JOINT_NAMES, *BODY_FIELDS, "x", "y", "z"})
 REACH_COLUMNS = (
     "reach_id",
     "take",
@@ -61,9 +62,16 @@ class Person:
 
 
 def require_columns(table: pd.DataFrame, columns: tuple[str, ...], source: str) -> None:
+    """The columns present, and those the segmenter computes with numbers (a column of strings was a ValueError
+    traceback where it was first converted)."""
+    import pandas as pd
+
     missing = [c for c in columns if c not in table.columns]
     if missing:
         raise InputError(f"{source}: missing column(s) {', '.join(missing)}")
+    text = [c for c in columns if c in NUMERIC_COLUMNS and not pd.api.types.is_numeric_dtype(table[c])]
+    if text:
+        raise InputError(f"{source}: column {text[0]!r} holds {table[text[0]].dtype}, expected numbers")
 
 
 def _people(joints: pd.DataFrame, subjects: pd.DataFrame, take: str) -> dict[str, Person]:

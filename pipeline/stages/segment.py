@@ -78,15 +78,20 @@ def _segment_by_take(
 
     from pipeline.io.store import column_values, read_take, record_table, table_schema
     from pipeline.segment.context_table import marker_centroids
-    from pipeline.segment.tables import JOINT_COLUMNS, SegmentRows, require_columns, segment_take
+    from pipeline.segment.tables import BODY_COLUMNS, JOINT_COLUMNS, SegmentRows, require_columns, segment_take
 
     tables = [p for p in (joints_path, bodies_path, markers_path) if p.exists()]
     for path in tables:  # hashed for the provenance once; their rows are read take by take
         record_table(path)
-    require_columns(table_schema(joints_path).empty_table().to_pandas(), JOINT_COLUMNS, "joints")
+    require_columns(table_schema(joints_path).empty_table().to_pandas(), JOINT_COLUMNS, str(joints_path))
+    if bodies_path.exists():  # named here: past this point the bodies and the markers' centroids are one table
+        require_columns(table_schema(bodies_path).empty_table().to_pandas(), BODY_COLUMNS, str(bodies_path))
     people = {str(s) for s in column_values(joints_path, "subject")}
     rows = SegmentRows()
-    for take in column_values(joints_path, "take"):
+    takes = column_values(joints_path, "take")
+    if not takes:
+        raise InputError(f"{joints_path}: no rows")
+    for take in takes:
         joints = read_take(joints_path, take).to_pandas()
         objects = [read_take(bodies_path, take).to_pandas()] if bodies_path.exists() else []
         markers = read_take(markers_path, take).to_pandas() if markers_path.exists() else None
@@ -172,8 +177,9 @@ def run(args: argparse.Namespace) -> int:
     subjects = _read(subjects_path)
     try:
         reaches, demos, contexts = _segment_by_take(joints_path, subjects, bodies_path, markers_path, splits, settings)
-    except InputError as exc:
-        raise InputError(f"{args.input}: {exc}") from exc
+    except InputError as exc:  # named by the folder unless it names its file already
+        files = tuple(str(p) for p in (joints_path, bodies_path, markers_path))
+        raise InputError(str(exc) if str(exc).startswith(files) else f"{args.input}: {exc}") from exc
     inputs = [joints_path, subjects_path, *object_sources, *([args.splits] if args.splits else [])]
     params = {**asdict(settings), "splits": str(args.splits) if args.splits else None}
     write_outputs(

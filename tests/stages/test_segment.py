@@ -160,6 +160,32 @@ def test_missing_column_names_table_and_column(sessions):
         segment(joints, subjects.iloc[:1], bodies)
 
 
+def test_a_column_of_text_where_numbers_belong_is_named(sessions):
+    """A joints or bodies column of strings was a ValueError traceback where it was first converted."""
+    joints, subjects, bodies = _tables(sessions[0])
+    with pytest.raises(InputError, match="^joints: column 'elbow_flexion' holds .*, expected numbers$"):
+        segment(joints.assign(elbow_flexion=joints["elbow_flexion"].astype(str)), subjects, bodies)
+    with pytest.raises(InputError, match="^bodies: column 'x' holds .*, expected numbers$"):
+        segment(joints, subjects, bodies.assign(x="abc"))
+    with pytest.raises(InputError, match="^subjects: column 'trunk' holds .*, expected numbers$"):
+        segment(joints, subjects.assign(trunk="tall"), bodies)
+
+
+def test_cli_names_the_file_of_a_bad_bodies_or_joints_table(sessions, tmp_path, capsys):
+    """The bodies file was named by the retarget folder ('DIR2: bodies: ...'), an empty joints table gave 0 reaches."""
+    joints, subjects, bodies = _tables(sessions[2])
+    (tmp_path / "in").mkdir()
+    for name, table in (("joints", joints), ("subjects", subjects), ("bodies", bodies.assign(x="abc"))):
+        pq.write_table(pa.Table.from_pandas(table, preserve_index=False), tmp_path / "in" / f"{name}.parquet")
+    assert main(["segment", str(tmp_path / "in"), "-o", str(tmp_path / "out")]) == 2
+    assert f"error: {tmp_path / 'in' / 'bodies.parquet'}: column 'x' holds" in capsys.readouterr().err
+    for name, table in (("joints", joints.iloc[:0]), ("bodies", bodies)):
+        pq.write_table(pa.Table.from_pandas(table, preserve_index=False), tmp_path / "in" / f"{name}.parquet")
+    assert main(["segment", str(tmp_path / "in"), "-o", str(tmp_path / "out")]) == 2
+    assert f"error: {tmp_path / 'in' / 'joints.parquet'}: no rows" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
 def test_cli_writes_the_three_tables(sessions, tmp_path):
     joints, subjects, bodies = _tables(sessions[2])
     for name, table in (("joints", joints), ("subjects", subjects), ("bodies", bodies)):
