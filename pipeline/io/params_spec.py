@@ -356,13 +356,17 @@ LearnParams = _section_class(
     },
 )
 
+#: STOMP keeps its 5 best rollouts for the next iteration (pipeline.planning.stomp.StompSettings.n_reuse) and
+#: needs at least one new one; fewer were refused only once the planner started, after the stage's other work
+MIN_STOMP_ROLLOUTS = 6
+
 PlannerParams = _section_class(
     "PlannerParams",
     "planner",
     "``planner``: STOMP then polish, as learn's selection and evaluate replan (pipeline.planning.settings).",
     {
-        "stomp_iterations": of(PLANNER_DEFAULTS, lo=0, hi=100_000),
-        "stomp_rollouts": of(PLANNER_DEFAULTS, lo=1, hi=10_000),
+        "stomp_iterations": of(PLANNER_DEFAULTS, lo=1, hi=100_000),
+        "stomp_rollouts": of(PLANNER_DEFAULTS, lo=MIN_STOMP_ROLLOUTS, hi=10_000),
         "stomp_sigma": of(PLANNER_DEFAULTS, lo=0, lo_open=True, hi=10),
         "control_weight": of(PLANNER_DEFAULTS, lo=0),
         "polish_iterations": of(PLANNER_DEFAULTS, lo=0, hi=100_000),
@@ -396,7 +400,7 @@ PredictParams = _section_class(
         # comma-separated names of pipeline.prediction.methods.METHODS, checked by the stage
         "methods": spec("learned,uniform,distance,zero,smoothness_only,constant_velocity,min_jerk", str),
         "stomp_iterations": spec(20, int, lo=1, hi=100_000),
-        "stomp_rollouts": spec(15, int, lo=1, hi=10_000),
+        "stomp_rollouts": spec(15, int, lo=MIN_STOMP_ROLLOUTS, hi=10_000),
         "stomp_sigma": spec(0.05, float, lo=0, lo_open=True, hi=10),
         "control_weight": spec(1e-6, float, lo=0),
         "polish_iterations": spec(5, int, lo=0, hi=100_000),

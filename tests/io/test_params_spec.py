@@ -90,7 +90,11 @@ def test_learn_and_evaluate_read_the_shared_planner_section(tmp_path):
         ("retarget", "max_rms_m=-1", "retarget.max_rms_m: expected a number in \\(0, 1\\], got -1"),
         ("retarget", "min_seen_fraction=1.5", "retarget.min_seen_fraction: expected a number in \\[0, 1\\], got 1.5"),
         ("retarget", "move_markers=yes please", "retarget.move_markers: expected true or false"),
-        ("evaluate", "stomp_rollouts=0", "planner.stomp_rollouts: expected a whole number in \\[1, 10000\\], got 0"),
+        ("evaluate", "stomp_rollouts=0", "planner.stomp_rollouts: expected a whole number in \\[6, 10000\\], got 0"),
+        # STOMP refused these only once planning started (learn: after 20 s of multi-start search)
+        ("learn", "stomp_iterations=0", "planner.stomp_iterations: expected a whole number in \\[1, 100000\\], got 0"),
+        ("evaluate", "stomp_rollouts=5", "planner.stomp_rollouts: expected a whole number in \\[6, 10000\\], got 5"),
+        ("predict", "stomp_rollouts=3", "predict.stomp_rollouts: expected a whole number in \\[6, 10000\\], got 3"),
         ("learn", "trim=[2, -1]", "learn.trim: expected a list of 2 whole numbers, each >= 0, got \\[2, -1\\]"),
         ("learn", "method=gradient", "learn.method: expected one of 'matching', 'pi_irl', got 'gradient'"),
         ("evaluate", "max_demos=ten", "evaluate.max_demos: expected a whole number >= 1, got 'ten'"),
@@ -129,3 +133,13 @@ def test_the_command_line_exits_2_naming_the_key(tmp_path, capsys):
     code = main(["sample", str(tmp_path), "-o", str(tmp_path / "o"), "--set", "k=-5"])
     err = capsys.readouterr().err
     assert code == 2 and "sample.k: expected a whole number in [1, 10000], got -5" in err and "Traceback" not in err
+
+
+def test_the_fewest_stomp_rollouts_are_one_more_than_stomp_reuses():
+    from pipeline.io.params_spec import MIN_STOMP_ROLLOUTS
+    from pipeline.planning.stomp import StompSettings
+
+    assert MIN_STOMP_ROLLOUTS == StompSettings().n_reuse + 1
+    StompSettings(n_rollouts=MIN_STOMP_ROLLOUTS)  # accepted
+    with pytest.raises(InputError, match="n_reuse"):
+        StompSettings(n_rollouts=MIN_STOMP_ROLLOUTS - 1)
