@@ -87,7 +87,7 @@ def resolve(defaults: dict[str, Any], path: Path | None, stage: str, overrides: 
     params.update(_parallel_section(path, defaults) if stage != PARALLEL else {})
     owner = {k: section_of(stage, k) for k in defaults}
     updates = [(str(path), s, read_section(path, s)) for s in sections_of(stage)]
-    for source, section, values in [*updates, ("--set", stage, _parse_overrides(overrides))]:
+    for source, section, values in [*updates, ("--set", stage, _unqualified(_parse_overrides(overrides), stage))]:
         known = {k for k, s in owner.items() if source == "--set" or s == section}
         unknown = sorted(set(values) - known)
         if unknown:
@@ -100,6 +100,15 @@ def resolve(defaults: dict[str, Any], path: Path | None, stage: str, overrides: 
     for section in sections_of(stage):
         checked |= check_section(section, {k: v for k, v in params.items() if owner[k] == section})
     return {k: checked[k] for k in params}
+
+
+def _unqualified(values: dict[str, Any], stage: str) -> dict[str, Any]:
+    """``--set learn.holdout=…`` to learn is ``holdout``, as ``mocap-ioc run`` and params.yaml spell it."""
+    out = {}
+    for key, value in values.items():
+        section, dot, name = key.partition(".")
+        out[name if dot and section in sections_of(stage) else key] = value
+    return out
 
 
 def _parse_overrides(items: list[str]) -> dict[str, Any]:

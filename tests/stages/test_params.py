@@ -1,8 +1,10 @@
 """The parameters file as every stage reads it: the shared ``parallel`` section is checked by each stage."""
 
+import pytest
 import yaml
 
 from pipeline.cli import main
+from pipeline.errors import InputError
 from tests.conftest import REPO
 
 
@@ -32,3 +34,16 @@ def test_an_unknown_key_of_a_stage_without_parameters_says_it_has_none(tmp_path,
     assert main(["ingest", str(tmp_path / "a.mcap"), "-o", str(tmp_path / "out"), "--set", "workers=2"]) == 2
     err = capsys.readouterr().err
     assert "--set: unknown parameter(s) workers for stage 'ingest'; known: none, it has no parameters" in err
+
+
+def test_a_set_key_may_name_its_section():
+    """`--set learn.holdout=0.5` was refused as an unknown parameter 'learn.holdout'."""
+    from pipeline.io.params_spec import stage_defaults
+    from pipeline.stages.params import resolve
+
+    params = resolve(stage_defaults("learn"), None, "learn", ["learn.holdout=0.5", "planner.stomp_iterations=7"])
+    assert params["holdout"] == 0.5 and params["stomp_iterations"] == 7
+    with pytest.raises(InputError, match=r"--set: learn\.holdout: expected a number in \[0, 1\], got 'abc'"):
+        resolve(stage_defaults("learn"), None, "learn", ["learn.holdout=abc"])
+    with pytest.raises(InputError, match=r"unknown parameter\(s\) sample\.k for stage 'learn'"):
+        resolve(stage_defaults("learn"), None, "learn", ["sample.k=3"])
