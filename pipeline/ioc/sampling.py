@@ -85,5 +85,8 @@ def features_array(features: pd.DataFrame, source: str) -> tuple[np.ndarray, np.
     if features["sample"].to_numpy().reshape(len(ids), -1)[:, 0].any():
         raise InputError(f"{source}: every demo needs its sample 0 (the demonstration)")
     phi = features[list(FEATURE_NAMES)].to_numpy(dtype=float).reshape(len(ids), n, len(FEATURE_NAMES))
+    if not np.isfinite(phi).all():  # sample writes finite features only; a NaN reached the learner unnoticed
+        d, k, f = np.argwhere(~np.isfinite(phi))[0]
+        raise InputError(f"{source}: demo {ids[d]}, sample {k}: feature {FEATURE_NAMES[f]} is {phi[d, k, f]}")
     reach = features["reach_id"].to_numpy().reshape(len(ids), -1)[:, 0]
     return ids, reach, phi
