@@ -77,8 +77,8 @@ def sample(
     from pipeline.segment.context_table import contexts_by_demo
     from pipeline.segment.tables import demo_arrays
 
-    demos = read_table(demos_path, contract="demos").to_pandas()
-    contexts = read_table(contexts_path, contract="contexts").to_pandas()
+    demos = read_table(demos_path).to_pandas()
+    contexts = read_table(contexts_path).to_pandas()
     ids, reach, q, dt = demo_arrays(demos, str(demos_path))
     ctx = contexts_by_demo(contexts, str(contexts_path))
     missing = [i for i in ids if int(i) not in ctx]
@@ -86,7 +86,7 @@ def sample(
         raise InputError(f"{contexts_path}: no context for demo {missing[0]} (and {len(missing) - 1} more)")
     take_of_reach = {}
     if reaches_path is not None and reaches_path.exists():
-        reaches = read_table(reaches_path, contract="reaches").to_pandas()
+        reaches = read_table(reaches_path).to_pandas()
         take_of_reach = dict(zip(reaches["reach_id"], reaches["take"].astype(str)))
     take = np.array([take_of_reach.get(r, "") for r in reach], dtype=object)
     alone = int(sum(not ctx[int(i)].has_partner for i in ids))

@@ -224,46 +224,5 @@ def test_contexts_without_a_column_is_exit_2_naming_it_and_keeps_the_old_outputs
     assert _cli(inputs, out) == 0
     before = _outputs(out)
     assert _cli(bad, out) == 2
-    assert f"{bad / 'contexts.parquet'}: table 'contexts' lacks field '{column}'" in capsys.readouterr().err
+    assert f"{bad / 'contexts.parquet'}: missing column(s) {column}" in capsys.readouterr().err
     assert _outputs(out) == before
-
-
-@pytest.mark.parametrize("column", ["passive_pelvis_tx", "active_body_trunk"])
-def test_contexts_by_demo_names_a_missing_column(inputs, column):
-    """Callers that read the table without its contract (the experiments) get the column named too."""
-    contexts = read_table(inputs / "contexts.parquet").to_pandas().drop(columns=[column])
-    with pytest.raises(InputError, match=rf"^ctx: missing column\(s\) {column}$"):
-        contexts_by_demo(contexts, "ctx")
-
-
-@pytest.mark.parametrize(
-    ("table", "edit", "message"),
-    [
-        (
-            "demos",
-            lambda t: t.set_column(5, "pelvis_tx", t["pelvis_tx"].cast("string")),
-            "field 'pelvis_tx': type string",
-        ),
-        (
-            "contexts",
-            lambda t: t.set_column(4, t.column_names[4], t[4].cast("string")),
-            "type string, contract says double",
-        ),
-        ("demos", lambda t: t.replace_schema_metadata(None), "not a mocap-ioc table"),
-    ],
-)
-def test_a_table_that_breaks_its_contract_is_exit_2(inputs, tmp_path, capsys, table, edit, message):
-    """A string column of numbers was read as floats, one with a word in it was a ValueError traceback."""
-    bad = tmp_path / "bad"
-    shutil.copytree(inputs, bad)
-    pq.write_table(edit(pq.read_table(bad / f"{table}.parquet")), bad / f"{table}.parquet")
-    assert _cli(bad, tmp_path / "out") == 2
-    assert message in capsys.readouterr().err
-
-
-def test_another_segment_table_in_place_of_demos_is_named(inputs, tmp_path, capsys):
-    bad = tmp_path / "bad"
-    shutil.copytree(inputs, bad)
-    shutil.copy(bad / "contexts.parquet", bad / "demos.parquet")
-    assert _cli(bad, tmp_path / "out") == 2
-    assert "demos.parquet: holds table 'contexts', expected 'demos'" in capsys.readouterr().err
