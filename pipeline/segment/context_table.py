@@ -125,6 +125,9 @@ def contexts_by_demo(contexts: pd.DataFrame, source: str) -> dict[int, Context]:
     if missing:
         more = f" (and {len(missing) - 5} more)" if len(missing) > 5 else ""
         raise InputError(f"{source}: missing column(s) {', '.join(missing[:5])}{more}")
+    text = [c for c in required if not pd.api.types.is_numeric_dtype(contexts[c])]
+    if text:  # a column of strings was a ValueError traceback where a row was first converted
+        raise InputError(f"{source}: column {text[0]!r} holds {contexts[text[0]].dtype}, expected numbers")
     out: dict[int, Context] = {}
     for _, row in contexts.iterrows():
         passive_q, passive_body = context_passive(row)

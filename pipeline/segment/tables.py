@@ -32,7 +32,7 @@ PARTNER_HAND = "partner_hand"
 JOINT_COLUMNS = ("take", "time_ns", "frame", "subject", *JOINT_NAMES)
 SUBJECT_COLUMNS = ("take", "subject", *(f for f in BODY_FIELDS if f != "mass"))
 BODY_COLUMNS = ("take", "time_ns", "body", "x", "y", "z")
-NUMERIC_COLUMNS = frozenset({"time_ns", "frame", *JOINT_NAMES, *BODY_FIELDS, "x", "y", "z"})
+NUMERIC_COLUMNS = frozenset({"demo_id", "reach_id", "i", "time_ns", "frame", *JOINT_NAMES, *BODY_FIELDS, "x", "y", "z"})
 REACH_COLUMNS = (
     "reach_id",
     "take",
@@ -367,9 +367,7 @@ def _reach_bounds(
 
 def demo_arrays(demos: pd.DataFrame, source: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """demo ids (D,), reach ids (D,), trajectories (D, N, 15) and time steps (D,) from the demos table."""
-    missing = [c for c in ("demo_id", "reach_id", "i", "time_ns", *JOINT_NAMES) if c not in demos.columns]
-    if missing:
-        raise InputError(f"{source}: missing column(s) {', '.join(missing)}")
+    require_columns(demos, ("demo_id", "reach_id", "i", "time_ns", *JOINT_NAMES), source)
     demos, ids, n = demo_blocks(demos, "i", "waypoints", source)
     q = demos[list(JOINT_NAMES)].to_numpy(dtype=float).reshape(len(ids), n, len(JOINT_NAMES))
     if not np.isfinite(q).all():

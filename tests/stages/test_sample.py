@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 from numpy.testing import assert_allclose
@@ -226,3 +227,20 @@ def test_contexts_without_a_column_is_exit_2_naming_it_and_keeps_the_old_outputs
     assert _cli(bad, out) == 2
     assert f"{bad / 'contexts.parquet'}: missing column(s) {column}" in capsys.readouterr().err
     assert _outputs(out) == before
+
+
+@pytest.mark.parametrize(
+    ("table", "column"), [("demos", "pelvis_tx"), ("demos", "demo_id"), ("contexts", "passive_pelvis_tx")]
+)
+def test_a_column_of_text_where_numbers_belong_is_exit_2_naming_it(inputs, tmp_path, capsys, table, column):
+    """A column of numbers as strings was read as floats; one with a word in it was a ValueError traceback."""
+    bad = tmp_path / "bad"
+    shutil.copytree(inputs, bad)
+    frame = pq.read_table(bad / f"{table}.parquet")
+    text = [str(v) for v in frame[column].to_pylist()]
+    text[1] = "abc"
+    i = frame.column_names.index(column)
+    pq.write_table(frame.set_column(i, column, pa.array(text)), bad / f"{table}.parquet")
+    assert _cli(bad, tmp_path / "out") == 2
+    assert f"{bad / f'{table}.parquet'}: column '{column}' holds" in capsys.readouterr().err
+    assert not (tmp_path / "out" / "features.parquet").exists()
