@@ -39,6 +39,9 @@ def export(
         raise InputError("--take needs --subject")
     if output.suffix not in (".yaml", ".yml"):
         raise InputError(f"{output}: the cost file's name must end in .yaml")
+    for target in (output, *([output.parent / "body.urdf"] if urdf else [])):
+        if target.is_dir():  # publishing would replace the folder, and all in it, by the file
+            raise InputError(f"{target}: is a folder, cannot be replaced by a file")
     inputs = [weights_path]
     source = {"weights": str(weights_path)}
     metrics_path = learn_dir / "learn_metrics.json"

@@ -149,6 +149,16 @@ def test_bad_subject_choices_exit_2_and_leave_the_previous_cost(learned, tmp_pat
     assert out.read_bytes() == before and not (tmp_path / "body.urdf").exists()
 
 
+@pytest.mark.parametrize("folder", ["cost.yaml", "body.urdf"])
+def test_an_output_that_is_a_folder_is_refused_and_kept(learned, tmp_path, capsys, folder):
+    """A folder named like the cost file was replaced by the file, and everything in it deleted (exit 0)."""
+    (tmp_path / folder).mkdir()
+    (tmp_path / folder / "keep.txt").write_text("precious")
+    assert main(["export", str(learned / "learn"), "-o", str(tmp_path / "cost.yaml"), "--urdf"]) == 2
+    assert f"{tmp_path / folder}: is a folder, cannot be replaced by a file" in capsys.readouterr().err
+    assert (tmp_path / folder / "keep.txt").read_text() == "precious"
+
+
 def test_a_missing_or_broken_weights_table_exits_2_naming_it(learned, tmp_path, capsys):
     assert main(["export", str(tmp_path / "nowhere"), "-o", str(tmp_path / "cost.yaml")]) == 2
     assert f"{tmp_path / 'nowhere' / 'weights.parquet'}: not found" in capsys.readouterr().err
