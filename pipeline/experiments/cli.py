@@ -301,11 +301,15 @@ def _run_acceptance(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from pipeline.experiments.acceptance import acceptance, stage_params
+    from pipeline.io.params_spec import check_value
 
     try:
         noise = tuple(float(d) for d in args.noise.split(",")) if args.noise else ()
     except ValueError as exc:
         raise InputError(f"--noise: expected comma-separated degrees, got {args.noise!r}") from exc
+    methods = tuple(m for m in args.methods.split(",") if m)
+    for method in methods:  # before the inputs: an unknown learner was named only after the fixtures were read
+        check_value("learn", "method", method, "--methods")
     for needed in (
         args.ingest / "bodies.parquet",
         args.retarget / "joints.parquet",
@@ -313,7 +317,6 @@ def _run_acceptance(args: argparse.Namespace) -> int:
     ):
         if not needed.exists():
             raise InputError(f"{needed}: not found (run the pipeline first: `dvc repro` or `mocap-ioc run`)")
-    methods = tuple(m for m in args.methods.split(",") if m)
     params = stage_params(args.params)
     args.out.mkdir(parents=True, exist_ok=True)
     with tqdm(total=(4 + len(noise)) * len(methods), desc="acceptance", unit="learner", file=sys.stderr) as bar:
@@ -547,6 +550,8 @@ def _run_recovery(args: argparse.Namespace) -> int:
         raise InputError(f"--ks: expected comma-separated integers, got {args.ks!r}") from exc
     if args.runs < 1 or any(k < 1 for k in ks):
         raise InputError("--runs and every K must be positive")
+    if args.sigma is not None and not 0 < args.sigma <= 1:  # else refused by the sampler, unnamed, after the plans
+        raise InputError(f"--sigma: expected a fraction of each joint's range in (0, 1], got {args.sigma:g}")
     settings = recovery.RecoverySettings(ks=ks, runs=args.runs, seed=args.seed)
     if args.sigma is not None:
         settings.sigma = args.sigma

@@ -19,3 +19,21 @@ def test_curve_refuses_bad_sizes_and_repeats_before_reading_anything(tmp_path, c
     assert main([*argv, *extra]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["recovery", "--sigma", "-1"], "--sigma: expected a fraction of each joint's range in (0, 1], got -1"),
+        (["recovery", "--sigma", "nan"], "--sigma: expected a fraction of each joint's range in (0, 1], got nan"),
+        (["acceptance", "--methods", "matching,foo"], "--methods: learn.method: expected one of 'matching', 'pi_irl'"),
+    ],
+)
+def test_recovery_and_acceptance_refuse_bad_arguments_before_any_work(tmp_path, capsys, argv, message):
+    """--sigma -1 was refused by the sampler after 12 s of plans, naming an array; --methods foo only after the
+    fixture run's tables were looked for (here they do not exist: the argument's error came first)."""
+    extra = ["--ingest", str(tmp_path / "i"), "--retarget", str(tmp_path / "r")] if argv[0] == "acceptance" else []
+    assert main(["experiment", *argv, "--out", str(tmp_path / "o"), *extra]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
