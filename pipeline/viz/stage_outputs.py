@@ -269,8 +269,14 @@ def _umask() -> int:
 
 def spawn_stage_viewer(directory: str | os.PathLike, context: Iterable[str | os.PathLike] = ()) -> Contents:
     """Open a Rerun viewer on ``directory``'s stage output."""
+    if not Path(directory).is_dir():  # before looking for a viewer: the folder is the user's first mistake
+        raise InputError(f"{directory}: no such directory")
     rec = new_recording()
-    rec.spawn()
+    try:
+        rec.spawn()
+    except RuntimeError as exc:  # no `rerun` executable (a headless machine, or rerun-sdk without its viewer)
+        reason = str(exc).strip().splitlines()[0]
+        raise InputError(f"cannot open a Rerun viewer ({reason}); save a recording instead: --save FILE.rrd") from exc
     contents = log_stage_dir(rec, directory, context)
     rec.send_blueprint(stage_blueprint(contents))
     rec.flush()
