@@ -69,6 +69,8 @@ def run(args: argparse.Namespace) -> int:
     markerset = model_point_markers() if args.markerset == "model" else load_markerset(args.markerset)
     if args.reaches < 1:
         raise InputError(f"--reaches {args.reaches}: need at least one reach")
+    if args.seed < 0:  # numpy's generators take non-negative seeds only (a ValueError traceback)
+        raise InputError(f"--seed {args.seed}: expected a whole number >= 0")
     if not args.rate > 0 or args.polish < 0:
         raise InputError(f"--rate {args.rate} must be > 0 and --polish {args.polish} ≥ 0")
     settings = SessionSettings(

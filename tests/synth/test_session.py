@@ -85,6 +85,7 @@ def test_fixtures_are_small_and_planned_under_the_known_weights():
     ("extra", "message"),
     [
         (["--reaches", "0"], "--reaches 0"),
+        (["--seed", "-1"], "--seed -1: expected a whole number >= 0"),  # was a ValueError traceback from numpy
         (["--rate", "0"], "--rate 0.0"),
         (["--max-cross-body", "-5", "--polish", "0"], "max_cross_body_m"),
     ],
