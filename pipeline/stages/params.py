@@ -13,7 +13,7 @@ from typing import Any
 
 from pipeline.errors import InputError
 from pipeline.io import yaml_safe
-from pipeline.io.params_spec import check_section, check_value, section_of, sections_of
+from pipeline.io.params_spec import SPECS, check_section, check_value, section_of, sections_of
 from pipeline.io.params_spec import defaults as defaults_of
 
 
@@ -52,6 +52,9 @@ def read_section(path: Path | None, section: str) -> dict[str, Any]:
     data = yaml_safe.load(path, "parameters file") or {}
     if not isinstance(data, dict):
         raise InputError(f"{path}: expected a mapping of stage sections")
+    unknown = sorted(str(k) for k in set(data) - set(SPECS))
+    if unknown:  # a misspelt section would otherwise be ignored, its stage run at the defaults
+        raise InputError(f"{path}: unknown section(s) {', '.join(unknown)}; known: {', '.join(SPECS)}")
     value = data.get(section, {}) or {}
     if not isinstance(value, dict):
         raise InputError(f"{path}: section {section!r} must be a mapping")
@@ -84,19 +87,28 @@ def resolve(defaults: dict[str, Any], path: Path | None, stage: str, overrides: 
     params.update(_parallel_section(path, defaults) if stage != PARALLEL else {})
     owner = {k: section_of(stage, k) for k in defaults}
     updates = [(str(path), s, read_section(path, s)) for s in sections_of(stage)]
-    for source, section, values in [*updates, ("--set", stage, _parse_overrides(overrides))]:
+    for source, section, values in [*updates, ("--set", stage, _unqualified(_parse_overrides(overrides), stage))]:
         known = {k for k, s in owner.items() if source == "--set" or s == section}
         unknown = sorted(set(values) - known)
         if unknown:
             raise InputError(
                 f"{source}: unknown parameter(s) {', '.join(unknown)} for {'stage' if section == stage else 'section'} "
-                f"{section!r}; known: {', '.join(sorted(known))}"
+                f"{section!r}; known: {', '.join(sorted(known)) or 'none, it has no parameters'}"
             )
         params.update({k: check_value(owner[k], k, v, source) for k, v in values.items()})
     checked: dict[str, Any] = {}
     for section in sections_of(stage):
         checked |= check_section(section, {k: v for k, v in params.items() if owner[k] == section})
     return {k: checked[k] for k in params}
+
+
+def _unqualified(values: dict[str, Any], stage: str) -> dict[str, Any]:
+    """``--set learn.holdout=…`` to learn is ``holdout``, as ``mocap-ioc run`` and params.yaml spell it."""
+    out = {}
+    for key, value in values.items():
+        section, dot, name = key.partition(".")
+        out[name if dot and section in sections_of(stage) else key] = value
+    return out
 
 
 def _parse_overrides(items: list[str]) -> dict[str, Any]:

@@ -6,10 +6,12 @@ from __future__ import annotations
 
 import errno
 import os
+import shutil
 import sys
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 from numpy.testing import assert_allclose
@@ -210,3 +212,35 @@ def test_outputs_are_readable_by_the_group_under_umask_022(inputs, tmp_path):
     finally:
         os.umask(old)
     assert {oct(p.stat().st_mode & 0o777) for p in tmp_path.iterdir()} == {"0o644"}
+
+
+@pytest.mark.parametrize("column", ["passive_pelvis_tx", "active_body_trunk", "passive_body_forearm"])
+def test_contexts_without_a_column_is_exit_2_naming_it_and_keeps_the_old_outputs(inputs, tmp_path, capsys, column):
+    """A contexts table with a column dropped was a KeyError traceback (exit 1)."""
+    bad = tmp_path / "bad"
+    shutil.copytree(inputs, bad)
+    table = pq.read_table(bad / "contexts.parquet")
+    pq.write_table(table.drop([column]), bad / "contexts.parquet")
+    out = tmp_path / "out"
+    assert _cli(inputs, out) == 0
+    before = _outputs(out)
+    assert _cli(bad, out) == 2
+    assert f"{bad / 'contexts.parquet'}: missing column(s) {column}" in capsys.readouterr().err
+    assert _outputs(out) == before
+
+
+@pytest.mark.parametrize(
+    ("table", "column"), [("demos", "pelvis_tx"), ("demos", "demo_id"), ("contexts", "passive_pelvis_tx")]
+)
+def test_a_column_of_text_where_numbers_belong_is_exit_2_naming_it(inputs, tmp_path, capsys, table, column):
+    """A column of numbers as strings was read as floats; one with a word in it was a ValueError traceback."""
+    bad = tmp_path / "bad"
+    shutil.copytree(inputs, bad)
+    frame = pq.read_table(bad / f"{table}.parquet")
+    text = [str(v) for v in frame[column].to_pylist()]
+    text[1] = "abc"
+    i = frame.column_names.index(column)
+    pq.write_table(frame.set_column(i, column, pa.array(text)), bad / f"{table}.parquet")
+    assert _cli(bad, tmp_path / "out") == 2
+    assert f"{bad / f'{table}.parquet'}: column '{column}' holds" in capsys.readouterr().err
+    assert not (tmp_path / "out" / "features.parquet").exists()
