@@ -332,6 +332,7 @@ stages:
       - pipeline/io/lineage.py
       - pipeline/io/params_spec.py
       - pipeline/io/store.py
+      - pipeline/io/weights_table.py
       - pipeline/io/yaml_safe.py
       - pipeline/parallel.py
       - pipeline/planning
@@ -396,6 +397,7 @@ stages:
       - pipeline/io/params_spec.py
       - pipeline/io/prediction_mcap.py
       - pipeline/io/store.py
+      - pipeline/io/weights_table.py
       - pipeline/io/yaml_safe.py
       - pipeline/parallel.py
       - pipeline/planning

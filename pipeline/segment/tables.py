@@ -32,6 +32,7 @@ PARTNER_HAND = "partner_hand"
 JOINT_COLUMNS = ("take", "time_ns", "frame", "subject", *JOINT_NAMES)
 SUBJECT_COLUMNS = ("take", "subject", *(f for f in BODY_FIELDS if f != "mass"))
 BODY_COLUMNS = ("take", "time_ns", "body", "x", "y", "z")
+NUMERIC_COLUMNS = frozenset({"demo_id", "reach_id", "i", "time_ns", "frame", *JOINT_NAMES, *BODY_FIELDS, "x", "y", "z"})
 REACH_COLUMNS = (
     "reach_id",
     "take",
@@ -61,9 +62,16 @@ class Person:
 
 
 def require_columns(table: pd.DataFrame, columns: tuple[str, ...], source: str) -> None:
+    """The columns present, and those the segmenter computes with numbers (a column of strings was a ValueError
+    traceback where it was first converted)."""
+    import pandas as pd
+
     missing = [c for c in columns if c not in table.columns]
     if missing:
         raise InputError(f"{source}: missing column(s) {', '.join(missing)}")
+    text = [c for c in columns if c in NUMERIC_COLUMNS and not pd.api.types.is_numeric_dtype(table[c])]
+    if text:
+        raise InputError(f"{source}: column {text[0]!r} holds {table[text[0]].dtype}, expected numbers")
 
 
 def _people(joints: pd.DataFrame, subjects: pd.DataFrame, take: str) -> dict[str, Person]:
@@ -359,9 +367,7 @@ def _reach_bounds(
 
 def demo_arrays(demos: pd.DataFrame, source: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """demo ids (D,), reach ids (D,), trajectories (D, N, 15) and time steps (D,) from the demos table."""
-    missing = [c for c in ("demo_id", "reach_id", "i", "time_ns", *JOINT_NAMES) if c not in demos.columns]
-    if missing:
-        raise InputError(f"{source}: missing column(s) {', '.join(missing)}")
+    require_columns(demos, ("demo_id", "reach_id", "i", "time_ns", *JOINT_NAMES), source)
     demos, ids, n = demo_blocks(demos, "i", "waypoints", source)
     q = demos[list(JOINT_NAMES)].to_numpy(dtype=float).reshape(len(ids), n, len(JOINT_NAMES))
     if not np.isfinite(q).all():
