@@ -445,7 +445,10 @@ def retarget_subject(
         if spec.calibration_ns is not None:
             a, b = np.searchsorted(data.time_ns, spec.calibration_ns)
             window = (int(a), int(b))
-        cal = calibrate(x, data.time_ns, model, cal_params, window=window, ik_params=params.ik, held=held)
+        try:
+            cal = calibrate(x, data.time_ns, model, cal_params, window=window, ik_params=params.ik, held=held)
+        except InputError as exc:
+            raise InputError(f"take {take!r}, subject {spec.name!r}: {exc}") from exc
     stature = _check_body(cal, spec, take, params, _measured_segments(model, present))
     result = solve_ik(
         x, model.weights, cal.body, model.frames, cal.offsets, params=params.ik, q_rest=cal.rest, held=held

@@ -63,11 +63,15 @@ def _retarget_one(
     progress: Callable[[str], None] | None = None,
 ):
     """One take: its rows read here, in the task, and retargeted with the specs of its subjects."""
+    from pipeline.errors import InputError
     from pipeline.retarget.take import retarget_take
 
     markers, bodies, static = sources.read(take)
     here = _present(specs, markers, bodies)
-    return retarget_take(markers, bodies, here, params, static=static, progress=progress)
+    try:
+        return retarget_take(markers, bodies, here, params, static=static, progress=progress)
+    except InputError as exc:  # the take's message names the take and subject; the user also needs the table
+        raise InputError(f"{sources.markers}: {exc}") from exc
 
 
 @dataclass(frozen=True)

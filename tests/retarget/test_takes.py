@@ -50,3 +50,17 @@ def test_each_task_reads_its_own_take_and_gets_the_tables_of_the_whole_table_pat
     ]
     pd.testing.assert_frame_equal(subjects, pd.concat([s for s, _ in whole], ignore_index=True)[SUBJECT_COLUMNS])
     pd.testing.assert_frame_equal(joints, pd.concat([j for _, j in whole], ignore_index=True)[JOINTS_TABLE_COLUMNS])
+
+
+def test_a_take_that_cannot_be_calibrated_is_named_with_its_table_and_subject(tmp_path):
+    from pipeline.errors import InputError
+
+    rng = np.random.default_rng(13)
+    markers = marker_table(reach_session(rng, n_reaches=1))
+    _write_inputs(tmp_path, markers)
+    late = (10**15, 10**15 + 10**9)  # a calibration window after the take's last frame
+    specs = {"alice": SubjectSpec("alice", markerset="plugin_gait_upper", side="right", calibration_ns=late)}
+    with pytest.raises(InputError) as raised:
+        retarget_takes(tmp_path, specs, retarget_params(DEFAULTS), progress=False)
+    take = markers["take"].iloc[0]
+    assert str(raised.value).startswith(f"{tmp_path.absolute() / 'markers.parquet'}: take {take!r}, subject 'alice': ")
