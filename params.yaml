@@ -78,6 +78,7 @@ learn:
   refine_boundary_iterations: 6   # matching: ... steps of the second stage: it starts where the first's linearisation stops holding (README)
   refine_boundary: ends    # matching: ... the second stage's boundary (ends: end velocities free, as the cost sets them)
   refine_polish: 60        # matching: ... polish iterations of its plans (instead of the planner's)
+  refine_max_reaches: 60   # matching: ... training reaches it plans at most (a seeded subset spread over the people)
   workers: 2               # matching: processes for the models, the starts and the plans
 planner:                   # learn's selection plans and evaluate's replanning: STOMP, then polish
   stomp_iterations: 100

@@ -15,6 +15,7 @@ commit's in the same session, run both at once from this worktree, the other fro
 ``git archive main | tar -x -C /tmp/main && PYTHONPATH=/tmp/main uv run python /tmp/main/benchmarks/bench_learn.py``.
 
     uv run python benchmarks/bench_learn.py [--sizes 14,56,224] [--before] [--segment runs/fixtures/segment]
+        [--refine-max-reaches N]
 """
 
 from __future__ import annotations
@@ -56,11 +57,15 @@ def main() -> None:
     parser.add_argument("--sample", type=Path, default=Path("runs/fixtures/sample"))
     parser.add_argument("--segment", type=Path, default=Path("runs/fixtures/segment"))
     parser.add_argument("--before", action="store_true", help="first, the smallest size without the plans' race")
+    parser.add_argument(
+        "--refine-max-reaches", type=int, help="the refinement's cap on the reaches it plans (default: learn's)"
+    )
     args = parser.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
 
     phi_train, train = fixture_training(args.sample, args.segment)
-    settings = default_settings(bootstrap=0)  # the fit alone: bench_bootstrap.py times the bootstrap
+    cap = {} if args.refine_max_reaches is None else {"refine_max_reaches": args.refine_max_reaches}
+    settings = default_settings(bootstrap=0, **cap)  # the fit alone: bench_bootstrap.py times the bootstrap
     print(f"{len(train)} training reaches of the fixtures, replicated; workers={settings.workers}")
     runs = [(sizes[0], dataclasses.replace(settings, select_race_z=math.inf), "no race")] if args.before else []
     runs += [(n, settings, f"race z={settings.select_race_z:g}") for n in sizes]

@@ -115,6 +115,7 @@ def matching_settings(learn: dict, planner: dict) -> MatchingSettings:
         refine_boundary_iterations=int(learn.get("refine_boundary_iterations", 6)),
         refine_boundary=str(learn.get("refine_boundary", "ends")),
         refine_polish=int(learn.get("refine_polish", 60)),
+        refine_max_reaches=int(learn.get("refine_max_reaches", 60)),
     )
 
 

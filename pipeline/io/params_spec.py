@@ -351,6 +351,7 @@ LearnParams = _section_class(
         "refine_boundary_iterations": spec(6, int, lo=1, hi=100),  # matching: ... steps of the second stage
         "refine_boundary": spec("ends", str, choices=("ends", "demo", "fit")),  # matching: the second stage's
         "refine_polish": spec(60, int, lo=0, hi=100_000),  # matching: polish iterations of the refinement's plans
+        "refine_max_reaches": spec(60, int, lo=1, hi=1_000_000),  # matching: training reaches the refinement plans
         "workers": spec(2, int, lo=1, hi=256),  # matching: processes for the models, the starts and the plans
         "executor": _executor(),
         "scheduler": _scheduler(),

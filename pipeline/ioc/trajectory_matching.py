@@ -107,6 +107,7 @@ class MatchingSettings:
     refine_boundary: str = "ends"
     refine_boundary_iterations: int = 6
     refine_polish: int = 60
+    refine_max_reaches: int = 60
 
     @property
     def parallel(self) -> Executor:
@@ -461,6 +462,22 @@ def refines(refine: str, features: np.ndarray) -> bool:
     return refine == "plans"
 
 
+def refinement_reaches(subject: list, n: int, seed: int) -> np.ndarray:
+    """The training reaches the refinement plans, sorted: all of them if there are at most ``n``, else ``n``
+    drawn from ``seed``, each person's reaches in a random order and the people taking turns, so that every
+    person keeps a share. P(v) is a mean over reaches, and each of its steps plans every reach it holds: a
+    subset bounds learn's time at study scale, while the weights it steers are a few dozen numbers."""
+    if len(subject) <= n:
+        return np.arange(len(subject))
+    rng = np.random.default_rng([seed, n])
+    people = sorted(set(subject), key=str)
+    turns = np.empty(len(subject))  # a reach's place in its person's random order, ties broken at random
+    for person in people:
+        mine = np.flatnonzero([s == person for s in subject])
+        turns[mine] = rng.permutation(len(mine)) + rng.random()
+    return np.sort(np.argsort(turns, kind="stable")[:n])
+
+
 def _refine(
     run: MatchingRun,
     train: Reaches,
@@ -475,7 +492,8 @@ def _refine(
 ) -> Refinement:
     """The chosen minimum refined on the planner's plans of the training reaches (``plan_refinement``): first
     with the planner's boundary for ``refine_iterations`` steps, then with ``refine_boundary`` for
-    ``refine_boundary_iterations``."""
+    ``refine_boundary_iterations``; on at most ``refine_max_reaches`` of the training reaches
+    (:func:`refinement_reaches`)."""
     # its own polish: 60 iterations cost 3.5x less than the planner's 200 and move a plan's DTW by <= 2.5 %
     planner = dict(settings.planner, polish_iterations=settings.refine_polish)
     first = str(planner.get("boundary", PLANNER_DEFAULTS["boundary"]))
@@ -483,6 +501,7 @@ def _refine(
     if settings.refine_boundary != first:
         stages.append((settings.refine_boundary, settings.refine_boundary_iterations))
     tick = progress("refinement plans", 0)
+    chosen = refinement_reaches(list(train.subject), settings.refine_max_reaches, settings.seed)
 
     def plan_map(v, boundary, sensitivity):
         tasks = [
@@ -498,14 +517,14 @@ def _refine(
                 boundary,
                 sensitivity,
             )
-            for i in range(len(train))
+            for i in chosen
         ]
         return _pool_map(plan_task, tasks, pool, tick)
 
     return refine_on_plans(
         np.maximum(run.weights, 0.0),
-        train.q,
-        np.array([subjects.index(s) for s in train.subject]),
+        [train.q[i] for i in chosen],
+        np.array([subjects.index(train.subject[i]) for i in chosen]),
         len(subjects),
         np.sqrt(noise_var),
         offset_std,

@@ -284,6 +284,7 @@ def _matching(
         refine_boundary_iterations=int(params["refine_boundary_iterations"]),
         refine_boundary=str(params["refine_boundary"]),
         refine_polish=int(params["refine_polish"]),
+        refine_max_reaches=int(params["refine_max_reaches"]),
     )
     bars = []
 

@@ -2,12 +2,14 @@
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from pipeline.features import FEATURE_NAMES, Context
 from pipeline.human.joints import BODY_JOINTS, LOWER, MOTION_RANGE, REST, UPPER
 from pipeline.ioc.sampling import PerturbationNoise, perturbation_features
-from pipeline.ioc.trajectory_matching import MatchingSettings, Reaches, fit_matching
+from pipeline.ioc.trajectory_matching import MatchingSettings, Reaches, fit_matching, refinement_reaches
 from pipeline.planning.reach import PLANNER_DEFAULTS
 from pipeline.stages.learn import DEFAULTS, PLANNER_KEYS
 
@@ -124,3 +126,22 @@ def test_the_race_keeps_the_minimum_with_the_closest_plans_on_the_reaches_it_pla
     assert raced.chosen == everything.chosen
     assert raced.planned_dtw[raced.chosen] == pytest.approx(everything.planned_dtw[everything.chosen], rel=1e-12)
     assert raced.planned_reaches[raced.chosen] == 2
+
+
+@given(
+    st.lists(st.sampled_from(["ann", "bo", "cy", "di"]), min_size=1, max_size=80),
+    st.integers(1, 40),
+    st.integers(0, 3),
+)
+def test_the_refinement_plans_a_seeded_subset_spread_over_the_people(subject, n, seed):
+    chosen = refinement_reaches(subject, n, seed)
+    assert len(chosen) == min(n, len(subject))
+    np.testing.assert_array_equal(chosen, np.unique(chosen))  # sorted, each reach once
+    np.testing.assert_array_equal(chosen, refinement_reaches(subject, n, seed))
+    if len(subject) <= n:
+        np.testing.assert_array_equal(chosen, np.arange(len(subject)))
+    counts = {p: subject.count(p) for p in set(subject)}
+    kept = [subject[i] for i in chosen]
+    fair = len(chosen) // len(counts)  # the people take turns: each keeps a fair share or all of their reaches
+    for person, count in counts.items():
+        assert kept.count(person) >= min(count, fair)
