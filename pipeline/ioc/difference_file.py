@@ -4,8 +4,8 @@ memory-mapped.
 PI-IRL's likelihood sums over every ΔΦ at each of its optimiser's evaluations, so the fit needs all of them at
 once; a study's are several hundred MB (D × K × F × 8 bytes). Mapped from a file, they are pages the kernel
 reads in and drops as it needs (the page cache), not memory the process holds: a table read take by take
-never has every take's Φ in memory. The bytes are those :func:`~pipeline.ioc.feature_differences` gives of the
-blocks' concatenation, and :meth:`DifferenceFile.magnitude` the bits of ``pi_irl``'s RMS of Φ over it.
+never has every take's Φ in memory. The bytes are :func:`~pipeline.ioc.feature_differences` of each block, so
+those of the blocks' concatenation, and :meth:`DifferenceFile.magnitude` the bits of ``pi_irl``'s RMS of Φ over it.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import numpy as np
 
 from pipeline.errors import InputError
 from pipeline.ioc.difference_scale import running_sum
+from pipeline.ioc.pi_irl import feature_differences
 
 
 class DifferenceFile:
@@ -43,7 +44,7 @@ class DifferenceFile:
         if not len(phi):
             return
         self._shape = (phi.shape[1] - 1, phi.shape[2])
-        (phi[:, 1:, :] - phi[:, :1, :]).tofile(self._file)
+        feature_differences(phi).tofile(self._file)
         # Σ Φ² row after row as numpy's mean over the whole array adds them: pi_irl's magnitude to the bit
         self._value_squares = running_sum(self._value_squares, phi.reshape(-1, phi.shape[2]) ** 2)
         self.demos += len(phi)
